@@ -1,0 +1,467 @@
+// manyeyes: the many-eyed workcell's command-line program.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <thread>
+
+#include <fastdds/dds/log/Log.hpp>
+
+#include "../evaluator/evaluator.hpp"
+#include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/dds/topics.hpp"
+#include "registry.hpp"
+
+namespace fs = std::filesystem;
+using namespace manyeyes;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+
+struct Common {
+  std::string config = "config/cell.yaml";
+  std::string qos = "qos/manyeyes_profiles.xml";
+  int domain = 0;
+  std::string out;
+  std::string json;
+};
+
+void add_common(CLI::App* app, Common& c, bool with_config = true) {
+  if (with_config) app->add_option("--config", c.config, "cell configuration (YAML)")->capture_default_str();
+  app->add_option("--qos", c.qos, "timing contracts (Fast DDS XML profiles)")->capture_default_str();
+  app->add_option("--domain", c.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+}
+
+std::string default_run_dir() {
+  const std::time_t t = std::time(nullptr);
+  char buf[64];
+  std::strftime(buf, sizeof buf, "runs/%Y%m%d-%H%M%S", std::localtime(&t));
+  return buf;
+}
+
+void write_json(const std::string& path, const nlohmann::json& j) {
+  if (path.empty()) return;
+  if (const auto parent = fs::path(path).parent_path(); !parent.empty()) fs::create_directories(parent);
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error("cannot write " + path);
+  f << j.dump(2) << "\n";
+}
+
+std::vector<int> parse_ids(const std::string& s) {
+  std::vector<int> ids;
+  std::stringstream in(s);
+  for (std::string tok; std::getline(in, tok, ',');) {
+    try {
+      std::size_t used = 0;
+      const int id = std::stoi(tok, &used);
+      if (used != tok.size() || id < 0) throw std::invalid_argument(tok);
+      ids.push_back(id);
+    } catch (const std::exception&) {
+      throw InputError("--cameras", "camera id", tok, "a comma-separated list of non-negative integers");
+    }
+  }
+  return ids;
+}
+
+void install_signals() {
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+}
+
+// Components of one process: each on its own node (participant).
+struct Process {
+  std::vector<std::unique_ptr<manyeyes::dds::Node>> nodes;
+  std::vector<std::unique_ptr<manyeyes::dds::Component>> components;
+  std::vector<std::string> names;
+
+  void add(const std::string& name, const manyeyes::dds::ContractSet& contracts, int domain, Clock& clock,
+           const manyeyes::dds::RunContext& run) {
+    nodes.push_back(std::make_unique<manyeyes::dds::Node>(name, contracts, domain, clock));
+    components.push_back(make_component(name, *nodes.back(), run));
+    names.push_back(name);
+  }
+  void start() {
+    for (auto& n : nodes) n->start();
+  }
+  nlohmann::json report() const {
+    nlohmann::json j;
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      j[names[i]] = nodes[i]->report();
+      j[names[i]]["component"] = components[i]->report();
+    }
+    return j;
+  }
+  void stop() {
+    for (auto& n : nodes) n->stop();  // no callbacks after this
+    components.clear();
+    nodes.clear();
+  }
+};
+
+void sleep_s(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
+
+// ---- run -------------------------------------------------------------------------------
+int cmd_run(const Common& c, const std::vector<std::string>& names, const std::string& cameras, double duration,
+            long long run_start) {
+  install_signals();
+  SteadyClock clock;
+  const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
+  manyeyes::dds::RunContext run{load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out,
+                      cameras.empty() ? std::vector<int>{} : parse_ids(cameras),
+                      run_start > 0 ? static_cast<TimeNs>(run_start) : clock.now()};
+  Process p;
+  for (const auto& n : names) p.add(n, contracts, c.domain, clock, run);
+  p.start();
+  std::cerr << "manyeyes run: " << names.size() << " component(s) on domain " << c.domain << ", run directory "
+            << run.run_dir << (duration > 0 ? "" : "; Ctrl-C to stop") << "\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!g_stop) {
+    sleep_s(0.05);
+    if (duration > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= duration) break;
+  }
+  const auto report = p.report();
+  p.stop();
+  std::string json = c.json;
+  if (json.empty()) {
+    std::string joined;
+    for (const auto& n : names) joined += (joined.empty() ? "" : "+") + n;
+    json = run.run_dir + "/component_" + joined + (cameras.empty() ? "" : "_" + cameras) + ".json";
+  }
+  write_json(json, report);
+  return 0;
+}
+
+// ---- demo ------------------------------------------------------------------------------
+struct Child {
+  std::string label;
+  pid_t pid;
+};
+
+pid_t spawn(const std::string& self, const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(self.c_str()));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(self.c_str(), argv.data());
+    std::perror("execv");
+    _exit(127);
+  }
+  return pid;
+}
+
+std::string fmt1(const nlohmann::json& v, const char* unit) {
+  if (v.is_null()) return "n/a";
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << v.get<double>() << unit;
+  return s.str();
+}
+
+void print_summary(const nlohmann::json& r, std::ostream& o) {
+  o << "\n== manyeyes catch demo ==\n";
+  o << "caught:            " << (r["caught"].get<bool>() ? "YES" : "NO") << "  (lunge error "
+    << fmt1(r["lunge_error_mm"], " mm") << ", tolerance " << fmt1(r["catch_tolerance_mm"], " mm") << ", touchdown at "
+    << fmt1(r["touchdown_s"], " s") << ")\n";
+  const auto& l = r["lags_ms"];
+  o << "processing lag Δl: measured " << fmt1(l["processing"]["measured"], " ms") << "  (seed prototype model "
+    << fmt1(l["processing"]["model"], " ms") << ")\n";
+  o << "pickup wait Δk:    measured " << fmt1(l["pickup_wait"]["measured"], " ms") << "  (at most Δq = "
+    << fmt1(l["pickup_wait"]["model_max"], " ms") << ")\n";
+  o << "motion lag Δf:     measured " << fmt1(l["motion"]["measured"], " ms") << "  (model "
+    << fmt1(l["motion"]["model"], " ms") << ", " << l["motion"]["distribution"]["samples"] << " sample(s))\n";
+  o << "tracking error:    median " << fmt1(r["tracking_error_mm"].value("median", nlohmann::json()), " mm") << "\n";
+  o << "topic rates (as received by the evaluator):\n";
+  for (const auto& [topic, t] : r["topics"].items()) {
+    o << "  " << std::left << std::setw(34) << topic << std::right << std::setw(8) << fmt1(t["rate_hz"], " Hz");
+    if (t.contains("contract_period_ms")) o << "  (contract " << fmt1(1000.0 / t["contract_period_ms"].get<double>(), " Hz") << ")";
+    if (t.contains("latency_ms")) o << "  latency median " << fmt1(t["latency_ms"]["median"], " ms");
+    o << "\n";
+  }
+  o << "alarms (whole run / after warm-up):\n";
+  if (r["alarms"].empty()) o << "  none\n";
+  for (const auto& [k, v] : r["alarms"].items())
+    o << "  " << std::left << std::setw(28) << k << std::right << std::setw(6) << v.get<long>() << " / "
+      << r["alarms_steady_state"].value(k, 0L) << "\n";
+}
+
+int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera, const std::string& self) {
+  install_signals();
+  SteadyClock clock;
+  const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
+  manyeyes::dds::RunContext run{load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out, {}, 0};
+  if (duration <= 0) duration = run.cell.demo_duration_s;
+  fs::create_directories(run.run_dir);
+  int kill_id = -1;
+  double kill_at = 0;
+  if (!kill_camera.empty()) {
+    const auto at = kill_camera.find('@');
+    try {
+      if (at == std::string::npos) throw std::invalid_argument("no @");
+      kill_id = std::stoi(kill_camera.substr(0, at));
+      kill_at = std::stod(kill_camera.substr(at + 1));
+    } catch (const std::exception&) {
+      throw InputError("--kill-camera", "value", kill_camera, "ID@SECONDS, e.g. 2@3.0");
+    }
+    if (!processes) throw InputError("--kill-camera", "value", kill_camera, "needs --processes (a camera process to kill)");
+  }
+  run.run_start = clock.now();
+  manyeyes::dds::Node eval_node("evaluator", contracts, c.domain, clock);
+  Evaluator eval(eval_node, run, s_to_ns(1.5));
+  eval_node.start();
+
+  Process local;
+  std::vector<Child> children;
+  if (processes) {
+    const std::vector<std::string> base = {"--config", c.config, "--qos", c.qos, "--domain", std::to_string(c.domain),
+                                           "--out", run.run_dir, "--run-start", std::to_string(run.run_start)};
+    auto args = [&](std::vector<std::string> a) {
+      a.insert(a.end(), base.begin(), base.end());
+      return a;
+    };
+    for (const auto& name : component_names()) {
+      if (name == "cameras") {
+        for (const auto& cam : run.cell.cameras)
+          children.push_back({"camera " + std::to_string(cam.id),
+                              spawn(self, args({"run", "cameras", "--cameras", std::to_string(cam.id)}))});
+      } else {
+        children.push_back({name, spawn(self, args({"run", name}))});
+      }
+    }
+    std::cout << "spawned " << children.size() << " component processes\n";
+  } else {
+    for (const auto& name : component_names()) local.add(name, contracts, c.domain, clock, run);
+    local.start();
+  }
+  std::cout << "running the catch scenario for " << duration << " s (run directory " << run.run_dir << ")\n";
+  const TimeNs t0 = clock.now();
+  TimeNs killed_at = 0;
+  double next_progress = 1.0;
+  while (!g_stop) {
+    sleep_s(0.02);
+    const double t = ns_to_s(clock.now() - t0);
+    if (kill_id >= 0 && !killed_at && t >= kill_at) {
+      for (auto& ch : children)
+        if (ch.label == "camera " + std::to_string(kill_id)) {
+          ::kill(ch.pid, SIGKILL);
+          killed_at = clock.now();
+          std::cout << "  killed camera " << kill_id << " (pid " << ch.pid << ") at " << t << " s\n";
+        }
+    }
+    if (t >= next_progress) {
+      std::cout << "  [" << std::fixed << std::setprecision(1) << t << " s] " << eval.progress() << "\n" << std::flush;
+      next_progress += 1.0;
+    }
+    if (t >= duration) break;
+  }
+  const TimeNs until = clock.now();
+  eval.close();
+  nlohmann::json report = eval.report_at(until);
+  if (killed_at) {
+    report["fault"]["killed_camera"] = kill_id;
+    report["fault"]["killed_at_s"] = ns_to_s(killed_at - run.run_start);
+    const auto alarm = eval.first_alarm(manyeyes::dds::alarm_kind::kLivelinessChanged, killed_at);
+    report["fault"]["liveliness_alarm_after_ms"] = alarm ? nlohmann::json(ns_to_ms(*alarm - killed_at)) : nlohmann::json(nullptr);
+    report["fault"]["lease_ms"] = contracts.role("camera_frame").reader.lease_ms;
+  }
+  if (processes) {
+    for (auto& ch : children) ::kill(ch.pid, SIGTERM);
+    int failed = 0;
+    for (auto& ch : children) {
+      int status = 0;
+      waitpid(ch.pid, &status, 0);
+      const bool killed = killed_at && ch.label == "camera " + std::to_string(kill_id);
+      if (!killed && !(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
+        std::cerr << "component process " << ch.label << " exited abnormally (status " << status << ")\n";
+        ++failed;
+      }
+    }
+    report["component_process_failures"] = failed;
+  } else {
+    report["components"] = local.report();
+    local.stop();
+  }
+  const std::string map_path = run.run_dir + "/final_map.bt";
+  report["map_file"] = eval.write_map(map_path) ? nlohmann::json(map_path) : nlohmann::json(nullptr);
+  eval_node.stop();
+  const std::string report_path = run.run_dir + "/report.json";
+  report["report_file"] = report_path;
+  write_json(report_path, report);
+  write_json(c.json, report);
+  print_summary(report, std::cout);
+  std::cout << "run report: " << report_path << "\n";
+  std::cout << "final map:  " << (report["map_file"].is_null() ? "(no map received)" : map_path) << "\n";
+  if (!report["caught"].get<bool>()) {
+    std::cout << "the object was NOT caught\n";
+    return 3;
+  }
+  return 0;
+}
+
+// ---- alarms ----------------------------------------------------------------------------
+int cmd_alarms(const Common& c, double duration) {
+  install_signals();
+  SteadyClock clock;
+  const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
+  manyeyes::dds::Node node("alarm-monitor", contracts, c.domain, clock);
+  std::mutex out_mutex;
+  nlohmann::json all = nlohmann::json::array();
+  node.reader<AlarmPubSubType>(manyeyes::dds::topics::alarms(), "alarm", [&](Alarm& a, const manyeyes::dds::SampleMeta&) {
+    const auto t = static_cast<std::time_t>(a.stamp_ns() / 1000000000ull);
+    char hms[16];
+    std::strftime(hms, sizeof hms, "%H:%M:%S", std::localtime(&t));
+    std::lock_guard<std::mutex> lock(out_mutex);
+    std::cout << hms << "." << std::setw(3) << std::setfill('0') << (a.stamp_ns() / 1000000ull) % 1000 << std::setfill(' ')
+              << "  " << std::left << std::setw(10) << a.source() << " " << std::setw(26) << a.kind() << std::right
+              << " " << (a.topic().empty() ? "-" : a.topic()) << "  measured " << a.measured() << " contract "
+              << (a.contract() < 0 ? std::string("inf") : std::to_string(a.contract())) << (a.count() > 1 ? "  x" + std::to_string(a.count()) : "")
+              << "  " << a.detail() << "\n"
+              << std::flush;
+    all.push_back({{"source", a.source()}, {"kind", a.kind()}, {"topic", a.topic()}, {"measured", a.measured()},
+                   {"contract", a.contract()}, {"count", a.count()}, {"stamp_ns", a.stamp_ns()}, {"detail", a.detail()}});
+  });
+  node.start();
+  std::cerr << "manyeyes alarms: watching domain " << c.domain << (duration > 0 ? "" : " (Ctrl-C to stop)") << "\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!g_stop) {
+    sleep_s(0.05);
+    if (duration > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= duration) break;
+  }
+  node.stop();
+  std::lock_guard<std::mutex> lock(out_mutex);
+  write_json(c.json, {{"alarms", all}});
+  return 0;
+}
+
+// ---- contracts -------------------------------------------------------------------------
+std::string ms(double v) {
+  if (std::isinf(v)) return "-";
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+int cmd_contracts(const Common& c) {
+  const auto violations = manyeyes::dds::ContractSet::check(c.qos);
+  nlohmann::json j;
+  j["file"] = c.qos;
+  j["violations"] = violations;
+  if (violations.empty()) {
+    const auto set = manyeyes::dds::ContractSet::load(c.qos);
+    std::cout << std::left << std::setw(18) << "role" << std::right << std::setw(10) << "period" << std::setw(10)
+              << "deadline" << std::setw(10) << "budget" << "  " << std::left << std::setw(12) << "reliability"
+              << std::setw(10) << "history" << std::setw(16) << "durability" << "liveliness\n";
+    for (const auto& [name, t] : set.roles()) {
+      const auto& w = t.writer;
+      const char* live[] = {"automatic", "manual_by_participant", "manual_by_topic"};
+      const char* dur[] = {"volatile", "transient_local", "transient", "persistent"};
+      const std::string hist = w.keep_all ? "keep_all" : "last " + std::to_string(w.depth);
+      std::cout << std::left << std::setw(18) << name << std::right << std::setw(10)
+                << (t.period_ms ? ms(*t.period_ms) : "event") << std::setw(10) << ms(w.deadline_ms) << std::setw(10)
+                << ms(t.reader.latency_budget_ms) << "  " << std::left << std::setw(12)
+                << (w.reliable ? "reliable" : "best_effort") << std::setw(10) << hist << std::setw(16)
+                << dur[w.durability] << live[w.liveliness] << (std::isinf(w.lease_ms) ? "" : " " + ms(w.lease_ms) + " ms")
+                << "\n";
+      j["roles"][name] = {{"period_ms", t.period_ms ? nlohmann::json(*t.period_ms) : nlohmann::json(nullptr)},
+                          {"deadline_ms", std::isinf(w.deadline_ms) ? nlohmann::json(nullptr) : nlohmann::json(w.deadline_ms)},
+                          {"latency_budget_ms", t.reader.latency_budget_ms},
+                          {"reliable", w.reliable},
+                          {"keep_all", w.keep_all},
+                          {"depth", w.depth},
+                          {"durability", dur[w.durability]},
+                          {"liveliness", live[w.liveliness]},
+                          {"lease_ms", std::isinf(w.lease_ms) ? nlohmann::json(nullptr) : nlohmann::json(w.lease_ms)},
+                          {"capture_stamped", t.capture_stamped},
+                          {"chain", t.chain},
+                          {"properties", t.properties}};
+    }
+    std::cout << "contracts hold (" << c.qos << ")\n";
+  } else {
+    std::cerr << "contracts refused (" << violations.size() << " violation(s)):\n";
+    for (const auto& v : violations) std::cerr << "  " << v << "\n";
+  }
+  write_json(c.json, j);
+  return violations.empty() ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Fast DDS warnings include a line per unmatched proxy at every shutdown; errors only
+  // unless asked (MANYEYES_DDS_WARNINGS=1), as our own listeners report the QoS events.
+  eprosima::fastdds::dds::Log::SetVerbosity(std::getenv("MANYEYES_DDS_WARNINGS") ? eprosima::fastdds::dds::Log::Warning
+                                                                                  : eprosima::fastdds::dds::Log::Error);
+  CLI::App app{"manyeyes: a camera-networked robot workcell over Fast DDS"};
+  app.require_subcommand(1);
+  Common common;
+
+  auto* demo = app.add_subcommand("demo", "run the simulated catch scenario end to end and report it");
+  add_common(demo, common);
+  double demo_duration = 0;
+  bool processes = false;
+  std::string kill_camera;
+  demo->add_option("--duration", demo_duration, "seconds to run (default: the config's demo_duration_s)");
+  demo->add_flag("--processes", processes, "run every component (and each camera) as its own process");
+  demo->add_option("--kill-camera", kill_camera, "fault injection with --processes: ID@SECONDS kills that camera's process");
+  demo->add_option("--out", common.out, "run directory (default runs/<date-time>)");
+  demo->add_option("--json", common.json, "also write the run report here");
+
+  auto* run = app.add_subcommand("run", "run components in this process until Ctrl-C (or --duration)");
+  add_common(run, common);
+  std::vector<std::string> names;
+  std::string cameras;
+  double run_duration = 0;
+  long long run_start = 0;
+  run->add_option("components", names, "world, robot, cameras, occupancy, tracker, commander")->required();
+  run->add_option("--cameras", cameras, "cameras component: comma-separated camera ids to simulate (default all)");
+  run->add_option("--duration", run_duration, "stop after this many seconds");
+  run->add_option("--out", common.out, "run directory shared by the cell's components");
+  run->add_option("--run-start", run_start, "the world's t = 0 (ns since epoch), to share it between processes");
+  run->add_option("--json", common.json, "write the components' report here");
+
+  auto* alarms = app.add_subcommand("alarms", "show the alarms of any running cell, one line each");
+  add_common(alarms, common, false);
+  double alarm_duration = 0;
+  alarms->add_option("--duration", alarm_duration, "stop after this many seconds");
+  alarms->add_option("--json", common.json, "write the alarms seen here");
+
+  auto* contracts = app.add_subcommand("contracts", "check the timing contracts and print them as a table");
+  add_common(contracts, common, false);
+  contracts->add_option("--json", common.json, "write the contract table here");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    std::string self = fs::canonical("/proc/self/exe").string();
+    if (*demo) return cmd_demo(common, demo_duration, processes, kill_camera, self);
+    if (*run) {
+      for (const auto& n : names)
+        if (std::find(component_names().begin(), component_names().end(), n) == component_names().end()) {
+          std::cerr << "manyeyes run: unknown component '" << n << "' (known: world, robot, cameras, occupancy, tracker, commander)\n";
+          return 2;
+        }
+      return cmd_run(common, names, cameras, run_duration, run_start);
+    }
+    if (*alarms) return cmd_alarms(common, alarm_duration);
+    if (*contracts) return cmd_contracts(common);
+  } catch (const InputError& e) {
+    std::cerr << "manyeyes: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "manyeyes: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,31 @@
+#include "registry.hpp"
+
+#include <stdexcept>
+
+#include "../camera_array/camera_array_component.hpp"
+#include "../commander/commander_component.hpp"
+#include "../occupancy/occupancy_component.hpp"
+#include "../robot/robot_component.hpp"
+#include "../tracker/tracker_component.hpp"
+#include "../world/world_component.hpp"
+
+namespace manyeyes {
+
+const std::vector<std::string>& component_names() {
+  static const std::vector<std::string> names = {"world", "robot", "cameras", "occupancy", "tracker", "commander"};
+  return names;
+}
+
+std::unique_ptr<dds::Component> make_component(const std::string& name, dds::Node& node, const dds::RunContext& run) {
+  if (name == "world") return std::make_unique<WorldComponent>(node, run);
+  if (name == "robot") return std::make_unique<RobotComponent>(node, run);
+  if (name == "cameras") return std::make_unique<CameraArrayComponent>(node, run);
+  if (name == "occupancy") return std::make_unique<OccupancyComponent>(node, run);
+  if (name == "tracker") return std::make_unique<TrackerComponent>(node, run);
+  if (name == "commander") return std::make_unique<CommanderComponent>(node, run);
+  std::string known;
+  for (const auto& n : component_names()) known += " " + n;
+  throw std::invalid_argument("unknown component '" + name + "'; known:" + known);
+}
+
+}  // namespace manyeyes

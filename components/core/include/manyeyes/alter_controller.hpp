@@ -1,0 +1,69 @@
+#pragma once
+// The simulated robot controller: accepts Alter commands (relative, cumulative, world frame)
+// and moves the arm with the seed's motion lag Δf.
+//
+// Motion model. Alters change the commanded goal at once. Every trajectory cycle (T, 16 ms in
+// chapter 2) the controller takes the goal as it stood a pipeline delay D earlier and moves
+// the arm linearly to it over that cycle. A command arriving at t_a is picked up by the first
+// cycle t_k >= t_a + D and completes at t_k + T, so
+//     Δf = t_done - t_a  is uniform in [D + T, D + 2T),  mean D + 1.5 T.
+// D is set from the nominal Δf: D = Δf - 1.5 T (130 ms -> 122..138 ms, inside the seed's
+// observed 120-150 ms).
+#include <cstdint>
+#include <deque>
+#include <string>
+
+#include "manyeyes/rx130.hpp"
+#include "manyeyes/time.hpp"
+
+namespace manyeyes {
+
+struct AlterStep {
+  std::uint64_t sequence = 0;
+  Vec3 translation = Vec3::Zero();
+  double rx = 0, ry = 0, rz = 0;
+};
+
+enum class AlterStatus { kApplied, kStepTooLarge, kUnreachable };
+
+struct AlterOutcome {
+  AlterStatus status = AlterStatus::kApplied;
+  std::uint64_t lost_before = 0;  // sequence numbers skipped before this one
+  std::string detail;
+};
+
+class AlterController {
+ public:
+  static constexpr double kMaxRotationStepRad = 0.02;
+
+  AlterController(Rx130Kinematics kinematics, const Joints& start, double max_step_m,
+                  TimeNs trajectory_cycle, TimeNs motion_lag, TimeNs start_time);
+
+  AlterOutcome apply(const AlterStep& step, TimeNs arrival);
+  // Measured joints at t; t must not decrease between calls.
+  Joints joints_at(TimeNs t);
+
+  const Pose& goal() const { return goal_; }
+  const Joints& goal_joints() const { return goal_q_; }
+  std::uint64_t last_sequence() const { return last_seq_; }
+  std::uint64_t last_goal_sequence() const { return last_goal_seq_; }  // last Alter that moved the goal
+  TimeNs last_alter_time() const { return last_alter_ns_; }
+  std::uint64_t rejected() const { return rejected_; }
+  std::uint64_t lost() const { return lost_; }
+  TimeNs pipeline_delay() const { return delay_; }
+  const Rx130Kinematics& kinematics() const { return kin_; }
+
+ private:
+  Joints goal_at(TimeNs t) const;  // the goal as it stood at time t
+  Rx130Kinematics kin_;
+  double max_step_m_;
+  TimeNs cycle_, delay_, start_;
+  Pose goal_;
+  Joints goal_q_;
+  std::deque<std::pair<TimeNs, Joints>> history_;  // goal changes, oldest first
+  Joints initial_;
+  std::uint64_t last_seq_ = 0, last_goal_seq_ = 0, rejected_ = 0, lost_ = 0;
+  TimeNs last_alter_ns_ = 0;
+};
+
+}  // namespace manyeyes

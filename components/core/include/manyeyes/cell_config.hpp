@@ -1,0 +1,84 @@
+#pragma once
+// The cell's configuration (config/cell.yaml): geometry, cameras, objects, pipeline settings.
+// Timing numbers are not here: they belong to the topic contracts in qos/.
+#include <string>
+#include <vector>
+
+#include "manyeyes/camera_model.hpp"
+#include "manyeyes/rx130.hpp"
+
+namespace manyeyes {
+
+struct CameraPlacement {
+  int id = 0;
+  Vec3 position = Vec3::Zero();  // on the camera frame around the cell
+  Vec3 look_at = Vec3::Zero();
+  CameraIntrinsics intrinsics;
+};
+
+struct ObjectSpec {
+  double radius_m = 0.035;  // the seed's 70 mm cylinder
+  double height_m = 0.08;
+  Vec3 start = Vec3::Zero();     // base centre at t = start of run
+  Vec3 velocity = Vec3::Zero();  // straight line, constant speed (a belt)
+  double brightness = 30;        // grey level of its surface
+};
+
+struct RenderConfig {
+  double noise_sigma = 2.0;  // grey levels, Gaussian sensor noise
+  unsigned seed = 1;
+};
+
+struct RobotConfig {
+  Rx130Geometry geometry;
+  Joints home{};                     // radians
+  double alter_max_step_m = 0.002;   // d: the largest translation one Alter may command
+  double trajectory_cycle_ms = 16;   // controller's trajectory cycle (picks up Alters)
+  double motion_lag_ms = -1;         // simulated Δf; < 0: the contract's promised value
+};
+
+struct OccupancyConfig {
+  double voxel_m = 0.02;
+  Vec3 bounds_min = Vec3(0.3, -0.7, 0.0);
+  Vec3 bounds_max = Vec3(1.3, 0.7, 0.5);
+  int min_cameras = 3;            // cameras that must see a voxel and agree it is foreground
+  int diff_threshold = 25;        // |frame - background| grey levels
+  double robot_margin_m = 0.04;   // voxels this close to a link cylinder are the robot
+  int min_detection_voxels = 3;
+  std::string background_dir;     // where background_<id>.png are read; "" = run directory
+};
+
+struct TrackerConfig {
+  double measurement_sigma_m = 0.004;
+  double accel_sigma_m_s2 = 0.5;  // white-acceleration process noise
+  int min_updates = 5;            // before a track counts as valid
+  double gate_m = 0.15;           // detections further than this from the prediction are ignored
+};
+
+struct CommanderConfig {
+  double hover_height_m = 0.30;   // tool above the object's top while following
+  double follow_s = 1.5;          // stable following before the lunge
+  double rim_clearance_m = 0.004; // bowl rim above the table at the end of the lunge
+  std::string strategy = "predicted";  // or "measured"
+};
+
+struct CellConfig {
+  std::string source_file;
+  std::vector<CameraPlacement> cameras;
+  std::vector<ObjectSpec> objects;
+  RenderConfig render;
+  RobotConfig robot;
+  OccupancyConfig occupancy;
+  TrackerConfig tracker;
+  CommanderConfig commander;
+  double demo_duration_s = 7.0;
+  double table_height_m = 0.0;
+
+  std::vector<CameraModel> camera_models() const;  // the true models (simulation)
+};
+
+// Parses and validates; throws InputError naming the file, field, value and allowed range.
+// Unknown keys are an error.
+CellConfig load_cell_config(const std::string& path);
+
+}  // namespace manyeyes

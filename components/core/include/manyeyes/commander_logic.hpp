@@ -1,0 +1,56 @@
+#pragma once
+// The robot-command writer's logic: follow the tracked object from hover_height above its
+// top, then lunge down over it; one Alter every Δc. Each new track estimate (every Δq)
+// replans with the lunge equations from the last commanded position; between estimates the
+// planned steps are streamed, then zero Alters hold the goal.
+#include <deque>
+#include <optional>
+#include <string>
+
+#include "manyeyes/cell_config.hpp"
+#include "manyeyes/lunge.hpp"
+#include "manyeyes/time.hpp"
+#include "manyeyes/tracker_logic.hpp"
+
+namespace manyeyes {
+
+enum class CommandPhase { kWaiting, kFollowing, kLunging, kHolding };
+const char* to_string(CommandPhase p);
+
+struct CommanderEvent {
+  bool constraint_violated = false;  // (3.6) broken: the object is too fast on some axis
+  int axis = -1;
+  double speed_m_s = 0;
+  double limit_m_s = 0;
+};
+
+class CommanderLogic {
+ public:
+  CommanderLogic(const CommanderConfig& config, const LungeTiming& timing, double table_height_m);
+
+  // The controller's goal when the commander starts: Alters are relative to it.
+  void set_start(const Vec3& commanded);
+  bool started() const { return started_; }
+  // A new estimate at `now` (the commander predicts it from its stamp to now, eq. 3.1).
+  CommanderEvent on_track(const TrackEstimate& track, TimeNs now);
+  // The next Alter translation (zero when holding).
+  Vec3 next_step();
+
+  CommandPhase phase() const { return phase_; }
+  const Vec3& commanded() const { return commanded_; }
+  const LungePlan& last_plan() const { return plan_; }
+  TimeNs lunge_started() const { return lunge_start_; }
+
+ private:
+  CommanderConfig config_;
+  LungeTiming timing_;
+  double table_z_;
+  bool started_ = false;
+  CommandPhase phase_ = CommandPhase::kWaiting;
+  Vec3 commanded_ = Vec3::Zero();
+  std::deque<Vec3> queue_;
+  LungePlan plan_;
+  TimeNs follow_start_ = 0, lunge_start_ = 0;
+};
+
+}  // namespace manyeyes

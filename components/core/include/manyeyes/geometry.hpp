@@ -1,0 +1,39 @@
+#pragma once
+#include <Eigen/Geometry>
+
+namespace manyeyes {
+
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
+
+inline Mat3 rot_x(double a) { return Eigen::AngleAxisd(a, Vec3::UnitX()).toRotationMatrix(); }
+inline Mat3 rot_y(double a) { return Eigen::AngleAxisd(a, Vec3::UnitY()).toRotationMatrix(); }
+inline Mat3 rot_z(double a) { return Eigen::AngleAxisd(a, Vec3::UnitZ()).toRotationMatrix(); }
+
+// A tool pose in the world frame.
+struct Pose {
+  Vec3 position = Vec3::Zero();
+  Mat3 rotation = Mat3::Identity();
+};
+
+// The rotation an Alter command carries: the controller applies Rx, then Ry, then Rz about
+// the world axes, i.e. R_inc = Rx(rx) * Ry(ry) * Rz(rz), and R_goal <- R_inc * R_goal.
+inline Mat3 alter_rotation(double rx, double ry, double rz) {
+  return rot_x(rx) * rot_y(ry) * rot_z(rz);
+}
+
+// Decomposes R_inc into the Alter order (inverse of alter_rotation). Planning uses
+// yaw-pitch-roll; an increment is R_i * R_(i-1)^T, decomposed here, never a YPR difference.
+void alter_angles(const Mat3& r_inc, double& rx, double& ry, double& rz);
+
+// A line segment with a radius: the robot's links and the cell's objects.
+struct Cylinder {
+  Vec3 a;
+  Vec3 b;
+  double radius = 0.0;
+};
+
+// Distance from point p to the segment ab.
+double distance_to_segment(const Vec3& p, const Vec3& a, const Vec3& b);
+
+}  // namespace manyeyes

@@ -1,0 +1,69 @@
+#pragma once
+// The 3D occupancy grid of the cell, carved as a visual hull from difference images.
+//
+// Fusion: a voxel is occupied when at least min_cameras cameras see it and every camera that
+// sees it reports foreground where it projects; a camera that does not see a voxel (outside
+// its image, or absent from this frame set) abstains. Voxels within robot_margin of the
+// robot's link cylinders are the robot and are excluded. The voxel -> pixel look-up table
+// depends only on the calibration and is built once per camera model (the seed's
+// one-difference-one-look-up per pixel).
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "manyeyes/camera_model.hpp"
+#include "manyeyes/cell_config.hpp"
+#include "manyeyes/rx130.hpp"
+
+namespace manyeyes {
+
+struct DetectedRegion {
+  Vec3 centroid = Vec3::Zero();
+  Vec3 bbox_min = Vec3::Zero();
+  Vec3 bbox_max = Vec3::Zero();
+  double volume_m3 = 0;
+  int voxels = 0;
+};
+
+struct CarveResult {
+  std::vector<std::int32_t> occupied;  // voxel indices
+  std::vector<DetectedRegion> regions; // largest first
+  int cameras_used = 0;
+  int robot_voxels_excluded = 0;
+};
+
+// Foreground mask: 255 where |frame - background| > threshold.
+void difference_mask(const cv::Mat& frame, const cv::Mat& background, int threshold, cv::Mat& mask);
+
+class OccupancyGrid {
+ public:
+  explicit OccupancyGrid(const OccupancyConfig& config);
+
+  int size_x() const { return nx_; }
+  int size_y() const { return ny_; }
+  int size_z() const { return nz_; }
+  std::size_t voxel_count() const { return static_cast<std::size_t>(nx_) * ny_ * nz_; }
+  double voxel_size() const { return voxel_; }
+  Vec3 centre_of(std::int32_t index) const;
+
+  // (Re)builds the look-up table of camera slot `slot` from its model.
+  void set_camera(std::size_t slot, const CameraModel& camera);
+  bool has_camera(std::size_t slot) const { return slot < luts_.size() && !luts_[slot].empty(); }
+  std::size_t camera_slots() const { return luts_.size(); }
+
+  // masks[slot] is the foreground mask of that camera (nullptr: absent this frame set).
+  void carve(const std::vector<const cv::Mat*>& masks, const LinkCylinders* robot, CarveResult& out) const;
+
+ private:
+  void regions(CarveResult& out) const;
+  OccupancyConfig config_;
+  Vec3 origin_;
+  double voxel_;
+  int nx_, ny_, nz_;
+  std::vector<std::vector<std::int32_t>> luts_;  // per slot: pixel index or -1
+  std::vector<cv::Size> lut_sizes_;
+};
+
+}  // namespace manyeyes

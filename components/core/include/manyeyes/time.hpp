@@ -1,0 +1,66 @@
+#pragma once
+// Time in the workcell: nanoseconds since the Unix epoch, as DDS source timestamps use.
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+
+namespace manyeyes {
+
+using TimeNs = std::int64_t;
+constexpr TimeNs kNsPerMs = 1'000'000;
+constexpr TimeNs kNsPerSec = 1'000'000'000;
+
+inline double ns_to_ms(TimeNs ns) { return static_cast<double>(ns) / 1e6; }
+inline double ns_to_s(TimeNs ns) { return static_cast<double>(ns) / 1e9; }
+inline TimeNs ms_to_ns(double ms) { return static_cast<TimeNs>(ms * 1e6 + (ms >= 0 ? 0.5 : -0.5)); }
+inline TimeNs s_to_ns(double s) { return ms_to_ns(s * 1e3); }
+
+// All timing logic takes its time from a Clock, never from the wall clock directly, so tests
+// drive it exactly (SimulatedClock) and the live cell runs on SteadyClock.
+class Clock {
+ public:
+  virtual ~Clock() = default;
+  virtual TimeNs now() const = 0;
+  // Blocks until now() >= t (or the clock is stopped). Returns false when stopped.
+  virtual bool sleep_until(TimeNs t) = 0;
+  // Wakes every sleeper; later sleeps return false at once.
+  virtual void stop() = 0;
+};
+
+// Monotonic time anchored once to the system clock, so stamps from different processes (and,
+// with chrony/PTP, different PCs) are comparable while a jump of the system clock cannot make
+// time run backwards inside a run.
+class SteadyClock final : public Clock {
+ public:
+  SteadyClock();
+  TimeNs now() const override;
+  bool sleep_until(TimeNs t) override;
+  void stop() override;
+
+ private:
+  TimeNs offset_ns_;
+  std::chrono::steady_clock::time_point anchor_;
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  bool stopped_ = false;
+};
+
+// Time that moves only when told to: for exact tests and faster-than-real-time runs.
+class SimulatedClock final : public Clock {
+ public:
+  explicit SimulatedClock(TimeNs start = 0) : now_(start) {}
+  TimeNs now() const override;
+  bool sleep_until(TimeNs t) override;
+  void stop() override;
+  void set(TimeNs t);  // must not go backwards
+  void advance(TimeNs dt) { set(now() + dt); }
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  TimeNs now_;
+  bool stopped_ = false;
+};
+
+}  // namespace manyeyes

@@ -1,0 +1,57 @@
+#include "manyeyes/camera_model.hpp"
+
+#include <cmath>
+
+namespace manyeyes {
+
+CameraModel::CameraModel(CameraIntrinsics k, Mat3 rotation, Vec3 translation)
+    : k_(k), r_(rotation), t_(translation) {}
+
+CameraModel CameraModel::look_at(const CameraIntrinsics& k, const Vec3& position,
+                                 const Vec3& target) {
+  const Vec3 z = (target - position).normalized();  // optical axis
+  Vec3 up = Vec3::UnitZ();
+  if (std::abs(z.dot(up)) > 0.999) up = Vec3::UnitX();
+  const Vec3 x = z.cross(up).normalized();  // image right
+  const Vec3 y = z.cross(x);                // image down
+  Mat3 r;
+  r.row(0) = x.transpose();
+  r.row(1) = y.transpose();
+  r.row(2) = z.transpose();
+  return CameraModel(k, r, -r * position);
+}
+
+std::optional<Eigen::Vector2d> CameraModel::project(const Vec3& world) const {
+  const Vec3 c = to_camera(world);
+  if (c.z() <= 1e-6) return std::nullopt;
+  const double x = c.x() / c.z(), y = c.y() / c.z();
+  const double r2 = x * x + y * y;
+  const auto& d = k_.distortion;
+  const double radial = 1 + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2;
+  const double xd = x * radial + 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x);
+  const double yd = y * radial + d[2] * (r2 + 2 * y * y) + 2 * d[3] * x * y;
+  return Eigen::Vector2d(k_.fx * xd + k_.cx, k_.fy * yd + k_.cy);
+}
+
+bool CameraModel::sees(const Vec3& world) const {
+  const auto p = project(world);
+  return p && p->x() >= -0.5 && p->y() >= -0.5 && p->x() < k_.width - 0.5 &&
+         p->y() < k_.height - 0.5;
+}
+
+Vec3 CameraModel::ray(const Eigen::Vector2d& pixel) const {
+  const double xd = (pixel.x() - k_.cx) / k_.fx, yd = (pixel.y() - k_.cy) / k_.fy;
+  double x = xd, y = yd;
+  const auto& d = k_.distortion;
+  for (int i = 0; i < 20; ++i) {  // fixed-point undistortion, converges for mild distortion
+    const double r2 = x * x + y * y;
+    const double radial = 1 + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2;
+    const double dx = 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x);
+    const double dy = d[2] * (r2 + 2 * y * y) + 2 * d[3] * x * y;
+    x = (xd - dx) / radial;
+    y = (yd - dy) / radial;
+  }
+  return (r_.transpose() * Vec3(x, y, 1.0)).normalized();
+}
+
+}  // namespace manyeyes

@@ -1,0 +1,211 @@
+#include "manyeyes/cell_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "manyeyes/errors.hpp"
+
+namespace manyeyes {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+class Reader {
+ public:
+  explicit Reader(std::string file) : file_(std::move(file)) {}
+
+  void keys(const YAML::Node& n, const std::string& where, std::set<std::string> allowed) const {
+    if (!n.IsMap()) fail(where, "(not a map)", "must be a mapping");
+    for (const auto& kv : n) {
+      const auto k = kv.first.as<std::string>();
+      if (!allowed.count(k)) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(where.empty() ? k : where + "." + k, "(unknown key)", "allowed keys: " + list);
+      }
+    }
+  }
+
+  double num(const YAML::Node& n, const std::string& field, double lo, double hi,
+             bool lo_open = false) const {
+    double v;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(field, YAML::Dump(n), "must be a number");
+    }
+    if (!std::isfinite(v) || v > hi || (lo_open ? v <= lo : v < lo)) {
+      std::ostringstream s;
+      s << "must be in " << (lo_open ? "(" : "[") << lo << ", " << hi << "]";
+      fail(field, YAML::Dump(n), s.str());
+    }
+    return v;
+  }
+
+  int integer(const YAML::Node& n, const std::string& field, int lo, int hi) const {
+    const double v = num(n, field, lo, hi);
+    if (v != std::floor(v)) fail(field, YAML::Dump(n), "must be an integer");
+    return static_cast<int>(v);
+  }
+
+  Vec3 vec3(const YAML::Node& n, const std::string& field, double lo, double hi) const {
+    if (!n.IsSequence() || n.size() != 3) fail(field, YAML::Dump(n), "must be [x, y, z]");
+    return Vec3(num(n[0], field + "[0]", lo, hi), num(n[1], field + "[1]", lo, hi),
+                num(n[2], field + "[2]", lo, hi));
+  }
+
+  [[noreturn]] void fail(const std::string& field, const std::string& value,
+                         const std::string& allowed) const {
+    throw InputError(file_, field, value, allowed);
+  }
+
+ private:
+  std::string file_;
+};
+
+}  // namespace
+
+std::vector<CameraModel> CellConfig::camera_models() const {
+  std::vector<CameraModel> out;
+  for (const auto& c : cameras) out.push_back(CameraModel::look_at(c.intrinsics, c.position, c.look_at));
+  return out;
+}
+
+CellConfig load_cell_config(const std::string& path) {
+  Reader r(path);
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw InputError(path, "(file)", "(unreadable)", "the cell config must exist and be readable");
+  } catch (const YAML::ParserException& e) {
+    throw InputError(path, "(syntax)", "line " + std::to_string(e.mark.line + 1),
+                     std::string("not valid YAML: ") + e.msg);
+  }
+  CellConfig c;
+  c.source_file = path;
+  r.keys(root, "", {"cameras", "objects", "render", "robot", "occupancy", "tracker", "commander",
+                    "demo_duration_s", "table_height_m"});
+
+  if (!root["cameras"] || !root["cameras"].IsSequence() || root["cameras"].size() == 0)
+    r.fail("cameras", "(missing)", "a list of at least one camera");
+  std::set<int> ids;
+  for (std::size_t i = 0; i < root["cameras"].size(); ++i) {
+    const auto n = root["cameras"][i];
+    const std::string f = "cameras[" + std::to_string(i) + "]";
+    r.keys(n, f, {"id", "position_m", "look_at_m", "focal_px", "width", "height", "distortion"});
+    CameraPlacement p;
+    p.id = r.integer(n["id"], f + ".id", 0, 63);
+    if (!ids.insert(p.id).second) r.fail(f + ".id", std::to_string(p.id), "camera ids must be unique");
+    p.position = r.vec3(n["position_m"], f + ".position_m", -20, 20);
+    p.look_at = r.vec3(n["look_at_m"], f + ".look_at_m", -20, 20);
+    if ((p.position - p.look_at).norm() < 0.1)
+      r.fail(f + ".look_at_m", "(within 0.1 m of position_m)", "must be away from the camera");
+    if (n["width"]) p.intrinsics.width = r.integer(n["width"], f + ".width", 16, 1280);
+    if (n["height"]) p.intrinsics.height = r.integer(n["height"], f + ".height", 16, 1024);
+    const double focal = n["focal_px"] ? r.num(n["focal_px"], f + ".focal_px", 50, 5000) : 560.0;
+    p.intrinsics.fx = p.intrinsics.fy = focal;
+    p.intrinsics.cx = (p.intrinsics.width - 1) / 2.0;
+    p.intrinsics.cy = (p.intrinsics.height - 1) / 2.0;
+    if (n["distortion"]) {
+      const auto d = n["distortion"];
+      if (!d.IsSequence() || d.size() != 5) r.fail(f + ".distortion", YAML::Dump(d), "must be [k1, k2, p1, p2, k3]");
+      for (int k = 0; k < 5; ++k)
+        p.intrinsics.distortion[k] = r.num(d[k], f + ".distortion[" + std::to_string(k) + "]", -1, 1);
+    }
+    c.cameras.push_back(p);
+  }
+
+  if (root["objects"]) {
+    if (!root["objects"].IsSequence()) r.fail("objects", "(not a list)", "a list of objects");
+    for (std::size_t i = 0; i < root["objects"].size(); ++i) {
+      const auto n = root["objects"][i];
+      const std::string f = "objects[" + std::to_string(i) + "]";
+      r.keys(n, f, {"radius_m", "height_m", "start_m", "velocity_m_s", "brightness"});
+      ObjectSpec o;
+      if (n["radius_m"]) o.radius_m = r.num(n["radius_m"], f + ".radius_m", 0.005, 0.5);
+      if (n["height_m"]) o.height_m = r.num(n["height_m"], f + ".height_m", 0.005, 1.0);
+      o.start = r.vec3(n["start_m"], f + ".start_m", -5, 5);
+      if (n["velocity_m_s"]) o.velocity = r.vec3(n["velocity_m_s"], f + ".velocity_m_s", -2, 2);
+      if (n["brightness"]) o.brightness = r.num(n["brightness"], f + ".brightness", 0, 255);
+      c.objects.push_back(o);
+    }
+  }
+  if (c.objects.size() > 16) r.fail("objects", std::to_string(c.objects.size()), "at most 16 objects");
+
+  if (const auto n = root["render"]) {
+    r.keys(n, "render", {"noise_sigma", "seed"});
+    if (n["noise_sigma"]) c.render.noise_sigma = r.num(n["noise_sigma"], "render.noise_sigma", 0, 50);
+    if (n["seed"]) c.render.seed = static_cast<unsigned>(r.integer(n["seed"], "render.seed", 0, 1 << 30));
+  }
+  if (const auto n = root["robot"]) {
+    r.keys(n, "robot", {"home_joints_deg", "alter_max_step_mm", "trajectory_cycle_ms",
+                        "motion_lag_ms", "tool_length_m"});
+    if (n["home_joints_deg"]) {
+      const auto h = n["home_joints_deg"];
+      if (!h.IsSequence() || h.size() != 6) r.fail("robot.home_joints_deg", YAML::Dump(h), "six joint angles in degrees");
+      for (int k = 0; k < 6; ++k)
+        c.robot.home[k] = kDeg * r.num(h[k], "robot.home_joints_deg[" + std::to_string(k) + "]",
+                                        c.robot.geometry.lower[k] / kDeg, c.robot.geometry.upper[k] / kDeg);
+    }
+    if (n["alter_max_step_mm"]) c.robot.alter_max_step_m = 1e-3 * r.num(n["alter_max_step_mm"], "robot.alter_max_step_mm", 0, 50, true);
+    if (n["trajectory_cycle_ms"]) c.robot.trajectory_cycle_ms = r.num(n["trajectory_cycle_ms"], "robot.trajectory_cycle_ms", 1, 100);
+    if (n["motion_lag_ms"]) c.robot.motion_lag_ms = r.num(n["motion_lag_ms"], "robot.motion_lag_ms", 0, 2000);
+    if (n["tool_length_m"]) c.robot.geometry.tool_length_m = r.num(n["tool_length_m"], "robot.tool_length_m", 0.0, 0.5);
+    if (c.robot.motion_lag_ms >= 0 && c.robot.motion_lag_ms < c.robot.trajectory_cycle_ms)
+      r.fail("robot.motion_lag_ms", std::to_string(c.robot.motion_lag_ms),
+             "must be at least robot.trajectory_cycle_ms (" + std::to_string(c.robot.trajectory_cycle_ms) + ")");
+  }
+  if (const auto n = root["occupancy"]) {
+    r.keys(n, "occupancy", {"voxel_m", "bounds_min_m", "bounds_max_m", "min_cameras",
+                            "diff_threshold", "robot_margin_m", "min_detection_voxels", "background_dir"});
+    auto& o = c.occupancy;
+    if (n["voxel_m"]) o.voxel_m = r.num(n["voxel_m"], "occupancy.voxel_m", 0.002, 0.5);
+    if (n["bounds_min_m"]) o.bounds_min = r.vec3(n["bounds_min_m"], "occupancy.bounds_min_m", -10, 10);
+    if (n["bounds_max_m"]) o.bounds_max = r.vec3(n["bounds_max_m"], "occupancy.bounds_max_m", -10, 10);
+    for (int k = 0; k < 3; ++k)
+      if (o.bounds_max[k] <= o.bounds_min[k] + o.voxel_m)
+        r.fail("occupancy.bounds_max_m[" + std::to_string(k) + "]", std::to_string(o.bounds_max[k]),
+               "must exceed bounds_min_m by at least one voxel");
+    const double voxels = ((o.bounds_max - o.bounds_min) / o.voxel_m).prod();
+    if (voxels > 2.0e7)
+      r.fail("occupancy.voxel_m", std::to_string(o.voxel_m),
+             "the grid would hold " + std::to_string(static_cast<long>(voxels)) + " voxels; at most 20000000");
+    if (n["min_cameras"]) o.min_cameras = r.integer(n["min_cameras"], "occupancy.min_cameras", 1, 64);
+    if (o.min_cameras > static_cast<int>(c.cameras.size()))
+      r.fail("occupancy.min_cameras", std::to_string(o.min_cameras),
+             "must be at most the number of cameras (" + std::to_string(c.cameras.size()) + ")");
+    if (n["diff_threshold"]) o.diff_threshold = r.integer(n["diff_threshold"], "occupancy.diff_threshold", 1, 254);
+    if (n["robot_margin_m"]) o.robot_margin_m = r.num(n["robot_margin_m"], "occupancy.robot_margin_m", 0, 0.5);
+    if (n["min_detection_voxels"]) o.min_detection_voxels = r.integer(n["min_detection_voxels"], "occupancy.min_detection_voxels", 1, 100000);
+    if (n["background_dir"]) o.background_dir = n["background_dir"].as<std::string>();
+  }
+  if (const auto n = root["tracker"]) {
+    r.keys(n, "tracker", {"measurement_sigma_m", "accel_sigma_m_s2", "min_updates", "gate_m"});
+    auto& t = c.tracker;
+    if (n["measurement_sigma_m"]) t.measurement_sigma_m = r.num(n["measurement_sigma_m"], "tracker.measurement_sigma_m", 0, 1, true);
+    if (n["accel_sigma_m_s2"]) t.accel_sigma_m_s2 = r.num(n["accel_sigma_m_s2"], "tracker.accel_sigma_m_s2", 0, 100, true);
+    if (n["min_updates"]) t.min_updates = r.integer(n["min_updates"], "tracker.min_updates", 1, 1000);
+    if (n["gate_m"]) t.gate_m = r.num(n["gate_m"], "tracker.gate_m", 0, 10, true);
+  }
+  if (const auto n = root["commander"]) {
+    r.keys(n, "commander", {"hover_height_m", "follow_s", "rim_clearance_m", "strategy"});
+    auto& m = c.commander;
+    if (n["hover_height_m"]) m.hover_height_m = r.num(n["hover_height_m"], "commander.hover_height_m", 0.05, 1.0);
+    if (n["follow_s"]) m.follow_s = r.num(n["follow_s"], "commander.follow_s", 0, 60);
+    if (n["rim_clearance_m"]) m.rim_clearance_m = r.num(n["rim_clearance_m"], "commander.rim_clearance_m", 0, 0.1);
+    if (n["strategy"]) {
+      m.strategy = n["strategy"].as<std::string>();
+      if (m.strategy != "predicted" && m.strategy != "measured")
+        r.fail("commander.strategy", m.strategy, "must be 'predicted' or 'measured'");
+    }
+  }
+  if (root["demo_duration_s"]) c.demo_duration_s = r.num(root["demo_duration_s"], "demo_duration_s", 0.5, 3600);
+  if (root["table_height_m"]) c.table_height_m = r.num(root["table_height_m"], "table_height_m", -1, 2);
+  return c;
+}
+
+}  // namespace manyeyes

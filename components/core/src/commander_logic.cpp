@@ -1,0 +1,70 @@
+#include "manyeyes/commander_logic.hpp"
+
+#include <cmath>
+
+namespace manyeyes {
+
+const char* to_string(CommandPhase p) {
+  switch (p) {
+    case CommandPhase::kWaiting: return "waiting";
+    case CommandPhase::kFollowing: return "following";
+    case CommandPhase::kLunging: return "lunging";
+    case CommandPhase::kHolding: return "holding";
+  }
+  return "?";
+}
+
+CommanderLogic::CommanderLogic(const CommanderConfig& config, const LungeTiming& timing, double table_height_m)
+    : config_(config), timing_(timing), table_z_(table_height_m) {}
+
+void CommanderLogic::set_start(const Vec3& commanded) {
+  commanded_ = commanded;
+  started_ = true;
+}
+
+CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) {
+  CommanderEvent ev;
+  if (!started_ || !track.valid || phase_ == CommandPhase::kHolding) return ev;
+  if (phase_ == CommandPhase::kWaiting) {
+    phase_ = CommandPhase::kFollowing;
+    follow_start_ = now;
+  }
+  if (phase_ == CommandPhase::kFollowing && ns_to_s(now - follow_start_) >= config_.follow_s) {
+    phase_ = CommandPhase::kLunging;
+    lunge_start_ = now;
+  }
+  // (3.1) from the estimate's stamp to now
+  const Vec3 v(track.state[3], track.state[4], 0.0);  // the object rides on the table
+  Vec3 x_t = present_position(track.state.head<3>(), v, ns_to_s(now - track.stamp));
+  const double top = table_z_ + track.extent.z();
+  x_t.z() = phase_ == CommandPhase::kLunging ? table_z_ + config_.rim_clearance_m
+                                              : top + config_.hover_height_m;
+  plan_ = config_.strategy == "measured" ? plan_to_measured(x_t, commanded_, timing_)
+                                         : plan_intercept(x_t, v, commanded_, timing_);
+  queue_.clear();
+  if (!plan_.feasible) {
+    ev.constraint_violated = true;
+    ev.axis = plan_.violating_axis;
+    ev.speed_m_s = plan_.violating_speed;
+    ev.limit_m_s = timing_.d_max_m / timing_.dc_s;
+    return ev;  // hold where we are rather than chase what cannot be caught
+  }
+  for (int i = 0; i < plan_.steps; ++i) queue_.push_back(plan_.step);
+  return ev;
+}
+
+Vec3 CommanderLogic::next_step() {
+  if (queue_.empty()) return Vec3::Zero();
+  const Vec3 s = queue_.front();
+  queue_.pop_front();
+  commanded_ += s;
+  // Once the bowl's commanded height reaches the table the lunge is committed: the rest of
+  // the last plan runs out and no later estimate re-plans it. (Eq. 3.5 takes |x_t - x_(t-Δq)|,
+  // so with the goal ahead of the object its N always spans more than one Δq and the queue
+  // would never run dry on its own.)
+  if (phase_ == CommandPhase::kLunging && std::abs(commanded_.z() - (table_z_ + config_.rim_clearance_m)) < 1e-6)
+    phase_ = CommandPhase::kHolding;
+  return s;
+}
+
+}  // namespace manyeyes

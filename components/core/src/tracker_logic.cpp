@@ -1,0 +1,89 @@
+#include "manyeyes/tracker_logic.hpp"
+
+#include <algorithm>
+
+namespace manyeyes {
+
+TrackerLogic::TrackerLogic(const TrackerConfig& config, double table_height_m)
+    : config_(config), table_z_(table_height_m), kf_(config.measurement_sigma_m, config.accel_sigma_m_s2) {}
+
+void TrackerLogic::on_detections(DetectionSet set) { pending_.push_back(std::move(set)); }
+
+const DetectedRegion* TrackerLogic::choose(const DetectionSet& set) {
+  const DetectedRegion* best = nullptr;
+  if (!kf_.initialised()) {
+    // acquire: the largest region resting on the table
+    for (const auto& r : set.regions)
+      if (r.bbox_min.z() < table_z_ + 0.05 && (!best || r.voxels > best->voxels)) best = &r;
+    return best;
+  }
+  Vec6 x;
+  Mat6 p;
+  kf_.predicted(ns_to_s(set.capture - filter_time_), x, p);
+  double best_d = config_.gate_m;
+  for (const auto& r : set.regions) {
+    const double d = (r.centroid - x.head<3>()).norm();
+    if (d < best_d) {
+      best_d = d;
+      best = &r;
+    }
+  }
+  if (!best) {
+    ++counters_.gated_out;
+    return nullptr;
+  }
+  if (sizes_.size() >= 5) {
+    // the robot mask or phantom voxels change a region's size and bias its centroid
+    std::vector<int> s(sizes_.begin(), sizes_.end());
+    std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
+    const int median = s[s.size() / 2];
+    if (best->voxels < median / 2 || best->voxels > 2 * median) {
+      ++counters_.size_rejected;
+      return nullptr;
+    }
+  }
+  return best;
+}
+
+std::optional<TrackEstimate> TrackerLogic::tick(TimeNs now) {
+  const int updates_before = updates_;
+  std::sort(pending_.begin(), pending_.end(),
+            [](const DetectionSet& a, const DetectionSet& b) { return a.capture < b.capture; });
+  for (const auto& set : pending_) {
+    if (kf_.initialised() && set.capture <= filter_time_) {
+      ++counters_.out_of_order;
+      continue;
+    }
+    ++counters_.measurements;
+    const DetectedRegion* r = choose(set);
+    if (!r) continue;
+    if (!kf_.initialised()) {
+      kf_.initialise(r->centroid, config_.measurement_sigma_m, 0.5);
+    } else {
+      kf_.predict(ns_to_s(set.capture - filter_time_));
+      kf_.update(r->centroid);
+    }
+    filter_time_ = set.capture;
+    last_capture_ = set.capture;
+    last_received_ = set.received;
+    extent_ = r->bbox_max - r->bbox_min;
+    sizes_.push_back(r->voxels);
+    if (sizes_.size() > 15) sizes_.pop_front();
+    ++updates_;
+  }
+  pending_.clear();
+  if (!kf_.initialised()) return std::nullopt;
+  TrackEstimate e;
+  e.stamp = now;
+  e.capture = last_capture_;
+  e.received = last_received_;
+  // eq. 3.1: predict over Δl + Δk (= now - capture of the state) to the present
+  kf_.predicted(ns_to_s(now - filter_time_), e.state, e.covariance);
+  e.extent = extent_;
+  e.updates = updates_;
+  e.valid = updates_ >= config_.min_updates;
+  e.fresh = updates_ > updates_before;
+  return e;
+}
+
+}  // namespace manyeyes

@@ -1,0 +1,192 @@
+#include "evaluator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+
+#include "manyeyes/dds/topics.hpp"
+#include "manyeyes/timing_model.hpp"
+
+namespace manyeyes {
+namespace {
+
+nlohmann::json summary(std::vector<double> v) {
+  if (v.empty()) return {{"samples", 0}};
+  std::sort(v.begin(), v.end());
+  return {{"samples", v.size()}, {"median", v[v.size() / 2]}, {"p95", v[v.size() * 95 / 100]}, {"min", v.front()},
+          {"max", v.back()}};
+}
+
+std::optional<double> median(std::vector<double> v) {
+  if (v.empty()) return std::nullopt;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+Vec3 v3(const std::array<double, 3>& a) { return Vec3(a[0], a[1], a[2]); }
+
+}  // namespace
+
+Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
+    : node_(node), run_(run), warmup_end_(node.clock().now() + warmup) {
+  namespace t = dds::topics;
+  readers_.push_back(&node.reader<SimTruthPubSubType>(t::sim_truth(), "sim_truth", [this](SimTruth& s, const dds::SampleMeta&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    truth_ = s;
+  }));
+  readers_.push_back(&node.reader<JointStatePubSubType>(t::joint_state(), "joint_state",
+                                                       [this](JointState& js, const dds::SampleMeta&) { on_joint_state(js); }));
+  readers_.push_back(&node.reader<TrackedObjectPubSubType>(
+      t::tracked_object(), "tracked_object", [this](TrackedObject& o, const dds::SampleMeta&) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        // only estimates that fused a new measurement: a coasting track's Δk keeps growing
+        if (closed_ || !o.valid() || !o.fresh()) return;
+        processing_lag_ms_.push_back(o.processing_lag_ms());
+        pickup_wait_ms_.push_back(o.pickup_wait_ms());
+        if (truth_ && !truth_->objects().empty()) {
+          const auto& obj = truth_->objects()[0];
+          const double dt = ns_to_s(static_cast<TimeNs>(o.stamp_ns()) - static_cast<TimeNs>(truth_->stamp_ns()));
+          const Vec3 p = v3(obj.position_m()) + dt * v3(obj.velocity_m_s());
+          const Vec3 e = v3(o.position_m()) - p;
+          track_error_mm_.push_back(1e3 * std::hypot(e.x(), e.y()));
+        }
+      }));
+  readers_.push_back(&node.reader<ObjectDetectionsPubSubType>(t::object_detections(), "object_detections",
+                                                              [this](ObjectDetections&, const dds::SampleMeta&) {
+                                                                std::lock_guard<std::mutex> lock(mutex_);
+                                                                ++detections_;
+                                                              }));
+  readers_.push_back(&node.reader<OccupancyMapPubSubType>(t::occupancy_map(), "occupancy_map",
+                                                          [this](OccupancyMap& m, const dds::SampleMeta&) {
+                                                            std::lock_guard<std::mutex> lock(mutex_);
+                                                            map_ = m.octomap_binary();
+                                                          }));
+  readers_.push_back(&node.reader<AlterCommandPubSubType>(t::alter_command(), "alter_command",
+                                                          [](AlterCommand&, const dds::SampleMeta&) {}));
+  for (const auto& c : run.cell.cameras)
+    readers_.push_back(&node.reader<CameraFramePubSubType>(t::camera_frame(c.id), "camera_frame",
+                                                           [](CameraFrame&, const dds::SampleMeta&) {}));
+  node.reader<AlarmPubSubType>(t::alarms(), "alarm", [this](Alarm& a, const dds::SampleMeta&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;
+    alarms_[a.kind()] += a.count();
+    if (static_cast<TimeNs>(a.stamp_ns()) >= warmup_end_) alarms_steady_[a.kind()] += a.count();
+    alarm_times_.emplace_back(static_cast<TimeNs>(a.stamp_ns()), a.kind());
+    if (alarm_log_.size() < 200)
+      alarm_log_.push_back({{"source", a.source()}, {"topic", a.topic()}, {"kind", a.kind()}, {"measured", a.measured()},
+                            {"contract", a.contract()}, {"count", a.count()}, {"stamp_ns", a.stamp_ns()},
+                            {"detail", a.detail()}});
+  });
+}
+
+void Evaluator::on_joint_state(const JointState& js) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (closed_) return;
+  last_js_ = js;
+  const Vec3 tool = v3(js.tool_position_m()), goal = v3(js.goal_position_m());
+  // Δf measured: first sample at the goal after the goal last changed
+  if (js.last_alter_sequence() != last_settled_alter_ && js.last_alter_ns() > 0 && (tool - goal).norm() < 0.3e-3) {
+    motion_lag_ms_.push_back(ns_to_ms(static_cast<TimeNs>(js.stamp_ns()) - static_cast<TimeNs>(js.last_alter_ns())));
+    last_settled_alter_ = js.last_alter_sequence();
+  }
+  const double bottom = run_.cell.table_height_m + run_.cell.commander.rim_clearance_m;
+  if (!lunge_error_mm_ && tool.z() <= bottom + 0.002 && truth_ && !truth_->objects().empty()) {
+    const auto& obj = truth_->objects()[0];
+    const double dt = ns_to_s(static_cast<TimeNs>(js.stamp_ns()) - static_cast<TimeNs>(truth_->stamp_ns()));
+    const Vec3 p = v3(obj.position_m()) + dt * v3(obj.velocity_m_s());
+    lunge_error_mm_ = 1e3 * std::hypot(tool.x() - p.x(), tool.y() - p.y());
+    touchdown_ = static_cast<TimeNs>(js.stamp_ns());
+  }
+}
+
+void Evaluator::close() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  closed_ = true;
+}
+
+std::optional<TimeNs> Evaluator::first_alarm(const std::string& kind, TimeNs after) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::optional<TimeNs> best;
+  for (const auto& [t, k] : alarm_times_)
+    if (k == kind && t >= after && (!best || t < *best)) best = t;
+  return best;
+}
+
+std::string Evaluator::progress() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(1);
+  if (last_js_) {
+    const Vec3 tool = v3(last_js_->tool_position_m());
+    s << "tool (" << tool.x() * 1e3 << ", " << tool.y() * 1e3 << ", " << tool.z() * 1e3 << ") mm";
+  } else {
+    s << "waiting for the robot";
+  }
+  s << "  detections " << detections_;
+  if (!track_error_mm_.empty()) s << "  track error " << track_error_mm_.back() << " mm";
+  long n = 0;
+  for (const auto& [k, c] : alarms_) n += c;
+  s << "  alarms " << n;
+  if (lunge_error_mm_) s << "  touchdown, error " << *lunge_error_mm_ << " mm";
+  return s.str();
+}
+
+nlohmann::json Evaluator::report_at(TimeNs until) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  nlohmann::json j;
+  const double bowl_r = run_.cell.robot.geometry.tool_radius_m;
+  const double obj_r = run_.cell.objects.empty() ? 0.0 : run_.cell.objects[0].radius_m;
+  const double tolerance_mm = 1e3 * (bowl_r - obj_r);
+  j["caught"] = lunge_error_mm_ && *lunge_error_mm_ <= tolerance_mm;
+  j["lunge_error_mm"] = lunge_error_mm_ ? nlohmann::json(*lunge_error_mm_) : nlohmann::json(nullptr);
+  j["catch_tolerance_mm"] = tolerance_mm;
+  j["touchdown_s"] = touchdown_ ? nlohmann::json(ns_to_s(touchdown_ - run_.run_start)) : nlohmann::json(nullptr);
+  const auto& contracts = node_.contracts();
+  auto measured = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  j["lags_ms"]["processing"] = {{"measured", measured(median(processing_lag_ms_))},
+                                {"model", seed_prototype::processing_lag_ms()},
+                                {"model_source", "seed prototype: Δs + Δu + Δw"},
+                                {"distribution", summary(processing_lag_ms_)}};
+  j["lags_ms"]["pickup_wait"] = {{"measured", measured(median(pickup_wait_ms_))},
+                                 {"model_max", ns_to_ms(contracts.role("tracked_object").period())},
+                                 {"distribution", summary(pickup_wait_ms_)}};
+  j["lags_ms"]["motion"] = {{"measured", measured(median(motion_lag_ms_))},
+                            {"model", contracts.number("alter_command", "manyeyes.motion_lag_ms")},
+                            {"model_source", "alter_command contract manyeyes.motion_lag_ms (Δf)"},
+                            {"distribution", summary(motion_lag_ms_)}};
+  j["tracking_error_mm"] = summary(track_error_mm_);
+  for (const auto* r : readers_) {
+    auto s = const_cast<dds::ReaderBase*>(r)->stats().report();
+    nlohmann::json t = {{"rate_hz", s["rate_hz"]}, {"samples", s["samples"]}, {"role", s["role"]}};
+    if (s.contains("latency_ms")) t["latency_ms"] = s["latency_ms"];
+    const auto& c = contracts.role(s["role"].get<std::string>());
+    if (c.period_ms) t["contract_period_ms"] = *c.period_ms;
+    j["topics"][s["topic"].get<std::string>()] = t;
+  }
+  j["alarms"] = nlohmann::json::object();
+  for (const auto& [k, v] : alarms_) j["alarms"][k] = v;
+  j["alarms_steady_state"] = nlohmann::json::object();
+  for (const auto& [k, v] : alarms_steady_) j["alarms_steady_state"][k] = v;
+  j["alarm_log"] = alarm_log_;
+  j["measured_s"] = ns_to_s(until - run_.run_start);
+  j["warmup_s"] = ns_to_s(warmup_end_ - run_.run_start);
+  return j;
+}
+
+bool Evaluator::write_map(const std::string& path) const {
+  std::vector<std::uint8_t> bin;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    bin = map_;
+  }
+  if (bin.empty()) return false;
+  // the topic carries OcTree::writeBinary output, which is the .bt file format itself
+  std::ofstream f(path, std::ios::binary);
+  f.write(reinterpret_cast<const char*>(bin.data()), static_cast<std::streamsize>(bin.size()));
+  return static_cast<bool>(f);
+}
+
+}  // namespace manyeyes

@@ -1,0 +1,53 @@
+#pragma once
+#include <mutex>
+#include <optional>
+
+#include "AlarmPubSubTypes.h"
+#include "AlterCommandPubSubTypes.h"
+#include "CameraFramePubSubTypes.h"
+#include "JointStatePubSubTypes.h"
+#include "ObjectDetectionsPubSubTypes.h"
+#include "OccupancyMapPubSubTypes.h"
+#include "SimTruthPubSubTypes.h"
+#include "TrackedObjectPubSubTypes.h"
+#include "manyeyes/dds/component.hpp"
+
+namespace manyeyes {
+
+// Watches a running cell from outside the pipeline: the only reader of the simulation truth
+// besides the simulator. Measures the catch, the lags (from stamps), every topic's rate and
+// the alarms, and keeps the newest occupancy map.
+class Evaluator final : public dds::Component {
+ public:
+  Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup);
+  // The run report (docs/run-report.md). `measured_until` closes the measurement window.
+  nlohmann::json report_at(TimeNs measured_until) const;
+  // Writes the newest map as an OctoMap .bt file; false when none arrived.
+  bool write_map(const std::string& path) const;
+  // One progress line.
+  std::string progress() const;
+  void close();  // stop counting (components are about to shut down)
+  std::optional<TimeNs> first_alarm(const std::string& kind, TimeNs after) const;
+
+ private:
+  void on_joint_state(const JointState& js);
+  dds::Node& node_;
+  dds::RunContext run_;
+  TimeNs warmup_end_;
+  mutable std::mutex mutex_;
+  bool closed_ = false;
+  std::optional<SimTruth> truth_;
+  std::optional<JointState> last_js_;
+  std::optional<double> lunge_error_mm_;
+  TimeNs touchdown_ = 0;
+  std::uint64_t last_settled_alter_ = 0;
+  std::vector<double> motion_lag_ms_, processing_lag_ms_, pickup_wait_ms_, track_error_mm_;
+  std::map<std::string, long> alarms_, alarms_steady_;
+  std::vector<std::pair<TimeNs, std::string>> alarm_times_;
+  std::vector<nlohmann::json> alarm_log_;
+  std::vector<std::uint8_t> map_;
+  long detections_ = 0;
+  std::vector<dds::ReaderBase*> readers_;
+};
+
+}  // namespace manyeyes

@@ -1,0 +1,29 @@
+#pragma once
+// What every component shares: the node it lives on and the run it belongs to. A component
+// declares its inputs, outputs and periods in its constructor (readers, writers and tasks on
+// the node, periods read from the contracts); the framework starts and stops it.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "manyeyes/cell_config.hpp"
+#include "manyeyes/dds/node.hpp"
+
+namespace manyeyes::dds {
+
+struct RunContext {
+  CellConfig cell;
+  std::string run_dir;          // where backgrounds, maps and reports go
+  std::vector<int> camera_ids;  // cameras this process simulates (empty: all)
+  TimeNs run_start = 0;         // the world's t = 0
+};
+
+class Component {
+ public:
+  virtual ~Component() = default;
+  virtual nlohmann::json report() const { return nlohmann::json::object(); }
+};
+
+}  // namespace manyeyes::dds

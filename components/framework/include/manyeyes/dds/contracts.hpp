@@ -1,0 +1,71 @@
+#pragma once
+// Timing contracts: one Fast DDS XML file (qos/manyeyes_profiles.xml) holds, per topic role,
+// a writer profile "<role>.writer" and a reader profile "<role>.reader". It is the only place
+// timing numbers live: endpoints are created from these profiles, and components read their
+// periods and budgets from the values parsed here.
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "manyeyes/errors.hpp"
+#include "manyeyes/time.hpp"
+
+namespace manyeyes::dds {
+
+// The topic roles of the workcell; every one must have a contract.
+extern const std::vector<std::string> kTopicRoles;
+constexpr const char* kParticipantProfile = "manyeyes.participant";
+constexpr double kInfinite = std::numeric_limits<double>::infinity();
+
+// The policies of one endpoint profile that the contract checks reason about.
+struct EndpointContract {
+  std::string profile;
+  double deadline_ms = kInfinite;
+  double latency_budget_ms = kInfinite;  // none set
+  bool reliable = false;
+  int durability = 0;      // 0 volatile, 1 transient local, 2 transient, 3 persistent
+  int liveliness = 0;      // 0 automatic, 1 manual by participant, 2 manual by topic
+  double lease_ms = kInfinite;
+  bool keep_all = false;
+  int depth = 1;
+};
+
+struct TopicContract {
+  std::string role;
+  EndpointContract writer;
+  EndpointContract reader;
+  std::optional<double> period_ms;         // manyeyes.period_ms
+  bool capture_stamped = false;            // manyeyes.stamp = capture
+  std::vector<std::string> chain;          // manyeyes.chain
+  std::map<std::string, std::string> properties;  // of the writer profile
+
+  // The nominal period; throws std::logic_error when the role is not periodic.
+  TimeNs period() const;
+};
+
+class ContractSet {
+ public:
+  // Loads the XML into Fast DDS (so endpoints can be created from its profiles), reads every
+  // role and checks the contracts; throws InputError naming the file, profile, policy and
+  // values of the first contract that cannot hold.
+  static ContractSet load(const std::string& xml_path);
+  // Every violation, one message each (empty when the contracts hold). Throws InputError when
+  // the file cannot be read at all.
+  static std::vector<std::string> check(const std::string& xml_path);
+
+  const TopicContract& role(const std::string& name) const;
+  const std::string& file() const { return file_; }
+  const std::map<std::string, TopicContract>& roles() const { return roles_; }
+  // A numeric property of a role's writer profile; InputError when missing or malformed.
+  double number(const std::string& role, const std::string& property) const;
+
+ private:
+  static ContractSet read(const std::string& xml_path);
+  std::vector<std::string> violations() const;
+  std::string file_;
+  std::map<std::string, TopicContract> roles_;
+};
+
+}  // namespace manyeyes::dds

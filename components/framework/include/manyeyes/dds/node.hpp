@@ -1,0 +1,229 @@
+#pragma once
+// A component's presence on the DDS bus: one participant, endpoints created from the
+// contract profiles, a listener on every endpoint turning QoS events into alarms, a
+// latency-budget check on every received sample, periodic tasks driven by the node's Clock.
+// Components own their logic; the node owns threads and DDS entities.
+#include <atomic>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <nlohmann/json.hpp>
+
+#include "manyeyes/dds/alarm_book.hpp"
+#include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/time.hpp"
+
+namespace manyeyes::dds {
+
+struct SampleMeta {
+  TimeNs source = 0;     // the writer's source timestamp (capture time on capture-stamped roles)
+  TimeNs reception = 0;  // when this reader received it
+  double latency_ms() const { return ns_to_ms(reception - source); }
+};
+
+// Per-endpoint counters for the run report.
+struct EndpointStats {
+  std::string topic, role, direction;
+  std::atomic<long> samples{0};
+  std::atomic<long> matched{0};
+  std::atomic<TimeNs> first{0}, last{0};
+  std::mutex latency_mutex;
+  std::vector<float> latencies_ms;  // reader side, bounded sample of the run
+  void count(TimeNs t);
+  void latency(double ms);
+  nlohmann::json report() const;
+};
+
+class Node;
+
+class WriterBase : public eprosima::fastdds::dds::DataWriterListener {
+ public:
+  WriterBase(Node& node, std::string topic, std::string role) : node_(node), topic_(std::move(topic)), role_(std::move(role)) {}
+  ~WriterBase() override = default;
+  const std::string& topic() const { return topic_; }
+  EndpointStats& stats() { return stats_; }
+  int matched() const { return static_cast<int>(stats_.matched.load()); }
+  eprosima::fastdds::dds::DataWriter* raw() { return writer_; }
+
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus& s) override;
+  void on_offered_deadline_missed(eprosima::fastdds::dds::DataWriter*,
+                                  const eprosima::fastdds::dds::OfferedDeadlineMissedStatus& s) override;
+  void on_offered_incompatible_qos(eprosima::fastdds::dds::DataWriter*,
+                                   const eprosima::fastdds::dds::OfferedIncompatibleQosStatus& s) override;
+  void on_liveliness_lost(eprosima::fastdds::dds::DataWriter*,
+                          const eprosima::fastdds::dds::LivelinessLostStatus& s) override;
+
+ protected:
+  bool write_raw(void* sample, TimeNs source_stamp);
+  friend class Node;
+  Node& node_;
+  std::string topic_, role_;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  EndpointStats stats_;
+};
+
+template <class T>
+class Writer final : public WriterBase {
+ public:
+  using WriterBase::WriterBase;
+  // source_stamp 0: the node clock's now. Returns false (and raises write_failed) on error.
+  bool write(T& sample, TimeNs source_stamp = 0) { return write_raw(&sample, source_stamp); }
+};
+
+class ReaderBase : public eprosima::fastdds::dds::DataReaderListener {
+ public:
+  ReaderBase(Node& node, std::string topic, std::string role, double budget_ms)
+      : node_(node), topic_(std::move(topic)), role_(std::move(role)), budget_ms_(budget_ms) {}
+  ~ReaderBase() override = default;
+  const std::string& topic() const { return topic_; }
+  EndpointStats& stats() { return stats_; }
+
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override;
+  void on_requested_deadline_missed(eprosima::fastdds::dds::DataReader*,
+                                    const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& s) override;
+  void on_requested_incompatible_qos(eprosima::fastdds::dds::DataReader*,
+                                     const eprosima::fastdds::dds::RequestedIncompatibleQosStatus& s) override;
+  void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                             const eprosima::fastdds::dds::LivelinessChangedStatus& s) override;
+  void on_sample_lost(eprosima::fastdds::dds::DataReader*, const eprosima::fastdds::dds::SampleLostStatus& s) override;
+  void on_sample_rejected(eprosima::fastdds::dds::DataReader*,
+                          const eprosima::fastdds::dds::SampleRejectedStatus& s) override;
+
+ protected:
+  // Counts the sample, checks the latency budget; returns its meta.
+  SampleMeta accept(const eprosima::fastdds::dds::SampleInfo& info);
+  friend class Node;
+  Node& node_;
+  std::string topic_, role_;
+  double budget_ms_;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  EndpointStats stats_;
+};
+
+template <class PubSub>
+class Reader final : public ReaderBase {
+ public:
+  using T = typename PubSub::type;
+  using Callback = std::function<void(T&, const SampleMeta&)>;
+  Reader(Node& node, std::string topic, std::string role, double budget_ms, Callback cb)
+      : ReaderBase(node, std::move(topic), std::move(role), budget_ms), callback_(std::move(cb)) {}
+
+  void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+    eprosima::fastdds::dds::SampleInfo info;
+    while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      const SampleMeta meta = accept(info);
+      callback_(sample_, meta);
+    }
+  }
+
+ private:
+  Callback callback_;
+  T sample_;  // reused: frames are large
+};
+
+struct TaskStats {
+  std::string name;
+  TimeNs period = 0;
+  long ticks = 0, overruns = 0;
+  double max_exec_ms = 0, sum_exec_ms = 0;
+  nlohmann::json report() const;
+};
+
+class Node {
+ public:
+  Node(std::string component, const ContractSet& contracts, int domain_id, Clock& clock);
+  ~Node();
+  Node(const Node&) = delete;
+  Node& operator=(const Node&) = delete;
+
+  const std::string& name() const { return name_; }
+  const ContractSet& contracts() const { return contracts_; }
+  const TopicContract& contract(const std::string& role) const { return contracts_.role(role); }
+  Clock& clock() { return clock_; }
+  AlarmBook& alarms() { return alarms_; }
+  void raise(const std::string& kind, const std::string& topic, double measured, double contract,
+             const std::string& detail = "") {
+    alarms_.raise(kind, topic, measured, contract, clock_.now(), detail);
+  }
+
+  template <class PubSub>
+  Writer<typename PubSub::type>& writer(const std::string& topic, const std::string& role) {
+    auto w = std::make_unique<Writer<typename PubSub::type>>(*this, topic, role);
+    auto& ref = *w;
+    attach_writer(ref, topic_for<PubSub>(topic), role);
+    writers_.push_back(std::move(w));
+    return ref;
+  }
+
+  template <class PubSub>
+  Reader<PubSub>& reader(const std::string& topic, const std::string& role,
+                         typename Reader<PubSub>::Callback cb) {
+    auto r = std::make_unique<Reader<PubSub>>(*this, topic, role, contract(role).reader.latency_budget_ms, std::move(cb));
+    auto& ref = *r;
+    attach_reader(ref, topic_for<PubSub>(topic), role);
+    readers_.push_back(std::move(r));
+    return ref;
+  }
+
+  // A periodic task; ticks fall on multiples of `period` since the epoch, so tasks with the
+  // same period in different processes tick together (the cameras' shared vertical sync).
+  void every(const std::string& task, TimeNs period, std::function<void(TimeNs)> fn);
+  void start();
+  // Joins the tasks, deletes the readers (no callback runs after it returns) and flushes the
+  // alarms; writers stay until destruction so a component can finish what it was doing.
+  void stop();
+  bool running() const { return running_; }
+
+  nlohmann::json report() const;  // endpoints, tasks, alarm counts
+
+ private:
+  template <class PubSub>
+  eprosima::fastdds::dds::Topic* topic_for(const std::string& name) {
+    PubSub* type = new PubSub();
+    return topic_named(name, eprosima::fastdds::dds::TypeSupport(type));
+  }
+  eprosima::fastdds::dds::Topic* topic_named(const std::string& name, eprosima::fastdds::dds::TypeSupport type);
+  void attach_writer(WriterBase& w, eprosima::fastdds::dds::Topic* topic, const std::string& role);
+  void attach_reader(ReaderBase& r, eprosima::fastdds::dds::Topic* topic, const std::string& role);
+  void publish_alarms(TimeNs now, bool flush);
+
+  std::string name_;
+  const ContractSet& contracts_;
+  Clock& clock_;
+  AlarmBook alarms_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::vector<std::unique_ptr<WriterBase>> writers_;
+  std::vector<std::unique_ptr<ReaderBase>> readers_;
+  WriterBase* alarm_writer_ = nullptr;
+  struct Task {
+    TaskStats stats;
+    std::function<void(TimeNs)> fn;
+    std::thread thread;
+  };
+  std::vector<std::unique_ptr<Task>> tasks_;
+  std::atomic<bool> running_{false};
+  mutable std::mutex report_mutex_;
+};
+
+}  // namespace manyeyes::dds

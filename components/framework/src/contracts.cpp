@@ -1,0 +1,236 @@
+#include "manyeyes/dds/contracts.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastrtps/attributes/PublisherAttributes.h>
+#include <fastrtps/attributes/SubscriberAttributes.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+
+namespace manyeyes::dds {
+
+using namespace eprosima::fastdds::dds;
+namespace xml = eprosima::fastrtps::xmlparser;
+
+const std::vector<std::string> kTopicRoles = {
+    "camera_frame",   "camera_info",   "joint_state", "object_detections", "occupancy_map",
+    "tracked_object", "alter_command", "alarm",       "sim_truth"};
+
+namespace {
+
+double to_ms(const eprosima::fastrtps::Duration_t& d) {
+  if (d == eprosima::fastrtps::c_TimeInfinite || d.seconds >= 0x7fffffff) return kInfinite;
+  return d.seconds * 1e3 + d.nanosec / 1e6;
+}
+
+std::string fmt(double ms) {
+  if (std::isinf(ms)) return "infinite";
+  std::ostringstream s;
+  s << ms << " ms";
+  return s.str();
+}
+
+int liveliness_rank(LivelinessQosPolicyKind k) {
+  switch (k) {
+    case AUTOMATIC_LIVELINESS_QOS: return 0;
+    case MANUAL_BY_PARTICIPANT_LIVELINESS_QOS: return 1;
+    case MANUAL_BY_TOPIC_LIVELINESS_QOS: return 2;
+  }
+  return 0;
+}
+
+template <class Qos, class Topic>
+EndpointContract endpoint(const std::string& profile, const Qos& q, const Topic& topic) {
+  EndpointContract e;
+  e.profile = profile;
+  e.deadline_ms = to_ms(q.m_deadline.period);
+  e.latency_budget_ms = to_ms(q.m_latencyBudget.duration);
+  if (e.latency_budget_ms == 0) e.latency_budget_ms = kInfinite;  // 0, the DDS default: no budget
+  e.reliable = q.m_reliability.kind == RELIABLE_RELIABILITY_QOS;
+  e.durability = static_cast<int>(q.m_durability.kind);
+  e.liveliness = liveliness_rank(q.m_liveliness.kind);
+  e.lease_ms = to_ms(q.m_liveliness.lease_duration);
+  e.keep_all = topic.historyQos.kind == KEEP_ALL_HISTORY_QOS;
+  e.depth = topic.historyQos.depth;
+  return e;
+}
+
+std::vector<std::string> split_words(const std::string& s) {
+  std::istringstream in(s);
+  std::vector<std::string> out;
+  for (std::string w; in >> w;) out.push_back(w);
+  return out;
+}
+
+}  // namespace
+
+TimeNs TopicContract::period() const {
+  if (!period_ms) throw std::logic_error("topic role " + role + " has no manyeyes.period_ms");
+  return ms_to_ns(*period_ms);
+}
+
+double ContractSet::number(const std::string& role_name, const std::string& property) const {
+  const auto& c = role(role_name);
+  const auto it = c.properties.find(property);
+  if (it == c.properties.end())
+    throw InputError(file_, c.writer.profile + " property " + property, "(missing)",
+                     "the contract must define this property");
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(it->second, &used);
+    if (used != it->second.size() || !std::isfinite(v)) throw std::invalid_argument("not a number");
+    return v;
+  } catch (const std::exception&) {
+    throw InputError(file_, c.writer.profile + " property " + property, it->second, "must be a number");
+  }
+}
+
+const TopicContract& ContractSet::role(const std::string& name) const {
+  const auto it = roles_.find(name);
+  if (it == roles_.end()) throw std::logic_error("no contract for topic role " + name);
+  return it->second;
+}
+
+ContractSet ContractSet::read(const std::string& path) {
+  if (!std::ifstream(path))
+    throw InputError(path, "(file)", "(unreadable)", "the QoS contract file must exist and be readable");
+  // Profiles are process-global in Fast DDS and a second file may not redefine a name, so a
+  // (re)load starts from an empty profile store. Done once, before any entity exists.
+  xml::XMLProfileManager::DeleteInstance();
+  if (DomainParticipantFactory::get_instance()->load_XML_profiles_file(path) != ReturnCode_t::RETCODE_OK)
+    throw InputError(path, "(xml)", "(rejected by Fast DDS's parser)", "must be a valid Fast DDS XML profiles file");
+  ContractSet set;
+  set.file_ = path;
+  eprosima::fastrtps::ParticipantAttributes part;
+  if (xml::XMLProfileManager::fillParticipantAttributes(kParticipantProfile, part, false) != xml::XMLP_ret::XML_OK)
+    throw InputError(path, std::string("participant profile ") + kParticipantProfile, "(missing)",
+                     "the contract file must define it");
+  for (const auto& role : kTopicRoles) {
+    eprosima::fastrtps::PublisherAttributes pa;
+    eprosima::fastrtps::SubscriberAttributes sa;
+    const std::string wp = role + ".writer", rp = role + ".reader";
+    if (xml::XMLProfileManager::fillPublisherAttributes(wp, pa, false) != xml::XMLP_ret::XML_OK)
+      throw InputError(path, "data_writer profile " + wp, "(missing)", "every topic role needs a writer profile");
+    if (xml::XMLProfileManager::fillSubscriberAttributes(rp, sa, false) != xml::XMLP_ret::XML_OK)
+      throw InputError(path, "data_reader profile " + rp, "(missing)", "every topic role needs a reader profile");
+    TopicContract c;
+    c.role = role;
+    c.writer = endpoint(wp, pa.qos, pa.topic);
+    c.reader = endpoint(rp, sa.qos, sa.topic);
+    for (const auto& p : pa.properties.properties()) c.properties[p.name()] = p.value();
+    for (const auto& p : sa.properties.properties())
+      throw InputError(path, rp + " property " + p.name(), p.value(),
+                       "manyeyes properties belong on the writer profile only");
+    set.roles_.emplace(role, std::move(c));
+  }
+  // properties that need parsing
+  for (auto& [name, c] : set.roles_) {
+    if (c.properties.count("manyeyes.period_ms")) {
+      const double p = set.number(name, "manyeyes.period_ms");
+      if (p <= 0)
+        throw InputError(path, c.writer.profile + " property manyeyes.period_ms", c.properties["manyeyes.period_ms"],
+                         "must be > 0");
+      c.period_ms = p;
+    }
+    if (const auto it = c.properties.find("manyeyes.stamp"); it != c.properties.end()) {
+      if (it->second != "capture")
+        throw InputError(path, c.writer.profile + " property manyeyes.stamp", it->second, "the only value is 'capture'");
+      c.capture_stamped = true;
+    }
+    if (const auto it = c.properties.find("manyeyes.chain"); it != c.properties.end())
+      c.chain = split_words(it->second);
+    for (const auto& [k, v] : c.properties)
+      if (k != "manyeyes.period_ms" && k != "manyeyes.stamp" && k != "manyeyes.chain" && k != "manyeyes.motion_lag_ms")
+        throw InputError(path, c.writer.profile + " property " + k, v,
+                         "known properties: manyeyes.period_ms, manyeyes.stamp, manyeyes.chain, manyeyes.motion_lag_ms");
+  }
+  return set;
+}
+
+std::vector<std::string> ContractSet::violations() const {
+  std::vector<std::string> out;
+  auto bad = [&](const std::string& profile, const std::string& policy, const std::string& what) {
+    out.push_back(file_ + ": " + profile + ": " + policy + ": " + what);
+  };
+  for (const auto& [name, c] : roles_) {
+    const auto& w = c.writer;
+    const auto& r = c.reader;
+    if (c.period_ms) {
+      if (w.deadline_ms < *c.period_ms)
+        bad(w.profile, "deadline", fmt(w.deadline_ms) + " is shorter than the period " + fmt(*c.period_ms) +
+                                       " (manyeyes.period_ms): every sample would miss it");
+      if (!std::isinf(r.latency_budget_ms) && r.latency_budget_ms > *c.period_ms)
+        bad(r.profile, "latencyBudget", fmt(r.latency_budget_ms) + " exceeds the period " + fmt(*c.period_ms) +
+                                            ": samples would queue behind each other");
+      if (w.liveliness > 0 && w.lease_ms < *c.period_ms)
+        bad(w.profile, "liveliness lease_duration", fmt(w.lease_ms) + " is shorter than the period " +
+                                                        fmt(*c.period_ms) + ": a live writer would be declared dead");
+    } else if (!std::isinf(w.deadline_ms)) {
+      bad(w.profile, "deadline", fmt(w.deadline_ms) + " on a role without manyeyes.period_ms");
+    }
+    // request-versus-offer rules (the DDS RxO rules; Fast DDS does not check latency budget)
+    if (r.deadline_ms < w.deadline_ms)
+      bad(r.profile, "deadline", "the reader asks for " + fmt(r.deadline_ms) + ", tighter than the " +
+                                     fmt(w.deadline_ms) + " its writer " + w.profile + " offers");
+    if (r.latency_budget_ms < w.latency_budget_ms)
+      bad(r.profile, "latencyBudget", "the reader asks for " + fmt(r.latency_budget_ms) + ", less than the " +
+                                          fmt(w.latency_budget_ms) + " its writer " + w.profile + " offers");
+    if (r.reliable && !w.reliable)
+      bad(r.profile, "reliability", "the reader asks for RELIABLE, its writer " + w.profile + " offers BEST_EFFORT");
+    if (r.durability > w.durability)
+      bad(r.profile, "durability", "the reader asks for more durability than its writer " + w.profile + " offers");
+    if (r.liveliness > w.liveliness || r.lease_ms < w.lease_ms)
+      bad(r.profile, "liveliness", "the reader asks for kind " + std::to_string(r.liveliness) + " lease " +
+                                       fmt(r.lease_ms) + ", more than its writer " + w.profile + " offers (kind " +
+                                       std::to_string(w.liveliness) + ", lease " + fmt(w.lease_ms) + ")");
+    // a processing chain must fit within the period of the stage it ends in
+    if (!c.chain.empty()) {
+      if (!c.period_ms) bad(w.profile, "manyeyes.chain", "the chain's last role must have a period");
+      double captured = 0, after = 0, last_captured = 0;
+      std::string path;
+      for (const auto& stage : c.chain) {
+        const auto it = roles_.find(stage);
+        if (it == roles_.end()) {
+          bad(w.profile, "manyeyes.chain", "unknown role '" + stage + "'");
+          continue;
+        }
+        const double b = it->second.reader.latency_budget_ms;
+        path += (path.empty() ? "" : " + ") + stage + " " + fmt(b);
+        if (it->second.capture_stamped) {
+          // measured from capture: includes every earlier capture-stamped stage
+          if (b < last_captured)
+            bad(it->second.reader.profile, "latencyBudget",
+                fmt(b) + " is measured from capture and cannot be less than the earlier stage's " + fmt(last_captured));
+          last_captured = b;
+          captured = b;
+          after = 0;
+        } else {
+          after += b;
+        }
+      }
+      const double total = captured + after;
+      if (c.period_ms && total > *c.period_ms)
+        bad(w.profile, "manyeyes.chain", "budgets add up to " + fmt(total) + " (" + path +
+                                             ", capture-stamped stages counted once), more than the period " +
+                                             fmt(*c.period_ms) + " they feed");
+    }
+  }
+  return out;
+}
+
+ContractSet ContractSet::load(const std::string& path) {
+  ContractSet set = read(path);
+  const auto v = set.violations();
+  if (!v.empty()) {
+    std::string all;
+    for (const auto& m : v) all += "\n  " + m;
+    throw InputError(path, "(contracts)", std::to_string(v.size()) + " violation(s)", "refused:" + all);
+  }
+  return set;
+}
+
+std::vector<std::string> ContractSet::check(const std::string& path) { return read(path).violations(); }
+
+}  // namespace manyeyes::dds

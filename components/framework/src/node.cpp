@@ -1,0 +1,311 @@
+#include "manyeyes/dds/node.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+
+#include "AlarmPubSubTypes.h"
+#include "manyeyes/dds/topics.hpp"
+
+namespace manyeyes::dds {
+
+using namespace eprosima::fastdds::dds;
+
+namespace {
+
+const char* policy_name(QosPolicyId_t id) {
+  switch (id) {
+    case DURABILITY_QOS_POLICY_ID: return "durability";
+    case DEADLINE_QOS_POLICY_ID: return "deadline";
+    case LATENCYBUDGET_QOS_POLICY_ID: return "latency_budget";
+    case LIVELINESS_QOS_POLICY_ID: return "liveliness";
+    case RELIABILITY_QOS_POLICY_ID: return "reliability";
+    case OWNERSHIP_QOS_POLICY_ID: return "ownership";
+    case DESTINATIONORDER_QOS_POLICY_ID: return "destination_order";
+    case PRESENTATION_QOS_POLICY_ID: return "presentation";
+    default: return "policy";
+  }
+}
+
+constexpr std::size_t kLatencySamples = 20000;
+
+}  // namespace
+
+void EndpointStats::count(TimeNs t) {
+  if (samples.fetch_add(1) == 0) first = t;
+  last = t;
+}
+
+void EndpointStats::latency(double ms) {
+  std::lock_guard<std::mutex> lock(latency_mutex);
+  if (latencies_ms.size() < kLatencySamples) latencies_ms.push_back(static_cast<float>(ms));
+}
+
+nlohmann::json EndpointStats::report() const {
+  nlohmann::json j;
+  j["topic"] = topic;
+  j["role"] = role;
+  j["direction"] = direction;
+  j["samples"] = samples.load();
+  j["matched"] = matched.load();
+  const long n = samples.load();
+  const TimeNs span = last.load() - first.load();
+  j["rate_hz"] = (n > 1 && span > 0) ? (n - 1) / ns_to_s(span) : 0.0;
+  auto& self = const_cast<EndpointStats&>(*this);
+  std::lock_guard<std::mutex> lock(self.latency_mutex);
+  if (!latencies_ms.empty()) {
+    std::vector<float> v = latencies_ms;
+    std::sort(v.begin(), v.end());
+    j["latency_ms"] = {{"median", v[v.size() / 2]}, {"p95", v[v.size() * 95 / 100]}, {"max", v.back()}};
+  }
+  return j;
+}
+
+nlohmann::json TaskStats::report() const {
+  return {{"name", name},
+          {"period_ms", ns_to_ms(period)},
+          {"ticks", ticks},
+          {"overruns", overruns},
+          {"mean_exec_ms", ticks ? sum_exec_ms / ticks : 0.0},
+          {"max_exec_ms", max_exec_ms}};
+}
+
+// ---- writer side -------------------------------------------------------------------------
+
+bool WriterBase::write_raw(void* sample, TimeNs stamp) {
+  if (stamp == 0) stamp = node_.clock().now();
+  const eprosima::fastrtps::Time_t t(static_cast<int32_t>(stamp / kNsPerSec), static_cast<uint32_t>(stamp % kNsPerSec));
+  const auto rc = writer_->write_w_timestamp(sample, HANDLE_NIL, t);
+  if (rc != ReturnCode_t::RETCODE_OK) {
+    node_.raise(alarm_kind::kWriteFailed, topic_, static_cast<double>(rc()), 0, "DataWriter::write returned an error");
+    return false;
+  }
+  stats_.count(node_.clock().now());
+  return true;
+}
+
+void WriterBase::on_publication_matched(DataWriter*, const PublicationMatchedStatus& s) {
+  stats_.matched = s.current_count;
+}
+
+void WriterBase::on_offered_deadline_missed(DataWriter*, const OfferedDeadlineMissedStatus& s) {
+  const auto& c = node_.contract(role_);
+  node_.alarms().raise(alarm_kind::kDeadlineOffered, topic_, static_cast<double>(s.total_count), c.writer.deadline_ms,
+                       node_.clock().now(), "no sample written within the offered deadline",
+                       static_cast<std::uint32_t>(std::max<long>(1, static_cast<long>(s.total_count_change))));
+}
+
+void WriterBase::on_offered_incompatible_qos(DataWriter*, const OfferedIncompatibleQosStatus& s) {
+  node_.raise(alarm_kind::kIncompatibleQos, topic_, static_cast<double>(s.total_count), 0,
+              std::string("a reader requested an incompatible ") + policy_name(s.last_policy_id) + " (policy id " +
+                  std::to_string(s.last_policy_id) + "); profile " + node_.contract(role_).writer.profile);
+}
+
+void WriterBase::on_liveliness_lost(DataWriter*, const LivelinessLostStatus& s) {
+  node_.raise(alarm_kind::kLivelinessLost, topic_, static_cast<double>(s.total_count),
+              node_.contract(role_).writer.lease_ms, "this writer did not assert liveliness within its lease");
+}
+
+// ---- reader side -------------------------------------------------------------------------
+
+SampleMeta ReaderBase::accept(const SampleInfo& info) {
+  SampleMeta m;
+  m.source = info.source_timestamp.to_ns();
+  m.reception = info.reception_timestamp.to_ns();
+  stats_.count(m.reception);
+  const double lat = m.latency_ms();
+  stats_.latency(lat);
+  // Fast DDS carries latency_budget but never enforces it: this is the check.
+  if (lat > budget_ms_)
+    node_.raise(alarm_kind::kLatencyBudget, topic_, lat, budget_ms_,
+                node_.contract(role_).capture_stamped ? "capture to reception" : "write to reception");
+  return m;
+}
+
+void ReaderBase::on_subscription_matched(DataReader*, const SubscriptionMatchedStatus& s) {
+  stats_.matched = s.current_count;
+}
+
+void ReaderBase::on_requested_deadline_missed(DataReader*, const RequestedDeadlineMissedStatus& s) {
+  node_.alarms().raise(alarm_kind::kDeadlineRequested, topic_, static_cast<double>(s.total_count),
+                       node_.contract(role_).reader.deadline_ms, node_.clock().now(),
+                       "no sample received within the requested deadline",
+                       static_cast<std::uint32_t>(std::max<long>(1, static_cast<long>(s.total_count_change))));
+}
+
+void ReaderBase::on_requested_incompatible_qos(DataReader*, const RequestedIncompatibleQosStatus& s) {
+  node_.raise(alarm_kind::kIncompatibleQos, topic_, static_cast<double>(s.total_count), 0,
+              std::string("a writer offered an incompatible ") + policy_name(s.last_policy_id) + " (policy id " +
+                  std::to_string(s.last_policy_id) + "); profile " + node_.contract(role_).reader.profile);
+}
+
+void ReaderBase::on_liveliness_changed(DataReader*, const LivelinessChangedStatus& s) {
+  if (s.not_alive_count_change > 0)
+    node_.raise(alarm_kind::kLivelinessChanged, topic_, static_cast<double>(s.not_alive_count),
+                node_.contract(role_).reader.lease_ms,
+                "a writer stopped asserting liveliness within its lease (" + std::to_string(s.alive_count) +
+                    " still alive)");
+}
+
+void ReaderBase::on_sample_lost(DataReader*, const SampleLostStatus& s) {
+  node_.alarms().raise(alarm_kind::kSampleLost, topic_, static_cast<double>(s.total_count), 0, node_.clock().now(),
+                       "samples lost in transport", static_cast<std::uint32_t>(std::max<long>(1, static_cast<long>(s.total_count_change))));
+}
+
+void ReaderBase::on_sample_rejected(DataReader*, const SampleRejectedStatus& s) {
+  node_.alarms().raise(alarm_kind::kSampleRejected, topic_, static_cast<double>(s.total_count), 0,
+                       node_.clock().now(), "samples rejected (resource limits)",
+                       static_cast<std::uint32_t>(std::max<long>(1, static_cast<long>(s.total_count_change))));
+}
+
+// ---- node --------------------------------------------------------------------------------
+
+Node::Node(std::string component, const ContractSet& contracts, int domain_id, Clock& clock)
+    : name_(std::move(component)), contracts_(contracts), clock_(clock), alarms_(name_) {
+  auto* factory = DomainParticipantFactory::get_instance();
+  DomainParticipantQos pqos;
+  if (factory->get_participant_qos_from_profile(kParticipantProfile, pqos) != ReturnCode_t::RETCODE_OK)
+    throw std::runtime_error(contracts.file() + ": participant profile " + kParticipantProfile + " is not loaded");
+  pqos.name(name_);
+  participant_ = factory->create_participant(domain_id, pqos);
+  if (!participant_)
+    throw std::runtime_error("component " + name_ + ": cannot create a DDS participant on domain " +
+                             std::to_string(domain_id) + " (valid domains 0-232)");
+  publisher_ = participant_->create_publisher(PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
+  alarm_writer_ = &writer<AlarmPubSubType>(topics::alarms(), "alarm");
+}
+
+Node::~Node() {
+  stop();
+  if (participant_) {
+    for (auto& w : writers_)
+      if (w->writer_) w->writer_->set_listener(nullptr);
+    participant_->delete_contained_entities();
+    DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  }
+}
+
+Topic* Node::topic_named(const std::string& name, TypeSupport type) {
+  if (auto it = topics_.find(name); it != topics_.end()) return it->second;
+  if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK &&
+      participant_->find_type(type.get_type_name()).empty())
+    throw std::runtime_error("component " + name_ + ": cannot register type " + type.get_type_name());
+  Topic* t = participant_->create_topic(name, type.get_type_name(), TOPIC_QOS_DEFAULT);
+  if (!t) throw std::runtime_error("component " + name_ + ": cannot create topic " + name);
+  topics_[name] = t;
+  return t;
+}
+
+void Node::attach_writer(WriterBase& w, Topic* topic, const std::string& role) {
+  const auto& c = contract(role);
+  w.stats_.topic = w.topic_;
+  w.stats_.role = role;
+  w.stats_.direction = "out";
+  // Every writer gets its own listener with the deadline mask: Fast DDS 2.9.1 crashes when a
+  // writer's deadline miss falls through to the publisher/participant listener.
+  w.writer_ = publisher_->create_datawriter_with_profile(topic, c.writer.profile, &w, StatusMask::all());
+  if (!w.writer_)
+    throw std::runtime_error("component " + name_ + ": cannot create writer on " + w.topic_ + " with profile " +
+                             c.writer.profile + " of " + contracts_.file());
+}
+
+void Node::attach_reader(ReaderBase& r, Topic* topic, const std::string& role) {
+  const auto& c = contract(role);
+  r.stats_.topic = r.topic_;
+  r.stats_.role = role;
+  r.stats_.direction = "in";
+  r.reader_ = subscriber_->create_datareader_with_profile(topic, c.reader.profile, &r, StatusMask::all());
+  if (!r.reader_)
+    throw std::runtime_error("component " + name_ + ": cannot create reader on " + r.topic_ + " with profile " +
+                             c.reader.profile + " of " + contracts_.file());
+}
+
+void Node::every(const std::string& task, TimeNs period, std::function<void(TimeNs)> fn) {
+  if (period <= 0) throw std::invalid_argument("task " + task + ": period must be > 0");
+  auto t = std::make_unique<Task>();
+  t->stats.name = task;
+  t->stats.period = period;
+  t->fn = std::move(fn);
+  tasks_.push_back(std::move(t));
+}
+
+void Node::publish_alarms(TimeNs now, bool flush) {
+  for (auto& a : alarms_.take(now, flush)) {
+    Alarm s;
+    s.source(a.source);
+    s.topic(a.topic);
+    s.kind(a.kind);
+    s.measured(a.measured);
+    s.contract(std::isinf(a.contract) ? -1.0 : a.contract);
+    s.stamp_ns(static_cast<unsigned long long>(a.stamp));
+    s.count(a.count);
+    s.detail(a.detail);
+    alarm_writer_->raw()->write(&s);
+  }
+}
+
+void Node::start() {
+  if (running_.exchange(true)) return;
+  every("alarms", 50 * kNsPerMs, [this](TimeNs now) { publish_alarms(now, false); });
+  for (auto& tp : tasks_) {
+    Task* t = tp.get();
+    t->thread = std::thread([this, t] {
+      const TimeNs p = t->stats.period;
+      TimeNs next = (clock_.now() / p + 1) * p;
+      while (running_) {
+        if (!clock_.sleep_until(next) || !running_) break;
+        const TimeNs begin = clock_.now();
+        t->fn(next);
+        const TimeNs end = clock_.now();
+        const double exec = ns_to_ms(end - begin);
+        bool overrun = false;
+        {
+          std::lock_guard<std::mutex> lock(report_mutex_);
+          ++t->stats.ticks;
+          t->stats.sum_exec_ms += exec;
+          t->stats.max_exec_ms = std::max(t->stats.max_exec_ms, exec);
+          next += p;
+          if (end >= next) {  // the tick ran into the next one: skip to the next free slot
+            ++t->stats.overruns;
+            overrun = true;
+            next = (end / p + 1) * p;
+          }
+        }
+        if (overrun) raise(alarm_kind::kPeriodOverrun, t->stats.name, ns_to_ms(end - begin), ns_to_ms(p), "task " + t->stats.name + " took longer than its period");
+      }
+    });
+  }
+}
+
+void Node::stop() {
+  const bool was_running = running_.exchange(false);
+  for (auto& t : tasks_)
+    if (t->thread.joinable()) t->thread.join();
+  // Deleting a reader waits for its listener to return, so after this no callback can reach
+  // a component that is about to be destroyed.
+  for (auto& r : readers_)
+    if (r->reader_) {
+      r->reader_->set_listener(nullptr);
+      subscriber_->delete_datareader(r->reader_);
+      r->reader_ = nullptr;
+    }
+  if (was_running) publish_alarms(clock_.now(), true);
+}
+
+nlohmann::json Node::report() const {
+  nlohmann::json j;
+  j["component"] = name_;
+  for (const auto& w : writers_) j["endpoints"].push_back(w->stats_.report());
+  for (const auto& r : readers_) j["endpoints"].push_back(r->stats_.report());
+  {
+    std::lock_guard<std::mutex> lock(report_mutex_);
+    for (const auto& t : tasks_) j["tasks"].push_back(t->stats.report());
+  }
+  j["alarms"] = alarms_.counts();
+  return j;
+}
+
+}  // namespace manyeyes::dds

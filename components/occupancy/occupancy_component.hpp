@@ -1,0 +1,79 @@
+#pragma once
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "CameraFramePubSubTypes.h"
+#include "CameraInfoPubSubTypes.h"
+#include "JointStatePubSubTypes.h"
+#include "ObjectDetectionsPubSubTypes.h"
+#include "OccupancyMapPubSubTypes.h"
+#include "manyeyes/dds/component.hpp"
+#include "manyeyes/occupancy_grid.hpp"
+
+namespace manyeyes {
+
+// The occupancy builder: gathers each frame set (frames sharing one capture stamp),
+// differences every frame against its camera's background, carves the visual hull, removes
+// the robot, and publishes the connected regions as detections stamped with the capture time.
+//   in:  camera_frame and camera_info of every camera in the cell config, joint_state
+//   out: object_detections (per frame set), occupancy_map (OctoMap, its contract's period)
+// A frame set is processed when every live camera has delivered, or when a newer set starts
+// and this one has at least min_cameras frames; otherwise it is dropped and counted.
+class OccupancyComponent final : public dds::Component {
+ public:
+  OccupancyComponent(dds::Node& node, const dds::RunContext& run);
+  ~OccupancyComponent() override;
+  nlohmann::json report() const override;
+
+ private:
+  struct Slot {
+    int camera_id = 0;
+    bool calibrated = false;
+    bool background_loaded = false;
+    cv::Mat background;
+    TimeNs last_frame = 0;
+  };
+  struct FrameSet {
+    TimeNs capture = 0;
+    std::uint64_t index = 0;
+    std::vector<cv::Mat> frames;  // per slot; empty = not delivered
+    int count = 0;
+  };
+  void on_frame(std::size_t slot, CameraFrame& f, const dds::SampleMeta& meta);
+  void on_info(std::size_t slot, CameraInfo& info);
+  void release_ready(std::uint64_t newest);  // caller holds mutex_
+  void work();
+  void process(FrameSet& set);
+  bool load_background(Slot& s);
+  void publish_map(TimeNs now);
+
+  dds::Node& node_;
+  dds::RunContext run_;
+  Rx130Kinematics kinematics_;
+  OccupancyGrid grid_;
+  std::vector<Slot> slots_;
+  dds::Writer<ObjectDetections>& detections_;
+  dds::Writer<OccupancyMap>& map_;
+  TimeNs frame_period_;
+
+  std::mutex grid_mutex_;     // grid_ (its look-up tables change when a camera is calibrated)
+  mutable std::mutex mutex_;  // slots_, pending_, ready_, joints_
+  std::condition_variable cv_;
+  std::map<std::uint64_t, FrameSet> pending_;
+  std::deque<FrameSet> ready_;
+  std::deque<JointState> joints_;
+  bool stopping_ = false;
+  std::thread worker_;
+
+  mutable std::mutex result_mutex_;
+  std::vector<Vec3> last_occupied_;
+  TimeNs last_capture_ = 0;
+
+  long sets_processed_ = 0, sets_incomplete_ = 0, sets_dropped_ = 0, frames_bad_ = 0;
+  double carve_ms_sum_ = 0, carve_ms_max_ = 0;
+};
+
+}  // namespace manyeyes

@@ -1,0 +1,71 @@
+#include "robot_component.hpp"
+
+#include "manyeyes/dds/topics.hpp"
+
+namespace manyeyes {
+
+TimeNs motion_lag(const dds::ContractSet& contracts, const RobotConfig& robot) {
+  return robot.motion_lag_ms >= 0 ? ms_to_ns(robot.motion_lag_ms)
+                                  : ms_to_ns(contracts.number("alter_command", "manyeyes.motion_lag_ms"));
+}
+
+namespace {
+TimeNs cycle_start(TimeNs t, TimeNs cycle) { return (t / cycle) * cycle; }  // on the epoch grid
+}  // namespace
+
+RobotComponent::RobotComponent(dds::Node& node, const dds::RunContext& run)
+    : node_(node),
+      controller_(Rx130Kinematics(run.cell.robot.geometry), run.cell.robot.home, run.cell.robot.alter_max_step_m,
+                  ms_to_ns(run.cell.robot.trajectory_cycle_ms), motion_lag(node.contracts(), run.cell.robot),
+                  cycle_start(node.clock().now(), ms_to_ns(run.cell.robot.trajectory_cycle_ms))),
+      state_(node.writer<JointStatePubSubType>(dds::topics::joint_state(), "joint_state")) {
+  node.reader<AlterCommandPubSubType>(dds::topics::alter_command(), "alter_command",
+                                      [this](AlterCommand& c, const dds::SampleMeta& m) { on_alter(c, m); });
+  node.every("joint_state", node.contract("joint_state").period(), [this](TimeNs now) {
+    JointState js;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      const Joints q = controller_.joints_at(now);
+      const Pose tool = controller_.kinematics().forward(q);
+      js.position_rad(q);
+      js.tool_position_m({tool.position.x(), tool.position.y(), tool.position.z()});
+      const Vec3& g = controller_.goal().position;
+      js.goal_position_m({g.x(), g.y(), g.z()});
+      js.last_alter_sequence(controller_.last_goal_sequence());
+      js.last_alter_ns(static_cast<unsigned long long>(controller_.last_alter_time()));
+      js.alters_rejected(controller_.rejected());
+    }
+    js.stamp_ns(static_cast<unsigned long long>(now));
+    state_.write(js, now);
+  });
+}
+
+void RobotComponent::on_alter(AlterCommand& cmd, const dds::SampleMeta& meta) {
+  AlterStep step;
+  step.sequence = cmd.sequence_number();
+  step.translation = Vec3(cmd.dx_m(), cmd.dy_m(), cmd.dz_m());
+  step.rx = cmd.rx_rad();
+  step.ry = cmd.ry_rad();
+  step.rz = cmd.rz_rad();
+  AlterOutcome out;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    out = controller_.apply(step, meta.reception);
+    if (out.status == AlterStatus::kApplied) ++applied_;
+  }
+  if (out.lost_before)
+    node_.raise("alter_lost", dds::topics::alter_command(), static_cast<double>(out.lost_before), 0,
+                "sequence gap before Alter " + std::to_string(step.sequence) + ": every later goal is shifted");
+  if (out.status != AlterStatus::kApplied)
+    node_.raise("alter_rejected", dds::topics::alter_command(), 1, 0, out.detail);
+}
+
+nlohmann::json RobotComponent::report() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return {{"alters_applied", applied_},
+          {"alters_rejected", controller_.rejected()},
+          {"alters_lost", controller_.lost()},
+          {"pipeline_delay_ms", ns_to_ms(controller_.pipeline_delay())}};
+}
+
+}  // namespace manyeyes

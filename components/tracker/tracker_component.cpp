@@ -1,0 +1,68 @@
+#include "tracker_component.hpp"
+
+#include "manyeyes/dds/topics.hpp"
+
+namespace manyeyes {
+
+TrackerComponent::TrackerComponent(dds::Node& node, const dds::RunContext& run)
+    : node_(node),
+      logic_(run.cell.tracker, run.cell.table_height_m),
+      out_(node.writer<TrackedObjectPubSubType>(dds::topics::tracked_object(), "tracked_object")) {
+  node.reader<ObjectDetectionsPubSubType>(
+      dds::topics::object_detections(), "object_detections", [this](ObjectDetections& d, const dds::SampleMeta& m) {
+        DetectionSet set;
+        set.capture = static_cast<TimeNs>(d.capture_ns());
+        set.received = m.reception;
+        for (const auto& r : d.detections()) {
+          DetectedRegion g;
+          g.centroid = Vec3(r.centroid_m()[0], r.centroid_m()[1], r.centroid_m()[2]);
+          g.bbox_min = Vec3(r.bbox_min_m()[0], r.bbox_min_m()[1], r.bbox_min_m()[2]);
+          g.bbox_max = Vec3(r.bbox_max_m()[0], r.bbox_max_m()[1], r.bbox_max_m()[2]);
+          g.volume_m3 = r.volume_m3();
+          g.voxels = static_cast<int>(r.voxels());
+          set.regions.push_back(g);
+        }
+        std::lock_guard<std::mutex> lock(mutex_);
+        logic_.on_detections(std::move(set));
+      });
+  // Δq: the synchronous tracking line
+  node.every("track", node.contract("tracked_object").period(), [this](TimeNs now) {
+    std::optional<TrackEstimate> e;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      e = logic_.tick(now);
+    }
+    TrackedObject msg;
+    msg.track_id(1);
+    msg.stamp_ns(static_cast<unsigned long long>(now));
+    if (e) {
+      msg.capture_ns(static_cast<unsigned long long>(e->capture));
+      msg.received_ns(static_cast<unsigned long long>(e->received));
+      msg.processing_lag_ms(e->processing_lag_ms());
+      msg.pickup_wait_ms(e->pickup_wait_ms());
+      msg.position_m({e->state[0], e->state[1], e->state[2]});
+      msg.velocity_m_s({e->state[3], e->state[4], e->state[5]});
+      std::array<double, 36> cov;
+      for (int i = 0; i < 36; ++i) cov[i] = e->covariance(i / 6, i % 6);
+      msg.covariance(cov);
+      msg.extent_m({e->extent.x(), e->extent.y(), e->extent.z()});
+      msg.updates(static_cast<uint32_t>(e->updates));
+      msg.valid(e->valid);
+      msg.fresh(e->fresh);
+      if (e->valid) ++published_valid_;
+    }
+    out_.write(msg, now);
+  });
+}
+
+nlohmann::json TrackerComponent::report() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto& c = logic_.counters();
+  return {{"measurements", c.measurements},
+          {"gated_out", c.gated_out},
+          {"size_rejected", c.size_rejected},
+          {"out_of_order", c.out_of_order},
+          {"valid_estimates", published_valid_}};
+}
+
+}  // namespace manyeyes

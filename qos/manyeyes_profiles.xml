@@ -1,0 +1,316 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!-- manyeyes timing contracts: the one place each topic role's QoS lives.
+     Every topic role has a writer profile "<role>.writer" and a reader profile "<role>.reader".
+     Standard policies carry deadline, latency budget, liveliness, reliability, history and
+     durability. Properties carry what DDS has no policy for:
+       manyeyes.period_ms   nominal publication period of the writer (periodic roles)
+       manyeyes.stamp       "capture": the source timestamp is the capture stamp, so the
+                            latency budget is measured from capture
+       manyeyes.chain       roles of a processing chain ending here; the chain must fit
+                            within this role's period
+       manyeyes.motion_lag_ms  Δf the robot controller promises (alter_command)
+     tools/manyeyes contracts checks this file; docs/qos-contracts.md is checked against it. -->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <participant profile_name="manyeyes.participant">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <!-- default 20 s is far too slow to notice a dead component -->
+            <leaseDuration><sec>2</sec><nanosec>0</nanosec></leaseDuration>
+            <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+    <!-- camera_frame: One unkeyed topic per camera. Δs = 33.3 ms frame period (30 Hz, shared vertical sync). Best effort: a late frame is worthless. Keep last 2: the seed's double buffer. Budget: capture stamp to delivery (Δs itself is spent before the stamp). -->
+    <data_writer profile_name="camera_frame.writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>50000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>10000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <propertiesPolicy>
+        <properties>
+          <property><name>manyeyes.period_ms</name><value>33.333</value></property>
+          <property><name>manyeyes.stamp</name><value>capture</value></property>
+        </properties>
+      </propertiesPolicy>
+    </data_writer>
+    <data_reader profile_name="camera_frame.reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>50000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>10000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- camera_info: Calibration of one camera: on change, durable for late joiners. -->
+    <data_writer profile_name="camera_info.writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="camera_info.reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- joint_state: Controller state every trajectory cycle (16 ms, chapter 2); deadline 2x the cycle for the 1 ms timer and 2-core jitter; budget half a cycle. -->
+    <data_writer profile_name="joint_state.writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>32000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>8000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <propertiesPolicy>
+        <properties>
+          <property><name>manyeyes.period_ms</name><value>16</value></property>
+        </properties>
+      </propertiesPolicy>
+    </data_writer>
+    <data_reader profile_name="joint_state.reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>32000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>8000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- object_detections: Once per frame set. Stamped with the frame set's capture time, so the budget is capture to detection: our Δs transfer + Δu (63 ms in the seed). -->
+    <data_writer profile_name="object_detections.writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>70000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>30000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>200000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <propertiesPolicy>
+        <properties>
+          <property><name>manyeyes.period_ms</name><value>33.333</value></property>
+          <property><name>manyeyes.stamp</name><value>capture</value></property>
+        </properties>
+      </propertiesPolicy>
+    </data_writer>
+    <data_reader profile_name="object_detections.reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>70000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>30000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>200000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- occupancy_map: The OctoMap of the cell at a lower rate for viewers and recorders. -->
+    <data_writer profile_name="occupancy_map.writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>400000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>100000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <propertiesPolicy>
+        <properties>
+          <property><name>manyeyes.period_ms</name><value>200</value></property>
+          <property><name>manyeyes.stamp</name><value>capture</value></property>
+        </properties>
+      </propertiesPolicy>
+    </data_writer>
+    <data_reader profile_name="occupancy_map.reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>400000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>100000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- tracked_object: Kalman state on the synchronous tracking line, Δq = 40 ms. The processing chain capture -> detection -> tracked state must fit in one tracking period. -->
+    <data_writer profile_name="tracked_object.writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>60000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>5000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>200000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <propertiesPolicy>
+        <properties>
+          <property><name>manyeyes.period_ms</name><value>40</value></property>
+          <property><name>manyeyes.chain</name><value>camera_frame object_detections tracked_object</value></property>
+        </properties>
+      </propertiesPolicy>
+    </data_writer>
+    <data_reader profile_name="tracked_object.reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>60000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>5000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>200000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- alter_command: Alter at Δc = 4 ms. Reliable, keep all: Alter is relative and cumulative, a lost command shifts every later goal. Short lease: the robot must notice a dead commander. Budget 3 ms: a command must arrive before the next is issued. Δf, the controller's motion lag, is part of this contract: the robot completes a motion Δf after the last command. -->
+    <data_writer profile_name="alter_command.writer">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>8000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>3000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>50000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <propertiesPolicy>
+        <properties>
+          <property><name>manyeyes.period_ms</name><value>4</value></property>
+          <property><name>manyeyes.motion_lag_ms</name><value>130</value></property>
+        </properties>
+      </propertiesPolicy>
+    </data_writer>
+    <data_reader profile_name="alter_command.reader">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>8000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>3000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>50000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- alarm: Contract violations and faults: reliable, durable so a late monitor sees recent ones. -->
+    <data_writer profile_name="alarm.writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="alarm.reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- sim_truth: Simulation ground truth, for rendering and evaluation only. -->
+    <data_writer profile_name="sim_truth.writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <propertiesPolicy>
+        <properties>
+          <property><name>manyeyes.period_ms</name><value>16</value></property>
+        </properties>
+      </propertiesPolicy>
+    </data_writer>
+    <data_reader profile_name="sim_truth.reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+  </profiles>
+</dds>
