@@ -198,6 +198,11 @@ class Node {
   template <class PubSub>
   eprosima::fastdds::dds::Topic* topic_for(const std::string& name) {
     PubSub* type = new PubSub();
+    // No TypeObject in discovery: Fast DDS 2.9.1 segfaults building a dynamic type from a
+    // remote endpoint's TypeObject (PDP::check_and_notify_type_discovery) when components run
+    // in separate processes. Endpoints still match by type name.
+    type->auto_fill_type_object(false);
+    type->auto_fill_type_information(false);
     return topic_named(name, eprosima::fastdds::dds::TypeSupport(type));
   }
   eprosima::fastdds::dds::Topic* topic_named(const std::string& name, eprosima::fastdds::dds::TypeSupport type);
