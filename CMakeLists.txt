@@ -57,6 +57,7 @@ add_library(manyeyes_core STATIC
   components/core/src/world_model.cpp
   components/core/src/scene_renderer.cpp
   components/core/src/alter_controller.cpp
+  components/core/src/silhouette.cpp
   components/core/src/occupancy_grid.cpp
   components/core/src/kalman.cpp
   components/core/src/tracker_logic.cpp

@@ -36,7 +36,8 @@ occupancy:
   bounds_max_m: [1.3, 0.7, 0.5]
   min_cameras: 3
   diff_threshold: 25
-  robot_margin_m: 0.04
+  robot_margin_m: 0.04       # voxels within this of a link cylinder are the robot
+  robot_mask_margin_m: 0.015 # pixels within this of a link's silhouette abstain (joint-state age, calibration)
   min_detection_voxels: 3
 
 tracker:

@@ -1,1 +1,44 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+set(MANYEYES_TEST_DEFS
+  MANYEYES_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  MANYEYES_BINARY="$<TARGET_FILE:manyeyes>")
+
+# Pure computation: no DDS.
+add_executable(manyeyes_unit_tests
+  unit/test_clock.cpp
+  unit/test_kinematics.cpp
+  unit/test_camera.cpp
+  unit/test_kalman.cpp
+  unit/test_lunge.cpp
+  unit/test_controller.cpp
+  unit/test_commander.cpp
+  unit/test_tracker.cpp
+  unit/test_occupancy.cpp
+  unit/test_config.cpp)
+target_link_libraries(manyeyes_unit_tests PRIVATE manyeyes::core GTest::gtest_main manyeyes_warnings)
+target_compile_definitions(manyeyes_unit_tests PRIVATE ${MANYEYES_TEST_DEFS})
+gtest_discover_tests(manyeyes_unit_tests PROPERTIES LABELS unit)
+
+# Contracts and alarm bookkeeping (Fast DDS XML, no network).
+add_executable(manyeyes_contract_tests
+  unit/test_contracts.cpp
+  unit/test_alarm_book.cpp)
+target_link_libraries(manyeyes_contract_tests PRIVATE manyeyes::framework GTest::gtest_main manyeyes_warnings)
+target_compile_definitions(manyeyes_contract_tests PRIVATE ${MANYEYES_TEST_DEFS})
+gtest_discover_tests(manyeyes_contract_tests PROPERTIES LABELS contracts)
+
+# Real DDS in one process (each test its own domain id).
+add_executable(manyeyes_dds_tests dds/test_node_alarms.cpp)
+target_link_libraries(manyeyes_dds_tests PRIVATE manyeyes::components GTest::gtest_main manyeyes_warnings)
+target_compile_definitions(manyeyes_dds_tests PRIVATE ${MANYEYES_TEST_DEFS})
+gtest_discover_tests(manyeyes_dds_tests PROPERTIES LABELS dds)
+
+# The command-line program, across processes (each test its own domain id).
+add_executable(manyeyes_cli_tests cli/test_cli.cpp)
+target_link_libraries(manyeyes_cli_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main manyeyes_warnings)
+target_compile_definitions(manyeyes_cli_tests PRIVATE ${MANYEYES_TEST_DEFS})
+add_dependencies(manyeyes_cli_tests manyeyes)
+# whole runs measure timing: keep them off the cores the other tests use
+gtest_discover_tests(manyeyes_cli_tests PROPERTIES LABELS cli TIMEOUT 180 RUN_SERIAL TRUE)

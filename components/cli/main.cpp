@@ -276,6 +276,8 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
     const auto alarm = eval.first_alarm(manyeyes::dds::alarm_kind::kLivelinessChanged, killed_at);
     report["fault"]["liveliness_alarm_after_ms"] = alarm ? nlohmann::json(ns_to_ms(*alarm - killed_at)) : nlohmann::json(nullptr);
     report["fault"]["lease_ms"] = contracts.role("camera_frame").reader.lease_ms;
+    report["fault"]["detections_after"] = eval.detections_after(killed_at);
+    report["fault"]["seconds_after"] = ns_to_s(until - killed_at);
   }
   if (processes) {
     for (auto& ch : children) ::kill(ch.pid, SIGTERM);

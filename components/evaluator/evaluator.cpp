@@ -51,12 +51,15 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
           const Vec3 p = v3(obj.position_m()) + dt * v3(obj.velocity_m_s());
           const Vec3 e = v3(o.position_m()) - p;
           track_error_mm_.push_back(1e3 * std::hypot(e.x(), e.y()));
+          const Vec3 ve = v3(o.velocity_m_s()) - v3(obj.velocity_m_s());
+          last_track_error_ = {1e3 * e.x(), 1e3 * e.y(), 1e3 * ve.x(), 1e3 * ve.y(), ns_to_s(static_cast<TimeNs>(o.stamp_ns()) - run_.run_start)};
         }
       }));
   readers_.push_back(&node.reader<ObjectDetectionsPubSubType>(t::object_detections(), "object_detections",
-                                                              [this](ObjectDetections&, const dds::SampleMeta&) {
+                                                              [this](ObjectDetections&, const dds::SampleMeta& m) {
                                                                 std::lock_guard<std::mutex> lock(mutex_);
                                                                 ++detections_;
+                                                                detection_times_.push_back(m.reception);
                                                               }));
   readers_.push_back(&node.reader<OccupancyMapPubSubType>(t::occupancy_map(), "occupancy_map",
                                                           [this](OccupancyMap& m, const dds::SampleMeta&) {
@@ -97,7 +100,9 @@ void Evaluator::on_joint_state(const JointState& js) {
     const double dt = ns_to_s(static_cast<TimeNs>(js.stamp_ns()) - static_cast<TimeNs>(truth_->stamp_ns()));
     const Vec3 p = v3(obj.position_m()) + dt * v3(obj.velocity_m_s());
     lunge_error_mm_ = 1e3 * std::hypot(tool.x() - p.x(), tool.y() - p.y());
+    lunge_error_xy_mm_ = {1e3 * (tool.x() - p.x()), 1e3 * (tool.y() - p.y())};
     touchdown_ = static_cast<TimeNs>(js.stamp_ns());
+    track_at_touchdown_ = last_track_error_;
   }
 }
 
@@ -112,6 +117,11 @@ std::optional<TimeNs> Evaluator::first_alarm(const std::string& kind, TimeNs aft
   for (const auto& [t, k] : alarm_times_)
     if (k == kind && t >= after && (!best || t < *best)) best = t;
   return best;
+}
+
+long Evaluator::detections_after(TimeNs t) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return static_cast<long>(std::count_if(detection_times_.begin(), detection_times_.end(), [t](TimeNs r) { return r > t; }));
 }
 
 std::string Evaluator::progress() const {
@@ -143,6 +153,11 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
   j["caught"] = lunge_error_mm_ && *lunge_error_mm_ <= tolerance_mm;
   j["lunge_error_mm"] = lunge_error_mm_ ? nlohmann::json(*lunge_error_mm_) : nlohmann::json(nullptr);
   j["catch_tolerance_mm"] = tolerance_mm;
+  j["lunge"] = {{"error_xy_mm", lunge_error_xy_mm_},
+                {"last_track_at_touchdown",
+                 {{"position_error_xy_mm", {track_at_touchdown_[0], track_at_touchdown_[1]}},
+                  {"velocity_error_xy_mm_s", {track_at_touchdown_[2], track_at_touchdown_[3]}},
+                  {"stamp_s", track_at_touchdown_[4]}}}};
   j["touchdown_s"] = touchdown_ ? nlohmann::json(ns_to_s(touchdown_ - run_.run_start)) : nlohmann::json(nullptr);
   const auto& contracts = node_.contracts();
   auto measured = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };

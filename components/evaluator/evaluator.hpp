@@ -28,6 +28,7 @@ class Evaluator final : public dds::Component {
   std::string progress() const;
   void close();  // stop counting (components are about to shut down)
   std::optional<TimeNs> first_alarm(const std::string& kind, TimeNs after) const;
+  long detections_after(TimeNs t) const;  // detection sets received after t
 
  private:
   void on_joint_state(const JointState& js);
@@ -40,6 +41,8 @@ class Evaluator final : public dds::Component {
   std::optional<JointState> last_js_;
   std::optional<double> lunge_error_mm_;
   TimeNs touchdown_ = 0;
+  std::array<double, 2> lunge_error_xy_mm_{};
+  std::array<double, 5> last_track_error_{}, track_at_touchdown_{};  // dx, dy, dvx, dvy (mm, mm/s), stamp s
   std::uint64_t last_settled_alter_ = 0;
   std::vector<double> motion_lag_ms_, processing_lag_ms_, pickup_wait_ms_, track_error_mm_;
   std::map<std::string, long> alarms_, alarms_steady_;
@@ -47,6 +50,7 @@ class Evaluator final : public dds::Component {
   std::vector<nlohmann::json> alarm_log_;
   std::vector<std::uint8_t> map_;
   long detections_ = 0;
+  std::vector<TimeNs> detection_times_;
   std::vector<dds::ReaderBase*> readers_;
 };
 

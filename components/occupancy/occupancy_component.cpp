@@ -9,6 +9,7 @@
 
 #include "../camera_array/camera_array_component.hpp"
 #include "manyeyes/dds/topics.hpp"
+#include "manyeyes/silhouette.hpp"
 
 namespace manyeyes {
 
@@ -49,6 +50,10 @@ OccupancyComponent::~OccupancyComponent() {
 
 void OccupancyComponent::on_info(std::size_t slot, CameraInfo& info) {
   const CameraModel model = from_camera_info(info);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    slots_[slot].model = model;
+  }
   {
     std::lock_guard<std::mutex> lock(grid_mutex_);
     grid_.set_camera(slot, model);  // once per calibration: the voxel -> pixel table
@@ -150,11 +155,14 @@ void OccupancyComponent::process(FrameSet& set) {
   std::optional<LinkCylinders> robot;
   CarveResult result;
   std::vector<const cv::Mat*> backgrounds(slots_.size(), nullptr);
+  std::vector<CameraModel> models(slots_.size());
   {
     std::lock_guard<std::mutex> lock(mutex_);
     for (std::size_t s = 0; s < slots_.size(); ++s)
-      if (!set.frames[s].empty() && slots_[s].calibrated && load_background(slots_[s]))
+      if (!set.frames[s].empty() && slots_[s].calibrated && load_background(slots_[s])) {
         backgrounds[s] = &slots_[s].background;  // immutable once loaded
+        models[s] = slots_[s].model;
+      }
     // the robot as it stood at capture: the joint state nearest in time
     const JointState* best = nullptr;
     for (const auto& js : joints_)
@@ -171,6 +179,8 @@ void OccupancyComponent::process(FrameSet& set) {
       continue;
     }
     difference_mask(set.frames[s], *backgrounds[s], run_.cell.occupancy.diff_threshold, masks[s]);
+    // where the robot may be seen this camera abstains (see OccupancyGrid)
+    if (robot) mark_robot(models[s], *robot, run_.cell.occupancy.robot_mask_margin_m, kMaskUnknown, masks[s]);
     mask_ptrs[s] = &masks[s];
   }
   {

@@ -20,6 +20,8 @@ namespace manyeyes {
 // the robot, and publishes the connected regions as detections stamped with the capture time.
 //   in:  camera_frame and camera_info of every camera in the cell config, joint_state
 //   out: object_detections (per frame set), occupancy_map (OctoMap, its contract's period)
+// Pixels where the robot (inflated by robot_margin) may be seen are marked unknown in each
+// mask, so a camera abstains there instead of voting.
 // A frame set is processed when every live camera has delivered, or when a newer set starts
 // and this one has at least min_cameras frames; otherwise it is dropped and counted.
 class OccupancyComponent final : public dds::Component {
@@ -32,6 +34,7 @@ class OccupancyComponent final : public dds::Component {
   struct Slot {
     int camera_id = 0;
     bool calibrated = false;
+    CameraModel model;
     bool background_loaded = false;
     cv::Mat background;
     TimeNs last_frame = 0;

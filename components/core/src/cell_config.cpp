@@ -161,7 +161,8 @@ CellConfig load_cell_config(const std::string& path) {
   }
   if (const auto n = root["occupancy"]) {
     r.keys(n, "occupancy", {"voxel_m", "bounds_min_m", "bounds_max_m", "min_cameras",
-                            "diff_threshold", "robot_margin_m", "min_detection_voxels", "background_dir"});
+                            "diff_threshold", "robot_margin_m", "robot_mask_margin_m", "min_detection_voxels",
+                            "background_dir"});
     auto& o = c.occupancy;
     if (n["voxel_m"]) o.voxel_m = r.num(n["voxel_m"], "occupancy.voxel_m", 0.002, 0.5);
     if (n["bounds_min_m"]) o.bounds_min = r.vec3(n["bounds_min_m"], "occupancy.bounds_min_m", -10, 10);
@@ -180,6 +181,8 @@ CellConfig load_cell_config(const std::string& path) {
              "must be at most the number of cameras (" + std::to_string(c.cameras.size()) + ")");
     if (n["diff_threshold"]) o.diff_threshold = r.integer(n["diff_threshold"], "occupancy.diff_threshold", 1, 254);
     if (n["robot_margin_m"]) o.robot_margin_m = r.num(n["robot_margin_m"], "occupancy.robot_margin_m", 0, 0.5);
+    if (n["robot_mask_margin_m"])
+      o.robot_mask_margin_m = r.num(n["robot_mask_margin_m"], "occupancy.robot_mask_margin_m", 0, 0.5);
     if (n["min_detection_voxels"]) o.min_detection_voxels = r.integer(n["min_detection_voxels"], "occupancy.min_detection_voxels", 1, 100000);
     if (n["background_dir"]) o.background_dir = n["background_dir"].as<std::string>();
   }

@@ -10,7 +10,7 @@ namespace manyeyes {
 
 void difference_mask(const cv::Mat& frame, const cv::Mat& background, int threshold, cv::Mat& mask) {
   cv::absdiff(frame, background, mask);
-  cv::threshold(mask, mask, threshold, 255, cv::THRESH_BINARY);
+  cv::threshold(mask, mask, threshold, kMaskOccupied, cv::THRESH_BINARY);
 }
 
 OccupancyGrid::OccupancyGrid(const OccupancyConfig& config)
@@ -69,11 +69,12 @@ void OccupancyGrid::carve(const std::vector<const cv::Mat*>& masks, const LinkCy
     for (std::size_t c = 0; c < cams; ++c) {
       const std::int32_t p = luts[c][v];
       if (p < 0) continue;  // this camera does not see the voxel: it abstains
-      if (!pixels[c][p]) {
+      const std::uint8_t say = pixels[c][p];
+      if (say == kMaskEmpty) {
         empty = true;  // one camera sees background through it
         break;
       }
-      ++agree;
+      if (say == kMaskOccupied) ++agree;  // kMaskUnknown abstains
     }
     if (!empty && agree >= need) out.occupied.push_back(static_cast<std::int32_t>(v));
   }

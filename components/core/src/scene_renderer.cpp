@@ -1,5 +1,7 @@
 #include "manyeyes/scene_renderer.hpp"
 
+#include "manyeyes/silhouette.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -9,7 +11,6 @@
 namespace manyeyes {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Static clutter: grey rectangles scattered over the floor and walls, painted once into
 // texture maps (5 mm texels on the floor, 1 cm on the walls), seeded so every camera and every
@@ -104,33 +105,9 @@ void SceneRenderer::draw(const std::vector<ShadedCylinder>& shapes, cv::Mat& img
   std::sort(order.begin(), order.end(),
             [](const auto& l, const auto& r) { return l.first < r.first; });  // far first
 
-  constexpr int kRim = 24;
-  std::vector<cv::Point> pts, hull;
   for (const auto& [depth, s] : order) {
     (void)depth;
-    const Vec3 axis = s->cylinder.b - s->cylinder.a;
-    if (axis.norm() < 1e-9) continue;
-    const Vec3 n = axis.normalized();
-    const Vec3 u = (std::abs(n.z()) < 0.9 ? n.cross(Vec3::UnitZ()) : n.cross(Vec3::UnitX())).normalized();
-    const Vec3 v = n.cross(u);
-    pts.clear();
-    bool behind = false;
-    for (const Vec3& end : {s->cylinder.a, s->cylinder.b}) {
-      for (int i = 0; i < kRim; ++i) {
-        const double a = 2 * kPi * i / kRim;
-        const Vec3 p = end + s->cylinder.radius * (std::cos(a) * u + std::sin(a) * v);
-        const auto px = camera_.project(p);
-        if (!px) {
-          behind = true;
-          break;
-        }
-        // fixed point (1/16 px) so thin silhouettes keep their sub-pixel width
-        pts.emplace_back(static_cast<int>(std::lround(px->x() * 16)), static_cast<int>(std::lround(px->y() * 16)));
-      }
-    }
-    if (behind || pts.size() < 3) continue;
-    cv::convexHull(pts, hull);
-    cv::fillConvexPoly(img, hull, cv::Scalar(mask ? 255 : s->grey), cv::LINE_8, 4);
+    fill_cylinder(camera_, s->cylinder, mask ? 255 : s->grey, img);
   }
 }
 

@@ -44,6 +44,7 @@ struct OccupancyConfig {
   int min_cameras = 3;            // cameras that must see a voxel and agree it is foreground
   int diff_threshold = 25;        // |frame - background| grey levels
   double robot_margin_m = 0.04;   // voxels this close to a link cylinder are the robot
+  double robot_mask_margin_m = 0.015;  // image pixels this close to a link's silhouette abstain
   int min_detection_voxels = 3;
   std::string background_dir;     // where background_<id>.png are read; "" = run directory
 };

@@ -3,7 +3,10 @@
 //
 // Fusion: a voxel is occupied when at least min_cameras cameras see it and every camera that
 // sees it reports foreground where it projects; a camera that does not see a voxel (outside
-// its image, or absent from this frame set) abstains. Voxels within robot_margin of the
+// its image, or absent from this frame set) abstains, and so does one whose pixel is where
+// the robot may be seen (kMaskUnknown): behind the robot it cannot tell what is there, and
+// the robot's own pixels say nothing about objects. Counting those as "empty" carves away
+// an object the arm hides; counting them as "occupied" grows phantom hulls around the arm. Voxels within robot_margin of the
 // robot's link cylinders are the robot and are excluded. The voxel -> pixel look-up table
 // depends only on the calibration and is built once per camera model (the seed's
 // one-difference-one-look-up per pixel).
@@ -34,7 +37,12 @@ struct CarveResult {
   int robot_voxels_excluded = 0;
 };
 
-// Foreground mask: 255 where |frame - background| > threshold.
+// Mask values: what one camera says about the voxels that project on a pixel.
+constexpr std::uint8_t kMaskEmpty = 0;       // background seen: no voxel on this ray is occupied
+constexpr std::uint8_t kMaskUnknown = 128;   // the robot may hide this pixel: abstain
+constexpr std::uint8_t kMaskOccupied = 255;  // foreground seen
+
+// Foreground mask: kMaskOccupied where |frame - background| > threshold, else kMaskEmpty.
 void difference_mask(const cv::Mat& frame, const cv::Mat& background, int threshold, cv::Mat& mask);
 
 class OccupancyGrid {

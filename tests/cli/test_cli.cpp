@@ -1,0 +1,206 @@
+// The manyeyes program as a user runs it: exit codes, messages, and whole runs across
+// several processes over real Fast DDS (each test its own domain id).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kSrc = MANYEYES_SOURCE_DIR;
+const std::string kBin = MANYEYES_BINARY;
+const std::string kConfig = kSrc + "/config/cell.yaml";
+const std::string kQos = kSrc + "/qos/manyeyes_profiles.xml";
+
+std::string tmp(const std::string& name) {
+  const auto dir = fs::temp_directory_path() / "manyeyes_cli_tests";
+  fs::create_directories(dir);
+  return (dir / name).string();
+}
+
+std::string read(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+struct Result {
+  int code;
+  std::string out, err;
+};
+
+// Runs `manyeyes ARGS`, capturing stdout and stderr.
+Result manyeyes(const std::string& args, const std::string& tag) {
+  const std::string out = tmp(tag + ".out"), err = tmp(tag + ".err");
+  const int status = std::system((kBin + " " + args + " > " + out + " 2> " + err).c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(out), read(err)};
+}
+
+nlohmann::json load_json(const std::string& path) {
+  std::ifstream f(path);
+  EXPECT_TRUE(f) << path;
+  return nlohmann::json::parse(f);
+}
+
+std::string write(const std::string& name, const std::string& text) {
+  const auto path = tmp(name);
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string common(int domain) { return " --config " + kConfig + " --qos " + kQos + " --domain " + std::to_string(domain); }
+
+void expect_rate(const nlohmann::json& report, const std::string& topic, double hz) {
+  ASSERT_TRUE(report["topics"].contains(topic)) << topic;
+  EXPECT_NEAR(report["topics"][topic]["rate_hz"].get<double>(), hz, 0.1 * hz) << topic;
+}
+
+}  // namespace
+
+TEST(Cli, EveryCommandHasHelp) {
+  for (const std::string cmd : {"", "demo", "run", "alarms", "contracts"}) {
+    const auto r = manyeyes(cmd + " --help", "help");
+    EXPECT_EQ(r.code, 0) << cmd;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << cmd << ": " << r.out;
+  }
+}
+
+TEST(Cli, ABadConfigGivesAClearErrorAndNonZeroExit) {
+  const auto path = write("bad_cell.yaml", read(kConfig) + "\nrender: {noise_sigma: 500}\n");
+  // a duplicate key is itself an error; use a fresh file with one bad value instead
+  const auto bad = write("bad_cell2.yaml",
+                         "cameras:\n  - {id: 0, position_m: [2, 0, 2.5], look_at_m: [0.8, 0, 0.1]}\n"
+                         "occupancy: {voxel_m: 0.0001, min_cameras: 1}\n");
+  const auto r = manyeyes("run world --duration 1 --domain 130 --qos " + kQos + " --config " + bad, "badcfg");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(bad), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("occupancy.voxel_m"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("must be in [0.002, 0.5]"), std::string::npos) << r.err;
+  const auto missing = manyeyes("run world --duration 1 --domain 130 --qos " + kQos + " --config /nonexistent.yaml", "nocfg");
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find("/nonexistent.yaml"), std::string::npos) << missing.err;
+  (void)path;
+}
+
+TEST(Cli, AContractThatCannotHoldIsRefusedAtStartUp) {
+  std::string xml = read(kQos);
+  const std::string from = "<deadline><period><sec>0</sec><nanosec>60000000</nanosec></period></deadline>";
+  const auto at = xml.find(from, xml.find("profile_name=\"tracked_object.reader\""));
+  ASSERT_NE(at, std::string::npos);
+  xml.replace(at, from.size(), "<deadline><period><sec>0</sec><nanosec>45000000</nanosec></period></deadline>");
+  const auto bad = write("tighter.xml", xml);
+  const auto r = manyeyes("run tracker --duration 1 --domain 131 --config " + kConfig + " --qos " + bad, "badqos");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("tracked_object.reader: deadline"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("45 ms"), std::string::npos) << r.err;
+  const auto check = manyeyes("contracts --qos " + bad, "contracts_bad");
+  EXPECT_EQ(check.code, 1);
+  EXPECT_NE(check.err.find("tighter than the 60 ms"), std::string::npos) << check.err;
+}
+
+TEST(Cli, ContractsTableAsJson) {
+  const auto json = tmp("contracts.json");
+  const auto r = manyeyes("contracts --qos " + kQos + " --json " + json, "contracts");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("contracts hold"), std::string::npos);
+  const auto j = load_json(json);
+  EXPECT_DOUBLE_EQ(j["roles"]["alter_command"]["period_ms"].get<double>(), 4.0);
+  EXPECT_TRUE(j["violations"].empty());
+}
+
+TEST(Cli, UnknownComponentIsRefused) {
+  const auto r = manyeyes("run gripper" + common(132), "unknown");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("gripper"), std::string::npos);
+}
+
+// A reader whose profile asks for more than the writer offers never matches; both sides raise
+// incompatible_qos alarms.
+TEST(Cli, AMismatchedProfileRaisesAnIncompatibleQosAlarm) {
+  std::string xml = read(kQos);
+  for (const std::string profile : {"camera_frame.writer", "camera_frame.reader"}) {
+    const auto at = xml.find("<kind>BEST_EFFORT</kind>", xml.find("profile_name=\"" + profile + "\""));
+    xml.replace(at, 24, "<kind>RELIABLE</kind>");
+  }
+  const auto reliable = write("reliable_frames.xml", xml);  // consistent in itself
+  const auto out = tmp("incompatible");
+  fs::remove_all(out);
+  const std::string cam = kBin + " run cameras --cameras 0 --duration 5" + common(133) + " --out " + out +
+                          " --json " + out + "/cam.json";
+  const std::string occ = kBin + " run occupancy --duration 4 --config " + kConfig + " --qos " + reliable +
+                          " --domain 133 --out " + out + " --json " + out + "/occ.json";
+  const int status = std::system(("(" + cam + " 2>/dev/null & " + occ + " 2>/dev/null; wait)").c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  const auto occ_report = load_json(out + "/occ.json");
+  const auto cam_report = load_json(out + "/cam.json");
+  EXPECT_GE(occ_report["occupancy"]["alarms"].value("incompatible_qos", 0), 1) << occ_report["occupancy"]["alarms"];
+  EXPECT_GE(cam_report["cameras"]["alarms"].value("incompatible_qos", 0), 1) << cam_report["cameras"]["alarms"];
+}
+
+// The acceptance run: every component (and each camera) in its own process.
+TEST(Cli, TheWholePipelineAcrossProcessesCatchesTheObject) {
+  const auto out = tmp("multiprocess");
+  fs::remove_all(out);
+  const auto r = manyeyes("demo --processes" + common(134) + " --out " + out + " --json " + out + "/r.json", "multi");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  const auto j = load_json(out + "/r.json");
+  EXPECT_TRUE(j["caught"].get<bool>()) << j["lunge_error_mm"];
+  EXPECT_LT(j["lunge_error_mm"].get<double>(), j["catch_tolerance_mm"].get<double>());
+  EXPECT_EQ(j["component_process_failures"].get<int>(), 0);
+  for (int cam = 0; cam < 6; ++cam) expect_rate(j, "manyeyes/camera/" + std::to_string(cam) + "/frame", 30.0);
+  expect_rate(j, "manyeyes/occupancy/detections", 30.0);
+  expect_rate(j, "manyeyes/tracker/object", 25.0);
+  expect_rate(j, "manyeyes/robot/alter", 250.0);
+  expect_rate(j, "manyeyes/robot/joint_state", 62.5);
+  // lags measured from stamps: ours is a few ms (the seed's was 151 ms); Δf near the 130 ms model
+  ASSERT_FALSE(j["lags_ms"]["processing"]["measured"].is_null());
+  EXPECT_LT(j["lags_ms"]["processing"]["measured"].get<double>(), 30.0);
+  EXPECT_GT(j["lags_ms"]["processing"]["measured"].get<double>(), 0.0);
+  ASSERT_FALSE(j["lags_ms"]["motion"]["measured"].is_null());
+  EXPECT_NEAR(j["lags_ms"]["motion"]["measured"].get<double>(), 130.0, 20.0);
+  EXPECT_DOUBLE_EQ(j["lags_ms"]["motion"]["model"].get<double>(), 130.0);
+  EXPECT_TRUE(fs::exists(out + "/final_map.bt"));
+  EXPECT_EQ(read(out + "/final_map.bt").rfind("# Octomap OcTree binary file", 0), 0u);
+}
+
+TEST(Cli, KillingACameraRaisesALivelinessAlarmWithinItsLease) {
+  const auto out = tmp("killcam");
+  fs::remove_all(out);
+  const auto r = manyeyes("demo --processes --kill-camera 3@2.5" + common(135) + " --out " + out + " --json " + out +
+                              "/r.json",
+                          "killcam");
+  const auto j = load_json(out + "/r.json");
+  ASSERT_TRUE(j.contains("fault")) << r.out << r.err;
+  const auto& f = j["fault"];
+  ASSERT_FALSE(f["liveliness_alarm_after_ms"].is_null()) << "no writer_not_alive alarm after the kill";
+  EXPECT_LE(f["liveliness_alarm_after_ms"].get<double>(), f["lease_ms"].get<double>() + 5.0);
+  EXPECT_GE(j["alarms"].value("writer_not_alive", 0), 1);
+  // the rest keeps running: detections continue at the frame rate and nothing else died
+  EXPECT_GT(f["detections_after"].get<double>(), 0.8 * 30.0 * f["seconds_after"].get<double>());
+  EXPECT_EQ(j["component_process_failures"].get<int>(), 0);
+}
+
+TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
+  const auto out = tmp("inprocess");
+  fs::remove_all(out);
+  const auto r = manyeyes("demo" + common(136) + " --out " + out + " --json " + out + "/r.json", "inprocess");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("caught:            YES"), std::string::npos) << r.out;
+  const auto j = load_json(out + "/r.json");
+  for (const char* key : {"caught", "lunge_error_mm", "lags_ms", "topics", "alarms", "alarms_steady_state",
+                          "components", "map_file", "report_file"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  for (const char* lag : {"processing", "motion"})
+    for (const char* field : {"measured", "model"}) EXPECT_TRUE(j["lags_ms"][lag].contains(field)) << lag << field;
+  // every deadline held in steady state on this machine; anything else is shown, not hidden
+  EXPECT_EQ(j["alarms_steady_state"].value("deadline_missed_offered", 0) +
+                j["alarms_steady_state"].value("deadline_missed_requested", 0),
+            0)
+      << j["alarm_log"].dump(1);
+}

@@ -1,0 +1,93 @@
+#include <gtest/gtest.h>
+
+#include "manyeyes/alter_controller.hpp"
+#include "manyeyes/commander_logic.hpp"
+
+using namespace manyeyes;
+
+namespace {
+
+struct Scenario {
+  double speed_m_s = 0.09;
+  std::string strategy = "predicted";
+};
+
+struct Outcome {
+  std::vector<CommandPhase> phases;
+  double error_mm = -1;  // horizontal tool-to-object distance when the bowl reaches the table
+  long violations = 0;
+};
+
+// The commander against the simulated controller, in exact simulated time: a perfect
+// tracker reports the object's true state every Δq = 40 ms; Alters go out every Δc = 4 ms.
+Outcome run(const Scenario& s) {
+  const Joints home = {0, 20 * M_PI / 180, 85 * M_PI / 180, 0, 75 * M_PI / 180, 0};
+  const TimeNs dc = 4 * kNsPerMs, dq = 40 * kNsPerMs;
+  AlterController robot(Rx130Kinematics(), home, 0.002, 16 * kNsPerMs, 130 * kNsPerMs, 0);
+  CommanderConfig cfg;
+  cfg.strategy = s.strategy;
+  CommanderLogic commander(cfg, LungeTiming{0.004, 0.130, 0.002}, 0.0);
+  commander.set_start(robot.goal().position);
+  const Vec3 start(0.85, -0.30, 0.0), v(0.0, s.speed_m_s, 0.0);
+  Rx130Kinematics kin;
+  Outcome out;
+  std::uint64_t seq = 0;
+  for (TimeNs t = 0; t < 6 * kNsPerSec; t += dc) {
+    if (t % dq == 0) {
+      TrackEstimate e;
+      e.stamp = t;
+      e.state.head<3>() = start + v * ns_to_s(t) + Vec3(0, 0, 0.03);
+      e.state.tail<3>() = v;
+      e.extent = Vec3(0.07, 0.07, 0.06);
+      e.valid = true;
+      if (commander.on_track(e, t).constraint_violated) ++out.violations;
+    }
+    robot.apply({++seq, commander.next_step()}, t);
+    if (out.phases.empty() || out.phases.back() != commander.phase()) out.phases.push_back(commander.phase());
+    const Vec3 tool = kin.forward(robot.joints_at(t)).position;
+    if (out.error_mm < 0 && tool.z() <= cfg.rim_clearance_m + 1e-6) {
+      const Vec3 obj = start + v * ns_to_s(t);
+      out.error_mm = 1e3 * std::hypot(tool.x() - obj.x(), tool.y() - obj.y());
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(CommanderLogic, FollowsThenLungesThenHolds) {
+  const Outcome o = run({});
+  const std::vector<CommandPhase> expected = {CommandPhase::kFollowing, CommandPhase::kLunging, CommandPhase::kHolding};
+  EXPECT_EQ(o.phases, expected);
+  ASSERT_GE(o.error_mm, 0) << "the bowl never reached the table";
+  EXPECT_LT(o.error_mm, 3.0);  // the 90 mm bowl over a 70 mm object allows 10 mm
+}
+
+TEST(CommanderLogic, CatchesAtTheSeedsFastestSpeed) {
+  Scenario s;
+  s.speed_m_s = 0.195;
+  const Outcome o = run(s);
+  ASSERT_GE(o.error_mm, 0);
+  EXPECT_LT(o.error_mm, 5.0);
+}
+
+// Holding over the last measured position trails the object by v Δf at the touchdown.
+TEST(CommanderLogic, MeasuredStrategyLagsBehindAMovingObject) {
+  Scenario s;
+  s.strategy = "measured";
+  s.speed_m_s = 0.15;
+  const Outcome measured = run(s);
+  s.strategy = "predicted";
+  const Outcome predicted = run(s);
+  ASSERT_GE(measured.error_mm, 0);
+  EXPECT_GT(measured.error_mm, 10.0);
+  EXPECT_LT(predicted.error_mm, measured.error_mm);
+}
+
+TEST(CommanderLogic, ReportsTheInterceptConstraint) {
+  Scenario s;
+  s.speed_m_s = 0.6;  // above d / Δc = 0.5 m/s
+  const Outcome o = run(s);
+  EXPECT_GT(o.violations, 0);
+  EXPECT_LT(o.error_mm, 0);  // it never lunges blindly
+}

@@ -1,0 +1,70 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "manyeyes/cell_config.hpp"
+#include "manyeyes/errors.hpp"
+
+using namespace manyeyes;
+
+namespace {
+
+std::string write_config(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / ("manyeyes_test_" + name + ".yaml");
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+const char* kCamera = "cameras:\n  - {id: 0, position_m: [2, 0, 2.5], look_at_m: [0.8, 0, 0.1]}\n";
+
+// The message must name the file, the field and the allowed range.
+void expect_error(const std::string& name, const std::string& text, const std::string& field,
+                  const std::string& allowed) {
+  const auto path = write_config(name, text);
+  try {
+    load_cell_config(path);
+    FAIL() << "accepted a bad config: " << text;
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(path), std::string::npos) << msg;
+    EXPECT_EQ(e.field(), field) << msg;
+    EXPECT_NE(msg.find(allowed), std::string::npos) << msg;
+  }
+}
+
+}  // namespace
+
+TEST(CellConfig, TheShippedConfigLoads) {
+  const auto c = load_cell_config(std::string(MANYEYES_SOURCE_DIR) + "/config/cell.yaml");
+  EXPECT_EQ(c.cameras.size(), 6u);
+  ASSERT_EQ(c.objects.size(), 1u);
+  EXPECT_DOUBLE_EQ(c.objects[0].radius_m, 0.035);
+}
+
+TEST(CellConfig, UnknownKeysAreErrors) {
+  expect_error("unknown", std::string(kCamera) + "occupancy: {voxel_size: 0.02}\n", "occupancy.voxel_size",
+               "allowed keys");
+}
+
+TEST(CellConfig, OutOfRangeValuesNameTheRange) {
+  expect_error("range", std::string(kCamera) + "occupancy: {voxel_m: 0.0001}\n", "occupancy.voxel_m",
+               "must be in [0.002, 0.5]");
+  expect_error("focal", "cameras:\n  - {id: 0, position_m: [2, 0, 2.5], look_at_m: [0.8, 0, 0.1], focal_px: -3}\n",
+               "cameras[0].focal_px", "must be in [50, 5000]");
+}
+
+TEST(CellConfig, StructuralErrors) {
+  expect_error("nocams", "objects: []\n", "cameras", "at least one camera");
+  expect_error("dupids", "cameras:\n  - {id: 1, position_m: [2, 0, 2.5], look_at_m: [0, 0, 0]}\n"
+                         "  - {id: 1, position_m: [0, 2, 2.5], look_at_m: [0, 0, 0]}\n",
+               "cameras[1].id", "unique");
+  expect_error("notnum", std::string(kCamera) + "render: {noise_sigma: loud}\n", "render.noise_sigma", "a number");
+  expect_error("mincams", std::string(kCamera) + "occupancy: {min_cameras: 3}\n", "occupancy.min_cameras",
+               "at most the number of cameras");
+  expect_error("syntax", "cameras: [\n", "(syntax)", "not valid YAML");
+}
+
+TEST(CellConfig, MissingFile) {
+  EXPECT_THROW(load_cell_config("/nonexistent/cell.yaml"), InputError);
+}

@@ -1,0 +1,158 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "manyeyes/dds/contracts.hpp"
+
+using namespace manyeyes;
+using namespace manyeyes::dds;
+
+namespace {
+
+const std::string kXml = std::string(MANYEYES_SOURCE_DIR) + "/qos/manyeyes_profiles.xml";
+
+std::string read(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// The shipped contracts with one profile's text edited: `from` -> `to` inside `profile`.
+std::string variant(const std::string& name, const std::string& profile, const std::string& from,
+                    const std::string& to) {
+  std::string xml = read(kXml);
+  const auto start = xml.find("profile_name=\"" + profile + "\"");
+  EXPECT_NE(start, std::string::npos) << profile;
+  const auto at = xml.find(from, start);
+  EXPECT_NE(at, std::string::npos) << from;
+  xml.replace(at, from.size(), to);
+  const auto path = (std::filesystem::temp_directory_path() / ("manyeyes_contract_" + name + ".xml")).string();
+  std::ofstream(path) << xml;
+  return path;
+}
+
+std::string ns(double ms) {
+  const long long n = std::llround(ms * 1e6);
+  return "<sec>" + std::to_string(n / 1000000000) + "</sec><nanosec>" + std::to_string(n % 1000000000) + "</nanosec>";
+}
+
+void expect_violation(const std::string& path, const std::vector<std::string>& needles) {
+  const auto v = ContractSet::check(path);
+  ASSERT_FALSE(v.empty()) << "accepted " << path;
+  std::string all;
+  for (const auto& m : v) all += m + "\n";
+  for (const auto& n : needles) EXPECT_NE(all.find(n), std::string::npos) << "missing '" << n << "' in:\n" << all;
+  EXPECT_THROW(ContractSet::load(path), InputError);
+}
+
+}  // namespace
+
+TEST(Contracts, TheShippedContractsHold) {
+  EXPECT_TRUE(ContractSet::check(kXml).empty());
+  const auto set = ContractSet::load(kXml);
+  for (const auto& role : kTopicRoles) EXPECT_TRUE(set.roles().count(role)) << role;
+  // the seed's timing model, read from the profiles
+  EXPECT_NEAR(*set.role("camera_frame").period_ms, 33.333, 1e-9);   // Δs
+  EXPECT_DOUBLE_EQ(*set.role("tracked_object").period_ms, 40);      // Δq
+  EXPECT_DOUBLE_EQ(*set.role("alter_command").period_ms, 4);        // Δc
+  EXPECT_DOUBLE_EQ(set.number("alter_command", "manyeyes.motion_lag_ms"), 130);  // Δf
+  EXPECT_TRUE(set.role("alter_command").writer.keep_all);
+  EXPECT_TRUE(set.role("alter_command").writer.reliable);
+  EXPECT_FALSE(set.role("camera_frame").writer.reliable);
+  EXPECT_EQ(set.role("camera_frame").writer.liveliness, 2);
+  EXPECT_TRUE(set.role("object_detections").capture_stamped);
+}
+
+TEST(Contracts, RefusesADeadlineShorterThanThePeriod) {
+  const auto p = variant("deadline", "camera_frame.writer", "<deadline><period>" + ns(50) + "</period>",
+                         "<deadline><period>" + ns(30) + "</period>");
+  expect_violation(p, {"camera_frame.writer", "deadline", "30 ms", "33.333 ms"});
+}
+
+TEST(Contracts, RefusesAReaderAskingForATighterDeadline) {
+  const auto p = variant("tighter", "tracked_object.reader", "<deadline><period>" + ns(60) + "</period>",
+                         "<deadline><period>" + ns(45) + "</period>");
+  expect_violation(p, {"tracked_object.reader", "deadline", "45 ms", "tighter", "60 ms"});
+}
+
+TEST(Contracts, RefusesABudgetLargerThanThePeriod) {
+  const auto p = variant("budget", "joint_state.reader", "<latencyBudget><duration>" + ns(8) + "</duration>",
+                         "<latencyBudget><duration>" + ns(20) + "</duration>");
+  expect_violation(p, {"joint_state.reader", "latencyBudget", "20 ms", "16 ms"});
+}
+
+TEST(Contracts, RefusesAChainThatCannotFitTheTrackingPeriod) {
+  // capture -> detection 30 ms + detection -> tracked state 15 ms > Δq = 40 ms
+  const auto p = variant("chain", "tracked_object.reader", "<latencyBudget><duration>" + ns(5) + "</duration>",
+                         "<latencyBudget><duration>" + ns(15) + "</duration>");
+  expect_violation(p, {"tracked_object.writer", "manyeyes.chain", "45 ms", "40 ms"});
+  EXPECT_EQ(ContractSet::check(p).size(), 1u) << "only the chain is broken";
+}
+
+TEST(Contracts, RefusesAReaderAskingForReliabilityTheWriterDoesNotOffer) {
+  const auto p = variant("reliable", "camera_frame.reader", "<kind>BEST_EFFORT</kind>", "<kind>RELIABLE</kind>");
+  expect_violation(p, {"camera_frame.reader", "reliability", "BEST_EFFORT"});
+}
+
+TEST(Contracts, RefusesUnknownOrMalformedProperties) {
+  const auto bad_period = variant("period", "tracked_object.writer", "<value>40</value>", "<value>forty</value>");
+  try {
+    ContractSet::check(bad_period);
+    FAIL() << "accepted a malformed period";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("tracked_object.writer property manyeyes.period_ms"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("forty"), std::string::npos);
+  }
+  const auto unknown = variant("unknown", "tracked_object.writer", "<name>manyeyes.chain</name>", "<name>manyeyes.chian</name>");
+  EXPECT_THROW(ContractSet::check(unknown), InputError);
+}
+
+TEST(Contracts, MissingFileOrProfile) {
+  EXPECT_THROW(ContractSet::check("/nonexistent/profiles.xml"), InputError);
+  const auto p = variant("missing", "sim_truth.reader", "profile_name=\"sim_truth.reader\"", "profile_name=\"sim_truth.rdr\"");
+  try {
+    ContractSet::check(p);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("sim_truth.reader"), std::string::npos) << e.what();
+  }
+}
+
+// docs/qos-contracts.md carries the contract table; it must say what the XML says.
+TEST(Contracts, TheDocumentedTableMatchesTheXml) {
+  const auto set = ContractSet::load(kXml);
+  std::ifstream doc(std::string(MANYEYES_SOURCE_DIR) + "/docs/qos-contracts.md");
+  ASSERT_TRUE(doc) << "docs/qos-contracts.md is missing";
+  const std::regex row(R"(^\|\s*`(\w+)`\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|)");
+  auto num = [](double v) {
+    if (std::isinf(v)) return std::string("-");
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  };
+  const char* dur[] = {"volatile", "transient local", "transient", "persistent"};
+  const char* live[] = {"automatic", "manual by participant", "manual by topic"};
+  std::set<std::string> seen;
+  for (std::string line; std::getline(doc, line);) {
+    std::smatch m;
+    if (!std::regex_search(line, m, row)) continue;
+    const std::string role = m[1];
+    ASSERT_TRUE(set.roles().count(role)) << "documented role " << role << " has no contract";
+    const auto& c = set.role(role);
+    seen.insert(role);
+    EXPECT_EQ(m[2].str(), c.period_ms ? num(*c.period_ms) : "event") << role << " period";
+    EXPECT_EQ(m[3].str(), num(c.writer.deadline_ms)) << role << " deadline";
+    EXPECT_EQ(m[4].str(), num(c.reader.latency_budget_ms)) << role << " latency budget";
+    EXPECT_EQ(m[5].str(), c.writer.reliable ? "reliable" : "best effort") << role << " reliability";
+    EXPECT_EQ(m[6].str(), c.writer.keep_all ? "keep all" : "keep last " + std::to_string(c.writer.depth)) << role;
+    EXPECT_EQ(m[7].str(), dur[c.writer.durability]) << role << " durability";
+    EXPECT_EQ(m[8].str(), std::string(live[c.writer.liveliness]) +
+                              (std::isinf(c.writer.lease_ms) ? "" : ", " + num(c.writer.lease_ms))) << role << " liveliness";
+  }
+  for (const auto& role : kTopicRoles) EXPECT_TRUE(seen.count(role)) << "role " << role << " is not in the table";
+}

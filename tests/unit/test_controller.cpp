@@ -1,0 +1,87 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "manyeyes/alter_controller.hpp"
+
+using namespace manyeyes;
+
+namespace {
+const Joints kHome = {0, 20 * M_PI / 180, 85 * M_PI / 180, 0, 75 * M_PI / 180, 0};
+constexpr TimeNs kCycle = 16 * kNsPerMs, kLag = 130 * kNsPerMs;
+
+AlterController controller(TimeNs start = 0) {
+  return AlterController(Rx130Kinematics(), kHome, 0.002, kCycle, kLag, start);
+}
+
+// When the arm first reaches the goal after a single Alter at t_a, sampled every 1 ms.
+TimeNs completion(AlterController& c, TimeNs ta) {
+  Rx130Kinematics kin;
+  const Vec3 goal = c.goal().position;
+  for (TimeNs t = ta; t < ta + 400 * kNsPerMs; t += kNsPerMs)
+    if ((kin.forward(c.joints_at(t)).position - goal).norm() < 1e-9) return t;
+  return -1;
+}
+}  // namespace
+
+TEST(AlterController, AltersAreRelativeAndCumulative) {
+  auto c = controller();
+  const Vec3 start = c.goal().position;
+  for (std::uint64_t s = 1; s <= 10; ++s) c.apply({s, Vec3(0.001, -0.002, 0.0005)}, 0);
+  EXPECT_LT((c.goal().position - (start + Vec3(0.01, -0.02, 0.005))).norm(), 1e-12);
+  EXPECT_EQ(c.last_goal_sequence(), 10u);
+}
+
+TEST(AlterController, MotionCompletesDfAfterTheLastCommand) {
+  // Δf = D + T + (pickup wait in [0, T)): uniform in [D + T, D + 2T), D = Δf - 1.5 T
+  std::mt19937 rng(5);
+  double sum = 0;
+  const int n = 200;
+  for (int i = 0; i < n; ++i) {
+    auto c = controller();
+    const TimeNs ta = kNsPerSec + std::uniform_int_distribution<TimeNs>(0, kCycle - 1)(rng);
+    ASSERT_EQ(c.apply({1, Vec3(0.0, 0.0, -0.002)}, ta).status, AlterStatus::kApplied);
+    const TimeNs done = completion(c, ta);
+    ASSERT_GT(done, 0);
+    const TimeNs lag = done - ta;
+    EXPECT_GE(lag, c.pipeline_delay() + kCycle - kNsPerMs);
+    EXPECT_LE(lag, c.pipeline_delay() + 2 * kCycle + kNsPerMs);  // 1 ms sampling
+    sum += ns_to_ms(lag);
+  }
+  EXPECT_NEAR(sum / n, 130.0, 2.0);
+}
+
+TEST(AlterController, NothingMovesBeforeThePipelineDelay) {
+  auto c = controller();
+  const Joints before = c.joints_at(kNsPerSec);
+  c.apply({1, Vec3(0.002, 0, 0)}, kNsPerSec);
+  const Joints at = c.joints_at(kNsPerSec + c.pipeline_delay());
+  for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(at[i], before[i]);
+}
+
+TEST(AlterController, RefusesAStepLargerThanD) {
+  auto c = controller();
+  const Vec3 start = c.goal().position;
+  const auto out = c.apply({1, Vec3(0.0025, 0, 0)}, 0);
+  EXPECT_EQ(out.status, AlterStatus::kStepTooLarge);
+  EXPECT_NE(out.detail.find("limit is 2 mm"), std::string::npos) << out.detail;
+  EXPECT_EQ(c.rejected(), 1u);
+  EXPECT_LT((c.goal().position - start).norm(), 1e-15);
+}
+
+TEST(AlterController, RefusesAnUnreachableGoal) {
+  auto c = controller();
+  AlterOutcome last;
+  std::uint64_t s = 0;
+  for (int i = 0; i < 2000 && last.status == AlterStatus::kApplied; ++i) last = c.apply({++s, Vec3(0.002, 0, 0)}, 0);
+  EXPECT_EQ(last.status, AlterStatus::kUnreachable);
+  EXPECT_LT(c.goal().position.x(), 1.9);
+}
+
+TEST(AlterController, CountsLostSequenceNumbers) {
+  auto c = controller();
+  c.apply({1, Vec3::Zero()}, 0);
+  const auto out = c.apply({4, Vec3::Zero()}, 0);
+  EXPECT_EQ(out.lost_before, 2u);
+  EXPECT_EQ(c.lost(), 2u);
+}

@@ -1,0 +1,137 @@
+#include <gtest/gtest.h>
+
+#include "manyeyes/cell_config.hpp"
+#include "manyeyes/occupancy_grid.hpp"
+#include "manyeyes/scene_renderer.hpp"
+#include "manyeyes/silhouette.hpp"
+
+using namespace manyeyes;
+
+namespace {
+
+struct Cell {
+  CellConfig config = load_cell_config(std::string(MANYEYES_SOURCE_DIR) + "/config/cell.yaml");
+  std::vector<CameraModel> models = config.camera_models();
+  std::vector<std::unique_ptr<SceneRenderer>> renderers;
+  Cell() {
+    for (std::size_t i = 0; i < models.size(); ++i)
+      renderers.push_back(std::make_unique<SceneRenderer>(models[i], 2.0, 100 + i, 0.0));
+  }
+  // Foreground masks of the scene: the robot at `q` plus a 70 mm cylinder at `object`.
+  std::vector<cv::Mat> masks(const Joints& q, const Vec3& object, bool mark = true) const {
+    Rx130Kinematics kin(config.robot.geometry);
+    std::vector<ShadedCylinder> shapes;
+    for (const auto& l : kin.links(q).links) shapes.push_back({l, 230});
+    shapes.push_back({{object, object + Vec3(0, 0, 0.06), 0.035}, 30});
+    std::vector<cv::Mat> out(models.size());
+    for (std::size_t i = 0; i < models.size(); ++i) {
+      cv::Mat img;
+      renderers[i]->render(shapes, 7, img);
+      difference_mask(img, renderers[i]->background(), config.occupancy.diff_threshold, out[i]);
+      if (mark) mark_robot(models[i], kin.links(q), config.occupancy.robot_mask_margin_m, kMaskUnknown, out[i]);
+    }
+    return out;
+  }
+};
+
+const Cell& cell() {
+  static const Cell c;
+  return c;
+}
+
+// The arm lunging: the bowl 0.2 m above the belt, inside the grid.
+Joints lunging(const Cell& c) {
+  Rx130Kinematics kin(c.config.robot.geometry);
+  const IkResult ik = kin.inverse({Vec3(0.75, 0.15, 0.2), tool_down_rotation()}, c.config.robot.home);
+  EXPECT_EQ(ik.status, IkStatus::kOk);
+  return ik.q;
+}
+
+}  // namespace
+
+TEST(OccupancyGrid, FindsTheObjectAndNotTheRobot) {
+  const auto& c = cell();
+  OccupancyGrid grid(c.config.occupancy);
+  for (std::size_t i = 0; i < c.models.size(); ++i) grid.set_camera(i, c.models[i]);
+  const Vec3 object(0.85, -0.2, 0.0);
+  const Joints q = lunging(c);
+  const auto masks = c.masks(q, object);
+  std::vector<const cv::Mat*> ptrs;
+  for (const auto& m : masks) ptrs.push_back(&m);
+  Rx130Kinematics kin(c.config.robot.geometry);
+  const auto robot = kin.links(q);
+  CarveResult r;
+  grid.carve(ptrs, &robot, r);
+  EXPECT_EQ(r.cameras_used, 6);
+  ASSERT_EQ(r.regions.size(), 1u) << "expected the object alone";
+  EXPECT_LT((r.regions[0].centroid.head<2>() - object.head<2>()).norm(), 0.01);
+  EXPECT_NEAR(r.regions[0].bbox_max.z(), 0.06, 0.021);
+  EXPECT_EQ(r.robot_voxels_excluded, 0);  // the marked masks already keep the arm out
+  // the 70 mm x 60 mm cylinder is about 230 cm^3; the hull of six views is a bit larger
+  EXPECT_GT(r.regions[0].volume_m3, 150e-6);
+  EXPECT_LT(r.regions[0].volume_m3, 600e-6);
+}
+
+// Where the light arm passes in front of a light background patch the difference image
+// misses it; without marking the robot's pixels unknown that camera votes "empty" and
+// carves away the object the arm hides.
+TEST(OccupancyGrid, ACameraMustNotVoteEmptyThroughTheRobot) {
+  const auto& c = cell();
+  OccupancyGrid grid(c.config.occupancy);
+  for (std::size_t i = 0; i < c.models.size(); ++i) grid.set_camera(i, c.models[i]);
+  const Vec3 object(0.85, -0.2, 0.0);
+  const Joints q = lunging(c);
+  Rx130Kinematics kin(c.config.robot.geometry);
+  const auto robot = kin.links(q);
+  for (bool mark : {false, true}) {
+    const auto masks = c.masks(q, object, mark);
+    std::vector<const cv::Mat*> ptrs;
+    for (const auto& m : masks) ptrs.push_back(&m);
+    CarveResult r;
+    grid.carve(ptrs, &robot, r);
+    EXPECT_EQ(r.regions.size(), mark ? 1u : 0u) << (mark ? "marked" : "unmarked");
+  }
+}
+
+// Unmarked masks see the arm as foreground; the 3D link cylinders then remove it.
+TEST(OccupancyGrid, TheLinkCylindersRemoveTheArmFromUnmarkedMasks) {
+  const auto& c = cell();
+  OccupancyGrid grid(c.config.occupancy);
+  for (std::size_t i = 0; i < c.models.size(); ++i) grid.set_camera(i, c.models[i]);
+  const Joints q = lunging(c);
+  const auto masks = c.masks(q, Vec3(0.85, -0.3, 0.0), false);
+  std::vector<const cv::Mat*> ptrs;
+  for (const auto& m : masks) ptrs.push_back(&m);
+  CarveResult without, with;
+  grid.carve(ptrs, nullptr, without);
+  Rx130Kinematics kin(c.config.robot.geometry);
+  const auto robot = kin.links(q);
+  grid.carve(ptrs, &robot, with);
+  EXPECT_GT(with.robot_voxels_excluded, 100);
+  EXPECT_LT(with.occupied.size(), without.occupied.size());
+}
+
+TEST(OccupancyGrid, AbsentCamerasAbstainAndMinCamerasHolds) {
+  const auto& c = cell();
+  auto cfg = c.config.occupancy;
+  OccupancyGrid grid(cfg);
+  for (std::size_t i = 0; i < c.models.size(); ++i) grid.set_camera(i, c.models[i]);
+  const auto masks = c.masks(c.config.robot.home, Vec3(0.85, -0.2, 0.0));
+  std::vector<const cv::Mat*> two = {&masks[0], &masks[1], nullptr, nullptr, nullptr, nullptr};
+  CarveResult r;
+  grid.carve(two, nullptr, r);
+  EXPECT_EQ(r.cameras_used, 2);
+  EXPECT_TRUE(r.occupied.empty());  // min_cameras = 3 cannot be met by two cameras
+  std::vector<const cv::Mat*> four = {&masks[0], &masks[1], &masks[2], &masks[3], nullptr, nullptr};
+  grid.carve(four, nullptr, r);
+  EXPECT_FALSE(r.occupied.empty());
+}
+
+TEST(OccupancyGrid, RejectsAMaskOfTheWrongSize) {
+  const auto& c = cell();
+  OccupancyGrid grid(c.config.occupancy);
+  grid.set_camera(0, c.models[0]);
+  cv::Mat small(100, 100, CV_8UC1, cv::Scalar(0));
+  CarveResult r;
+  EXPECT_THROW(grid.carve({&small}, nullptr, r), std::invalid_argument);
+}

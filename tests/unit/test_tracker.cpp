@@ -1,0 +1,78 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "manyeyes/tracker_logic.hpp"
+
+using namespace manyeyes;
+
+namespace {
+DetectedRegion region(const Vec3& c, int voxels = 40) {
+  DetectedRegion r;
+  r.centroid = c;
+  r.bbox_min = c - Vec3(0.035, 0.035, 0.03);
+  r.bbox_max = c + Vec3(0.035, 0.035, 0.03);
+  r.voxels = voxels;
+  return r;
+}
+}  // namespace
+
+// Detections every Δs with a processing lag of 20 ms; the line ticks every Δq = 40 ms and
+// predicts to the tick time (eq. 3.1).
+TEST(TrackerLogic, PredictsToThePresentAndMeasuresTheLags) {
+  TrackerConfig cfg;
+  TrackerLogic tracker(cfg, 0.0);
+  std::mt19937 rng(9);
+  std::normal_distribution<double> noise(0, 0.002);
+  const Vec3 p0(0.85, -0.3, 0.03), v(0, 0.135, 0);
+  const TimeNs ds = 33'333'333, lag = 20 * kNsPerMs, dq = 40 * kNsPerMs;
+  TimeNs next_frame = 0;
+  std::optional<TrackEstimate> last;
+  for (TimeNs t = dq; t <= 3 * kNsPerSec; t += dq) {
+    while (next_frame + lag <= t) {
+      DetectionSet d;
+      d.capture = next_frame;
+      d.received = next_frame + lag;
+      d.regions = {region(p0 + v * ns_to_s(next_frame) + Vec3(noise(rng), noise(rng), noise(rng)))};
+      tracker.on_detections(d);
+      next_frame += ds;
+    }
+    last = tracker.tick(t);
+  }
+  ASSERT_TRUE(last && last->valid);
+  const Vec3 truth = p0 + v * ns_to_s(last->stamp);
+  EXPECT_LT((last->state.head<3>() - truth).norm(), 0.004);
+  EXPECT_LT((last->state.tail<3>() - v).norm(), 0.02);
+  EXPECT_DOUBLE_EQ(last->processing_lag_ms(), 20.0);  // Δl = received - capture
+  EXPECT_GE(last->pickup_wait_ms(), 0.0);             // Δk = tick - received
+  EXPECT_LT(last->pickup_wait_ms(), 40.0);
+}
+
+TEST(TrackerLogic, GatesOutRegionsFarFromTheTrack) {
+  TrackerConfig cfg;
+  TrackerLogic tracker(cfg, 0.0);
+  TimeNs t = 0;
+  for (int i = 0; i < 10; ++i, t += 33 * kNsPerMs) tracker.on_detections({t, t, {region(Vec3(0.8, 0, 0.03))}});
+  tracker.tick(t);
+  tracker.on_detections({t, t, {region(Vec3(0.8, 0.5, 0.03))}});  // 0.5 m away: a phantom
+  const auto e = tracker.tick(t + kNsPerMs);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(tracker.counters().gated_out, 1);
+  EXPECT_LT(std::abs(e->state[1]), 0.01);
+}
+
+TEST(TrackerLogic, RejectsRegionsOfTheWrongSize) {
+  TrackerConfig cfg;
+  TrackerLogic tracker(cfg, 0.0);
+  TimeNs t = 0;
+  for (int i = 0; i < 10; ++i, t += 33 * kNsPerMs) tracker.on_detections({t, t, {region(Vec3(0.8, 0, 0.03), 40)}});
+  tracker.on_detections({t, t, {region(Vec3(0.8, 0.02, 0.03), 12)}});  // mostly masked by the robot
+  tracker.tick(t);
+  EXPECT_EQ(tracker.counters().size_rejected, 1);
+}
+
+TEST(TrackerLogic, NothingBeforeTheFirstMeasurement) {
+  TrackerConfig cfg;
+  TrackerLogic tracker(cfg, 0.0);
+  EXPECT_FALSE(tracker.tick(kNsPerSec));
+}
