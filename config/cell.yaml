@@ -31,7 +31,7 @@ robot:
   trajectory_cycle_ms: 16    # the controller's trajectory cycle (chapter 2)
 
 occupancy:
-  voxel_m: 0.02
+  voxel_m: 0.015
   bounds_min_m: [0.3, -0.7, 0.0]
   bounds_max_m: [1.3, 0.7, 0.5]
   min_cameras: 3
@@ -42,7 +42,7 @@ occupancy:
 
 tracker:
   measurement_sigma_m: 0.004
-  accel_sigma_m_s2: 0.5
+  accel_sigma_m_s2: 0.15     # the belt runs at a nearly constant speed
   min_updates: 5
   gate_m: 0.15
 

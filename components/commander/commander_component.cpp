@@ -40,7 +40,7 @@ CommanderComponent::CommanderComponent(dds::Node& node, const dds::RunContext& r
     std::lock_guard<std::mutex> lock(mutex_);
     if (!start_goal_) start_goal_ = Vec3(js.goal_position_m()[0], js.goal_position_m()[1], js.goal_position_m()[2]);
   });
-  node.every("alter", node.contract("alter_command").period(), [this](TimeNs now) { tick(now); });  // Δc
+  node.every("alter", node.contract("alter_command").period(), [this](TimeNs now) { tick(now); }, dds::TaskPriority::kRealtime);  // Δc
 }
 
 void CommanderComponent::tick(TimeNs now) {

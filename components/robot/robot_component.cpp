@@ -37,7 +37,7 @@ RobotComponent::RobotComponent(dds::Node& node, const dds::RunContext& run)
     }
     js.stamp_ns(static_cast<unsigned long long>(now));
     state_.write(js, now);
-  });
+  }, dds::TaskPriority::kRealtime);
 }
 
 void RobotComponent::on_alter(AlterCommand& cmd, const dds::SampleMeta& meta) {

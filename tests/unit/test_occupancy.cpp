@@ -65,7 +65,10 @@ TEST(OccupancyGrid, FindsTheObjectAndNotTheRobot) {
   EXPECT_EQ(r.cameras_used, 6);
   ASSERT_EQ(r.regions.size(), 1u) << "expected the object alone";
   EXPECT_LT((r.regions[0].centroid.head<2>() - object.head<2>()).norm(), 0.01);
-  EXPECT_NEAR(r.regions[0].bbox_max.z(), 0.06, 0.021);
+  // a visual hull contains the object; from six views it overshoots the top by a voxel or two
+  const double voxel = c.config.occupancy.voxel_m;
+  EXPECT_GE(r.regions[0].bbox_max.z(), 0.06 - voxel);
+  EXPECT_LE(r.regions[0].bbox_max.z(), 0.06 + 2 * voxel);
   EXPECT_EQ(r.robot_voxels_excluded, 0);  // the marked masks already keep the arm out
   // the 70 mm x 60 mm cylinder is about 230 cm^3; the hull of six views is a bit larger
   EXPECT_GT(r.regions[0].volume_m3, 150e-6);

@@ -2,7 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <iostream>
+
+#include <pthread.h>
+#include <sched.h>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
@@ -30,6 +35,23 @@ const char* policy_name(QosPolicyId_t id) {
 }
 
 constexpr std::size_t kLatencySamples = 20000;
+
+// SCHED_FIFO for the calling thread; one warning per process when it is refused.
+bool make_realtime(const std::string& what) {
+  const char* env = std::getenv("MANYEYES_REALTIME");
+  if (env && std::string(env) == "0") return false;
+  sched_param sp{};
+  sp.sched_priority = 20;
+  const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+  if (rc != 0) {
+    static std::atomic<bool> warned{false};
+    if (!warned.exchange(true))
+      std::cerr << "manyeyes: " << what << ": real-time priority refused (" << std::strerror(rc)
+                << "); control tasks run at normal priority\n";
+    return false;
+  }
+  return true;
+}
 
 }  // namespace
 
@@ -65,6 +87,7 @@ nlohmann::json EndpointStats::report() const {
 
 nlohmann::json TaskStats::report() const {
   return {{"name", name},
+          {"realtime", realtime},
           {"period_ms", ns_to_ms(period)},
           {"ticks", ticks},
           {"overruns", overruns},
@@ -223,11 +246,12 @@ void Node::attach_reader(ReaderBase& r, Topic* topic, const std::string& role) {
                              c.reader.profile + " of " + contracts_.file());
 }
 
-void Node::every(const std::string& task, TimeNs period, std::function<void(TimeNs)> fn) {
+void Node::every(const std::string& task, TimeNs period, std::function<void(TimeNs)> fn, TaskPriority priority) {
   if (period <= 0) throw std::invalid_argument("task " + task + ": period must be > 0");
   auto t = std::make_unique<Task>();
   t->stats.name = task;
   t->stats.period = period;
+  t->priority = priority;
   t->fn = std::move(fn);
   tasks_.push_back(std::move(t));
 }
@@ -253,6 +277,7 @@ void Node::start() {
   for (auto& tp : tasks_) {
     Task* t = tp.get();
     t->thread = std::thread([this, t] {
+      if (t->priority == TaskPriority::kRealtime) t->stats.realtime = make_realtime(name_ + "/" + t->stats.name);
       const TimeNs p = t->stats.period;
       TimeNs next = (clock_.now() / p + 1) * p;
       while (running_) {

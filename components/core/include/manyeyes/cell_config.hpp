@@ -38,7 +38,7 @@ struct RobotConfig {
 };
 
 struct OccupancyConfig {
-  double voxel_m = 0.02;
+  double voxel_m = 0.015;
   Vec3 bounds_min = Vec3(0.3, -0.7, 0.0);
   Vec3 bounds_max = Vec3(1.3, 0.7, 0.5);
   int min_cameras = 3;            // cameras that must see a voxel and agree it is foreground
@@ -51,7 +51,7 @@ struct OccupancyConfig {
 
 struct TrackerConfig {
   double measurement_sigma_m = 0.004;
-  double accel_sigma_m_s2 = 0.5;  // white-acceleration process noise
+  double accel_sigma_m_s2 = 0.15;  // white-acceleration process noise
   int min_updates = 5;            // before a track counts as valid
   double gate_m = 0.15;           // detections further than this from the prediction are ignored
 };

@@ -139,9 +139,15 @@ class Reader final : public ReaderBase {
   T sample_;  // reused: frames are large
 };
 
+// Control-rate tasks ask for SCHED_FIFO so a busy 2-core machine cannot delay an Alter by a
+// whole period; where that is not permitted the task runs at normal priority and the report
+// says so (`realtime: false`). MANYEYES_REALTIME=0 turns the request off.
+enum class TaskPriority { kNormal, kRealtime };
+
 struct TaskStats {
   std::string name;
   TimeNs period = 0;
+  bool realtime = false;
   long ticks = 0, overruns = 0;
   double max_exec_ms = 0, sum_exec_ms = 0;
   nlohmann::json report() const;
@@ -185,7 +191,8 @@ class Node {
 
   // A periodic task; ticks fall on multiples of `period` since the epoch, so tasks with the
   // same period in different processes tick together (the cameras' shared vertical sync).
-  void every(const std::string& task, TimeNs period, std::function<void(TimeNs)> fn);
+  void every(const std::string& task, TimeNs period, std::function<void(TimeNs)> fn,
+             TaskPriority priority = TaskPriority::kNormal);
   void start();
   // Joins the tasks, deletes the readers (no callback runs after it returns) and flushes the
   // alarms; writers stay until destruction so a component can finish what it was doing.
@@ -223,6 +230,7 @@ class Node {
   WriterBase* alarm_writer_ = nullptr;
   struct Task {
     TaskStats stats;
+    TaskPriority priority = TaskPriority::kNormal;
     std::function<void(TimeNs)> fn;
     std::thread thread;
   };
