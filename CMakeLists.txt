@@ -89,7 +89,8 @@ add_library(manyeyes_components STATIC
   components/tracker/tracker_component.cpp
   components/commander/commander_component.cpp
   components/evaluator/evaluator.cpp
-  components/cli/registry.cpp)
+  components/cli/registry.cpp
+  components/cli/bench.cpp)
 target_include_directories(manyeyes_components PUBLIC components)
 target_link_libraries(manyeyes_components
   PUBLIC manyeyes::framework opencv_imgcodecs ${OCTOMAP_LIBRARIES}

@@ -20,6 +20,7 @@
 #include "../evaluator/evaluator.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/topics.hpp"
+#include "bench.hpp"
 #include "registry.hpp"
 
 namespace fs = std::filesystem;
@@ -444,6 +445,16 @@ int main(int argc, char** argv) {
   add_common(contracts, common, false);
   contracts->add_option("--json", common.json, "write the contract table here");
 
+  auto* bench = app.add_subcommand("bench", "benchmarks against a baseline in the same run (docs/performance.md)");
+  std::string bench_name;
+  int bench_sets = 30;
+  bench->add_option("name", bench_name, "carve: voxel look-up tables against per-frame projection")
+      ->required()
+      ->check(CLI::IsMember({"carve"}));
+  bench->add_option("--config", common.config, "cell configuration (YAML)")->capture_default_str();
+  bench->add_option("--frame-sets", bench_sets, "frame sets to time")->check(CLI::Range(1, 10000))->capture_default_str();
+  bench->add_option("--json", common.json, "write the figures here");
+
   CLI11_PARSE(app, argc, argv);
   try {
     std::string self = fs::canonical("/proc/self/exe").string();
@@ -458,6 +469,20 @@ int main(int argc, char** argv) {
     }
     if (*alarms) return cmd_alarms(common, alarm_duration);
     if (*contracts) return cmd_contracts(common);
+    if (*bench) {
+      const auto j = bench_carve(common.config, bench_sets, true);
+      std::cout << std::fixed << std::setprecision(2) << "carve, " << j["cameras"] << " cameras, " << j["voxels"]
+                << " voxels of " << j["voxel_m"].get<double>() * 100 << " cm, " << bench_sets << " frame sets\n"
+                << "  look-up tables (built once, " << j["lut_build_ms"].get<double>() << " ms): "
+                << j["carve_lut_ms_median"].get<double>() << " ms per frame set (median), "
+                << j["frame_sets_per_s_lut"].get<double>() << " frame sets/s\n"
+                << "  baseline, projecting every voxel every frame set: " << j["carve_projection_ms_median"].get<double>()
+                << " ms\n"
+                << "  speed-up " << j["speedup"].get<double>() << "x; results that differ: " << j["result_mismatches"]
+                << "\n";
+      write_json(common.json, j);
+      return j["result_mismatches"].get<std::size_t>() == 0 ? 0 : 1;
+    }
   } catch (const InputError& e) {
     std::cerr << "manyeyes: error: " << e.what() << "\n";
     return 2;
