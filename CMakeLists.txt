@@ -73,7 +73,8 @@ add_library(manyeyes::core ALIAS manyeyes_core)
 add_library(manyeyes_framework STATIC
   components/framework/src/contracts.cpp
   components/framework/src/alarm_book.cpp
-  components/framework/src/node.cpp)
+  components/framework/src/node.cpp
+  components/framework/src/conversions.cpp)
 target_include_directories(manyeyes_framework PUBLIC components/framework/include)
 target_link_libraries(manyeyes_framework
   PUBLIC manyeyes::core manyeyes::idl fastrtps nlohmann_json::nlohmann_json

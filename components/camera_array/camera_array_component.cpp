@@ -4,44 +4,10 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 
 namespace manyeyes {
-
-CameraInfo to_camera_info(int id, const CameraModel& m, const std::string& source, TimeNs stamp) {
-  CameraInfo ci;
-  const auto& k = m.intrinsics();
-  ci.camera_id(static_cast<uint32_t>(id));
-  ci.width(static_cast<uint32_t>(k.width));
-  ci.height(static_cast<uint32_t>(k.height));
-  ci.fx(k.fx);
-  ci.fy(k.fy);
-  ci.cx(k.cx);
-  ci.cy(k.cy);
-  ci.distortion(k.distortion);
-  std::array<double, 9> r;
-  for (int i = 0; i < 9; ++i) r[i] = m.rotation()(i / 3, i % 3);
-  ci.rotation_world_to_camera(r);
-  ci.translation_world_to_camera({m.translation().x(), m.translation().y(), m.translation().z()});
-  ci.source(source);
-  ci.stamp_ns(static_cast<unsigned long long>(stamp));
-  return ci;
-}
-
-CameraModel from_camera_info(const CameraInfo& ci) {
-  CameraIntrinsics k;
-  k.width = static_cast<int>(ci.width());
-  k.height = static_cast<int>(ci.height());
-  k.fx = ci.fx();
-  k.fy = ci.fy();
-  k.cx = ci.cx();
-  k.cy = ci.cy();
-  k.distortion = ci.distortion();
-  Mat3 r;
-  for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = ci.rotation_world_to_camera()[i];
-  const auto& t = ci.translation_world_to_camera();
-  return CameraModel(k, r, Vec3(t[0], t[1], t[2]));
-}
 
 CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContext& run)
     : node_(node),
@@ -64,7 +30,7 @@ CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContex
     const std::string path = run.run_dir + "/background_" + std::to_string(id) + ".png";
     cv::imwrite(path + ".tmp.png", c.renderer->background());
     std::filesystem::rename(path + ".tmp.png", path);
-    CameraInfo info = to_camera_info(id, c.model, "simulation-truth", node.clock().now());
+    CameraInfo info = dds::to_camera_info(id, c.model, "simulation-truth", node.clock().now());
     c.info->write(info);
     cameras_.push_back(std::move(c));
   }
@@ -94,8 +60,7 @@ void CameraArrayComponent::capture(TimeNs t) {
       const double dt = ns_to_s(t - static_cast<TimeNs>(truth_->stamp_ns()));
       for (const auto& o : truth_->objects()) {
         // extrapolate the truth to the capture instant
-        const Vec3 p = Vec3(o.position_m()[0], o.position_m()[1], o.position_m()[2]) +
-                       dt * Vec3(o.velocity_m_s()[0], o.velocity_m_s()[1], o.velocity_m_s()[2]);
+        const Vec3 p = dds::to_vec3(o.position_m()) + dt * dds::to_vec3(o.velocity_m_s());
         const double grey = o.id() < object_specs_.size() ? object_specs_[o.id()].brightness : 30.0;
         shapes.push_back({{p, p + Vec3(0, 0, o.height_m()), o.radius_m()}, static_cast<std::uint8_t>(grey)});
       }

@@ -46,7 +46,4 @@ class CameraArrayComponent final : public dds::Component {
   long frames_ = 0;
 };
 
-CameraInfo to_camera_info(int id, const CameraModel& m, const std::string& source, TimeNs stamp);
-CameraModel from_camera_info(const CameraInfo& info);
-
 }  // namespace manyeyes

@@ -2,6 +2,7 @@
 
 #include <sstream>
 
+#include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 
 namespace manyeyes {
@@ -38,7 +39,7 @@ CommanderComponent::CommanderComponent(dds::Node& node, const dds::RunContext& r
                                        });
   node.reader<JointStatePubSubType>(dds::topics::joint_state(), "joint_state", [this](JointState& js, const dds::SampleMeta&) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!start_goal_) start_goal_ = Vec3(js.goal_position_m()[0], js.goal_position_m()[1], js.goal_position_m()[2]);
+    if (!start_goal_) start_goal_ = dds::to_vec3(js.goal_position_m());
   });
   node.every("alter", node.contract("alter_command").period(), [this](TimeNs now) { tick(now); }, dds::TaskPriority::kRealtime);  // Δc
 }

@@ -6,6 +6,7 @@
 #include <sstream>
 
 
+#include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/timing_model.hpp"
 
@@ -25,7 +26,7 @@ std::optional<double> median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-Vec3 v3(const std::array<double, 3>& a) { return Vec3(a[0], a[1], a[2]); }
+using dds::to_vec3;
 
 }  // namespace
 
@@ -48,10 +49,10 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
         if (truth_ && !truth_->objects().empty()) {
           const auto& obj = truth_->objects()[0];
           const double dt = ns_to_s(static_cast<TimeNs>(o.stamp_ns()) - static_cast<TimeNs>(truth_->stamp_ns()));
-          const Vec3 p = v3(obj.position_m()) + dt * v3(obj.velocity_m_s());
-          const Vec3 e = v3(o.position_m()) - p;
+          const Vec3 p = to_vec3(obj.position_m()) + dt * to_vec3(obj.velocity_m_s());
+          const Vec3 e = to_vec3(o.position_m()) - p;
           track_error_mm_.push_back(1e3 * std::hypot(e.x(), e.y()));
-          const Vec3 ve = v3(o.velocity_m_s()) - v3(obj.velocity_m_s());
+          const Vec3 ve = to_vec3(o.velocity_m_s()) - to_vec3(obj.velocity_m_s());
           last_track_error_ = {1e3 * e.x(), 1e3 * e.y(), 1e3 * ve.x(), 1e3 * ve.y(), ns_to_s(static_cast<TimeNs>(o.stamp_ns()) - run_.run_start)};
         }
       }));
@@ -88,7 +89,7 @@ void Evaluator::on_joint_state(const JointState& js) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (closed_) return;
   last_js_ = js;
-  const Vec3 tool = v3(js.tool_position_m()), goal = v3(js.goal_position_m());
+  const Vec3 tool = to_vec3(js.tool_position_m()), goal = to_vec3(js.goal_position_m());
   // Δf measured: first sample at the goal after the goal last changed
   if (js.last_alter_sequence() != last_settled_alter_ && js.last_alter_ns() > 0 && (tool - goal).norm() < 0.3e-3) {
     motion_lag_ms_.push_back(ns_to_ms(static_cast<TimeNs>(js.stamp_ns()) - static_cast<TimeNs>(js.last_alter_ns())));
@@ -98,7 +99,7 @@ void Evaluator::on_joint_state(const JointState& js) {
   if (!lunge_error_mm_ && tool.z() <= bottom + 0.002 && truth_ && !truth_->objects().empty()) {
     const auto& obj = truth_->objects()[0];
     const double dt = ns_to_s(static_cast<TimeNs>(js.stamp_ns()) - static_cast<TimeNs>(truth_->stamp_ns()));
-    const Vec3 p = v3(obj.position_m()) + dt * v3(obj.velocity_m_s());
+    const Vec3 p = to_vec3(obj.position_m()) + dt * to_vec3(obj.velocity_m_s());
     lunge_error_mm_ = 1e3 * std::hypot(tool.x() - p.x(), tool.y() - p.y());
     lunge_error_xy_mm_ = {1e3 * (tool.x() - p.x()), 1e3 * (tool.y() - p.y())};
     touchdown_ = static_cast<TimeNs>(js.stamp_ns());
@@ -130,7 +131,7 @@ std::string Evaluator::progress() const {
   s.setf(std::ios::fixed);
   s.precision(1);
   if (last_js_) {
-    const Vec3 tool = v3(last_js_->tool_position_m());
+    const Vec3 tool = to_vec3(last_js_->tool_position_m());
     s << "tool (" << tool.x() * 1e3 << ", " << tool.y() * 1e3 << ", " << tool.z() * 1e3 << ") mm";
   } else {
     s << "waiting for the robot";

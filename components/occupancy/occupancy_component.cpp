@@ -7,7 +7,7 @@
 #include <octomap/OcTree.h>
 #include <opencv2/imgcodecs.hpp>
 
-#include "../camera_array/camera_array_component.hpp"
+#include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/silhouette.hpp"
 
@@ -49,7 +49,7 @@ OccupancyComponent::~OccupancyComponent() {
 }
 
 void OccupancyComponent::on_info(std::size_t slot, CameraInfo& info) {
-  const CameraModel model = from_camera_info(info);
+  const CameraModel model = dds::to_camera_model(info);
   {
     std::lock_guard<std::mutex> lock(mutex_);
     slots_[slot].model = model;
@@ -195,9 +195,9 @@ void OccupancyComponent::process(FrameSet& set) {
   for (const auto& r : result.regions) {
     if (out.detections().size() >= 64) break;
     Detection d;
-    d.centroid_m({r.centroid.x(), r.centroid.y(), r.centroid.z()});
-    d.bbox_min_m({r.bbox_min.x(), r.bbox_min.y(), r.bbox_min.z()});
-    d.bbox_max_m({r.bbox_max.x(), r.bbox_max.y(), r.bbox_max.z()});
+    d.centroid_m(dds::to_array(r.centroid));
+    d.bbox_min_m(dds::to_array(r.bbox_min));
+    d.bbox_max_m(dds::to_array(r.bbox_max));
     d.volume_m3(r.volume_m3);
     d.voxels(static_cast<uint32_t>(r.voxels));
     out.detections().push_back(d);

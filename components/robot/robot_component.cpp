@@ -1,5 +1,6 @@
 #include "robot_component.hpp"
 
+#include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 
 namespace manyeyes {
@@ -28,9 +29,8 @@ RobotComponent::RobotComponent(dds::Node& node, const dds::RunContext& run)
       const Joints q = controller_.joints_at(now);
       const Pose tool = controller_.kinematics().forward(q);
       js.position_rad(q);
-      js.tool_position_m({tool.position.x(), tool.position.y(), tool.position.z()});
-      const Vec3& g = controller_.goal().position;
-      js.goal_position_m({g.x(), g.y(), g.z()});
+      js.tool_position_m(dds::to_array(tool.position));
+      js.goal_position_m(dds::to_array(controller_.goal().position));
       js.last_alter_sequence(controller_.last_goal_sequence());
       js.last_alter_ns(static_cast<unsigned long long>(controller_.last_alter_time()));
       js.alters_rejected(controller_.rejected());

@@ -1,5 +1,6 @@
 #include "tracker_component.hpp"
 
+#include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 
 namespace manyeyes {
@@ -15,9 +16,9 @@ TrackerComponent::TrackerComponent(dds::Node& node, const dds::RunContext& run)
         set.received = m.reception;
         for (const auto& r : d.detections()) {
           DetectedRegion g;
-          g.centroid = Vec3(r.centroid_m()[0], r.centroid_m()[1], r.centroid_m()[2]);
-          g.bbox_min = Vec3(r.bbox_min_m()[0], r.bbox_min_m()[1], r.bbox_min_m()[2]);
-          g.bbox_max = Vec3(r.bbox_max_m()[0], r.bbox_max_m()[1], r.bbox_max_m()[2]);
+          g.centroid = dds::to_vec3(r.centroid_m());
+          g.bbox_min = dds::to_vec3(r.bbox_min_m());
+          g.bbox_max = dds::to_vec3(r.bbox_max_m());
           g.volume_m3 = r.volume_m3();
           g.voxels = static_cast<int>(r.voxels());
           set.regions.push_back(g);
@@ -40,12 +41,12 @@ TrackerComponent::TrackerComponent(dds::Node& node, const dds::RunContext& run)
       msg.received_ns(static_cast<unsigned long long>(e->received));
       msg.processing_lag_ms(e->processing_lag_ms());
       msg.pickup_wait_ms(e->pickup_wait_ms());
-      msg.position_m({e->state[0], e->state[1], e->state[2]});
-      msg.velocity_m_s({e->state[3], e->state[4], e->state[5]});
+      msg.position_m(dds::to_array(e->state.head<3>()));
+      msg.velocity_m_s(dds::to_array(e->state.tail<3>()));
       std::array<double, 36> cov;
       for (int i = 0; i < 36; ++i) cov[i] = e->covariance(i / 6, i % 6);
       msg.covariance(cov);
-      msg.extent_m({e->extent.x(), e->extent.y(), e->extent.z()});
+      msg.extent_m(dds::to_array(e->extent));
       msg.updates(static_cast<uint32_t>(e->updates));
       msg.valid(e->valid);
       msg.fresh(e->fresh);

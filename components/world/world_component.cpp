@@ -1,5 +1,6 @@
 #include "world_component.hpp"
 
+#include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 
 namespace manyeyes {
@@ -14,8 +15,8 @@ WorldComponent::WorldComponent(dds::Node& node, const dds::RunContext& run)
     for (const auto& o : world_.at(now)) {
       TruthObject t;
       t.id(static_cast<uint32_t>(o.id));
-      t.position_m({o.position.x(), o.position.y(), o.position.z()});
-      t.velocity_m_s({o.velocity.x(), o.velocity.y(), o.velocity.z()});
+      t.position_m(dds::to_array(o.position));
+      t.velocity_m_s(dds::to_array(o.velocity));
       t.radius_m(o.radius_m);
       t.height_m(o.height_m);
       msg.objects().push_back(t);

@@ -1,0 +1,39 @@
+#include "manyeyes/dds/conversions.hpp"
+
+namespace manyeyes::dds {
+
+CameraInfo to_camera_info(int id, const CameraModel& m, const std::string& source, TimeNs stamp) {
+  CameraInfo ci;
+  const auto& k = m.intrinsics();
+  ci.camera_id(static_cast<uint32_t>(id));
+  ci.width(static_cast<uint32_t>(k.width));
+  ci.height(static_cast<uint32_t>(k.height));
+  ci.fx(k.fx);
+  ci.fy(k.fy);
+  ci.cx(k.cx);
+  ci.cy(k.cy);
+  ci.distortion(k.distortion);
+  std::array<double, 9> r;
+  for (int i = 0; i < 9; ++i) r[i] = m.rotation()(i / 3, i % 3);
+  ci.rotation_world_to_camera(r);
+  ci.translation_world_to_camera(to_array(m.translation()));
+  ci.source(source);
+  ci.stamp_ns(static_cast<unsigned long long>(stamp));
+  return ci;
+}
+
+CameraModel to_camera_model(const CameraInfo& ci) {
+  CameraIntrinsics k;
+  k.width = static_cast<int>(ci.width());
+  k.height = static_cast<int>(ci.height());
+  k.fx = ci.fx();
+  k.fy = ci.fy();
+  k.cx = ci.cx();
+  k.cy = ci.cy();
+  k.distortion = ci.distortion();
+  Mat3 r;
+  for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = ci.rotation_world_to_camera()[i];
+  return CameraModel(k, r, to_vec3(ci.translation_world_to_camera()));
+}
+
+}  // namespace manyeyes::dds
