@@ -28,7 +28,8 @@ robot:
   # tool pointing down, about 0.45 m above the belt
   home_joints_deg: [0, 20, 85, 0, 75, 0]
   alter_max_step_mm: 2.0     # d: 2 mm per Alter at Δc = 4 ms allows 500 mm/s (eq. 3.6)
-  trajectory_cycle_ms: 16    # the controller's trajectory cycle (chapter 2)
+  # motion_lag_ms: 140       # simulate another Δf than the alter_command contract promises
+  # (the trajectory cycle is the joint_state contract's period, 16 ms as in chapter 2)
 
 occupancy:
   voxel_m: 0.015

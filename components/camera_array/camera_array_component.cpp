@@ -18,8 +18,7 @@ CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContex
   std::filesystem::create_directories(run.run_dir);
   for (std::size_t i = 0; i < run.cell.cameras.size(); ++i) {
     const int id = run.cell.cameras[i].id;
-    if (!run.camera_ids.empty() &&
-        std::find(run.camera_ids.begin(), run.camera_ids.end(), id) == run.camera_ids.end())
+    if (!run.camera_ids.empty() && std::find(run.camera_ids.begin(), run.camera_ids.end(), id) == run.camera_ids.end())
       continue;
     Camera c{id, models[i],
              std::make_unique<SceneRenderer>(models[i], run.cell.render.noise_sigma, run.cell.render.seed * 101 + id,

@@ -32,8 +32,10 @@ std::size_t carve_by_projection(const OccupancyGrid& grid, const std::vector<Cam
       const long u = std::lround(px->x()), w = std::lround(px->y());
       if (u < 0 || w < 0 || u >= masks[k].cols || w >= masks[k].rows) continue;
       const std::uint8_t say = masks[k].at<std::uint8_t>(static_cast<int>(w), static_cast<int>(u));
-      if (say == kMaskEmpty) empty = true;
-      else if (say == kMaskOccupied) ++agree;
+      if (say == kMaskEmpty)
+        empty = true;
+      else if (say == kMaskOccupied)
+        ++agree;
     }
     if (!empty && agree >= min_cameras) ++occupied;
   }
@@ -57,7 +59,8 @@ nlohmann::json bench_carve(const std::string& config_path, int frame_sets, bool 
   std::vector<std::vector<cv::Mat>> sets(static_cast<std::size_t>(frame_sets));
   std::vector<std::unique_ptr<SceneRenderer>> renderers;
   for (std::size_t i = 0; i < models.size(); ++i)
-    renderers.push_back(std::make_unique<SceneRenderer>(models[i], cell.render.noise_sigma, 7 + i, cell.table_height_m));
+    renderers.push_back(
+        std::make_unique<SceneRenderer>(models[i], cell.render.noise_sigma, 7 + i, cell.table_height_m));
   for (int f = 0; f < frame_sets; ++f) {
     const Vec3 obj(0.85, -0.3 + 0.003 * f, cell.table_height_m);
     std::vector<ShadedCylinder> shapes;

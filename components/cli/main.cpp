@@ -18,9 +18,9 @@
 #include <fastdds/dds/log/Log.hpp>
 
 #include "../evaluator/evaluator.hpp"
+#include "bench.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/topics.hpp"
-#include "bench.hpp"
 #include "registry.hpp"
 
 namespace fs = std::filesystem;
@@ -114,14 +114,42 @@ struct Process {
 void sleep_s(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
 
 // ---- run -------------------------------------------------------------------------------
+std::string fixed1(double v) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << v;
+  return s.str();
+}
+
+// The figures of `manyeyes run`: per component, its endpoints, tasks and alarms.
+void print_components(const nlohmann::json& report, std::ostream& o) {
+  for (const auto& [name, c] : report.items()) {
+    o << name << ":\n";
+    for (const auto& e : c.value("endpoints", nlohmann::json::array())) {
+      o << "  " << (e["direction"] == "out" ? "out " : "in  ") << std::left << std::setw(34)
+        << e["topic"].get<std::string>() << std::right << std::setw(8) << fixed1(e["rate_hz"].get<double>()) << " Hz "
+        << std::setw(7) << e["samples"].get<long>() << " samples";
+      if (e.contains("latency_ms"))
+        o << "  latency median " << fixed1(e["latency_ms"]["median"].get<double>()) << " ms";
+      o << "\n";
+    }
+    for (const auto& t : c.value("tasks", nlohmann::json::array()))
+      o << "  task " << std::left << std::setw(12) << t["name"].get<std::string>() << std::right << " every "
+        << fixed1(t["period_ms"].get<double>()) << " ms, " << t["ticks"].get<long>() << " ticks, "
+        << t["overruns"].get<long>() << " overruns, max " << fixed1(t["max_exec_ms"].get<double>()) << " ms"
+        << (t["realtime"].get<bool>() ? " (real-time)" : "") << "\n";
+    if (c["alarms"].empty()) o << "  alarms: none\n";
+    for (const auto& [kind, n] : c["alarms"].items()) o << "  alarm " << kind << ": " << n.get<long>() << "\n";
+  }
+}
+
 int cmd_run(const Common& c, const std::vector<std::string>& names, const std::string& cameras, double duration,
             long long run_start) {
   install_signals();
   SteadyClock clock;
   const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
   manyeyes::dds::RunContext run{load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out,
-                      cameras.empty() ? std::vector<int>{} : parse_ids(cameras),
-                      run_start > 0 ? static_cast<TimeNs>(run_start) : clock.now()};
+                                cameras.empty() ? std::vector<int>{} : parse_ids(cameras),
+                                run_start > 0 ? static_cast<TimeNs>(run_start) : clock.now()};
   Process p;
   for (const auto& n : names) p.add(n, contracts, c.domain, clock, run);
   p.start();
@@ -134,6 +162,7 @@ int cmd_run(const Common& c, const std::vector<std::string>& names, const std::s
   }
   const auto report = p.report();
   p.stop();
+  print_components(report, std::cout);
   std::string json = c.json;
   if (json.empty()) {
     std::string joined;
@@ -180,15 +209,16 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
   const auto& l = r["lags_ms"];
   o << "processing lag Δl: measured " << fmt1(l["processing"]["measured"], " ms") << "  (seed prototype model "
     << fmt1(l["processing"]["model"], " ms") << ")\n";
-  o << "pickup wait Δk:    measured " << fmt1(l["pickup_wait"]["measured"], " ms") << "  (at most Δq = "
-    << fmt1(l["pickup_wait"]["model_max"], " ms") << ")\n";
+  o << "pickup wait Δk:    measured " << fmt1(l["pickup_wait"]["measured"], " ms")
+    << "  (at most Δq = " << fmt1(l["pickup_wait"]["model_max"], " ms") << ")\n";
   o << "motion lag Δf:     measured " << fmt1(l["motion"]["measured"], " ms") << "  (model "
     << fmt1(l["motion"]["model"], " ms") << ", " << l["motion"]["distribution"]["samples"] << " sample(s))\n";
   o << "tracking error:    median " << fmt1(r["tracking_error_mm"].value("median", nlohmann::json()), " mm") << "\n";
   o << "topic rates (as received by the evaluator):\n";
   for (const auto& [topic, t] : r["topics"].items()) {
     o << "  " << std::left << std::setw(34) << topic << std::right << std::setw(8) << fmt1(t["rate_hz"], " Hz");
-    if (t.contains("contract_period_ms")) o << "  (contract " << fmt1(1000.0 / t["contract_period_ms"].get<double>(), " Hz") << ")";
+    if (t.contains("contract_period_ms"))
+      o << "  (contract " << fmt1(1000.0 / t["contract_period_ms"].get<double>(), " Hz") << ")";
     if (t.contains("latency_ms")) o << "  latency median " << fmt1(t["latency_ms"]["median"], " ms");
     o << "\n";
   }
@@ -199,7 +229,8 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
       << r["alarms_steady_state"].value(k, 0L) << "\n";
 }
 
-int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera, const std::string& self) {
+int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera,
+             const std::string& self) {
   install_signals();
   SteadyClock clock;
   const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
@@ -217,7 +248,8 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
     } catch (const std::exception&) {
       throw InputError("--kill-camera", "value", kill_camera, "ID@SECONDS, e.g. 2@3.0");
     }
-    if (!processes) throw InputError("--kill-camera", "value", kill_camera, "needs --processes (a camera process to kill)");
+    if (!processes)
+      throw InputError("--kill-camera", "value", kill_camera, "needs --processes (a camera process to kill)");
   }
   run.run_start = clock.now();
   manyeyes::dds::Node eval_node("evaluator", contracts, c.domain, clock);
@@ -227,8 +259,11 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   Process local;
   std::vector<Child> children;
   if (processes) {
-    const std::vector<std::string> base = {"--config", c.config, "--qos", c.qos, "--domain", std::to_string(c.domain),
-                                           "--out", run.run_dir, "--run-start", std::to_string(run.run_start)};
+    const std::vector<std::string> base = {"--config",    c.config,
+                                           "--qos",       c.qos,
+                                           "--domain",    std::to_string(c.domain),
+                                           "--out",       run.run_dir,
+                                           "--run-start", std::to_string(run.run_start)};
     auto args = [&](std::vector<std::string> a) {
       a.insert(a.end(), base.begin(), base.end());
       return a;
@@ -275,7 +310,8 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
     report["fault"]["killed_camera"] = kill_id;
     report["fault"]["killed_at_s"] = ns_to_s(killed_at - run.run_start);
     const auto alarm = eval.first_alarm(manyeyes::dds::alarm_kind::kLivelinessChanged, killed_at);
-    report["fault"]["liveliness_alarm_after_ms"] = alarm ? nlohmann::json(ns_to_ms(*alarm - killed_at)) : nlohmann::json(nullptr);
+    report["fault"]["liveliness_alarm_after_ms"] =
+        alarm ? nlohmann::json(ns_to_ms(*alarm - killed_at)) : nlohmann::json(nullptr);
     report["fault"]["lease_ms"] = contracts.role("camera_frame").reader.lease_ms;
     report["fault"]["detections_after"] = eval.detections_after(killed_at);
     report["fault"]["seconds_after"] = ns_to_s(until - killed_at);
@@ -322,20 +358,30 @@ int cmd_alarms(const Common& c, double duration) {
   manyeyes::dds::Node node("alarm-monitor", contracts, c.domain, clock);
   std::mutex out_mutex;
   nlohmann::json all = nlohmann::json::array();
-  node.reader<AlarmPubSubType>(manyeyes::dds::topics::alarms(), "alarm", [&](Alarm& a, const manyeyes::dds::SampleMeta&) {
-    const auto t = static_cast<std::time_t>(a.stamp_ns() / 1000000000ull);
-    char hms[16];
-    std::strftime(hms, sizeof hms, "%H:%M:%S", std::localtime(&t));
-    std::lock_guard<std::mutex> lock(out_mutex);
-    std::cout << hms << "." << std::setw(3) << std::setfill('0') << (a.stamp_ns() / 1000000ull) % 1000 << std::setfill(' ')
-              << "  " << std::left << std::setw(10) << a.source() << " " << std::setw(26) << a.kind() << std::right
-              << " " << (a.topic().empty() ? "-" : a.topic()) << "  measured " << a.measured() << " contract "
-              << (a.contract() < 0 ? std::string("inf") : std::to_string(a.contract())) << (a.count() > 1 ? "  x" + std::to_string(a.count()) : "")
-              << "  " << a.detail() << "\n"
-              << std::flush;
-    all.push_back({{"source", a.source()}, {"kind", a.kind()}, {"topic", a.topic()}, {"measured", a.measured()},
-                   {"contract", a.contract()}, {"count", a.count()}, {"stamp_ns", a.stamp_ns()}, {"detail", a.detail()}});
-  });
+  node.reader<AlarmPubSubType>(
+      manyeyes::dds::topics::alarms(), "alarm", [&](Alarm& a, const manyeyes::dds::SampleMeta&) {
+        const auto t = static_cast<std::time_t>(a.stamp_ns() / 1000000000ull);
+        char hms[16];
+        std::strftime(hms, sizeof hms, "%H:%M:%S", std::localtime(&t));
+        std::lock_guard<std::mutex> lock(out_mutex);
+        std::cout << hms << "." << std::setw(3) << std::setfill('0') << (a.stamp_ns() / 1000000ull) % 1000
+                  << std::setfill(' ') << "  " << std::left << std::setw(10) << a.source() << " " << std::setw(26)
+                  << a.kind() << std::right << " " << (a.topic().empty() ? "-" : a.topic()) << "  measured "
+                  << a.measured()
+                  << (a.contract() > 0   ? "  contract " + fixed1(a.contract())
+                      : a.contract() < 0 ? "  contract inf"
+                                         : "")
+                  << (a.count() > 1 ? "  x" + std::to_string(a.count()) : "") << "  " << a.detail() << "\n"
+                  << std::flush;
+        all.push_back({{"source", a.source()},
+                       {"kind", a.kind()},
+                       {"topic", a.topic()},
+                       {"measured", a.measured()},
+                       {"contract", a.contract()},
+                       {"count", a.count()},
+                       {"stamp_ns", a.stamp_ns()},
+                       {"detail", a.detail()}});
+      });
   node.start();
   std::cerr << "manyeyes alarms: watching domain " << c.domain << (duration > 0 ? "" : " (Ctrl-C to stop)") << "\n";
   const auto t0 = std::chrono::steady_clock::now();
@@ -365,8 +411,10 @@ int cmd_contracts(const Common& c) {
   if (violations.empty()) {
     const auto set = manyeyes::dds::ContractSet::load(c.qos);
     std::cout << std::left << std::setw(18) << "role" << std::right << std::setw(10) << "period" << std::setw(10)
-              << "deadline" << std::setw(10) << "budget" << "  " << std::left << std::setw(12) << "reliability"
-              << std::setw(10) << "history" << std::setw(16) << "durability" << "liveliness\n";
+              << "deadline" << std::setw(10) << "budget"
+              << "  " << std::left << std::setw(12) << "reliability" << std::setw(10) << "history" << std::setw(16)
+              << "durability"
+              << "liveliness\n";
     for (const auto& [name, t] : set.roles()) {
       const auto& w = t.writer;
       const char* live[] = {"automatic", "manual_by_participant", "manual_by_topic"};
@@ -376,20 +424,21 @@ int cmd_contracts(const Common& c) {
                 << (t.period_ms ? ms(*t.period_ms) : "event") << std::setw(10) << ms(w.deadline_ms) << std::setw(10)
                 << ms(t.reader.latency_budget_ms) << "  " << std::left << std::setw(12)
                 << (w.reliable ? "reliable" : "best_effort") << std::setw(10) << hist << std::setw(16)
-                << dur[w.durability] << live[w.liveliness] << (std::isinf(w.lease_ms) ? "" : " " + ms(w.lease_ms) + " ms")
-                << "\n";
-      j["roles"][name] = {{"period_ms", t.period_ms ? nlohmann::json(*t.period_ms) : nlohmann::json(nullptr)},
-                          {"deadline_ms", std::isinf(w.deadline_ms) ? nlohmann::json(nullptr) : nlohmann::json(w.deadline_ms)},
-                          {"latency_budget_ms", t.reader.latency_budget_ms},
-                          {"reliable", w.reliable},
-                          {"keep_all", w.keep_all},
-                          {"depth", w.depth},
-                          {"durability", dur[w.durability]},
-                          {"liveliness", live[w.liveliness]},
-                          {"lease_ms", std::isinf(w.lease_ms) ? nlohmann::json(nullptr) : nlohmann::json(w.lease_ms)},
-                          {"capture_stamped", t.capture_stamped},
-                          {"chain", t.chain},
-                          {"properties", t.properties}};
+                << dur[w.durability] << live[w.liveliness]
+                << (std::isinf(w.lease_ms) ? "" : " " + ms(w.lease_ms) + " ms") << "\n";
+      j["roles"][name] = {
+          {"period_ms", t.period_ms ? nlohmann::json(*t.period_ms) : nlohmann::json(nullptr)},
+          {"deadline_ms", std::isinf(w.deadline_ms) ? nlohmann::json(nullptr) : nlohmann::json(w.deadline_ms)},
+          {"latency_budget_ms", t.reader.latency_budget_ms},
+          {"reliable", w.reliable},
+          {"keep_all", w.keep_all},
+          {"depth", w.depth},
+          {"durability", dur[w.durability]},
+          {"liveliness", live[w.liveliness]},
+          {"lease_ms", std::isinf(w.lease_ms) ? nlohmann::json(nullptr) : nlohmann::json(w.lease_ms)},
+          {"capture_stamped", t.capture_stamped},
+          {"chain", t.chain},
+          {"properties", t.properties}};
     }
     std::cout << "contracts hold (" << c.qos << ")\n";
   } else {
@@ -406,7 +455,7 @@ int main(int argc, char** argv) {
   // Fast DDS warnings include a line per unmatched proxy at every shutdown; errors only
   // unless asked (MANYEYES_DDS_WARNINGS=1), as our own listeners report the QoS events.
   eprosima::fastdds::dds::Log::SetVerbosity(std::getenv("MANYEYES_DDS_WARNINGS") ? eprosima::fastdds::dds::Log::Warning
-                                                                                  : eprosima::fastdds::dds::Log::Error);
+                                                                                 : eprosima::fastdds::dds::Log::Error);
   CLI::App app{"manyeyes: a camera-networked robot workcell over Fast DDS"};
   app.require_subcommand(1);
   Common common;
@@ -418,7 +467,8 @@ int main(int argc, char** argv) {
   std::string kill_camera;
   demo->add_option("--duration", demo_duration, "seconds to run (default: the config's demo_duration_s)");
   demo->add_flag("--processes", processes, "run every component (and each camera) as its own process");
-  demo->add_option("--kill-camera", kill_camera, "fault injection with --processes: ID@SECONDS kills that camera's process");
+  demo->add_option("--kill-camera", kill_camera,
+                   "fault injection with --processes: ID@SECONDS kills that camera's process");
   demo->add_option("--out", common.out, "run directory (default runs/<date-time>)");
   demo->add_option("--json", common.json, "also write the run report here");
 
@@ -452,7 +502,9 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::IsMember({"carve"}));
   bench->add_option("--config", common.config, "cell configuration (YAML)")->capture_default_str();
-  bench->add_option("--frame-sets", bench_sets, "frame sets to time")->check(CLI::Range(1, 10000))->capture_default_str();
+  bench->add_option("--frame-sets", bench_sets, "frame sets to time")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
   bench->add_option("--json", common.json, "write the figures here");
 
   CLI11_PARSE(app, argc, argv);
@@ -462,7 +514,8 @@ int main(int argc, char** argv) {
     if (*run) {
       for (const auto& n : names)
         if (std::find(component_names().begin(), component_names().end(), n) == component_names().end()) {
-          std::cerr << "manyeyes run: unknown component '" << n << "' (known: world, robot, cameras, occupancy, tracker, commander)\n";
+          std::cerr << "manyeyes run: unknown component '" << n
+                    << "' (known: world, robot, cameras, occupancy, tracker, commander)\n";
           return 2;
         }
       return cmd_run(common, names, cameras, run_duration, run_start);
@@ -473,11 +526,11 @@ int main(int argc, char** argv) {
       const auto j = bench_carve(common.config, bench_sets, true);
       std::cout << std::fixed << std::setprecision(2) << "carve, " << j["cameras"] << " cameras, " << j["voxels"]
                 << " voxels of " << j["voxel_m"].get<double>() * 100 << " cm, " << bench_sets << " frame sets\n"
-                << "  look-up tables (built once, " << j["lut_build_ms"].get<double>() << " ms): "
-                << j["carve_lut_ms_median"].get<double>() << " ms per frame set (median), "
+                << "  look-up tables (built once, " << j["lut_build_ms"].get<double>()
+                << " ms): " << j["carve_lut_ms_median"].get<double>() << " ms per frame set (median), "
                 << j["frame_sets_per_s_lut"].get<double>() << " frame sets/s\n"
-                << "  baseline, projecting every voxel every frame set: " << j["carve_projection_ms_median"].get<double>()
-                << " ms\n"
+                << "  baseline, projecting every voxel every frame set: "
+                << j["carve_projection_ms_median"].get<double>() << " ms\n"
                 << "  speed-up " << j["speedup"].get<double>() << "x; results that differ: " << j["result_mismatches"]
                 << "\n";
       write_json(common.json, j);

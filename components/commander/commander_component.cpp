@@ -11,7 +11,7 @@ LungeTiming lunge_timing(const dds::ContractSet& contracts, const RobotConfig& r
   LungeTiming t;
   t.dc_s = ns_to_s(contracts.role("alter_command").period());                  // Δc
   t.df_s = contracts.number("alter_command", "manyeyes.motion_lag_ms") / 1e3;  // Δf the robot promises
-  t.d_max_m = robot.alter_max_step_m;                                           // d
+  t.d_max_m = robot.alter_max_step_m;                                          // d
   return t;
 }
 
@@ -37,11 +37,14 @@ CommanderComponent::CommanderComponent(dds::Node& node, const dds::RunContext& r
                                          std::lock_guard<std::mutex> lock(mutex_);
                                          pending_track_ = e;
                                        });
-  node.reader<JointStatePubSubType>(dds::topics::joint_state(), "joint_state", [this](JointState& js, const dds::SampleMeta&) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!start_goal_) start_goal_ = dds::to_vec3(js.goal_position_m());
-  });
-  node.every("alter", node.contract("alter_command").period(), [this](TimeNs now) { tick(now); }, dds::TaskPriority::kRealtime);  // Δc
+  node.reader<JointStatePubSubType>(dds::topics::joint_state(), "joint_state",
+                                    [this](JointState& js, const dds::SampleMeta&) {
+                                      std::lock_guard<std::mutex> lock(mutex_);
+                                      if (!start_goal_) start_goal_ = dds::to_vec3(js.goal_position_m());
+                                    });
+  node.every(
+      "alter", node.contract("alter_command").period(), [this](TimeNs now) { tick(now); },
+      dds::TaskPriority::kRealtime);  // Δc
 }
 
 void CommanderComponent::tick(TimeNs now) {
@@ -67,8 +70,8 @@ void CommanderComponent::tick(TimeNs now) {
   if (ev.constraint_violated) {
     static const char* axis = "xyz";
     std::ostringstream s;
-    s << "object speed " << ev.speed_m_s * 1e3 << " mm/s on " << axis[ev.axis] << " breaks |v| < d/Δc = "
-      << ev.limit_m_s * 1e3 << " mm/s (eq. 3.6): holding instead of chasing";
+    s << "object speed " << ev.speed_m_s * 1e3 << " mm/s on " << axis[ev.axis]
+      << " breaks |v| < d/Δc = " << ev.limit_m_s * 1e3 << " mm/s (eq. 3.6): holding instead of chasing";
     node_.raise("intercept_constraint", dds::topics::tracked_object(), ev.speed_m_s * 1e3, ev.limit_m_s * 1e3, s.str());
   }
   AlterCommand cmd;
@@ -82,12 +85,9 @@ void CommanderComponent::tick(TimeNs now) {
 
 nlohmann::json CommanderComponent::report() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return {{"alters_sent", sequence_},
-          {"replans", replans_},
-          {"phase", to_string(logic_.phase())},
-          {"constraint_violations", constraint_violations_},
-          {"lunge_start_ns", lunge_start_},
-          {"hold_start_ns", hold_start_}};
+  return {{"alters_sent", sequence_},           {"replans", replans_},
+          {"phase", to_string(logic_.phase())}, {"constraint_violations", constraint_violations_},
+          {"lunge_start_ns", lunge_start_},     {"hold_start_ns", hold_start_}};
 }
 
 }  // namespace manyeyes

@@ -5,7 +5,6 @@
 #include <fstream>
 #include <sstream>
 
-
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/timing_model.hpp"
@@ -16,7 +15,10 @@ namespace {
 nlohmann::json summary(std::vector<double> v) {
   if (v.empty()) return {{"samples", 0}};
   std::sort(v.begin(), v.end());
-  return {{"samples", v.size()}, {"median", v[v.size() / 2]}, {"p95", v[v.size() * 95 / 100]}, {"min", v.front()},
+  return {{"samples", v.size()},
+          {"median", v[v.size() / 2]},
+          {"p95", v[v.size() * 95 / 100]},
+          {"min", v.front()},
           {"max", v.back()}};
 }
 
@@ -33,12 +35,13 @@ using dds::to_vec3;
 Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
     : node_(node), run_(run), warmup_end_(node.clock().now() + warmup) {
   namespace t = dds::topics;
-  readers_.push_back(&node.reader<SimTruthPubSubType>(t::sim_truth(), "sim_truth", [this](SimTruth& s, const dds::SampleMeta&) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    truth_ = s;
-  }));
-  readers_.push_back(&node.reader<JointStatePubSubType>(t::joint_state(), "joint_state",
-                                                       [this](JointState& js, const dds::SampleMeta&) { on_joint_state(js); }));
+  readers_.push_back(
+      &node.reader<SimTruthPubSubType>(t::sim_truth(), "sim_truth", [this](SimTruth& s, const dds::SampleMeta&) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        truth_ = s;
+      }));
+  readers_.push_back(&node.reader<JointStatePubSubType>(
+      t::joint_state(), "joint_state", [this](JointState& js, const dds::SampleMeta&) { on_joint_state(js); }));
   readers_.push_back(&node.reader<TrackedObjectPubSubType>(
       t::tracked_object(), "tracked_object", [this](TrackedObject& o, const dds::SampleMeta&) {
         std::lock_guard<std::mutex> lock(mutex_);
@@ -53,7 +56,8 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
           const Vec3 e = to_vec3(o.position_m()) - p;
           track_error_mm_.push_back(1e3 * std::hypot(e.x(), e.y()));
           const Vec3 ve = to_vec3(o.velocity_m_s()) - to_vec3(obj.velocity_m_s());
-          last_track_error_ = {1e3 * e.x(), 1e3 * e.y(), 1e3 * ve.x(), 1e3 * ve.y(), ns_to_s(static_cast<TimeNs>(o.stamp_ns()) - run_.run_start)};
+          last_track_error_ = {1e3 * e.x(), 1e3 * e.y(), 1e3 * ve.x(), 1e3 * ve.y(),
+                               ns_to_s(static_cast<TimeNs>(o.stamp_ns()) - run_.run_start)};
         }
       }));
   readers_.push_back(&node.reader<ObjectDetectionsPubSubType>(t::object_detections(), "object_detections",
@@ -79,8 +83,13 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
     if (static_cast<TimeNs>(a.stamp_ns()) >= warmup_end_) alarms_steady_[a.kind()] += a.count();
     alarm_times_.emplace_back(static_cast<TimeNs>(a.stamp_ns()), a.kind());
     if (alarm_log_.size() < 200)
-      alarm_log_.push_back({{"source", a.source()}, {"topic", a.topic()}, {"kind", a.kind()}, {"measured", a.measured()},
-                            {"contract", a.contract()}, {"count", a.count()}, {"stamp_ns", a.stamp_ns()},
+      alarm_log_.push_back({{"source", a.source()},
+                            {"topic", a.topic()},
+                            {"kind", a.kind()},
+                            {"measured", a.measured()},
+                            {"contract", a.contract()},
+                            {"count", a.count()},
+                            {"stamp_ns", a.stamp_ns()},
                             {"detail", a.detail()}});
   });
 }
@@ -122,7 +131,8 @@ std::optional<TimeNs> Evaluator::first_alarm(const std::string& kind, TimeNs aft
 
 long Evaluator::detections_after(TimeNs t) const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return static_cast<long>(std::count_if(detection_times_.begin(), detection_times_.end(), [t](TimeNs r) { return r > t; }));
+  return static_cast<long>(
+      std::count_if(detection_times_.begin(), detection_times_.end(), [t](TimeNs r) { return r > t; }));
 }
 
 std::string Evaluator::progress() const {

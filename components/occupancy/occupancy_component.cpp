@@ -30,11 +30,12 @@ OccupancyComponent::OccupancyComponent(dds::Node& node, const dds::RunContext& r
     node.reader<CameraFramePubSubType>(dds::topics::camera_frame(id), "camera_frame",
                                        [this, s](CameraFrame& f, const dds::SampleMeta& m) { on_frame(s, f, m); });
   }
-  node.reader<JointStatePubSubType>(dds::topics::joint_state(), "joint_state", [this](JointState& js, const dds::SampleMeta&) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    joints_.push_back(js);
-    while (joints_.size() > 32) joints_.pop_front();
-  });
+  node.reader<JointStatePubSubType>(dds::topics::joint_state(), "joint_state",
+                                    [this](JointState& js, const dds::SampleMeta&) {
+                                      std::lock_guard<std::mutex> lock(mutex_);
+                                      joints_.push_back(js);
+                                      while (joints_.size() > 32) joints_.pop_front();
+                                    });
   node.every("map", node.contract("occupancy_map").period(), [this](TimeNs now) { publish_map(now); });
   worker_ = std::thread([this] { work(); });
 }
@@ -64,12 +65,14 @@ void OccupancyComponent::on_info(std::size_t slot, CameraInfo& info) {
 
 bool OccupancyComponent::load_background(Slot& s) {
   if (s.background_loaded) return true;
-  const std::string dir = run_.cell.occupancy.background_dir.empty() ? run_.run_dir : run_.cell.occupancy.background_dir;
+  const std::string dir =
+      run_.cell.occupancy.background_dir.empty() ? run_.run_dir : run_.cell.occupancy.background_dir;
   const std::string path = dir + "/background_" + std::to_string(s.camera_id) + ".png";
   if (!std::filesystem::exists(path)) return false;
   s.background = cv::imread(path, cv::IMREAD_GRAYSCALE);
   if (s.background.empty()) {
-    node_.raise("background_unreadable", dds::topics::camera_frame(s.camera_id), 0, 0, path + " is not a readable image");
+    node_.raise("background_unreadable", dds::topics::camera_frame(s.camera_id), 0, 0,
+                path + " is not a readable image");
     return false;
   }
   s.background_loaded = true;
@@ -79,8 +82,9 @@ bool OccupancyComponent::load_background(Slot& s) {
 void OccupancyComponent::on_frame(std::size_t slot, CameraFrame& f, const dds::SampleMeta&) {
   const auto w = static_cast<int>(f.width()), h = static_cast<int>(f.height());
   if (w <= 0 || h <= 0 || f.step() != f.width() || f.pixels().size() != static_cast<std::size_t>(w) * h) {
-    node_.raise("malformed_sample", dds::topics::camera_frame(slots_[slot].camera_id), static_cast<double>(f.pixels().size()),
-                static_cast<double>(w) * h, "frame size does not match width x height (8-bit, unpadded)");
+    node_.raise("malformed_sample", dds::topics::camera_frame(slots_[slot].camera_id),
+                static_cast<double>(f.pixels().size()), static_cast<double>(w) * h,
+                "frame size does not match width x height (8-bit, unpadded)");
     std::lock_guard<std::mutex> lock(mutex_);
     ++frames_bad_;
     return;
@@ -226,7 +230,9 @@ void OccupancyComponent::publish_map(TimeNs) {
     capture = last_capture_;
   }
   octomap::OcTree tree(grid_.voxel_size());
-  for (const auto& p : occupied) tree.updateNode(octomap::point3d(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())), true, true);
+  for (const auto& p : occupied)
+    tree.updateNode(octomap::point3d(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())),
+                    true, true);
   tree.updateInnerOccupancy();
   // the .bt format: OcTree::writeBinaryConst's header (written here, as that call also
   // prints progress to stdout) followed by the tree's binary data

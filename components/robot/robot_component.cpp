@@ -11,33 +11,52 @@ TimeNs motion_lag(const dds::ContractSet& contracts, const RobotConfig& robot) {
 }
 
 namespace {
-TimeNs cycle_start(TimeNs t, TimeNs cycle) { return (t / cycle) * cycle; }  // on the epoch grid
+
+// The trajectory cycle is the joint_state period; Δf must leave room for the model's
+// pipeline delay D = Δf - 1.5 T >= 0.
+AlterController make_controller(const dds::Node& node, const dds::RunContext& run) {
+  const TimeNs cycle = node.contract("joint_state").period();
+  const TimeNs lag = motion_lag(node.contracts(), run.cell.robot);
+  if (2 * lag < 3 * cycle) {
+    const bool from_config = run.cell.robot.motion_lag_ms >= 0;
+    throw InputError(
+        from_config ? run.cell.source_file : node.contracts().file(),
+        from_config ? "robot.motion_lag_ms" : "alter_command.writer property manyeyes.motion_lag_ms",
+        std::to_string(ns_to_ms(lag)) + " ms",
+        "must be at least 1.5 controller cycles (the joint_state period, " + std::to_string(ns_to_ms(cycle)) + " ms)");
+  }
+  const TimeNs start = (node.clock().now() / cycle) * cycle;  // cycles on the epoch grid
+  return AlterController(Rx130Kinematics(run.cell.robot.geometry), run.cell.robot.home, run.cell.robot.alter_max_step_m,
+                         cycle, lag, start);
+}
+
 }  // namespace
 
 RobotComponent::RobotComponent(dds::Node& node, const dds::RunContext& run)
     : node_(node),
-      controller_(Rx130Kinematics(run.cell.robot.geometry), run.cell.robot.home, run.cell.robot.alter_max_step_m,
-                  ms_to_ns(run.cell.robot.trajectory_cycle_ms), motion_lag(node.contracts(), run.cell.robot),
-                  cycle_start(node.clock().now(), ms_to_ns(run.cell.robot.trajectory_cycle_ms))),
+      controller_(make_controller(node, run)),
       state_(node.writer<JointStatePubSubType>(dds::topics::joint_state(), "joint_state")) {
   node.reader<AlterCommandPubSubType>(dds::topics::alter_command(), "alter_command",
                                       [this](AlterCommand& c, const dds::SampleMeta& m) { on_alter(c, m); });
-  node.every("joint_state", node.contract("joint_state").period(), [this](TimeNs now) {
-    JointState js;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      const Joints q = controller_.joints_at(now);
-      const Pose tool = controller_.kinematics().forward(q);
-      js.position_rad(q);
-      js.tool_position_m(dds::to_array(tool.position));
-      js.goal_position_m(dds::to_array(controller_.goal().position));
-      js.last_alter_sequence(controller_.last_goal_sequence());
-      js.last_alter_ns(static_cast<unsigned long long>(controller_.last_alter_time()));
-      js.alters_rejected(controller_.rejected());
-    }
-    js.stamp_ns(static_cast<unsigned long long>(now));
-    state_.write(js, now);
-  }, dds::TaskPriority::kRealtime);
+  node.every(
+      "joint_state", node.contract("joint_state").period(),
+      [this](TimeNs now) {
+        JointState js;
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          const Joints q = controller_.joints_at(now);
+          const Pose tool = controller_.kinematics().forward(q);
+          js.position_rad(q);
+          js.tool_position_m(dds::to_array(tool.position));
+          js.goal_position_m(dds::to_array(controller_.goal().position));
+          js.last_alter_sequence(controller_.last_goal_sequence());
+          js.last_alter_ns(static_cast<unsigned long long>(controller_.last_alter_time()));
+          js.alters_rejected(controller_.rejected());
+        }
+        js.stamp_ns(static_cast<unsigned long long>(now));
+        state_.write(js, now);
+      },
+      dds::TaskPriority::kRealtime);
 }
 
 void RobotComponent::on_alter(AlterCommand& cmd, const dds::SampleMeta& meta) {

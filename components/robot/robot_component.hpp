@@ -10,7 +10,7 @@ namespace manyeyes {
 
 // The simulated RX-130 and its controller.
 //   in:  alter_command (relative, cumulative Alters; motion completes Δf after the last one)
-//   out: joint_state every trajectory cycle (the joint_state contract's period)
+//   out: joint_state every trajectory cycle (the joint_state contract's period is the cycle)
 class RobotComponent final : public dds::Component {
  public:
   RobotComponent(dds::Node& node, const dds::RunContext& run);

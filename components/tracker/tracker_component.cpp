@@ -9,23 +9,23 @@ TrackerComponent::TrackerComponent(dds::Node& node, const dds::RunContext& run)
     : node_(node),
       logic_(run.cell.tracker, run.cell.table_height_m),
       out_(node.writer<TrackedObjectPubSubType>(dds::topics::tracked_object(), "tracked_object")) {
-  node.reader<ObjectDetectionsPubSubType>(
-      dds::topics::object_detections(), "object_detections", [this](ObjectDetections& d, const dds::SampleMeta& m) {
-        DetectionSet set;
-        set.capture = static_cast<TimeNs>(d.capture_ns());
-        set.received = m.reception;
-        for (const auto& r : d.detections()) {
-          DetectedRegion g;
-          g.centroid = dds::to_vec3(r.centroid_m());
-          g.bbox_min = dds::to_vec3(r.bbox_min_m());
-          g.bbox_max = dds::to_vec3(r.bbox_max_m());
-          g.volume_m3 = r.volume_m3();
-          g.voxels = static_cast<int>(r.voxels());
-          set.regions.push_back(g);
-        }
-        std::lock_guard<std::mutex> lock(mutex_);
-        logic_.on_detections(std::move(set));
-      });
+  node.reader<ObjectDetectionsPubSubType>(dds::topics::object_detections(), "object_detections",
+                                          [this](ObjectDetections& d, const dds::SampleMeta& m) {
+                                            DetectionSet set;
+                                            set.capture = static_cast<TimeNs>(d.capture_ns());
+                                            set.received = m.reception;
+                                            for (const auto& r : d.detections()) {
+                                              DetectedRegion g;
+                                              g.centroid = dds::to_vec3(r.centroid_m());
+                                              g.bbox_min = dds::to_vec3(r.bbox_min_m());
+                                              g.bbox_max = dds::to_vec3(r.bbox_max_m());
+                                              g.volume_m3 = r.volume_m3();
+                                              g.voxels = static_cast<int>(r.voxels());
+                                              set.regions.push_back(g);
+                                            }
+                                            std::lock_guard<std::mutex> lock(mutex_);
+                                            logic_.on_detections(std::move(set));
+                                          });
   // Δq: the synchronous tracking line
   node.every("track", node.contract("tracked_object").period(), [this](TimeNs now) {
     std::optional<TrackEstimate> e;

@@ -1,6 +1,6 @@
 #pragma once
-#include "manyeyes/dds/component.hpp"
 #include "SimTruthPubSubTypes.h"
+#include "manyeyes/dds/component.hpp"
 #include "manyeyes/world_model.hpp"
 
 namespace manyeyes {

@@ -54,7 +54,9 @@ std::string write(const std::string& name, const std::string& text) {
   return path;
 }
 
-std::string common(int domain) { return " --config " + kConfig + " --qos " + kQos + " --domain " + std::to_string(domain); }
+std::string common(int domain) {
+  return " --config " + kConfig + " --qos " + kQos + " --domain " + std::to_string(domain);
+}
 
 void expect_rate(const nlohmann::json& report, const std::string& topic, double hz) {
   ASSERT_TRUE(report["topics"].contains(topic)) << topic;
@@ -82,7 +84,8 @@ TEST(Cli, ABadConfigGivesAClearErrorAndNonZeroExit) {
   EXPECT_NE(r.err.find(bad), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("occupancy.voxel_m"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("must be in [0.002, 0.5]"), std::string::npos) << r.err;
-  const auto missing = manyeyes("run world --duration 1 --domain 130 --qos " + kQos + " --config /nonexistent.yaml", "nocfg");
+  const auto missing =
+      manyeyes("run world --duration 1 --domain 130 --qos " + kQos + " --config /nonexistent.yaml", "nocfg");
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("/nonexistent.yaml"), std::string::npos) << missing.err;
   (void)path;
@@ -131,12 +134,28 @@ TEST(Cli, AMismatchedProfileRaisesAnIncompatibleQosAlarm) {
   const auto reliable = write("reliable_frames.xml", xml);  // consistent in itself
   const auto out = tmp("incompatible");
   fs::remove_all(out);
-  const std::string cam = kBin + " run cameras --cameras 0 --duration 5" + common(133) + " --out " + out +
-                          " --json " + out + "/cam.json";
+  fs::create_directories(out);
+  const std::string cam =
+      kBin + " run cameras --cameras 0 --duration 5" + common(133) + " --out " + out + " --json " + out + "/cam.json";
   const std::string occ = kBin + " run occupancy --duration 4 --config " + kConfig + " --qos " + reliable +
                           " --domain 133 --out " + out + " --json " + out + "/occ.json";
-  const int status = std::system(("(" + cam + " 2>/dev/null & " + occ + " 2>/dev/null; wait)").c_str());
+  const std::string watch =
+      kBin + " alarms --duration 5 --qos " + kQos + " --domain 133 --json " + out + "/alarms.json";
+  const int status = std::system(("(" + watch + " > " + out + "/alarms.txt 2>/dev/null & " + cam +
+                                  " > /dev/null 2>&1 & " + occ + " > " + out + "/occ.txt 2>/dev/null; wait)")
+                                     .c_str());
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  // `manyeyes alarms` saw them live, one line each
+  const auto lines = read(out + "/alarms.txt");
+  EXPECT_NE(lines.find("incompatible_qos"), std::string::npos) << lines;
+  EXPECT_NE(lines.find("manyeyes/camera/0/frame"), std::string::npos) << lines;
+  EXPECT_NE(lines.find("reliability"), std::string::npos) << lines;  // the detail names the policy
+  bool listed = false;
+  const auto seen = load_json(out + "/alarms.json");
+  for (const auto& a : seen["alarms"]) listed = listed || a["kind"] == "incompatible_qos";
+  EXPECT_TRUE(listed);
+  // `manyeyes run` printed its figures
+  EXPECT_NE(read(out + "/occ.txt").find("alarm incompatible_qos"), std::string::npos) << read(out + "/occ.txt");
   const auto occ_report = load_json(out + "/occ.json");
   const auto cam_report = load_json(out + "/cam.json");
   EXPECT_GE(occ_report["occupancy"]["alarms"].value("incompatible_qos", 0), 1) << occ_report["occupancy"]["alarms"];
@@ -172,9 +191,8 @@ TEST(Cli, TheWholePipelineAcrossProcessesCatchesTheObject) {
 TEST(Cli, KillingACameraRaisesALivelinessAlarmWithinItsLease) {
   const auto out = tmp("killcam");
   fs::remove_all(out);
-  const auto r = manyeyes("demo --processes --kill-camera 3@2.5" + common(135) + " --out " + out + " --json " + out +
-                              "/r.json",
-                          "killcam");
+  const auto r = manyeyes(
+      "demo --processes --kill-camera 3@2.5" + common(135) + " --out " + out + " --json " + out + "/r.json", "killcam");
   const auto j = load_json(out + "/r.json");
   ASSERT_TRUE(j.contains("fault")) << r.out << r.err;
   const auto& f = j["fault"];

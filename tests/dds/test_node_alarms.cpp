@@ -63,7 +63,8 @@ TEST(NodeAlarms, StoppingAWriterRaisesDeadlineAndLivelinessAlarms) {
   ASSERT_TRUE(eventually([&] {
     return count(reader_node, alarm_kind::kDeadlineRequested) > requested_before &&
            count(writer_node, alarm_kind::kDeadlineOffered) > offered_before &&
-           count(reader_node, alarm_kind::kLivelinessChanged) > 0 && count(writer_node, alarm_kind::kLivelinessLost) > 0;
+           count(reader_node, alarm_kind::kLivelinessChanged) > 0 &&
+           count(writer_node, alarm_kind::kLivelinessLost) > 0;
   }));
 }
 
@@ -74,10 +75,11 @@ TEST(NodeAlarms, ASampleOverItsLatencyBudgetRaisesAnAlarm) {
   auto& w = writer_node.writer<JointStatePubSubType>("test/joint_state", "joint_state");
   std::atomic<double> latency{0};
   std::atomic<int> received{0};
-  auto& r = reader_node.reader<JointStatePubSubType>("test/joint_state", "joint_state", [&](JointState&, const SampleMeta& m) {
-    latency = m.latency_ms();
-    ++received;
-  });
+  auto& r = reader_node.reader<JointStatePubSubType>("test/joint_state", "joint_state",
+                                                     [&](JointState&, const SampleMeta& m) {
+                                                       latency = m.latency_ms();
+                                                       ++received;
+                                                     });
   ASSERT_TRUE(eventually([&] { return w.matched() > 0 && r.stats().matched > 0; }));
   JointState js;
   // best effort: repeat until one arrives (the first may precede the reader's matching)
@@ -145,5 +147,6 @@ TEST(NodeAlarms, PeriodicTasksTickOnTheEpochGrid) {
   clock.stop();
   node.stop();
   std::lock_guard<std::mutex> lock(m);
-  for (std::size_t i = 0; i < ticks.size(); ++i) EXPECT_EQ(ticks[i], 1'010'000'000 + static_cast<TimeNs>(i) * 10 * kNsPerMs);
+  for (std::size_t i = 0; i < ticks.size(); ++i)
+    EXPECT_EQ(ticks[i], 1'010'000'000 + static_cast<TimeNs>(i) * 10 * kNsPerMs);
 }

@@ -17,7 +17,7 @@ TEST(AlarmBook, FirstOfABurstGoesOutAtOnceTheRestAreFolded) {
   out = book.take(250 * kNsPerMs);
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(out[0].count, 9u);
-  EXPECT_DOUBLE_EQ(out[0].measured, 49);  // the latest value
+  EXPECT_DOUBLE_EQ(out[0].measured, 49);              // the latest value
   EXPECT_EQ(book.counts().at("latency_budget"), 10);  // every event counted
 }
 

@@ -37,7 +37,7 @@ TEST(SteadyClock, IsMonotonicAndNearTheSystemClock) {
   SteadyClock clock;
   const TimeNs a = clock.now(), b = clock.now();
   EXPECT_LE(a, b);
-  const TimeNs sys = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                         std::chrono::system_clock::now().time_since_epoch()).count();
+  const TimeNs sys =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
   EXPECT_LT(std::llabs(sys - b), 50 * kNsPerMs);
 }

@@ -56,8 +56,9 @@ TEST(CellConfig, OutOfRangeValuesNameTheRange) {
 
 TEST(CellConfig, StructuralErrors) {
   expect_error("nocams", "objects: []\n", "cameras", "at least one camera");
-  expect_error("dupids", "cameras:\n  - {id: 1, position_m: [2, 0, 2.5], look_at_m: [0, 0, 0]}\n"
-                         "  - {id: 1, position_m: [0, 2, 2.5], look_at_m: [0, 0, 0]}\n",
+  expect_error("dupids",
+               "cameras:\n  - {id: 1, position_m: [2, 0, 2.5], look_at_m: [0, 0, 0]}\n"
+               "  - {id: 1, position_m: [0, 2, 2.5], look_at_m: [0, 0, 0]}\n",
                "cameras[1].id", "unique");
   expect_error("notnum", std::string(kCamera) + "render: {noise_sigma: loud}\n", "render.noise_sigma", "a number");
   expect_error("mincams", std::string(kCamera) + "occupancy: {min_cameras: 3}\n", "occupancy.min_cameras",
@@ -65,6 +66,4 @@ TEST(CellConfig, StructuralErrors) {
   expect_error("syntax", "cameras: [\n", "(syntax)", "not valid YAML");
 }
 
-TEST(CellConfig, MissingFile) {
-  EXPECT_THROW(load_cell_config("/nonexistent/cell.yaml"), InputError);
-}
+TEST(CellConfig, MissingFile) { EXPECT_THROW(load_cell_config("/nonexistent/cell.yaml"), InputError); }

@@ -57,9 +57,9 @@ TEST(Contracts, TheShippedContractsHold) {
   const auto set = ContractSet::load(kXml);
   for (const auto& role : kTopicRoles) EXPECT_TRUE(set.roles().count(role)) << role;
   // the seed's timing model, read from the profiles
-  EXPECT_NEAR(*set.role("camera_frame").period_ms, 33.333, 1e-9);   // Δs
-  EXPECT_DOUBLE_EQ(*set.role("tracked_object").period_ms, 40);      // Δq
-  EXPECT_DOUBLE_EQ(*set.role("alter_command").period_ms, 4);        // Δc
+  EXPECT_NEAR(*set.role("camera_frame").period_ms, 33.333, 1e-9);                // Δs
+  EXPECT_DOUBLE_EQ(*set.role("tracked_object").period_ms, 40);                   // Δq
+  EXPECT_DOUBLE_EQ(*set.role("alter_command").period_ms, 4);                     // Δc
   EXPECT_DOUBLE_EQ(set.number("alter_command", "manyeyes.motion_lag_ms"), 130);  // Δf
   EXPECT_TRUE(set.role("alter_command").writer.keep_all);
   EXPECT_TRUE(set.role("alter_command").writer.reliable);
@@ -105,16 +105,19 @@ TEST(Contracts, RefusesUnknownOrMalformedProperties) {
     ContractSet::check(bad_period);
     FAIL() << "accepted a malformed period";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("tracked_object.writer property manyeyes.period_ms"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("tracked_object.writer property manyeyes.period_ms"), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("forty"), std::string::npos);
   }
-  const auto unknown = variant("unknown", "tracked_object.writer", "<name>manyeyes.chain</name>", "<name>manyeyes.chian</name>");
+  const auto unknown =
+      variant("unknown", "tracked_object.writer", "<name>manyeyes.chain</name>", "<name>manyeyes.chian</name>");
   EXPECT_THROW(ContractSet::check(unknown), InputError);
 }
 
 TEST(Contracts, MissingFileOrProfile) {
   EXPECT_THROW(ContractSet::check("/nonexistent/profiles.xml"), InputError);
-  const auto p = variant("missing", "sim_truth.reader", "profile_name=\"sim_truth.reader\"", "profile_name=\"sim_truth.rdr\"");
+  const auto p =
+      variant("missing", "sim_truth.reader", "profile_name=\"sim_truth.reader\"", "profile_name=\"sim_truth.rdr\"");
   try {
     ContractSet::check(p);
     FAIL();
@@ -128,7 +131,8 @@ TEST(Contracts, TheDocumentedTableMatchesTheXml) {
   const auto set = ContractSet::load(kXml);
   std::ifstream doc(std::string(MANYEYES_SOURCE_DIR) + "/docs/qos-contracts.md");
   ASSERT_TRUE(doc) << "docs/qos-contracts.md is missing";
-  const std::regex row(R"(^\|\s*`(\w+)`\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|)");
+  const std::regex row(
+      R"(^\|\s*`(\w+)`\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|\s*([^|]+?)\s*\|)");
   auto num = [](double v) {
     if (std::isinf(v)) return std::string("-");
     std::ostringstream s;
@@ -152,7 +156,8 @@ TEST(Contracts, TheDocumentedTableMatchesTheXml) {
     EXPECT_EQ(m[6].str(), c.writer.keep_all ? "keep all" : "keep last " + std::to_string(c.writer.depth)) << role;
     EXPECT_EQ(m[7].str(), dur[c.writer.durability]) << role << " durability";
     EXPECT_EQ(m[8].str(), std::string(live[c.writer.liveliness]) +
-                              (std::isinf(c.writer.lease_ms) ? "" : ", " + num(c.writer.lease_ms))) << role << " liveliness";
+                              (std::isinf(c.writer.lease_ms) ? "" : ", " + num(c.writer.lease_ms)))
+        << role << " liveliness";
   }
   for (const auto& role : kTopicRoles) EXPECT_TRUE(seen.count(role)) << "role " << role << " is not in the table";
 }

@@ -39,7 +39,8 @@ TEST(Rx130, ArmStraightUpIsTheSumOfTheLinks) {
   Rx130Kinematics kin;
   const auto& g = kin.geometry();
   const Pose p = kin.forward(Joints{});
-  EXPECT_NEAR(p.position.z(), g.shoulder_height_m + g.upper_arm_m + g.forearm_m + g.wrist_to_flange_m + g.tool_length_m, 1e-12);
+  EXPECT_NEAR(p.position.z(), g.shoulder_height_m + g.upper_arm_m + g.forearm_m + g.wrist_to_flange_m + g.tool_length_m,
+              1e-12);
   EXPECT_NEAR(p.position.head<2>().norm(), 0.0, 1e-12);
 }
 

@@ -17,8 +17,7 @@ AlterController::AlterController(Rx130Kinematics kinematics, const Joints& start
       goal_q_(start),
       initial_(start) {
   if (cycle_ <= 0) throw std::invalid_argument("AlterController: trajectory cycle must be > 0");
-  if (delay_ < 0)
-    throw std::invalid_argument("AlterController: motion lag must be at least 1.5 trajectory cycles");
+  if (delay_ < 0) throw std::invalid_argument("AlterController: motion lag must be at least 1.5 trajectory cycles");
 }
 
 AlterOutcome AlterController::apply(const AlterStep& step, TimeNs arrival) {
@@ -33,8 +32,8 @@ AlterOutcome AlterController::apply(const AlterStep& step, TimeNs arrival) {
   if (len > max_step_m_ * (1 + 1e-9) || std::abs(step.rx) > kMaxRotationStepRad ||
       std::abs(step.ry) > kMaxRotationStepRad || std::abs(step.rz) > kMaxRotationStepRad) {
     std::ostringstream s;
-    s << "Alter " << step.sequence << " moves " << len * 1e3 << " mm on one axis; the limit is "
-      << max_step_m_ * 1e3 << " mm (rotation " << kMaxRotationStepRad << " rad)";
+    s << "Alter " << step.sequence << " moves " << len * 1e3 << " mm on one axis; the limit is " << max_step_m_ * 1e3
+      << " mm (rotation " << kMaxRotationStepRad << " rad)";
     ++rejected_;
     out.status = AlterStatus::kStepTooLarge;
     out.detail = s.str();

@@ -4,11 +4,9 @@
 
 namespace manyeyes {
 
-CameraModel::CameraModel(CameraIntrinsics k, Mat3 rotation, Vec3 translation)
-    : k_(k), r_(rotation), t_(translation) {}
+CameraModel::CameraModel(CameraIntrinsics k, Mat3 rotation, Vec3 translation) : k_(k), r_(rotation), t_(translation) {}
 
-CameraModel CameraModel::look_at(const CameraIntrinsics& k, const Vec3& position,
-                                 const Vec3& target) {
+CameraModel CameraModel::look_at(const CameraIntrinsics& k, const Vec3& position, const Vec3& target) {
   const Vec3 z = (target - position).normalized();  // optical axis
   Vec3 up = Vec3::UnitZ();
   if (std::abs(z.dot(up)) > 0.999) up = Vec3::UnitX();
@@ -35,8 +33,7 @@ std::optional<Eigen::Vector2d> CameraModel::project(const Vec3& world) const {
 
 bool CameraModel::sees(const Vec3& world) const {
   const auto p = project(world);
-  return p && p->x() >= -0.5 && p->y() >= -0.5 && p->x() < k_.width - 0.5 &&
-         p->y() < k_.height - 0.5;
+  return p && p->x() >= -0.5 && p->y() >= -0.5 && p->x() < k_.width - 0.5 && p->y() < k_.height - 0.5;
 }
 
 Vec3 CameraModel::ray(const Eigen::Vector2d& pixel) const {

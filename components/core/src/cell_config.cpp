@@ -29,8 +29,7 @@ class Reader {
     }
   }
 
-  double num(const YAML::Node& n, const std::string& field, double lo, double hi,
-             bool lo_open = false) const {
+  double num(const YAML::Node& n, const std::string& field, double lo, double hi, bool lo_open = false) const {
     double v;
     try {
       v = n.as<double>();
@@ -53,12 +52,10 @@ class Reader {
 
   Vec3 vec3(const YAML::Node& n, const std::string& field, double lo, double hi) const {
     if (!n.IsSequence() || n.size() != 3) fail(field, YAML::Dump(n), "must be [x, y, z]");
-    return Vec3(num(n[0], field + "[0]", lo, hi), num(n[1], field + "[1]", lo, hi),
-                num(n[2], field + "[2]", lo, hi));
+    return Vec3(num(n[0], field + "[0]", lo, hi), num(n[1], field + "[1]", lo, hi), num(n[2], field + "[2]", lo, hi));
   }
 
-  [[noreturn]] void fail(const std::string& field, const std::string& value,
-                         const std::string& allowed) const {
+  [[noreturn]] void fail(const std::string& field, const std::string& value, const std::string& allowed) const {
     throw InputError(file_, field, value, allowed);
   }
 
@@ -87,8 +84,9 @@ CellConfig load_cell_config(const std::string& path) {
   }
   CellConfig c;
   c.source_file = path;
-  r.keys(root, "", {"cameras", "objects", "render", "robot", "occupancy", "tracker", "commander",
-                    "demo_duration_s", "table_height_m"});
+  r.keys(root, "",
+         {"cameras", "objects", "render", "robot", "occupancy", "tracker", "commander", "demo_duration_s",
+          "table_height_m"});
 
   if (!root["cameras"] || !root["cameras"].IsSequence() || root["cameras"].size() == 0)
     r.fail("cameras", "(missing)", "a list of at least one camera");
@@ -142,27 +140,24 @@ CellConfig load_cell_config(const std::string& path) {
     if (n["seed"]) c.render.seed = static_cast<unsigned>(r.integer(n["seed"], "render.seed", 0, 1 << 30));
   }
   if (const auto n = root["robot"]) {
-    r.keys(n, "robot", {"home_joints_deg", "alter_max_step_mm", "trajectory_cycle_ms",
-                        "motion_lag_ms", "tool_length_m"});
+    r.keys(n, "robot", {"home_joints_deg", "alter_max_step_mm", "motion_lag_ms", "tool_length_m"});
     if (n["home_joints_deg"]) {
       const auto h = n["home_joints_deg"];
-      if (!h.IsSequence() || h.size() != 6) r.fail("robot.home_joints_deg", YAML::Dump(h), "six joint angles in degrees");
+      if (!h.IsSequence() || h.size() != 6)
+        r.fail("robot.home_joints_deg", YAML::Dump(h), "six joint angles in degrees");
       for (int k = 0; k < 6; ++k)
         c.robot.home[k] = kDeg * r.num(h[k], "robot.home_joints_deg[" + std::to_string(k) + "]",
-                                        c.robot.geometry.lower[k] / kDeg, c.robot.geometry.upper[k] / kDeg);
+                                       c.robot.geometry.lower[k] / kDeg, c.robot.geometry.upper[k] / kDeg);
     }
-    if (n["alter_max_step_mm"]) c.robot.alter_max_step_m = 1e-3 * r.num(n["alter_max_step_mm"], "robot.alter_max_step_mm", 0, 50, true);
-    if (n["trajectory_cycle_ms"]) c.robot.trajectory_cycle_ms = r.num(n["trajectory_cycle_ms"], "robot.trajectory_cycle_ms", 1, 100);
+    if (n["alter_max_step_mm"])
+      c.robot.alter_max_step_m = 1e-3 * r.num(n["alter_max_step_mm"], "robot.alter_max_step_mm", 0, 50, true);
     if (n["motion_lag_ms"]) c.robot.motion_lag_ms = r.num(n["motion_lag_ms"], "robot.motion_lag_ms", 0, 2000);
     if (n["tool_length_m"]) c.robot.geometry.tool_length_m = r.num(n["tool_length_m"], "robot.tool_length_m", 0.0, 0.5);
-    if (c.robot.motion_lag_ms >= 0 && c.robot.motion_lag_ms < c.robot.trajectory_cycle_ms)
-      r.fail("robot.motion_lag_ms", std::to_string(c.robot.motion_lag_ms),
-             "must be at least robot.trajectory_cycle_ms (" + std::to_string(c.robot.trajectory_cycle_ms) + ")");
   }
   if (const auto n = root["occupancy"]) {
-    r.keys(n, "occupancy", {"voxel_m", "bounds_min_m", "bounds_max_m", "min_cameras",
-                            "diff_threshold", "robot_margin_m", "robot_mask_margin_m", "min_detection_voxels",
-                            "background_dir"});
+    r.keys(n, "occupancy",
+           {"voxel_m", "bounds_min_m", "bounds_max_m", "min_cameras", "diff_threshold", "robot_margin_m",
+            "robot_mask_margin_m", "min_detection_voxels", "background_dir"});
     auto& o = c.occupancy;
     if (n["voxel_m"]) o.voxel_m = r.num(n["voxel_m"], "occupancy.voxel_m", 0.002, 0.5);
     if (n["bounds_min_m"]) o.bounds_min = r.vec3(n["bounds_min_m"], "occupancy.bounds_min_m", -10, 10);
@@ -183,14 +178,17 @@ CellConfig load_cell_config(const std::string& path) {
     if (n["robot_margin_m"]) o.robot_margin_m = r.num(n["robot_margin_m"], "occupancy.robot_margin_m", 0, 0.5);
     if (n["robot_mask_margin_m"])
       o.robot_mask_margin_m = r.num(n["robot_mask_margin_m"], "occupancy.robot_mask_margin_m", 0, 0.5);
-    if (n["min_detection_voxels"]) o.min_detection_voxels = r.integer(n["min_detection_voxels"], "occupancy.min_detection_voxels", 1, 100000);
+    if (n["min_detection_voxels"])
+      o.min_detection_voxels = r.integer(n["min_detection_voxels"], "occupancy.min_detection_voxels", 1, 100000);
     if (n["background_dir"]) o.background_dir = n["background_dir"].as<std::string>();
   }
   if (const auto n = root["tracker"]) {
     r.keys(n, "tracker", {"measurement_sigma_m", "accel_sigma_m_s2", "min_updates", "gate_m"});
     auto& t = c.tracker;
-    if (n["measurement_sigma_m"]) t.measurement_sigma_m = r.num(n["measurement_sigma_m"], "tracker.measurement_sigma_m", 0, 1, true);
-    if (n["accel_sigma_m_s2"]) t.accel_sigma_m_s2 = r.num(n["accel_sigma_m_s2"], "tracker.accel_sigma_m_s2", 0, 100, true);
+    if (n["measurement_sigma_m"])
+      t.measurement_sigma_m = r.num(n["measurement_sigma_m"], "tracker.measurement_sigma_m", 0, 1, true);
+    if (n["accel_sigma_m_s2"])
+      t.accel_sigma_m_s2 = r.num(n["accel_sigma_m_s2"], "tracker.accel_sigma_m_s2", 0, 100, true);
     if (n["min_updates"]) t.min_updates = r.integer(n["min_updates"], "tracker.min_updates", 1, 1000);
     if (n["gate_m"]) t.gate_m = r.num(n["gate_m"], "tracker.gate_m", 0, 10, true);
   }

@@ -6,10 +6,14 @@ namespace manyeyes {
 
 const char* to_string(CommandPhase p) {
   switch (p) {
-    case CommandPhase::kWaiting: return "waiting";
-    case CommandPhase::kFollowing: return "following";
-    case CommandPhase::kLunging: return "lunging";
-    case CommandPhase::kHolding: return "holding";
+    case CommandPhase::kWaiting:
+      return "waiting";
+    case CommandPhase::kFollowing:
+      return "following";
+    case CommandPhase::kLunging:
+      return "lunging";
+    case CommandPhase::kHolding:
+      return "holding";
   }
   return "?";
 }
@@ -37,8 +41,7 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
   const Vec3 v(track.state[3], track.state[4], 0.0);  // the object rides on the table
   Vec3 x_t = present_position(track.state.head<3>(), v, ns_to_s(now - track.stamp));
   const double top = table_z_ + track.extent.z();
-  x_t.z() = phase_ == CommandPhase::kLunging ? table_z_ + config_.rim_clearance_m
-                                              : top + config_.hover_height_m;
+  x_t.z() = phase_ == CommandPhase::kLunging ? table_z_ + config_.rim_clearance_m : top + config_.hover_height_m;
   plan_ = config_.strategy == "measured" ? plan_to_measured(x_t, commanded_, timing_)
                                          : plan_intercept(x_t, v, commanded_, timing_);
   queue_.clear();

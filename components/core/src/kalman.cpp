@@ -7,8 +7,7 @@ namespace manyeyes {
 ConstantVelocityKalman::ConstantVelocityKalman(double measurement_sigma_m, double accel_sigma_m_s2)
     : r_(measurement_sigma_m * measurement_sigma_m), q_(accel_sigma_m_s2 * accel_sigma_m_s2) {}
 
-void ConstantVelocityKalman::initialise(const Vec3& position, double position_sigma_m,
-                                        double velocity_sigma_m_s) {
+void ConstantVelocityKalman::initialise(const Vec3& position, double position_sigma_m, double velocity_sigma_m_s) {
   x_.setZero();
   x_.head<3>() = position;
   p_.setZero();

@@ -39,9 +39,12 @@ Frames frames(const Rx130Geometry& g, const Joints& q) {
 
 const char* to_string(IkStatus s) {
   switch (s) {
-    case IkStatus::kOk: return "ok";
-    case IkStatus::kOutOfReach: return "out of reach";
-    case IkStatus::kJointLimit: return "joint limit";
+    case IkStatus::kOk:
+      return "ok";
+    case IkStatus::kOutOfReach:
+      return "out of reach";
+    case IkStatus::kJointLimit:
+      return "joint limit";
   }
   return "?";
 }
@@ -74,8 +77,7 @@ bool Rx130Kinematics::within_limits(const Joints& q) const {
 
 IkResult Rx130Kinematics::inverse(const Pose& tool, const Joints& seed) const {
   const Mat3& r = tool.rotation;
-  const Vec3 wrist =
-      tool.position - r * Vec3(0, 0, g_.wrist_to_flange_m + g_.tool_length_m);
+  const Vec3 wrist = tool.position - r * Vec3(0, 0, g_.wrist_to_flange_m + g_.tool_length_m);
   const double a = g_.upper_arm_m, b = g_.forearm_m;
   const double radial = std::hypot(wrist.x(), wrist.y());
   const double height = wrist.z() - g_.shoulder_height_m;

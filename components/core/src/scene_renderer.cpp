@@ -11,7 +11,6 @@
 namespace manyeyes {
 namespace {
 
-
 // Static clutter: grey rectangles scattered over the floor and walls, painted once into
 // texture maps (5 mm texels on the floor, 1 cm on the walls), seeded so every camera and every
 // run sees the same cell.
@@ -50,8 +49,7 @@ struct Clutter {
 
 }  // namespace
 
-SceneRenderer::SceneRenderer(const CameraModel& camera, double noise_sigma, unsigned seed,
-                             double floor_z)
+SceneRenderer::SceneRenderer(const CameraModel& camera, double noise_sigma, unsigned seed, double floor_z)
     : camera_(camera), noise_sigma_(noise_sigma) {
   const auto& k = camera.intrinsics();
   const Clutter clutter(12345);  // the cell is the same for every camera
@@ -100,10 +98,8 @@ SceneRenderer::SceneRenderer(const CameraModel& camera, double noise_sigma, unsi
 void SceneRenderer::draw(const std::vector<ShadedCylinder>& shapes, cv::Mat& img, bool mask) const {
   const Vec3 centre = camera_.centre();
   std::vector<std::pair<double, const ShadedCylinder*>> order;
-  for (const auto& s : shapes)
-    order.push_back({-(0.5 * (s.cylinder.a + s.cylinder.b) - centre).norm(), &s});
-  std::sort(order.begin(), order.end(),
-            [](const auto& l, const auto& r) { return l.first < r.first; });  // far first
+  for (const auto& s : shapes) order.push_back({-(0.5 * (s.cylinder.a + s.cylinder.b) - centre).norm(), &s});
+  std::sort(order.begin(), order.end(), [](const auto& l, const auto& r) { return l.first < r.first; });  // far first
 
   for (const auto& [depth, s] : order) {
     (void)depth;
@@ -111,8 +107,7 @@ void SceneRenderer::draw(const std::vector<ShadedCylinder>& shapes, cv::Mat& img
   }
 }
 
-void SceneRenderer::render(const std::vector<ShadedCylinder>& shapes, std::uint64_t frame_index,
-                           cv::Mat& out) const {
+void SceneRenderer::render(const std::vector<ShadedCylinder>& shapes, std::uint64_t frame_index, cv::Mat& out) const {
   background_.copyTo(out);
   draw(shapes, out, false);
   if (noise_sigma_ <= 0) return;

@@ -5,15 +5,13 @@
 namespace manyeyes {
 
 SteadyClock::SteadyClock() : anchor_(std::chrono::steady_clock::now()) {
-  offset_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                   std::chrono::system_clock::now().time_since_epoch())
-                   .count();
+  offset_ns_ =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 TimeNs SteadyClock::now() const {
-  return offset_ns_ + std::chrono::duration_cast<std::chrono::nanoseconds>(
-                          std::chrono::steady_clock::now() - anchor_)
-                          .count();
+  return offset_ns_ +
+         std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - anchor_).count();
 }
 
 bool SteadyClock::sleep_until(TimeNs t) {

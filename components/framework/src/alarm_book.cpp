@@ -2,8 +2,8 @@
 
 namespace manyeyes::dds {
 
-void AlarmBook::raise(const std::string& kind, const std::string& topic, double measured, double contract,
-                      TimeNs stamp, const std::string& detail, std::uint32_t count) {
+void AlarmBook::raise(const std::string& kind, const std::string& topic, double measured, double contract, TimeNs stamp,
+                      const std::string& detail, std::uint32_t count) {
   std::lock_guard<std::mutex> lock(mutex_);
   counts_[kind] += count;
   auto key = std::make_pair(topic, kind);

@@ -4,19 +4,19 @@
 #include <fstream>
 #include <sstream>
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastrtps/attributes/PublisherAttributes.h>
 #include <fastrtps/attributes/SubscriberAttributes.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 namespace manyeyes::dds {
 
 using namespace eprosima::fastdds::dds;
 namespace xml = eprosima::fastrtps::xmlparser;
 
-const std::vector<std::string> kTopicRoles = {
-    "camera_frame",   "camera_info",   "joint_state", "object_detections", "occupancy_map",
-    "tracked_object", "alter_command", "alarm",       "sim_truth"};
+const std::vector<std::string> kTopicRoles = {"camera_frame",      "camera_info",   "joint_state",
+                                              "object_detections", "occupancy_map", "tracked_object",
+                                              "alter_command",     "alarm",         "sim_truth"};
 
 namespace {
 
@@ -34,9 +34,12 @@ std::string fmt(double ms) {
 
 int liveliness_rank(LivelinessQosPolicyKind k) {
   switch (k) {
-    case AUTOMATIC_LIVELINESS_QOS: return 0;
-    case MANUAL_BY_PARTICIPANT_LIVELINESS_QOS: return 1;
-    case MANUAL_BY_TOPIC_LIVELINESS_QOS: return 2;
+    case AUTOMATIC_LIVELINESS_QOS:
+      return 0;
+    case MANUAL_BY_PARTICIPANT_LIVELINESS_QOS:
+      return 1;
+    case MANUAL_BY_TOPIC_LIVELINESS_QOS:
+      return 2;
   }
   return 0;
 }
@@ -136,15 +139,17 @@ ContractSet ContractSet::read(const std::string& path) {
     }
     if (const auto it = c.properties.find("manyeyes.stamp"); it != c.properties.end()) {
       if (it->second != "capture")
-        throw InputError(path, c.writer.profile + " property manyeyes.stamp", it->second, "the only value is 'capture'");
+        throw InputError(path, c.writer.profile + " property manyeyes.stamp", it->second,
+                         "the only value is 'capture'");
       c.capture_stamped = true;
     }
     if (const auto it = c.properties.find("manyeyes.chain"); it != c.properties.end())
       c.chain = split_words(it->second);
     for (const auto& [k, v] : c.properties)
       if (k != "manyeyes.period_ms" && k != "manyeyes.stamp" && k != "manyeyes.chain" && k != "manyeyes.motion_lag_ms")
-        throw InputError(path, c.writer.profile + " property " + k, v,
-                         "known properties: manyeyes.period_ms, manyeyes.stamp, manyeyes.chain, manyeyes.motion_lag_ms");
+        throw InputError(
+            path, c.writer.profile + " property " + k, v,
+            "known properties: manyeyes.period_ms, manyeyes.stamp, manyeyes.chain, manyeyes.motion_lag_ms");
   }
   return set;
 }
@@ -159,32 +164,38 @@ std::vector<std::string> ContractSet::violations() const {
     const auto& r = c.reader;
     if (c.period_ms) {
       if (w.deadline_ms < *c.period_ms)
-        bad(w.profile, "deadline", fmt(w.deadline_ms) + " is shorter than the period " + fmt(*c.period_ms) +
-                                       " (manyeyes.period_ms): every sample would miss it");
+        bad(w.profile, "deadline",
+            fmt(w.deadline_ms) + " is shorter than the period " + fmt(*c.period_ms) +
+                " (manyeyes.period_ms): every sample would miss it");
       if (!std::isinf(r.latency_budget_ms) && r.latency_budget_ms > *c.period_ms)
-        bad(r.profile, "latencyBudget", fmt(r.latency_budget_ms) + " exceeds the period " + fmt(*c.period_ms) +
-                                            ": samples would queue behind each other");
+        bad(r.profile, "latencyBudget",
+            fmt(r.latency_budget_ms) + " exceeds the period " + fmt(*c.period_ms) +
+                ": samples would queue behind each other");
       if (w.liveliness > 0 && w.lease_ms < *c.period_ms)
-        bad(w.profile, "liveliness lease_duration", fmt(w.lease_ms) + " is shorter than the period " +
-                                                        fmt(*c.period_ms) + ": a live writer would be declared dead");
+        bad(w.profile, "liveliness lease_duration",
+            fmt(w.lease_ms) + " is shorter than the period " + fmt(*c.period_ms) +
+                ": a live writer would be declared dead");
     } else if (!std::isinf(w.deadline_ms)) {
       bad(w.profile, "deadline", fmt(w.deadline_ms) + " on a role without manyeyes.period_ms");
     }
     // request-versus-offer rules (the DDS RxO rules; Fast DDS does not check latency budget)
     if (r.deadline_ms < w.deadline_ms)
-      bad(r.profile, "deadline", "the reader asks for " + fmt(r.deadline_ms) + ", tighter than the " +
-                                     fmt(w.deadline_ms) + " its writer " + w.profile + " offers");
+      bad(r.profile, "deadline",
+          "the reader asks for " + fmt(r.deadline_ms) + ", tighter than the " + fmt(w.deadline_ms) + " its writer " +
+              w.profile + " offers");
     if (r.latency_budget_ms < w.latency_budget_ms)
-      bad(r.profile, "latencyBudget", "the reader asks for " + fmt(r.latency_budget_ms) + ", less than the " +
-                                          fmt(w.latency_budget_ms) + " its writer " + w.profile + " offers");
+      bad(r.profile, "latencyBudget",
+          "the reader asks for " + fmt(r.latency_budget_ms) + ", less than the " + fmt(w.latency_budget_ms) +
+              " its writer " + w.profile + " offers");
     if (r.reliable && !w.reliable)
       bad(r.profile, "reliability", "the reader asks for RELIABLE, its writer " + w.profile + " offers BEST_EFFORT");
     if (r.durability > w.durability)
       bad(r.profile, "durability", "the reader asks for more durability than its writer " + w.profile + " offers");
     if (r.liveliness > w.liveliness || r.lease_ms < w.lease_ms)
-      bad(r.profile, "liveliness", "the reader asks for kind " + std::to_string(r.liveliness) + " lease " +
-                                       fmt(r.lease_ms) + ", more than its writer " + w.profile + " offers (kind " +
-                                       std::to_string(w.liveliness) + ", lease " + fmt(w.lease_ms) + ")");
+      bad(r.profile, "liveliness",
+          "the reader asks for kind " + std::to_string(r.liveliness) + " lease " + fmt(r.lease_ms) +
+              ", more than its writer " + w.profile + " offers (kind " + std::to_string(w.liveliness) + ", lease " +
+              fmt(w.lease_ms) + ")");
     // a processing chain must fit within the period of the stage it ends in
     if (!c.chain.empty()) {
       if (!c.period_ms) bad(w.profile, "manyeyes.chain", "the chain's last role must have a period");
@@ -212,9 +223,9 @@ std::vector<std::string> ContractSet::violations() const {
       }
       const double total = captured + after;
       if (c.period_ms && total > *c.period_ms)
-        bad(w.profile, "manyeyes.chain", "budgets add up to " + fmt(total) + " (" + path +
-                                             ", capture-stamped stages counted once), more than the period " +
-                                             fmt(*c.period_ms) + " they feed");
+        bad(w.profile, "manyeyes.chain",
+            "budgets add up to " + fmt(total) + " (" + path +
+                ", capture-stamped stages counted once), more than the period " + fmt(*c.period_ms) + " they feed");
     }
   }
   return out;

@@ -22,15 +22,24 @@ namespace {
 
 const char* policy_name(QosPolicyId_t id) {
   switch (id) {
-    case DURABILITY_QOS_POLICY_ID: return "durability";
-    case DEADLINE_QOS_POLICY_ID: return "deadline";
-    case LATENCYBUDGET_QOS_POLICY_ID: return "latency_budget";
-    case LIVELINESS_QOS_POLICY_ID: return "liveliness";
-    case RELIABILITY_QOS_POLICY_ID: return "reliability";
-    case OWNERSHIP_QOS_POLICY_ID: return "ownership";
-    case DESTINATIONORDER_QOS_POLICY_ID: return "destination_order";
-    case PRESENTATION_QOS_POLICY_ID: return "presentation";
-    default: return "policy";
+    case DURABILITY_QOS_POLICY_ID:
+      return "durability";
+    case DEADLINE_QOS_POLICY_ID:
+      return "deadline";
+    case LATENCYBUDGET_QOS_POLICY_ID:
+      return "latency_budget";
+    case LIVELINESS_QOS_POLICY_ID:
+      return "liveliness";
+    case RELIABILITY_QOS_POLICY_ID:
+      return "reliability";
+    case OWNERSHIP_QOS_POLICY_ID:
+      return "ownership";
+    case DESTINATIONORDER_QOS_POLICY_ID:
+      return "destination_order";
+    case PRESENTATION_QOS_POLICY_ID:
+      return "presentation";
+    default:
+      return "policy";
   }
 }
 
@@ -166,20 +175,21 @@ void ReaderBase::on_requested_incompatible_qos(DataReader*, const RequestedIncom
 
 void ReaderBase::on_liveliness_changed(DataReader*, const LivelinessChangedStatus& s) {
   if (s.not_alive_count_change > 0)
-    node_.raise(alarm_kind::kLivelinessChanged, topic_, static_cast<double>(s.not_alive_count),
-                node_.contract(role_).reader.lease_ms,
-                "a writer stopped asserting liveliness within its lease (" + std::to_string(s.alive_count) +
-                    " still alive)");
+    node_.raise(
+        alarm_kind::kLivelinessChanged, topic_, static_cast<double>(s.not_alive_count),
+        node_.contract(role_).reader.lease_ms,
+        "a writer stopped asserting liveliness within its lease (" + std::to_string(s.alive_count) + " still alive)");
 }
 
 void ReaderBase::on_sample_lost(DataReader*, const SampleLostStatus& s) {
   node_.alarms().raise(alarm_kind::kSampleLost, topic_, static_cast<double>(s.total_count), 0, node_.clock().now(),
-                       "samples lost in transport", static_cast<std::uint32_t>(std::max<long>(1, static_cast<long>(s.total_count_change))));
+                       "samples lost in transport",
+                       static_cast<std::uint32_t>(std::max<long>(1, static_cast<long>(s.total_count_change))));
 }
 
 void ReaderBase::on_sample_rejected(DataReader*, const SampleRejectedStatus& s) {
-  node_.alarms().raise(alarm_kind::kSampleRejected, topic_, static_cast<double>(s.total_count), 0,
-                       node_.clock().now(), "samples rejected (resource limits)",
+  node_.alarms().raise(alarm_kind::kSampleRejected, topic_, static_cast<double>(s.total_count), 0, node_.clock().now(),
+                       "samples rejected (resource limits)",
                        static_cast<std::uint32_t>(std::max<long>(1, static_cast<long>(s.total_count_change))));
 }
 
@@ -299,7 +309,9 @@ void Node::start() {
             next = (end / p + 1) * p;
           }
         }
-        if (overrun) raise(alarm_kind::kPeriodOverrun, t->stats.name, ns_to_ms(end - begin), ns_to_ms(p), "task " + t->stats.name + " took longer than its period");
+        if (overrun)
+          raise(alarm_kind::kPeriodOverrun, t->stats.name, ns_to_ms(end - begin), ns_to_ms(p),
+                "task " + t->stats.name + " took longer than its period");
       }
     });
   }

@@ -36,8 +36,8 @@ class AlterController {
  public:
   static constexpr double kMaxRotationStepRad = 0.02;
 
-  AlterController(Rx130Kinematics kinematics, const Joints& start, double max_step_m,
-                  TimeNs trajectory_cycle, TimeNs motion_lag, TimeNs start_time);
+  AlterController(Rx130Kinematics kinematics, const Joints& start, double max_step_m, TimeNs trajectory_cycle,
+                  TimeNs motion_lag, TimeNs start_time);
 
   AlterOutcome apply(const AlterStep& step, TimeNs arrival);
   // Measured joints at t; t must not decrease between calls.

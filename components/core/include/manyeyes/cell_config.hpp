@@ -31,35 +31,36 @@ struct RenderConfig {
 
 struct RobotConfig {
   Rx130Geometry geometry;
-  Joints home{};                     // radians
-  double alter_max_step_m = 0.002;   // d: the largest translation one Alter may command
-  double trajectory_cycle_ms = 16;   // controller's trajectory cycle (picks up Alters)
-  double motion_lag_ms = -1;         // simulated Δf; < 0: the contract's promised value
+  Joints home{};                    // radians
+  double alter_max_step_m = 0.002;  // d: the largest translation one Alter may command
+  // The controller's trajectory cycle is the joint_state contract's period (it publishes its
+  // state once per cycle), so it is not configured here.
+  double motion_lag_ms = -1;  // simulated Δf; < 0: the contract's promised value
 };
 
 struct OccupancyConfig {
   double voxel_m = 0.015;
   Vec3 bounds_min = Vec3(0.3, -0.7, 0.0);
   Vec3 bounds_max = Vec3(1.3, 0.7, 0.5);
-  int min_cameras = 3;            // cameras that must see a voxel and agree it is foreground
-  int diff_threshold = 25;        // |frame - background| grey levels
-  double robot_margin_m = 0.04;   // voxels this close to a link cylinder are the robot
+  int min_cameras = 3;                 // cameras that must see a voxel and agree it is foreground
+  int diff_threshold = 25;             // |frame - background| grey levels
+  double robot_margin_m = 0.04;        // voxels this close to a link cylinder are the robot
   double robot_mask_margin_m = 0.015;  // image pixels this close to a link's silhouette abstain
   int min_detection_voxels = 3;
-  std::string background_dir;     // where background_<id>.png are read; "" = run directory
+  std::string background_dir;  // where background_<id>.png are read; "" = run directory
 };
 
 struct TrackerConfig {
   double measurement_sigma_m = 0.004;
   double accel_sigma_m_s2 = 0.15;  // white-acceleration process noise
-  int min_updates = 5;            // before a track counts as valid
-  double gate_m = 0.15;           // detections further than this from the prediction are ignored
+  int min_updates = 5;             // before a track counts as valid
+  double gate_m = 0.15;            // detections further than this from the prediction are ignored
 };
 
 struct CommanderConfig {
-  double hover_height_m = 0.30;   // tool above the object's top while following
-  double follow_s = 1.5;          // stable following before the lunge
-  double rim_clearance_m = 0.004; // bowl rim above the table at the end of the lunge
+  double hover_height_m = 0.30;        // tool above the object's top while following
+  double follow_s = 1.5;               // stable following before the lunge
+  double rim_clearance_m = 0.004;      // bowl rim above the table at the end of the lunge
   std::string strategy = "predicted";  // or "measured"
 };
 

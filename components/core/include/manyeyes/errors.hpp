@@ -8,11 +8,8 @@ namespace manyeyes {
 // is allowed, so the message alone tells the user what to fix.
 class InputError : public std::runtime_error {
  public:
-  InputError(const std::string& file, const std::string& field, const std::string& value,
-             const std::string& allowed)
-      : std::runtime_error(file + ": " + field + " = " + value + ": " + allowed),
-        file_(file),
-        field_(field) {}
+  InputError(const std::string& file, const std::string& field, const std::string& value, const std::string& allowed)
+      : std::runtime_error(file + ": " + field + " = " + value + ": " + allowed), file_(file), field_(field) {}
   const std::string& file() const { return file_; }
   const std::string& field() const { return field_; }
 

@@ -18,9 +18,7 @@ struct Pose {
 
 // The rotation an Alter command carries: the controller applies Rx, then Ry, then Rz about
 // the world axes, i.e. R_inc = Rx(rx) * Ry(ry) * Rz(rz), and R_goal <- R_inc * R_goal.
-inline Mat3 alter_rotation(double rx, double ry, double rz) {
-  return rot_x(rx) * rot_y(ry) * rot_z(rz);
-}
+inline Mat3 alter_rotation(double rx, double ry, double rz) { return rot_x(rx) * rot_y(ry) * rot_z(rz); }
 
 // Decomposes R_inc into the Alter order (inverse of alter_rotation). Planning uses
 // yaw-pitch-roll; an increment is R_i * R_(i-1)^T, decomposed here, never a YPR difference.

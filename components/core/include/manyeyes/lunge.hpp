@@ -13,26 +13,24 @@
 namespace manyeyes {
 
 struct LungeTiming {
-  double dc_s = 0.004;   // Δc, control (Alter) period
-  double df_s = 0.130;   // Δf, motion lag
+  double dc_s = 0.004;     // Δc, control (Alter) period
+  double df_s = 0.130;     // Δf, motion lag
   double d_max_m = 0.002;  // d, largest translation of one Alter (per axis)
 };
 
 struct LungePlan {
   bool feasible = true;
-  int violating_axis = -1;      // first axis breaking (3.6)
-  double violating_speed = 0;   // its |v|, m/s
-  int n_axis[3] = {0, 0, 0};    // n[i]
-  int steps = 0;                // N
-  double impact_in_s = 0;       // Δi = Δc (N-1) + Δf
-  Vec3 impact = Vec3::Zero();   // x_(t+Δi)
-  Vec3 step = Vec3::Zero();     // Δd, each of the N Alters
+  int violating_axis = -1;     // first axis breaking (3.6)
+  double violating_speed = 0;  // its |v|, m/s
+  int n_axis[3] = {0, 0, 0};   // n[i]
+  int steps = 0;               // N
+  double impact_in_s = 0;      // Δi = Δc (N-1) + Δf
+  Vec3 impact = Vec3::Zero();  // x_(t+Δi)
+  Vec3 step = Vec3::Zero();    // Δd, each of the N Alters
 };
 
 // (3.1)
-inline Vec3 present_position(const Vec3& stale, const Vec3& velocity, double lag_s) {
-  return stale + velocity * lag_s;
-}
+inline Vec3 present_position(const Vec3& stale, const Vec3& velocity, double lag_s) { return stale + velocity * lag_s; }
 
 // (3.2) with a fixed N.
 Vec3 impact_point(const Vec3& x_t, const Vec3& v_t, int steps, const LungeTiming& timing);

@@ -6,10 +6,9 @@
 // its image, or absent from this frame set) abstains, and so does one whose pixel is where
 // the robot may be seen (kMaskUnknown): behind the robot it cannot tell what is there, and
 // the robot's own pixels say nothing about objects. Counting those as "empty" carves away
-// an object the arm hides; counting them as "occupied" grows phantom hulls around the arm. Voxels within robot_margin of the
-// robot's link cylinders are the robot and are excluded. The voxel -> pixel look-up table
-// depends only on the calibration and is built once per camera model (the seed's
-// one-difference-one-look-up per pixel).
+// an object the arm hides; counting them as "occupied" grows phantom hulls around the arm. Voxels within robot_margin
+// of the robot's link cylinders are the robot and are excluded. The voxel -> pixel look-up table depends only on the
+// calibration and is built once per camera model (the seed's one-difference-one-look-up per pixel).
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -31,8 +30,8 @@ struct DetectedRegion {
 };
 
 struct CarveResult {
-  std::vector<std::int32_t> occupied;  // voxel indices
-  std::vector<DetectedRegion> regions; // largest first
+  std::vector<std::int32_t> occupied;   // voxel indices
+  std::vector<DetectedRegion> regions;  // largest first
   int cameras_used = 0;
   int robot_voxels_excluded = 0;
 };

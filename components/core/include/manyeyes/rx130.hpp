@@ -27,7 +27,7 @@ struct Rx130Geometry {
   double upper_arm_radius_m = 0.11;
   double forearm_radius_m = 0.08;
   double wrist_radius_m = 0.06;
-  double tool_radius_m = 0.045;      // the 90 mm bowl
+  double tool_radius_m = 0.045;  // the 90 mm bowl
   // Joint limits, radians (RX-130 datasheet values, rounded).
   Joints lower = {{-2.79, -2.40, -2.49, -4.71, -1.83, -4.71}};
   Joints upper = {{2.79, 2.40, 2.49, 4.71, 2.09, 4.71}};

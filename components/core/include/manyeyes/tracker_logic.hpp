@@ -37,9 +37,9 @@ struct TrackEstimate {
 
 struct TrackerCounters {
   long measurements = 0;
-  long gated_out = 0;       // too far from the prediction
-  long size_rejected = 0;   // region much smaller or larger than the object (robot mask, phantoms)
-  long out_of_order = 0;    // older than a measurement already fused
+  long gated_out = 0;      // too far from the prediction
+  long size_rejected = 0;  // region much smaller or larger than the object (robot mask, phantoms)
+  long out_of_order = 0;   // older than a measurement already fused
 };
 
 class TrackerLogic {

@@ -28,8 +28,8 @@ struct AlarmEvent {
 namespace alarm_kind {
 constexpr const char* kDeadlineOffered = "deadline_missed_offered";
 constexpr const char* kDeadlineRequested = "deadline_missed_requested";
-constexpr const char* kLivelinessLost = "liveliness_lost";        // our writer failed to assert
-constexpr const char* kLivelinessChanged = "writer_not_alive";    // a remote writer died
+constexpr const char* kLivelinessLost = "liveliness_lost";      // our writer failed to assert
+constexpr const char* kLivelinessChanged = "writer_not_alive";  // a remote writer died
 constexpr const char* kIncompatibleQos = "incompatible_qos";
 constexpr const char* kLatencyBudget = "latency_budget";
 constexpr const char* kSampleLost = "sample_lost";
@@ -43,8 +43,8 @@ class AlarmBook {
   explicit AlarmBook(std::string source, TimeNs coalesce_window = 200 * kNsPerMs)
       : source_(std::move(source)), window_(coalesce_window) {}
 
-  void raise(const std::string& kind, const std::string& topic, double measured, double contract,
-             TimeNs stamp, const std::string& detail = "", std::uint32_t count = 1);
+  void raise(const std::string& kind, const std::string& topic, double measured, double contract, TimeNs stamp,
+             const std::string& detail = "", std::uint32_t count = 1);
   // Alarms ready to publish at `now` (coalescing windows that have closed, or all when flush).
   std::vector<AlarmEvent> take(TimeNs now, bool flush = false);
   std::map<std::string, long> counts() const;  // kind -> events

@@ -25,8 +25,8 @@ struct EndpointContract {
   double deadline_ms = kInfinite;
   double latency_budget_ms = kInfinite;  // none set
   bool reliable = false;
-  int durability = 0;      // 0 volatile, 1 transient local, 2 transient, 3 persistent
-  int liveliness = 0;      // 0 automatic, 1 manual by participant, 2 manual by topic
+  int durability = 0;  // 0 volatile, 1 transient local, 2 transient, 3 persistent
+  int liveliness = 0;  // 0 automatic, 1 manual by participant, 2 manual by topic
   double lease_ms = kInfinite;
   bool keep_all = false;
   int depth = 1;
@@ -36,9 +36,9 @@ struct TopicContract {
   std::string role;
   EndpointContract writer;
   EndpointContract reader;
-  std::optional<double> period_ms;         // manyeyes.period_ms
-  bool capture_stamped = false;            // manyeyes.stamp = capture
-  std::vector<std::string> chain;          // manyeyes.chain
+  std::optional<double> period_ms;                // manyeyes.period_ms
+  bool capture_stamped = false;                   // manyeyes.stamp = capture
+  std::vector<std::string> chain;                 // manyeyes.chain
   std::map<std::string, std::string> properties;  // of the writer profile
 
   // The nominal period; throws std::logic_error when the role is not periodic.

@@ -53,7 +53,8 @@ class Node;
 
 class WriterBase : public eprosima::fastdds::dds::DataWriterListener {
  public:
-  WriterBase(Node& node, std::string topic, std::string role) : node_(node), topic_(std::move(topic)), role_(std::move(role)) {}
+  WriterBase(Node& node, std::string topic, std::string role)
+      : node_(node), topic_(std::move(topic)), role_(std::move(role)) {}
   ~WriterBase() override = default;
   const std::string& topic() const { return topic_; }
   EndpointStats& stats() { return stats_; }
@@ -163,7 +164,7 @@ class Node {
   const std::string& name() const { return name_; }
   const ContractSet& contracts() const { return contracts_; }
   const TopicContract& contract(const std::string& role) const { return contracts_.role(role); }
-  Clock& clock() { return clock_; }
+  Clock& clock() const { return clock_; }
   AlarmBook& alarms() { return alarms_; }
   void raise(const std::string& kind, const std::string& topic, double measured, double contract,
              const std::string& detail = "") {
@@ -180,9 +181,9 @@ class Node {
   }
 
   template <class PubSub>
-  Reader<PubSub>& reader(const std::string& topic, const std::string& role,
-                         typename Reader<PubSub>::Callback cb) {
-    auto r = std::make_unique<Reader<PubSub>>(*this, topic, role, contract(role).reader.latency_budget_ms, std::move(cb));
+  Reader<PubSub>& reader(const std::string& topic, const std::string& role, typename Reader<PubSub>::Callback cb) {
+    auto r =
+        std::make_unique<Reader<PubSub>>(*this, topic, role, contract(role).reader.latency_budget_ms, std::move(cb));
     auto& ref = *r;
     attach_reader(ref, topic_for<PubSub>(topic), role);
     readers_.push_back(std::move(r));
