@@ -20,6 +20,7 @@
 #include "../evaluator/evaluator.hpp"
 #include "bench.hpp"
 #include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "registry.hpp"
 
@@ -373,14 +374,7 @@ int cmd_alarms(const Common& c, double duration) {
                                          : "")
                   << (a.count() > 1 ? "  x" + std::to_string(a.count()) : "") << "  " << a.detail() << "\n"
                   << std::flush;
-        all.push_back({{"source", a.source()},
-                       {"kind", a.kind()},
-                       {"topic", a.topic()},
-                       {"measured", a.measured()},
-                       {"contract", a.contract()},
-                       {"count", a.count()},
-                       {"stamp_ns", a.stamp_ns()},
-                       {"detail", a.detail()}});
+        all.push_back(manyeyes::dds::to_json(a));
       });
   node.start();
   std::cerr << "manyeyes alarms: watching domain " << c.domain << (duration > 0 ? "" : " (Ctrl-C to stop)") << "\n";

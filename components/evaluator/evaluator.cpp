@@ -82,15 +82,7 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
     alarms_[a.kind()] += a.count();
     if (static_cast<TimeNs>(a.stamp_ns()) >= warmup_end_) alarms_steady_[a.kind()] += a.count();
     alarm_times_.emplace_back(static_cast<TimeNs>(a.stamp_ns()), a.kind());
-    if (alarm_log_.size() < 200)
-      alarm_log_.push_back({{"source", a.source()},
-                            {"topic", a.topic()},
-                            {"kind", a.kind()},
-                            {"measured", a.measured()},
-                            {"contract", a.contract()},
-                            {"count", a.count()},
-                            {"stamp_ns", a.stamp_ns()},
-                            {"detail", a.detail()}});
+    if (alarm_log_.size() < 200) alarm_log_.push_back(dds::to_json(a));
   });
 }
 

@@ -39,6 +39,18 @@ const Cell& cell() {
   return c;
 }
 
+OccupancyGrid grid_with_cameras(const Cell& c) {
+  OccupancyGrid grid(c.config.occupancy);
+  for (std::size_t i = 0; i < c.models.size(); ++i) grid.set_camera(i, c.models[i]);
+  return grid;
+}
+
+std::vector<const cv::Mat*> pointers(const std::vector<cv::Mat>& masks) {
+  std::vector<const cv::Mat*> out;
+  for (const auto& m : masks) out.push_back(&m);
+  return out;
+}
+
 // The arm lunging: the bowl 0.2 m above the belt, inside the grid.
 Joints lunging(const Cell& c) {
   Rx130Kinematics kin(c.config.robot.geometry);
@@ -51,13 +63,11 @@ Joints lunging(const Cell& c) {
 
 TEST(OccupancyGrid, FindsTheObjectAndNotTheRobot) {
   const auto& c = cell();
-  OccupancyGrid grid(c.config.occupancy);
-  for (std::size_t i = 0; i < c.models.size(); ++i) grid.set_camera(i, c.models[i]);
+  const OccupancyGrid grid = grid_with_cameras(c);
   const Vec3 object(0.85, -0.2, 0.0);
   const Joints q = lunging(c);
   const auto masks = c.masks(q, object);
-  std::vector<const cv::Mat*> ptrs;
-  for (const auto& m : masks) ptrs.push_back(&m);
+  const auto ptrs = pointers(masks);
   Rx130Kinematics kin(c.config.robot.geometry);
   const auto robot = kin.links(q);
   CarveResult r;
@@ -80,16 +90,14 @@ TEST(OccupancyGrid, FindsTheObjectAndNotTheRobot) {
 // carves away the object the arm hides.
 TEST(OccupancyGrid, ACameraMustNotVoteEmptyThroughTheRobot) {
   const auto& c = cell();
-  OccupancyGrid grid(c.config.occupancy);
-  for (std::size_t i = 0; i < c.models.size(); ++i) grid.set_camera(i, c.models[i]);
+  const OccupancyGrid grid = grid_with_cameras(c);
   const Vec3 object(0.85, -0.2, 0.0);
   const Joints q = lunging(c);
   Rx130Kinematics kin(c.config.robot.geometry);
   const auto robot = kin.links(q);
   for (bool mark : {false, true}) {
     const auto masks = c.masks(q, object, mark);
-    std::vector<const cv::Mat*> ptrs;
-    for (const auto& m : masks) ptrs.push_back(&m);
+    const auto ptrs = pointers(masks);
     CarveResult r;
     grid.carve(ptrs, &robot, r);
     EXPECT_EQ(r.regions.size(), mark ? 1u : 0u) << (mark ? "marked" : "unmarked");
@@ -99,12 +107,10 @@ TEST(OccupancyGrid, ACameraMustNotVoteEmptyThroughTheRobot) {
 // Unmarked masks see the arm as foreground; the 3D link cylinders then remove it.
 TEST(OccupancyGrid, TheLinkCylindersRemoveTheArmFromUnmarkedMasks) {
   const auto& c = cell();
-  OccupancyGrid grid(c.config.occupancy);
-  for (std::size_t i = 0; i < c.models.size(); ++i) grid.set_camera(i, c.models[i]);
+  const OccupancyGrid grid = grid_with_cameras(c);
   const Joints q = lunging(c);
   const auto masks = c.masks(q, Vec3(0.85, -0.3, 0.0), false);
-  std::vector<const cv::Mat*> ptrs;
-  for (const auto& m : masks) ptrs.push_back(&m);
+  const auto ptrs = pointers(masks);
   CarveResult without, with;
   grid.carve(ptrs, nullptr, without);
   Rx130Kinematics kin(c.config.robot.geometry);

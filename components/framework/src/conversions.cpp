@@ -36,4 +36,9 @@ CameraModel to_camera_model(const CameraInfo& ci) {
   return CameraModel(k, r, to_vec3(ci.translation_world_to_camera()));
 }
 
+nlohmann::json to_json(const Alarm& a) {
+  return {{"source", a.source()},     {"topic", a.topic()}, {"kind", a.kind()},         {"measured", a.measured()},
+          {"contract", a.contract()}, {"count", a.count()}, {"stamp_ns", a.stamp_ns()}, {"detail", a.detail()}};
+}
+
 }  // namespace manyeyes::dds

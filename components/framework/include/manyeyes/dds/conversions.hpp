@@ -3,6 +3,9 @@
 #include <array>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
+#include "Alarm.h"
 #include "CameraInfo.h"
 #include "manyeyes/camera_model.hpp"
 #include "manyeyes/time.hpp"
@@ -14,5 +17,8 @@ inline std::array<double, 3> to_array(const Vec3& v) { return {v.x(), v.y(), v.z
 
 CameraInfo to_camera_info(int id, const CameraModel& model, const std::string& source, TimeNs stamp);
 CameraModel to_camera_model(const CameraInfo& info);
+
+// An alarm sample as JSON (docs/run-report.md, alarm_log).
+nlohmann::json to_json(const Alarm& alarm);
 
 }  // namespace manyeyes::dds
