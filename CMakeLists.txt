@@ -69,6 +69,16 @@ target_link_libraries(manyeyes_core
   PRIVATE yaml-cpp manyeyes_warnings)
 add_library(manyeyes::core ALIAS manyeyes_core)
 
+# ---- storage: MCAP recordings (no DDS) ---------------------------------------------------
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+add_library(manyeyes_storage STATIC
+  components/storage/src/mcap.cpp
+  components/storage/src/mcap_reader.cpp)
+target_include_directories(manyeyes_storage PUBLIC components/storage/include)
+target_link_libraries(manyeyes_storage PRIVATE PkgConfig::ZSTD manyeyes_warnings)
+add_library(manyeyes::storage ALIAS manyeyes_storage)
+
 # ---- DDS framework: contracts, nodes, alarms ---------------------------------------------
 add_library(manyeyes_framework STATIC
   components/framework/src/contracts.cpp

@@ -16,8 +16,9 @@ add_executable(manyeyes_unit_tests
   unit/test_commander.cpp
   unit/test_tracker.cpp
   unit/test_occupancy.cpp
-  unit/test_config.cpp)
-target_link_libraries(manyeyes_unit_tests PRIVATE manyeyes::core GTest::gtest_main manyeyes_warnings)
+  unit/test_config.cpp
+  unit/test_mcap.cpp)
+target_link_libraries(manyeyes_unit_tests PRIVATE manyeyes::core manyeyes::storage GTest::gtest_main manyeyes_warnings)
 target_compile_definitions(manyeyes_unit_tests PRIVATE ${MANYEYES_TEST_DEFS})
 gtest_discover_tests(manyeyes_unit_tests PROPERTIES LABELS unit)
 
