@@ -12,8 +12,29 @@
      tools/manyeyes contracts checks this file; docs/qos-contracts.md is checked against it. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
+    <!-- Transports: shared memory with 8 MB segments (the default 512 KB overflows with six
+         300 KB frames in flight and loses frames) and UDPv4 with 4 MB socket buffers (a frame
+         fragments into 64 KB datagrams; one lost fragment loses the frame). -->
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>manyeyes.shm</transport_id>
+        <type>SHM</type>
+        <segment_size>8388608</segment_size>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>manyeyes.udp</transport_id>
+        <type>UDPv4</type>
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+      </transport_descriptor>
+    </transport_descriptors>
     <participant profile_name="manyeyes.participant">
       <rtps>
+        <userTransports>
+          <transport_id>manyeyes.shm</transport_id>
+          <transport_id>manyeyes.udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
           <discovery_config>
             <!-- default 20 s is far too slow to notice a dead component -->

@@ -22,6 +22,8 @@
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
+#include "manyeyes/storage/mcap.hpp"
+#include "recording_commands.hpp"
 #include "registry.hpp"
 
 namespace fs = std::filesystem;
@@ -30,7 +32,11 @@ using namespace manyeyes;
 namespace {
 
 std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
+volatile bool g_stop_flag = false;
+void on_signal(int) {
+  g_stop = true;
+  g_stop_flag = true;
+}
 
 struct Common {
   std::string config = "config/cell.yaml";
@@ -501,6 +507,24 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bench->add_option("--json", common.json, "write the figures here");
 
+  auto* record = app.add_subcommand("record", "record workcell topics to an MCAP file (or --recover one)");
+  RecordCommand rec;
+  record->add_option("--config", rec.config, "cell configuration (YAML): which cameras exist")
+      ->default_val("config/cell.yaml");
+  record->add_option("--qos", rec.qos, "timing contracts")->default_val("qos/manyeyes_profiles.xml");
+  record->add_option("--domain", rec.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  record->add_option("--out", rec.out, "the MCAP file to write (default runs/<date-time>.mcap)");
+  record->add_option("--topics", rec.topics, "topics or roles to record (default: every workcell topic)")
+      ->delimiter(',');
+  record->add_option("--duration", rec.duration, "stop after this many seconds");
+  record->add_option("--recover", rec.recover, "rebuild the summary of a file whose recorder was killed, into --out");
+  record->add_option("--json", rec.json, "write the figures here");
+
+  auto* info = app.add_subcommand("info", "summarise and check a recording: topics, types, counts, rates, QoS, gaps");
+  std::string info_file;
+  info->add_option("file", info_file, "the MCAP file")->required();
+  info->add_option("--json", common.json, "write the summary here");
+
   CLI11_PARSE(app, argc, argv);
   try {
     std::string self = fs::canonical("/proc/self/exe").string();
@@ -516,6 +540,11 @@ int main(int argc, char** argv) {
     }
     if (*alarms) return cmd_alarms(common, alarm_duration);
     if (*contracts) return cmd_contracts(common);
+    if (*record) {
+      install_signals();
+      return cmd_record(rec, g_stop_flag);
+    }
+    if (*info) return cmd_info(info_file, common.json);
     if (*bench) {
       const auto j = bench_carve(common.config, bench_sets, true);
       std::cout << std::fixed << std::setprecision(2) << "carve, " << j["cameras"] << " cameras, " << j["voxels"]
@@ -530,6 +559,9 @@ int main(int argc, char** argv) {
       write_json(common.json, j);
       return j["result_mismatches"].get<std::size_t>() == 0 ? 0 : 1;
     }
+  } catch (const manyeyes::storage::McapError& e) {
+    std::cerr << "manyeyes: error: " << e.what() << "\n";
+    return 2;
   } catch (const InputError& e) {
     std::cerr << "manyeyes: error: " << e.what() << "\n";
     return 2;

@@ -221,8 +221,18 @@ Node::~Node() {
   }
 }
 
+void Node::require_new_topic(const std::string& name) const {
+  if (topics_.count(name))
+    throw std::logic_error("component " + name_ + ": topic " + name + " already has a typed endpoint on this node");
+}
+
 Topic* Node::topic_named(const std::string& name, TypeSupport type) {
-  if (auto it = topics_.find(name); it != topics_.end()) return it->second;
+  if (auto it = topics_.find(name); it != topics_.end()) {
+    if (it->second->get_type_name() != type.get_type_name())
+      throw std::logic_error("component " + name_ + ": topic " + name + " is of type " + it->second->get_type_name() +
+                             ", not " + type.get_type_name());
+    return it->second;
+  }
   if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK &&
       participant_->find_type(type.get_type_name()).empty())
     throw std::runtime_error("component " + name_ + ": cannot register type " + type.get_type_name());

@@ -33,7 +33,8 @@ struct Out {
   std::vector<std::uint8_t> b;
   template <class T>
   void le(T v) {
-    for (std::size_t i = 0; i < sizeof(T); ++i) b.push_back(static_cast<std::uint8_t>(static_cast<std::uint64_t>(v) >> (8 * i)));
+    for (std::size_t i = 0; i < sizeof(T); ++i)
+      b.push_back(static_cast<std::uint8_t>(static_cast<std::uint64_t>(v) >> (8 * i)));
   }
   void u8(std::uint8_t v) { b.push_back(v); }
   void u16(std::uint16_t v) { le(v); }
@@ -197,7 +198,8 @@ void McapWriter::flush_chunk() {
   std::string compression;
   if (opt_.compress) {
     compressed.resize(ZSTD_compressBound(chunk_.size()));
-    const std::size_t n = ZSTD_compress(compressed.data(), compressed.size(), chunk_.data(), chunk_.size(), opt_.zstd_level);
+    const std::size_t n =
+        ZSTD_compress(compressed.data(), compressed.size(), chunk_.data(), chunk_.size(), opt_.zstd_level);
     if (ZSTD_isError(n)) throw std::runtime_error(path_ + ": zstd: " + ZSTD_getErrorName(n));
     compressed.resize(n);
     compression = "zstd";

@@ -21,7 +21,8 @@ struct In {
   In(const std::uint8_t* data, std::size_t size, const std::string& f, std::uint64_t offset, std::string w = "")
       : p(data), n(size), file(f), base(offset), where(std::move(w)) {}
   [[noreturn]] void fail(const std::string& what) const {
-    throw McapError(file, base + (where.empty() ? pos : 0), where.empty() ? what : what + " (" + where + " " + std::to_string(pos) + ")");
+    throw McapError(file, base + (where.empty() ? pos : 0),
+                    where.empty() ? what : what + " (" + where + " " + std::to_string(pos) + ")");
   }
   void need(std::size_t k, const char* what) const {
     if (n - pos < k) fail(std::string("record too short for its ") + what);
@@ -97,7 +98,7 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
   bool header = false, data_end = false, footer = false;
   std::map<std::uint16_t, Schema> schemas;
   std::map<std::uint16_t, Channel> channels;
-  std::map<std::uint64_t, std::uint64_t> chunk_lengths;       // chunk offset -> record length
+  std::map<std::uint64_t, std::uint64_t> chunk_lengths;        // chunk offset -> record length
   std::map<std::uint8_t, std::set<std::uint64_t>> summary_at;  // opcode -> record offsets in the summary
   std::uint64_t messages = 0;
   std::map<std::uint16_t, std::uint64_t> per_channel;
@@ -117,7 +118,8 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
     m.publish_time = in.u64("message publish time");
     m.data.assign(in.p + in.pos, in.p + len);
     const auto ch = channels.find(m.channel_id);
-    if (ch == channels.end()) in.fail("message on channel " + std::to_string(m.channel_id) + ", which no Channel record defines");
+    if (ch == channels.end())
+      in.fail("message on channel " + std::to_string(m.channel_id) + ", which no Channel record defines");
     const auto sc = schemas.find(ch->second.schema_id);
     ++messages;
     ++per_channel[m.channel_id];
@@ -144,7 +146,8 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
     c.message_encoding = in.str("channel message encoding");
     c.metadata = in.string_map("channel metadata");
     if (c.schema_id != 0 && !schemas.count(c.schema_id))
-      in.fail("channel " + std::to_string(c.id) + " (" + c.topic + ") refers to unknown schema " + std::to_string(c.schema_id));
+      in.fail("channel " + std::to_string(c.id) + " (" + c.topic + ") refers to unknown schema " +
+              std::to_string(c.schema_id));
     const auto it = channels.find(c.id);
     if (it != channels.end() && (it->second.topic != c.topic || it->second.schema_id != c.schema_id))
       in.fail("channel " + std::to_string(c.id) + " is defined twice with different contents");
@@ -153,7 +156,9 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
 
   while (offset < size) {
     if (size - offset < 9) {
-      if (strict || data_end) throw McapError(path_, offset, "truncated: " + std::to_string(size - offset) + " bytes left where a record header needs 9");
+      if (strict || data_end)
+        throw McapError(path_, offset,
+                        "truncated: " + std::to_string(size - offset) + " bytes left where a record header needs 9");
       break;
     }
     std::uint8_t head[9];
@@ -163,8 +168,9 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
     for (int i = 0; i < 8; ++i) len |= static_cast<std::uint64_t>(head[1 + i]) << (8 * i);
     if (len > size - offset - 9) {
       if (strict || data_end)
-        throw McapError(path_, offset, "truncated: a record (opcode " + std::to_string(op) + ") of " + std::to_string(len) +
-                                           " bytes runs past the end of the file (" + std::to_string(size) + " bytes)");
+        throw McapError(path_, offset,
+                        "truncated: a record (opcode " + std::to_string(op) + ") of " + std::to_string(len) +
+                            " bytes runs past the end of the file (" + std::to_string(size) + " bytes)");
       break;
     }
     buf.resize(len);
@@ -206,15 +212,17 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
         const std::uint32_t ucrc = in.u32("chunk uncompressed crc");
         const std::string compression = in.str("chunk compression");
         const std::uint64_t clen = in.u64("chunk records length");
-        if (clen != len - in.pos) in.fail("chunk records length " + std::to_string(clen) + " does not match the record");
+        if (clen != len - in.pos)
+          in.fail("chunk records length " + std::to_string(clen) + " does not match the record");
         const std::uint8_t* data = buf.data() + in.pos;
         if (usize > (1ull << 32)) in.fail("chunk claims " + std::to_string(usize) + " uncompressed bytes");
         if (compression == "zstd") {
           plain.resize(usize);
           const std::size_t n = ZSTD_decompress(plain.data(), usize, data, clen);
           if (ZSTD_isError(n) || n != usize)
-            throw McapError(path_, offset, "chunk does not decompress to its " + std::to_string(usize) + " bytes (zstd: " +
-                                               (ZSTD_isError(n) ? ZSTD_getErrorName(n) : std::to_string(n) + " bytes") + ")");
+            throw McapError(path_, offset,
+                            "chunk does not decompress to its " + std::to_string(usize) + " bytes (zstd: " +
+                                (ZSTD_isError(n) ? ZSTD_getErrorName(n) : std::to_string(n) + " bytes") + ")");
         } else if (compression.empty()) {
           if (clen != usize) throw McapError(path_, offset, "uncompressed chunk size mismatch");
           plain.assign(data, data + clen);
@@ -224,7 +232,8 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
         if (ucrc != 0) {
           const std::uint32_t got = crc32(plain.data(), plain.size());
           if (got != ucrc)
-            throw McapError(path_, offset, "chunk CRC mismatch: the record says " + hex(ucrc) + ", the data gives " + hex(got));
+            throw McapError(path_, offset,
+                            "chunk CRC mismatch: the record says " + hex(ucrc) + ", the data gives " + hex(got));
         }
         last_chunk.clear();
         last_chunk_offset = offset;
@@ -236,12 +245,15 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
           const std::uint64_t ilen = rec.u64("record length");
           if (ilen > plain.size() - pos - 9) rec.fail("a record runs past the end of its chunk");
           In body(plain.data() + pos + 9, ilen, path_, offset, where);
-          if (iop == 0x03) define_schema(body);
-          else if (iop == 0x04) define_channel(body);
+          if (iop == 0x03)
+            define_schema(body);
+          else if (iop == 0x04)
+            define_channel(body);
           else if (iop == 0x05) {
             const Message m = deliver(body, ilen);
             last_chunk[pos] = {m.channel_id, m.log_time};
-          } else rec.fail("record opcode " + std::to_string(iop) + " inside a chunk");
+          } else
+            rec.fail("record opcode " + std::to_string(iop) + " inside a chunk");
           pos += 9 + ilen;
         }
         chunk_lengths[offset] = 9 + len;
@@ -260,16 +272,18 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
                     " of the chunk at byte " + std::to_string(last_chunk_offset) + ", where there is no such message");
           ++count;
         }
-        const auto n = std::count_if(last_chunk.begin(), last_chunk.end(), [&](const auto& e) { return e.second.channel == ch; });
+        const auto n =
+            std::count_if(last_chunk.begin(), last_chunk.end(), [&](const auto& e) { return e.second.channel == ch; });
         if (static_cast<std::size_t>(n) != count)
-          in.fail("message index of channel " + std::to_string(ch) + " lists " + std::to_string(count) + " of the chunk's " +
-                  std::to_string(n) + " messages");
+          in.fail("message index of channel " + std::to_string(ch) + " lists " + std::to_string(count) +
+                  " of the chunk's " + std::to_string(n) + " messages");
         break;
       }
       case 0x0F: {  // Data End
         const std::uint32_t crc = in.u32("data section crc");
         if (crc != 0 && crc != data_crc)
-          throw McapError(path_, offset, "data section CRC mismatch: the file says " + hex(crc) + ", the data gives " + hex(data_crc));
+          throw McapError(path_, offset,
+                          "data section CRC mismatch: the file says " + hex(crc) + ", the data gives " + hex(data_crc));
         data_end = true;
         summary_start = offset + 9 + len;
         break;
@@ -286,11 +300,13 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
         s.message_end_time = in.u64("statistics");
         s.channel_message_counts = in.count_map("statistics");
         if (s.message_count != messages || s.channel_message_counts != per_channel)
-          throw McapError(path_, offset, "statistics say " + std::to_string(s.message_count) + " messages, the file holds " +
-                                             std::to_string(messages));
+          throw McapError(path_, offset,
+                          "statistics say " + std::to_string(s.message_count) + " messages, the file holds " +
+                              std::to_string(messages));
         if (s.chunk_count != chunk_lengths.size())
-          throw McapError(path_, offset, "statistics say " + std::to_string(s.chunk_count) + " chunks, the file holds " +
-                                             std::to_string(chunk_lengths.size()));
+          throw McapError(path_, offset,
+                          "statistics say " + std::to_string(s.chunk_count) + " chunks, the file holds " +
+                              std::to_string(chunk_lengths.size()));
         break;
       }
       case 0x08: {  // Chunk Index
@@ -306,8 +322,9 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
         ix.uncompressed_size = in.u64("chunk index");
         const auto it = chunk_lengths.find(ix.chunk_start_offset);
         if (it == chunk_lengths.end() || it->second != ix.chunk_length)
-          throw McapError(path_, offset, "chunk index points at byte " + std::to_string(ix.chunk_start_offset) +
-                                             ", where there is no chunk of " + std::to_string(ix.chunk_length) + " bytes");
+          throw McapError(path_, offset,
+                          "chunk index points at byte " + std::to_string(ix.chunk_start_offset) +
+                              ", where there is no chunk of " + std::to_string(ix.chunk_length) + " bytes");
         out.chunks.push_back(ix);
         break;
       }
@@ -316,8 +333,9 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
         const std::uint64_t start = in.u64("summary offset"), glen = in.u64("summary offset");
         const auto& at = summary_at[gop];
         if (!at.count(start) || start + glen > offset)
-          throw McapError(path_, offset, "summary offset for opcode " + std::to_string(gop) + " points at byte " +
-                                             std::to_string(start) + ", where that group does not start");
+          throw McapError(path_, offset,
+                          "summary offset for opcode " + std::to_string(gop) + " points at byte " +
+                              std::to_string(start) + ", where that group does not start");
         break;
       }
       case 0x02: {  // Footer
@@ -327,13 +345,18 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
         summary_crc = crc32(buf.data(), 16, summary_crc);
         const std::uint32_t crc = in.u32("footer");
         if (ss != 0 && ss != summary_start)
-          throw McapError(path_, offset, "footer says the summary starts at byte " + std::to_string(ss) + ", it starts at " +
-                                             std::to_string(summary_start));
+          throw McapError(path_, offset,
+                          "footer says the summary starts at byte " + std::to_string(ss) + ", it starts at " +
+                              std::to_string(summary_start));
         if (ss != 0 && crc != 0 && crc != summary_crc)
-          throw McapError(path_, offset, "summary CRC mismatch: the footer says " + hex(crc) + ", the summary gives " + hex(summary_crc));
+          throw McapError(
+              path_, offset,
+              "summary CRC mismatch: the footer says " + hex(crc) + ", the summary gives " + hex(summary_crc));
         std::uint8_t tail[8];
-        if (size - (offset + 9 + len) != 8 || !f.read(reinterpret_cast<char*>(tail), 8) || std::memcmp(tail, kMagic, 8) != 0)
-          throw McapError(path_, offset + 9 + len, "the footer is not followed by the closing magic bytes at the end of the file");
+        if (size - (offset + 9 + len) != 8 || !f.read(reinterpret_cast<char*>(tail), 8) ||
+            std::memcmp(tail, kMagic, 8) != 0)
+          throw McapError(path_, offset + 9 + len,
+                          "the footer is not followed by the closing magic bytes at the end of the file");
         footer = true;
         out.has_summary = ss != 0;
         offset = size;  // done
@@ -346,9 +369,10 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
   }
   out.readable_bytes = footer ? size : offset;
   if (!footer && require_summary)
-    throw McapError(path_, offset, data_end ? "the file ends before its footer"
-                                            : "no summary or footer: the recording was not closed (was the recorder "
-                                              "killed?); `manyeyes record --recover` rebuilds it");
+    throw McapError(path_, offset,
+                    data_end ? "the file ends before its footer"
+                             : "no summary or footer: the recording was not closed (was the recorder "
+                               "killed?); `manyeyes record --recover` rebuilds it");
   for (const auto& [id, s] : schemas) out.schemas.push_back(s);
   for (const auto& [id, c] : channels) out.channels.push_back(c);
   out.message_count = messages;
@@ -370,7 +394,8 @@ std::uint64_t McapReader::recover(const std::string& damaged, const std::string&
           std::uint16_t sid = 0;
           if (s) {
             auto it = schema_ids.find(s->id);
-            if (it == schema_ids.end()) it = schema_ids.emplace(s->id, w.add_schema(s->name, s->encoding, s->data)).first;
+            if (it == schema_ids.end())
+              it = schema_ids.emplace(s->id, w.add_schema(s->name, s->encoding, s->data)).first;
             sid = it->second;
           }
           if (sid == 0) throw McapError(damaged, 0, "channel " + c.topic + " has no schema; cannot recover it");

@@ -26,6 +26,7 @@
 
 #include "manyeyes/dds/alarm_book.hpp"
 #include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/time.hpp"
 
 namespace manyeyes::dds {
@@ -190,6 +191,35 @@ class Node {
     return ref;
   }
 
+  // A reader of any workcell type that hands over the serialized payload (the recorder).
+  // The topic must not have a typed endpoint on this node (one participant cannot register
+  // two types of the same name); the node's own alarm writer owns the alarms topic.
+  Reader<RawPubSubType>& raw_reader(const std::string& topic, const std::string& role, const TypeInfo& type,
+                                    Reader<RawPubSubType>::Callback cb) {
+    require_new_topic(topic);
+    auto r = std::make_unique<Reader<RawPubSubType>>(*this, topic, role, contract(role).reader.latency_budget_ms,
+                                                     std::move(cb));
+    auto& ref = *r;
+    attach_reader(
+        ref,
+        topic_named(topic, eprosima::fastdds::dds::TypeSupport(new RawPubSubType(type.name, type.max_serialized_size, type.bounded))),
+        role);
+    readers_.push_back(std::move(r));
+    return ref;
+  }
+  // A writer of any workcell type from serialized payloads (the player).
+  Writer<RawSample>& raw_writer(const std::string& topic, const std::string& role, const TypeInfo& type) {
+    require_new_topic(topic);
+    auto w = std::make_unique<Writer<RawSample>>(*this, topic, role);
+    auto& ref = *w;
+    attach_writer(
+        ref,
+        topic_named(topic, eprosima::fastdds::dds::TypeSupport(new RawPubSubType(type.name, type.max_serialized_size, type.bounded))),
+        role);
+    writers_.push_back(std::move(w));
+    return ref;
+  }
+
   // A periodic task; ticks fall on multiples of `period` since the epoch, so tasks with the
   // same period in different processes tick together (the cameras' shared vertical sync).
   void every(const std::string& task, TimeNs period, std::function<void(TimeNs)> fn,
@@ -214,6 +244,7 @@ class Node {
     return topic_named(name, eprosima::fastdds::dds::TypeSupport(type));
   }
   eprosima::fastdds::dds::Topic* topic_named(const std::string& name, eprosima::fastdds::dds::TypeSupport type);
+  void require_new_topic(const std::string& name) const;
   void attach_writer(WriterBase& w, eprosima::fastdds::dds::Topic* topic, const std::string& role);
   void attach_reader(ReaderBase& r, eprosima::fastdds::dds::Topic* topic, const std::string& role);
   void publish_alarms(TimeNs now, bool flush);

@@ -2,6 +2,10 @@
 // Topic names of the workcell. One unkeyed topic per camera (a keyed topic for all cameras
 // lost frames in Fast DDS 2.9).
 #include <string>
+#include <vector>
+
+#include "manyeyes/cell_config.hpp"
+#include "manyeyes/dds/raw_type.hpp"
 
 namespace manyeyes::dds::topics {
 
@@ -14,5 +18,22 @@ inline std::string occupancy_map() { return "manyeyes/occupancy/map"; }
 inline std::string tracked_object() { return "manyeyes/tracker/object"; }
 inline std::string alarms() { return "manyeyes/alarms"; }
 inline std::string sim_truth() { return "manyeyes/sim/truth"; }
+
+// Every topic of a cell with this config: what `manyeyes record` records by default.
+inline std::vector<TopicSpec> workcell(const CellConfig& cell) {
+  std::vector<TopicSpec> t;
+  for (const auto& c : cell.cameras) {
+    t.push_back({camera_frame(c.id), "camera_frame", "CameraFrame"});
+    t.push_back({camera_info(c.id), "camera_info", "CameraInfo"});
+  }
+  t.push_back({joint_state(), "joint_state", "JointState"});
+  t.push_back({alter_command(), "alter_command", "AlterCommand"});
+  t.push_back({object_detections(), "object_detections", "ObjectDetections"});
+  t.push_back({occupancy_map(), "occupancy_map", "OccupancyMap"});
+  t.push_back({tracked_object(), "tracked_object", "TrackedObject"});
+  t.push_back({alarms(), "alarm", "Alarm"});
+  t.push_back({sim_truth(), "sim_truth", "SimTruth"});
+  return t;
+}
 
 }  // namespace manyeyes::dds::topics

@@ -70,7 +70,7 @@ struct Statistics {
 };
 
 struct WriterOptions {
-  std::string profile = "";     // MCAP profile ("" = none; ros2 would be "ros2")
+  std::string profile = "";  // MCAP profile ("" = none; ros2 would be "ros2")
   std::string library = "manyeyes";
   std::size_t chunk_size = 4 << 20;  // uncompressed bytes per chunk
   int zstd_level = 1;                // fast: frames are large and the recorder must keep up
@@ -122,8 +122,8 @@ struct ReadResult {
   Statistics statistics;
   std::vector<ChunkIndex> chunks;
   bool has_summary = false;
-  std::uint64_t message_count = 0;    // messages read
-  std::uint64_t readable_bytes = 0;   // where reading stopped (the file size when complete)
+  std::uint64_t message_count = 0;   // messages read
+  std::uint64_t readable_bytes = 0;  // where reading stopped (the file size when complete)
   std::uint64_t file_bytes = 0;
 };
 
@@ -137,8 +137,7 @@ class McapReader {
   // recorder's) is an error; otherwise its complete chunks are read and a trailing partial
   // record is an error only if `strict`.
   ReadResult read(const std::function<void(const Message&, const Channel&, const Schema*)>& on_message,
-                  bool require_summary = true,
-                  bool strict = true);
+                  bool require_summary = true, bool strict = true);
   // Rebuilds a closed file from the complete chunks of an unclosed (or damaged) one; returns
   // the byte offset where the readable data ended.
   static std::uint64_t recover(const std::string& damaged, const std::string& out, Statistics* stats = nullptr);

@@ -1,0 +1,52 @@
+#pragma once
+// A DDS type that carries a sample's serialized CDR payload untouched: the recorder reads,
+// and the player writes, any workcell topic through it without decoding. It takes the
+// recorded type's name so it matches that type's endpoints.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <fastdds/dds/topic/TopicDataType.hpp>
+
+namespace manyeyes::dds {
+
+struct RawSample {
+  std::vector<std::uint8_t> bytes;  // encapsulation header + CDR body, as on the wire
+};
+
+class RawPubSubType final : public eprosima::fastdds::dds::TopicDataType {
+ public:
+  using type = RawSample;
+  // `bounded`: the recorded type is bounded, so the raw type may use data-sharing like it.
+  RawPubSubType(const std::string& type_name, std::uint32_t max_serialized_size, bool bounded);
+  bool is_bounded() const override { return bounded_; }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override;
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override;
+  std::function<uint32_t()> getSerializedSizeProvider(void* data) override;
+  void* createData() override { return new RawSample(); }
+  void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+
+ private:
+  bool bounded_;
+};
+
+// What the workcell's types are: name, largest serialized size, IDL text.
+struct TypeInfo {
+  std::string name;
+  std::uint32_t max_serialized_size = 0;
+  bool bounded = false;
+  std::string idl;
+};
+// Throws std::invalid_argument naming the known types for an unknown name.
+const TypeInfo& type_info(const std::string& name);
+const std::vector<TypeInfo>& all_types();
+
+// A workcell topic: its name, its contract role and its type.
+struct TopicSpec {
+  std::string topic;
+  std::string role;
+  std::string type_name;
+};
+
+}  // namespace manyeyes::dds

@@ -1,0 +1,74 @@
+#include "manyeyes/dds/raw_type.hpp"
+
+#include <cstring>
+#include <stdexcept>
+
+#include "AlarmPubSubTypes.h"
+#include "AlterCommandPubSubTypes.h"
+#include "CameraFramePubSubTypes.h"
+#include "CameraInfoPubSubTypes.h"
+#include "JointStatePubSubTypes.h"
+#include "ObjectDetectionsPubSubTypes.h"
+#include "OccupancyMapPubSubTypes.h"
+#include "SimTruthPubSubTypes.h"
+#include "TrackedObjectPubSubTypes.h"
+
+namespace manyeyes::idl {
+const std::map<std::string, std::string>& texts();  // idl_texts.cpp, generated from idl/
+}
+
+namespace manyeyes::dds {
+
+RawPubSubType::RawPubSubType(const std::string& type_name, std::uint32_t max_serialized_size, bool bounded)
+    : bounded_(bounded) {
+  setName(type_name.c_str());
+  m_typeSize = max_serialized_size;
+  m_isGetKeyDefined = false;
+  auto_fill_type_object(false);
+  auto_fill_type_information(false);
+}
+
+bool RawPubSubType::serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) {
+  const auto& b = static_cast<RawSample*>(data)->bytes;
+  if (b.size() < 4 || b.size() > payload->max_size) return false;
+  std::memcpy(payload->data, b.data(), b.size());
+  payload->length = static_cast<std::uint32_t>(b.size());
+  payload->encapsulation = b[1] == 1 ? CDR_LE : CDR_BE;  // the recorded encapsulation
+  return true;
+}
+
+bool RawPubSubType::deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) {
+  auto& b = static_cast<RawSample*>(data)->bytes;
+  b.assign(payload->data, payload->data + payload->length);
+  return true;
+}
+
+std::function<uint32_t()> RawPubSubType::getSerializedSizeProvider(void* data) {
+  return [data] { return static_cast<uint32_t>(static_cast<RawSample*>(data)->bytes.size()); };
+}
+
+namespace {
+template <class PubSub>
+TypeInfo info() {
+  PubSub t;
+  return {t.getName(), t.m_typeSize, t.is_bounded(), idl::texts().at(t.getName())};
+}
+}  // namespace
+
+const std::vector<TypeInfo>& all_types() {
+  static const std::vector<TypeInfo> types = {
+      info<AlarmPubSubType>(),        info<AlterCommandPubSubType>(), info<CameraFramePubSubType>(),
+      info<CameraInfoPubSubType>(),   info<JointStatePubSubType>(),   info<ObjectDetectionsPubSubType>(),
+      info<OccupancyMapPubSubType>(), info<SimTruthPubSubType>(),     info<TrackedObjectPubSubType>()};
+  return types;
+}
+
+const TypeInfo& type_info(const std::string& name) {
+  for (const auto& t : all_types())
+    if (t.name == name) return t;
+  std::string known;
+  for (const auto& t : all_types()) known += (known.empty() ? "" : ", ") + t.name;
+  throw std::invalid_argument("unknown type '" + name + "' (known: " + known + ")");
+}
+
+}  // namespace manyeyes::dds
