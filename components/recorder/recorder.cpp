@@ -2,6 +2,10 @@
 
 #include "AlarmPubSubTypes.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <sstream>
 
@@ -97,6 +101,10 @@ void Recorder::enqueue(std::size_t i, dds::RawSample& s, const dds::SampleMeta& 
 Recorder::~Recorder() { stop(); }
 
 void Recorder::run() {
+  // Compressing and writing may fall behind for a moment (the queue absorbs it); the cell's
+  // own tasks must not. One nice level below them keeps a recorder from delaying the cell.
+  if (setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10) != 0)
+    node_.raise("record_priority", "", 0, 10, "could not lower the recorder's writer thread priority");
   std::vector<Pending> batch;
   for (;;) {
     {

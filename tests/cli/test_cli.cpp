@@ -225,3 +225,78 @@ TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
   for (const auto& [kind, n] : j["alarms_steady_state"].items())
     EXPECT_LE(n.get<long>(), j["alarms"].value(kind, 0L)) << kind;
 }
+
+// ---- recordings ----------------------------------------------------------------------------
+
+namespace {
+const std::string kCheck = kSrc + "/tests/mcap-check/check.mjs";
+}
+
+// Record a demo run, then open the file with Foxglove's MCAP reader and decode every message
+// with the IDL embedded in it (tests/mcap-check, not our code).
+TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
+  const auto out = tmp("record");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const std::string rec = kBin + " record --duration 9" + common(137) + " --out " + out + "/run.mcap --json " + out +
+                          "/rec.json > " + out + "/rec.txt 2>&1";
+  const std::string demo = kBin + " demo" + common(137) + " --out " + out + "/demo > " + out + "/demo.txt 2>&1";
+  const int status = std::system(("(" + rec + " & sleep 1.5; " + demo + "; wait)").c_str());
+  ASSERT_TRUE(WIFEXITED(status)) << read(out + "/rec.txt");
+  const auto r = load_json(out + "/rec.json");
+  EXPECT_EQ(r["dropped"].get<long>(), 0) << read(out + "/rec.txt");
+  EXPECT_EQ(r["alarms"].value("sample_lost", 0L), 0) << "frames lost in transport";
+  const int check = std::system(
+      ("node " + kCheck + " " + out + "/run.mcap --json " + out + "/check.json > " + out + "/check.txt 2>&1").c_str());
+  ASSERT_TRUE(WIFEXITED(check) && WEXITSTATUS(check) == 0) << read(out + "/check.txt");
+  const auto c = load_json(out + "/check.json");
+  EXPECT_EQ(c["messages"].get<long>(), r["messages"].get<long>());
+  EXPECT_EQ(c["statistics_messages"].get<long>(), c["messages"].get<long>());
+  EXPECT_EQ(c["topics"].size(), 19u);
+  long frames0 = c["topics"]["manyeyes/camera/0/frame"]["messages"].get<long>();
+  EXPECT_GT(frames0, 180);  // about 6.5 s of 30 Hz
+  for (int cam = 1; cam < 6; ++cam)
+    EXPECT_NEAR(c["topics"]["manyeyes/camera/" + std::to_string(cam) + "/frame"]["messages"].get<long>(), frames0, 2)
+        << cam;
+  EXPECT_EQ(c["topics"]["manyeyes/robot/alter"]["metadata"]["history"], "keep_all");
+  EXPECT_EQ(c["topics"]["manyeyes/camera/0/frame"]["first"]["width"], 640);
+  // and our own reader agrees, with every CRC and index checked
+  const auto info = manyeyes("info " + out + "/run.mcap --json " + out + "/info.json", "info");
+  ASSERT_EQ(info.code, 0) << info.err;
+  EXPECT_EQ(load_json(out + "/info.json")["messages"].get<long>(), c["messages"].get<long>());
+}
+
+TEST(Cli, AKilledRecordersFileIsRecovered) {
+  const auto out = tmp("recover");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const std::string cell = kBin + " run world robot --duration 6" + common(138) + " --out " + out + " > /dev/null 2>&1";
+  const std::string rec = kBin + " record --topics sim_truth,joint_state" + common(138) + " --out " + out +
+                          "/killed.mcap > /dev/null 2>&1 & pid=$!; sleep 4; kill -9 $pid";
+  const int status = std::system(("(" + cell + " & " + rec + "; wait)").c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  const auto unclosed = manyeyes("info " + out + "/killed.mcap", "info_killed");
+  EXPECT_EQ(unclosed.code, 2);
+  EXPECT_NE(unclosed.err.find(out + "/killed.mcap"), std::string::npos) << unclosed.err;
+  EXPECT_NE(unclosed.err.find("--recover"), std::string::npos) << unclosed.err;
+  const auto fixed = manyeyes(
+      "record --recover " + out + "/killed.mcap --out " + out + "/fixed.mcap --json " + out + "/fixed.json", "recover");
+  ASSERT_EQ(fixed.code, 0) << fixed.err;
+  const auto j = load_json(out + "/fixed.json");
+  EXPECT_GT(j["messages"].get<long>(), 0);  // the chunks completed before the kill
+  const auto info = manyeyes("info " + out + "/fixed.mcap", "info_fixed");
+  EXPECT_EQ(info.code, 0) << info.err;
+  const int check = std::system(("node " + kCheck + " " + out + "/fixed.mcap > " + out + "/check.txt 2>&1").c_str());
+  EXPECT_TRUE(WIFEXITED(check) && WEXITSTATUS(check) == 0) << read(out + "/check.txt");
+}
+
+TEST(Cli, InfoRefusesWhatIsNotAGoodRecording) {
+  const auto text = write("not_a_recording.mcap", "hello\n");
+  const auto r = manyeyes("info " + text, "info_text");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(text), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not an MCAP file"), std::string::npos) << r.err;
+  const auto missing = manyeyes("info /nonexistent.mcap", "info_missing");
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find("/nonexistent.mcap"), std::string::npos);
+}

@@ -11,7 +11,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string tmp(const std::string& name) { return (fs::temp_directory_path() / ("manyeyes_mcap_" + name + ".mcap")).string(); }
+std::string tmp(const std::string& name) {
+  return (fs::temp_directory_path() / ("manyeyes_mcap_" + name + ".mcap")).string();
+}
 
 // Two channels, `n` messages each, payloads of varied size; small chunks so there are many.
 Statistics write_sample(const std::string& path, int n, bool close = true) {

@@ -189,7 +189,7 @@ void McapWriter::write(const Message& m) {
   stats_.message_end_time = std::max(stats_.message_end_time, m.log_time);
   ++stats_.message_count;
   ++stats_.channel_message_counts[m.channel_id];
-  if (chunk_.size() >= opt_.chunk_size) flush_chunk();
+  if (chunk_.size() >= opt_.chunk_size || chunk_end_ - chunk_start_ >= opt_.chunk_duration_ns) flush_chunk();
 }
 
 void McapWriter::flush_chunk() {

@@ -200,10 +200,10 @@ class Node {
     auto r = std::make_unique<Reader<RawPubSubType>>(*this, topic, role, contract(role).reader.latency_budget_ms,
                                                      std::move(cb));
     auto& ref = *r;
-    attach_reader(
-        ref,
-        topic_named(topic, eprosima::fastdds::dds::TypeSupport(new RawPubSubType(type.name, type.max_serialized_size, type.bounded))),
-        role);
+    attach_reader(ref,
+                  topic_named(topic, eprosima::fastdds::dds::TypeSupport(
+                                         new RawPubSubType(type.name, type.max_serialized_size, type.bounded))),
+                  role);
     readers_.push_back(std::move(r));
     return ref;
   }
@@ -212,10 +212,10 @@ class Node {
     require_new_topic(topic);
     auto w = std::make_unique<Writer<RawSample>>(*this, topic, role);
     auto& ref = *w;
-    attach_writer(
-        ref,
-        topic_named(topic, eprosima::fastdds::dds::TypeSupport(new RawPubSubType(type.name, type.max_serialized_size, type.bounded))),
-        role);
+    attach_writer(ref,
+                  topic_named(topic, eprosima::fastdds::dds::TypeSupport(
+                                         new RawPubSubType(type.name, type.max_serialized_size, type.bounded))),
+                  role);
     writers_.push_back(std::move(w));
     return ref;
   }

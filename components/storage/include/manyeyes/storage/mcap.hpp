@@ -73,7 +73,10 @@ struct WriterOptions {
   std::string profile = "";  // MCAP profile ("" = none; ros2 would be "ros2")
   std::string library = "manyeyes";
   std::size_t chunk_size = 4 << 20;  // uncompressed bytes per chunk
-  int zstd_level = 1;                // fast: frames are large and the recorder must keep up
+  // A chunk also closes when it spans this much log time, so a killed recorder loses at most
+  // about this much of a slow stream.
+  std::uint64_t chunk_duration_ns = 1'000'000'000;
+  int zstd_level = 1;  // fast: frames are large and the recorder must keep up
   bool compress = true;
 };
 
