@@ -525,6 +525,20 @@ int main(int argc, char** argv) {
   info->add_option("file", info_file, "the MCAP file")->required();
   info->add_option("--json", common.json, "write the summary here");
 
+  auto* replay =
+      app.add_subcommand("replay", "republish a recording on its topics with its recorded contracts and timing");
+  ReplayCommand rep;
+  replay->add_option("file", rep.file, "the MCAP file")->required();
+  replay->add_option("--qos", rep.qos, "timing contracts")->default_val("qos/manyeyes_profiles.xml");
+  replay->add_option("--domain", rep.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  replay->add_option("--rate", rep.rate, "playback speed factor (2 = twice as fast)")->default_val(1.0);
+  replay->add_option("--start", rep.start, "skip this many seconds of the recording")->default_val(0.0);
+  replay->add_flag("--loop", rep.loop, "start again at the end, until Ctrl-C");
+  replay->add_flag("--as-recorded", rep.as_recorded,
+                   "send payloads byte for byte, without moving their stamps to the replay's present");
+  replay->add_option("--topics", rep.topics, "topics or roles to replay (default: all recorded)")->delimiter(',');
+  replay->add_option("--json", rep.json, "write the figures here");
+
   CLI11_PARSE(app, argc, argv);
   try {
     std::string self = fs::canonical("/proc/self/exe").string();
@@ -545,6 +559,10 @@ int main(int argc, char** argv) {
       return cmd_record(rec, g_stop_flag);
     }
     if (*info) return cmd_info(info_file, common.json);
+    if (*replay) {
+      install_signals();
+      return cmd_replay(rep, g_stop_flag);
+    }
     if (*bench) {
       const auto j = bench_carve(common.config, bench_sets, true);
       std::cout << std::fixed << std::setprecision(2) << "carve, " << j["cameras"] << " cameras, " << j["voxels"]

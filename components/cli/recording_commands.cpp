@@ -11,6 +11,7 @@
 
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/topics.hpp"
+#include "player/player.hpp"
 #include "recorder/recorder.hpp"
 
 namespace fs = std::filesystem;
@@ -200,6 +201,30 @@ int cmd_info(const std::string& file, const std::string& json) {
                              {"qos", ch.metadata}};
   }
   write_json(json, j);
+  return 0;
+}
+
+int cmd_replay(const ReplayCommand& c, const volatile bool& stop) {
+  SteadyClock clock;
+  const auto contracts = dds::ContractSet::load(c.qos);
+  dds::Node node("player", contracts, c.domain, clock);
+  ReplayOptions opt{c.file, c.rate, c.start, c.loop, c.topics, !c.as_recorded};
+  Player player(node, opt);
+  for (const auto& n : player.notes()) std::cerr << "  note: " << n << "\n";
+  node.start();
+  // give late subscribers' discovery a moment before the first sample
+  clock.sleep_until(clock.now() + kNsPerSec);
+  std::cerr << "manyeyes replay: " << c.file << " on domain " << c.domain << " at " << c.rate << "x"
+            << (c.loop ? ", looping" : "") << "\n";
+  player.run(stop);
+  node.stop();
+  const auto j = player.report();
+  std::cout << "replayed " << j["sent"] << " messages from " << c.file << " (" << std::fixed << std::setprecision(1)
+            << j["recording_s"].get<double>() << " s recorded, " << j["loops"] << " pass(es))\n";
+  for (const auto& [topic, t] : j["topics"].items())
+    std::cout << "  " << std::left << std::setw(34) << topic << std::right << std::setw(7) << t["sent"].get<long>()
+              << " sent\n";
+  write_json(c.json, j);
   return 0;
 }
 

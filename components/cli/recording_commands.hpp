@@ -14,4 +14,14 @@ int cmd_record(const RecordCommand& c, const volatile bool& stop);
 
 int cmd_info(const std::string& file, const std::string& json);
 
+struct ReplayCommand {
+  std::string qos, file, json;
+  std::vector<std::string> topics;
+  int domain = 0;
+  double rate = 1.0, start = 0.0;
+  bool loop = false;
+  bool as_recorded = false;
+};
+int cmd_replay(const ReplayCommand& c, const volatile bool& stop);
+
 }  // namespace manyeyes

@@ -63,6 +63,58 @@ const std::vector<TypeInfo>& all_types() {
   return types;
 }
 
+namespace {
+
+template <class PubSub>
+bool retime_as(std::vector<std::uint8_t>& bytes, const std::function<void(typename PubSub::type&)>& shift) {
+  PubSub type;
+  eprosima::fastrtps::rtps::SerializedPayload_t in(static_cast<std::uint32_t>(bytes.size()));
+  std::memcpy(in.data, bytes.data(), bytes.size());
+  in.length = static_cast<std::uint32_t>(bytes.size());
+  typename PubSub::type sample;
+  if (!type.deserialize(&in, &sample)) return false;
+  shift(sample);
+  eprosima::fastrtps::rtps::SerializedPayload_t out(type.getSerializedSizeProvider(&sample)());
+  if (!type.serialize(&sample, &out)) return false;
+  bytes.assign(out.data, out.data + out.length);
+  return true;
+}
+
+}  // namespace
+
+bool retime(const std::string& type_name, std::vector<std::uint8_t>& bytes,
+            const std::function<std::uint64_t(std::uint64_t)>& map) {
+  auto m = [&](unsigned long long v) { return v ? static_cast<unsigned long long>(map(v)) : 0ull; };
+  if (type_name == "CameraFrame")
+    return retime_as<CameraFramePubSubType>(bytes, [&](CameraFrame& x) { x.capture_ns(m(x.capture_ns())); });
+  if (type_name == "CameraInfo")
+    return retime_as<CameraInfoPubSubType>(bytes, [&](CameraInfo& x) { x.stamp_ns(m(x.stamp_ns())); });
+  if (type_name == "JointState")
+    return retime_as<JointStatePubSubType>(bytes, [&](JointState& x) {
+      x.stamp_ns(m(x.stamp_ns()));
+      x.last_alter_ns(m(x.last_alter_ns()));
+    });
+  if (type_name == "AlterCommand")
+    return retime_as<AlterCommandPubSubType>(bytes, [&](AlterCommand& x) { x.stamp_ns(m(x.stamp_ns())); });
+  if (type_name == "ObjectDetections")
+    return retime_as<ObjectDetectionsPubSubType>(bytes, [&](ObjectDetections& x) {
+      x.capture_ns(m(x.capture_ns()));
+      x.processed_ns(m(x.processed_ns()));
+    });
+  if (type_name == "TrackedObject")
+    return retime_as<TrackedObjectPubSubType>(bytes, [&](TrackedObject& x) {
+      x.stamp_ns(m(x.stamp_ns()));
+      x.capture_ns(m(x.capture_ns()));
+      x.received_ns(m(x.received_ns()));
+    });
+  if (type_name == "OccupancyMap")
+    return retime_as<OccupancyMapPubSubType>(bytes, [&](OccupancyMap& x) { x.capture_ns(m(x.capture_ns())); });
+  if (type_name == "SimTruth")
+    return retime_as<SimTruthPubSubType>(bytes, [&](SimTruth& x) { x.stamp_ns(m(x.stamp_ns())); });
+  if (type_name == "Alarm") return retime_as<AlarmPubSubType>(bytes, [&](Alarm& x) { x.stamp_ns(m(x.stamp_ns())); });
+  return false;
+}
+
 const TypeInfo& type_info(const std::string& name) {
   for (const auto& t : all_types())
     if (t.name == name) return t;

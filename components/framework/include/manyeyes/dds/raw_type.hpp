@@ -3,6 +3,7 @@
 // and the player writes, any workcell topic through it without decoding. It takes the
 // recorded type's name so it matches that type's endpoints.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,12 @@ struct TypeInfo {
 // Throws std::invalid_argument naming the known types for an unknown name.
 const TypeInfo& type_info(const std::string& name);
 const std::vector<TypeInfo>& all_types();
+
+// Rewrites every time stamp inside a serialized sample of workcell type `type_name` through
+// `map` (recorded time -> replay time), so a replayed stream is consistent with the clock of
+// the components that consume it. Returns false when the bytes do not decode as that type.
+bool retime(const std::string& type_name, std::vector<std::uint8_t>& bytes,
+            const std::function<std::uint64_t(std::uint64_t)>& map);
 
 // A workcell topic: its name, its contract role and its type.
 struct TopicSpec {
