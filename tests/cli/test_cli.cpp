@@ -6,7 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+
 #include <sstream>
+#include "ObjectDetectionsPubSubTypes.h"
+#include "TrackedObjectPubSubTypes.h"
+#include "manyeyes/storage/mcap.hpp"
 
 namespace fs = std::filesystem;
 
@@ -36,7 +40,7 @@ struct Result {
 };
 
 // Runs `manyeyes ARGS`, capturing stdout and stderr.
-Result manyeyes(const std::string& args, const std::string& tag) {
+Result run_cli(const std::string& args, const std::string& tag) {
   const std::string out = tmp(tag + ".out"), err = tmp(tag + ".err");
   const int status = std::system((kBin + " " + args + " > " + out + " 2> " + err).c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(out), read(err)};
@@ -67,7 +71,7 @@ void expect_rate(const nlohmann::json& report, const std::string& topic, double 
 
 TEST(Cli, EveryCommandHasHelp) {
   for (const std::string cmd : {"", "demo", "run", "alarms", "contracts"}) {
-    const auto r = manyeyes(cmd + " --help", "help");
+    const auto r = run_cli(cmd + " --help", "help");
     EXPECT_EQ(r.code, 0) << cmd;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << cmd << ": " << r.out;
   }
@@ -79,13 +83,13 @@ TEST(Cli, ABadConfigGivesAClearErrorAndNonZeroExit) {
   const auto bad = write("bad_cell2.yaml",
                          "cameras:\n  - {id: 0, position_m: [2, 0, 2.5], look_at_m: [0.8, 0, 0.1]}\n"
                          "occupancy: {voxel_m: 0.0001, min_cameras: 1}\n");
-  const auto r = manyeyes("run world --duration 1 --domain 130 --qos " + kQos + " --config " + bad, "badcfg");
+  const auto r = run_cli("run world --duration 1 --domain 130 --qos " + kQos + " --config " + bad, "badcfg");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find(bad), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("occupancy.voxel_m"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("must be in [0.002, 0.5]"), std::string::npos) << r.err;
   const auto missing =
-      manyeyes("run world --duration 1 --domain 130 --qos " + kQos + " --config /nonexistent.yaml", "nocfg");
+      run_cli("run world --duration 1 --domain 130 --qos " + kQos + " --config /nonexistent.yaml", "nocfg");
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("/nonexistent.yaml"), std::string::npos) << missing.err;
   (void)path;
@@ -98,18 +102,18 @@ TEST(Cli, AContractThatCannotHoldIsRefusedAtStartUp) {
   ASSERT_NE(at, std::string::npos);
   xml.replace(at, from.size(), "<deadline><period><sec>0</sec><nanosec>45000000</nanosec></period></deadline>");
   const auto bad = write("tighter.xml", xml);
-  const auto r = manyeyes("run tracker --duration 1 --domain 131 --config " + kConfig + " --qos " + bad, "badqos");
+  const auto r = run_cli("run tracker --duration 1 --domain 131 --config " + kConfig + " --qos " + bad, "badqos");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("tracked_object.reader: deadline"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("45 ms"), std::string::npos) << r.err;
-  const auto check = manyeyes("contracts --qos " + bad, "contracts_bad");
+  const auto check = run_cli("contracts --qos " + bad, "contracts_bad");
   EXPECT_EQ(check.code, 1);
   EXPECT_NE(check.err.find("tighter than the 60 ms"), std::string::npos) << check.err;
 }
 
 TEST(Cli, ContractsTableAsJson) {
   const auto json = tmp("contracts.json");
-  const auto r = manyeyes("contracts --qos " + kQos + " --json " + json, "contracts");
+  const auto r = run_cli("contracts --qos " + kQos + " --json " + json, "contracts");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("contracts hold"), std::string::npos);
   const auto j = load_json(json);
@@ -118,7 +122,7 @@ TEST(Cli, ContractsTableAsJson) {
 }
 
 TEST(Cli, UnknownComponentIsRefused) {
-  const auto r = manyeyes("run gripper" + common(132), "unknown");
+  const auto r = run_cli("run gripper" + common(132), "unknown");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("gripper"), std::string::npos);
 }
@@ -166,7 +170,7 @@ TEST(Cli, AMismatchedProfileRaisesAnIncompatibleQosAlarm) {
 TEST(Cli, TheWholePipelineAcrossProcessesCatchesTheObject) {
   const auto out = tmp("multiprocess");
   fs::remove_all(out);
-  const auto r = manyeyes("demo --processes" + common(134) + " --out " + out + " --json " + out + "/r.json", "multi");
+  const auto r = run_cli("demo --processes" + common(134) + " --out " + out + " --json " + out + "/r.json", "multi");
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   const auto j = load_json(out + "/r.json");
   EXPECT_TRUE(j["caught"].get<bool>()) << j["lunge_error_mm"];
@@ -191,7 +195,7 @@ TEST(Cli, TheWholePipelineAcrossProcessesCatchesTheObject) {
 TEST(Cli, KillingACameraRaisesALivelinessAlarmWithinItsLease) {
   const auto out = tmp("killcam");
   fs::remove_all(out);
-  const auto r = manyeyes(
+  const auto r = run_cli(
       "demo --processes --kill-camera 3@2.5" + common(135) + " --out " + out + " --json " + out + "/r.json", "killcam");
   const auto j = load_json(out + "/r.json");
   ASSERT_TRUE(j.contains("fault")) << r.out << r.err;
@@ -207,7 +211,7 @@ TEST(Cli, KillingACameraRaisesALivelinessAlarmWithinItsLease) {
 TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
   const auto out = tmp("inprocess");
   fs::remove_all(out);
-  const auto r = manyeyes("demo" + common(136) + " --out " + out + " --json " + out + "/r.json", "inprocess");
+  const auto r = run_cli("demo" + common(136) + " --out " + out + " --json " + out + "/r.json", "inprocess");
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("caught:            YES"), std::string::npos) << r.out;
   const auto j = load_json(out + "/r.json");
@@ -261,7 +265,7 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   EXPECT_EQ(c["topics"]["manyeyes/robot/alter"]["metadata"]["history"], "keep_all");
   EXPECT_EQ(c["topics"]["manyeyes/camera/0/frame"]["first"]["width"], 640);
   // and our own reader agrees, with every CRC and index checked
-  const auto info = manyeyes("info " + out + "/run.mcap --json " + out + "/info.json", "info");
+  const auto info = run_cli("info " + out + "/run.mcap --json " + out + "/info.json", "info");
   ASSERT_EQ(info.code, 0) << info.err;
   EXPECT_EQ(load_json(out + "/info.json")["messages"].get<long>(), c["messages"].get<long>());
 }
@@ -275,16 +279,16 @@ TEST(Cli, AKilledRecordersFileIsRecovered) {
                           "/killed.mcap > /dev/null 2>&1 & pid=$!; sleep 4; kill -9 $pid";
   const int status = std::system(("(" + cell + " & " + rec + "; wait)").c_str());
   ASSERT_TRUE(WIFEXITED(status));
-  const auto unclosed = manyeyes("info " + out + "/killed.mcap", "info_killed");
+  const auto unclosed = run_cli("info " + out + "/killed.mcap", "info_killed");
   EXPECT_EQ(unclosed.code, 2);
   EXPECT_NE(unclosed.err.find(out + "/killed.mcap"), std::string::npos) << unclosed.err;
   EXPECT_NE(unclosed.err.find("--recover"), std::string::npos) << unclosed.err;
-  const auto fixed = manyeyes(
+  const auto fixed = run_cli(
       "record --recover " + out + "/killed.mcap --out " + out + "/fixed.mcap --json " + out + "/fixed.json", "recover");
   ASSERT_EQ(fixed.code, 0) << fixed.err;
   const auto j = load_json(out + "/fixed.json");
   EXPECT_GT(j["messages"].get<long>(), 0);  // the chunks completed before the kill
-  const auto info = manyeyes("info " + out + "/fixed.mcap", "info_fixed");
+  const auto info = run_cli("info " + out + "/fixed.mcap", "info_fixed");
   EXPECT_EQ(info.code, 0) << info.err;
   const int check = std::system(("node " + kCheck + " " + out + "/fixed.mcap > " + out + "/check.txt 2>&1").c_str());
   EXPECT_TRUE(WIFEXITED(check) && WEXITSTATUS(check) == 0) << read(out + "/check.txt");
@@ -292,11 +296,94 @@ TEST(Cli, AKilledRecordersFileIsRecovered) {
 
 TEST(Cli, InfoRefusesWhatIsNotAGoodRecording) {
   const auto text = write("not_a_recording.mcap", "hello\n");
-  const auto r = manyeyes("info " + text, "info_text");
+  const auto r = run_cli("info " + text, "info_text");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find(text), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("not an MCAP file"), std::string::npos) << r.err;
-  const auto missing = manyeyes("info /nonexistent.mcap", "info_missing");
+  const auto missing = run_cli("info /nonexistent.mcap", "info_missing");
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("/nonexistent.mcap"), std::string::npos);
+}
+
+namespace {
+
+template <class PubSub>
+std::vector<typename PubSub::type> decode_topic(const std::string& file, const std::string& topic) {
+  std::vector<typename PubSub::type> out;
+  manyeyes::storage::McapReader(file).read(
+      [&](const manyeyes::storage::Message& m, const manyeyes::storage::Channel& c, const manyeyes::storage::Schema*) {
+        if (c.topic != topic) return;
+        PubSub type;
+        eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<std::uint32_t>(m.data.size()));
+        std::memcpy(p.data, m.data.data(), m.data.size());
+        p.length = static_cast<std::uint32_t>(m.data.size());
+        typename PubSub::type x;
+        if (type.deserialize(&p, &x)) out.push_back(x);
+      });
+  return out;
+}
+
+}  // namespace
+
+// Record a live run; replay its inputs (frames, camera info, joint states) into a fresh
+// occupancy builder and tracker; their outputs must match the live ones.
+TEST(Cli, ReplayReproducesTheLiveDetectionsAndTracks) {
+  const auto out = tmp("replay");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const std::string rec =
+      kBin + " record --duration 9" + common(139) + " --out " + out + "/live.mcap > " + out + "/rec.txt 2>&1";
+  const std::string demo = kBin + " demo" + common(139) + " --out " + out + "/demo > /dev/null 2>&1";
+  int status = std::system(("(" + rec + " & sleep 1.5; " + demo + "; wait)").c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  // the replay: occupancy and tracker read the live run's backgrounds from its run directory
+  const std::string pipeline =
+      kBin + " run occupancy tracker --duration 13" + common(140) + " --out " + out + "/demo > /dev/null 2>&1";
+  const std::string rec2 = kBin + " record --topics object_detections,tracked_object --duration 12" + common(140) +
+                           " --out " + out + "/replayed.mcap > /dev/null 2>&1";
+  const std::string play = "sleep 2; " + kBin + " replay " + out +
+                           "/live.mcap --topics camera_frame,camera_info,joint_state" + " --qos " + kQos +
+                           " --domain 140 --json " + out + "/replay.json > /dev/null 2>&1";
+  status = std::system(("(" + pipeline + " & " + rec2 + " & " + play + "; wait)").c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  const auto live = decode_topic<ObjectDetectionsPubSubType>(out + "/live.mcap", "manyeyes/occupancy/detections");
+  const auto replayed =
+      decode_topic<ObjectDetectionsPubSubType>(out + "/replayed.mcap", "manyeyes/occupancy/detections");
+  ASSERT_GT(live.size(), 150u);
+  std::map<unsigned long long, const ObjectDetections*> by_frame;
+  for (const auto& d : replayed) by_frame[d.frame_index()] = &d;
+  std::size_t with_object = 0, matched = 0, same = 0;
+  for (const auto& d : live) {
+    if (d.detections().empty()) continue;  // after the catch the bowl hides the object
+    ++with_object;
+    const auto it = by_frame.find(d.frame_index());
+    if (it == by_frame.end()) continue;
+    ++matched;
+    const auto& a = d.detections()[0];
+    const auto& b = it->second->detections();
+    if (b.empty()) continue;
+    double e = 0;
+    for (int k = 0; k < 3; ++k) e = std::max(e, std::abs(a.centroid_m()[k] - b[0].centroid_m()[k]));
+    if (e < 1e-3 && a.voxels() == b[0].voxels()) ++same;
+  }
+  // Tolerance: the same frames give the same hull; only a different nearest joint state
+  // (arrival order) can change the robot mask, so at least 95% of frame sets must agree to 1 mm.
+  std::cout << "replay: " << with_object << " live frame sets with the object, " << matched << " replayed, " << same
+            << " identical to 1 mm\n";
+  EXPECT_GT(matched, with_object * 9 / 10) << "frame sets of the live run missing from the replay";
+  EXPECT_GE(same, matched * 95 / 100) << same << " of " << matched;
+  // tracked states: the same measurements give the same velocity (tick phase differs, so
+  // positions are compared through the velocity estimate)
+  const auto live_t = decode_topic<TrackedObjectPubSubType>(out + "/live.mcap", "manyeyes/tracker/object");
+  const auto rep_t = decode_topic<TrackedObjectPubSubType>(out + "/replayed.mcap", "manyeyes/tracker/object");
+  auto final_velocity = [](const std::vector<TrackedObject>& v) {
+    std::array<double, 3> last{};
+    for (const auto& t : v)
+      if (t.valid()) last = t.velocity_m_s();
+    return last;
+  };
+  const auto vl = final_velocity(live_t), vr = final_velocity(rep_t);
+  std::cout << "replay: final velocity live (" << vl[0] << ", " << vl[1] << "), replayed (" << vr[0] << ", " << vr[1]
+            << ") m/s\n";
+  for (int k = 0; k < 2; ++k) EXPECT_NEAR(vl[k], vr[k], 0.01) << "axis " << k;
 }
