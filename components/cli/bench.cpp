@@ -1,5 +1,16 @@
 #include "bench.hpp"
 
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <thread>
+
+#include "manyeyes/dds/topics.hpp"
+#include "recorder/recorder.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,9 +24,11 @@
 namespace manyeyes {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using WallClock = std::chrono::steady_clock;
 
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(WallClock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(WallClock::now() - t0).count();
+}
 
 // The baseline: the same fusion rule, projecting each voxel centre through each camera model
 // on every frame set instead of reading a table built once per calibration.
@@ -75,7 +88,7 @@ nlohmann::json bench_carve(const std::string& config_path, int frame_sets, bool 
     }
   }
   OccupancyGrid grid(cell.occupancy);
-  const auto t_lut = Clock::now();
+  const auto t_lut = WallClock::now();
   for (std::size_t i = 0; i < models.size(); ++i) grid.set_camera(i, models[i]);
   const double lut_build_ms = ms_since(t_lut);
 
@@ -86,11 +99,11 @@ nlohmann::json bench_carve(const std::string& config_path, int frame_sets, bool 
     const auto& masks = sets[static_cast<std::size_t>(f)];
     std::vector<const cv::Mat*> ptrs;
     for (const auto& m : masks) ptrs.push_back(&m);
-    auto t0 = Clock::now();
+    auto t0 = WallClock::now();
     grid.carve(ptrs, &robot, result);
     lut_ms.push_back(ms_since(t0));
     const std::size_t lut_occupied = result.occupied.size() + static_cast<std::size_t>(result.robot_voxels_excluded);
-    t0 = Clock::now();
+    t0 = WallClock::now();
     const std::size_t base_occupied = carve_by_projection(grid, models, masks, cell.occupancy.min_cameras);
     baseline_ms.push_back(ms_since(t0));
     if (base_occupied != lut_occupied) ++mismatches;
@@ -111,6 +124,114 @@ nlohmann::json bench_carve(const std::string& config_path, int frame_sets, bool 
           {"speedup", base / lut},
           {"frame_sets_per_s_lut", 1000.0 / lut},
           {"result_mismatches", mismatches}};
+}
+
+}  // namespace manyeyes
+
+// ---- bench record ------------------------------------------------------------------------
+
+namespace manyeyes {
+namespace {
+
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_utime.tv_usec / 1e6 + u.ru_stime.tv_sec + u.ru_stime.tv_usec / 1e6;
+}
+
+}  // namespace
+
+nlohmann::json bench_record(const std::string& self, const std::string& config, const std::string& qos, int domain,
+                            double seconds, const std::string& out_dir) {
+  namespace fs = std::filesystem;
+  fs::create_directories(out_dir);
+  const std::string file = out_dir + "/bench.mcap";
+  SteadyClock clock;
+  const auto contracts = dds::ContractSet::load(qos);
+  const CellConfig cell = load_cell_config(config);
+  dds::Node node("recorder", contracts, domain, clock);
+  RecordOptions opt;
+  opt.path = file;
+  opt.topics = dds::topics::workcell(cell);
+  nlohmann::json j;
+  {
+    Recorder recorder(node, opt);
+    node.start();
+    const pid_t pid = fork();
+    if (pid == 0) {
+      const std::string d = std::to_string(domain), dur = std::to_string(seconds + 1);
+      const std::string run_dir = out_dir + "/demo";
+      const std::string log = out_dir + "/demo.log";
+      if (FILE* f = std::fopen(log.c_str(), "w")) {  // the cell's own output is not the benchmark's
+        dup2(fileno(f), 1);
+        dup2(fileno(f), 2);
+      }
+      execl(self.c_str(), self.c_str(), "demo", "--config", config.c_str(), "--qos", qos.c_str(), "--domain", d.c_str(),
+            "--duration", dur.c_str(), "--out", run_dir.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    std::this_thread::sleep_for(std::chrono::seconds(2));  // the cell's start-up
+    const double cpu0 = cpu_seconds();
+    const auto t0 = WallClock::now();
+    const auto bytes0 = recorder.file_bytes();
+    std::this_thread::sleep_for(std::chrono::duration<double>(seconds - 2));
+    const double wall = std::chrono::duration<double>(WallClock::now() - t0).count();
+    const double cpu = cpu_seconds() - cpu0;
+    const auto bytes1 = recorder.file_bytes();
+    int status = 0;
+    waitpid(pid, &status, 0);
+    node.stop();
+    recorder.stop();
+    const auto rep = recorder.report();
+    const auto alarms = node.alarms().counts();
+    j = {{"benchmark", "record"},
+         {"seconds_measured", wall},
+         {"mb_per_s", (bytes1 - bytes0) / 1e6 / wall},
+         {"cpu_share_of_one_core", cpu / wall},
+         {"compression_ratio", rep["compression_ratio"]},
+         {"messages", rep["messages"]},
+         {"dropped", rep["dropped"]},
+         {"lost_in_transport", alarms.count("sample_lost") ? alarms.at("sample_lost") : 0},
+         {"file_bytes", rep["file_bytes"]},
+         {"demo_exit_status", WIFEXITED(status) ? WEXITSTATUS(status) : -1}};
+  }
+  // baseline: the writer alone on the same messages, zstd against no compression
+  std::vector<storage::Message> messages;
+  std::vector<storage::Channel> channels;
+  std::map<std::uint16_t, storage::Schema> schemas;
+  storage::McapReader(file).read([&](const storage::Message& m, const storage::Channel& c, const storage::Schema* s) {
+    messages.push_back(m);
+    if (s) schemas[c.schema_id] = *s;
+    if (std::none_of(channels.begin(), channels.end(), [&](const auto& x) { return x.id == c.id; }))
+      channels.push_back(c);
+  });
+  auto write_all = [&](bool compress) {
+    storage::WriterOptions w;
+    w.compress = compress;
+    const auto t = WallClock::now();
+    storage::McapWriter writer(out_dir + (compress ? "/zstd.mcap" : "/plain.mcap"), w);
+    std::map<std::uint16_t, std::uint16_t> sid, cid;
+    for (const auto& [id, s] : schemas) sid[id] = writer.add_schema(s.name, s.encoding, s.data);
+    for (const auto& c : channels)
+      cid[c.id] = writer.add_channel(sid[c.schema_id], c.topic, c.message_encoding, c.metadata);
+    for (auto m : messages) {
+      m.channel_id = cid[m.channel_id];
+      writer.write(m);
+    }
+    writer.close();
+    return std::make_pair(std::chrono::duration<double>(WallClock::now() - t).count(), writer.bytes_written());
+  };
+  const auto [t_plain, b_plain] = write_all(false);
+  const auto [t_zstd, b_zstd] = write_all(true);
+  std::uint64_t payload = 0;
+  for (const auto& m : messages) payload += m.data.size();
+  j["writer_mb_per_s_plain"] = payload / 1e6 / t_plain;
+  j["writer_mb_per_s_zstd"] = payload / 1e6 / t_zstd;
+  j["zstd_cost_ratio"] = t_zstd / t_plain;
+  j["zstd_size_ratio"] = static_cast<double>(b_plain) / static_cast<double>(b_zstd);
+  fs::remove(out_dir + "/zstd.mcap");
+  fs::remove(out_dir + "/plain.mcap");
+  return j;
 }
 
 }  // namespace manyeyes

@@ -11,3 +11,14 @@ namespace manyeyes {
 nlohmann::json bench_carve(const std::string& config_path, int frame_sets, bool progress);
 
 }  // namespace manyeyes
+
+namespace manyeyes {
+
+// `manyeyes bench record`: records a live workcell (the demo, run as a child process on its
+// own domain) for `seconds` and measures the recorder: MB/s written, CPU used by this process
+// (a share of one core), compression ratio, dropped and lost samples. Baseline in the same
+// run: the same messages written again with and without zstd, timing the writer alone.
+nlohmann::json bench_record(const std::string& self, const std::string& config, const std::string& qos, int domain,
+                            double seconds, const std::string& out_dir);
+
+}  // namespace manyeyes

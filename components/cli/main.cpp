@@ -498,9 +498,16 @@ int main(int argc, char** argv) {
   auto* bench = app.add_subcommand("bench", "benchmarks against a baseline in the same run (docs/performance.md)");
   std::string bench_name;
   int bench_sets = 30;
-  bench->add_option("name", bench_name, "carve: voxel look-up tables against per-frame projection")
+  double bench_seconds = 10;
+  bench
+      ->add_option("name", bench_name,
+                   "carve: voxel look-up tables against per-frame projection; record: the recorder on a live cell")
       ->required()
-      ->check(CLI::IsMember({"carve"}));
+      ->check(CLI::IsMember({"carve", "record"}));
+  bench->add_option("--qos", common.qos, "timing contracts (record)")->capture_default_str();
+  bench->add_option("--domain", common.domain, "DDS domain id (record)")->check(CLI::Range(0, 232));
+  bench->add_option("--seconds", bench_seconds, "how long to record (record)")->check(CLI::Range(4.0, 600.0));
+  bench->add_option("--out", common.out, "where the bench recording goes (record; default runs/bench-record)");
   bench->add_option("--config", common.config, "cell configuration (YAML)")->capture_default_str();
   bench->add_option("--frame-sets", bench_sets, "frame sets to time")
       ->check(CLI::Range(1, 10000))
@@ -562,6 +569,24 @@ int main(int argc, char** argv) {
     if (*replay) {
       install_signals();
       return cmd_replay(rep, g_stop_flag);
+    }
+    if (*bench && bench_name == "record") {
+      std::cerr << "recording a live demo cell for " << bench_seconds << " s ...\n";
+      const auto j = bench_record(self, common.config, common.qos, common.domain, bench_seconds,
+                                  common.out.empty() ? "runs/bench-record" : common.out);
+      std::cout << std::fixed << std::setprecision(2)
+                << "record, live cell (6 cameras 640x480 at 30 Hz + every topic)\n"
+                << "  " << j["mb_per_s"].get<double>() << " MB/s to disk, "
+                << 100 * j["cpu_share_of_one_core"].get<double>() << "% of one core, compression "
+                << j["compression_ratio"].get<double>() << "x\n"
+                << "  messages " << j["messages"] << ", dropped " << j["dropped"] << ", lost in transport "
+                << j["lost_in_transport"] << "\n"
+                << "  baseline, the writer alone on the same messages: " << j["writer_mb_per_s_plain"].get<double>()
+                << " MB/s uncompressed, " << j["writer_mb_per_s_zstd"].get<double>() << " MB/s zstd (cost "
+                << j["zstd_cost_ratio"].get<double>() << "x, size " << j["zstd_size_ratio"].get<double>()
+                << "x smaller)\n";
+      write_json(common.json, j);
+      return (j["dropped"].get<long>() == 0 && j["lost_in_transport"].get<long>() == 0) ? 0 : 1;
     }
     if (*bench) {
       const auto j = bench_carve(common.config, bench_sets, true);
