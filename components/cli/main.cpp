@@ -19,6 +19,7 @@
 
 #include "../evaluator/evaluator.hpp"
 #include "bench.hpp"
+#include "json_out.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
@@ -57,14 +58,6 @@ std::string default_run_dir() {
   char buf[64];
   std::strftime(buf, sizeof buf, "runs/%Y%m%d-%H%M%S", std::localtime(&t));
   return buf;
-}
-
-void write_json(const std::string& path, const nlohmann::json& j) {
-  if (path.empty()) return;
-  if (const auto parent = fs::path(path).parent_path(); !parent.empty()) fs::create_directories(parent);
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("cannot write " + path);
-  f << j.dump(2) << "\n";
 }
 
 std::vector<int> parse_ids(const std::string& s) {

@@ -1,4 +1,5 @@
 #include "recording_commands.hpp"
+#include "json_out.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -18,14 +19,6 @@ namespace fs = std::filesystem;
 
 namespace manyeyes {
 namespace {
-
-void write_json(const std::string& path, const nlohmann::json& j) {
-  if (path.empty()) return;
-  if (const auto parent = fs::path(path).parent_path(); !parent.empty()) fs::create_directories(parent);
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("cannot write " + path);
-  f << j.dump(2) << "\n";
-}
 
 std::string mb(double bytes) {
   std::ostringstream s;
