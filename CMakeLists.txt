@@ -69,6 +69,7 @@ add_library(manyeyes_core STATIC
   components/core/src/alter_controller.cpp
   components/core/src/silhouette.cpp
   components/core/src/occupancy_grid.cpp
+  components/core/src/occupancy_builder.cpp
   components/core/src/kalman.cpp
   components/core/src/tracker_logic.cpp
   components/core/src/lunge.cpp

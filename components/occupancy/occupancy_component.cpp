@@ -9,7 +9,6 @@
 
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
-#include "manyeyes/silhouette.hpp"
 
 namespace manyeyes {
 
@@ -17,7 +16,7 @@ OccupancyComponent::OccupancyComponent(dds::Node& node, const dds::RunContext& r
     : node_(node),
       run_(run),
       kinematics_(run.cell.robot.geometry),
-      grid_(run.cell.occupancy),
+      builder_(run.cell.occupancy),
       detections_(node.writer<ObjectDetectionsPubSubType>(dds::topics::object_detections(), "object_detections")),
       map_(node.writer<OccupancyMapPubSubType>(dds::topics::occupancy_map(), "occupancy_map")),
       frame_period_(node.contract("camera_frame").period()) {
@@ -52,12 +51,8 @@ OccupancyComponent::~OccupancyComponent() {
 void OccupancyComponent::on_info(std::size_t slot, CameraInfo& info) {
   const CameraModel model = dds::to_camera_model(info);
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    slots_[slot].model = model;
-  }
-  {
     std::lock_guard<std::mutex> lock(grid_mutex_);
-    grid_.set_camera(slot, model);  // once per calibration: the voxel -> pixel table
+    builder_.set_camera(slot, model);  // once per calibration: the voxel -> pixel table
   }
   std::lock_guard<std::mutex> lock(mutex_);
   slots_[slot].calibrated = true;
@@ -154,19 +149,13 @@ void OccupancyComponent::work() {
 
 void OccupancyComponent::process(FrameSet& set) {
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<cv::Mat> masks(slots_.size());
-  std::vector<const cv::Mat*> mask_ptrs(slots_.size(), nullptr);
   std::optional<LinkCylinders> robot;
-  CarveResult result;
-  std::vector<const cv::Mat*> backgrounds(slots_.size(), nullptr);
-  std::vector<CameraModel> models(slots_.size());
+  std::vector<std::pair<std::size_t, cv::Mat>> new_backgrounds;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     for (std::size_t s = 0; s < slots_.size(); ++s)
-      if (!set.frames[s].empty() && slots_[s].calibrated && load_background(slots_[s])) {
-        backgrounds[s] = &slots_[s].background;  // immutable once loaded
-        models[s] = slots_[s].model;
-      }
+      if (!set.frames[s].empty() && !slots_[s].background_loaded && load_background(slots_[s]))
+        new_backgrounds.emplace_back(s, slots_[s].background);
     // the robot as it stood at capture: the joint state nearest in time
     const JointState* best = nullptr;
     for (const auto& js : joints_)
@@ -175,22 +164,19 @@ void OccupancyComponent::process(FrameSet& set) {
         best = &js;
     if (best) robot = kinematics_.links(best->position_rad());
   }
-  for (std::size_t s = 0; s < slots_.size(); ++s) {
-    if (!backgrounds[s]) continue;
-    if (backgrounds[s]->size() != set.frames[s].size()) {
-      node_.raise("background_mismatch", dds::topics::camera_frame(slots_[s].camera_id), set.frames[s].cols,
-                  backgrounds[s]->cols, "background and frame sizes differ");
-      continue;
-    }
-    difference_mask(set.frames[s], *backgrounds[s], run_.cell.occupancy.diff_threshold, masks[s]);
-    // where the robot may be seen this camera abstains (see OccupancyGrid)
-    if (robot) mark_robot(models[s], *robot, run_.cell.occupancy.robot_mask_margin_m, kMaskUnknown, masks[s]);
-    mask_ptrs[s] = &masks[s];
-  }
+  std::vector<const cv::Mat*> frames(slots_.size(), nullptr);
+  for (std::size_t s = 0; s < slots_.size(); ++s)
+    if (!set.frames[s].empty()) frames[s] = &set.frames[s];
+  CarveResult result;
+  std::vector<std::size_t> mismatched;
   {
     std::lock_guard<std::mutex> lock(grid_mutex_);
-    grid_.carve(mask_ptrs, robot ? &*robot : nullptr, result);
+    for (auto& [s, bg] : new_backgrounds) builder_.set_background(s, bg);
+    mismatched = builder_.process(frames, robot ? &*robot : nullptr, result);
   }
+  for (const auto s : mismatched)
+    node_.raise("background_mismatch", dds::topics::camera_frame(slots_[s].camera_id), set.frames[s].cols, 0,
+                "background and frame sizes differ");
   ObjectDetections out;
   out.frame_index(set.index);
   out.capture_ns(static_cast<unsigned long long>(set.capture));
@@ -211,7 +197,7 @@ void OccupancyComponent::process(FrameSet& set) {
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::vector<Vec3> occupied;
   occupied.reserve(result.occupied.size());
-  for (auto v : result.occupied) occupied.push_back(grid_.centre_of(v));
+  for (auto v : result.occupied) occupied.push_back(builder_.grid().centre_of(v));
   std::lock_guard<std::mutex> lock(result_mutex_);
   last_occupied_ = std::move(occupied);
   last_capture_ = set.capture;
@@ -229,7 +215,7 @@ void OccupancyComponent::publish_map(TimeNs) {
     occupied = last_occupied_;
     capture = last_capture_;
   }
-  octomap::OcTree tree(grid_.voxel_size());
+  octomap::OcTree tree(builder_.grid().voxel_size());
   for (const auto& p : occupied)
     tree.updateNode(octomap::point3d(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())),
                     true, true);
@@ -243,7 +229,7 @@ void OccupancyComponent::publish_map(TimeNs) {
   const std::string s = bin.str();
   OccupancyMap m;
   m.capture_ns(static_cast<unsigned long long>(capture));
-  m.resolution_m(grid_.voxel_size());
+  m.resolution_m(builder_.grid().voxel_size());
   m.occupied_voxels(static_cast<uint32_t>(occupied.size()));
   m.octomap_binary().assign(s.begin(), s.end());
   map_.write(m, capture);
@@ -251,8 +237,8 @@ void OccupancyComponent::publish_map(TimeNs) {
 
 nlohmann::json OccupancyComponent::report() const {
   std::lock_guard<std::mutex> lock(result_mutex_);
-  return {{"grid", {grid_.size_x(), grid_.size_y(), grid_.size_z()}},
-          {"voxel_m", grid_.voxel_size()},
+  return {{"grid", {builder_.grid().size_x(), builder_.grid().size_y(), builder_.grid().size_z()}},
+          {"voxel_m", builder_.grid().voxel_size()},
           {"frame_sets_processed", sets_processed_},
           {"frame_sets_incomplete", sets_incomplete_},
           {"frame_sets_dropped", sets_dropped_},

@@ -11,7 +11,7 @@
 #include "ObjectDetectionsPubSubTypes.h"
 #include "OccupancyMapPubSubTypes.h"
 #include "manyeyes/dds/component.hpp"
-#include "manyeyes/occupancy_grid.hpp"
+#include "manyeyes/occupancy_builder.hpp"
 
 namespace manyeyes {
 
@@ -34,7 +34,6 @@ class OccupancyComponent final : public dds::Component {
   struct Slot {
     int camera_id = 0;
     bool calibrated = false;
-    CameraModel model;
     bool background_loaded = false;
     cv::Mat background;
     TimeNs last_frame = 0;
@@ -56,13 +55,13 @@ class OccupancyComponent final : public dds::Component {
   dds::Node& node_;
   dds::RunContext run_;
   Rx130Kinematics kinematics_;
-  OccupancyGrid grid_;
+  OccupancyBuilder builder_;
   std::vector<Slot> slots_;
   dds::Writer<ObjectDetections>& detections_;
   dds::Writer<OccupancyMap>& map_;
   TimeNs frame_period_;
 
-  std::mutex grid_mutex_;     // grid_ (its look-up tables change when a camera is calibrated)
+  std::mutex grid_mutex_;     // builder_ (its look-up tables change when a camera is calibrated)
   mutable std::mutex mutex_;  // slots_, pending_, ready_, joints_
   std::condition_variable cv_;
   std::map<std::uint64_t, FrameSet> pending_;

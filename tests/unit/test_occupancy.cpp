@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "manyeyes/cell_config.hpp"
+#include "manyeyes/occupancy_builder.hpp"
 #include "manyeyes/occupancy_grid.hpp"
 #include "manyeyes/scene_renderer.hpp"
 #include "manyeyes/silhouette.hpp"
@@ -143,4 +144,39 @@ TEST(OccupancyGrid, RejectsAMaskOfTheWrongSize) {
   cv::Mat small(100, 100, CV_8UC1, cv::Scalar(0));
   CarveResult r;
   EXPECT_THROW(grid.carve({&small}, nullptr, r), std::invalid_argument);
+}
+
+// The builder (what the occupancy component runs per frame set) gives the same regions as the
+// steps done by hand, and names a camera whose frame does not fit its background.
+TEST(OccupancyBuilder, MatchesTheStepsByHandAndSkipsMismatchedFrames) {
+  const auto& c = cell();
+  Rx130Kinematics kin(c.config.robot.geometry);
+  const Joints q = lunging(c);
+  const auto robot = kin.links(q);
+  const Vec3 object(0.85, -0.2, 0.0);
+  std::vector<ShadedCylinder> shapes;
+  for (const auto& l : robot.links) shapes.push_back({l, 230});
+  shapes.push_back({{object, object + Vec3(0, 0, 0.06), 0.035}, 30});
+  OccupancyBuilder builder(c.config.occupancy);
+  std::vector<cv::Mat> frames(c.models.size());
+  std::vector<const cv::Mat*> ptrs;
+  for (std::size_t i = 0; i < c.models.size(); ++i) {
+    builder.set_camera(i, c.models[i]);
+    builder.set_background(i, c.renderers[i]->background().clone());
+    c.renderers[i]->render(shapes, 7, frames[i]);
+    ptrs.push_back(&frames[i]);
+  }
+  CarveResult built;
+  EXPECT_TRUE(builder.process(ptrs, &robot, built).empty());
+  const auto masks = c.masks(q, object);
+  CarveResult by_hand;
+  grid_with_cameras(c).carve(pointers(masks), &robot, by_hand);
+  ASSERT_EQ(built.regions.size(), 1u);
+  ASSERT_EQ(by_hand.regions.size(), 1u);
+  EXPECT_EQ(built.occupied, by_hand.occupied);
+  cv::Mat small(10, 10, CV_8UC1, cv::Scalar(0));
+  ptrs[2] = &small;
+  const auto skipped = builder.process(ptrs, &robot, built);
+  ASSERT_EQ(skipped.size(), 1u);
+  EXPECT_EQ(skipped[0], 2u);
 }

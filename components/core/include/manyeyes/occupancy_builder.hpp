@@ -1,0 +1,40 @@
+#pragma once
+// One frame set in, occupancy out: difference every frame against its camera's background,
+// mark where the robot may be seen as unknown, carve the visual hull, remove the robot, find
+// the regions. Pure computation: the occupancy component runs it on live frames, a stepped
+// replay on recorded ones.
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "manyeyes/occupancy_grid.hpp"
+
+namespace manyeyes {
+
+class OccupancyBuilder {
+ public:
+  explicit OccupancyBuilder(const OccupancyConfig& config);
+
+  // Once per calibration: the camera's model and its voxel -> pixel look-up table.
+  void set_camera(std::size_t slot, const CameraModel& model);
+  void set_background(std::size_t slot, cv::Mat background);
+  bool has_camera(std::size_t slot) const { return slot < models_.size() && grid_.has_camera(slot); }
+  bool has_background(std::size_t slot) const { return slot < backgrounds_.size() && !backgrounds_[slot].empty(); }
+
+  // frames[slot]: that camera's frame of this set (nullptr: absent). Slots without a camera
+  // model or background abstain; slots whose frame size differs from their background are
+  // skipped and returned.
+  std::vector<std::size_t> process(const std::vector<const cv::Mat*>& frames, const LinkCylinders* robot,
+                                   CarveResult& out);
+
+  const OccupancyGrid& grid() const { return grid_; }
+
+ private:
+  OccupancyConfig config_;
+  OccupancyGrid grid_;
+  std::vector<CameraModel> models_;
+  std::vector<cv::Mat> backgrounds_;
+  std::vector<cv::Mat> masks_;  // reused between frame sets
+};
+
+}  // namespace manyeyes

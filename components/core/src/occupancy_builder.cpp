@@ -1,0 +1,40 @@
+#include "manyeyes/occupancy_builder.hpp"
+
+#include "manyeyes/silhouette.hpp"
+
+namespace manyeyes {
+
+OccupancyBuilder::OccupancyBuilder(const OccupancyConfig& config) : config_(config), grid_(config) {}
+
+void OccupancyBuilder::set_camera(std::size_t slot, const CameraModel& model) {
+  if (slot >= models_.size()) models_.resize(slot + 1);
+  models_[slot] = model;
+  grid_.set_camera(slot, model);
+}
+
+void OccupancyBuilder::set_background(std::size_t slot, cv::Mat background) {
+  if (slot >= backgrounds_.size()) backgrounds_.resize(slot + 1);
+  backgrounds_[slot] = std::move(background);
+}
+
+std::vector<std::size_t> OccupancyBuilder::process(const std::vector<const cv::Mat*>& frames,
+                                                   const LinkCylinders* robot, CarveResult& out) {
+  std::vector<std::size_t> mismatched;
+  masks_.resize(frames.size());
+  std::vector<const cv::Mat*> masks(frames.size(), nullptr);
+  for (std::size_t s = 0; s < frames.size(); ++s) {
+    if (!frames[s] || !has_camera(s) || !has_background(s)) continue;
+    if (backgrounds_[s].size() != frames[s]->size()) {
+      mismatched.push_back(s);
+      continue;
+    }
+    difference_mask(*frames[s], backgrounds_[s], config_.diff_threshold, masks_[s]);
+    // where the robot may be seen this camera abstains (see OccupancyGrid)
+    if (robot) mark_robot(models_[s], *robot, config_.robot_mask_margin_m, kMaskUnknown, masks_[s]);
+    masks[s] = &masks_[s];
+  }
+  grid_.carve(masks, robot, out);
+  return mismatched;
+}
+
+}  // namespace manyeyes
