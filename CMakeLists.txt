@@ -116,7 +116,8 @@ add_library(manyeyes_components STATIC
   components/cli/bench.cpp
   components/cli/recording_commands.cpp
   components/recorder/recorder.cpp
-  components/player/player.cpp)
+  components/player/player.cpp
+  components/player/stepped.cpp)
 target_include_directories(manyeyes_components PUBLIC components)
 target_link_libraries(manyeyes_components
   PUBLIC manyeyes::framework manyeyes::storage opencv_imgcodecs ${OCTOMAP_LIBRARIES}

@@ -537,7 +537,12 @@ int main(int argc, char** argv) {
   replay->add_flag("--as-recorded", rep.as_recorded,
                    "send payloads byte for byte, without moving their stamps to the replay's present");
   replay->add_option("--topics", rep.topics, "topics or roles to replay (default: all recorded)")->delimiter(',');
-  replay->add_option("--json", rep.json, "write the figures here");
+  replay->add_flag("--stepped", rep.stepped,
+                   "no DDS: drive the pipeline's logic from the recording on a simulated clock (deterministic)");
+  replay->add_option("--config", rep.config, "stepped: the recorded cell's configuration")->capture_default_str();
+  replay->add_option("--backgrounds", rep.backgrounds,
+                     "stepped: the directory with the recorded cell's background_<id>.png");
+  replay->add_option("--json", rep.json, "write the figures (stepped: every output) here");
 
   CLI11_PARSE(app, argc, argv);
   try {

@@ -13,6 +13,7 @@
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "player/player.hpp"
+#include "player/stepped.hpp"
 #include "recorder/recorder.hpp"
 
 namespace fs = std::filesystem;
@@ -198,8 +199,25 @@ int cmd_info(const std::string& file, const std::string& json) {
 }
 
 int cmd_replay(const ReplayCommand& c, const volatile bool& stop) {
-  SteadyClock clock;
   const auto contracts = dds::ContractSet::load(c.qos);
+  if (c.stepped) {
+    if (c.backgrounds.empty())
+      throw InputError("--backgrounds", "directory", "(missing)",
+                       "the stepped replay needs the recorded cell's backgrounds");
+    const CellConfig cell = load_cell_config(c.config);
+    const SteppedResult r = replay_stepped(c.file, cell, contracts, c.backgrounds);
+    std::cout << "stepped replay of " << c.file << ": " << r.frame_sets << " frame sets, " << r.detections.size()
+              << " detection sets, " << r.tracks.size() << " valid track estimates, " << r.alters << " Alter steps\n";
+    for (const auto& [t, p] : r.phases)
+      std::cout << "  " << to_string(p) << " at " << std::fixed << std::setprecision(2) << ns_to_s(t - r.start)
+                << " s into the recording\n";
+    if (r.lunge_target)
+      std::cout << std::fixed << std::setprecision(1) << "  lunge target (" << r.lunge_target->x() * 1e3 << ", "
+                << r.lunge_target->y() * 1e3 << ", " << r.lunge_target->z() * 1e3 << ") mm\n";
+    write_json(c.json, r.to_json());
+    return 0;
+  }
+  SteadyClock clock;
   dds::Node node("player", contracts, c.domain, clock);
   ReplayOptions opt{c.file, c.rate, c.start, c.loop, c.topics, !c.as_recorded};
   Player player(node, opt);

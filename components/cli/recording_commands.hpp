@@ -21,6 +21,8 @@ struct ReplayCommand {
   double rate = 1.0, start = 0.0;
   bool loop = false;
   bool as_recorded = false;
+  bool stepped = false;
+  std::string config = "config/cell.yaml", backgrounds;
 };
 int cmd_replay(const ReplayCommand& c, const volatile bool& stop);
 

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <sstream>
+#include "JointStatePubSubTypes.h"
 #include "ObjectDetectionsPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
 #include "manyeyes/storage/mcap.hpp"
@@ -233,6 +234,26 @@ TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
 // ---- recordings ----------------------------------------------------------------------------
 
 namespace {
+
+template <class PubSub>
+std::vector<typename PubSub::type> decode_topic(const std::string& file, const std::string& topic) {
+  std::vector<typename PubSub::type> out;
+  manyeyes::storage::McapReader(file).read(
+      [&](const manyeyes::storage::Message& m, const manyeyes::storage::Channel& c, const manyeyes::storage::Schema*) {
+        if (c.topic != topic) return;
+        PubSub type;
+        eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<std::uint32_t>(m.data.size()));
+        std::memcpy(p.data, m.data.data(), m.data.size());
+        p.length = static_cast<std::uint32_t>(m.data.size());
+        typename PubSub::type x;
+        if (type.deserialize(&p, &x)) out.push_back(x);
+      });
+  return out;
+}
+
+}  // namespace
+
+namespace {
 const std::string kCheck = kSrc + "/tests/mcap-check/check.mjs";
 }
 
@@ -268,6 +289,41 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   const auto info = run_cli("info " + out + "/run.mcap --json " + out + "/info.json", "info");
   ASSERT_EQ(info.code, 0) << info.err;
   EXPECT_EQ(load_json(out + "/info.json")["messages"].get<long>(), c["messages"].get<long>());
+
+  // The stepped replay: the recorded frames through the occupancy builder, tracker and
+  // commander on a simulated clock. The same recording gives the same result every run ...
+  const std::string stepped = "replay " + out + "/run.mcap --stepped --config " + kConfig + " --qos " + kQos +
+                              " --backgrounds " + out + "/demo --json ";
+  ASSERT_EQ(run_cli(stepped + out + "/stepped1.json", "stepped1").code, 0);
+  ASSERT_EQ(run_cli(stepped + out + "/stepped2.json", "stepped2").code, 0);
+  EXPECT_EQ(read(out + "/stepped1.json"), read(out + "/stepped2.json"));
+  // ... and matches what the live pipeline recorded: detections per frame set to 1 mm, the
+  // lunge target to 10 mm (the live tracker saw the detections at other instants)
+  const auto s = load_json(out + "/stepped1.json");
+  const auto live = decode_topic<ObjectDetectionsPubSubType>(out + "/run.mcap", "manyeyes/occupancy/detections");
+  std::map<unsigned long long, std::array<double, 3>> live_centroid;
+  for (const auto& d : live)
+    if (!d.detections().empty()) live_centroid[d.frame_index()] = d.detections()[0].centroid_m();
+  std::size_t compared = 0, same = 0;
+  for (const auto& d : s["detections"]) {
+    const auto it = live_centroid.find(d["frame_index"].get<unsigned long long>());
+    if (it == live_centroid.end() || d["regions"].empty()) continue;
+    ++compared;
+    double e = 0;
+    for (int k = 0; k < 3; ++k)
+      e = std::max(e, std::abs(d["regions"][0]["centroid_m"][k].get<double>() - it->second[k]));
+    same += e < 1e-3;
+  }
+  std::cout << "stepped: " << same << " of " << compared << " frame sets identical to the live detections\n";
+  EXPECT_GT(compared, 150u);
+  EXPECT_GE(same, compared * 95 / 100);
+  ASSERT_FALSE(s["lunge_target_m"].is_null()) << "the stepped commander never committed a lunge";
+  const auto js = decode_topic<JointStatePubSubType>(out + "/run.mcap", "manyeyes/robot/joint_state");
+  ASSERT_FALSE(js.empty());
+  const auto goal = js.back().goal_position_m();  // where the live commander sent the bowl
+  std::cout << "stepped: lunge target (" << s["lunge_target_m"][0] << ", " << s["lunge_target_m"][1] << "), live goal ("
+            << goal[0] << ", " << goal[1] << ") m\n";
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(s["lunge_target_m"][k].get<double>(), goal[k], 0.010) << "axis " << k;
 }
 
 TEST(Cli, AKilledRecordersFileIsRecovered) {
@@ -304,26 +360,6 @@ TEST(Cli, InfoRefusesWhatIsNotAGoodRecording) {
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("/nonexistent.mcap"), std::string::npos);
 }
-
-namespace {
-
-template <class PubSub>
-std::vector<typename PubSub::type> decode_topic(const std::string& file, const std::string& topic) {
-  std::vector<typename PubSub::type> out;
-  manyeyes::storage::McapReader(file).read(
-      [&](const manyeyes::storage::Message& m, const manyeyes::storage::Channel& c, const manyeyes::storage::Schema*) {
-        if (c.topic != topic) return;
-        PubSub type;
-        eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<std::uint32_t>(m.data.size()));
-        std::memcpy(p.data, m.data.data(), m.data.size());
-        p.length = static_cast<std::uint32_t>(m.data.size());
-        typename PubSub::type x;
-        if (type.deserialize(&p, &x)) out.push_back(x);
-      });
-  return out;
-}
-
-}  // namespace
 
 // Record a live run; replay its inputs (frames, camera info, joint states) into a fresh
 // occupancy builder and tracker; their outputs must match the live ones.
