@@ -48,6 +48,7 @@ nlohmann::json SteppedResult::to_json() const {
   j["lunge_target_m"] = lunge_target ? nlohmann::json({lunge_target->x(), lunge_target->y(), lunge_target->z()})
                                      : nlohmann::json(nullptr);
   j["final_commanded_m"] = {final_commanded.x(), final_commanded.y(), final_commanded.z()};
+  j["last_step_ns"] = last_step;
   return j;
 }
 
@@ -97,7 +98,7 @@ SteppedResult replay_stepped(const std::string& mcap, const CellConfig& cell, co
       }
       if (due == next_c) {
         if (commander.started()) {
-          commander.next_step();
+          if (commander.next_step().norm() > 0) out.last_step = due;
           ++out.alters;
         }
         if (commander.phase() != phase) {

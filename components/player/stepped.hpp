@@ -27,7 +27,8 @@ struct SteppedResult {
   std::vector<SteppedDetection> detections;
   std::vector<TrackEstimate> tracks;  // valid estimates, one per Δq tick
   std::vector<std::pair<TimeNs, CommandPhase>> phases;
-  std::optional<Vec3> lunge_target;  // commanded position when the lunge committed
+  std::optional<Vec3> lunge_target;  // where the committed lunge put the bowl (its last step)
+  TimeNs last_step = 0;              // when the last non-zero Alter step went out
   Vec3 final_commanded = Vec3::Zero();
   long frame_sets = 0, alters = 0;
   TimeNs start = 0;  // the first message's log time

@@ -10,6 +10,7 @@
 #include <sstream>
 #include "JointStatePubSubTypes.h"
 #include "ObjectDetectionsPubSubTypes.h"
+#include "SimTruthPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
 #include "manyeyes/storage/mcap.hpp"
 
@@ -317,13 +318,26 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   std::cout << "stepped: " << same << " of " << compared << " frame sets identical to the live detections\n";
   EXPECT_GT(compared, 150u);
   EXPECT_GE(same, compared * 95 / 100);
+  // ... and its lunge lands on the object: the recorded truth where the bowl arrives, Δf after
+  // the lunge's last step, within the catch tolerance (bowl radius - object radius = 10 mm)
   ASSERT_FALSE(s["lunge_target_m"].is_null()) << "the stepped commander never committed a lunge";
+  const auto truth = decode_topic<SimTruthPubSubType>(out + "/run.mcap", "manyeyes/sim/truth");
+  const long long arrival = s["last_step_ns"].get<long long>() + 130'000'000;
+  const SimTruth* at = nullptr;
+  for (const auto& t : truth)
+    if (static_cast<long long>(t.stamp_ns()) <= arrival) at = &t;
+  ASSERT_NE(at, nullptr);
+  const auto& obj = at->objects()[0];
+  const double dt = (arrival - static_cast<long long>(at->stamp_ns())) / 1e9;
+  const double ex = s["lunge_target_m"][0].get<double>() - (obj.position_m()[0] + dt * obj.velocity_m_s()[0]);
+  const double ey = s["lunge_target_m"][1].get<double>() - (obj.position_m()[1] + dt * obj.velocity_m_s()[1]);
   const auto js = decode_topic<JointStatePubSubType>(out + "/run.mcap", "manyeyes/robot/joint_state");
   ASSERT_FALSE(js.empty());
   const auto goal = js.back().goal_position_m();  // where the live commander sent the bowl
-  std::cout << "stepped: lunge target (" << s["lunge_target_m"][0] << ", " << s["lunge_target_m"][1] << "), live goal ("
-            << goal[0] << ", " << goal[1] << ") m\n";
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(s["lunge_target_m"][k].get<double>(), goal[k], 0.010) << "axis " << k;
+  std::cout << "stepped: lunge error against the truth " << 1e3 * std::hypot(ex, ey) << " mm; stepped target ("
+            << s["lunge_target_m"][0] << ", " << s["lunge_target_m"][1] << "), live goal (" << goal[0] << ", "
+            << goal[1] << ") m\n";
+  EXPECT_LT(std::hypot(ex, ey), 0.010);
 }
 
 TEST(Cli, AKilledRecordersFileIsRecovered) {
