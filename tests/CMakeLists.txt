@@ -43,3 +43,9 @@ target_compile_definitions(manyeyes_cli_tests PRIVATE ${MANYEYES_TEST_DEFS})
 add_dependencies(manyeyes_cli_tests manyeyes)
 # whole runs measure timing: keep them off the cores the other tests use
 gtest_discover_tests(manyeyes_cli_tests PROPERTIES LABELS cli TIMEOUT 180 RUN_SERIAL TRUE)
+
+# Recorded samples (tests/data) through the pipeline's logic in stepped mode.
+add_executable(manyeyes_recorded_tests recorded/test_recorded.cpp)
+target_link_libraries(manyeyes_recorded_tests PRIVATE manyeyes::components GTest::gtest_main manyeyes_warnings)
+target_compile_definitions(manyeyes_recorded_tests PRIVATE ${MANYEYES_TEST_DEFS})
+gtest_discover_tests(manyeyes_recorded_tests PROPERTIES LABELS recorded)

@@ -517,6 +517,8 @@ int main(int argc, char** argv) {
   record->add_option("--topics", rec.topics, "topics or roles to record (default: every workcell topic)")
       ->delimiter(',');
   record->add_option("--duration", rec.duration, "stop after this many seconds");
+  record->add_option("--zstd-level", rec.zstd_level, "chunk compression level (1 is fast; 9 for small test data)")
+      ->check(CLI::Range(1, 19));
   record->add_option("--recover", rec.recover, "rebuild the summary of a file whose recorder was killed, into --out");
   record->add_option("--json", rec.json, "write the figures here");
 

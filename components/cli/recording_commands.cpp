@@ -70,6 +70,7 @@ int cmd_record(const RecordCommand& c, const volatile bool& stop) {
   const auto contracts = dds::ContractSet::load(c.qos);
   const CellConfig cell = load_cell_config(c.config);
   RecordOptions opt;
+  opt.writer.zstd_level = c.zstd_level;
   opt.topics = choose(cell, c.topics);
   opt.path = c.out;
   if (opt.path.empty()) {

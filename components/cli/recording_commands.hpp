@@ -9,6 +9,7 @@ struct RecordCommand {
   std::vector<std::string> topics;  // topic names or contract roles; empty = every workcell topic
   int domain = 0;
   double duration = 0;
+  int zstd_level = 1;
 };
 int cmd_record(const RecordCommand& c, const volatile bool& stop);
 

@@ -2,6 +2,7 @@
 // several processes over real Fast DDS (each test its own domain id).
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -436,4 +437,53 @@ TEST(Cli, ReplayReproducesTheLiveDetectionsAndTracks) {
   std::cout << "replay: final velocity live (" << vl[0] << ", " << vl[1] << "), replayed (" << vr[0] << ", " << vr[1]
             << ") m/s\n";
   for (int k = 0; k < 2; ++k) EXPECT_NEAR(vl[k], vr[k], 0.01) << "axis " << k;
+}
+
+// Replay options on the small recorded sample: rate, start offset, topic filter, loop; and a
+// recording with a type this build does not know is refused before anything is sent.
+TEST(Cli, ReplayHonoursRateStartTopicsAndLoop) {
+  const std::string file = kSrc + "/tests/data/catch_small.mcap";
+  const auto out = tmp("replay_options");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = run_cli("replay " + file + " --rate 4 --start 1 --topics joint_state --qos " + kQos +
+                             " --domain 141 --json " + out + "/r.json",
+                         "replay_rate");
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = load_json(out + "/r.json");
+  ASSERT_EQ(j["topics"].size(), 1u);
+  const long sent = j["topics"]["manyeyes/robot/joint_state"]["sent"].get<long>();
+  const double recorded = j["recording_s"].get<double>();
+  EXPECT_NEAR(sent, (recorded - 1.0) * 62.5, 12.0);  // the joint states after the first second
+  // (recorded - 1) / 4 s of playback plus a second for discovery, with slack for a busy machine
+  EXPECT_LT(wall, (recorded - 1.0) / 4 + 1.0 + 1.5);
+  EXPECT_GT(wall, (recorded - 1.0) / 4 + 0.8);
+  // looping until interrupted
+  const int status =
+      std::system(("timeout -s INT 4 " + kBin + " replay " + file + " --loop --rate 8 --topics sim_truth --qos " +
+                   kQos + " --domain 141 --json " + out + "/loop.json > /dev/null 2>&1")
+                      .c_str());
+  ASSERT_TRUE(WIFEXITED(status)) << status;
+  EXPECT_GE(load_json(out + "/loop.json")["loops"].get<long>(), 2);
+}
+
+TEST(Cli, ReplayRefusesAnUnknownSchema) {
+  const auto path = tmp("unknown_type.mcap");
+  {
+    manyeyes::storage::McapWriter w(path);
+    const auto s = w.add_schema("Gripper", "omgidl", "struct Gripper { double width_m; };");
+    const auto c = w.add_channel(s, "manyeyes/gripper", "cdr", {{"role", "joint_state"}});
+    manyeyes::storage::Message m;
+    m.channel_id = c;
+    m.log_time = m.publish_time = 1000;
+    m.data = {0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    w.write(m);
+    w.close();
+  }
+  const auto r = run_cli("replay " + path + " --qos " + kQos + " --domain 142", "replay_unknown");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(path), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("Gripper"), std::string::npos) << r.err;
 }
