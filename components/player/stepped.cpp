@@ -10,25 +10,13 @@
 #include "JointStatePubSubTypes.h"
 #include "commander/commander_component.hpp"
 #include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/errors.hpp"
 #include "manyeyes/occupancy_builder.hpp"
 #include "manyeyes/storage/mcap.hpp"
 #include "robot/robot_component.hpp"
 
 namespace manyeyes {
-namespace {
-
-template <class PubSub>
-bool decode(const storage::Message& m, typename PubSub::type& out) {
-  PubSub type;
-  eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<std::uint32_t>(m.data.size()));
-  std::memcpy(p.data, m.data.data(), m.data.size());
-  p.length = static_cast<std::uint32_t>(m.data.size());
-  return type.deserialize(&p, &out);
-}
-
-}  // namespace
-
 nlohmann::json SteppedResult::to_json() const {
   nlohmann::json j;
   j["frame_sets"] = frame_sets;
@@ -124,7 +112,7 @@ SteppedResult replay_stepped(const std::string& mcap, const CellConfig& cell, co
     const std::string type = schema ? schema->name : "";
     if (type == "CameraInfo") {
       CameraInfo ci;
-      if (!decode<CameraInfoPubSubType>(m, ci))
+      if (!dds::decode_payload<CameraInfoPubSubType>(m.data, ci))
         throw storage::McapError(mcap, 0, ch.topic + ": a sample does not decode");
       const auto it = slot_of.find(static_cast<int>(ci.camera_id()));
       if (it == slot_of.end()) return;
@@ -132,14 +120,14 @@ SteppedResult replay_stepped(const std::string& mcap, const CellConfig& cell, co
       calibrated[it->second] = true;
     } else if (type == "JointState") {
       JointState js;
-      if (!decode<JointStatePubSubType>(m, js))
+      if (!dds::decode_payload<JointStatePubSubType>(m.data, js))
         throw storage::McapError(mcap, 0, ch.topic + ": a sample does not decode");
       if (!commander.started()) commander.set_start(dds::to_vec3(js.goal_position_m()));
       joints.push_back(js);
       if (joints.size() > 32) joints.erase(joints.begin());
     } else if (type == "CameraFrame") {
       CameraFrame f;
-      if (!decode<CameraFramePubSubType>(m, f))
+      if (!dds::decode_payload<CameraFramePubSubType>(m.data, f))
         throw storage::McapError(mcap, 0, ch.topic + ": a sample does not decode");
       const auto it = slot_of.find(static_cast<int>(f.camera_id()));
       if (it == slot_of.end() || !calibrated[it->second]) return;

@@ -13,6 +13,7 @@
 #include "ObjectDetectionsPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
+#include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/storage/mcap.hpp"
 
 namespace fs = std::filesystem;
@@ -243,12 +244,8 @@ std::vector<typename PubSub::type> decode_topic(const std::string& file, const s
   manyeyes::storage::McapReader(file).read(
       [&](const manyeyes::storage::Message& m, const manyeyes::storage::Channel& c, const manyeyes::storage::Schema*) {
         if (c.topic != topic) return;
-        PubSub type;
-        eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<std::uint32_t>(m.data.size()));
-        std::memcpy(p.data, m.data.data(), m.data.size());
-        p.length = static_cast<std::uint32_t>(m.data.size());
         typename PubSub::type x;
-        if (type.deserialize(&p, &x)) out.push_back(x);
+        if (manyeyes::dds::decode_payload<PubSub>(m.data, x)) out.push_back(x);
       });
   return out;
 }

@@ -8,6 +8,7 @@
 #include "SimTruthPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
 #include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/storage/mcap.hpp"
 #include "player/stepped.hpp"
 
@@ -23,12 +24,8 @@ std::vector<typename PubSub::type> decode_topic(const std::string& topic) {
   std::vector<typename PubSub::type> out;
   storage::McapReader(kFile).read([&](const storage::Message& m, const storage::Channel& c, const storage::Schema*) {
     if (c.topic != topic) return;
-    PubSub type;
-    eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<std::uint32_t>(m.data.size()));
-    std::memcpy(p.data, m.data.data(), m.data.size());
-    p.length = static_cast<std::uint32_t>(m.data.size());
     typename PubSub::type x;
-    if (type.deserialize(&p, &x)) out.push_back(x);
+    if (manyeyes::dds::decode_payload<PubSub>(m.data, x)) out.push_back(x);
   });
   return out;
 }

@@ -68,11 +68,8 @@ namespace {
 template <class PubSub>
 bool retime_as(std::vector<std::uint8_t>& bytes, const std::function<void(typename PubSub::type&)>& shift) {
   PubSub type;
-  eprosima::fastrtps::rtps::SerializedPayload_t in(static_cast<std::uint32_t>(bytes.size()));
-  std::memcpy(in.data, bytes.data(), bytes.size());
-  in.length = static_cast<std::uint32_t>(bytes.size());
   typename PubSub::type sample;
-  if (!type.deserialize(&in, &sample)) return false;
+  if (!decode_payload<PubSub>(bytes, sample)) return false;
   shift(sample);
   eprosima::fastrtps::rtps::SerializedPayload_t out(type.getSerializedSizeProvider(&sample)());
   if (!type.serialize(&sample, &out)) return false;

@@ -3,6 +3,7 @@
 // and the player writes, any workcell topic through it without decoding. It takes the
 // recorded type's name so it matches that type's endpoints.
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <string>
 #include <vector>
@@ -42,6 +43,16 @@ struct TypeInfo {
 // Throws std::invalid_argument naming the known types for an unknown name.
 const TypeInfo& type_info(const std::string& name);
 const std::vector<TypeInfo>& all_types();
+
+// Decodes a serialized payload (encapsulation + CDR, as recorded) as the generated type.
+template <class PubSub>
+bool decode_payload(const std::vector<std::uint8_t>& bytes, typename PubSub::type& out) {
+  PubSub type;
+  eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<std::uint32_t>(bytes.size()));
+  if (!bytes.empty()) std::memcpy(p.data, bytes.data(), bytes.size());
+  p.length = static_cast<std::uint32_t>(bytes.size());
+  return type.deserialize(&p, &out);
+}
 
 // Rewrites every time stamp inside a serialized sample of workcell type `type_name` through
 // `map` (recorded time -> replay time), so a replayed stream is consistent with the clock of
