@@ -117,10 +117,11 @@ add_library(manyeyes_components STATIC
   components/cli/recording_commands.cpp
   components/recorder/recorder.cpp
   components/player/player.cpp
-  components/player/stepped.cpp)
+  components/player/stepped.cpp
+  components/capture/capture_component.cpp)
 target_include_directories(manyeyes_components PUBLIC components)
 target_link_libraries(manyeyes_components
-  PUBLIC manyeyes::framework manyeyes::storage opencv_imgcodecs ${OCTOMAP_LIBRARIES}
+  PUBLIC manyeyes::framework manyeyes::storage opencv_imgcodecs opencv_videoio ${OCTOMAP_LIBRARIES}
   PRIVATE manyeyes_warnings)
 target_include_directories(manyeyes_components PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 add_library(manyeyes::components ALIAS manyeyes_components)

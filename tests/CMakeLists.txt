@@ -38,7 +38,7 @@ gtest_discover_tests(manyeyes_dds_tests PROPERTIES LABELS dds)
 
 # The command-line program, across processes (each test its own domain id).
 add_executable(manyeyes_cli_tests cli/test_cli.cpp)
-target_link_libraries(manyeyes_cli_tests PRIVATE manyeyes::framework manyeyes::storage GTest::gtest_main manyeyes_warnings)
+target_link_libraries(manyeyes_cli_tests PRIVATE manyeyes::framework manyeyes::storage opencv_videoio GTest::gtest_main manyeyes_warnings)
 target_compile_definitions(manyeyes_cli_tests PRIVATE ${MANYEYES_TEST_DEFS})
 add_dependencies(manyeyes_cli_tests manyeyes)
 # whole runs measure timing: keep them off the cores the other tests use

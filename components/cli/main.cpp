@@ -143,13 +143,13 @@ void print_components(const nlohmann::json& report, std::ostream& o) {
 }
 
 int cmd_run(const Common& c, const std::vector<std::string>& names, const std::string& cameras, double duration,
-            long long run_start) {
+            long long run_start, const std::string& capture_source) {
   install_signals();
   SteadyClock clock;
   const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
   manyeyes::dds::RunContext run{load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out,
                                 cameras.empty() ? std::vector<int>{} : parse_ids(cameras),
-                                run_start > 0 ? static_cast<TimeNs>(run_start) : clock.now()};
+                                run_start > 0 ? static_cast<TimeNs>(run_start) : clock.now(), capture_source};
   Process p;
   for (const auto& n : names) p.add(n, contracts, c.domain, clock, run);
   p.start();
@@ -234,7 +234,7 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   install_signals();
   SteadyClock clock;
   const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
-  manyeyes::dds::RunContext run{load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out, {}, 0};
+  manyeyes::dds::RunContext run{load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out, {}, 0, ""};
   if (duration <= 0) duration = run.cell.demo_duration_s;
   fs::create_directories(run.run_dir);
   int kill_id = -1;
@@ -472,7 +472,10 @@ int main(int argc, char** argv) {
   double run_duration = 0;
   long long run_start = 0;
   run->add_option("components", names, "world, robot, cameras, occupancy, tracker, commander")->required();
-  run->add_option("--cameras", cameras, "cameras component: comma-separated camera ids to simulate (default all)");
+  run->add_option("--cameras", cameras,
+                  "cameras: comma-separated camera ids to simulate (default all); capture: the one id to publish as");
+  std::string capture_source;
+  run->add_option("--source", capture_source, "capture component: a device index (0), a device path or a video file");
   run->add_option("--duration", run_duration, "stop after this many seconds");
   run->add_option("--out", common.out, "run directory shared by the cell's components");
   run->add_option("--run-start", run_start, "the world's t = 0 (ns since epoch), to share it between processes");
@@ -552,12 +555,12 @@ int main(int argc, char** argv) {
     if (*demo) return cmd_demo(common, demo_duration, processes, kill_camera, self);
     if (*run) {
       for (const auto& n : names)
-        if (std::find(component_names().begin(), component_names().end(), n) == component_names().end()) {
+        if (n != "capture" && std::find(component_names().begin(), component_names().end(), n) == component_names().end()) {
           std::cerr << "manyeyes run: unknown component '" << n
-                    << "' (known: world, robot, cameras, occupancy, tracker, commander)\n";
+                    << "' (known: world, robot, cameras, occupancy, tracker, commander, capture)\n";
           return 2;
         }
-      return cmd_run(common, names, cameras, run_duration, run_start);
+      return cmd_run(common, names, cameras, run_duration, run_start, capture_source);
     }
     if (*alarms) return cmd_alarms(common, alarm_duration);
     if (*contracts) return cmd_contracts(common);

@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "../camera_array/camera_array_component.hpp"
+#include "../capture/capture_component.hpp"
 #include "../commander/commander_component.hpp"
 #include "../occupancy/occupancy_component.hpp"
 #include "../robot/robot_component.hpp"
@@ -23,8 +24,10 @@ std::unique_ptr<dds::Component> make_component(const std::string& name, dds::Nod
   if (name == "occupancy") return std::make_unique<OccupancyComponent>(node, run);
   if (name == "tracker") return std::make_unique<TrackerComponent>(node, run);
   if (name == "commander") return std::make_unique<CommanderComponent>(node, run);
+  if (name == "capture") return std::make_unique<CaptureComponent>(node, run);
   std::string known;
   for (const auto& n : component_names()) known += " " + n;
+  known += " capture";
   throw std::invalid_argument("unknown component '" + name + "'; known:" + known);
 }
 

@@ -8,7 +8,11 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 #include <sstream>
+
+#include "CameraFramePubSubTypes.h"
 #include "JointStatePubSubTypes.h"
 #include "ObjectDetectionsPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
@@ -483,4 +487,41 @@ TEST(Cli, ReplayRefusesAnUnknownSchema) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find(path), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("Gripper"), std::string::npos) << r.err;
+}
+
+// A real camera behind the same topic: a video file through OpenCV capture, received by the
+// recorder like any camera's frames.
+TEST(Cli, AVideoFileCameraPublishesOnTheCameraTopic) {
+  const auto out = tmp("capture");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const std::string video = out + "/clip.avi";
+  {
+    cv::VideoWriter w(video, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30, cv::Size(320, 240), true);
+    ASSERT_TRUE(w.isOpened());
+    for (int i = 0; i < 30; ++i) {
+      cv::Mat m(240, 320, CV_8UC3, cv::Scalar(40, 80, 120));
+      cv::circle(m, {10 * i, 120}, 15, cv::Scalar(255, 255, 255), -1);
+      w.write(m);
+    }
+  }
+  const std::string rec = kBin + " record --topics manyeyes/camera/3/frame --duration 4" + common(143) + " --out " +
+                          out + "/cap.mcap --json " + out + "/rec.json > /dev/null 2>&1";
+  const std::string cap = "sleep 1; " + kBin + " run capture --source " + video + " --cameras 3 --duration 2.5" +
+                          common(143) + " --out " + out + " --json " + out + "/cap.json > /dev/null 2>&1";
+  const int status = std::system(("(" + rec + " & " + cap + "; wait)").c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  const auto c = load_json(out + "/cap.json");
+  EXPECT_EQ(c["capture"]["component"]["published"].get<long>(), 30);
+  EXPECT_TRUE(c["capture"]["component"]["ended"].get<bool>());
+  EXPECT_EQ(c["capture"]["alarms"].value("source_ended", 0L), 1);
+  const auto frames = decode_topic<CameraFramePubSubType>(out + "/cap.mcap", "manyeyes/camera/3/frame");
+  ASSERT_EQ(frames.size(), 30u);
+  EXPECT_EQ(frames[0].width(), 320u);
+  EXPECT_EQ(frames[0].height(), 240u);
+  EXPECT_EQ(frames[0].pixels().size(), 320u * 240u);
+  const auto bad =
+      run_cli("run capture --source " + out + "/missing.avi --cameras 3 --duration 1" + common(143), "capture_bad");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("missing.avi"), std::string::npos) << bad.err;
 }

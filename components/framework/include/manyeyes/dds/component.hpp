@@ -18,6 +18,7 @@ struct RunContext {
   std::string run_dir;          // where backgrounds, maps and reports go
   std::vector<int> camera_ids;  // cameras this process simulates (empty: all)
   TimeNs run_start = 0;         // the world's t = 0
+  std::string capture_source;   // the capture component's device or video file
 };
 
 class Component {

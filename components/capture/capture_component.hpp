@@ -1,0 +1,36 @@
+#pragma once
+#include <opencv2/videoio.hpp>
+
+#include "CameraFramePubSubTypes.h"
+#include "manyeyes/dds/component.hpp"
+
+namespace manyeyes {
+
+// A real camera behind the same topic as a simulated one: an OpenCV capture device (an index
+// such as "0", or a device path) or a video file, grabbed on the shared frame grid (the
+// camera_frame contract's period, epoch aligned) and published as 8-bit grey frames stamped
+// with the grab instant.
+//   out: camera_frame of the camera id given with --cameras
+// Its calibration (camera_info) comes from `manyeyes calibrate`, not from here. The end of a
+// video file raises `source_ended` once; frames too large for the CameraFrame bound are refused
+// at start-up.
+class CaptureComponent final : public dds::Component {
+ public:
+  CaptureComponent(dds::Node& node, const dds::RunContext& run);
+  nlohmann::json report() const override;
+
+ private:
+  void grab(TimeNs t);
+  dds::Node& node_;
+  std::string source_;
+  int camera_id_;
+  cv::VideoCapture capture_;
+  dds::Writer<CameraFrame>& frames_;
+  TimeNs period_;
+  CameraFrame frame_;
+  cv::Mat image_, grey_;
+  long published_ = 0, failed_ = 0;
+  bool ended_ = false;
+};
+
+}  // namespace manyeyes
