@@ -40,6 +40,7 @@ gtest_discover_tests(manyeyes_dds_tests PROPERTIES LABELS dds)
 add_executable(manyeyes_cli_tests cli/test_cli.cpp)
 target_link_libraries(manyeyes_cli_tests PRIVATE manyeyes::framework manyeyes::storage opencv_videoio GTest::gtest_main manyeyes_warnings)
 target_compile_definitions(manyeyes_cli_tests PRIVATE ${MANYEYES_TEST_DEFS})
+target_include_directories(manyeyes_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(manyeyes_cli_tests manyeyes)
 # whole runs measure timing: keep them off the cores the other tests use
 gtest_discover_tests(manyeyes_cli_tests PROPERTIES LABELS cli TIMEOUT 180 RUN_SERIAL TRUE)
@@ -48,4 +49,5 @@ gtest_discover_tests(manyeyes_cli_tests PROPERTIES LABELS cli TIMEOUT 180 RUN_SE
 add_executable(manyeyes_recorded_tests recorded/test_recorded.cpp)
 target_link_libraries(manyeyes_recorded_tests PRIVATE manyeyes::components GTest::gtest_main manyeyes_warnings)
 target_compile_definitions(manyeyes_recorded_tests PRIVATE ${MANYEYES_TEST_DEFS})
+target_include_directories(manyeyes_recorded_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(manyeyes_recorded_tests PROPERTIES LABELS recorded)

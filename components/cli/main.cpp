@@ -195,10 +195,7 @@ pid_t spawn(const std::string& self, const std::vector<std::string>& args) {
 }
 
 std::string fmt1(const nlohmann::json& v, const char* unit) {
-  if (v.is_null()) return "n/a";
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(1) << v.get<double>() << unit;
-  return s.str();
+  return v.is_null() ? "n/a" : fixed1(v.get<double>()) + unit;
 }
 
 void print_summary(const nlohmann::json& r, std::ostream& o) {
@@ -555,7 +552,8 @@ int main(int argc, char** argv) {
     if (*demo) return cmd_demo(common, demo_duration, processes, kill_camera, self);
     if (*run) {
       for (const auto& n : names)
-        if (n != "capture" && std::find(component_names().begin(), component_names().end(), n) == component_names().end()) {
+        if (n != "capture" &&
+            std::find(component_names().begin(), component_names().end(), n) == component_names().end()) {
           std::cerr << "manyeyes run: unknown component '" << n
                     << "' (known: world, robot, cameras, occupancy, tracker, commander, capture)\n";
           return 2;

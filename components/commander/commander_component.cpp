@@ -64,7 +64,6 @@ void CommanderComponent::tick(TimeNs now) {
     }
     const auto before = logic_.phase();
     step = logic_.next_step();
-    if (logic_.phase() == CommandPhase::kLunging && !lunge_start_) lunge_start_ = now;
     if (before != CommandPhase::kHolding && logic_.phase() == CommandPhase::kHolding) hold_start_ = now;
   }
   if (ev.constraint_violated) {
@@ -85,9 +84,12 @@ void CommanderComponent::tick(TimeNs now) {
 
 nlohmann::json CommanderComponent::report() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return {{"alters_sent", sequence_},           {"replans", replans_},
-          {"phase", to_string(logic_.phase())}, {"constraint_violations", constraint_violations_},
-          {"lunge_start_ns", lunge_start_},     {"hold_start_ns", hold_start_}};
+  return {{"alters_sent", sequence_},
+          {"replans", replans_},
+          {"phase", to_string(logic_.phase())},
+          {"constraint_violations", constraint_violations_},
+          {"lunge_start_ns", logic_.lunge_started()},
+          {"hold_start_ns", hold_start_}};
 }
 
 }  // namespace manyeyes

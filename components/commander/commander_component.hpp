@@ -29,7 +29,7 @@ class CommanderComponent final : public dds::Component {
   dds::Writer<AlterCommand>& out_;
   std::uint64_t sequence_ = 0;
   long constraint_violations_ = 0, replans_ = 0;
-  TimeNs lunge_start_ = 0, hold_start_ = 0;
+  TimeNs hold_start_ = 0;
 };
 
 LungeTiming lunge_timing(const dds::ContractSet& contracts, const RobotConfig& robot);

@@ -63,7 +63,6 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
   readers_.push_back(&node.reader<ObjectDetectionsPubSubType>(t::object_detections(), "object_detections",
                                                               [this](ObjectDetections&, const dds::SampleMeta& m) {
                                                                 std::lock_guard<std::mutex> lock(mutex_);
-                                                                ++detections_;
                                                                 detection_times_.push_back(m.reception);
                                                               }));
   readers_.push_back(&node.reader<OccupancyMapPubSubType>(t::occupancy_map(), "occupancy_map",
@@ -138,7 +137,7 @@ std::string Evaluator::progress() const {
   } else {
     s << "waiting for the robot";
   }
-  s << "  detections " << detections_;
+  s << "  detections " << detection_times_.size();
   if (!track_error_mm_.empty()) s << "  track error " << track_error_mm_.back() << " mm";
   long n = 0;
   for (const auto& [k, c] : alarms_) n += c;

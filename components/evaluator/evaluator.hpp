@@ -49,7 +49,6 @@ class Evaluator final : public dds::Component {
   std::vector<std::pair<TimeNs, std::string>> alarm_times_;
   std::vector<nlohmann::json> alarm_log_;
   std::vector<std::uint8_t> map_;
-  long detections_ = 0;
   std::vector<TimeNs> detection_times_;
   std::vector<dds::ReaderBase*> readers_;
 };

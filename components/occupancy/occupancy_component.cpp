@@ -58,20 +58,19 @@ void OccupancyComponent::on_info(std::size_t slot, CameraInfo& info) {
   slots_[slot].calibrated = true;
 }
 
-bool OccupancyComponent::load_background(Slot& s) {
-  if (s.background_loaded) return true;
+cv::Mat OccupancyComponent::load_background(Slot& s) {
   const std::string dir =
       run_.cell.occupancy.background_dir.empty() ? run_.run_dir : run_.cell.occupancy.background_dir;
   const std::string path = dir + "/background_" + std::to_string(s.camera_id) + ".png";
-  if (!std::filesystem::exists(path)) return false;
-  s.background = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (s.background.empty()) {
+  if (!std::filesystem::exists(path)) return {};
+  cv::Mat background = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  if (background.empty()) {
     node_.raise("background_unreadable", dds::topics::camera_frame(s.camera_id), 0, 0,
                 path + " is not a readable image");
-    return false;
+    return {};
   }
   s.background_loaded = true;
-  return true;
+  return background;
 }
 
 void OccupancyComponent::on_frame(std::size_t slot, CameraFrame& f, const dds::SampleMeta&) {
@@ -154,14 +153,10 @@ void OccupancyComponent::process(FrameSet& set) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     for (std::size_t s = 0; s < slots_.size(); ++s)
-      if (!set.frames[s].empty() && !slots_[s].background_loaded && load_background(slots_[s]))
-        new_backgrounds.emplace_back(s, slots_[s].background);
-    // the robot as it stood at capture: the joint state nearest in time
-    const JointState* best = nullptr;
-    for (const auto& js : joints_)
-      if (!best || std::llabs(static_cast<long long>(js.stamp_ns()) - set.capture) <
-                       std::llabs(static_cast<long long>(best->stamp_ns()) - set.capture))
-        best = &js;
+      if (!set.frames[s].empty() && !slots_[s].background_loaded)
+        if (cv::Mat bg = load_background(slots_[s]); !bg.empty()) new_backgrounds.emplace_back(s, std::move(bg));
+    // the robot as it stood at capture
+    const JointState* best = dds::nearest_joint_state(joints_, set.capture);
     if (best) robot = kinematics_.links(best->position_rad());
   }
   std::vector<const cv::Mat*> frames(slots_.size(), nullptr);
@@ -171,7 +166,7 @@ void OccupancyComponent::process(FrameSet& set) {
   std::vector<std::size_t> mismatched;
   {
     std::lock_guard<std::mutex> lock(grid_mutex_);
-    for (auto& [s, bg] : new_backgrounds) builder_.set_background(s, bg);
+    for (auto& [s, bg] : new_backgrounds) builder_.set_background(s, std::move(bg));
     mismatched = builder_.process(frames, robot ? &*robot : nullptr, result);
   }
   for (const auto s : mismatched)

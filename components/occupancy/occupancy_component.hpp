@@ -34,8 +34,7 @@ class OccupancyComponent final : public dds::Component {
   struct Slot {
     int camera_id = 0;
     bool calibrated = false;
-    bool background_loaded = false;
-    cv::Mat background;
+    bool background_loaded = false;  // handed to the builder
     TimeNs last_frame = 0;
   };
   struct FrameSet {
@@ -49,7 +48,7 @@ class OccupancyComponent final : public dds::Component {
   void release_ready(std::uint64_t newest);  // caller holds mutex_
   void work();
   void process(FrameSet& set);
-  bool load_background(Slot& s);
+  cv::Mat load_background(Slot& s);  // empty when not (yet) available
   void publish_map(TimeNs now);
 
   dds::Node& node_;

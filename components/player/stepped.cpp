@@ -141,11 +141,7 @@ SteppedResult replay_stepped(const std::string& mcap, const CellConfig& cell, co
       for (bool c : calibrated) live += c;
       if (set.count < live) return;
       // a complete frame set: the robot as it stood at capture, then the builder
-      const JointState* best = nullptr;
-      for (const auto& js : joints)
-        if (!best || std::llabs(static_cast<long long>(js.stamp_ns()) - set.capture) <
-                         std::llabs(static_cast<long long>(best->stamp_ns()) - set.capture))
-          best = &js;
+      const JointState* best = dds::nearest_joint_state(joints, set.capture);
       std::optional<LinkCylinders> robot;
       if (best) robot = kinematics.links(best->position_rad());
       std::vector<const cv::Mat*> frames;

@@ -17,8 +17,9 @@
 #include "ObjectDetectionsPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
-#include "manyeyes/dds/raw_type.hpp"
+#include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/storage/mcap.hpp"
+#include "support/recordings.hpp"
 
 namespace fs = std::filesystem;
 
@@ -86,8 +87,6 @@ TEST(Cli, EveryCommandHasHelp) {
 }
 
 TEST(Cli, ABadConfigGivesAClearErrorAndNonZeroExit) {
-  const auto path = write("bad_cell.yaml", read(kConfig) + "\nrender: {noise_sigma: 500}\n");
-  // a duplicate key is itself an error; use a fresh file with one bad value instead
   const auto bad = write("bad_cell2.yaml",
                          "cameras:\n  - {id: 0, position_m: [2, 0, 2.5], look_at_m: [0.8, 0, 0.1]}\n"
                          "occupancy: {voxel_m: 0.0001, min_cameras: 1}\n");
@@ -100,7 +99,6 @@ TEST(Cli, ABadConfigGivesAClearErrorAndNonZeroExit) {
       run_cli("run world --duration 1 --domain 130 --qos " + kQos + " --config /nonexistent.yaml", "nocfg");
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("/nonexistent.yaml"), std::string::npos) << missing.err;
-  (void)path;
 }
 
 TEST(Cli, AContractThatCannotHoldIsRefusedAtStartUp) {
@@ -189,13 +187,14 @@ TEST(Cli, TheWholePipelineAcrossProcessesCatchesTheObject) {
   expect_rate(j, "manyeyes/tracker/object", 25.0);
   expect_rate(j, "manyeyes/robot/alter", 250.0);
   expect_rate(j, "manyeyes/robot/joint_state", 62.5);
-  // lags measured from stamps: ours is a few ms (the seed's was 151 ms); Δf near the 130 ms model
+  // lags measured from stamps: ours is a few ms (the seed's was 151 ms); Δf near the contract's
   ASSERT_FALSE(j["lags_ms"]["processing"]["measured"].is_null());
   EXPECT_LT(j["lags_ms"]["processing"]["measured"].get<double>(), 30.0);
   EXPECT_GT(j["lags_ms"]["processing"]["measured"].get<double>(), 0.0);
   ASSERT_FALSE(j["lags_ms"]["motion"]["measured"].is_null());
-  EXPECT_NEAR(j["lags_ms"]["motion"]["measured"].get<double>(), 130.0, 20.0);
-  EXPECT_DOUBLE_EQ(j["lags_ms"]["motion"]["model"].get<double>(), 130.0);
+  const double df = manyeyes::dds::ContractSet::load(kQos).number("alter_command", "manyeyes.motion_lag_ms");
+  EXPECT_NEAR(j["lags_ms"]["motion"]["measured"].get<double>(), df, 20.0);
+  EXPECT_DOUBLE_EQ(j["lags_ms"]["motion"]["model"].get<double>(), df);
   EXPECT_TRUE(fs::exists(out + "/final_map.bt"));
   EXPECT_EQ(read(out + "/final_map.bt").rfind("# Octomap OcTree binary file", 0), 0u);
 }
@@ -240,21 +239,7 @@ TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
 
 // ---- recordings ----------------------------------------------------------------------------
 
-namespace {
-
-template <class PubSub>
-std::vector<typename PubSub::type> decode_topic(const std::string& file, const std::string& topic) {
-  std::vector<typename PubSub::type> out;
-  manyeyes::storage::McapReader(file).read(
-      [&](const manyeyes::storage::Message& m, const manyeyes::storage::Channel& c, const manyeyes::storage::Schema*) {
-        if (c.topic != topic) return;
-        typename PubSub::type x;
-        if (manyeyes::dds::decode_payload<PubSub>(m.data, x)) out.push_back(x);
-      });
-  return out;
-}
-
-}  // namespace
+using manyeyes::test_support::decode_topic;
 
 namespace {
 const std::string kCheck = kSrc + "/tests/mcap-check/check.mjs";
@@ -324,7 +309,9 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   // the lunge's last step, within the catch tolerance (bowl radius - object radius = 10 mm)
   ASSERT_FALSE(s["lunge_target_m"].is_null()) << "the stepped commander never committed a lunge";
   const auto truth = decode_topic<SimTruthPubSubType>(out + "/run.mcap", "manyeyes/sim/truth");
-  const long long arrival = s["last_step_ns"].get<long long>() + 130'000'000;
+  const auto contracts = manyeyes::dds::ContractSet::load(kQos);
+  const long long df = std::llround(contracts.number("alter_command", "manyeyes.motion_lag_ms") * 1e6);  // Δf
+  const long long arrival = s["last_step_ns"].get<long long>() + df;
   const SimTruth* at = nullptr;
   for (const auto& t : truth)
     if (static_cast<long long>(t.stamp_ns()) <= arrival) at = &t;

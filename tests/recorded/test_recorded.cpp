@@ -11,6 +11,7 @@
 #include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/storage/mcap.hpp"
 #include "player/stepped.hpp"
+#include "support/recordings.hpp"
 
 using namespace manyeyes;
 
@@ -21,19 +22,17 @@ const std::string kFile = kSrc + "/tests/data/catch_small.mcap";
 
 template <class PubSub>
 std::vector<typename PubSub::type> decode_topic(const std::string& topic) {
-  std::vector<typename PubSub::type> out;
-  storage::McapReader(kFile).read([&](const storage::Message& m, const storage::Channel& c, const storage::Schema*) {
-    if (c.topic != topic) return;
-    typename PubSub::type x;
-    if (manyeyes::dds::decode_payload<PubSub>(m.data, x)) out.push_back(x);
-  });
-  return out;
+  return test_support::decode_topic<PubSub>(kFile, topic);
+}
+
+const dds::ContractSet& contracts() {
+  static const auto set = dds::ContractSet::load(kSrc + "/qos/manyeyes_profiles.xml");
+  return set;
 }
 
 SteppedResult replay() {
-  static const auto contracts = dds::ContractSet::load(kSrc + "/qos/manyeyes_profiles.xml");
   const CellConfig cell = load_cell_config(kSrc + "/tests/data/small_cell.yaml");
-  return replay_stepped(kFile, cell, contracts, kSrc + "/tests/data/catch_small_backgrounds");
+  return replay_stepped(kFile, cell, contracts(), kSrc + "/tests/data/catch_small_backgrounds");
 }
 
 }  // namespace
@@ -80,7 +79,7 @@ TEST(RecordedCatch, TrackedVelocityMatchesTheLiveTracker) {
 TEST(RecordedCatch, TheLungeLandsOnTheObject) {
   const auto r = replay();
   ASSERT_TRUE(r.lunge_target) << "no lunge committed";
-  const TimeNs arrival = r.last_step + 130 * kNsPerMs;  // Δf after the last step
+  const TimeNs arrival = r.last_step + ms_to_ns(contracts().number("alter_command", "manyeyes.motion_lag_ms"));  // + Δf
   const SimTruth* at = nullptr;
   const auto truth = decode_topic<SimTruthPubSubType>("manyeyes/sim/truth");
   for (const auto& t : truth)

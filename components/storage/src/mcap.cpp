@@ -8,8 +8,6 @@
 namespace manyeyes::storage {
 namespace {
 
-constexpr std::uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
-
 enum Op : std::uint8_t {
   kHeader = 0x01,
   kFooter = 0x02,
@@ -122,7 +120,7 @@ McapWriter::McapWriter(const std::string& path, WriterOptions options) : path_(p
   if (!out_) throw std::runtime_error(path + ": cannot create the recording");
   open_ = true;
   Out magic;
-  magic.raw(kMagic, 8);
+  magic.raw(kMcapMagic, 8);
   put(magic.b);
   Out h;
   h.str(opt_.profile);
@@ -320,7 +318,7 @@ void McapWriter::close() {
   f.u64(summary_offset_start);
   summary_crc = crc32(f.b.data(), f.b.size(), summary_crc);
   f.u32(summary_crc);
-  f.raw(kMagic, 8);
+  f.raw(kMcapMagic, 8);
   put(f.b);
   out_.close();
   open_ = false;

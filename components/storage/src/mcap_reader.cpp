@@ -9,8 +9,6 @@
 namespace manyeyes::storage {
 namespace {
 
-constexpr std::uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
-
 // Bounds-checked little-endian parsing; errors name the file and absolute offset.
 struct In {
   const std::uint8_t* p;
@@ -91,7 +89,7 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
   ReadResult out;
   out.file_bytes = size;
   std::uint8_t magic[8];
-  if (size < 8 || !f.read(reinterpret_cast<char*>(magic), 8) || std::memcmp(magic, kMagic, 8) != 0)
+  if (size < 8 || !f.read(reinterpret_cast<char*>(magic), 8) || std::memcmp(magic, kMcapMagic, 8) != 0)
     throw McapError(path_, 0, "not an MCAP file: it does not begin with the MCAP magic bytes");
   std::uint32_t data_crc = crc32(magic, 8), summary_crc = 0;
   std::uint64_t offset = 8, summary_start = 0;
@@ -354,7 +352,7 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
               "summary CRC mismatch: the footer says " + hex(crc) + ", the summary gives " + hex(summary_crc));
         std::uint8_t tail[8];
         if (size - (offset + 9 + len) != 8 || !f.read(reinterpret_cast<char*>(tail), 8) ||
-            std::memcmp(tail, kMagic, 8) != 0)
+            std::memcmp(tail, kMcapMagic, 8) != 0)
           throw McapError(path_, offset + 9 + len,
                           "the footer is not followed by the closing magic bytes at the end of the file");
         footer = true;

@@ -1,12 +1,14 @@
 #pragma once
 // Conversions between the IDL types and the core's types, in one place.
 #include <array>
+#include <cstdlib>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "Alarm.h"
 #include "CameraInfo.h"
+#include "JointState.h"
 #include "manyeyes/camera_model.hpp"
 #include "manyeyes/time.hpp"
 
@@ -17,6 +19,21 @@ inline std::array<double, 3> to_array(const Vec3& v) { return {v.x(), v.y(), v.z
 
 CameraInfo to_camera_info(int id, const CameraModel& model, const std::string& source, TimeNs stamp);
 CameraModel to_camera_model(const CameraInfo& info);
+
+// The joint state nearest in time to t (the robot as it stood at a capture), or nullptr.
+template <class Container>
+const JointState* nearest_joint_state(const Container& states, TimeNs t) {
+  const JointState* best = nullptr;
+  long long best_gap = 0;
+  for (const auto& js : states) {
+    const long long gap = std::llabs(static_cast<long long>(js.stamp_ns()) - static_cast<long long>(t));
+    if (!best || gap < best_gap) {
+      best = &js;
+      best_gap = gap;
+    }
+  }
+  return best;
+}
 
 // An alarm sample as JSON (docs/run-report.md, alarm_log).
 nlohmann::json to_json(const Alarm& alarm);

@@ -196,26 +196,18 @@ class Node {
   // two types of the same name); the node's own alarm writer owns the alarms topic.
   Reader<RawPubSubType>& raw_reader(const std::string& topic, const std::string& role, const TypeInfo& type,
                                     Reader<RawPubSubType>::Callback cb) {
-    require_new_topic(topic);
     auto r = std::make_unique<Reader<RawPubSubType>>(*this, topic, role, contract(role).reader.latency_budget_ms,
                                                      std::move(cb));
     auto& ref = *r;
-    attach_reader(ref,
-                  topic_named(topic, eprosima::fastdds::dds::TypeSupport(
-                                         new RawPubSubType(type.name, type.max_serialized_size, type.bounded))),
-                  role);
+    attach_reader(ref, raw_topic(topic, type), role);
     readers_.push_back(std::move(r));
     return ref;
   }
   // A writer of any workcell type from serialized payloads (the player).
   Writer<RawSample>& raw_writer(const std::string& topic, const std::string& role, const TypeInfo& type) {
-    require_new_topic(topic);
     auto w = std::make_unique<Writer<RawSample>>(*this, topic, role);
     auto& ref = *w;
-    attach_writer(ref,
-                  topic_named(topic, eprosima::fastdds::dds::TypeSupport(
-                                         new RawPubSubType(type.name, type.max_serialized_size, type.bounded))),
-                  role);
+    attach_writer(ref, raw_topic(topic, type), role);
     writers_.push_back(std::move(w));
     return ref;
   }
@@ -245,6 +237,11 @@ class Node {
   }
   eprosima::fastdds::dds::Topic* topic_named(const std::string& name, eprosima::fastdds::dds::TypeSupport type);
   void require_new_topic(const std::string& name) const;
+  eprosima::fastdds::dds::Topic* raw_topic(const std::string& name, const TypeInfo& type) {
+    require_new_topic(name);
+    return topic_named(name, eprosima::fastdds::dds::TypeSupport(
+                                 new RawPubSubType(type.name, type.max_serialized_size, type.bounded)));
+  }
   void attach_writer(WriterBase& w, eprosima::fastdds::dds::Topic* topic, const std::string& role);
   void attach_reader(ReaderBase& r, eprosima::fastdds::dds::Topic* topic, const std::string& role);
   void publish_alarms(TimeNs now, bool flush);

@@ -27,6 +27,9 @@ class McapError : public std::runtime_error {
   std::uint64_t offset_;
 };
 
+// The 8 bytes an MCAP file begins and ends with.
+constexpr std::uint8_t kMcapMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
+
 std::uint32_t crc32(const std::uint8_t* data, std::size_t n, std::uint32_t crc = 0);
 
 struct Schema {
