@@ -26,7 +26,7 @@ target_compile_options(manyeyes_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 
 # ---- IDL types, generated at build time by fastddsgen ------------------------------------
 set(MANYEYES_IDL CameraFrame CameraInfo JointState AlterCommand ObjectDetections TrackedObject
-    OccupancyMap Alarm SimTruth)
+    OccupancyMap Alarm SimTruth LampCommand)
 set(IDL_OUT ${CMAKE_BINARY_DIR}/idl_gen)
 file(MAKE_DIRECTORY ${IDL_OUT})
 set(IDL_SOURCES)
@@ -73,10 +73,13 @@ add_library(manyeyes_core STATIC
   components/core/src/kalman.cpp
   components/core/src/tracker_logic.cpp
   components/core/src/lunge.cpp
-  components/core/src/commander_logic.cpp)
+  components/core/src/commander_logic.cpp
+  components/core/src/calibration.cpp
+  components/core/src/calibration_file.cpp
+  components/core/src/collage.cpp)
 target_include_directories(manyeyes_core PUBLIC components/core/include)
 target_link_libraries(manyeyes_core
-  PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
+  PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
   PRIVATE yaml-cpp manyeyes_warnings)
 add_library(manyeyes::core ALIAS manyeyes_core)
 

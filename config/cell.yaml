@@ -9,12 +9,12 @@ demo_duration_s: 7.0
 # z 0..1.5; the frame stands 0.5 m beyond it horizontally and 1.0 m above it): four on the
 # top edges, two on vertical edges at mid height, all aimed inward at the work area.
 cameras:
-  - {id: 0, position_m: [2.0, 0.0, 2.5],   look_at_m: [0.85, 0.0, 0.1], focal_px: 520}
-  - {id: 1, position_m: [0.4, -1.5, 2.5],  look_at_m: [0.85, 0.0, 0.1], focal_px: 520}
-  - {id: 2, position_m: [0.4, 1.5, 2.5],   look_at_m: [0.85, 0.0, 0.1], focal_px: 520}
-  - {id: 3, position_m: [-1.2, 0.0, 2.5],  look_at_m: [0.85, 0.0, 0.1], focal_px: 520}
-  - {id: 4, position_m: [2.0, -1.5, 1.25], look_at_m: [0.85, 0.0, 0.1], focal_px: 520}
-  - {id: 5, position_m: [2.0, 1.5, 1.25],  look_at_m: [0.85, 0.0, 0.1], focal_px: 520}
+  - {id: 0, position_m: [2.0, 0.0, 2.5],   look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [322.7, 237.4], distortion: [-0.090, 0.012, 0, 0, 0]}
+  - {id: 1, position_m: [0.4, -1.5, 2.5],  look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [316.8, 241.1], distortion: [-0.085, 0.010, 0, 0, 0]}
+  - {id: 2, position_m: [0.4, 1.5, 2.5],   look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [321.4, 242.5], distortion: [-0.095, 0.014, 0, 0, 0]}
+  - {id: 3, position_m: [-1.2, 0.0, 2.5],  look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [318.1, 236.7], distortion: [-0.080, 0.009, 0, 0, 0]}
+  - {id: 4, position_m: [2.0, -1.5, 1.25], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [322.1, 241.7], distortion: [-0.100, 0.015, 0, 0, 0]}
+  - {id: 5, position_m: [2.0, 1.5, 1.25],  look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [316.4, 238.3], distortion: [-0.088, 0.011, 0, 0, 0]}
 
 # The seed's catch experiment: a 70 mm cylinder dragged in a straight line by a belt.
 objects:

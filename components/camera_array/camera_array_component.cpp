@@ -1,36 +1,54 @@
 #include "camera_array_component.hpp"
 
-#include <filesystem>
-
-#include <opencv2/imgcodecs.hpp>
+#include <iostream>
+#include <stdexcept>
 
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 
 namespace manyeyes {
 
+LampSchedule to_lamp_schedule(const LampCommand& cmd) {
+  LampSchedule s;
+  switch (cmd.mode()) {
+    case 0: s.mode = LampSchedule::Mode::kOff; break;
+    case 1: s.mode = LampSchedule::Mode::kOn; break;
+    case 2:
+      s.mode = LampSchedule::Mode::kBlink;
+      if (cmd.half_period_ns() == 0) throw std::invalid_argument("blinking lamp command with half_period_ns = 0");
+      break;
+    default: throw std::invalid_argument("lamp command mode " + std::to_string(cmd.mode()) + " (0 off, 1 on, 2 blink)");
+  }
+  s.origin = static_cast<TimeNs>(cmd.origin_ns());
+  s.half_period = static_cast<TimeNs>(cmd.half_period_ns());
+  return s;
+}
+
 CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContext& run)
     : node_(node),
       kinematics_(run.cell.robot.geometry),
       object_specs_(run.cell.objects),
       period_(node.contract("camera_frame").period()) {
-  const auto models = run.cell.camera_models();
-  std::filesystem::create_directories(run.run_dir);
-  for (std::size_t i = 0; i < run.cell.cameras.size(); ++i) {
-    const int id = run.cell.cameras[i].id;
+  for (const auto& placement : run.cell.cameras) {
+    const int id = placement.id;
     if (!run.camera_ids.empty() && std::find(run.camera_ids.begin(), run.camera_ids.end(), id) == run.camera_ids.end())
       continue;
-    Camera c{id, models[i],
-             std::make_unique<SceneRenderer>(models[i], run.cell.render.noise_sigma, run.cell.render.seed * 101 + id,
-                                             run.cell.table_height_m),
+    const CameraModel truth = run.cell.true_model(id);  // the simulator renders with the truth
+    Camera c{id,
+             std::make_unique<SceneRenderer>(truth, run.cell.render.noise_sigma, run.cell.render.gain_flicker,
+                                             run.cell.render.seed * 101 + id, run.cell.table_height_m),
              &node.writer<CameraFramePubSubType>(dds::topics::camera_frame(id), "camera_frame"),
-             &node.writer<CameraInfoPubSubType>(dds::topics::camera_info(id), "camera_info")};
-    // written atomically: a reader in another process never sees half a file
-    const std::string path = run.run_dir + "/background_" + std::to_string(id) + ".png";
-    cv::imwrite(path + ".tmp.png", c.renderer->background());
-    std::filesystem::rename(path + ".tmp.png", path);
-    CameraInfo info = dds::to_camera_info(id, c.model, "simulation-truth", node.clock().now());
-    c.info->write(info);
+             ""};
+    auto info = dds::calibrated_camera_info(run.calibration_dir, id, placement.intrinsics.width,
+                                                  placement.intrinsics.height, node.clock().now());
+    auto& info_writer = node.writer<CameraInfoPubSubType>(dds::topics::camera_info(id), "camera_info");
+    if (info) {
+      c.info_source = info->source();
+      info_writer.write(*info);
+    } else {
+      std::cerr << "camera " << id << ": no calibration in " << run.calibration_dir
+                << " (run `manyeyes calibrate`): frames without camera info\n";
+    }
     cameras_.push_back(std::move(c));
   }
   if (cameras_.empty()) throw std::runtime_error("camera array: none of the requested cameras is in the cell config");
@@ -43,31 +61,44 @@ CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContex
     std::lock_guard<std::mutex> lock(mutex_);
     truth_ = t;
   });
+  node.reader<LampCommandPubSubType>(dds::topics::lamp(), "lamp", [this](LampCommand& cmd, const dds::SampleMeta&) {
+    try {
+      const LampSchedule s = to_lamp_schedule(cmd);
+      std::lock_guard<std::mutex> lock(mutex_);
+      lamp_ = s;
+    } catch (const std::invalid_argument& e) {
+      node_.raise("malformed_sample", dds::topics::lamp(), static_cast<double>(cmd.mode()), 2, e.what());
+    }
+  });
   node.every("capture", period_, [this](TimeNs t) { capture(t); });
 }
 
 void CameraArrayComponent::capture(TimeNs t) {
-  std::vector<ShadedCylinder> shapes;
+  std::optional<LinkCylinders> robot;
+  std::vector<ObjectState> objects;
+  bool lit = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (joints_) {
-      const auto links = kinematics_.links(joints_->position_rad());
-      for (std::size_t i = 0; i < links.links.size(); ++i)
-        shapes.push_back({links.links[i], static_cast<std::uint8_t>(i == 5 ? 200 : 230)});
-    }
+    if (joints_) robot = kinematics_.links(joints_->position_rad());
+    lit = lamp_.lit(t);
     if (truth_) {
       const double dt = ns_to_s(t - static_cast<TimeNs>(truth_->stamp_ns()));
       for (const auto& o : truth_->objects()) {
         // extrapolate the truth to the capture instant
-        const Vec3 p = dds::to_vec3(o.position_m()) + dt * dds::to_vec3(o.velocity_m_s());
-        const double grey = o.id() < object_specs_.size() ? object_specs_[o.id()].brightness : 30.0;
-        shapes.push_back({{p, p + Vec3(0, 0, o.height_m()), o.radius_m()}, static_cast<std::uint8_t>(grey)});
+        ObjectState s;
+        s.id = static_cast<int>(o.id());
+        s.position = dds::to_vec3(o.position_m()) + dt * dds::to_vec3(o.velocity_m_s());
+        s.radius_m = o.radius_m();
+        s.height_m = o.height_m();
+        s.brightness = o.id() < object_specs_.size() ? object_specs_[o.id()].brightness : 30.0;
+        objects.push_back(s);
       }
     }
   }
+  const Scene scene = workcell_scene(robot ? &*robot : nullptr, lit, objects);
   const auto index = static_cast<std::uint64_t>(t / period_);
   for (auto& c : cameras_) {
-    c.renderer->render(shapes, index * 64 + static_cast<std::uint64_t>(c.id), image_);
+    c.renderer->render(scene, index * 64 + static_cast<std::uint64_t>(c.id), image_);
     frame_.camera_id(static_cast<uint32_t>(c.id));
     frame_.frame_index(index);
     frame_.capture_ns(static_cast<unsigned long long>(t));
@@ -78,12 +109,15 @@ void CameraArrayComponent::capture(TimeNs t) {
     c.frames->write(frame_, t);  // source timestamp = capture stamp
   }
   ++frames_;
+  lamp_lit_frames_ += lit;
 }
 
 nlohmann::json CameraArrayComponent::report() const {
-  nlohmann::json ids = nlohmann::json::array();
-  for (const auto& c : cameras_) ids.push_back(c.id);
-  return {{"cameras", ids}, {"frame_sets", frames_}};
+  nlohmann::json cams = nlohmann::json::array();
+  for (const auto& c : cameras_)
+    cams.push_back({{"id", c.id},
+                    {"camera_info", c.info_source.empty() ? nlohmann::json(nullptr) : nlohmann::json(c.info_source)}});
+  return {{"cameras", cams}, {"frame_sets", frames_}, {"lamp_lit_frame_sets", lamp_lit_frames_}};
 }
 
 }  // namespace manyeyes

@@ -5,20 +5,23 @@
 #include "CameraFramePubSubTypes.h"
 #include "CameraInfoPubSubTypes.h"
 #include "JointStatePubSubTypes.h"
+#include "LampCommandPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
 #include "manyeyes/dds/component.hpp"
 #include "manyeyes/scene_renderer.hpp"
 
 namespace manyeyes {
 
-// The simulated camera array: synchronised pinhole cameras on the cube frame. Every Δs (the
-// camera_frame contract's period) each camera renders the cell as it is at the shared capture
-// instant (objects from the simulation truth, the robot from its joint state) and publishes
+// The simulated camera array: synchronised cameras on the cube frame, each with its lens
+// distortion, sensor noise and gain flicker. Every Δs (the camera_frame contract's period)
+// each camera renders the cell as it is at the shared capture instant (objects from the
+// simulation truth, the robot from its joint state, the lamp from its schedule) and publishes
 // the frame stamped with that instant on its own topic.
-//   in:  joint_state, sim_truth
+//   in:  joint_state, sim_truth, lamp
 //   out: camera_frame (one topic per camera), camera_info (durable)
-// It also writes each camera's empty-cell background (background_<id>.png) to the run
-// directory, the stand-in for the background collage.
+// Like a real camera driver it publishes the calibration it finds in the calibration
+// directory (camera_<id>.yaml, from `manyeyes calibrate`), never the simulator's truth; an
+// uncalibrated camera publishes frames and no camera info.
 class CameraArrayComponent final : public dds::Component {
  public:
   CameraArrayComponent(dds::Node& node, const dds::RunContext& run);
@@ -27,10 +30,9 @@ class CameraArrayComponent final : public dds::Component {
  private:
   struct Camera {
     int id;
-    CameraModel model;
     std::unique_ptr<SceneRenderer> renderer;
     dds::Writer<CameraFrame>* frames;
-    dds::Writer<CameraInfo>* info;
+    std::string info_source;  // "" when uncalibrated
   };
   void capture(TimeNs t);
   dds::Node& node_;
@@ -39,11 +41,17 @@ class CameraArrayComponent final : public dds::Component {
   mutable std::mutex mutex_;
   std::optional<JointState> joints_;
   std::optional<SimTruth> truth_;
+  LampSchedule lamp_;
   std::vector<ObjectSpec> object_specs_;
   CameraFrame frame_;
   cv::Mat image_;
   TimeNs period_;
   long frames_ = 0;
+  long lamp_lit_frames_ = 0;
 };
+
+// The lamp command as a schedule (mode 0 off, 1 on, 2 blinking); throws std::invalid_argument
+// for an unknown mode or a blinking command without a half period.
+LampSchedule to_lamp_schedule(const LampCommand& cmd);
 
 }  // namespace manyeyes

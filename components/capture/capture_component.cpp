@@ -1,9 +1,11 @@
 #include "capture_component.hpp"
 
 #include <filesystem>
+#include <iostream>
 
 #include <opencv2/imgproc.hpp>
 
+#include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/errors.hpp"
 
@@ -42,6 +44,16 @@ CaptureComponent::CaptureComponent(dds::Node& node, const dds::RunContext& run)
     throw InputError("--source", "frame size", std::to_string(image_.cols) + "x" + std::to_string(image_.rows),
                      "at most 1280x1024 pixels (the CameraFrame bound)");
   if (!is_index(source_)) capture_.set(cv::CAP_PROP_POS_FRAMES, 0);  // a file starts again at its first frame
+  // the camera's calibration, durable for the occupancy builder (none: frames only)
+  auto& info_writer = node.writer<CameraInfoPubSubType>(dds::topics::camera_info(camera_id_), "camera_info");
+  if (auto info =
+          dds::calibrated_camera_info(run.calibration_dir, camera_id_, image_.cols, image_.rows, node.clock().now())) {
+    info_source_ = info->source();
+    info_writer.write(*info);
+  } else {
+    std::cerr << "capture camera " << camera_id_ << ": no calibration in " << run.calibration_dir
+              << ": frames without camera info\n";
+  }
   node.every("grab", period_, [this](TimeNs t) { grab(t); });
 }
 
@@ -76,7 +88,8 @@ void CaptureComponent::grab(TimeNs t) {
 
 nlohmann::json CaptureComponent::report() const {
   return {
-      {"source", source_}, {"camera", camera_id_}, {"published", published_}, {"failed", failed_}, {"ended", ended_}};
+      {"source", source_},   {"camera", camera_id_}, {"published", published_}, {"failed", failed_},
+      {"ended", ended_},     {"camera_info", info_source_.empty() ? nlohmann::json(nullptr) : nlohmann::json(info_source_)}};
 }
 
 }  // namespace manyeyes

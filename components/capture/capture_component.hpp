@@ -2,6 +2,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "CameraFramePubSubTypes.h"
+#include "CameraInfoPubSubTypes.h"
 #include "manyeyes/dds/component.hpp"
 
 namespace manyeyes {
@@ -10,8 +11,9 @@ namespace manyeyes {
 // such as "0", or a device path) or a video file, grabbed on the shared frame grid (the
 // camera_frame contract's period, epoch aligned) and published as 8-bit grey frames stamped
 // with the grab instant.
-//   out: camera_frame of the camera id given with --cameras
-// Its calibration (camera_info) comes from `manyeyes calibrate`, not from here. The end of a
+//   out: camera_frame of the camera id given with --cameras, camera_info (durable)
+// Its camera info is its calibration file from `manyeyes calibrate` (camera_<id>.yaml in the
+// calibration directory), published at start-up when there is one. The end of a
 // video file raises `source_ended` once; frames too large for the CameraFrame bound are refused
 // at start-up.
 class CaptureComponent final : public dds::Component {
@@ -23,6 +25,7 @@ class CaptureComponent final : public dds::Component {
   void grab(TimeNs t);
   dds::Node& node_;
   std::string source_;
+  std::string info_source_;  // "" when uncalibrated
   int camera_id_;
   cv::VideoCapture capture_;
   dds::Writer<CameraFrame>& frames_;

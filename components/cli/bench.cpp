@@ -73,15 +73,14 @@ nlohmann::json bench_carve(const std::string& config_path, int frame_sets, bool 
   std::vector<std::unique_ptr<SceneRenderer>> renderers;
   for (std::size_t i = 0; i < models.size(); ++i)
     renderers.push_back(
-        std::make_unique<SceneRenderer>(models[i], cell.render.noise_sigma, 7 + i, cell.table_height_m));
+        std::make_unique<SceneRenderer>(models[i], cell.render.noise_sigma, cell.render.gain_flicker, 7 + i,
+                                        cell.table_height_m));
   for (int f = 0; f < frame_sets; ++f) {
     const Vec3 obj(0.85, -0.3 + 0.003 * f, cell.table_height_m);
-    std::vector<ShadedCylinder> shapes;
-    for (const auto& l : robot.links) shapes.push_back({l, 230});
-    shapes.push_back({{obj, obj + Vec3(0, 0, 0.06), 0.035}, 30});
+    const Scene scene = workcell_scene(&robot, false, {{0, obj, Vec3::Zero(), 0.035, 0.06, 30}});
     for (std::size_t i = 0; i < models.size(); ++i) {
       cv::Mat img, mask;
-      renderers[i]->render(shapes, static_cast<std::uint64_t>(f), img);
+      renderers[i]->render(scene, static_cast<std::uint64_t>(f), img);
       difference_mask(img, renderers[i]->background(), cell.occupancy.diff_threshold, mask);
       mark_robot(models[i], robot, cell.occupancy.robot_mask_margin_m, kMaskUnknown, mask);
       sets[static_cast<std::size_t>(f)].push_back(mask);

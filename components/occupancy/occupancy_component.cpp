@@ -9,6 +9,7 @@
 
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
+#include "manyeyes/errors.hpp"
 
 namespace manyeyes {
 
@@ -51,6 +52,10 @@ OccupancyComponent::~OccupancyComponent() {
 void OccupancyComponent::on_info(std::size_t slot, CameraInfo& info) {
   const CameraModel model = dds::to_camera_model(info);
   {
+    std::lock_guard<std::mutex> lock(mutex_);
+    slots_[slot].info_source = info.source();
+  }
+  {
     std::lock_guard<std::mutex> lock(grid_mutex_);
     builder_.set_camera(slot, model);  // once per calibration: the voxel -> pixel table
   }
@@ -58,19 +63,25 @@ void OccupancyComponent::on_info(std::size_t slot, CameraInfo& info) {
   slots_[slot].calibrated = true;
 }
 
-cv::Mat OccupancyComponent::load_background(Slot& s) {
-  const std::string dir =
-      run_.cell.occupancy.background_dir.empty() ? run_.run_dir : run_.cell.occupancy.background_dir;
-  const std::string path = dir + "/background_" + std::to_string(s.camera_id) + ".png";
-  if (!std::filesystem::exists(path)) return {};
-  cv::Mat background = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (background.empty()) {
-    node_.raise("background_unreadable", dds::topics::camera_frame(s.camera_id), 0, 0,
-                path + " is not a readable image");
-    return {};
+std::optional<CollageImages> OccupancyComponent::load_background(Slot& s) {
+  try {
+    auto c = read_collage(run_.collage_dir, s.camera_id);
+    if (!c) {
+      if (!s.background_missing_raised)
+        node_.raise("background_missing", dds::topics::camera_frame(s.camera_id), 0, 0,
+                    "no collage for camera " + std::to_string(s.camera_id) + " in " + run_.collage_dir +
+                        " (run `manyeyes collage`): the camera abstains");
+      s.background_missing_raised = true;
+      return std::nullopt;
+    }
+    s.background_loaded = true;
+    s.background_file = c->background_file;
+    return c;
+  } catch (const InputError& e) {
+    if (!s.background_missing_raised) node_.raise("background_unreadable", dds::topics::camera_frame(s.camera_id), 0, 0, e.what());
+    s.background_missing_raised = true;
+    return std::nullopt;
   }
-  s.background_loaded = true;
-  return background;
 }
 
 void OccupancyComponent::on_frame(std::size_t slot, CameraFrame& f, const dds::SampleMeta&) {
@@ -149,12 +160,12 @@ void OccupancyComponent::work() {
 void OccupancyComponent::process(FrameSet& set) {
   const auto t0 = std::chrono::steady_clock::now();
   std::optional<LinkCylinders> robot;
-  std::vector<std::pair<std::size_t, cv::Mat>> new_backgrounds;
+  std::vector<std::pair<std::size_t, CollageImages>> new_backgrounds;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     for (std::size_t s = 0; s < slots_.size(); ++s)
       if (!set.frames[s].empty() && !slots_[s].background_loaded)
-        if (cv::Mat bg = load_background(slots_[s]); !bg.empty()) new_backgrounds.emplace_back(s, std::move(bg));
+        if (auto bg = load_background(slots_[s])) new_backgrounds.emplace_back(s, std::move(*bg));
     // the robot as it stood at capture
     const JointState* best = dds::nearest_joint_state(joints_, set.capture);
     if (best) robot = kinematics_.links(best->position_rad());
@@ -166,7 +177,7 @@ void OccupancyComponent::process(FrameSet& set) {
   std::vector<std::size_t> mismatched;
   {
     std::lock_guard<std::mutex> lock(grid_mutex_);
-    for (auto& [s, bg] : new_backgrounds) builder_.set_background(s, std::move(bg));
+    for (auto& [s, bg] : new_backgrounds) builder_.set_background(s, std::move(bg.background), std::move(bg.revealed));
     mismatched = builder_.process(frames, robot ? &*robot : nullptr, result);
   }
   for (const auto s : mismatched)
@@ -231,8 +242,17 @@ void OccupancyComponent::publish_map(TimeNs) {
 }
 
 nlohmann::json OccupancyComponent::report() const {
+  nlohmann::json cams = nlohmann::json::array();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& s : slots_)
+      cams.push_back({{"id", s.camera_id},
+                      {"camera_info", s.info_source.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.info_source)},
+                      {"background", s.background_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.background_file)}});
+  }
   std::lock_guard<std::mutex> lock(result_mutex_);
-  return {{"grid", {builder_.grid().size_x(), builder_.grid().size_y(), builder_.grid().size_z()}},
+  return {{"cameras", cams},
+          {"grid", {builder_.grid().size_x(), builder_.grid().size_y(), builder_.grid().size_z()}},
           {"voxel_m", builder_.grid().voxel_size()},
           {"frame_sets_processed", sets_processed_},
           {"frame_sets_incomplete", sets_incomplete_},

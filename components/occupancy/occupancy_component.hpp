@@ -10,15 +10,18 @@
 #include "JointStatePubSubTypes.h"
 #include "ObjectDetectionsPubSubTypes.h"
 #include "OccupancyMapPubSubTypes.h"
+#include "manyeyes/collage.hpp"
 #include "manyeyes/dds/component.hpp"
 #include "manyeyes/occupancy_builder.hpp"
 
 namespace manyeyes {
 
 // The occupancy builder: gathers each frame set (frames sharing one capture stamp),
-// differences every frame against its camera's background, carves the visual hull, removes
+// differences every frame against its camera's background (the collage from `manyeyes
+// collage`: pixels it never revealed abstain), carves the visual hull, removes
 // the robot, and publishes the connected regions as detections stamped with the capture time.
-//   in:  camera_frame and camera_info of every camera in the cell config, joint_state
+//   in:  camera_frame and camera_info (the calibration) of every camera in the cell config,
+//        joint_state
 //   out: object_detections (per frame set), occupancy_map (OctoMap, its contract's period)
 // Pixels where the robot (inflated by robot_margin) may be seen are marked unknown in each
 // mask, so a camera abstains there instead of voting.
@@ -35,6 +38,9 @@ class OccupancyComponent final : public dds::Component {
     int camera_id = 0;
     bool calibrated = false;
     bool background_loaded = false;  // handed to the builder
+    bool background_missing_raised = false;
+    std::string info_source;      // the camera info's source (its calibration file)
+    std::string background_file;  // the collage image in use
     TimeNs last_frame = 0;
   };
   struct FrameSet {
@@ -48,7 +54,7 @@ class OccupancyComponent final : public dds::Component {
   void release_ready(std::uint64_t newest);  // caller holds mutex_
   void work();
   void process(FrameSet& set);
-  cv::Mat load_background(Slot& s);  // empty when not (yet) available
+  std::optional<CollageImages> load_background(Slot& s);  // nothing when not (yet) available
   void publish_map(TimeNs now);
 
   dds::Node& node_;

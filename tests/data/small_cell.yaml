@@ -11,12 +11,12 @@ demo_duration_s: 5.0
 # z 0..1.5; the frame stands 0.5 m beyond it horizontally and 1.0 m above it): four on the
 # top edges, two on vertical edges at mid height, all aimed inward at the work area.
 cameras:
-  - {id: 0, position_m: [2.0, 0.0, 2.5],   look_at_m: [0.85, 0.0, 0.1], focal_px: 260, width: 320, height: 240}
-  - {id: 1, position_m: [0.4, -1.5, 2.5],  look_at_m: [0.85, 0.0, 0.1], focal_px: 260, width: 320, height: 240}
-  - {id: 2, position_m: [0.4, 1.5, 2.5],   look_at_m: [0.85, 0.0, 0.1], focal_px: 260, width: 320, height: 240}
-  - {id: 3, position_m: [-1.2, 0.0, 2.5],  look_at_m: [0.85, 0.0, 0.1], focal_px: 260, width: 320, height: 240}
-  - {id: 4, position_m: [2.0, -1.5, 1.25], look_at_m: [0.85, 0.0, 0.1], focal_px: 260, width: 320, height: 240}
-  - {id: 5, position_m: [2.0, 1.5, 1.25],  look_at_m: [0.85, 0.0, 0.1], focal_px: 260, width: 320, height: 240}
+  - {id: 0, position_m: [2.0, 0.0, 2.5],   look_at_m: [0.85, 0.0, 0.1], focal_px: 260, width: 320, height: 240, principal_point_px: [161.1, 118.5], distortion: [-0.090, 0.012, 0, 0, 0]}
+  - {id: 1, position_m: [0.4, -1.5, 2.5],  look_at_m: [0.85, 0.0, 0.1], focal_px: 260, width: 320, height: 240, principal_point_px: [158.2, 120.3], distortion: [-0.085, 0.010, 0, 0, 0]}
+  - {id: 2, position_m: [0.4, 1.5, 2.5],   look_at_m: [0.85, 0.0, 0.1], focal_px: 260, width: 320, height: 240, principal_point_px: [160.4, 121.0], distortion: [-0.095, 0.014, 0, 0, 0]}
+  - {id: 3, position_m: [-1.2, 0.0, 2.5],  look_at_m: [0.85, 0.0, 0.1], focal_px: 260, width: 320, height: 240, principal_point_px: [158.8, 118.1], distortion: [-0.080, 0.009, 0, 0, 0]}
+  - {id: 4, position_m: [2.0, -1.5, 1.25], look_at_m: [0.85, 0.0, 0.1], focal_px: 260, width: 320, height: 240, principal_point_px: [160.8, 120.6], distortion: [-0.100, 0.015, 0, 0, 0]}
+  - {id: 5, position_m: [2.0, 1.5, 1.25],  look_at_m: [0.85, 0.0, 0.1], focal_px: 260, width: 320, height: 240, principal_point_px: [157.9, 118.9], distortion: [-0.088, 0.011, 0, 0, 0]}
 
 # The seed's catch experiment: a 70 mm cylinder dragged in a straight line by a belt.
 objects:

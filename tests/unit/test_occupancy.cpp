@@ -16,18 +16,17 @@ struct Cell {
   std::vector<std::unique_ptr<SceneRenderer>> renderers;
   Cell() {
     for (std::size_t i = 0; i < models.size(); ++i)
-      renderers.push_back(std::make_unique<SceneRenderer>(models[i], 2.0, 100 + i, 0.0));
+      renderers.push_back(std::make_unique<SceneRenderer>(models[i], 2.0, 0.01, 100 + i, 0.0));
   }
   // Foreground masks of the scene: the robot at `q` plus a 70 mm cylinder at `object`.
   std::vector<cv::Mat> masks(const Joints& q, const Vec3& object, bool mark = true) const {
     Rx130Kinematics kin(config.robot.geometry);
-    std::vector<ShadedCylinder> shapes;
-    for (const auto& l : kin.links(q).links) shapes.push_back({l, 230});
-    shapes.push_back({{object, object + Vec3(0, 0, 0.06), 0.035}, 30});
+    const auto robot = kin.links(q);
+    const Scene scene = workcell_scene(&robot, false, {{0, object, Vec3::Zero(), 0.035, 0.06, 30}});
     std::vector<cv::Mat> out(models.size());
     for (std::size_t i = 0; i < models.size(); ++i) {
       cv::Mat img;
-      renderers[i]->render(shapes, 7, img);
+      renderers[i]->render(scene, 7, img);
       difference_mask(img, renderers[i]->background(), config.occupancy.diff_threshold, out[i]);
       if (mark) mark_robot(models[i], kin.links(q), config.occupancy.robot_mask_margin_m, kMaskUnknown, out[i]);
     }
@@ -154,16 +153,14 @@ TEST(OccupancyBuilder, MatchesTheStepsByHandAndSkipsMismatchedFrames) {
   const Joints q = lunging(c);
   const auto robot = kin.links(q);
   const Vec3 object(0.85, -0.2, 0.0);
-  std::vector<ShadedCylinder> shapes;
-  for (const auto& l : robot.links) shapes.push_back({l, 230});
-  shapes.push_back({{object, object + Vec3(0, 0, 0.06), 0.035}, 30});
+  const Scene scene = workcell_scene(&robot, false, {{0, object, Vec3::Zero(), 0.035, 0.06, 30}});
   OccupancyBuilder builder(c.config.occupancy);
   std::vector<cv::Mat> frames(c.models.size());
   std::vector<const cv::Mat*> ptrs;
   for (std::size_t i = 0; i < c.models.size(); ++i) {
     builder.set_camera(i, c.models[i]);
     builder.set_background(i, c.renderers[i]->background().clone());
-    c.renderers[i]->render(shapes, 7, frames[i]);
+    c.renderers[i]->render(scene, 7, frames[i]);
     ptrs.push_back(&frames[i]);
   }
   CarveResult built;

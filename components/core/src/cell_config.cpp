@@ -65,9 +65,24 @@ class Reader {
 
 }  // namespace
 
+const CameraPlacement* CellConfig::camera(int camera_id) const {
+  for (const auto& c : cameras)
+    if (c.id == camera_id) return &c;
+  return nullptr;
+}
+
+CameraModel CellConfig::true_model(int camera_id) const {
+  const CameraPlacement* c = camera(camera_id);
+  if (!c) throw InputError(source_file, "cameras", "id " + std::to_string(camera_id), "a camera listed in the config");
+  if (!c->placed)
+    throw InputError(source_file, "cameras[id " + std::to_string(camera_id) + "].position_m", "(missing)",
+                     "a simulated camera needs position_m, look_at_m and focal_px");
+  return CameraModel::look_at(c->intrinsics, c->position, c->look_at);
+}
+
 std::vector<CameraModel> CellConfig::camera_models() const {
   std::vector<CameraModel> out;
-  for (const auto& c : cameras) out.push_back(CameraModel::look_at(c.intrinsics, c.position, c.look_at));
+  for (const auto& c : cameras) out.push_back(true_model(c.id));
   return out;
 }
 
@@ -85,8 +100,8 @@ CellConfig load_cell_config(const std::string& path) {
   CellConfig c;
   c.source_file = path;
   r.keys(root, "",
-         {"cameras", "objects", "render", "robot", "occupancy", "tracker", "commander", "demo_duration_s",
-          "table_height_m"});
+         {"cameras", "objects", "render", "robot", "occupancy", "tracker", "commander", "calibration", "collage",
+          "demo_duration_s", "table_height_m"});
 
   if (!root["cameras"] || !root["cameras"].IsSequence() || root["cameras"].size() == 0)
     r.fail("cameras", "(missing)", "a list of at least one camera");
@@ -94,20 +109,32 @@ CellConfig load_cell_config(const std::string& path) {
   for (std::size_t i = 0; i < root["cameras"].size(); ++i) {
     const auto n = root["cameras"][i];
     const std::string f = "cameras[" + std::to_string(i) + "]";
-    r.keys(n, f, {"id", "position_m", "look_at_m", "focal_px", "width", "height", "distortion"});
+    r.keys(n, f, {"id", "position_m", "look_at_m", "focal_px", "principal_point_px", "width", "height", "distortion"});
     CameraPlacement p;
     p.id = r.integer(n["id"], f + ".id", 0, 63);
     if (!ids.insert(p.id).second) r.fail(f + ".id", std::to_string(p.id), "camera ids must be unique");
-    p.position = r.vec3(n["position_m"], f + ".position_m", -20, 20);
-    p.look_at = r.vec3(n["look_at_m"], f + ".look_at_m", -20, 20);
-    if ((p.position - p.look_at).norm() < 0.1)
-      r.fail(f + ".look_at_m", "(within 0.1 m of position_m)", "must be away from the camera");
+    // placement and lens: only a simulated camera has them (a real one is calibrated)
+    p.placed = static_cast<bool>(n["position_m"]);
+    if (static_cast<bool>(n["look_at_m"]) != p.placed)
+      r.fail(f + (p.placed ? ".look_at_m" : ".position_m"), "(missing)",
+             "position_m and look_at_m go together (both for a simulated camera, neither for a real one)");
+    if (p.placed) {
+      p.position = r.vec3(n["position_m"], f + ".position_m", -20, 20);
+      p.look_at = r.vec3(n["look_at_m"], f + ".look_at_m", -20, 20);
+      if ((p.position - p.look_at).norm() < 0.1)
+        r.fail(f + ".look_at_m", "(within 0.1 m of position_m)", "must be away from the camera");
+    }
     if (n["width"]) p.intrinsics.width = r.integer(n["width"], f + ".width", 16, 1280);
     if (n["height"]) p.intrinsics.height = r.integer(n["height"], f + ".height", 16, 1024);
     const double focal = n["focal_px"] ? r.num(n["focal_px"], f + ".focal_px", 50, 5000) : 560.0;
     p.intrinsics.fx = p.intrinsics.fy = focal;
     p.intrinsics.cx = (p.intrinsics.width - 1) / 2.0;
     p.intrinsics.cy = (p.intrinsics.height - 1) / 2.0;
+    if (const auto pp = n["principal_point_px"]) {
+      if (!pp.IsSequence() || pp.size() != 2) r.fail(f + ".principal_point_px", YAML::Dump(pp), "must be [cx, cy]");
+      p.intrinsics.cx = r.num(pp[0], f + ".principal_point_px[0]", 0, p.intrinsics.width - 1);
+      p.intrinsics.cy = r.num(pp[1], f + ".principal_point_px[1]", 0, p.intrinsics.height - 1);
+    }
     if (n["distortion"]) {
       const auto d = n["distortion"];
       if (!d.IsSequence() || d.size() != 5) r.fail(f + ".distortion", YAML::Dump(d), "must be [k1, k2, p1, p2, k3]");
@@ -135,12 +162,16 @@ CellConfig load_cell_config(const std::string& path) {
   if (c.objects.size() > 16) r.fail("objects", std::to_string(c.objects.size()), "at most 16 objects");
 
   if (const auto n = root["render"]) {
-    r.keys(n, "render", {"noise_sigma", "seed"});
+    r.keys(n, "render", {"noise_sigma", "gain_flicker", "seed"});
     if (n["noise_sigma"]) c.render.noise_sigma = r.num(n["noise_sigma"], "render.noise_sigma", 0, 50);
+    if (n["gain_flicker"]) c.render.gain_flicker = r.num(n["gain_flicker"], "render.gain_flicker", 0, 0.2);
     if (n["seed"]) c.render.seed = static_cast<unsigned>(r.integer(n["seed"], "render.seed", 0, 1 << 30));
   }
   if (const auto n = root["robot"]) {
-    r.keys(n, "robot", {"home_joints_deg", "alter_max_step_mm", "motion_lag_ms", "tool_length_m"});
+    r.keys(n, "robot",
+           {"home_joints_deg", "alter_max_step_mm", "motion_lag_ms", "tool_length_m", "lamp_offset_m", "lamp_radius_m"});
+    if (n["lamp_offset_m"]) c.robot.geometry.lamp_offset_m = r.vec3(n["lamp_offset_m"], "robot.lamp_offset_m", -0.5, 0.5);
+    if (n["lamp_radius_m"]) c.robot.geometry.lamp_radius_m = r.num(n["lamp_radius_m"], "robot.lamp_radius_m", 0.003, 0.1);
     if (n["home_joints_deg"]) {
       const auto h = n["home_joints_deg"];
       if (!h.IsSequence() || h.size() != 6)
@@ -157,7 +188,7 @@ CellConfig load_cell_config(const std::string& path) {
   if (const auto n = root["occupancy"]) {
     r.keys(n, "occupancy",
            {"voxel_m", "bounds_min_m", "bounds_max_m", "min_cameras", "diff_threshold", "robot_margin_m",
-            "robot_mask_margin_m", "min_detection_voxels", "background_dir"});
+            "robot_mask_margin_m", "min_detection_voxels"});
     auto& o = c.occupancy;
     if (n["voxel_m"]) o.voxel_m = r.num(n["voxel_m"], "occupancy.voxel_m", 0.002, 0.5);
     if (n["bounds_min_m"]) o.bounds_min = r.vec3(n["bounds_min_m"], "occupancy.bounds_min_m", -10, 10);
@@ -180,7 +211,6 @@ CellConfig load_cell_config(const std::string& path) {
       o.robot_mask_margin_m = r.num(n["robot_mask_margin_m"], "occupancy.robot_mask_margin_m", 0, 0.5);
     if (n["min_detection_voxels"])
       o.min_detection_voxels = r.integer(n["min_detection_voxels"], "occupancy.min_detection_voxels", 1, 100000);
-    if (n["background_dir"]) o.background_dir = n["background_dir"].as<std::string>();
   }
   if (const auto n = root["tracker"]) {
     r.keys(n, "tracker", {"measurement_sigma_m", "accel_sigma_m_s2", "min_updates", "gate_m"});
@@ -203,6 +233,43 @@ CellConfig load_cell_config(const std::string& path) {
       if (m.strategy != "predicted" && m.strategy != "measured")
         r.fail("commander.strategy", m.strategy, "must be 'predicted' or 'measured'");
     }
+  }
+  if (const auto n = root["calibration"]) {
+    r.keys(n, "calibration",
+           {"grid", "box_min_m", "box_max_m", "blink_half_period_ms", "frames_per_state", "min_points",
+            "max_residual_px", "speed_m_s"});
+    auto& k = c.calibration;
+    if (const auto g = n["grid"]) {
+      if (!g.IsSequence() || g.size() != 3) r.fail("calibration.grid", YAML::Dump(g), "must be [nx, ny, nz]");
+      for (int i = 0; i < 3; ++i) k.grid[i] = r.integer(g[i], "calibration.grid[" + std::to_string(i) + "]", 1, 20);
+    }
+    if (n["box_min_m"]) k.box_min = r.vec3(n["box_min_m"], "calibration.box_min_m", -3, 3);
+    if (n["box_max_m"]) k.box_max = r.vec3(n["box_max_m"], "calibration.box_max_m", -3, 3);
+    for (int i = 0; i < 3; ++i)
+      if (k.box_max[i] < k.box_min[i] || (k.grid[i] > 1 && k.box_max[i] == k.box_min[i]))
+        r.fail("calibration.box_max_m[" + std::to_string(i) + "]", std::to_string(k.box_max[i]),
+               "must exceed box_min_m[" + std::to_string(i) + "] (" + std::to_string(k.box_min[i]) + ")");
+    if (n["blink_half_period_ms"])
+      k.blink_half_period_ms = r.num(n["blink_half_period_ms"], "calibration.blink_half_period_ms", 40, 2000);
+    if (n["frames_per_state"]) k.frames_per_state = r.integer(n["frames_per_state"], "calibration.frames_per_state", 1, 100);
+    if (n["min_points"]) k.min_points = r.integer(n["min_points"], "calibration.min_points", 8, 10000);
+    if (n["max_residual_px"]) k.max_residual_px = r.num(n["max_residual_px"], "calibration.max_residual_px", 0.05, 50);
+    if (n["speed_m_s"]) k.speed_m_s = r.num(n["speed_m_s"], "calibration.speed_m_s", 0.01, 2.0);
+  }
+  c.collage.positions = {Vec3(0.95, 0.0, 0.45), Vec3(0.55, 0.85, 0.55), Vec3(0.55, -0.85, 0.55),
+                         Vec3(0.35, 0.6, 1.1), Vec3(0.35, -0.6, 1.1)};
+  if (const auto n = root["collage"]) {
+    r.keys(n, "collage", {"positions_m", "frames_per_pose", "margin_m", "speed_m_s"});
+    auto& k = c.collage;
+    if (const auto p = n["positions_m"]) {
+      if (!p.IsSequence() || p.size() < 2) r.fail("collage.positions_m", YAML::Dump(p), "a list of at least two [x, y, z]");
+      k.positions.clear();
+      for (std::size_t i = 0; i < p.size(); ++i)
+        k.positions.push_back(r.vec3(p[i], "collage.positions_m[" + std::to_string(i) + "]", -3, 3));
+    }
+    if (n["frames_per_pose"]) k.frames_per_pose = r.integer(n["frames_per_pose"], "collage.frames_per_pose", 1, 100);
+    if (n["margin_m"]) k.margin_m = r.num(n["margin_m"], "collage.margin_m", 0, 0.3);
+    if (n["speed_m_s"]) k.speed_m_s = r.num(n["speed_m_s"], "collage.speed_m_s", 0.01, 2.0);
   }
   if (root["demo_duration_s"]) c.demo_duration_s = r.num(root["demo_duration_s"], "demo_duration_s", 0.5, 3600);
   if (root["table_height_m"]) c.table_height_m = r.num(root["table_height_m"], "table_height_m", -1, 2);

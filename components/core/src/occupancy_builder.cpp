@@ -2,6 +2,8 @@
 
 #include "manyeyes/silhouette.hpp"
 
+#include <stdexcept>
+
 namespace manyeyes {
 
 OccupancyBuilder::OccupancyBuilder(const OccupancyConfig& config) : config_(config), grid_(config) {}
@@ -12,8 +14,16 @@ void OccupancyBuilder::set_camera(std::size_t slot, const CameraModel& model) {
   grid_.set_camera(slot, model);
 }
 
-void OccupancyBuilder::set_background(std::size_t slot, cv::Mat background) {
-  if (slot >= backgrounds_.size()) backgrounds_.resize(slot + 1);
+void OccupancyBuilder::set_background(std::size_t slot, cv::Mat background, cv::Mat revealed) {
+  if (slot >= backgrounds_.size()) {
+    backgrounds_.resize(slot + 1);
+    unrevealed_.resize(slot + 1);
+  }
+  if (!revealed.empty() && revealed.size() != background.size())
+    throw std::invalid_argument("OccupancyBuilder: revealed mask and background sizes differ");
+  unrevealed_[slot] = revealed.empty() || cv::countNonZero(revealed) == static_cast<int>(revealed.total())
+                          ? cv::Mat()
+                          : cv::Mat(revealed == 0);
   backgrounds_[slot] = std::move(background);
 }
 
@@ -29,6 +39,8 @@ std::vector<std::size_t> OccupancyBuilder::process(const std::vector<const cv::M
       continue;
     }
     difference_mask(*frames[s], backgrounds_[s], config_.diff_threshold, masks_[s]);
+    // the collage never saw the background there: nothing to compare with
+    if (!unrevealed_[s].empty()) masks_[s].setTo(kMaskUnknown, unrevealed_[s]);
     // where the robot may be seen this camera abstains (see OccupancyGrid)
     if (robot) mark_robot(models_[s], *robot, config_.robot_mask_margin_m, kMaskUnknown, masks_[s]);
     masks[s] = &masks_[s];

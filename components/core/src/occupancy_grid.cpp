@@ -82,7 +82,7 @@ void OccupancyGrid::carve(const std::vector<const cv::Mat*>& masks, const LinkCy
     const double margin = config_.robot_margin_m;
     auto is_robot = [&](std::int32_t v) {
       const Vec3 c = centre_of(v);
-      for (const auto& l : robot->links)
+      for (const auto& l : robot->parts())
         if (distance_to_segment(c, l.a, l.b) < l.radius + margin) return true;
       return false;
     };

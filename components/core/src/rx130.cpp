@@ -56,7 +56,7 @@ Pose Rx130Kinematics::forward(const Joints& q) const {
   return Pose{f.tool, f.r6};
 }
 
-LinkCylinders Rx130Kinematics::links(const Joints& q) const {
+LinkCylinders Rx130Kinematics::links(const Joints& q, bool lamp_out) const {
   const Frames f = frames(g_, q);
   LinkCylinders c;
   c.links[0] = {Vec3(0, 0, 0), f.shoulder, g_.base_radius_m};
@@ -66,7 +66,20 @@ LinkCylinders Rx130Kinematics::links(const Joints& q) const {
   // the bowl: a short wide cylinder ending at the tool point
   c.links[4] = {f.flange, f.flange + f.r6 * Vec3(0, 0, 0.5 * g_.tool_length_m), 0.03};
   c.links[5] = {f.flange + f.r6 * Vec3(0, 0, 0.5 * g_.tool_length_m), f.tool, g_.tool_radius_m};
+  c.lamp_centre = f.tool + f.r6 * g_.lamp_offset_m;
+  c.lamp_radius = g_.lamp_radius_m;
+  c.lamp_out = lamp_out;
   return c;
+}
+
+std::vector<Cylinder> LinkCylinders::parts() const {
+  std::vector<Cylinder> p(links.begin(), links.end());
+  if (lamp_out) {
+    const Vec3 up = (links[5].a - links[5].b).normalized();  // along the tool axis
+    // the bulb and its stalk up to the rim
+    p.push_back({lamp_centre - lamp_radius * up, links[5].b, lamp_radius});
+  }
+  return p;
 }
 
 bool Rx130Kinematics::within_limits(const Joints& q) const {

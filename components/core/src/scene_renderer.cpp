@@ -49,8 +49,9 @@ struct Clutter {
 
 }  // namespace
 
-SceneRenderer::SceneRenderer(const CameraModel& camera, double noise_sigma, unsigned seed, double floor_z)
-    : camera_(camera), noise_sigma_(noise_sigma) {
+SceneRenderer::SceneRenderer(const CameraModel& camera, double noise_sigma, double gain_flicker, unsigned seed,
+                             double floor_z)
+    : camera_(camera), noise_sigma_(noise_sigma), gain_flicker_(gain_flicker) {
   const auto& k = camera.intrinsics();
   const Clutter clutter(12345);  // the cell is the same for every camera
   constexpr double kRoom = Clutter::kRoom;
@@ -95,37 +96,128 @@ SceneRenderer::SceneRenderer(const CameraModel& camera, double noise_sigma, unsi
   for (auto& v : noise_) v = static_cast<std::int8_t>(std::clamp(std::lround(n(rng)), -127L, 127L));
 }
 
-void SceneRenderer::draw(const std::vector<ShadedCylinder>& shapes, cv::Mat& img, bool mask) const {
+namespace {
+std::uint64_t mix(std::uint64_t h) {  // splitmix64 finaliser
+  h ^= h >> 30;
+  h *= 0xBF58476D1CE4E5B9ull;
+  h ^= h >> 27;
+  h *= 0x94D049BB133111EBull;
+  return h ^ (h >> 31);
+}
+}  // namespace
+
+Scene workcell_scene(const LinkCylinders* robot, bool lamp_lit, const std::vector<ObjectState>& objects) {
+  Scene scene;
+  if (robot) {
+    for (std::size_t i = 0; i < robot->links.size(); ++i)
+      scene.cylinders.push_back({robot->links[i], static_cast<std::uint8_t>(i == 5 ? 200 : 230)});
+    if (robot->lamp_out)  // its stalk is a few millimetres thick: not drawn
+      scene.spheres.push_back({robot->lamp_centre, robot->lamp_radius, lamp_lit ? kLampLit : kLampDark});
+  }
+  for (const auto& o : objects)
+    scene.cylinders.push_back({{o.position, o.position + Vec3(0, 0, o.height_m), o.radius_m},
+                               static_cast<std::uint8_t>(std::clamp(o.brightness, 0.0, 255.0))});
+  return scene;
+}
+
+double SceneRenderer::gain(std::uint64_t frame_index) const {
+  if (gain_flicker_ <= 0) return 1.0;
+  // two uniforms from the frame index -> one normal (Box-Muller): reproducible per frame
+  const std::uint64_t h = mix(frame_index ^ 0x6A09E667F3BCC909ull);
+  const double u1 = (static_cast<double>(h >> 11) + 0.5) / 9007199254740992.0;
+  const double u2 = (static_cast<double>(mix(h) >> 11) + 0.5) / 9007199254740992.0;
+  return 1.0 + gain_flicker_ * std::sqrt(-2 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+}
+
+void SceneRenderer::draw(const Scene& scene, cv::Mat& img, bool mask) const {
   const Vec3 centre = camera_.centre();
   std::vector<std::pair<double, const ShadedCylinder*>> order;
-  for (const auto& s : shapes) order.push_back({-(0.5 * (s.cylinder.a + s.cylinder.b) - centre).norm(), &s});
+  for (const auto& s : scene.cylinders) order.push_back({-(0.5 * (s.cylinder.a + s.cylinder.b) - centre).norm(), &s});
   std::sort(order.begin(), order.end(), [](const auto& l, const auto& r) { return l.first < r.first; });  // far first
 
   for (const auto& [depth, s] : order) {
     (void)depth;
     fill_cylinder(camera_, s->cylinder, mask ? 255 : s->grey, img);
   }
+  for (const auto& sphere : scene.spheres) draw_sphere(sphere, scene.cylinders, img, mask);
 }
 
-void SceneRenderer::render(const std::vector<ShadedCylinder>& shapes, std::uint64_t frame_index, cv::Mat& out) const {
+void SceneRenderer::draw_sphere(const ShadedSphere& sphere, const std::vector<ShadedCylinder>& occluders,
+                                cv::Mat& img, bool mask) const {
+  constexpr int kSub = 4;  // 4 x 4 samples per pixel: coverage to 1/16, centroids to ~0.02 px
+  const auto centre_px = camera_.project(sphere.centre);
+  if (!centre_px) return;
+  const Vec3 eye = camera_.centre();
+  const double dist = (sphere.centre - eye).norm();
+  if (dist <= sphere.radius) return;
+  const auto& k = camera_.intrinsics();
+  // generous bounds: the pinhole radius, widened for distortion and the perspective ellipse
+  const double r_px = 1.5 * std::max(k.fx, k.fy) * sphere.radius / std::sqrt(dist * dist - sphere.radius * sphere.radius) + 2;
+  const int x0 = std::max(0, static_cast<int>(std::floor(centre_px->x() - r_px)));
+  const int y0 = std::max(0, static_cast<int>(std::floor(centre_px->y() - r_px)));
+  const int x1 = std::min(k.width - 1, static_cast<int>(std::ceil(centre_px->x() + r_px)));
+  const int y1 = std::min(k.height - 1, static_cast<int>(std::ceil(centre_px->y() + r_px)));
+  if (x0 > x1 || y0 > y1) return;
+  // rays over so small a box are bilinear in the pixel (undistorting each sample is costly)
+  const double bx0 = x0 - 0.5, by0 = y0 - 0.5, bx1 = x1 + 0.5, by1 = y1 + 0.5;
+  const Vec3 r00 = camera_.ray({bx0, by0}), r10 = camera_.ray({bx1, by0});
+  const Vec3 r01 = camera_.ray({bx0, by1}), r11 = camera_.ray({bx1, by1});
+  for (int y = y0; y <= y1; ++y) {
+    auto* row = img.ptr<std::uint8_t>(y);
+    for (int x = x0; x <= x1; ++x) {
+      int covered = 0;
+      for (int sy = 0; sy < kSub; ++sy)
+        for (int sx = 0; sx < kSub; ++sx) {
+          const double u = (x - 0.5 + (sx + 0.5) / kSub - bx0) / (bx1 - bx0);
+          const double v = (y - 0.5 + (sy + 0.5) / kSub - by0) / (by1 - by0);
+          const Vec3 d = ((1 - u) * (1 - v) * r00 + u * (1 - v) * r10 + (1 - u) * v * r01 + u * v * r11).normalized();
+          const double s = ray_hit_sphere(eye, d, sphere.centre, sphere.radius);
+          if (s < 0) continue;
+          bool hidden = false;
+          for (const auto& o : occluders) {
+            const double h = ray_hit_cylinder(eye, d, o.cylinder);
+            if (h > 0 && h < s) {
+              hidden = true;
+              break;
+            }
+          }
+          covered += !hidden;
+        }
+      if (covered == 0) continue;
+      if (mask) {
+        if (2 * covered >= kSub * kSub) row[x] = 255;
+      } else {
+        const double c = static_cast<double>(covered) / (kSub * kSub);
+        row[x] = static_cast<std::uint8_t>(std::lround((1 - c) * row[x] + c * sphere.grey));
+      }
+    }
+  }
+}
+
+void SceneRenderer::render(const Scene& scene, std::uint64_t frame_index, cv::Mat& out) const {
   background_.copyTo(out);
-  draw(shapes, out, false);
-  if (noise_sigma_ <= 0) return;
+  draw(scene, out, false);
+  const double g = gain(frame_index);
+  if (noise_sigma_ <= 0 && g == 1.0) return;
+  std::uint8_t lut[256];
+  for (int v = 0; v < 256; ++v) lut[v] = static_cast<std::uint8_t>(std::clamp(std::lround(g * v), 0L, 255L));
   const std::size_t n = static_cast<std::size_t>(out.total());
-  // splitmix-style hash of the frame index picks the table offset
-  std::uint64_t h = frame_index * 0x9E3779B97F4A7C15ull;
-  h ^= h >> 31;
-  const std::int8_t* noise = noise_.data() + (h % (noise_.size() - n));
   std::uint8_t* px = out.ptr<std::uint8_t>();
+  if (noise_sigma_ <= 0) {
+    for (std::size_t i = 0; i < n; ++i) px[i] = lut[px[i]];
+    return;
+  }
+  // the frame index picks the noise table's offset
+  const std::int8_t* noise = noise_.data() + (mix(frame_index) % (noise_.size() - n));
   for (std::size_t i = 0; i < n; ++i) {
-    const int v = px[i] + noise[i];
+    const int v = lut[px[i]] + noise[i];
     px[i] = static_cast<std::uint8_t>(v < 0 ? 0 : (v > 255 ? 255 : v));
   }
 }
 
-void SceneRenderer::silhouettes(const std::vector<ShadedCylinder>& shapes, cv::Mat& out) const {
+void SceneRenderer::silhouettes(const Scene& scene, cv::Mat& out) const {
   out = cv::Mat::zeros(background_.size(), CV_8UC1);
-  draw(shapes, out, true);
+  draw(scene, out, true);
 }
 
 }  // namespace manyeyes

@@ -12,4 +12,18 @@ std::vector<ObjectState> WorldModel::at(TimeNs t) const {
   return out;
 }
 
+bool LampSchedule::lit(TimeNs t) const {
+  if (mode != Mode::kBlink) return mode == Mode::kOn;
+  if (half_period <= 0 || t < origin) return false;
+  return ((t - origin) / half_period) % 2 == 0;
+}
+
+bool LampSchedule::steady(TimeNs t, TimeNs guard) const {
+  if (mode != Mode::kBlink) return true;
+  if (half_period <= 0) return false;
+  if (t < origin) return origin - t >= guard;
+  const TimeNs phase = (t - origin) % half_period;
+  return phase >= guard && half_period - phase >= guard;
+}
+
 }  // namespace manyeyes

@@ -16,7 +16,8 @@ namespace xml = eprosima::fastrtps::xmlparser;
 
 const std::vector<std::string> kTopicRoles = {"camera_frame",      "camera_info",   "joint_state",
                                               "object_detections", "occupancy_map", "tracked_object",
-                                              "alter_command",     "alarm",         "sim_truth"};
+                                              "alter_command",     "alarm",         "sim_truth",
+                                              "lamp"};
 
 namespace {
 

@@ -1,5 +1,10 @@
 #include "manyeyes/dds/conversions.hpp"
 
+#include <filesystem>
+
+#include "manyeyes/calibration_file.hpp"
+#include "manyeyes/errors.hpp"
+
 namespace manyeyes::dds {
 
 CameraInfo to_camera_info(int id, const CameraModel& m, const std::string& source, TimeNs stamp) {
@@ -39,6 +44,22 @@ CameraModel to_camera_model(const CameraInfo& ci) {
 nlohmann::json to_json(const Alarm& a) {
   return {{"source", a.source()},     {"topic", a.topic()}, {"kind", a.kind()},         {"measured", a.measured()},
           {"contract", a.contract()}, {"count", a.count()}, {"stamp_ns", a.stamp_ns()}, {"detail", a.detail()}};
+}
+
+std::optional<CameraInfo> calibrated_camera_info(const std::string& dir, int camera_id, int width, int height,
+                                                 TimeNs stamp) {
+  const std::string path = calibration_path(dir, camera_id);
+  if (!std::filesystem::exists(path)) return std::nullopt;
+  const CameraCalibration c = read_calibration_file(path);
+  if (c.camera_id != camera_id)
+    throw InputError(path, "camera_id", std::to_string(c.camera_id), "must be " + std::to_string(camera_id) +
+                                                                         " (the camera this file is named for)");
+  const auto& k = c.model.intrinsics();
+  if (width > 0 && (k.width != width || k.height != height))
+    throw InputError(path, "image_width/image_height", std::to_string(k.width) + "x" + std::to_string(k.height),
+                     "must be the camera's " + std::to_string(width) + "x" + std::to_string(height) +
+                         ": recalibrate after changing the resolution");
+  return to_camera_info(camera_id, c.model, "calibration:" + path, stamp);
 }
 
 }  // namespace manyeyes::dds

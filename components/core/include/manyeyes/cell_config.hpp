@@ -1,6 +1,7 @@
 #pragma once
 // The cell's configuration (config/cell.yaml): geometry, cameras, objects, pipeline settings.
 // Timing numbers are not here: they belong to the topic contracts in qos/.
+#include <array>
 #include <string>
 #include <vector>
 
@@ -9,8 +10,12 @@
 
 namespace manyeyes {
 
+// A camera of the cell. The pipeline needs only its id (its calibration comes from
+// `manyeyes calibrate`); the simulator also needs where it stands and its lens, which a real
+// cell's config leaves out.
 struct CameraPlacement {
   int id = 0;
+  bool placed = false;           // position, aim and lens given: the simulator can render it
   Vec3 position = Vec3::Zero();  // on the camera frame around the cell
   Vec3 look_at = Vec3::Zero();
   CameraIntrinsics intrinsics;
@@ -25,8 +30,29 @@ struct ObjectSpec {
 };
 
 struct RenderConfig {
-  double noise_sigma = 2.0;  // grey levels, Gaussian sensor noise
+  double noise_sigma = 2.0;     // grey levels, Gaussian sensor noise
+  double gain_flicker = 0.01;   // standard deviation of each frame's gain
   unsigned seed = 1;
+};
+
+// `manyeyes calibrate`: the lamp visits a grid of tool positions (the seed's 64) and blinks.
+struct CalibrationConfig {
+  std::array<int, 3> grid{{4, 4, 4}};        // positions along x, y, z
+  Vec3 box_min = Vec3(0.55, -0.45, 0.30);    // tool point, world frame (the lamp is 12 cm below)
+  Vec3 box_max = Vec3(1.00, 0.45, 0.85);
+  double blink_half_period_ms = 100;         // lit for this long, then dark as long
+  int frames_per_state = 6;                  // lit and dark frames summed per position
+  int min_points = 12;                       // a camera seeing fewer positions is not solved
+  double max_residual_px = 1.0;              // points the fit misses by more are outliers
+  double speed_m_s = 0.4;                    // tool speed between positions
+};
+
+// `manyeyes collage`: the robot stands at each position while frames are taken.
+struct CollageConfig {
+  std::vector<Vec3> positions;  // tool points; the defaults are set by load_cell_config
+  int frames_per_pose = 8;      // averaged per pose
+  double margin_m = 0.02;       // the link cylinders are inflated by this when marking hidden pixels
+  double speed_m_s = 0.4;
 };
 
 struct RobotConfig {
@@ -47,7 +73,6 @@ struct OccupancyConfig {
   double robot_margin_m = 0.04;        // voxels this close to a link cylinder are the robot
   double robot_mask_margin_m = 0.015;  // image pixels this close to a link's silhouette abstain
   int min_detection_voxels = 3;
-  std::string background_dir;  // where background_<id>.png are read; "" = run directory
 };
 
 struct TrackerConfig {
@@ -73,10 +98,15 @@ struct CellConfig {
   OccupancyConfig occupancy;
   TrackerConfig tracker;
   CommanderConfig commander;
+  CalibrationConfig calibration;
+  CollageConfig collage;
   double demo_duration_s = 7.0;
   double table_height_m = 0.0;
 
-  std::vector<CameraModel> camera_models() const;  // the true models (simulation)
+  // The true models (simulation); throws InputError for a camera without a placement.
+  std::vector<CameraModel> camera_models() const;
+  CameraModel true_model(int camera_id) const;
+  const CameraPlacement* camera(int camera_id) const;
 };
 
 // Parses and validates; throws InputError naming the file, field, value and allowed range.

@@ -34,4 +34,10 @@ struct Cylinder {
 // Distance from point p to the segment ab.
 double distance_to_segment(const Vec3& p, const Vec3& a, const Vec3& b);
 
+// Ray casting (the collage's hidden-pixel test, the lamp's occlusion): the distance s > 0
+// along the unit ray origin + s * dir to the first hit, or a negative value for no hit.
+// The cylinder is closed by its two end discs.
+double ray_hit_cylinder(const Vec3& origin, const Vec3& dir, const Cylinder& c);
+double ray_hit_sphere(const Vec3& origin, const Vec3& dir, const Vec3& centre, double radius);
+
 }  // namespace manyeyes

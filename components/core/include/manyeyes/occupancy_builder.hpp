@@ -17,7 +17,9 @@ class OccupancyBuilder {
 
   // Once per calibration: the camera's model and its voxel -> pixel look-up table.
   void set_camera(std::size_t slot, const CameraModel& model);
-  void set_background(std::size_t slot, cv::Mat background);
+  // The collage's background and where it was revealed (255); unrevealed pixels abstain.
+  // An empty `revealed` means every pixel is known.
+  void set_background(std::size_t slot, cv::Mat background, cv::Mat revealed = {});
   bool has_camera(std::size_t slot) const { return slot < models_.size() && grid_.has_camera(slot); }
   bool has_background(std::size_t slot) const { return slot < backgrounds_.size() && !backgrounds_[slot].empty(); }
 
@@ -34,6 +36,7 @@ class OccupancyBuilder {
   OccupancyGrid grid_;
   std::vector<CameraModel> models_;
   std::vector<cv::Mat> backgrounds_;
+  std::vector<cv::Mat> unrevealed_;  // 255 where the collage never saw the background
   std::vector<cv::Mat> masks_;  // reused between frame sets
 };
 

@@ -9,6 +9,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "manyeyes/geometry.hpp"
 
@@ -28,14 +29,25 @@ struct Rx130Geometry {
   double forearm_radius_m = 0.08;
   double wrist_radius_m = 0.06;
   double tool_radius_m = 0.045;  // the 90 mm bowl
+  // The calibration lamp (the seed's blinking bulb) on a retractable stalk on the bowl's
+  // axis: its centre in the tool frame (tool z points out of the bowl), 12 cm beyond the rim
+  // where the cameras above see past the bowl. It is out only while calibrating.
+  Vec3 lamp_offset_m = Vec3(0.0, 0.0, 0.12);
+  double lamp_radius_m = 0.015;
   // Joint limits, radians (RX-130 datasheet values, rounded).
   Joints lower = {{-2.79, -2.40, -2.49, -4.71, -1.83, -4.71}};
   Joints upper = {{2.79, 2.40, 2.49, 4.71, 2.09, 4.71}};
 };
 
-// The six cylinders (base column, upper arm, forearm, wrist, flange, tool) at joints q.
+// The six cylinders (base column, upper arm, forearm, wrist, flange, tool) at joints q, and
+// the lamp: a sphere, enclosed for masking by a short cylinder along the tool axis.
 struct LinkCylinders {
   std::array<Cylinder, 6> links;
+  Vec3 lamp_centre = Vec3::Zero();
+  double lamp_radius = 0;
+  bool lamp_out = false;  // the stalk is extended (calibration)
+  // Every part that hides the background: the links, and the lamp when it is out.
+  std::vector<Cylinder> parts() const;
 };
 
 enum class IkStatus { kOk, kOutOfReach, kJointLimit };
@@ -53,7 +65,7 @@ class Rx130Kinematics {
   const Rx130Geometry& geometry() const { return g_; }
 
   Pose forward(const Joints& q) const;
-  LinkCylinders links(const Joints& q) const;
+  LinkCylinders links(const Joints& q, bool lamp_out = false) const;
   // Of the up to eight closed-form solutions, the one within limits nearest to `seed`.
   IkResult inverse(const Pose& tool, const Joints& seed) const;
   bool within_limits(const Joints& q) const;

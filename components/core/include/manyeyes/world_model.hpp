@@ -17,6 +17,20 @@ struct ObjectState {
   double brightness = 0;
 };
 
+// The calibration lamp on the end effector: off, on, or blinking with a fixed half period
+// from an origin. Its state is a function of time, so the cameras (which render it) and the
+// calibration (which classifies frames as lit or dark) agree without exchanging frames.
+struct LampSchedule {
+  enum class Mode { kOff, kOn, kBlink };
+  Mode mode = Mode::kOff;
+  TimeNs origin = 0;       // blinking: lit during [origin, origin + half), dark the next half, ...
+  TimeNs half_period = 0;  // blinking only
+
+  bool lit(TimeNs t) const;
+  // True when t is at least `guard` away from every switch (blinking) or the lamp is steady.
+  bool steady(TimeNs t, TimeNs guard) const;
+};
+
 class WorldModel {
  public:
   WorldModel(std::vector<ObjectSpec> objects, TimeNs start) : objects_(std::move(objects)), start_(start) {}

@@ -2,6 +2,7 @@
 // Conversions between the IDL types and the core's types, in one place.
 #include <array>
 #include <cstdlib>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -19,6 +20,12 @@ inline std::array<double, 3> to_array(const Vec3& v) { return {v.x(), v.y(), v.z
 
 CameraInfo to_camera_info(int id, const CameraModel& model, const std::string& source, TimeNs stamp);
 CameraModel to_camera_model(const CameraInfo& info);
+
+// The camera info a camera driver publishes: its calibration file in `dir`, if there is one
+// (source "calibration:<file>"). Throws InputError for a corrupt file, a file of another
+// camera, or one calibrated at another image size than the camera delivers (width/height > 0).
+std::optional<CameraInfo> calibrated_camera_info(const std::string& dir, int camera_id, int width, int height,
+                                                 TimeNs stamp);
 
 // The joint state nearest in time to t (the robot as it stood at a capture), or nullptr.
 template <class Container>

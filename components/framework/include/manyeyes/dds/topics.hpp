@@ -18,6 +18,7 @@ inline std::string occupancy_map() { return "manyeyes/occupancy/map"; }
 inline std::string tracked_object() { return "manyeyes/tracker/object"; }
 inline std::string alarms() { return "manyeyes/alarms"; }
 inline std::string sim_truth() { return "manyeyes/sim/truth"; }
+inline std::string lamp() { return "manyeyes/robot/lamp"; }
 
 // Every topic of a cell with this config: what `manyeyes record` records by default.
 inline std::vector<TopicSpec> workcell(const CellConfig& cell) {
@@ -33,6 +34,7 @@ inline std::vector<TopicSpec> workcell(const CellConfig& cell) {
   t.push_back({tracked_object(), "tracked_object", "TrackedObject"});
   t.push_back({alarms(), "alarm", "Alarm"});
   t.push_back({sim_truth(), "sim_truth", "SimTruth"});
+  t.push_back({lamp(), "lamp", "LampCommand"});
   return t;
 }
 
