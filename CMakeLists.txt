@@ -121,7 +121,9 @@ add_library(manyeyes_components STATIC
   components/recorder/recorder.cpp
   components/player/player.cpp
   components/player/stepped.cpp
-  components/capture/capture_component.cpp)
+  components/capture/capture_component.cpp
+  components/calibration/cell_session.cpp
+  components/calibration/procedures.cpp)
 target_include_directories(manyeyes_components PUBLIC components)
 target_link_libraries(manyeyes_components
   PUBLIC manyeyes::framework manyeyes::storage opencv_imgcodecs opencv_videoio ${OCTOMAP_LIBRARIES}

@@ -5,7 +5,9 @@
 table_height_m: 0.0      # the belt the object rides on; the robot base stands on the same floor
 demo_duration_s: 7.0
 
-# Six cameras on the cube frame around the cell (the cell spans x -0.7..1.5, y -1.0..1.0,
+# Six simulated cameras on the cube frame around the cell (placement, focal length, principal
+# point and radial distortion make the simulator's lens; the pipeline never reads them: it uses
+# the calibration `manyeyes calibrate` measures; a real camera is listed by its id only) (the cell spans x -0.7..1.5, y -1.0..1.0,
 # z 0..1.5; the frame stands 0.5 m beyond it horizontally and 1.0 m above it): four on the
 # top edges, two on vertical edges at mid height, all aimed inward at the work area.
 cameras:
@@ -21,7 +23,8 @@ objects:
   - {radius_m: 0.035, height_m: 0.06, start_m: [0.85, -0.30, 0.0], velocity_m_s: [0.0, 0.09, 0.0], brightness: 30}
 
 render:
-  noise_sigma: 2.0
+  noise_sigma: 2.0     # grey levels of Gaussian sensor noise
+  gain_flicker: 0.01   # each frame's gain varies by this (standard deviation)
   seed: 1
 
 robot:
@@ -52,3 +55,21 @@ commander:
   follow_s: 1.5
   rim_clearance_m: 0.004
   strategy: predicted
+
+# `manyeyes calibrate` (docs/calibration.md): the lamp visits a grid of tool positions and blinks.
+calibration:
+  grid: [4, 4, 4]                  # 64 positions, as in the seed
+  box_min_m: [0.55, -0.45, 0.30]   # tool point; the lamp hangs 12 cm below it
+  box_max_m: [1.00, 0.45, 0.85]
+  blink_half_period_ms: 100        # lit 100 ms, dark 100 ms
+  frames_per_state: 6              # lit and dark frames summed at each position
+  min_points: 12                   # fewer sightings: the camera is not solved
+  max_residual_px: 1.0             # sightings the fit misses by more are outliers
+  speed_m_s: 0.4
+
+# `manyeyes collage`: poses that together uncover the background the arm hides.
+collage:
+  positions_m: [[0.95, 0.0, 0.45], [0.55, 0.85, 0.55], [0.55, -0.85, 0.55], [0.35, 0.6, 1.1], [0.35, -0.6, 1.1]]
+  frames_per_pose: 8
+  margin_m: 0.02                   # link cylinders inflated by this when marking hidden pixels
+  speed_m_s: 0.4

@@ -37,6 +37,13 @@ target_link_libraries(manyeyes_dds_tests PRIVATE manyeyes::components GTest::gte
 target_compile_definitions(manyeyes_dds_tests PRIVATE ${MANYEYES_TEST_DEFS})
 gtest_discover_tests(manyeyes_dds_tests PROPERTIES LABELS dds)
 
+# `manyeyes calibrate` and `manyeyes collage` over DDS: the cell state the whole runs use.
+add_executable(manyeyes_setup_tests setup/test_setup.cpp)
+target_link_libraries(manyeyes_setup_tests PRIVATE manyeyes::core GTest::gtest_main manyeyes_warnings)
+target_compile_definitions(manyeyes_setup_tests PRIVATE ${MANYEYES_TEST_DEFS})
+add_dependencies(manyeyes_setup_tests manyeyes)
+gtest_discover_tests(manyeyes_setup_tests PROPERTIES LABELS cli TIMEOUT 400 RUN_SERIAL TRUE FIXTURES_SETUP cell_state)
+
 # The command-line program, across processes (each test its own domain id).
 add_executable(manyeyes_cli_tests cli/test_cli.cpp)
 target_link_libraries(manyeyes_cli_tests PRIVATE manyeyes::framework manyeyes::storage opencv_videoio GTest::gtest_main manyeyes_warnings)
@@ -44,7 +51,7 @@ target_compile_definitions(manyeyes_cli_tests PRIVATE ${MANYEYES_TEST_DEFS})
 target_include_directories(manyeyes_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(manyeyes_cli_tests manyeyes)
 # whole runs measure timing: keep them off the cores the other tests use
-gtest_discover_tests(manyeyes_cli_tests PROPERTIES LABELS cli TIMEOUT 180 RUN_SERIAL TRUE)
+gtest_discover_tests(manyeyes_cli_tests PROPERTIES LABELS cli TIMEOUT 300 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
 
 # Recorded samples (tests/data) through the pipeline's logic in stepped mode.
 add_executable(manyeyes_recorded_tests recorded/test_recorded.cpp)

@@ -8,16 +8,25 @@
 
 namespace manyeyes {
 
+namespace {
+constexpr TimeNs kCalibrationPoll = 1'000'000'000;  // how often a changed calibration file is noticed
+}  // namespace
+
 LampSchedule to_lamp_schedule(const LampCommand& cmd) {
   LampSchedule s;
   switch (cmd.mode()) {
-    case 0: s.mode = LampSchedule::Mode::kOff; break;
-    case 1: s.mode = LampSchedule::Mode::kOn; break;
+    case 0:
+      s.mode = LampSchedule::Mode::kOff;
+      break;
+    case 1:
+      s.mode = LampSchedule::Mode::kOn;
+      break;
     case 2:
       s.mode = LampSchedule::Mode::kBlink;
       if (cmd.half_period_ns() == 0) throw std::invalid_argument("blinking lamp command with half_period_ns = 0");
       break;
-    default: throw std::invalid_argument("lamp command mode " + std::to_string(cmd.mode()) + " (0 off, 1 on, 2 blink)");
+    default:
+      throw std::invalid_argument("lamp command mode " + std::to_string(cmd.mode()) + " (0 off, 1 on, 2 blink)");
   }
   s.origin = static_cast<TimeNs>(cmd.origin_ns());
   s.half_period = static_cast<TimeNs>(cmd.half_period_ns());
@@ -37,18 +46,18 @@ CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContex
     Camera c{id,
              std::make_unique<SceneRenderer>(truth, run.cell.render.noise_sigma, run.cell.render.gain_flicker,
                                              run.cell.render.seed * 101 + id, run.cell.table_height_m),
-             &node.writer<CameraFramePubSubType>(dds::topics::camera_frame(id), "camera_frame"),
-             ""};
-    auto info = dds::calibrated_camera_info(run.calibration_dir, id, placement.intrinsics.width,
-                                                  placement.intrinsics.height, node.clock().now());
-    auto& info_writer = node.writer<CameraInfoPubSubType>(dds::topics::camera_info(id), "camera_info");
-    if (info) {
-      c.info_source = info->source();
-      info_writer.write(*info);
-    } else {
+             &node.writer<CameraFramePubSubType>(dds::topics::camera_frame(id), "camera_frame"), nullptr};
+    auto* info_writer = &node.writer<CameraInfoPubSubType>(dds::topics::camera_info(id), "camera_info");
+    c.calibration = std::make_unique<dds::CalibrationPublisher>(
+        run.calibration_dir, id, placement.intrinsics.width, placement.intrinsics.height,
+        [info_writer](CameraInfo& info) { info_writer->write(info); },
+        [this, id](const std::string& why) {
+          node_.raise("calibration_unreadable", dds::topics::camera_info(id), 0, 0, why);
+        });
+    c.calibration->poll(node.clock().now());
+    if (c.calibration->source().empty())
       std::cerr << "camera " << id << ": no calibration in " << run.calibration_dir
                 << " (run `manyeyes calibrate`): frames without camera info\n";
-    }
     cameras_.push_back(std::move(c));
   }
   if (cameras_.empty()) throw std::runtime_error("camera array: none of the requested cameras is in the cell config");
@@ -71,6 +80,9 @@ CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContex
     }
   });
   node.every("capture", period_, [this](TimeNs t) { capture(t); });
+  node.every("calibration", kCalibrationPoll, [this](TimeNs t) {
+    for (auto& c : cameras_) c.calibration->poll(t);
+  });
 }
 
 void CameraArrayComponent::capture(TimeNs t) {
@@ -79,7 +91,8 @@ void CameraArrayComponent::capture(TimeNs t) {
   bool lit = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (joints_) robot = kinematics_.links(joints_->position_rad());
+    // the lamp's stalk is out whenever the lamp is not switched off
+    if (joints_) robot = kinematics_.links(joints_->position_rad(), lamp_.mode != LampSchedule::Mode::kOff);
     lit = lamp_.lit(t);
     if (truth_) {
       const double dt = ns_to_s(t - static_cast<TimeNs>(truth_->stamp_ns()));
@@ -116,7 +129,8 @@ nlohmann::json CameraArrayComponent::report() const {
   nlohmann::json cams = nlohmann::json::array();
   for (const auto& c : cameras_)
     cams.push_back({{"id", c.id},
-                    {"camera_info", c.info_source.empty() ? nlohmann::json(nullptr) : nlohmann::json(c.info_source)}});
+                    {"camera_info", c.calibration->source().empty() ? nlohmann::json(nullptr)
+                                                                    : nlohmann::json(c.calibration->source())}});
   return {{"cameras", cams}, {"frame_sets", frames_}, {"lamp_lit_frame_sets", lamp_lit_frames_}};
 }
 

@@ -8,6 +8,7 @@
 #include "LampCommandPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
 #include "manyeyes/dds/component.hpp"
+#include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/scene_renderer.hpp"
 
 namespace manyeyes {
@@ -20,8 +21,8 @@ namespace manyeyes {
 //   in:  joint_state, sim_truth, lamp
 //   out: camera_frame (one topic per camera), camera_info (durable)
 // Like a real camera driver it publishes the calibration it finds in the calibration
-// directory (camera_<id>.yaml, from `manyeyes calibrate`), never the simulator's truth; an
-// uncalibrated camera publishes frames and no camera info.
+// directory (camera_<id>.yaml, from `manyeyes calibrate`), again whenever the file changes,
+// never the simulator's truth; an uncalibrated camera publishes frames and no camera info.
 class CameraArrayComponent final : public dds::Component {
  public:
   CameraArrayComponent(dds::Node& node, const dds::RunContext& run);
@@ -32,7 +33,7 @@ class CameraArrayComponent final : public dds::Component {
     int id;
     std::unique_ptr<SceneRenderer> renderer;
     dds::Writer<CameraFrame>* frames;
-    std::string info_source;  // "" when uncalibrated
+    std::unique_ptr<dds::CalibrationPublisher> calibration;
   };
   void capture(TimeNs t);
   dds::Node& node_;

@@ -45,12 +45,16 @@ CaptureComponent::CaptureComponent(dds::Node& node, const dds::RunContext& run)
                      "at most 1280x1024 pixels (the CameraFrame bound)");
   if (!is_index(source_)) capture_.set(cv::CAP_PROP_POS_FRAMES, 0);  // a file starts again at its first frame
   // the camera's calibration, durable for the occupancy builder (none: frames only)
-  auto& info_writer = node.writer<CameraInfoPubSubType>(dds::topics::camera_info(camera_id_), "camera_info");
-  if (auto info =
-          dds::calibrated_camera_info(run.calibration_dir, camera_id_, image_.cols, image_.rows, node.clock().now())) {
-    info_source_ = info->source();
-    info_writer.write(*info);
-  } else {
+  auto* info_writer = &node.writer<CameraInfoPubSubType>(dds::topics::camera_info(camera_id_), "camera_info");
+  calibration_ = std::make_unique<dds::CalibrationPublisher>(
+      run.calibration_dir, camera_id_, image_.cols, image_.rows,
+      [info_writer](CameraInfo& info) { info_writer->write(info); },
+      [this](const std::string& why) {
+        node_.raise("calibration_unreadable", dds::topics::camera_info(camera_id_), 0, 0, why);
+      });
+  calibration_->poll(node.clock().now());
+  node.every("calibration", s_to_ns(1.0), [this](TimeNs t) { calibration_->poll(t); });
+  if (calibration_->source().empty()) {
     std::cerr << "capture camera " << camera_id_ << ": no calibration in " << run.calibration_dir
               << ": frames without camera info\n";
   }
@@ -87,9 +91,13 @@ void CaptureComponent::grab(TimeNs t) {
 }
 
 nlohmann::json CaptureComponent::report() const {
-  return {
-      {"source", source_},   {"camera", camera_id_}, {"published", published_}, {"failed", failed_},
-      {"ended", ended_},     {"camera_info", info_source_.empty() ? nlohmann::json(nullptr) : nlohmann::json(info_source_)}};
+  return {{"source", source_},
+          {"camera", camera_id_},
+          {"published", published_},
+          {"failed", failed_},
+          {"ended", ended_},
+          {"camera_info",
+           calibration_->source().empty() ? nlohmann::json(nullptr) : nlohmann::json(calibration_->source())}};
 }
 
 }  // namespace manyeyes

@@ -4,6 +4,7 @@
 #include "CameraFramePubSubTypes.h"
 #include "CameraInfoPubSubTypes.h"
 #include "manyeyes/dds/component.hpp"
+#include "manyeyes/dds/conversions.hpp"
 
 namespace manyeyes {
 
@@ -25,7 +26,7 @@ class CaptureComponent final : public dds::Component {
   void grab(TimeNs t);
   dds::Node& node_;
   std::string source_;
-  std::string info_source_;  // "" when uncalibrated
+  std::unique_ptr<dds::CalibrationPublisher> calibration_;
   int camera_id_;
   cv::VideoCapture capture_;
   dds::Writer<CameraFrame>& frames_;

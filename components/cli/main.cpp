@@ -17,6 +17,7 @@
 
 #include <fastdds/dds/log/Log.hpp>
 
+#include "../calibration/procedures.hpp"
 #include "../evaluator/evaluator.hpp"
 #include "bench.hpp"
 #include "json_out.hpp"
@@ -45,7 +46,18 @@ struct Common {
   int domain = 0;
   std::string out;
   std::string json;
+  std::string calibration = "var/calibration";
+  std::string collage = "var/collage";
+  std::string pipeline_config;  // demo: the config the pipeline components get ("" = --config)
 };
+
+// Where the measured cell state lives: calibration files and the background collage.
+void add_cell_state(CLI::App* app, Common& c) {
+  app->add_option("--calibration", c.calibration, "directory of the camera calibration files (manyeyes calibrate)")
+      ->capture_default_str();
+  app->add_option("--collage", c.collage, "directory of the background collage (manyeyes collage)")
+      ->capture_default_str();
+}
 
 void add_common(CLI::App* app, Common& c, bool with_config = true) {
   if (with_config) app->add_option("--config", c.config, "cell configuration (YAML)")->capture_default_str();
@@ -147,9 +159,13 @@ int cmd_run(const Common& c, const std::vector<std::string>& names, const std::s
   install_signals();
   SteadyClock clock;
   const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
-  manyeyes::dds::RunContext run{load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out,
+  manyeyes::dds::RunContext run{load_cell_config(c.config),
+                                c.out.empty() ? default_run_dir() : c.out,
                                 cameras.empty() ? std::vector<int>{} : parse_ids(cameras),
-                                run_start > 0 ? static_cast<TimeNs>(run_start) : clock.now(), capture_source};
+                                run_start > 0 ? static_cast<TimeNs>(run_start) : clock.now(),
+                                capture_source,
+                                c.calibration,
+                                c.collage};
   Process p;
   for (const auto& n : names) p.add(n, contracts, c.domain, clock, run);
   p.start();
@@ -173,11 +189,110 @@ int cmd_run(const Common& c, const std::vector<std::string>& names, const std::s
   return 0;
 }
 
+// ---- calibrate / collage -------------------------------------------------------------------
+std::string num(const nlohmann::json& v, int digits) {
+  if (v.is_null()) return "-";
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << v.get<double>();
+  return s.str();
+}
+
+void print_calibration(const nlohmann::json& r, std::ostream& o) {
+  o << "\n== camera calibration (" << r["positions_reached"] << " of " << r["positions"] << " positions, "
+    << num(r["duration_s"], 1) << " s; the seed's run took about 150 s) ==\n";
+  const bool truth = r["truth"] == "simulation";
+  o << std::left << std::setw(7) << "camera" << std::right << std::setw(8) << "points" << std::setw(8) << "hidden"
+    << std::setw(6) << "outl" << std::setw(9) << "rms px" << std::setw(15) << "worst px (pos)";
+  if (truth)
+    o << std::setw(10) << "focal %" << std::setw(8) << "pp px" << std::setw(11) << "centre mm" << std::setw(9)
+      << "ray mm";
+  o << "  status\n";
+  for (const auto& c : r["cameras"]) {
+    o << std::left << std::setw(7) << c["camera"].get<int>() << std::right << std::setw(8)
+      << (std::to_string(c.value("points_used", 0)) + "/" + std::to_string(c.value("points_offered", 0)))
+      << std::setw(8) << c.value("points_hidden", 0) << std::setw(6) << c.value("outliers", 0);
+    if (c["ok"].get<bool>()) {
+      o << std::setw(9) << num(c["reprojection_rms_px"], 3) << std::setw(15)
+        << (num(c["worst_residual_px"], 3) + " (" + std::to_string(c["worst_position"].get<int>()) + ")");
+      if (truth)
+        o << std::setw(10) << num(c.value("focal_error_pct", nlohmann::json()), 3) << std::setw(8)
+          << num(c.value("principal_point_error_px", nlohmann::json()), 2) << std::setw(11)
+          << num(c.value("centre_error_mm", nlohmann::json()), 2) << std::setw(9)
+          << num(c.value("ray_error_mm", nlohmann::json()), 2);
+      o << "  " << c["file"].get<std::string>() << "\n";
+    } else {
+      o << "  FAILED: " << c["reason"].get<std::string>() << "\n";
+    }
+  }
+  if (truth)
+    o << "(errors against the simulator's truth, computed for this report only; targets: focal < 0.5 %, pp < 2 px,\n"
+         " centre < 5 mm, rms < 0.3 px, ray < 3 mm at 2 m)\n";
+}
+
+void print_collage(const nlohmann::json& r, std::ostream& o) {
+  o << "\n== background collage (" << r["poses"] << " poses, " << num(r["duration_s"], 1) << " s) ==\n";
+  const bool truth = r["truth"] == "simulation";
+  o << std::left << std::setw(7) << "camera" << std::right << std::setw(10) << "revealed";
+  if (truth) o << std::setw(12) << "correct" << std::setw(13) << "robot left";
+  o << "  file\n";
+  for (const auto& c : r["cameras"]) {
+    o << std::left << std::setw(7) << c["camera"].get<int>() << std::right;
+    if (!c["ok"].get<bool>()) {
+      o << "  FAILED: " << c["reason"].get<std::string>() << "\n";
+      continue;
+    }
+    o << std::setw(9) << num(c["revealed_pct"], 2) << "%";
+    if (truth)
+      o << std::setw(11) << num(c["revealed_correct_pct"], 2) << "%" << std::setw(13)
+        << c["robot_pixels_left"].get<long>();
+    o << "  " << c["background_file"].get<std::string>() << "\n";
+  }
+  for (const auto& c : r["skipped"]) o << "camera " << c["camera"] << ": " << c["reason"].get<std::string>() << "\n";
+  if (truth)
+    o << "(correct: revealed pixels within 3 noise sigma of the true empty cell, target >= 99.5 %; robot left: robot\n"
+         " pixels the collage took as background, target 0; never-revealed pixels are marked in revealed_<id>.png)\n";
+}
+
+SetupOptions setup_options(const Common& c, const manyeyes::dds::ContractSet& contracts, bool external) {
+  SetupOptions o;
+  o.cell = load_cell_config(c.config);
+  o.contracts = &contracts;
+  o.domain = c.domain;
+  o.calibration_dir = c.calibration;
+  o.collage_dir = c.collage;
+  o.simulate = !external;
+  return o;
+}
+
+int cmd_calibrate(const Common& c, bool external) {
+  const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
+  const auto report = run_calibrate(setup_options(c, contracts, external), std::cout);
+  print_calibration(report, std::cout);
+  std::cout << "report: " << c.calibration << "/calibration_report.json\n";
+  write_json(c.json, report);
+  const int solved = report["cameras_calibrated"].get<int>();
+  return solved == 0 ? 1 : (solved < static_cast<int>(report["cameras"].size()) ? 3 : 0);
+}
+
+int cmd_collage(const Common& c, bool external) {
+  const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
+  const auto report = run_collage(setup_options(c, contracts, external), std::cout);
+  print_collage(report, std::cout);
+  std::cout << "report: " << c.collage << "/collage_report.json\n";
+  write_json(c.json, report);
+  for (const auto& cam : report["cameras"])
+    if (!cam["ok"].get<bool>()) return 3;
+  return 0;
+}
+
 // ---- demo ------------------------------------------------------------------------------
 struct Child {
   std::string label;
   pid_t pid;
 };
+
+// The components that turn measurements into commands (everything but the simulated cell).
+bool is_pipeline(const std::string& name) { return name == "occupancy" || name == "tracker" || name == "commander"; }
 
 pid_t spawn(const std::string& self, const std::vector<std::string>& args) {
   const pid_t pid = fork();
@@ -231,9 +346,28 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   install_signals();
   SteadyClock clock;
   const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
-  manyeyes::dds::RunContext run{load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out, {}, 0, ""};
+  manyeyes::dds::RunContext run{
+      load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out, {}, 0, "", c.calibration, c.collage};
+  // the pipeline (occupancy, tracker, commander) may get a config without the simulator's
+  // camera placements: it needs only what the cameras measured
+  manyeyes::dds::RunContext pipeline_run = run;
+  if (!c.pipeline_config.empty()) pipeline_run.cell = load_cell_config(c.pipeline_config);
   if (duration <= 0) duration = run.cell.demo_duration_s;
   fs::create_directories(run.run_dir);
+  nlohmann::json setup;
+  if (!calibration_exists(c.calibration)) {
+    std::cout << "no calibration in " << c.calibration << ": calibrating the cameras first (manyeyes calibrate)\n";
+    const auto r = run_calibrate(setup_options(c, contracts, false), std::cout);
+    print_calibration(r, std::cout);
+    if (r["cameras_calibrated"].get<int>() == 0) throw std::runtime_error("calibration failed for every camera");
+    setup["calibration"] = r;
+  }
+  if (!collage_exists(c.collage)) {
+    std::cout << "no background collage in " << c.collage << ": assembling it first (manyeyes collage)\n";
+    const auto r = run_collage(setup_options(c, contracts, false), std::cout);
+    print_collage(r, std::cout);
+    setup["collage"] = r;
+  }
   int kill_id = -1;
   double kill_at = 0;
   if (!kill_camera.empty()) {
@@ -256,12 +390,12 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   Process local;
   std::vector<Child> children;
   if (processes) {
-    const std::vector<std::string> base = {"--config",    c.config,
-                                           "--qos",       c.qos,
-                                           "--domain",    std::to_string(c.domain),
-                                           "--out",       run.run_dir,
-                                           "--run-start", std::to_string(run.run_start)};
+    const std::vector<std::string> base = {"--qos",         c.qos,         "--domain",    std::to_string(c.domain),
+                                           "--out",         run.run_dir,   "--run-start", std::to_string(run.run_start),
+                                           "--calibration", c.calibration, "--collage",   c.collage};
     auto args = [&](std::vector<std::string> a) {
+      const bool pipeline = a.size() > 1 && is_pipeline(a[1]);
+      a.insert(a.end(), {"--config", pipeline && !c.pipeline_config.empty() ? c.pipeline_config : c.config});
       a.insert(a.end(), base.begin(), base.end());
       return a;
     };
@@ -276,7 +410,8 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
     }
     std::cout << "spawned " << children.size() << " component processes\n";
   } else {
-    for (const auto& name : component_names()) local.add(name, contracts, c.domain, clock, run);
+    for (const auto& name : component_names())
+      local.add(name, contracts, c.domain, clock, is_pipeline(name) ? pipeline_run : run);
     local.start();
   }
   std::cout << "running the catch scenario for " << duration << " s (run directory " << run.run_dir << ")\n";
@@ -335,6 +470,10 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   eval_node.stop();
   const std::string report_path = run.run_dir + "/report.json";
   report["report_file"] = report_path;
+  report["calibration_dir"] = c.calibration;
+  report["collage_dir"] = c.collage;
+  if (!c.pipeline_config.empty()) report["pipeline_config"] = c.pipeline_config;
+  if (!setup.empty()) report["setup"] = setup;
   write_json(report_path, report);
   write_json(c.json, report);
   print_summary(report, std::cout);
@@ -460,6 +599,10 @@ int main(int argc, char** argv) {
   demo->add_option("--kill-camera", kill_camera,
                    "fault injection with --processes: ID@SECONDS kills that camera's process");
   demo->add_option("--out", common.out, "run directory (default runs/<date-time>)");
+  add_cell_state(demo, common);
+  demo->add_option("--pipeline-config", common.pipeline_config,
+                   "cell configuration for the occupancy builder, tracker and commander (default --config); "
+                   "it needs no camera placements, as the pipeline uses only the calibration files");
   demo->add_option("--json", common.json, "also write the run report here");
 
   auto* run = app.add_subcommand("run", "run components in this process until Ctrl-C (or --duration)");
@@ -477,6 +620,24 @@ int main(int argc, char** argv) {
   run->add_option("--out", common.out, "run directory shared by the cell's components");
   run->add_option("--run-start", run_start, "the world's t = 0 (ns since epoch), to share it between processes");
   run->add_option("--json", common.json, "write the components' report here");
+  add_cell_state(run, common);
+
+  bool external = false;
+  auto* calibrate = app.add_subcommand(
+      "calibrate",
+      "calibrate every camera with the blinking lamp on the robot (Tsai + least squares; docs/calibration.md)");
+  add_common(calibrate, common);
+  add_cell_state(calibrate, common);
+  calibrate->add_flag("--external", external,
+                      "drive a cell already running on the domain (default: run the simulated cell here)");
+  calibrate->add_option("--json", common.json, "also write the calibration report here");
+  auto* collage = app.add_subcommand(
+      "collage", "assemble each camera's empty background with the robot in the cell (docs/calibration.md)");
+  add_common(collage, common);
+  add_cell_state(collage, common);
+  collage->add_flag("--external", external,
+                    "drive a cell already running on the domain (default: run the simulated cell here)");
+  collage->add_option("--json", common.json, "also write the collage report here");
 
   auto* alarms = app.add_subcommand("alarms", "show the alarms of any running cell, one line each");
   add_common(alarms, common, false);
@@ -561,6 +722,8 @@ int main(int argc, char** argv) {
       return cmd_run(common, names, cameras, run_duration, run_start, capture_source);
     }
     if (*alarms) return cmd_alarms(common, alarm_duration);
+    if (*calibrate) return cmd_calibrate(common, external);
+    if (*collage) return cmd_collage(common, external);
     if (*contracts) return cmd_contracts(common);
     if (*record) {
       install_signals();

@@ -78,7 +78,8 @@ std::optional<CollageImages> OccupancyComponent::load_background(Slot& s) {
     s.background_file = c->background_file;
     return c;
   } catch (const InputError& e) {
-    if (!s.background_missing_raised) node_.raise("background_unreadable", dds::topics::camera_frame(s.camera_id), 0, 0, e.what());
+    if (!s.background_missing_raised)
+      node_.raise("background_unreadable", dds::topics::camera_frame(s.camera_id), 0, 0, e.what());
     s.background_missing_raised = true;
     return std::nullopt;
   }
@@ -246,9 +247,10 @@ nlohmann::json OccupancyComponent::report() const {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     for (const auto& s : slots_)
-      cams.push_back({{"id", s.camera_id},
-                      {"camera_info", s.info_source.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.info_source)},
-                      {"background", s.background_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.background_file)}});
+      cams.push_back(
+          {{"id", s.camera_id},
+           {"camera_info", s.info_source.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.info_source)},
+           {"background", s.background_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.background_file)}});
   }
   std::lock_guard<std::mutex> lock(result_mutex_);
   return {{"cameras", cams},

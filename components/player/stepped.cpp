@@ -1,5 +1,9 @@
 #include "stepped.hpp"
 
+#include <filesystem>
+
+#include "manyeyes/collage.hpp"
+
 #include <cstring>
 #include <map>
 
@@ -48,7 +52,13 @@ SteppedResult replay_stepped(const std::string& mcap, const CellConfig& cell, co
   std::map<int, std::size_t> slot_of;
   for (std::size_t s = 0; s < cell.cameras.size(); ++s) {
     slot_of[cell.cameras[s].id] = s;
-    const std::string path = backgrounds + "/background_" + std::to_string(cell.cameras[s].id) + ".png";
+    const int id = cell.cameras[s].id;
+    const std::string path = collage_background_path(backgrounds, id);
+    if (std::filesystem::exists(collage_revealed_path(backgrounds, id))) {  // a collage: pixels it never saw abstain
+      auto c = read_collage(backgrounds, id);
+      builder.set_background(s, std::move(c->background), std::move(c->revealed));
+      continue;
+    }
     cv::Mat bg = cv::imread(path, cv::IMREAD_GRAYSCALE);
     if (bg.empty())
       throw InputError(path, "(file)", "(unreadable)", "the stepped replay needs each camera's background");

@@ -67,9 +67,24 @@ std::string write(const std::string& name, const std::string& text) {
   return path;
 }
 
-std::string common(int domain) {
+// The cell's measured state, made once by tests/setup (the cell_state fixture): every run
+// here uses that calibration and collage, as a real cell would after `manyeyes calibrate`
+// and `manyeyes collage`.
+const std::string kCellState = (fs::temp_directory_path() / "manyeyes_cell_state").string();
+const std::string kCalibration = kCellState + "/calibration";
+const std::string kCollage = kCellState + "/collage";
+
+std::string cell_state() {
+  EXPECT_TRUE(fs::exists(kCalibration + "/calibration_report.json") && fs::exists(kCollage + "/collage_report.json"))
+      << "run the setup test first (ctest runs it as the cell_state fixture)";
+  return " --calibration " + kCalibration + " --collage " + kCollage;
+}
+
+std::string without_cell_state(int domain) {
   return " --config " + kConfig + " --qos " + kQos + " --domain " + std::to_string(domain);
 }
+
+std::string common(int domain) { return without_cell_state(domain) + cell_state(); }
 
 void expect_rate(const nlohmann::json& report, const std::string& topic, double hz) {
   ASSERT_TRUE(report["topics"].contains(topic)) << topic;
@@ -79,7 +94,7 @@ void expect_rate(const nlohmann::json& report, const std::string& topic, double 
 }  // namespace
 
 TEST(Cli, EveryCommandHasHelp) {
-  for (const std::string cmd : {"", "demo", "run", "alarms", "contracts"}) {
+  for (const std::string cmd : {"", "demo", "run", "alarms", "contracts", "calibrate", "collage"}) {
     const auto r = run_cli(cmd + " --help", "help");
     EXPECT_EQ(r.code, 0) << cmd;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << cmd << ": " << r.out;
@@ -173,10 +188,27 @@ TEST(Cli, AMismatchedProfileRaisesAnIncompatibleQosAlarm) {
 }
 
 // The acceptance run: every component (and each camera) in its own process.
+// The pipeline's config lists the cameras by id only: no placement, focal length, principal
+// point or distortion of the simulator reaches the occupancy builder, tracker or commander.
+std::string pipeline_config_without_truth() {
+  std::string text = read(kConfig), out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    const auto at = line.find("- {id: ");
+    if (at != std::string::npos && line.find("position_m") != std::string::npos)
+      line = line.substr(0, at) + "- {id: " + line.substr(at + 7, line.find(',') - at - 7) + "}";
+    out += line + "\n";
+  }
+  EXPECT_EQ(out.find("position_m"), std::string::npos);
+  return write("pipeline_cell.yaml", out);
+}
+
 TEST(Cli, TheWholePipelineAcrossProcessesCatchesTheObject) {
   const auto out = tmp("multiprocess");
   fs::remove_all(out);
-  const auto r = run_cli("demo --processes" + common(134) + " --out " + out + " --json " + out + "/r.json", "multi");
+  const auto r = run_cli("demo --processes" + common(134) + " --pipeline-config " + pipeline_config_without_truth() +
+                             " --out " + out + " --json " + out + "/r.json",
+                         "multi");
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   const auto j = load_json(out + "/r.json");
   EXPECT_TRUE(j["caught"].get<bool>()) << j["lunge_error_mm"];
@@ -197,6 +229,86 @@ TEST(Cli, TheWholePipelineAcrossProcessesCatchesTheObject) {
   EXPECT_DOUBLE_EQ(j["lags_ms"]["motion"]["model"].get<double>(), df);
   EXPECT_TRUE(fs::exists(out + "/final_map.bt"));
   EXPECT_EQ(read(out + "/final_map.bt").rfind("# Octomap OcTree binary file", 0), 0u);
+  // what the occupancy builder used: every camera model from its calibration file, every
+  // background from the collage, and no background anywhere else
+  const auto occ = load_json(out + "/component_occupancy.json")["occupancy"]["component"];
+  ASSERT_EQ(occ["cameras"].size(), 6u) << occ.dump();
+  for (const auto& c : occ["cameras"]) {
+    const std::string id = std::to_string(c["id"].get<int>());
+    EXPECT_EQ(c["camera_info"], "calibration:" + kCalibration + "/camera_" + id + ".yaml");
+    EXPECT_EQ(c["background"], kCollage + "/background_" + id + ".png");
+  }
+  for (const auto& f : fs::directory_iterator(out))
+    EXPECT_EQ(f.path().filename().string().find("background"), std::string::npos) << f.path();
+}
+
+TEST(Cli, TheDemoCalibratesAndCollagesFirstWhenTheCellHasNeither) {
+  // a quicker calibration than the default 64 positions, so the test stays short; and a
+  // seventh camera looking up at the ceiling, which never sees the lamp
+  std::string text = read(kConfig);
+  const auto cam5 = text.find("  - {id: 5,");
+  ASSERT_NE(cam5, std::string::npos);
+  text.insert(text.find('\n', cam5) + 1,
+              "  - {id: 6, position_m: [0.85, 0.0, 2.5], look_at_m: [0.85, 0.0, 5.0], focal_px: 520}\n");
+  const auto cal = text.find("\ncalibration:");
+  ASSERT_NE(cal, std::string::npos);
+  text = text.substr(0, cal) +
+         "\ncalibration: {grid: [3, 3, 3], frames_per_state: 3}\ncollage: {frames_per_pose: 3, positions_m: "
+         "[[0.95, 0.0, 0.45], [0.55, 0.85, 0.55], [0.55, -0.85, 0.55]]}\n";
+  const auto config = write("quick_cell.yaml", text);
+  const auto out = tmp("fresh_cell");
+  fs::remove_all(out);
+  const auto r =
+      run_cli("demo --config " + config + " --qos " + kQos + " --domain 145 --calibration " + out +
+                  "/calibration --collage " + out + "/collage --out " + out + "/run --json " + out + "/r.json",
+              "fresh_cell");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("calibrating the cameras first"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("assembling it first"), std::string::npos) << r.out;
+  const auto j = load_json(out + "/r.json");
+  EXPECT_TRUE(j["caught"].get<bool>());
+  EXPECT_EQ(j["setup"]["calibration"]["positions"].get<int>(), 27);
+  EXPECT_EQ(j["setup"]["calibration"]["cameras_calibrated"].get<int>(), 6);
+  // the camera that never saw the lamp fails with its reason; the others still calibrate
+  const auto& up = j["setup"]["calibration"]["cameras"][6];
+  EXPECT_FALSE(up["ok"].get<bool>());
+  EXPECT_NE(up["reason"].get<std::string>().find("only 0 positions seen the lamp"), std::string::npos) << up;
+  EXPECT_NE(r.out.find("FAILED: only 0 positions seen the lamp"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out + "/calibration/camera_6.yaml"));
+  EXPECT_EQ(j["setup"]["collage"]["skipped"][0]["camera"].get<int>(), 6);
+  for (int cam = 0; cam < 6; ++cam) {
+    EXPECT_TRUE(fs::exists(out + "/calibration/camera_" + std::to_string(cam) + ".yaml")) << cam;
+    EXPECT_TRUE(fs::exists(out + "/collage/revealed_" + std::to_string(cam) + ".png")) << cam;
+  }
+  // a second demo finds both and goes straight to the catch
+  const auto again = run_cli("demo --config " + config + " --qos " + kQos + " --domain 145 --calibration " + out +
+                                 "/calibration --collage " + out + "/collage --duration 1 --out " + out + "/run2",
+                             "fresh_cell2");
+  EXPECT_EQ(again.out.find("first"), std::string::npos) << again.out;
+}
+
+TEST(Cli, ACorruptOrMissingCalibrationIsNamedWithItsField) {
+  const auto dir = tmp("bad_calibration");
+  fs::remove_all(dir);
+  fs::copy(kCalibration, dir);
+  std::string text = read(dir + "/camera_2.yaml");
+  text.replace(text.find("camera_matrix"), 13, "camera_matrx");
+  std::ofstream(dir + "/camera_2.yaml") << text;
+  const auto r = run_cli("run cameras --duration 1" + without_cell_state(146) + " --calibration " + dir, "badcal");
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find(dir + "/camera_2.yaml: camera_matrix = (missing)"), std::string::npos) << r.err;
+  std::ofstream(dir + "/camera_2.yaml") << "%YAML:1.0\ncamera_id: 2\nimage_width: [unclosed\n";
+  const auto s = run_cli("run cameras --duration 1" + without_cell_state(146) + " --calibration " + dir, "badcal2");
+  EXPECT_EQ(s.code, 2) << s.out << s.err;
+  EXPECT_NE(s.err.find(dir + "/camera_2.yaml"), std::string::npos) << s.err;
+  // the collage needs a calibration
+  const auto empty = tmp("no_calibration");
+  fs::remove_all(empty);
+  fs::create_directories(empty);
+  const auto c =
+      run_cli("collage" + without_cell_state(146) + " --calibration " + empty + " --collage " + empty, "nocal");
+  EXPECT_NE(c.code, 0);
+  EXPECT_NE(c.err.find("run `manyeyes calibrate` first"), std::string::npos) << c.err;
 }
 
 TEST(Cli, KillingACameraRaisesALivelinessAlarmWithinItsLease) {
@@ -251,8 +363,8 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   const auto out = tmp("record");
   fs::remove_all(out);
   fs::create_directories(out);
-  const std::string rec = kBin + " record --duration 9" + common(137) + " --out " + out + "/run.mcap --json " + out +
-                          "/rec.json > " + out + "/rec.txt 2>&1";
+  const std::string rec = kBin + " record --duration 9" + without_cell_state(137) + " --out " + out +
+                          "/run.mcap --json " + out + "/rec.json > " + out + "/rec.txt 2>&1";
   const std::string demo = kBin + " demo" + common(137) + " --out " + out + "/demo > " + out + "/demo.txt 2>&1";
   const int status = std::system(("(" + rec + " & sleep 1.5; " + demo + "; wait)").c_str());
   ASSERT_TRUE(WIFEXITED(status)) << read(out + "/rec.txt");
@@ -265,7 +377,7 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   const auto c = load_json(out + "/check.json");
   EXPECT_EQ(c["messages"].get<long>(), r["messages"].get<long>());
   EXPECT_EQ(c["statistics_messages"].get<long>(), c["messages"].get<long>());
-  EXPECT_EQ(c["topics"].size(), 19u);
+  EXPECT_EQ(c["topics"].size(), 20u);  // 6 x (frame, info) + 8 cell topics, the lamp among them
   long frames0 = c["topics"]["manyeyes/camera/0/frame"]["messages"].get<long>();
   EXPECT_GT(frames0, 180);  // about 6.5 s of 30 Hz
   for (int cam = 1; cam < 6; ++cam)
@@ -281,7 +393,7 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   // The stepped replay: the recorded frames through the occupancy builder, tracker and
   // commander on a simulated clock. The same recording gives the same result every run ...
   const std::string stepped = "replay " + out + "/run.mcap --stepped --config " + kConfig + " --qos " + kQos +
-                              " --backgrounds " + out + "/demo --json ";
+                              " --backgrounds " + kCollage + " --json ";
   ASSERT_EQ(run_cli(stepped + out + "/stepped1.json", "stepped1").code, 0);
   ASSERT_EQ(run_cli(stepped + out + "/stepped2.json", "stepped2").code, 0);
   EXPECT_EQ(read(out + "/stepped1.json"), read(out + "/stepped2.json"));
@@ -334,7 +446,7 @@ TEST(Cli, AKilledRecordersFileIsRecovered) {
   fs::remove_all(out);
   fs::create_directories(out);
   const std::string cell = kBin + " run world robot --duration 6" + common(138) + " --out " + out + " > /dev/null 2>&1";
-  const std::string rec = kBin + " record --topics sim_truth,joint_state" + common(138) + " --out " + out +
+  const std::string rec = kBin + " record --topics sim_truth,joint_state" + without_cell_state(138) + " --out " + out +
                           "/killed.mcap > /dev/null 2>&1 & pid=$!; sleep 4; kill -9 $pid";
   const int status = std::system(("(" + cell + " & " + rec + "; wait)").c_str());
   ASSERT_TRUE(WIFEXITED(status));
@@ -370,16 +482,16 @@ TEST(Cli, ReplayReproducesTheLiveDetectionsAndTracks) {
   const auto out = tmp("replay");
   fs::remove_all(out);
   fs::create_directories(out);
-  const std::string rec =
-      kBin + " record --duration 9" + common(139) + " --out " + out + "/live.mcap > " + out + "/rec.txt 2>&1";
+  const std::string rec = kBin + " record --duration 9" + without_cell_state(139) + " --out " + out + "/live.mcap > " +
+                          out + "/rec.txt 2>&1";
   const std::string demo = kBin + " demo" + common(139) + " --out " + out + "/demo > /dev/null 2>&1";
   int status = std::system(("(" + rec + " & sleep 1.5; " + demo + "; wait)").c_str());
   ASSERT_TRUE(WIFEXITED(status));
   // the replay: occupancy and tracker read the live run's backgrounds from its run directory
   const std::string pipeline =
       kBin + " run occupancy tracker --duration 13" + common(140) + " --out " + out + "/demo > /dev/null 2>&1";
-  const std::string rec2 = kBin + " record --topics object_detections,tracked_object --duration 12" + common(140) +
-                           " --out " + out + "/replayed.mcap > /dev/null 2>&1";
+  const std::string rec2 = kBin + " record --topics object_detections,tracked_object --duration 12" +
+                           without_cell_state(140) + " --out " + out + "/replayed.mcap > /dev/null 2>&1";
   const std::string play = "sleep 2; " + kBin + " replay " + out +
                            "/live.mcap --topics camera_frame,camera_info,joint_state" + " --qos " + kQos +
                            " --domain 140 --json " + out + "/replay.json > /dev/null 2>&1";
@@ -492,10 +604,10 @@ TEST(Cli, AVideoFileCameraPublishesOnTheCameraTopic) {
       w.write(m);
     }
   }
-  const std::string rec = kBin + " record --topics manyeyes/camera/3/frame --duration 4" + common(143) + " --out " +
-                          out + "/cap.mcap --json " + out + "/rec.json > /dev/null 2>&1";
+  const std::string rec = kBin + " record --topics manyeyes/camera/3/frame --duration 4" + without_cell_state(143) +
+                          " --out " + out + "/cap.mcap --json " + out + "/rec.json > /dev/null 2>&1";
   const std::string cap = "sleep 1; " + kBin + " run capture --source " + video + " --cameras 3 --duration 2.5" +
-                          common(143) + " --out " + out + " --json " + out + "/cap.json > /dev/null 2>&1";
+                          without_cell_state(143) + " --out " + out + " --json " + out + "/cap.json > /dev/null 2>&1";
   const int status = std::system(("(" + rec + " & " + cap + "; wait)").c_str());
   ASSERT_TRUE(WIFEXITED(status));
   const auto c = load_json(out + "/cap.json");
@@ -507,8 +619,8 @@ TEST(Cli, AVideoFileCameraPublishesOnTheCameraTopic) {
   EXPECT_EQ(frames[0].width(), 320u);
   EXPECT_EQ(frames[0].height(), 240u);
   EXPECT_EQ(frames[0].pixels().size(), 320u * 240u);
-  const auto bad =
-      run_cli("run capture --source " + out + "/missing.avi --cameras 3 --duration 1" + common(143), "capture_bad");
+  const auto bad = run_cli(
+      "run capture --source " + out + "/missing.avi --cameras 3 --duration 1" + without_cell_state(143), "capture_bad");
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("missing.avi"), std::string::npos) << bad.err;
 }

@@ -138,7 +138,10 @@ TEST(Calibration, RenderedBlinkingLampMeetsTheAccuracyTargets) {
                  " %, pp " + std::to_string(acc.principal_point_error_px) + " px, centre " +
                  std::to_string(acc.centre_error_mm) + " mm, ray " + std::to_string(acc.ray_error_mm) + " mm");
     EXPECT_GE(sol.points_used, 20);
-    std::cerr << "camera " << c.cameras[i].id << ": " << sol.points_used << " points, " << sol.hidden_poses.size() << " hidden, rms " << sol.reprojection_rms_px << " focal % " << acc.focal_error_pct << " pp " << acc.principal_point_error_px << " centre " << acc.centre_error_mm << " ray " << acc.ray_error_mm << "\n";
+    std::cerr << "camera " << c.cameras[i].id << ": " << sol.points_used << " points, " << sol.hidden_poses.size()
+              << " hidden, rms " << sol.reprojection_rms_px << " focal % " << acc.focal_error_pct << " pp "
+              << acc.principal_point_error_px << " centre " << acc.centre_error_mm << " ray " << acc.ray_error_mm
+              << "\n";
     EXPECT_LT(sol.reprojection_rms_px, 0.3);
     EXPECT_LT(acc.focal_error_pct, 0.5);
     EXPECT_LT(acc.principal_point_error_px, 2.0);

@@ -67,3 +67,26 @@ TEST(CellConfig, StructuralErrors) {
 }
 
 TEST(CellConfig, MissingFile) { EXPECT_THROW(load_cell_config("/nonexistent/cell.yaml"), InputError); }
+
+TEST(CellConfig, CameraSectionsAndTheSetUpCommandsAreChecked) {
+  // a key given twice is not silently resolved
+  expect_error("twice", std::string(kCamera) + "render: {noise_sigma: 1}\nrender: {noise_sigma: 2}\n", "render",
+               "each key may appear once");
+  // a real camera is listed by id; a simulated one needs both placement fields
+  const auto real = load_cell_config(write_config("real", "cameras:\n  - {id: 3}\n"));
+  EXPECT_FALSE(real.cameras[0].placed);
+  EXPECT_THROW(real.true_model(3), InputError);
+  expect_error("half", "cameras:\n  - {id: 0, position_m: [2, 0, 2.5]}\n", "cameras[0].look_at_m",
+               "position_m and look_at_m go together");
+  expect_error(
+      "pp", "cameras:\n  - {id: 0, position_m: [2, 0, 2.5], look_at_m: [0.8, 0, 0.1], principal_point_px: [700, 3]}\n",
+      "cameras[0].principal_point_px[0]", "must be in [0, 639]");
+  expect_error("grid", std::string(kCamera) + "calibration: {grid: [4, 0, 4]}\n", "calibration.grid[1]",
+               "must be in [1, 20]");
+  expect_error("box", std::string(kCamera) + "calibration: {box_min_m: [1, 0, 0], box_max_m: [0.5, 1, 1]}\n",
+               "calibration.box_max_m[0]", "must exceed box_min_m[0]");
+  expect_error("poses", std::string(kCamera) + "collage: {positions_m: [[1, 0, 0.5]]}\n", "collage.positions_m",
+               "at least two");
+  expect_error("flicker", std::string(kCamera) + "render: {gain_flicker: 0.5}\n", "render.gain_flicker",
+               "must be in [0, 0.2]");
+}

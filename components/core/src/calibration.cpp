@@ -135,7 +135,8 @@ CameraModel model_of(const Params& p, const Mat3& r0, int width, int height) {
   k.cy = p[3];
   k.distortion = {p[4], p[5], 0, 0, 0};
   const Vec3 w(p[6], p[7], p[8]);
-  const Mat3 r = (w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() : Mat3::Identity()) * r0;
+  const Mat3 r =
+      (w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() : Mat3::Identity()) * r0;
   return CameraModel(k, r, Vec3(p[9], p[10], p[11]));
 }
 
@@ -240,8 +241,9 @@ CalibrationSolution calibrate_camera(const std::vector<Correspondence>& points, 
   if (thin < st.min_thickness_ratio * wide) {
     std::ostringstream s;
     s.precision(3);
-    s << "the " << n << " points are nearly coplanar (spread " << thin * 1e3 << " mm out of their plane vs " << wide * 1e3
-      << " mm across it; Tsai's non-coplanar method needs a ratio of at least " << st.min_thickness_ratio << ")";
+    s << "the " << n << " points are nearly coplanar (spread " << thin * 1e3 << " mm out of their plane vs "
+      << wide * 1e3 << " mm across it; Tsai's non-coplanar method needs a ratio of at least " << st.min_thickness_ratio
+      << ")";
     sol.reason = s.str();
     return sol;
   }

@@ -20,7 +20,8 @@ void write_calibration_file(const std::string& path, const CameraCalibration& c)
   const std::string tmp = path + ".tmp.yaml";
   {
     cv::FileStorage fs(tmp, cv::FileStorage::WRITE);
-    if (!fs.isOpened()) throw InputError(path, "(file)", "(cannot write)", "the calibration directory must be writable");
+    if (!fs.isOpened())
+      throw InputError(path, "(file)", "(cannot write)", "the calibration directory must be writable");
     fs << "camera_id" << c.camera_id;
     fs << "image_width" << k.width << "image_height" << k.height;
     const cv::Mat km = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
@@ -50,7 +51,9 @@ class Fields {
     if (n.empty()) throw InputError(file_, name, "(missing)", "every calibration file has " + name);
     return n;
   }
-  double number(const std::string& name, double lo, double hi) const { return check(name, real(node(name), name), lo, hi); }
+  double number(const std::string& name, double lo, double hi) const {
+    return check(name, real(node(name), name), lo, hi);
+  }
   cv::Mat matrix(const std::string& name, int rows, int cols) const {
     cv::FileNode n = node(name);
     cv::Mat m;
@@ -61,8 +64,8 @@ class Fields {
     if (m.empty() || m.total() != static_cast<std::size_t>(rows * cols) || m.channels() != 1) {
       std::ostringstream s;
       s << (m.empty() ? "(not a matrix)" : std::to_string(m.rows) + "x" + std::to_string(m.cols));
-      throw InputError(file_, name, s.str(), "must be an OpenCV matrix of " + std::to_string(rows) + "x" +
-                                                 std::to_string(cols) + " numbers");
+      throw InputError(file_, name, s.str(),
+                       "must be an OpenCV matrix of " + std::to_string(rows) + "x" + std::to_string(cols) + " numbers");
     }
     m.convertTo(m, CV_64F);
     m = m.reshape(1, rows);
@@ -121,7 +124,8 @@ CameraCalibration read_calibration_file(const std::string& path) {
   Mat3 r;
   Vec3 t;
   for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = rm.at<double>(i / 3, i % 3);
-  for (int i = 0; i < 3; ++i) t[i] = f.check("translation_world_to_camera[" + std::to_string(i) + "]", tm.at<double>(i, 0), -100, 100);
+  for (int i = 0; i < 3; ++i)
+    t[i] = f.check("translation_world_to_camera[" + std::to_string(i) + "]", tm.at<double>(i, 0), -100, 100);
   const double ortho = (r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff();
   if (ortho > 1e-6 || r.determinant() < 0) {
     std::ostringstream s;

@@ -19,8 +19,11 @@ class Reader {
 
   void keys(const YAML::Node& n, const std::string& where, std::set<std::string> allowed) const {
     if (!n.IsMap()) fail(where, "(not a map)", "must be a mapping");
+    std::set<std::string> seen;
     for (const auto& kv : n) {
       const auto k = kv.first.as<std::string>();
+      if (!seen.insert(k).second)
+        fail(where.empty() ? k : where + "." + k, "(given twice)", "each key may appear once");
       if (!allowed.count(k)) {
         std::string list;
         for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
@@ -168,10 +171,13 @@ CellConfig load_cell_config(const std::string& path) {
     if (n["seed"]) c.render.seed = static_cast<unsigned>(r.integer(n["seed"], "render.seed", 0, 1 << 30));
   }
   if (const auto n = root["robot"]) {
-    r.keys(n, "robot",
-           {"home_joints_deg", "alter_max_step_mm", "motion_lag_ms", "tool_length_m", "lamp_offset_m", "lamp_radius_m"});
-    if (n["lamp_offset_m"]) c.robot.geometry.lamp_offset_m = r.vec3(n["lamp_offset_m"], "robot.lamp_offset_m", -0.5, 0.5);
-    if (n["lamp_radius_m"]) c.robot.geometry.lamp_radius_m = r.num(n["lamp_radius_m"], "robot.lamp_radius_m", 0.003, 0.1);
+    r.keys(
+        n, "robot",
+        {"home_joints_deg", "alter_max_step_mm", "motion_lag_ms", "tool_length_m", "lamp_offset_m", "lamp_radius_m"});
+    if (n["lamp_offset_m"])
+      c.robot.geometry.lamp_offset_m = r.vec3(n["lamp_offset_m"], "robot.lamp_offset_m", -0.5, 0.5);
+    if (n["lamp_radius_m"])
+      c.robot.geometry.lamp_radius_m = r.num(n["lamp_radius_m"], "robot.lamp_radius_m", 0.003, 0.1);
     if (n["home_joints_deg"]) {
       const auto h = n["home_joints_deg"];
       if (!h.IsSequence() || h.size() != 6)
@@ -251,18 +257,20 @@ CellConfig load_cell_config(const std::string& path) {
                "must exceed box_min_m[" + std::to_string(i) + "] (" + std::to_string(k.box_min[i]) + ")");
     if (n["blink_half_period_ms"])
       k.blink_half_period_ms = r.num(n["blink_half_period_ms"], "calibration.blink_half_period_ms", 40, 2000);
-    if (n["frames_per_state"]) k.frames_per_state = r.integer(n["frames_per_state"], "calibration.frames_per_state", 1, 100);
+    if (n["frames_per_state"])
+      k.frames_per_state = r.integer(n["frames_per_state"], "calibration.frames_per_state", 1, 100);
     if (n["min_points"]) k.min_points = r.integer(n["min_points"], "calibration.min_points", 8, 10000);
     if (n["max_residual_px"]) k.max_residual_px = r.num(n["max_residual_px"], "calibration.max_residual_px", 0.05, 50);
     if (n["speed_m_s"]) k.speed_m_s = r.num(n["speed_m_s"], "calibration.speed_m_s", 0.01, 2.0);
   }
-  c.collage.positions = {Vec3(0.95, 0.0, 0.45), Vec3(0.55, 0.85, 0.55), Vec3(0.55, -0.85, 0.55),
-                         Vec3(0.35, 0.6, 1.1), Vec3(0.35, -0.6, 1.1)};
+  c.collage.positions = {Vec3(0.95, 0.0, 0.45), Vec3(0.55, 0.85, 0.55), Vec3(0.55, -0.85, 0.55), Vec3(0.35, 0.6, 1.1),
+                         Vec3(0.35, -0.6, 1.1)};
   if (const auto n = root["collage"]) {
     r.keys(n, "collage", {"positions_m", "frames_per_pose", "margin_m", "speed_m_s"});
     auto& k = c.collage;
     if (const auto p = n["positions_m"]) {
-      if (!p.IsSequence() || p.size() < 2) r.fail("collage.positions_m", YAML::Dump(p), "a list of at least two [x, y, z]");
+      if (!p.IsSequence() || p.size() < 2)
+        r.fail("collage.positions_m", YAML::Dump(p), "a list of at least two [x, y, z]");
       k.positions.clear();
       for (std::size_t i = 0; i < p.size(); ++i)
         k.positions.push_back(r.vec3(p[i], "collage.positions_m[" + std::to_string(i) + "]", -3, 3));

@@ -34,8 +34,8 @@ cv::Rect candidate_box(const CameraModel& camera, const Cylinder& c) {
     for (int i = 0; i < kRim; ++i) {
       const double a = 6.283185307179586 * i / kRim;
       // a polygon circumscribing the circle, so the box bounds the true rim
-      const auto p = camera.project(centre + (c.radius / std::cos(3.14159265358979 / kRim)) *
-                                                 (std::cos(a) * u + std::sin(a) * v));
+      const auto p =
+          camera.project(centre + (c.radius / std::cos(3.14159265358979 / kRim)) * (std::cos(a) * u + std::sin(a) * v));
       if (!p) return all;
       x0 = std::min(x0, p->x());
       y0 = std::min(y0, p->y());
@@ -116,7 +116,8 @@ void write_collage(const std::string& dir, int camera_id, const cv::Mat& backgro
   for (const auto& [path, image] : {std::pair{collage_background_path(dir, camera_id), &background},
                                     std::pair{collage_revealed_path(dir, camera_id), &revealed}}) {
     const std::string tmp = path + ".tmp.png";
-    if (!cv::imwrite(tmp, *image)) throw InputError(path, "(file)", "(cannot write)", "the collage directory must be writable");
+    if (!cv::imwrite(tmp, *image))
+      throw InputError(path, "(file)", "(cannot write)", "the collage directory must be writable");
     std::filesystem::rename(tmp, path);
   }
 }
@@ -137,9 +138,9 @@ std::optional<CollageImages> read_collage(const std::string& dir, int camera_id)
     throw InputError(rp, "(image)", c.revealed.empty() ? "(unreadable)" : "(not 8-bit grey)",
                      "an 8-bit grey PNG written by manyeyes collage");
   if (c.revealed.size() != c.background.size())
-    throw InputError(rp, "(size)", std::to_string(c.revealed.cols) + "x" + std::to_string(c.revealed.rows),
-                     "must be the background's " + std::to_string(c.background.cols) + "x" +
-                         std::to_string(c.background.rows));
+    throw InputError(
+        rp, "(size)", std::to_string(c.revealed.cols) + "x" + std::to_string(c.revealed.rows),
+        "must be the background's " + std::to_string(c.background.cols) + "x" + std::to_string(c.background.rows));
   return c;
 }
 

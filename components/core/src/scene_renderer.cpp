@@ -142,8 +142,8 @@ void SceneRenderer::draw(const Scene& scene, cv::Mat& img, bool mask) const {
   for (const auto& sphere : scene.spheres) draw_sphere(sphere, scene.cylinders, img, mask);
 }
 
-void SceneRenderer::draw_sphere(const ShadedSphere& sphere, const std::vector<ShadedCylinder>& occluders,
-                                cv::Mat& img, bool mask) const {
+void SceneRenderer::draw_sphere(const ShadedSphere& sphere, const std::vector<ShadedCylinder>& occluders, cv::Mat& img,
+                                bool mask) const {
   constexpr int kSub = 4;  // 4 x 4 samples per pixel: coverage to 1/16, centroids to ~0.02 px
   const auto centre_px = camera_.project(sphere.centre);
   if (!centre_px) return;
@@ -152,7 +152,8 @@ void SceneRenderer::draw_sphere(const ShadedSphere& sphere, const std::vector<Sh
   if (dist <= sphere.radius) return;
   const auto& k = camera_.intrinsics();
   // generous bounds: the pinhole radius, widened for distortion and the perspective ellipse
-  const double r_px = 1.5 * std::max(k.fx, k.fy) * sphere.radius / std::sqrt(dist * dist - sphere.radius * sphere.radius) + 2;
+  const double r_px =
+      1.5 * std::max(k.fx, k.fy) * sphere.radius / std::sqrt(dist * dist - sphere.radius * sphere.radius) + 2;
   const int x0 = std::max(0, static_cast<int>(std::floor(centre_px->x() - r_px)));
   const int y0 = std::max(0, static_cast<int>(std::floor(centre_px->y() - r_px)));
   const int x1 = std::min(k.width - 1, static_cast<int>(std::ceil(centre_px->x() + r_px)));

@@ -52,14 +52,47 @@ std::optional<CameraInfo> calibrated_camera_info(const std::string& dir, int cam
   if (!std::filesystem::exists(path)) return std::nullopt;
   const CameraCalibration c = read_calibration_file(path);
   if (c.camera_id != camera_id)
-    throw InputError(path, "camera_id", std::to_string(c.camera_id), "must be " + std::to_string(camera_id) +
-                                                                         " (the camera this file is named for)");
+    throw InputError(path, "camera_id", std::to_string(c.camera_id),
+                     "must be " + std::to_string(camera_id) + " (the camera this file is named for)");
   const auto& k = c.model.intrinsics();
   if (width > 0 && (k.width != width || k.height != height))
     throw InputError(path, "image_width/image_height", std::to_string(k.width) + "x" + std::to_string(k.height),
                      "must be the camera's " + std::to_string(width) + "x" + std::to_string(height) +
                          ": recalibrate after changing the resolution");
   return to_camera_info(camera_id, c.model, "calibration:" + path, stamp);
+}
+
+CalibrationPublisher::CalibrationPublisher(std::string dir, int camera_id, int width, int height,
+                                           std::function<void(CameraInfo&)> publish,
+                                           std::function<void(const std::string&)> fault)
+    : dir_(std::move(dir)),
+      id_(camera_id),
+      width_(width),
+      height_(height),
+      publish_(std::move(publish)),
+      fault_(std::move(fault)) {}
+
+void CalibrationPublisher::poll(TimeNs now) {
+  const std::string path = calibration_path(dir_, id_);
+  std::error_code ec;
+  const auto when = std::filesystem::last_write_time(path, ec);
+  const bool exists = !ec;
+  // (the file clock's epoch is not Unix's: its counts can be negative)
+  const long long stamp = exists ? static_cast<long long>(when.time_since_epoch().count()) : 0;
+  const bool first = !started_;
+  started_ = true;
+  if (!first && exists == had_file_ && stamp == stamp_) return;
+  stamp_ = stamp;
+  had_file_ = exists;
+  if (!exists) return;  // no file (yet): nothing to publish
+  try {
+    auto info = calibrated_camera_info(dir_, id_, width_, height_, now);
+    source_ = info->source();
+    publish_(*info);
+  } catch (const InputError& e) {
+    if (first) throw;
+    fault_(e.what());
+  }
 }
 
 }  // namespace manyeyes::dds

@@ -8,6 +8,7 @@
 #include "CameraFramePubSubTypes.h"
 #include "CameraInfoPubSubTypes.h"
 #include "JointStatePubSubTypes.h"
+#include "LampCommandPubSubTypes.h"
 #include "ObjectDetectionsPubSubTypes.h"
 #include "OccupancyMapPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
@@ -59,7 +60,8 @@ const std::vector<TypeInfo>& all_types() {
   static const std::vector<TypeInfo> types = {
       info<AlarmPubSubType>(),        info<AlterCommandPubSubType>(), info<CameraFramePubSubType>(),
       info<CameraInfoPubSubType>(),   info<JointStatePubSubType>(),   info<ObjectDetectionsPubSubType>(),
-      info<OccupancyMapPubSubType>(), info<SimTruthPubSubType>(),     info<TrackedObjectPubSubType>()};
+      info<OccupancyMapPubSubType>(), info<SimTruthPubSubType>(),     info<TrackedObjectPubSubType>(),
+      info<LampCommandPubSubType>()};
   return types;
 }
 
@@ -108,6 +110,11 @@ bool retime(const std::string& type_name, std::vector<std::uint8_t>& bytes,
     return retime_as<OccupancyMapPubSubType>(bytes, [&](OccupancyMap& x) { x.capture_ns(m(x.capture_ns())); });
   if (type_name == "SimTruth")
     return retime_as<SimTruthPubSubType>(bytes, [&](SimTruth& x) { x.stamp_ns(m(x.stamp_ns())); });
+  if (type_name == "LampCommand")  // the blink schedule's origin is a time too
+    return retime_as<LampCommandPubSubType>(bytes, [&](LampCommand& x) {
+      x.stamp_ns(m(x.stamp_ns()));
+      x.origin_ns(m(x.origin_ns()));
+    });
   if (type_name == "Alarm") return retime_as<AlarmPubSubType>(bytes, [&](Alarm& x) { x.stamp_ns(m(x.stamp_ns())); });
   return false;
 }

@@ -45,8 +45,8 @@ struct LampSighting {
 };
 
 struct LampLocatorSettings {
-  double min_peak = 40;           // grey levels a lit lamp must add to count as seen
-  double max_elongation = 1.6;    // major/minor axis ratio; more means partly hidden
+  double min_peak = 40;         // grey levels a lit lamp must add to count as seen
+  double max_elongation = 1.6;  // major/minor axis ratio; more means partly hidden
   int min_area_px = 3;
 };
 
@@ -83,7 +83,7 @@ struct CalibrationSolution {
 
 struct CalibrationSettings {
   int min_points = 12;
-  double max_residual_px = 1.0;     // points further from the fit are dropped, then it is refit
+  double max_residual_px = 1.0;       // points further from the fit are dropped, then it is refit
   double min_thickness_ratio = 0.05;  // smallest/largest spread of the points: less is coplanar
   double occlusion_clearance = 1.2;   // a link this close to the lamp's sight lines (in lamp radii) may cover it
 };
@@ -97,11 +97,11 @@ CalibrationSolution calibrate_camera(const std::vector<Correspondence>& points, 
 // ---- accuracy against a known model (the simulator's truth) --------------------------------
 
 struct CalibrationAccuracy {
-  double focal_error_pct = 0;           // worse of fx, fy
+  double focal_error_pct = 0;  // worse of fx, fy
   double principal_point_error_px = 0;
   double centre_error_mm = 0;
-  double ray_error_mm = 0;              // worst distance of a point 2 m away from its back-projected ray
-  double distortion_error_px = 0;       // worst pixel displacement difference over the image
+  double ray_error_mm = 0;         // worst distance of a point 2 m away from its back-projected ray
+  double distortion_error_px = 0;  // worst pixel displacement difference over the image
 };
 
 // ray_error_mm: for each probe point seen by the true camera, the point range_m along the true

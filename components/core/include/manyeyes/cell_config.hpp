@@ -30,21 +30,21 @@ struct ObjectSpec {
 };
 
 struct RenderConfig {
-  double noise_sigma = 2.0;     // grey levels, Gaussian sensor noise
-  double gain_flicker = 0.01;   // standard deviation of each frame's gain
+  double noise_sigma = 2.0;    // grey levels, Gaussian sensor noise
+  double gain_flicker = 0.01;  // standard deviation of each frame's gain
   unsigned seed = 1;
 };
 
 // `manyeyes calibrate`: the lamp visits a grid of tool positions (the seed's 64) and blinks.
 struct CalibrationConfig {
-  std::array<int, 3> grid{{4, 4, 4}};        // positions along x, y, z
-  Vec3 box_min = Vec3(0.55, -0.45, 0.30);    // tool point, world frame (the lamp is 12 cm below)
+  std::array<int, 3> grid{{4, 4, 4}};      // positions along x, y, z
+  Vec3 box_min = Vec3(0.55, -0.45, 0.30);  // tool point, world frame (the lamp is 12 cm below)
   Vec3 box_max = Vec3(1.00, 0.45, 0.85);
-  double blink_half_period_ms = 100;         // lit for this long, then dark as long
-  int frames_per_state = 6;                  // lit and dark frames summed per position
-  int min_points = 12;                       // a camera seeing fewer positions is not solved
-  double max_residual_px = 1.0;              // points the fit misses by more are outliers
-  double speed_m_s = 0.4;                    // tool speed between positions
+  double blink_half_period_ms = 100;  // lit for this long, then dark as long
+  int frames_per_state = 6;           // lit and dark frames summed per position
+  int min_points = 12;                // a camera seeing fewer positions is not solved
+  double max_residual_px = 1.0;       // points the fit misses by more are outliers
+  double speed_m_s = 0.4;             // tool speed between positions
 };
 
 // `manyeyes collage`: the robot stands at each position while frames are taken.

@@ -2,6 +2,7 @@
 // Conversions between the IDL types and the core's types, in one place.
 #include <array>
 #include <cstdlib>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -41,6 +42,30 @@ const JointState* nearest_joint_state(const Container& states, TimeNs t) {
   }
   return best;
 }
+
+// A camera driver's camera info: publishes the calibration file at start-up and again
+// whenever the file changes (a new `manyeyes calibrate`), so the durable sample late joiners
+// get is always the current calibration.
+class CalibrationPublisher {
+ public:
+  // `publish` is called with each new camera info; `fault` with the message when a changed
+  // file cannot be used (the last good calibration stays published).
+  CalibrationPublisher(std::string dir, int camera_id, int width, int height, std::function<void(CameraInfo&)> publish,
+                       std::function<void(const std::string&)> fault);
+  // Start-up: throws InputError for a file that cannot be used. Later calls report to fault.
+  void poll(TimeNs now);
+  const std::string& source() const { return source_; }
+
+ private:
+  std::string dir_;
+  int id_, width_, height_;
+  std::function<void(CameraInfo&)> publish_;
+  std::function<void(const std::string&)> fault_;
+  std::string source_;
+  long long stamp_ = 0;  // the file's modification time when last read
+  bool had_file_ = false;
+  bool started_ = false;
+};
 
 // An alarm sample as JSON (docs/run-report.md, alarm_log).
 nlohmann::json to_json(const Alarm& alarm);

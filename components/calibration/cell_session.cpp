@@ -1,0 +1,198 @@
+#include "cell_session.hpp"
+
+#include <chrono>
+#include <sstream>
+#include <stdexcept>
+
+#include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/dds/topics.hpp"
+
+namespace manyeyes {
+namespace {
+
+constexpr std::size_t kFramesKept = 90;  // per camera: three seconds at 30 Hz
+constexpr std::size_t kStatesKept = 256;
+constexpr double kArrivedM = 5e-5;  // the arm is at the goal within 0.05 mm...
+constexpr double kStillM = 1e-5;    // ...and moved less than 0.01 mm in one cycle
+
+}  // namespace
+
+CellSession::CellSession(dds::Node& node, const CellConfig& cell)
+    : node_(node),
+      cell_(cell),
+      alter_(node.writer<AlterCommandPubSubType>(dds::topics::alter_command(), "alter_command")),
+      lamp_(node.writer<LampCommandPubSubType>(dds::topics::lamp(), "lamp")) {
+  node.reader<JointStatePubSubType>(dds::topics::joint_state(), "joint_state",
+                                    [this](JointState& js, const dds::SampleMeta&) {
+                                      std::lock_guard<std::mutex> lock(mutex_);
+                                      states_.push_back(js);
+                                      while (states_.size() > kStatesKept) states_.pop_front();
+                                      changed_.notify_all();
+                                    });
+  for (const auto& cam : cell.cameras) {
+    const int id = cam.id;
+    node.reader<CameraFramePubSubType>(
+        dds::topics::camera_frame(id), "camera_frame", [this, id](CameraFrame& f, const dds::SampleMeta&) {
+          const auto w = static_cast<int>(f.width()), h = static_cast<int>(f.height());
+          if (w <= 0 || h <= 0 || f.step() != f.width() || f.pixels().size() != static_cast<std::size_t>(w) * h) {
+            node_.raise("malformed_sample", dds::topics::camera_frame(id), static_cast<double>(f.pixels().size()),
+                        static_cast<double>(w) * h, "frame size does not match width x height (8-bit, unpadded)");
+            return;
+          }
+          StampedFrame sf{static_cast<TimeNs>(f.capture_ns()), cv::Mat(h, w, CV_8UC1, f.pixels().data()).clone()};
+          std::lock_guard<std::mutex> lock(mutex_);
+          auto& q = frames_[id];
+          q.push_back(std::move(sf));
+          while (q.size() > kFramesKept) q.pop_front();
+          changed_.notify_all();
+        });
+  }
+  // Δc: one Alter per control period, a zero Alter when there is nothing to move (the
+  // controller's liveliness lease on alter_command expects the stream)
+  node.every(
+      "alter", node.contract("alter_command").period(), [this](TimeNs now) { tick(now); },
+      dds::TaskPriority::kRealtime);
+}
+
+void CellSession::tick(TimeNs now) {
+  AlterCommand cmd;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!goal_) return;  // relative commands need the controller's goal first
+    Vec3 step = Vec3::Zero();
+    if (!steps_.empty()) {
+      step = steps_.front();
+      steps_.pop_front();
+    }
+    cmd.sequence_number(++sequence_);
+    cmd.dx_m(step.x());
+    cmd.dy_m(step.y());
+    cmd.dz_m(step.z());
+  }
+  cmd.stamp_ns(static_cast<unsigned long long>(now));
+  alter_.write(cmd, now);
+}
+
+void CellSession::wait_ready(double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  std::unique_lock<std::mutex> lock(mutex_);
+  const bool ok = changed_.wait_until(lock, deadline, [this] {
+    if (states_.empty()) return false;
+    for (const auto& cam : cell_.cameras)
+      if (frames_[cam.id].empty()) return false;
+    return true;
+  });
+  if (states_.empty())
+    throw std::runtime_error("no joint state on " + dds::topics::joint_state() + " within " +
+                             std::to_string(timeout_s) + " s: is the robot (controller) running on this domain?");
+  if (!ok) {
+    std::string missing;
+    for (const auto& cam : cell_.cameras)
+      if (frames_[cam.id].empty()) missing += " " + std::to_string(cam.id);
+    std::cerr << "no frames within " << timeout_s << " s from camera(s)" << missing
+              << ": they are left out (check that they run on this domain)\n";
+  }
+  goal_ = dds::to_vec3(states_.back().goal_position_m());
+  // continue the controller's sequence so it counts no gap
+  sequence_ = std::max<std::uint64_t>(sequence_, states_.back().last_alter_sequence());
+}
+
+std::vector<int> CellSession::cameras_delivering() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<int> ids;
+  for (const auto& [id, q] : frames_)
+    if (!q.empty()) ids.push_back(id);
+  return ids;
+}
+
+Vec3 CellSession::goal() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return goal_ ? *goal_ : Vec3::Zero();
+}
+
+void CellSession::move_to(const Vec3& target, double speed_m_s, double timeout_s) {
+  const double dc = ns_to_s(node_.contract("alter_command").period());
+  // d: no axis may move more than the controller's largest step in one Alter
+  const double per_step = std::min(speed_m_s * dc, cell_.robot.alter_max_step_m);
+  std::uint64_t rejected_before = 0;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!goal_) throw std::logic_error("CellSession::move_to before wait_ready");
+    rejected_before = states_.empty() ? 0 : states_.back().alters_rejected();
+    const Vec3 delta = target - *goal_;
+    const int n = std::max(1, static_cast<int>(std::ceil(delta.cwiseAbs().maxCoeff() / per_step)));
+    Vec3 sent = Vec3::Zero();
+    for (int i = 1; i <= n; ++i) {
+      const Vec3 next = delta * (static_cast<double>(i) / n);
+      steps_.push_back(next - sent);
+      sent = next;
+    }
+    goal_ = target;
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  std::unique_lock<std::mutex> lock(mutex_);
+  const bool ok = changed_.wait_until(lock, deadline, [&] {
+    if (!steps_.empty() || states_.size() < 2) return false;
+    const auto& a = states_[states_.size() - 2];
+    const auto& b = states_.back();
+    if (b.alters_rejected() > rejected_before) return true;  // reported below
+    const Vec3 pa = dds::to_vec3(a.tool_position_m()), pb = dds::to_vec3(b.tool_position_m());
+    return (pb - target).norm() < kArrivedM && (pb - pa).norm() < kStillM &&
+           (dds::to_vec3(b.goal_position_m()) - target).norm() < kArrivedM;
+  });
+  if (!states_.empty() && states_.back().alters_rejected() > rejected_before) {
+    std::ostringstream s;
+    s << "the controller refused " << states_.back().alters_rejected() - rejected_before << " Alter(s) on the way to ("
+      << target.x() << ", " << target.y() << ", " << target.z()
+      << ") m: out of reach or beyond a joint limit (its alter_rejected alarm says which)";
+    steps_.clear();
+    goal_ = dds::to_vec3(states_.back().goal_position_m());
+    throw std::runtime_error(s.str());
+  }
+  if (!ok) {
+    std::ostringstream s;
+    s << "the arm did not arrive at (" << target.x() << ", " << target.y() << ", " << target.z() << ") m within "
+      << timeout_s << " s";
+    throw std::runtime_error(s.str());
+  }
+  settled_at_ = static_cast<TimeNs>(states_.back().stamp_ns());
+}
+
+void CellSession::set_lamp(const LampSchedule& lamp) {
+  LampCommand cmd;
+  cmd.stamp_ns(static_cast<unsigned long long>(now()));
+  cmd.mode(lamp.mode == LampSchedule::Mode::kOff ? 0 : lamp.mode == LampSchedule::Mode::kOn ? 1 : 2);
+  cmd.origin_ns(static_cast<unsigned long long>(lamp.origin));
+  cmd.half_period_ns(static_cast<unsigned long long>(lamp.half_period));
+  lamp_.write(cmd);
+}
+
+std::vector<StampedFrame> CellSession::take_frames(int camera, TimeNs since) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<StampedFrame> out;
+  auto& q = frames_[camera];
+  while (!q.empty()) {
+    if (q.front().capture >= since) out.push_back(std::move(q.front()));
+    q.pop_front();
+  }
+  return out;
+}
+
+Joints CellSession::mean_joints(TimeNs since) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Joints sum{};
+  int n = 0;
+  for (const auto& js : states_) {
+    if (static_cast<TimeNs>(js.stamp_ns()) < since) continue;
+    for (int i = 0; i < 6; ++i) sum[i] += js.position_rad()[i];
+    ++n;
+  }
+  if (n == 0) {
+    if (states_.empty()) throw std::runtime_error("no joint state received");
+    return states_.back().position_rad();
+  }
+  for (auto& v : sum) v /= n;
+  return sum;
+}
+
+}  // namespace manyeyes

@@ -1,0 +1,72 @@
+#pragma once
+// What `manyeyes calibrate` and `manyeyes collage` share: a session on the cell's topics that
+// drives the robot through Alter (relative steps every Δc, zero Alters while holding), waits
+// until it stands still, and takes the frames captured after that.
+//   in:  joint_state, camera_frame of every camera of the cell config
+//   out: alter_command, lamp
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <optional>
+
+#include <opencv2/core.hpp>
+
+#include "AlterCommandPubSubTypes.h"
+#include "CameraFramePubSubTypes.h"
+#include "JointStatePubSubTypes.h"
+#include "LampCommandPubSubTypes.h"
+#include "manyeyes/cell_config.hpp"
+#include "manyeyes/dds/node.hpp"
+#include "manyeyes/world_model.hpp"
+
+namespace manyeyes {
+
+struct StampedFrame {
+  TimeNs capture = 0;
+  cv::Mat image;
+};
+
+class CellSession {
+ public:
+  CellSession(dds::Node& node, const CellConfig& cell);
+
+  // Waits for the robot's first joint state (the goal Alters are relative to) and a frame of
+  // every camera; throws std::runtime_error naming what did not arrive.
+  void wait_ready(double timeout_s);
+  std::vector<int> cameras_delivering() const;
+
+  // Moves the tool point in a straight line to `target` (orientation kept) at `speed_m_s`,
+  // then waits until the arm has stopped there. Throws std::runtime_error when the controller
+  // refuses a step or the arm does not arrive within timeout_s.
+  void move_to(const Vec3& target, double speed_m_s, double timeout_s = 30);
+  Vec3 goal() const;
+
+  void set_lamp(const LampSchedule& lamp);
+
+  // Frames of `camera` captured at or after `since`, oldest first (taken out of the buffer).
+  std::vector<StampedFrame> take_frames(int camera, TimeNs since);
+  // The mean measured joints over the states stamped at or after `since`.
+  Joints mean_joints(TimeNs since) const;
+  TimeNs now() const { return node_.clock().now(); }
+
+  // When the arm was last seen standing still at the goal (move_to's return).
+  TimeNs settled_at() const { return settled_at_; }
+
+ private:
+  void tick(TimeNs now);
+  dds::Node& node_;
+  const CellConfig& cell_;
+  dds::Writer<AlterCommand>& alter_;
+  dds::Writer<LampCommand>& lamp_;
+  mutable std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<JointState> states_;
+  std::map<int, std::deque<StampedFrame>> frames_;
+  std::deque<Vec3> steps_;
+  std::optional<Vec3> goal_;  // the controller's goal as we commanded it
+  std::uint64_t sequence_ = 0;
+  TimeNs settled_at_ = 0;
+};
+
+}  // namespace manyeyes
