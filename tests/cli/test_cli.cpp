@@ -624,3 +624,28 @@ TEST(Cli, AVideoFileCameraPublishesOnTheCameraTopic) {
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("missing.avi"), std::string::npos) << bad.err;
 }
+
+// A camera driver that starts uncalibrated publishes its calibration as soon as the file
+// appears (as after `manyeyes calibrate --external` on a running cell), and the occupancy
+// builder in another process takes it up.
+TEST(Cli, ACalibrationFileThatAppearsIsPublishedToARunningCell) {
+  const auto out = tmp("late_calibration");
+  fs::remove_all(out);
+  fs::create_directories(out + "/calibration");
+  const std::string dirs = " --calibration " + out + "/calibration --collage " + kCollage;
+  const std::string cams = kBin + " run cameras --cameras 0 --duration 5" + without_cell_state(147) + dirs + " --out " +
+                           out + " --json " + out + "/cams.json > " + out + "/cams.txt 2>&1";
+  const std::string occ = kBin + " run occupancy --duration 5" + without_cell_state(147) + dirs + " --out " + out +
+                          " --json " + out + "/occ.json > " + out + "/occ.txt 2>&1";
+  const std::string copy = "sleep 2; cp " + kCalibration + "/camera_0.yaml " + out + "/calibration/";
+  const int status = std::system(("(" + cams + " & " + occ + " & " + copy + "; wait)").c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_NE(read(out + "/cams.txt").find("camera 0: no calibration"), std::string::npos) << read(out + "/cams.txt");
+  const auto cams_report = load_json(out + "/cams.json");
+  EXPECT_EQ(cams_report["cameras"]["component"]["cameras"][0]["camera_info"],
+            "calibration:" + out + "/calibration/camera_0.yaml");
+  const auto occ_report = load_json(out + "/occ.json");
+  EXPECT_EQ(occ_report["occupancy"]["component"]["cameras"][0]["camera_info"],
+            "calibration:" + out + "/calibration/camera_0.yaml")
+      << occ_report.dump(1);
+}

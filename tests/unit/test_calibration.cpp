@@ -319,3 +319,22 @@ TEST(Collage, DifferenceImagingFindsTheObjectsWithIoUAbove95Percent) {
     EXPECT_GE(seen, 4) << at.transpose();
   }
 }
+
+TEST(Lamp, TheBlinkScheduleSaysLitOrDarkAndWhichFramesAreSafe) {
+  LampSchedule s;
+  EXPECT_FALSE(s.lit(5));
+  EXPECT_TRUE(s.steady(5, 1));
+  s.mode = LampSchedule::Mode::kBlink;
+  s.origin = 1000;
+  s.half_period = 100;
+  EXPECT_FALSE(s.lit(999));
+  EXPECT_TRUE(s.lit(1000));
+  EXPECT_TRUE(s.lit(1099));
+  EXPECT_FALSE(s.lit(1100));
+  EXPECT_TRUE(s.lit(1250));
+  // frames within the guard of a switch are not classified
+  EXPECT_FALSE(s.steady(1003, 5));
+  EXPECT_FALSE(s.steady(1097, 5));
+  EXPECT_TRUE(s.steady(1050, 5));
+  EXPECT_FALSE(s.steady(998, 5));
+}
