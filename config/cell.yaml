@@ -43,6 +43,7 @@ occupancy:
   robot_margin_m: 0.04       # voxels within this of a link cylinder are the robot
   robot_mask_margin_m: 0.015 # pixels within this of a link's silhouette abstain (joint-state age, calibration)
   min_detection_voxels: 3
+  threads: 1                 # the per-frame-set work on more threads (docs/occupancy.md)
 
 tracker:
   measurement_sigma_m: 0.004

@@ -30,6 +30,13 @@ double ms_since(WallClock::time_point t0) {
   return std::chrono::duration<double, std::milli>(WallClock::now() - t0).count();
 }
 
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
 // The baseline: the same fusion rule, projecting each voxel centre through each camera model
 // on every frame set instead of reading a table built once per calibration.
 std::size_t carve_by_projection(const OccupancyGrid& grid, const std::vector<CameraModel>& cams,
@@ -55,13 +62,6 @@ std::size_t carve_by_projection(const OccupancyGrid& grid, const std::vector<Cam
   return occupied;
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-}  // namespace
-
 nlohmann::json bench_carve(const std::string& config_path, int frame_sets, bool progress) {
   const CellConfig cell = load_cell_config(config_path);
   const auto models = cell.camera_models();
@@ -72,9 +72,8 @@ nlohmann::json bench_carve(const std::string& config_path, int frame_sets, bool 
   std::vector<std::vector<cv::Mat>> sets(static_cast<std::size_t>(frame_sets));
   std::vector<std::unique_ptr<SceneRenderer>> renderers;
   for (std::size_t i = 0; i < models.size(); ++i)
-    renderers.push_back(
-        std::make_unique<SceneRenderer>(models[i], cell.render.noise_sigma, cell.render.gain_flicker, 7 + i,
-                                        cell.table_height_m));
+    renderers.push_back(std::make_unique<SceneRenderer>(models[i], cell.render.noise_sigma, cell.render.gain_flicker,
+                                                        7 + i, cell.table_height_m));
   for (int f = 0; f < frame_sets; ++f) {
     const Vec3 obj(0.85, -0.3 + 0.003 * f, cell.table_height_m);
     const Scene scene = workcell_scene(&robot, false, {{0, obj, Vec3::Zero(), 0.035, 0.06, 30}});

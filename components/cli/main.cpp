@@ -7,18 +7,21 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <csignal>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <thread>
 
 #include <fastdds/dds/log/Log.hpp>
 
 #include "../calibration/procedures.hpp"
 #include "../evaluator/evaluator.hpp"
+#include "OccupancyMapPubSubTypes.h"
 #include "bench.hpp"
 #include "json_out.hpp"
 #include "manyeyes/dds/contracts.hpp"
@@ -262,6 +265,27 @@ SetupOptions setup_options(const Common& c, const manyeyes::dds::ContractSet& co
   o.collage_dir = c.collage;
   o.simulate = !external;
   return o;
+}
+
+void print_bench_occupancy(const nlohmann::json& j, std::ostream& o) {
+  o << "\n== occupancy builder, whole cell, 640x480 cameras (ms per frame set) ==\n";
+  o << std::right << std::setw(8) << "cameras" << std::setw(8) << "voxel" << std::setw(10) << "voxels" << std::setw(8)
+    << "threads" << std::setw(9) << "median" << std::setw(9) << "p99" << std::setw(7) << "cores" << std::setw(9)
+    << "rss MB" << std::setw(11) << "tables ms" << std::setw(12) << "baseline" << std::setw(9) << "speedup"
+    << std::setw(11) << "centroid" << std::setw(8) << "ghosts"
+    << "\n";
+  for (const auto& r : j["rows"])
+    o << std::setw(8) << r["cameras"].get<int>() << std::setw(6) << num(r["voxel_cm"], 0) << "cm" << std::setw(10)
+      << r["voxels"].get<long>() << std::setw(8) << r["threads"].get<int>() << std::setw(9) << num(r["median_ms"], 2)
+      << std::setw(9) << num(r["p99_ms"], 2) << std::setw(7) << num(r["cpu_cores"], 2) << std::setw(9)
+      << num(r["peak_rss_mb"], 0) << std::setw(11) << num(r["tables_build_ms"], 0) << std::setw(10)
+      << num(r["baseline_median_ms"], 1) << "ms" << std::setw(8) << num(r["speedup_vs_baseline"], 1) << "x"
+      << std::setw(9) << num(r["centroid_error_mm"], 1) << "mm" << std::setw(8) << num(r["ghost_voxels_per_set"], 1)
+      << "\n";
+  o << "(median, p99: OccupancyBuilder::process per frame set - differencing, robot mask, voxel sweep, regions;\n"
+       " baseline: the same differencing and masks, then every voxel projected through every camera, one thread;\n"
+       " centroid: worst distance of the object's region from the true centre; ghosts: occupied voxels outside\n"
+       " the object per frame set)\n";
 }
 
 int cmd_calibrate(const Common& c, bool external) {
@@ -524,6 +548,54 @@ int cmd_alarms(const Common& c, double duration) {
   return 0;
 }
 
+// ---- snapshot --------------------------------------------------------------------------
+// The running cell's OctoMap (durable on its topic) written to a .bt file.
+int cmd_snapshot(const Common& c, const std::string& out, double timeout_s) {
+  SteadyClock clock;
+  const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
+  manyeyes::dds::Node node("snapshot", contracts, c.domain, clock);
+  std::mutex m;
+  std::condition_variable got;
+  std::optional<OccupancyMap> map;
+  node.reader<OccupancyMapPubSubType>(manyeyes::dds::topics::occupancy_map(), "occupancy_map",
+                                      [&](OccupancyMap& s, const manyeyes::dds::SampleMeta&) {
+                                        std::lock_guard<std::mutex> lock(m);
+                                        if (!map) map = s;
+                                        got.notify_all();
+                                      });
+  node.start();
+  {
+    std::unique_lock<std::mutex> lock(m);
+    got.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return map.has_value(); });
+  }
+  node.stop();
+  std::lock_guard<std::mutex> lock(m);
+  if (!map) {
+    std::cerr << "manyeyes snapshot: no map on " << manyeyes::dds::topics::occupancy_map() << " (domain " << c.domain
+              << ") within " << timeout_s << " s: is the occupancy builder running?\n";
+    return 1;
+  }
+  const std::string head = "# Octomap OcTree binary file";
+  if (map->octomap_binary().size() < head.size() ||
+      !std::equal(head.begin(), head.end(), map->octomap_binary().begin())) {
+    std::cerr << "manyeyes snapshot: the map sample is not an OctoMap .bt stream\n";
+    return 1;
+  }
+  if (const auto parent = fs::path(out).parent_path(); !parent.empty()) fs::create_directories(parent);
+  std::ofstream f(out, std::ios::binary);
+  f.write(reinterpret_cast<const char*>(map->octomap_binary().data()),
+          static_cast<std::streamsize>(map->octomap_binary().size()));
+  if (!f) throw std::runtime_error("cannot write " + out);
+  std::cout << "wrote " << out << ": " << map->occupied_voxels() << " occupied voxels at " << map->resolution_m() * 100
+            << " cm, captured " << map->capture_ns() << " ns\n";
+  write_json(c.json, {{"file", out},
+                      {"occupied_voxels", map->occupied_voxels()},
+                      {"resolution_m", map->resolution_m()},
+                      {"capture_ns", map->capture_ns()},
+                      {"bytes", map->octomap_binary().size()}});
+  return 0;
+}
+
 // ---- contracts -------------------------------------------------------------------------
 std::string ms(double v) {
   if (std::isinf(v)) return "-";
@@ -645,6 +717,16 @@ int main(int argc, char** argv) {
   alarms->add_option("--duration", alarm_duration, "stop after this many seconds");
   alarms->add_option("--json", common.json, "write the alarms seen here");
 
+  auto* snapshot = app.add_subcommand("snapshot", "write the running cell's OctoMap to a .bt file");
+  add_common(snapshot, common, false);
+  std::string snapshot_out = "map.bt";
+  double snapshot_timeout = 5;
+  snapshot->add_option("--out", snapshot_out, "the .bt file to write")->capture_default_str();
+  snapshot->add_option("--timeout", snapshot_timeout, "seconds to wait for a map")
+      ->check(CLI::Range(0.1, 600.0))
+      ->capture_default_str();
+  snapshot->add_option("--json", common.json, "write the figures here");
+
   auto* contracts = app.add_subcommand("contracts", "check the timing contracts and print them as a table");
   add_common(contracts, common, false);
   contracts->add_option("--json", common.json, "write the contract table here");
@@ -655,9 +737,20 @@ int main(int argc, char** argv) {
   double bench_seconds = 10;
   bench
       ->add_option("name", bench_name,
-                   "carve: voxel look-up tables against per-frame projection; record: the recorder on a live cell")
+                   "occupancy: the occupancy builder for 3-24 cameras at 4-1 cm against per-frame projection; "
+                   "carve: the default cell's carve alone; record: the recorder on a live cell")
       ->required()
-      ->check(CLI::IsMember({"carve", "record"}));
+      ->check(CLI::IsMember({"occupancy", "carve", "record"}));
+  std::vector<int> bench_cameras = {3, 6, 12, 24};
+  std::vector<double> bench_voxels = {4, 2, 1};
+  bench->add_option("--cameras", bench_cameras, "occupancy: camera counts")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  bench->add_option("--voxel-cm", bench_voxels, "occupancy: voxel sizes (cm)")
+      ->delimiter(',')
+      ->check(CLI::Range(0.5, 20.0))
+      ->capture_default_str();
   bench->add_option("--qos", common.qos, "timing contracts (record)")->capture_default_str();
   bench->add_option("--domain", common.domain, "DDS domain id (record)")->check(CLI::Range(0, 232));
   bench->add_option("--seconds", bench_seconds, "how long to record (record)")->check(CLI::Range(4.0, 600.0));
@@ -725,6 +818,7 @@ int main(int argc, char** argv) {
     if (*calibrate) return cmd_calibrate(common, external);
     if (*collage) return cmd_collage(common, external);
     if (*contracts) return cmd_contracts(common);
+    if (*snapshot) return cmd_snapshot(common, snapshot_out, snapshot_timeout);
     if (*record) {
       install_signals();
       return cmd_record(rec, g_stop_flag);
@@ -751,6 +845,12 @@ int main(int argc, char** argv) {
                 << "x smaller)\n";
       write_json(common.json, j);
       return (j["dropped"].get<long>() == 0 && j["lost_in_transport"].get<long>() == 0) ? 0 : 1;
+    }
+    if (*bench && bench_name == "occupancy") {
+      const auto j = bench_occupancy(common.config, bench_sets, bench_cameras, bench_voxels, std::cerr);
+      print_bench_occupancy(j, std::cout);
+      write_json(common.json, j);
+      return 0;
     }
     if (*bench) {
       const auto j = bench_carve(common.config, bench_sets, true);

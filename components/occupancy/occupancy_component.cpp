@@ -1,10 +1,11 @@
 #include "occupancy_component.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <iterator>
 #include <sstream>
 
-#include <octomap/OcTree.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "manyeyes/dds/conversions.hpp"
@@ -20,7 +21,9 @@ OccupancyComponent::OccupancyComponent(dds::Node& node, const dds::RunContext& r
       builder_(run.cell.occupancy),
       detections_(node.writer<ObjectDetectionsPubSubType>(dds::topics::object_detections(), "object_detections")),
       map_(node.writer<OccupancyMapPubSubType>(dds::topics::occupancy_map(), "occupancy_map")),
-      frame_period_(node.contract("camera_frame").period()) {
+      frame_period_(node.contract("camera_frame").period()),
+      tree_(std::make_unique<octomap::OcTree>(run.cell.occupancy.voxel_m)),
+      budget_ms_(node.contract("object_detections").reader.latency_budget_ms) {
   slots_.resize(run.cell.cameras.size());
   for (std::size_t s = 0; s < slots_.size(); ++s) {
     slots_[s].camera_id = run.cell.cameras[s].id;
@@ -38,6 +41,7 @@ OccupancyComponent::OccupancyComponent(dds::Node& node, const dds::RunContext& r
                                     });
   node.every("map", node.contract("occupancy_map").period(), [this](TimeNs now) { publish_map(now); });
   worker_ = std::thread([this] { work(); });
+  table_builder_ = std::thread([this] { build_tables(); });
 }
 
 OccupancyComponent::~OccupancyComponent() {
@@ -46,7 +50,13 @@ OccupancyComponent::~OccupancyComponent() {
     stopping_ = true;
   }
   cv_.notify_all();
+  {
+    std::lock_guard<std::mutex> lock(table_mutex_);
+    table_jobs_.clear();
+  }
+  table_cv_.notify_all();
   if (worker_.joinable()) worker_.join();
+  if (table_builder_.joinable()) table_builder_.join();
 }
 
 void OccupancyComponent::on_info(std::size_t slot, CameraInfo& info) {
@@ -55,12 +65,43 @@ void OccupancyComponent::on_info(std::size_t slot, CameraInfo& info) {
     std::lock_guard<std::mutex> lock(mutex_);
     slots_[slot].info_source = info.source();
   }
+  // the table takes a while (a projection per voxel): built on its own thread, so frame sets
+  // keep flowing with the cameras already in the fusion
   {
-    std::lock_guard<std::mutex> lock(grid_mutex_);
-    builder_.set_camera(slot, model);  // once per calibration: the voxel -> pixel table
+    std::lock_guard<std::mutex> lock(table_mutex_);
+    table_jobs_.push_back({slot, model});
   }
-  std::lock_guard<std::mutex> lock(mutex_);
-  slots_[slot].calibrated = true;
+  table_cv_.notify_one();
+}
+
+void OccupancyComponent::build_tables() {
+  for (;;) {
+    TableJob job;
+    {
+      std::unique_lock<std::mutex> lock(table_mutex_);
+      table_cv_.wait(lock, [this] {
+        std::lock_guard<std::mutex> l(mutex_);
+        return stopping_ || !table_jobs_.empty();
+      });
+      {
+        std::lock_guard<std::mutex> l(mutex_);
+        if (stopping_) return;
+      }
+      job = std::move(table_jobs_.front());
+      table_jobs_.pop_front();
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    CameraTable table = builder_.build_table(job.model);  // const: safe beside process()
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    {
+      std::lock_guard<std::mutex> lock(grid_mutex_);
+      builder_.install_camera(job.slot, job.model, std::move(table));  // a move
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    slots_[job.slot].calibrated = true;
+    ++tables_built_;
+    table_build_ms_max_ = std::max(table_build_ms_max_, ms);
+  }
 }
 
 std::optional<CollageImages> OccupancyComponent::load_background(Slot& s) {
@@ -114,8 +155,19 @@ void OccupancyComponent::release_ready(std::uint64_t newest) {
   // live cameras: calibrated and delivered within the last three frame periods
   int live = 0;
   const TimeNs now_capture = pending_.rbegin()->second.capture;
-  for (const auto& s : slots_)
-    if (s.calibrated && s.last_frame >= now_capture - 3 * frame_period_) ++live;
+  for (auto& s : slots_) {
+    const bool now_live = s.calibrated && s.last_frame >= now_capture - 3 * frame_period_;
+    if (now_live && !s.live) ++cameras_joined_;
+    if (!now_live && s.live) {
+      ++cameras_dropped_;
+      node_.raise("camera_dropped", dds::topics::camera_frame(s.camera_id), ns_to_ms(now_capture - s.last_frame),
+                  ns_to_ms(3 * frame_period_),
+                  "camera " + std::to_string(s.camera_id) +
+                      " delivered nothing for three frame periods: fusion goes on without it");
+    }
+    s.live = now_live;
+    live += now_live;
+  }
   for (auto it = pending_.begin(); it != pending_.end();) {
     FrameSet& set = it->second;
     const bool complete = set.count >= live;
@@ -199,14 +251,19 @@ void OccupancyComponent::process(FrameSet& set) {
     d.voxels(static_cast<uint32_t>(r.voxels));
     out.detections().push_back(d);
   }
-  out.processed_ns(static_cast<unsigned long long>(node_.clock().now()));
+  const TimeNs done = node_.clock().now();
+  out.processed_ns(static_cast<unsigned long long>(done));
   detections_.write(out, set.capture);  // capture-stamped: the budget runs from capture
+  // the builder's own side of the contract: capture to detections written, every frame set
+  if (ns_to_ms(done - set.capture) > budget_ms_) {
+    node_.raise("processing_over_budget", dds::topics::object_detections(), ns_to_ms(done - set.capture), budget_ms_,
+                "frame set " + std::to_string(set.index) + " took longer from capture to detections than the budget");
+    std::lock_guard<std::mutex> lock(result_mutex_);
+    ++over_budget_;
+  }
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  std::vector<Vec3> occupied;
-  occupied.reserve(result.occupied.size());
-  for (auto v : result.occupied) occupied.push_back(builder_.grid().centre_of(v));
   std::lock_guard<std::mutex> lock(result_mutex_);
-  last_occupied_ = std::move(occupied);
+  last_occupied_ = std::move(result.occupied);
   last_capture_ = set.capture;
   ++sets_processed_;
   carve_ms_sum_ += ms;
@@ -214,7 +271,7 @@ void OccupancyComponent::process(FrameSet& set) {
 }
 
 void OccupancyComponent::publish_map(TimeNs) {
-  std::vector<Vec3> occupied;
+  std::vector<std::int32_t> occupied;
   TimeNs capture;
   {
     std::lock_guard<std::mutex> lock(result_mutex_);
@@ -222,30 +279,47 @@ void OccupancyComponent::publish_map(TimeNs) {
     occupied = last_occupied_;
     capture = last_capture_;
   }
-  octomap::OcTree tree(builder_.grid().voxel_size());
-  for (const auto& p : occupied)
-    tree.updateNode(octomap::point3d(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())),
-                    true, true);
-  tree.updateInnerOccupancy();
+  // OctoMap updates run at well under a million nodes a second: feed it only the change
+  std::vector<std::int32_t> added, removed;
+  std::set_difference(occupied.begin(), occupied.end(), in_tree_.begin(), in_tree_.end(), std::back_inserter(added));
+  std::set_difference(in_tree_.begin(), in_tree_.end(), occupied.begin(), occupied.end(), std::back_inserter(removed));
+  auto point = [this](std::int32_t v) {
+    const Vec3 p = builder_.grid().centre_of(v);
+    return octomap::point3d(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+  };
+  // seen empty now: free (a visual hull knows it), occupied: at the clamping maximum
+  for (const auto v : removed) tree_->setNodeValue(point(v), tree_->getClampingThresMinLog(), true);
+  for (const auto v : added) tree_->setNodeValue(point(v), tree_->getClampingThresMaxLog(), true);
+  if (!added.empty() || !removed.empty()) tree_->updateInnerOccupancy();
+  in_tree_ = std::move(occupied);
   // the .bt format: OcTree::writeBinaryConst's header (written here, as that call also
   // prints progress to stdout) followed by the tree's binary data
   std::ostringstream bin;
-  bin << "# Octomap OcTree binary file\nid " << tree.getTreeType() << "\nsize " << tree.size() << "\nres "
-      << tree.getResolution() << "\ndata\n";
-  tree.writeBinaryData(bin);
+  bin << "# Octomap OcTree binary file\nid " << tree_->getTreeType() << "\nsize " << tree_->size() << "\nres "
+      << tree_->getResolution() << "\ndata\n";
+  tree_->writeBinaryData(bin);
   const std::string s = bin.str();
   OccupancyMap m;
   m.capture_ns(static_cast<unsigned long long>(capture));
   m.resolution_m(builder_.grid().voxel_size());
-  m.occupied_voxels(static_cast<uint32_t>(occupied.size()));
+  m.occupied_voxels(static_cast<uint32_t>(in_tree_.size()));
   m.octomap_binary().assign(s.begin(), s.end());
   map_.write(m, capture);
+  std::lock_guard<std::mutex> lock(result_mutex_);
+  map_nodes_updated_ += static_cast<long>(added.size() + removed.size());
+  ++maps_published_;
 }
 
 nlohmann::json OccupancyComponent::report() const {
   nlohmann::json cams = nlohmann::json::array();
+  long joined, dropped, tables;
+  double table_ms;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    joined = cameras_joined_;
+    dropped = cameras_dropped_;
+    tables = tables_built_;
+    table_ms = table_build_ms_max_;
     for (const auto& s : slots_)
       cams.push_back(
           {{"id", s.camera_id},
@@ -260,6 +334,14 @@ nlohmann::json OccupancyComponent::report() const {
           {"frame_sets_incomplete", sets_incomplete_},
           {"frame_sets_dropped", sets_dropped_},
           {"frames_malformed", frames_bad_},
+          {"frame_sets_over_budget", over_budget_},
+          {"cameras_joined", joined},
+          {"cameras_dropped", dropped},
+          {"tables_built", tables},
+          {"table_build_ms_max", table_ms},
+          {"threads", builder_.threads()},
+          {"maps_published", maps_published_},
+          {"map_nodes_updated", map_nodes_updated_},
           {"carve_ms_mean", sets_processed_ ? carve_ms_sum_ / sets_processed_ : 0.0},
           {"carve_ms_max", carve_ms_max_}};
 }

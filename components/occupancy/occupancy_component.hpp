@@ -5,6 +5,8 @@
 #include <mutex>
 #include <thread>
 
+#include <octomap/OcTree.h>
+
 #include "CameraFramePubSubTypes.h"
 #include "CameraInfoPubSubTypes.h"
 #include "JointStatePubSubTypes.h"
@@ -42,6 +44,11 @@ class OccupancyComponent final : public dds::Component {
     std::string info_source;      // the camera info's source (its calibration file)
     std::string background_file;  // the collage image in use
     TimeNs last_frame = 0;
+    bool live = false;  // calibrated and delivering: part of the fusion
+  };
+  struct TableJob {
+    std::size_t slot;
+    CameraModel model;
   };
   struct FrameSet {
     TimeNs capture = 0;
@@ -56,6 +63,7 @@ class OccupancyComponent final : public dds::Component {
   void process(FrameSet& set);
   std::optional<CollageImages> load_background(Slot& s);  // nothing when not (yet) available
   void publish_map(TimeNs now);
+  void build_tables();  // the table builder thread: camera info -> voxel table, off the hot path
 
   dds::Node& node_;
   dds::RunContext run_;
@@ -75,11 +83,24 @@ class OccupancyComponent final : public dds::Component {
   bool stopping_ = false;
   std::thread worker_;
 
-  mutable std::mutex result_mutex_;
-  std::vector<Vec3> last_occupied_;
-  TimeNs last_capture_ = 0;
+  std::mutex table_mutex_;
+  std::condition_variable table_cv_;
+  std::deque<TableJob> table_jobs_;
+  std::thread table_builder_;
+  double table_build_ms_max_ = 0;
+  long tables_built_ = 0;
 
-  long sets_processed_ = 0, sets_incomplete_ = 0, sets_dropped_ = 0, frames_bad_ = 0;
+  mutable std::mutex result_mutex_;
+  std::vector<std::int32_t> last_occupied_;  // voxel indices, ascending
+  TimeNs last_capture_ = 0;
+  // the map: a persistent OcTree fed only the voxels that changed since the last map
+  std::unique_ptr<octomap::OcTree> tree_;
+  std::vector<std::int32_t> in_tree_;
+  long map_nodes_updated_ = 0, maps_published_ = 0;
+
+  double budget_ms_;  // object_detections' latency budget: capture to detections written
+  long sets_processed_ = 0, sets_incomplete_ = 0, sets_dropped_ = 0, frames_bad_ = 0, over_budget_ = 0;
+  long cameras_joined_ = 0, cameras_dropped_ = 0;
   double carve_ms_sum_ = 0, carve_ms_max_ = 0;
 };
 

@@ -649,3 +649,100 @@ TEST(Cli, ACalibrationFileThatAppearsIsPublishedToARunningCell) {
             "calibration:" + out + "/calibration/camera_0.yaml")
       << occ_report.dump(1);
 }
+
+// Cameras come and go across processes: a camera that starts late is taken into the fusion
+// (its table built off the hot path: no deadline miss of the detections), a camera killed
+// mid-run is dropped with an alarm and the fusion goes on with the rest.
+TEST(Cli, CamerasJoinAndLeaveTheFusionWhileItRuns) {
+  const auto out = tmp("join_leave");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const std::string c = common(148) + " --out " + out;
+  auto bg = [&](const std::string& args, const std::string& name) {
+    return kBin + " " + args + c + " --json " + out + "/" + name + ".json > " + out + "/" + name + ".txt 2>&1";
+  };
+  const std::string script =
+      "(" + bg("run world robot --duration 10", "cell") + " & " + bg("run occupancy --duration 9", "occ") + " & " +
+      kBin + " alarms --duration 9.5 --qos " + kQos + " --domain 148 --json " + out + "/alarms.json > " + out +
+      "/alarms.txt 2>&1 & " + bg("run cameras --cameras 0,1,3,4 --duration 10", "cams") + " & sleep 1; " +
+      bg("run cameras --cameras 2 --duration 9", "cam2") + " & pid2=$!; sleep 2.5; " +
+      bg("run cameras --cameras 5 --duration 7", "cam5") + " & sleep 1.5; " + kBin + " snapshot --qos " + kQos +
+      " --domain 148 --out " + out + "/snap.bt --json " + out + "/snap.json > " + out +
+      "/snap.txt 2>&1; sleep 1.5; kill -9 $pid2; date +%s%N > " + out + "/killed_at; wait)";
+  const int status = std::system(("bash -c '" + script + "'").c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  const auto occ = load_json(out + "/occ.json")["occupancy"];
+  const auto& comp = occ["component"];
+  EXPECT_EQ(comp["tables_built"].get<long>(), 6) << comp.dump(1);
+  EXPECT_EQ(comp["cameras_joined"].get<long>(), 6) << comp.dump(1);
+  EXPECT_EQ(comp["cameras_dropped"].get<long>(), 1) << comp.dump(1);
+  EXPECT_GE(occ["alarms"].value("camera_dropped", 0L), 1);
+  // the fusion kept its rate throughout: about 30 frame sets a second for ~8 s
+  EXPECT_GT(comp["frame_sets_processed"].get<long>(), 200) << comp.dump(1);
+  // a .bt snapshot of the running cell's map, on request
+  EXPECT_EQ(read(out + "/snap.bt").rfind("# Octomap OcTree binary file", 0), 0u) << read(out + "/snap.txt");
+  EXPECT_DOUBLE_EQ(load_json(out + "/snap.json")["resolution_m"].get<double>(), 0.015);
+  // no deadline of the occupancy builder's outputs was missed while camera 5 joined
+  const long long killed = std::stoll(read(out + "/killed_at"));
+  const auto alarms = load_json(out + "/alarms.json")["alarms"];
+  ASSERT_FALSE(alarms.empty());
+  for (const auto& a : alarms) {
+    if (a["source"] != "occupancy" || a["stamp_ns"].get<long long>() > killed) continue;
+    EXPECT_EQ(a["kind"].get<std::string>().find("deadline"), std::string::npos) << a.dump();
+  }
+}
+
+TEST(Cli, TheOccupancyBenchmarkWritesItsDocumentedRows) {
+  const auto out = tmp("bench_occupancy");
+  fs::remove_all(out);
+  const auto r = run_cli(
+      "bench occupancy --cameras 3,6 --voxel-cm 4 --frame-sets 3 --config " + kConfig + " --json " + out + "/b.json",
+      "bench_occ");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("== occupancy builder"), std::string::npos) << r.out;
+  const auto j = load_json(out + "/b.json");
+  ASSERT_EQ(j["rows"].size(), 4u);  // 2 camera counts x 1 voxel size x 1 and 2 threads
+  for (const auto& row : j["rows"]) {
+    for (const char* f : {"cameras", "voxel_cm", "threads", "median_ms", "p99_ms", "peak_rss_mb", "speedup_vs_baseline",
+                          "cpu_cores", "centroid_error_mm", "ghost_voxels_per_set"})
+      EXPECT_TRUE(row.contains(f)) << f;
+    EXPECT_GT(row["median_ms"].get<double>(), 0);
+    EXPECT_EQ(row["robot_regions"].get<long>(), 0);
+  }
+  EXPECT_EQ(j["rows"][0]["baseline_sweep_mismatches"].get<long>(), 0);
+}
+
+// The builder checks its own side of the detections' latency budget on every frame set: with a
+// contract of 1 ms from capture (less than rendering takes) every frame set is over it. (The
+// contracts refuse a later stage with less budget than an earlier one: frames get 0.5 ms.)
+TEST(Cli, TheOccupancyBuilderAlarmsWhenAFrameSetIsOverItsBudget) {
+  std::string xml = read(kQos);
+  const std::string frames =
+      "<latencyBudget><duration><sec>0</sec><nanosec>10000000</nanosec></duration></latencyBudget>";
+  for (auto b = xml.find(frames); b != std::string::npos; b = xml.find(frames))
+    xml.replace(b, frames.size(),
+                "<latencyBudget><duration><sec>0</sec><nanosec>500000</nanosec></duration></latencyBudget>");
+  const std::string budget =
+      "<latencyBudget><duration><sec>0</sec><nanosec>30000000</nanosec></duration></latencyBudget>";
+  const auto at = xml.find("profile_name=\"object_detections.writer\"");
+  ASSERT_NE(at, std::string::npos);
+  for (int i = 0; i < 2; ++i) {  // the writer's and the reader's
+    const auto b = xml.find(budget, at);
+    ASSERT_NE(b, std::string::npos);
+    xml.replace(b, budget.size(),
+                "<latencyBudget><duration><sec>0</sec><nanosec>1000000</nanosec></duration></latencyBudget>");
+  }
+  const auto qos = write("tight_budget.xml", xml);
+  const auto out = tmp("over_budget");
+  fs::remove_all(out);
+  const auto r = run_cli("run world robot cameras occupancy --duration 3 --config " + kConfig + " --qos " + qos +
+                             " --domain 149" + cell_state() + " --out " + out + " --json " + out + "/r.json",
+                         "over_budget");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  const auto j = load_json(out + "/r.json");
+  const auto& occ = j["occupancy"];
+  EXPECT_GT(occ["component"]["frame_sets_processed"].get<long>(), 40);
+  EXPECT_EQ(occ["component"]["frame_sets_over_budget"].get<long>(),
+            occ["component"]["frame_sets_processed"].get<long>());
+  EXPECT_GE(occ["alarms"].value("processing_over_budget", 0L), 1);
+}

@@ -177,3 +177,63 @@ TEST(OccupancyBuilder, MatchesTheStepsByHandAndSkipsMismatchedFrames) {
   ASSERT_EQ(skipped.size(), 1u);
   EXPECT_EQ(skipped[0], 2u);
 }
+
+// Against the truth at 2 cm: the object's region centroid within 10 mm of the true centre,
+// the robot never detected, ghost voxels (occupied, empty in truth) counted and reported; the
+// same with two threads, voxel for voxel.
+TEST(OccupancyBuilder, AccuracyAgainstTruthAtTwoCentimetres) {
+  const auto& c = cell();
+  OccupancyConfig oc = c.config.occupancy;
+  oc.voxel_m = 0.02;
+  OccupancyBuilder one(oc);
+  oc.threads = 2;
+  OccupancyBuilder two(oc);
+  for (std::size_t i = 0; i < c.models.size(); ++i)
+    for (auto* b : {&one, &two}) {
+      b->set_camera(i, c.models[i]);
+      b->set_background(i, c.renderers[i]->background().clone());
+    }
+  Rx130Kinematics kin(c.config.robot.geometry);
+  long ghosts = 0, object_voxels = 0;
+  double worst = 0;
+  const std::vector<std::pair<Vec3, Vec3>> cases = {
+      {Vec3(0.85, -0.30, 0.0), Vec3(0.85, -0.3, 0.36)},  // following 30 cm above
+      {Vec3(0.85, 0.00, 0.0), Vec3(0.85, 0.0, 0.15)},    // the bowl coming down over it
+      {Vec3(1.05, 0.25, 0.0), Vec3(0.70, -0.3, 0.45)},   // the arm elsewhere
+      {Vec3(0.60, 0.40, 0.0), Vec3(0.95, 0.2, 0.30)}};
+  std::uint64_t frame = 100;
+  for (const auto& [object, tool] : cases) {
+    const IkResult ik = kin.inverse({tool, tool_down_rotation()}, c.config.robot.home);
+    ASSERT_EQ(ik.status, IkStatus::kOk);
+    const auto robot = kin.links(ik.q);
+    const Scene scene = workcell_scene(&robot, false, {{0, object, Vec3::Zero(), 0.035, 0.06, 30}});
+    std::vector<cv::Mat> frames(c.models.size());
+    std::vector<const cv::Mat*> ptrs;
+    for (std::size_t i = 0; i < c.models.size(); ++i) {
+      c.renderers[i]->render(scene, frame++, frames[i]);
+      ptrs.push_back(&frames[i]);
+    }
+    CarveResult r1, r2;
+    one.process(ptrs, &robot, r1);
+    two.process(ptrs, &robot, r2);
+    EXPECT_EQ(r1.occupied, r2.occupied);
+    ASSERT_EQ(r1.regions.size(), 1u) << "object at " << object.transpose() << ": the robot must not be detected";
+    const Vec3 centre = object + Vec3(0, 0, 0.03);
+    const double e = (r1.regions[0].centroid - centre).norm();
+    worst = std::max(worst, e);
+    EXPECT_LT(e, 0.010) << "object at " << object.transpose();
+    const double grow = 0.87 * oc.voxel_m;  // half a voxel diagonal
+    for (const auto v : r1.occupied) {
+      const Vec3 d = one.grid().centre_of(v) - object;
+      const bool inside = std::hypot(d.x(), d.y()) < 0.035 + grow && d.z() > -grow && d.z() < 0.06 + grow;
+      ghosts += !inside;
+      object_voxels += inside;
+    }
+  }
+  RecordProperty("worst_centroid_error_mm", std::to_string(worst * 1e3));
+  RecordProperty("ghost_voxels", std::to_string(ghosts));
+  std::cerr << "2 cm: worst centroid error " << worst * 1e3 << " mm, " << ghosts << " ghost voxels beside "
+            << object_voxels << " object voxels over " << cases.size() << " frame sets\n";
+  // a six-camera hull of a 70 mm cylinder overestimates it a little; never by a second object
+  EXPECT_LT(ghosts, object_voxels);
+}

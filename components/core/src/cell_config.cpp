@@ -194,7 +194,7 @@ CellConfig load_cell_config(const std::string& path) {
   if (const auto n = root["occupancy"]) {
     r.keys(n, "occupancy",
            {"voxel_m", "bounds_min_m", "bounds_max_m", "min_cameras", "diff_threshold", "robot_margin_m",
-            "robot_mask_margin_m", "min_detection_voxels"});
+            "robot_mask_margin_m", "min_detection_voxels", "threads"});
     auto& o = c.occupancy;
     if (n["voxel_m"]) o.voxel_m = r.num(n["voxel_m"], "occupancy.voxel_m", 0.002, 0.5);
     if (n["bounds_min_m"]) o.bounds_min = r.vec3(n["bounds_min_m"], "occupancy.bounds_min_m", -10, 10);
@@ -215,6 +215,7 @@ CellConfig load_cell_config(const std::string& path) {
     if (n["robot_margin_m"]) o.robot_margin_m = r.num(n["robot_margin_m"], "occupancy.robot_margin_m", 0, 0.5);
     if (n["robot_mask_margin_m"])
       o.robot_mask_margin_m = r.num(n["robot_mask_margin_m"], "occupancy.robot_mask_margin_m", 0, 0.5);
+    if (n["threads"]) o.threads = r.integer(n["threads"], "occupancy.threads", 1, 64);
     if (n["min_detection_voxels"])
       o.min_detection_voxels = r.integer(n["min_detection_voxels"], "occupancy.min_detection_voxels", 1, 100000);
   }

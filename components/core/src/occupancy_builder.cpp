@@ -6,13 +6,26 @@
 
 namespace manyeyes {
 
-OccupancyBuilder::OccupancyBuilder(const OccupancyConfig& config) : config_(config), grid_(config) {}
+OccupancyBuilder::OccupancyBuilder(const OccupancyConfig& config)
+    : config_(config),
+      grid_(config),
+      pool_(config.threads > 1 ? std::make_unique<WorkerPool>(config.threads) : nullptr) {}
+
+OccupancyBuilder::~OccupancyBuilder() = default;
+
+int OccupancyBuilder::threads() const { return pool_ ? pool_->threads() : 1; }
 
 void OccupancyBuilder::set_camera(std::size_t slot, const CameraModel& model) {
+  install_camera(slot, model, grid_.build_table(model));
+}
+
+void OccupancyBuilder::install_camera(std::size_t slot, const CameraModel& model, CameraTable table) {
   if (slot >= models_.size()) models_.resize(slot + 1);
   models_[slot] = model;
-  grid_.set_camera(slot, model);
+  grid_.install(slot, std::move(table));
 }
+
+void OccupancyBuilder::remove_camera(std::size_t slot) { grid_.remove_camera(slot); }
 
 void OccupancyBuilder::set_background(std::size_t slot, cv::Mat background, cv::Mat revealed) {
   if (slot >= backgrounds_.size()) {
@@ -32,20 +45,30 @@ std::vector<std::size_t> OccupancyBuilder::process(const std::vector<const cv::M
   std::vector<std::size_t> mismatched;
   masks_.resize(frames.size());
   std::vector<const cv::Mat*> masks(frames.size(), nullptr);
+  std::vector<std::size_t> todo;
   for (std::size_t s = 0; s < frames.size(); ++s) {
     if (!frames[s] || !has_camera(s) || !has_background(s)) continue;
     if (backgrounds_[s].size() != frames[s]->size()) {
       mismatched.push_back(s);
       continue;
     }
+    todo.push_back(s);
+  }
+  // one difference per pixel, per camera (in parallel when the builder has threads)
+  auto difference = [&](std::size_t k) {
+    const std::size_t s = todo[k];
     difference_mask(*frames[s], backgrounds_[s], config_.diff_threshold, masks_[s]);
     // the collage never saw the background there: nothing to compare with
     if (!unrevealed_[s].empty()) masks_[s].setTo(kMaskUnknown, unrevealed_[s]);
     // where the robot may be seen this camera abstains (see OccupancyGrid)
     if (robot) mark_robot(models_[s], *robot, config_.robot_mask_margin_m, kMaskUnknown, masks_[s]);
-    masks[s] = &masks_[s];
-  }
-  grid_.carve(masks, robot, out);
+  };
+  if (pool_)
+    pool_->run(todo.size(), difference);
+  else
+    for (std::size_t k = 0; k < todo.size(); ++k) difference(k);
+  for (const auto s : todo) masks[s] = &masks_[s];
+  grid_.carve(masks, robot, out, pool_.get());
   return mismatched;
 }
 

@@ -1,5 +1,7 @@
 #include "manyeyes/occupancy_grid.hpp"
 
+#include "manyeyes/worker_pool.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -27,25 +29,38 @@ Vec3 OccupancyGrid::centre_of(std::int32_t index) const {
   return origin_ + voxel_ * Vec3(x + 0.5, y + 0.5, z + 0.5);
 }
 
-void OccupancyGrid::set_camera(std::size_t slot, const CameraModel& camera) {
-  if (slot >= luts_.size()) {
-    luts_.resize(slot + 1);
-    lut_sizes_.resize(slot + 1);
-  }
-  auto& lut = luts_[slot];
-  lut.assign(voxel_count(), -1);
+CameraTable OccupancyGrid::build_table(const CameraModel& camera) const {
+  CameraTable t;
   const int w = camera.intrinsics().width, h = camera.intrinsics().height;
-  for (std::size_t i = 0; i < lut.size(); ++i) {
+  t.image = cv::Size(w, h);
+  t.pixel.assign(voxel_count(), -1);
+  for (std::size_t i = 0; i < t.pixel.size(); ++i) {
     const auto px = camera.project(centre_of(static_cast<std::int32_t>(i)));
     if (!px) continue;
     const long u = std::lround(px->x()), v = std::lround(px->y());
-    if (u >= 0 && v >= 0 && u < w && v < h) lut[i] = static_cast<std::int32_t>(v * w + u);
+    if (u >= 0 && v >= 0 && u < w && v < h) t.pixel[i] = static_cast<std::int32_t>(v * w + u);
   }
-  lut_sizes_[slot] = cv::Size(w, h);
+  return t;
 }
 
-void OccupancyGrid::carve(const std::vector<const cv::Mat*>& masks, const LinkCylinders* robot,
-                          CarveResult& out) const {
+void OccupancyGrid::install(std::size_t slot, CameraTable table) {
+  if (table.pixel.size() != voxel_count()) throw std::invalid_argument("OccupancyGrid::install: table of another grid");
+  if (slot >= luts_.size()) luts_.resize(slot + 1);
+  luts_[slot] = std::move(table);
+}
+
+void OccupancyGrid::remove_camera(std::size_t slot) {
+  if (slot < luts_.size()) luts_[slot] = CameraTable{};
+}
+
+std::size_t OccupancyGrid::table_bytes() const {
+  std::size_t n = 0;
+  for (const auto& t : luts_) n += t.pixel.size() * sizeof(std::int32_t);
+  return n;
+}
+
+void OccupancyGrid::carve(const std::vector<const cv::Mat*>& masks, const LinkCylinders* robot, CarveResult& out,
+                          WorkerPool* pool) const {
   out.occupied.clear();
   out.regions.clear();
   out.robot_voxels_excluded = 0;
@@ -53,36 +68,49 @@ void OccupancyGrid::carve(const std::vector<const cv::Mat*>& masks, const LinkCy
   std::vector<const std::int32_t*> luts;
   std::vector<const std::uint8_t*> pixels;
   for (std::size_t s = 0; s < masks.size() && s < luts_.size(); ++s) {
-    if (!masks[s] || luts_[s].empty()) continue;
-    if (masks[s]->size() != lut_sizes_[s] || masks[s]->type() != CV_8UC1 || !masks[s]->isContinuous())
+    if (!masks[s] || luts_[s].pixel.empty()) continue;
+    if (masks[s]->size() != luts_[s].image || masks[s]->type() != CV_8UC1 || !masks[s]->isContinuous())
       throw std::invalid_argument("OccupancyGrid::carve: mask of slot " + std::to_string(s) +
                                   " does not match its camera's image size");
-    luts.push_back(luts_[s].data());
+    luts.push_back(luts_[s].pixel.data());
     pixels.push_back(masks[s]->ptr<std::uint8_t>());
   }
   out.cameras_used = static_cast<int>(luts.size());
   const std::size_t n = voxel_count(), cams = luts.size();
   const int need = config_.min_cameras;
-  for (std::size_t v = 0; v < n; ++v) {
-    int agree = 0;
-    bool empty = false;
-    for (std::size_t c = 0; c < cams; ++c) {
-      const std::int32_t p = luts[c][v];
-      if (p < 0) continue;  // this camera does not see the voxel: it abstains
-      const std::uint8_t say = pixels[c][p];
-      if (say == kMaskEmpty) {
-        empty = true;  // one camera sees background through it
-        break;
+  // The sweep: a voxel is dropped at the first camera that sees background through it, so
+  // most voxels cost one table read and one pixel read whatever the number of cameras.
+  auto sweep = [&](std::size_t from, std::size_t to, std::vector<std::int32_t>& found) {
+    for (std::size_t v = from; v < to; ++v) {
+      int agree = 0;
+      bool empty = false;
+      for (std::size_t c = 0; c < cams; ++c) {
+        const std::int32_t p = luts[c][v];
+        if (p < 0) continue;  // this camera does not see the voxel: it abstains
+        const std::uint8_t say = pixels[c][p];
+        if (say == kMaskEmpty) {
+          empty = true;  // one camera sees background through it
+          break;
+        }
+        if (say == kMaskOccupied) ++agree;  // kMaskUnknown abstains
       }
-      if (say == kMaskOccupied) ++agree;  // kMaskUnknown abstains
+      if (!empty && agree >= need) found.push_back(static_cast<std::int32_t>(v));
     }
-    if (!empty && agree >= need) out.occupied.push_back(static_cast<std::int32_t>(v));
+  };
+  const std::size_t parts = pool ? static_cast<std::size_t>(pool->threads()) * 4 : 1;
+  if (parts <= 1) {
+    sweep(0, n, out.occupied);
+  } else {
+    std::vector<std::vector<std::int32_t>> found(parts);
+    pool->run(parts, [&](std::size_t i) { sweep(n * i / parts, n * (i + 1) / parts, found[i]); });
+    for (const auto& f : found) out.occupied.insert(out.occupied.end(), f.begin(), f.end());  // stays ascending
   }
   if (robot) {
     const double margin = config_.robot_margin_m;
+    const auto parts_of_robot = robot->parts();
     auto is_robot = [&](std::int32_t v) {
       const Vec3 c = centre_of(v);
-      for (const auto& l : robot->parts())
+      for (const auto& l : parts_of_robot)
         if (distance_to_segment(c, l.a, l.b) < l.radius + margin) return true;
       return false;
     };

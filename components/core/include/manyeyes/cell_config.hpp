@@ -73,6 +73,7 @@ struct OccupancyConfig {
   double robot_margin_m = 0.04;        // voxels this close to a link cylinder are the robot
   double robot_mask_margin_m = 0.015;  // image pixels this close to a link's silhouette abstain
   int min_detection_voxels = 3;
+  int threads = 1;  // threads for the per-frame-set work (differencing, voxel sweep)
 };
 
 struct TrackerConfig {

@@ -7,16 +7,25 @@
 
 #include <opencv2/core.hpp>
 
+#include <memory>
+
 #include "manyeyes/occupancy_grid.hpp"
+#include "manyeyes/worker_pool.hpp"
 
 namespace manyeyes {
 
 class OccupancyBuilder {
  public:
   explicit OccupancyBuilder(const OccupancyConfig& config);
+  ~OccupancyBuilder();
 
   // Once per calibration: the camera's model and its voxel -> pixel look-up table.
   void set_camera(std::size_t slot, const CameraModel& model);
+  // The same in two steps, so a live builder builds the table on another thread (const,
+  // thread-safe) and only the cheap install waits for the frame-set work.
+  CameraTable build_table(const CameraModel& model) const { return grid_.build_table(model); }
+  void install_camera(std::size_t slot, const CameraModel& model, CameraTable table);
+  void remove_camera(std::size_t slot);
   // The collage's background and where it was revealed (255); unrevealed pixels abstain.
   // An empty `revealed` means every pixel is known.
   void set_background(std::size_t slot, cv::Mat background, cv::Mat revealed = {});
@@ -30,14 +39,16 @@ class OccupancyBuilder {
                                    CarveResult& out);
 
   const OccupancyGrid& grid() const { return grid_; }
+  int threads() const;
 
  private:
   OccupancyConfig config_;
   OccupancyGrid grid_;
   std::vector<CameraModel> models_;
   std::vector<cv::Mat> backgrounds_;
-  std::vector<cv::Mat> unrevealed_;  // 255 where the collage never saw the background
-  std::vector<cv::Mat> masks_;  // reused between frame sets
+  std::vector<cv::Mat> unrevealed_;   // 255 where the collage never saw the background
+  std::vector<cv::Mat> masks_;        // reused between frame sets
+  std::unique_ptr<WorkerPool> pool_;  // occupancy.threads > 1
 };
 
 }  // namespace manyeyes

@@ -44,6 +44,16 @@ constexpr std::uint8_t kMaskOccupied = 255;  // foreground seen
 // Foreground mask: kMaskOccupied where |frame - background| > threshold, else kMaskEmpty.
 void difference_mask(const cv::Mat& frame, const cv::Mat& background, int threshold, cv::Mat& mask);
 
+// The voxel -> pixel table of one camera (pixel index, or -1 where the camera does not see
+// the voxel centre). It depends only on the calibration: built once per camera model, off the
+// hot path, then installed.
+struct CameraTable {
+  std::vector<std::int32_t> pixel;
+  cv::Size image;
+};
+
+class WorkerPool;
+
 class OccupancyGrid {
  public:
   explicit OccupancyGrid(const OccupancyConfig& config);
@@ -55,13 +65,20 @@ class OccupancyGrid {
   double voxel_size() const { return voxel_; }
   Vec3 centre_of(std::int32_t index) const;
 
-  // (Re)builds the look-up table of camera slot `slot` from its model.
-  void set_camera(std::size_t slot, const CameraModel& camera);
-  bool has_camera(std::size_t slot) const { return slot < luts_.size() && !luts_[slot].empty(); }
+  // The table of a camera model for this grid; const and thread-safe (build it anywhere).
+  CameraTable build_table(const CameraModel& camera) const;
+  // Installs a table (cheap: a move); set_camera builds and installs in one go.
+  void install(std::size_t slot, CameraTable table);
+  void set_camera(std::size_t slot, const CameraModel& camera) { install(slot, build_table(camera)); }
+  void remove_camera(std::size_t slot);
+  bool has_camera(std::size_t slot) const { return slot < luts_.size() && !luts_[slot].pixel.empty(); }
   std::size_t camera_slots() const { return luts_.size(); }
+  std::size_t table_bytes() const;
 
-  // masks[slot] is the foreground mask of that camera (nullptr: absent this frame set).
-  void carve(const std::vector<const cv::Mat*>& masks, const LinkCylinders* robot, CarveResult& out) const;
+  // masks[slot] is the foreground mask of that camera (nullptr: absent this frame set). With a
+  // pool the voxel sweep is split over its threads (same result).
+  void carve(const std::vector<const cv::Mat*>& masks, const LinkCylinders* robot, CarveResult& out,
+             WorkerPool* pool = nullptr) const;
 
  private:
   void regions(CarveResult& out) const;
@@ -69,8 +86,7 @@ class OccupancyGrid {
   Vec3 origin_;
   double voxel_;
   int nx_, ny_, nz_;
-  std::vector<std::vector<std::int32_t>> luts_;  // per slot: pixel index or -1
-  std::vector<cv::Size> lut_sizes_;
+  std::vector<CameraTable> luts_;  // per slot
 };
 
 }  // namespace manyeyes
