@@ -78,7 +78,8 @@ add_library(manyeyes_core STATIC
   components/core/src/calibration_file.cpp
   components/core/src/collage.cpp
   components/core/src/worker_pool.cpp
-  components/core/src/timing_model.cpp)
+  components/core/src/timing_model.cpp
+  components/core/src/trajectory.cpp)
 target_include_directories(manyeyes_core PUBLIC components/core/include)
 target_link_libraries(manyeyes_core
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
@@ -120,6 +121,7 @@ add_library(manyeyes_components STATIC
   components/cli/registry.cpp
   components/cli/bench.cpp
   components/cli/bench_occupancy.cpp
+  components/cli/timing_command.cpp
   components/cli/recording_commands.cpp
   components/recorder/recorder.cpp
   components/player/player.cpp

@@ -30,6 +30,7 @@
 #include "manyeyes/storage/mcap.hpp"
 #include "recording_commands.hpp"
 #include "registry.hpp"
+#include "timing_command.hpp"
 
 namespace fs = std::filesystem;
 using namespace manyeyes;
@@ -717,6 +718,34 @@ int main(int argc, char** argv) {
   alarms->add_option("--duration", alarm_duration, "stop after this many seconds");
   alarms->add_option("--json", common.json, "write the alarms seen here");
 
+  auto* timing = app.add_subcommand("timing", "the seed's timing model of the sensing pipeline (docs/timing.md)");
+  TimingOptions timing_opt;
+  std::string timing_buffering = "consecutive-double";
+  timing->add_flag("--prototype", timing_opt.prototype,
+                   "the seed prototype: 33 ms frames, 19 ms transfer, 30 ms processing, 14 ms display, consecutive "
+                   "double buffering, beside its published figures");
+  timing->add_option("--buffering", timing_buffering, "single, double or consecutive-double")
+      ->check(CLI::IsMember({"single", "double", "consecutive-double"}))
+      ->capture_default_str();
+  timing->add_option("--frame-ms", timing_opt.stages.frame_ms, "Δs")
+      ->check(CLI::Range(1.0, 10000.0))
+      ->capture_default_str();
+  timing->add_option("--transfer-ms", timing_opt.stages.transfer_ms, "grabber to host")
+      ->check(CLI::Range(0.0, 10000.0))
+      ->capture_default_str();
+  timing->add_option("--processing-ms", timing_opt.stages.processing_ms, "occupancy and tracking")
+      ->check(CLI::Range(0.0, 10000.0))
+      ->capture_default_str();
+  timing->add_option("--display-ms", timing_opt.stages.display_ms, "display")
+      ->check(CLI::Range(0.0, 10000.0))
+      ->capture_default_str();
+  timing->add_option("--images", timing_opt.images, "images to simulate")
+      ->check(CLI::Range(2, 10000))
+      ->capture_default_str();
+  timing->add_option("--svg", timing_opt.svg, "write the timing diagram (SVG) here");
+  timing->add_option("--qos", common.qos, "timing contracts (the other terms)")->capture_default_str();
+  timing->add_option("--json", common.json, "write the figures here");
+
   auto* snapshot = app.add_subcommand("snapshot", "write the running cell's OctoMap to a .bt file");
   add_common(snapshot, common, false);
   std::string snapshot_out = "map.bt";
@@ -819,6 +848,14 @@ int main(int argc, char** argv) {
     if (*collage) return cmd_collage(common, external);
     if (*contracts) return cmd_contracts(common);
     if (*snapshot) return cmd_snapshot(common, snapshot_out, snapshot_timeout);
+    if (*timing) {
+      timing_opt.buffering = timing_buffering == "single"   ? Buffering::kSingle
+                             : timing_buffering == "double" ? Buffering::kDouble
+                                                            : Buffering::kConsecutiveDouble;
+      const auto j = run_timing(timing_opt, manyeyes::dds::ContractSet::load(common.qos), std::cout);
+      write_json(common.json, j);
+      return 0;
+    }
     if (*record) {
       install_signals();
       return cmd_record(rec, g_stop_flag);

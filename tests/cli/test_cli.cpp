@@ -503,9 +503,20 @@ TEST(Cli, ReplayReproducesTheLiveDetectionsAndTracks) {
   ASSERT_GT(live.size(), 150u);
   std::map<unsigned long long, const ObjectDetections*> by_frame;
   for (const auto& d : replayed) by_frame[d.frame_index()] = &d;
-  std::size_t with_object = 0, matched = 0, same = 0;
+  // only frame sets the live recording holds whole can be replayed (best-effort frames the
+  // recorder lost in transport are its own figure, tested with the recorder)
+  std::map<unsigned long long, int> recorded_frames;
+  for (int cam = 0; cam < 6; ++cam)
+    for (const auto& f :
+         decode_topic<CameraFramePubSubType>(out + "/live.mcap", "manyeyes/camera/" + std::to_string(cam) + "/frame"))
+      ++recorded_frames[f.frame_index()];
+  std::size_t with_object = 0, matched = 0, same = 0, incomplete = 0;
   for (const auto& d : live) {
     if (d.detections().empty()) continue;  // after the catch the bowl hides the object
+    if (recorded_frames[d.frame_index()] < 6) {
+      ++incomplete;
+      continue;
+    }
     ++with_object;
     const auto it = by_frame.find(d.frame_index());
     if (it == by_frame.end()) continue;
@@ -519,8 +530,8 @@ TEST(Cli, ReplayReproducesTheLiveDetectionsAndTracks) {
   }
   // Tolerance: the same frames give the same hull; only a different nearest joint state
   // (arrival order) can change the robot mask, so at least 95% of frame sets must agree to 1 mm.
-  std::cout << "replay: " << with_object << " live frame sets with the object, " << matched << " replayed, " << same
-            << " identical to 1 mm\n";
+  std::cout << "replay: " << with_object << " live frame sets with the object recorded whole (" << incomplete
+            << " not), " << matched << " replayed, " << same << " identical to 1 mm\n";
   EXPECT_GT(matched, with_object * 9 / 10) << "frame sets of the live run missing from the replay";
   EXPECT_GE(same, matched * 95 / 100) << same << " of " << matched;
   // tracked states: the same measurements give the same velocity (tick phase differs, so
@@ -745,4 +756,22 @@ TEST(Cli, TheOccupancyBuilderAlarmsWhenAFrameSetIsOverItsBudget) {
   EXPECT_EQ(occ["component"]["frame_sets_over_budget"].get<long>(),
             occ["component"]["frame_sets_processed"].get<long>());
   EXPECT_GE(occ["alarms"].value("processing_over_budget", 0L), 1);
+}
+
+TEST(Cli, TimingPrototypeReproducesThePublishedFigures) {
+  const auto out = tmp("timing");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const auto r =
+      run_cli("timing --prototype --qos " + kQos + " --svg " + out + "/t.svg --json " + out + "/t.json", "timing");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("seed (published)"), std::string::npos) << r.out;
+  const auto j = load_json(out + "/t.json");
+  EXPECT_NEAR(j["rate_hz"].get<double>(), 22.7, 0.05);
+  EXPECT_NEAR(j["processing_lag_mean_ms"].get<double>(), 151.0, 1e-6);
+  ASSERT_EQ(j["grabber_wait_ms"].size(), j["host_wait_ms"].size());
+  ASSERT_EQ(j["grabber_wait_ms"].size(), j["processing_lag_ms"].size());
+  EXPECT_DOUBLE_EQ(j["host_wait_ms"].back().get<double>(), 39.0);
+  EXPECT_DOUBLE_EQ(j["terms_ms"]["df"].get<double>(), 130.0);
+  EXPECT_EQ(read(out + "/t.svg").rfind("<svg", 0), 0u);
 }

@@ -1,0 +1,28 @@
+#pragma once
+// `manyeyes timing`: the timing model (docs/timing.md).
+#include <iosfwd>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/timing_model.hpp"
+
+namespace manyeyes {
+
+struct TimingOptions {
+  bool prototype = false;  // the seed prototype's stage durations and buffering
+  Buffering buffering = Buffering::kConsecutiveDouble;
+  PipelineStages stages = seed_prototype::stages();
+  int images = 24;
+  std::string svg;  // a timing diagram like the seed's Figures 3.3-3.5
+};
+
+// Runs the model, prints it (beside the seed's published figures with --prototype, beside the
+// nominal terms of the loaded contracts otherwise) and returns the JSON report.
+nlohmann::json run_timing(const TimingOptions& options, const dds::ContractSet& contracts, std::ostream& out);
+
+// The timing diagram of a run as SVG: one lane per stage, one bar per image.
+std::string timing_svg(const PipelineRun& run, const PipelineStages& stages, Buffering buffering, int images);
+
+}  // namespace manyeyes

@@ -1,0 +1,77 @@
+#pragma once
+// Joint-space trajectories through Alter (seed chapter 2, seed-notes section 1): R. Paul's
+// transition polynomials for a smooth start, an interruption to a new goal and a smooth stop;
+// inverse kinematics of the poses, joint interpolation, forward kinematics of every point,
+// and the Cartesian difference of consecutive points as the Alter input (translation, and the
+// rotation increment R_i R_(i-1)^T decomposed in the controller's Rx Ry Rz order).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "manyeyes/rx130.hpp"
+
+namespace manyeyes {
+
+struct JointSample {
+  Joints q{}, qd{}, qdd{};  // rad, rad/s, rad/s^2
+};
+
+// One transition: from A through a blend of 2 t_acc around B onto the straight segment B -> C
+// that takes T1. Time t runs from -t_acc; the blend ends at t_acc; the segment reaches C at
+// t = T1 (and holds there).
+//   case 1 smooth start:  A = B = initial joints, C = goal
+//   case 2 interrupted:   A = current joints, B = joints predicted at t_acc on the old path, C = new goal
+//   case 3 smooth stop:   A = current joints, B = C = goal
+struct PaulSegment {
+  Joints a{}, b{}, c{};
+  double t_acc = 0.1;  // s: half the blend time
+  double t1 = 1.0;     // s: segment time B -> C
+  JointSample at(double t) const;
+};
+
+// T1 for a segment B -> C at no more than `speed_rad_s` on any joint (constant speed), never
+// shorter than the blend.
+double segment_time(const Joints& b, const Joints& c, double speed_rad_s, double t_acc);
+
+// A trajectory of the tool: starts smoothly towards a goal pose, can be interrupted with a
+// new goal at any time, and stops smoothly. Pure: time is passed in.
+class JointTrajectory {
+ public:
+  JointTrajectory(Rx130Kinematics kinematics, const Joints& start, double t_acc_s, double speed_rad_s);
+
+  // Plans to a goal pose from time `now` (smooth start when standing still, otherwise the
+  // interruption case). Returns the refusal (out of reach, joint limit) and leaves the plan
+  // unchanged when the goal cannot be reached.
+  std::optional<std::string> go_to(const Pose& goal, double now);
+  // Comes to a smooth stop at the current goal (case 3) from `now`.
+  void stop(double now);
+  JointSample at(double t) const;
+  bool done(double t) const;
+  const Rx130Kinematics& kinematics() const { return kin_; }
+
+ private:
+  Rx130Kinematics kin_;
+  double t_acc_, speed_;
+  PaulSegment seg_;
+  double t0_ = 0;  // wall time of the segment's t = -t_acc
+};
+
+// One Alter: the Cartesian difference between consecutive trajectory points.
+struct AlterDelta {
+  Vec3 translation = Vec3::Zero();
+  double rx = 0, ry = 0, rz = 0;  // the controller's order: R_inc = Rx Ry Rz
+};
+
+// The Alter input between two tool poses: translation difference, and the rotation increment
+// R_next R_prev^T decomposed into the Alter order (never a difference of yaw-pitch-roll).
+AlterDelta alter_between(const Pose& previous, const Pose& next);
+
+// Samples the trajectory every dc_s from t_begin to t_end, forward kinematics of each point,
+// and the Alters between consecutive points.
+std::vector<AlterDelta> alters_for(const JointTrajectory& trajectory, double t_begin, double t_end, double dc_s);
+
+// Planning's yaw-pitch-roll (R = Rz(yaw) Ry(pitch) Rx(roll)).
+Mat3 ypr_rotation(double yaw, double pitch, double roll);
+void ypr_angles(const Mat3& r, double& yaw, double& pitch, double& roll);
+
+}  // namespace manyeyes
