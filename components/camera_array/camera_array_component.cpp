@@ -8,10 +8,6 @@
 
 namespace manyeyes {
 
-namespace {
-constexpr TimeNs kCalibrationPoll = 1'000'000'000;  // how often a changed calibration file is noticed
-}  // namespace
-
 LampSchedule to_lamp_schedule(const LampCommand& cmd) {
   LampSchedule s;
   switch (cmd.mode()) {
@@ -80,7 +76,7 @@ CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContex
     }
   });
   node.every("capture", period_, [this](TimeNs t) { capture(t); });
-  node.every("calibration", kCalibrationPoll, [this](TimeNs t) {
+  node.every("calibration", dds::CalibrationPublisher::kPollPeriod, [this](TimeNs t) {
     for (auto& c : cameras_) c.calibration->poll(t);
   });
 }

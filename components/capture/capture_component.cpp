@@ -53,7 +53,7 @@ CaptureComponent::CaptureComponent(dds::Node& node, const dds::RunContext& run)
         node_.raise("calibration_unreadable", dds::topics::camera_info(camera_id_), 0, 0, why);
       });
   calibration_->poll(node.clock().now());
-  node.every("calibration", s_to_ns(1.0), [this](TimeNs t) { calibration_->poll(t); });
+  node.every("calibration", dds::CalibrationPublisher::kPollPeriod, [this](TimeNs t) { calibration_->poll(t); });
   if (calibration_->source().empty()) {
     std::cerr << "capture camera " << camera_id_ << ": no calibration in " << run.calibration_dir
               << ": frames without camera info\n";

@@ -344,6 +344,9 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
     << fmt1(r["lunge_error_mm"], " mm") << ", tolerance " << fmt1(r["catch_tolerance_mm"], " mm") << ", touchdown at "
     << fmt1(r["touchdown_s"], " s") << ")\n";
   const auto& l = r["lags_ms"];
+  o << "detection Δu:      measured " << fmt1(l["detection"]["measured"], " ms") << "  (capture to detections; budget "
+    << fmt1(l["detection"]["model_max"], " ms") << ", p95 "
+    << fmt1(l["detection"]["distribution"].value("p95", nlohmann::json()), " ms") << ")\n";
   o << "processing lag Δl: measured " << fmt1(l["processing"]["measured"], " ms") << "  (seed prototype model "
     << fmt1(l["processing"]["model"], " ms") << ")\n";
   o << "pickup wait Δk:    measured " << fmt1(l["pickup_wait"]["measured"], " ms")

@@ -60,11 +60,14 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
                                ns_to_s(static_cast<TimeNs>(o.stamp_ns()) - run_.run_start)};
         }
       }));
-  readers_.push_back(&node.reader<ObjectDetectionsPubSubType>(t::object_detections(), "object_detections",
-                                                              [this](ObjectDetections&, const dds::SampleMeta& m) {
-                                                                std::lock_guard<std::mutex> lock(mutex_);
-                                                                detection_times_.push_back(m.reception);
-                                                              }));
+  readers_.push_back(&node.reader<ObjectDetectionsPubSubType>(
+      t::object_detections(), "object_detections", [this](ObjectDetections& d, const dds::SampleMeta& m) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        detection_times_.push_back(m.reception);
+        // Δu here: capture to detections written
+        detection_lag_ms_.push_back(
+            ns_to_ms(static_cast<TimeNs>(d.processed_ns()) - static_cast<TimeNs>(d.capture_ns())));
+      }));
   readers_.push_back(&node.reader<OccupancyMapPubSubType>(t::occupancy_map(), "occupancy_map",
                                                           [this](OccupancyMap& m, const dds::SampleMeta&) {
                                                             std::lock_guard<std::mutex> lock(mutex_);
@@ -167,6 +170,10 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
                                 {"model", seed_prototype::processing_lag_ms()},
                                 {"model_source", "seed prototype: Δs + Δu + Δw"},
                                 {"distribution", summary(processing_lag_ms_)}};
+  j["lags_ms"]["detection"] = {{"measured", measured(median(detection_lag_ms_))},
+                               {"model_max", contracts.role("object_detections").reader.latency_budget_ms},
+                               {"model_source", "object_detections contract: latency budget from capture"},
+                               {"distribution", summary(detection_lag_ms_)}};
   j["lags_ms"]["pickup_wait"] = {{"measured", measured(median(pickup_wait_ms_))},
                                  {"model_max", ns_to_ms(contracts.role("tracked_object").period())},
                                  {"distribution", summary(pickup_wait_ms_)}};

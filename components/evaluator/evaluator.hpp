@@ -44,7 +44,7 @@ class Evaluator final : public dds::Component {
   std::array<double, 2> lunge_error_xy_mm_{};
   std::array<double, 5> last_track_error_{}, track_at_touchdown_{};  // dx, dy, dvx, dvy (mm, mm/s), stamp s
   std::uint64_t last_settled_alter_ = 0;
-  std::vector<double> motion_lag_ms_, processing_lag_ms_, pickup_wait_ms_, track_error_mm_;
+  std::vector<double> motion_lag_ms_, processing_lag_ms_, pickup_wait_ms_, track_error_mm_, detection_lag_ms_;
   std::map<std::string, long> alarms_, alarms_steady_;
   std::vector<std::pair<TimeNs, std::string>> alarm_times_;
   std::vector<nlohmann::json> alarm_log_;

@@ -339,6 +339,11 @@ TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
     EXPECT_TRUE(j.contains(key)) << key;
   for (const char* lag : {"processing", "motion"})
     for (const char* field : {"measured", "model"}) EXPECT_TRUE(j["lags_ms"][lag].contains(field)) << lag << field;
+  // Δu from the detections' stamps: positive, within the contract's budget at the median
+  ASSERT_FALSE(j["lags_ms"]["detection"]["measured"].is_null());
+  EXPECT_GT(j["lags_ms"]["detection"]["measured"].get<double>(), 0.0);
+  EXPECT_LT(j["lags_ms"]["detection"]["measured"].get<double>(), j["lags_ms"]["detection"]["model_max"].get<double>());
+  EXPECT_GT(j["lags_ms"]["detection"]["distribution"]["samples"].get<long>(), 100);
   // No sustained deadline misses in steady state. A contract the cell cannot keep misses every
   // period (hundreds in a run); a shared 2-core machine stalls now and then for a few tens of
   // ms, which shows as a handful of misses, reported in the alarms, not hidden.

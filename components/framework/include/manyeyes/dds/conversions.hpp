@@ -48,6 +48,9 @@ const JointState* nearest_joint_state(const Container& states, TimeNs t) {
 // get is always the current calibration.
 class CalibrationPublisher {
  public:
+  // How often a driver looks at its calibration file (a changed file is noticed this late).
+  static constexpr TimeNs kPollPeriod = 1'000'000'000;
+
   // `publish` is called with each new camera info; `fault` with the message when a changed
   // file cannot be used (the last good calibration stays published).
   CalibrationPublisher(std::string dir, int camera_id, int width, int height, std::function<void(CameraInfo&)> publish,
