@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iterator>
 #include <sstream>
@@ -23,7 +24,8 @@ OccupancyComponent::OccupancyComponent(dds::Node& node, const dds::RunContext& r
       map_(node.writer<OccupancyMapPubSubType>(dds::topics::occupancy_map(), "occupancy_map")),
       frame_period_(node.contract("camera_frame").period()),
       tree_(std::make_unique<octomap::OcTree>(run.cell.occupancy.voxel_m)),
-      budget_ms_(node.contract("object_detections").reader.latency_budget_ms) {
+      budget_ms_(node.contract("object_detections").reader.latency_budget_ms),
+      joint_state_deadline_ms_(node.contract("joint_state").writer.deadline_ms) {
   slots_.resize(run.cell.cameras.size());
   for (std::size_t s = 0; s < slots_.size(); ++s) {
     slots_[s].camera_id = run.cell.cameras[s].id;
@@ -219,9 +221,19 @@ void OccupancyComponent::process(FrameSet& set) {
     for (std::size_t s = 0; s < slots_.size(); ++s)
       if (!set.frames[s].empty() && !slots_[s].background_loaded)
         if (auto bg = load_background(slots_[s])) new_backgrounds.emplace_back(s, std::move(*bg));
-    // the robot as it stood at capture
+    // the robot as it stood at capture: without a joint state that close (none yet, or the
+    // controller stalled) the arm cannot be masked, and an unmasked arm is a phantom object
     const JointState* best = dds::nearest_joint_state(joints_, set.capture);
-    if (best) robot = kinematics_.links(best->position_rad());
+    const double gap_ms = best ? std::abs(ns_to_ms(static_cast<TimeNs>(best->stamp_ns()) - set.capture)) : -1.0;
+    if (!best || gap_ms > joint_state_deadline_ms_) {
+      ++sets_dropped_;
+      node_.raise("robot_pose_unknown", dds::topics::joint_state(), gap_ms, joint_state_deadline_ms_,
+                  "frame set " + std::to_string(set.index) +
+                      (best ? ": the nearest joint state is too far from its capture" : ": no joint state yet") +
+                      ": dropped, the arm cannot be masked");
+      return;
+    }
+    robot = kinematics_.links(best->position_rad());
   }
   std::vector<const cv::Mat*> frames(slots_.size(), nullptr);
   for (std::size_t s = 0; s < slots_.size(); ++s)

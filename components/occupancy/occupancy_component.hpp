@@ -98,7 +98,8 @@ class OccupancyComponent final : public dds::Component {
   std::vector<std::int32_t> in_tree_;
   long map_nodes_updated_ = 0, maps_published_ = 0;
 
-  double budget_ms_;  // object_detections' latency budget: capture to detections written
+  double budget_ms_;                // object_detections' latency budget: capture to detections written
+  double joint_state_deadline_ms_;  // a joint state further from a capture cannot mask the arm
   long sets_processed_ = 0, sets_incomplete_ = 0, sets_dropped_ = 0, frames_bad_ = 0, over_budget_ = 0;
   long cameras_joined_ = 0, cameras_dropped_ = 0;
   double carve_ms_sum_ = 0, carve_ms_max_ = 0;
