@@ -3,6 +3,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -94,7 +95,21 @@ struct Session {
   }
 };
 
-void sleep_ms(int ms) { std::this_thread::sleep_for(std::chrono::milliseconds(ms)); }
+// Hands every frame captured since `since` to take(camera, frame) until enough(camera) holds
+// for every camera or timeout_s has passed (a camera that stops delivering is left short).
+void gather(CellSession& cell, const std::vector<int>& cameras, TimeNs since, double timeout_s,
+            const std::function<void(int, StampedFrame&)>& take, const std::function<bool(int)>& enough) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  for (;;) {
+    bool done = true;
+    for (int id : cameras) {
+      for (auto& f : cell.take_frames(id, since)) take(id, f);
+      done = done && enough(id);
+    }
+    if (done || std::chrono::steady_clock::now() > deadline) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
 
 }  // namespace
 
@@ -144,24 +159,18 @@ nlohmann::json run_calibrate(const SetupOptions& o, std::ostream& log) {
     // frames rendered (or exposed) after the arm stood still
     const TimeNs since = s.cell->settled_at() + frame_period;
     std::map<int, BlinkAccumulator> acc;
-    const auto deadline =
-        std::chrono::steady_clock::now() +
-        std::chrono::duration<double>(2.0 + 4.0 * cfg.frames_per_state * cfg.blink_half_period_ms / 1e3);
-    for (;;) {
-      bool done = true;
-      for (int id : cameras) {
-        for (auto& f : s.cell->take_frames(id, since)) {
-          if (!lamp.steady(f.capture, kLampGuard)) continue;
+    gather(
+        *s.cell, cameras, since, 2.0 + 4.0 * cfg.frames_per_state * cfg.blink_half_period_ms / 1e3,
+        [&](int id, StampedFrame& f) {
+          if (!lamp.steady(f.capture, kLampGuard)) return;
           auto& a = acc[id];
           const bool lit = lamp.lit(f.capture);
           if ((lit ? a.lit_frames() : a.dark_frames()) < cfg.frames_per_state) a.add(f.image, lit);
           sizes[id] = f.image.size();
-        }
-        done = done && acc[id].lit_frames() >= cfg.frames_per_state && acc[id].dark_frames() >= cfg.frames_per_state;
-      }
-      if (done || std::chrono::steady_clock::now() > deadline) break;
-      sleep_ms(20);
-    }
+        },
+        [&](int id) {
+          return acc[id].lit_frames() >= cfg.frames_per_state && acc[id].dark_frames() >= cfg.frames_per_state;
+        });
     const Joints q = s.cell->mean_joints(since);
     seed = q;
     const LinkCylinders robot = kin.links(q, true);
@@ -317,19 +326,14 @@ nlohmann::json run_collage(const SetupOptions& o, std::ostream& log) {
     s.cell->move_to(p, cfg.speed_m_s);
     const TimeNs since = s.cell->settled_at() + frame_period;
     std::map<int, std::vector<StampedFrame>> frames;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(3) +
-                          std::chrono::duration<double>(2.0 * cfg.frames_per_pose * ns_to_s(frame_period));
-    for (;;) {
-      bool done = true;
-      for (auto& c : cams) {
-        auto& got = frames[c.id];
-        for (auto& f : s.cell->take_frames(c.id, since))
-          if (static_cast<int>(got.size()) < cfg.frames_per_pose) got.push_back(std::move(f));
-        done = done && static_cast<int>(got.size()) >= cfg.frames_per_pose;
-      }
-      if (done || std::chrono::steady_clock::now() > deadline) break;
-      sleep_ms(20);
-    }
+    std::vector<int> ids;
+    for (const auto& c : cams) ids.push_back(c.id);
+    gather(
+        *s.cell, ids, since, 3.0 + 2.0 * cfg.frames_per_pose * ns_to_s(frame_period),
+        [&](int id, StampedFrame& f) {
+          if (static_cast<int>(frames[id].size()) < cfg.frames_per_pose) frames[id].push_back(std::move(f));
+        },
+        [&](int id) { return static_cast<int>(frames[id].size()) >= cfg.frames_per_pose; });
     const Joints q = s.cell->mean_joints(since);
     seed = q;
     const LinkCylinders robot = kin.links(q);

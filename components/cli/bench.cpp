@@ -1,4 +1,5 @@
 #include "bench.hpp"
+#include "bench_util.hpp"
 
 #include <signal.h>
 #include <sys/resource.h>
@@ -24,11 +25,8 @@
 namespace manyeyes {
 namespace {
 
-using WallClock = std::chrono::steady_clock;
-
-double ms_since(WallClock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(WallClock::now() - t0).count();
-}
+using bench_util::ms_since;
+using bench_util::WallClock;
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -129,15 +127,8 @@ nlohmann::json bench_carve(const std::string& config_path, int frame_sets, bool 
 // ---- bench record ------------------------------------------------------------------------
 
 namespace manyeyes {
-namespace {
 
-double cpu_seconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_utime.tv_sec + u.ru_utime.tv_usec / 1e6 + u.ru_stime.tv_sec + u.ru_stime.tv_usec / 1e6;
-}
-
-}  // namespace
+using bench_util::cpu_seconds;
 
 nlohmann::json bench_record(const std::string& self, const std::string& config, const std::string& qos, int domain,
                             double seconds, const std::string& out_dir) {

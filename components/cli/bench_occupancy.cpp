@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "bench.hpp"
+#include "bench_util.hpp"
 #include "manyeyes/occupancy_builder.hpp"
 #include "manyeyes/scene_renderer.hpp"
 #include "manyeyes/silhouette.hpp"
@@ -21,17 +22,9 @@
 namespace manyeyes {
 namespace {
 
-using WallClock = std::chrono::steady_clock;
-
-double ms_since(WallClock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(WallClock::now() - t0).count();
-}
-
-double cpu_s() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_utime.tv_sec + u.ru_utime.tv_usec / 1e6 + u.ru_stime.tv_sec + u.ru_stime.tv_usec / 1e6;
-}
+using bench_util::cpu_seconds;
+using bench_util::ms_since;
+using bench_util::WallClock;
 
 double percentile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
@@ -121,11 +114,11 @@ nlohmann::json measure(const CellConfig& cell, const FrameSets& fs, double voxel
   for (std::size_t f = 0; f < fs.frames.size(); ++f) {
     std::vector<const cv::Mat*> ptrs;
     for (const auto& m : fs.frames[f]) ptrs.push_back(&m);
-    const double c0 = cpu_s();
+    const double c0 = cpu_seconds();
     const auto t0 = WallClock::now();
     builder.process(ptrs, &fs.robot, r);
     ms.push_back(ms_since(t0));
-    cpu += cpu_s() - c0;
+    cpu += cpu_seconds() - c0;
     wall += ms.back() / 1e3;
     // against the truth: the object is the region nearest its centre; every other occupied
     // voxel outside the object (grown by half a voxel diagonal) is a ghost
