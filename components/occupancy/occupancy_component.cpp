@@ -140,6 +140,15 @@ void OccupancyComponent::on_frame(std::size_t slot, CameraFrame& f, const dds::S
   }
   std::lock_guard<std::mutex> lock(mutex_);
   Slot& s = slots_[slot];
+  if (!s.calibrated) {
+    if (s.frames_uncalibrated++ == 0)
+      node_.raise("camera_uncalibrated", dds::topics::camera_frame(s.camera_id), 0, 0,
+                  "frames from camera " + std::to_string(s.camera_id) +
+                      (s.info_source.empty() ? " before its camera info arrived"
+                                             : " while its voxel table is being built") +
+                      ": not fused until the camera is calibrated");
+    return;
+  }
   s.last_frame = static_cast<TimeNs>(f.capture_ns());
   auto& set = pending_[f.frame_index()];
   if (set.frames.empty()) {
@@ -336,7 +345,8 @@ nlohmann::json OccupancyComponent::report() const {
       cams.push_back(
           {{"id", s.camera_id},
            {"camera_info", s.info_source.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.info_source)},
-           {"background", s.background_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.background_file)}});
+           {"background", s.background_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.background_file)},
+           {"frames_uncalibrated", s.frames_uncalibrated}});
   }
   std::lock_guard<std::mutex> lock(result_mutex_);
   return {{"cameras", cams},

@@ -28,7 +28,9 @@ namespace manyeyes {
 // Pixels where the robot (inflated by robot_margin) may be seen are marked unknown in each
 // mask, so a camera abstains there instead of voting.
 // A frame set is processed when every live camera has delivered, or when a newer set starts
-// and this one has at least min_cameras frames; otherwise it is dropped and counted.
+// and this one has at least min_cameras frames; otherwise it is dropped and counted. Frames
+// of a camera whose calibration (camera info) has not arrived or whose table is still being
+// built are counted and alarmed, never fused: a set of them is no evidence of an empty cell.
 class OccupancyComponent final : public dds::Component {
  public:
   OccupancyComponent(dds::Node& node, const dds::RunContext& run);
@@ -41,6 +43,7 @@ class OccupancyComponent final : public dds::Component {
     bool calibrated = false;
     bool background_loaded = false;  // handed to the builder
     bool background_missing_raised = false;
+    long frames_uncalibrated = 0;  // frames that came before the camera's info (not fused)
     std::string info_source;      // the camera info's source (its calibration file)
     std::string background_file;  // the collage image in use
     TimeNs last_frame = 0;

@@ -482,21 +482,26 @@ TEST(Cli, InfoRefusesWhatIsNotAGoodRecording) {
 }
 
 // Record a live run; replay its inputs (frames, camera info, joint states) into a fresh
-// occupancy builder and tracker; their outputs must match the live ones.
+// occupancy builder and tracker; their outputs must match the live ones. The live cell has
+// no commander: the object crosses the cell the whole time, so whichever stretch the
+// recorder catches after discovery holds it (with the catch demo, a slow start-up left a
+// recording of the caught object under the bowl only).
 TEST(Cli, ReplayReproducesTheLiveDetectionsAndTracks) {
   const auto out = tmp("replay");
   fs::remove_all(out);
   fs::create_directories(out);
-  const std::string rec = kBin + " record --duration 9" + without_cell_state(139) + " --out " + out + "/live.mcap > " +
+  const std::string cell = kBin + " run world robot cameras occupancy tracker --duration 10" + common(139) + " --out " +
+                           out + "/demo > " + out + "/cell.txt 2>&1";
+  const std::string rec = kBin + " record --duration 8" + without_cell_state(139) + " --out " + out + "/live.mcap > " +
                           out + "/rec.txt 2>&1";
-  const std::string demo = kBin + " demo" + common(139) + " --out " + out + "/demo > /dev/null 2>&1";
-  int status = std::system(("(" + rec + " & sleep 1.5; " + demo + "; wait)").c_str());
+  int status = std::system(("(" + cell + " & sleep 1; " + rec + "; wait)").c_str());
   ASSERT_TRUE(WIFEXITED(status));
-  // the replay: occupancy and tracker read the live run's backgrounds from its run directory
+  // the replay: a fresh occupancy builder and tracker on the same calibration and collage (the
+  // replayer takes a few seconds to index the recording before it sends)
   const std::string pipeline =
-      kBin + " run occupancy tracker --duration 13" + common(140) + " --out " + out + "/demo > /dev/null 2>&1";
-  const std::string rec2 = kBin + " record --topics object_detections,tracked_object --duration 12" +
-                           without_cell_state(140) + " --out " + out + "/replayed.mcap > /dev/null 2>&1";
+      kBin + " run occupancy tracker --duration 17" + common(140) + " --out " + out + "/demo > /dev/null 2>&1";
+  const std::string rec2 = kBin + " record --topics object_detections,tracked_object --duration 16" +
+                           without_cell_state(140) + " --out " + out + "/replayed.mcap > " + out + "/rec2.txt 2>&1";
   const std::string play = "sleep 2; " + kBin + " replay " + out +
                            "/live.mcap --topics camera_frame,camera_info,joint_state" + " --qos " + kQos +
                            " --domain 140 --json " + out + "/replay.json > /dev/null 2>&1";
@@ -505,7 +510,7 @@ TEST(Cli, ReplayReproducesTheLiveDetectionsAndTracks) {
   const auto live = decode_topic<ObjectDetectionsPubSubType>(out + "/live.mcap", "manyeyes/occupancy/detections");
   const auto replayed =
       decode_topic<ObjectDetectionsPubSubType>(out + "/replayed.mcap", "manyeyes/occupancy/detections");
-  ASSERT_GT(live.size(), 150u);
+  ASSERT_GT(live.size(), 150u) << read(out + "/rec.txt");
   std::map<unsigned long long, const ObjectDetections*> by_frame;
   for (const auto& d : replayed) by_frame[d.frame_index()] = &d;
   // only frame sets the live recording holds whole can be replayed (best-effort frames the
@@ -515,9 +520,10 @@ TEST(Cli, ReplayReproducesTheLiveDetectionsAndTracks) {
     for (const auto& f :
          decode_topic<CameraFramePubSubType>(out + "/live.mcap", "manyeyes/camera/" + std::to_string(cam) + "/frame"))
       ++recorded_frames[f.frame_index()];
-  std::size_t with_object = 0, matched = 0, same = 0, incomplete = 0;
+  std::size_t with_object = 0, matched = 0, same = 0, incomplete = 0, replayed_empty = 0;
+  std::string first_difference;
   for (const auto& d : live) {
-    if (d.detections().empty()) continue;  // after the catch the bowl hides the object
+    if (d.detections().empty()) continue;  // the object not seen (no live set is without it)
     if (recorded_frames[d.frame_index()] < 6) {
       ++incomplete;
       continue;
@@ -528,17 +534,34 @@ TEST(Cli, ReplayReproducesTheLiveDetectionsAndTracks) {
     ++matched;
     const auto& a = d.detections()[0];
     const auto& b = it->second->detections();
-    if (b.empty()) continue;
+    if (b.empty()) {
+      ++replayed_empty;
+      continue;
+    }
     double e = 0;
     for (int k = 0; k < 3; ++k) e = std::max(e, std::abs(a.centroid_m()[k] - b[0].centroid_m()[k]));
-    if (e < 1e-3 && a.voxels() == b[0].voxels()) ++same;
+    if (e < 1e-3 && a.voxels() == b[0].voxels())
+      ++same;
+    else if (first_difference.empty())
+      first_difference = "frame set " + std::to_string(d.frame_index()) + ": live " +
+                         std::to_string(d.detections().size()) + " regions, first " + std::to_string(a.voxels()) +
+                         " voxels; replayed " + std::to_string(b.size()) + " regions, first " +
+                         std::to_string(b[0].voxels()) + " voxels, centroids differ by " + std::to_string(1e3 * e) +
+                         " mm";
   }
   // Tolerance: the same frames give the same hull; only a different nearest joint state
   // (arrival order) can change the robot mask, so at least 95% of frame sets must agree to 1 mm.
   std::cout << "replay: " << with_object << " live frame sets with the object recorded whole (" << incomplete
-            << " not), " << matched << " replayed, " << same << " identical to 1 mm\n";
+            << " not), " << matched << " replayed, " << same << " identical to 1 mm; frame sets live "
+            << (live.empty() ? 0 : live.front().frame_index()) << ".." << (live.empty() ? 0 : live.back().frame_index())
+            << ", replayed " << (replayed.empty() ? 0 : replayed.front().frame_index()) << ".."
+            << (replayed.empty() ? 0 : replayed.back().frame_index()) << "\n";
+  EXPECT_GT(with_object, live.size() / 2) << "the live builder saw the object in too few frame sets\n"
+                                         << read(out + "/cell.txt");
   EXPECT_GT(matched, with_object * 9 / 10) << "frame sets of the live run missing from the replay";
-  EXPECT_GE(same, matched * 95 / 100) << same << " of " << matched;
+  EXPECT_GE(same, matched * 95 / 100) << same << " of " << matched << "; " << replayed_empty
+                                      << " replayed sets empty; " << first_difference << "\nthe replay pipeline: "
+                                      << read(out + "/demo/component_occupancy+tracker.json").substr(0, 3000);
   // tracked states: the same measurements give the same velocity (tick phase differs, so
   // positions are compared through the velocity estimate)
   const auto live_t = decode_topic<TrackedObjectPubSubType>(out + "/live.mcap", "manyeyes/tracker/object");
