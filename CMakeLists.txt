@@ -128,7 +128,10 @@ add_library(manyeyes_components STATIC
   components/player/stepped.cpp
   components/capture/capture_component.cpp
   components/calibration/cell_session.cpp
-  components/calibration/procedures.cpp)
+  components/calibration/procedures.cpp
+  components/experiment/catch_trial.cpp
+  components/experiment/catch_experiment.cpp
+  components/experiment/plot.cpp)
 target_include_directories(manyeyes_components PUBLIC components)
 target_link_libraries(manyeyes_components
   PUBLIC manyeyes::framework manyeyes::storage opencv_imgcodecs opencv_videoio ${OCTOMAP_LIBRARIES}

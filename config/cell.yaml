@@ -55,7 +55,8 @@ commander:
   hover_height_m: 0.30
   follow_s: 1.5
   rim_clearance_m: 0.004
-  strategy: predicted
+  strategy: predicted        # or measured: hold over the last measured position (section 3.3)
+  lunge_steps: eq_3_5        # N of the lunge from (3.5), or smallest (docs/experiments.md)
 
 # `manyeyes calibrate` (docs/calibration.md): the lamp visits a grid of tool positions and blinks.
 calibration:

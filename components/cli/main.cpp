@@ -21,6 +21,7 @@
 
 #include "../calibration/procedures.hpp"
 #include "../evaluator/evaluator.hpp"
+#include "../experiment/catch_experiment.hpp"
 #include "OccupancyMapPubSubTypes.h"
 #include "bench.hpp"
 #include "json_out.hpp"
@@ -369,20 +370,10 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
       << r["alarms_steady_state"].value(k, 0L) << "\n";
 }
 
-int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera,
-             const std::string& self) {
-  install_signals();
-  SteadyClock clock;
-  const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
-  manyeyes::dds::RunContext run{
-      load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out, {}, 0, "", c.calibration, c.collage};
-  // the pipeline (occupancy, tracker, commander) may get a config without the simulator's
-  // camera placements: it needs only what the cameras measured
-  manyeyes::dds::RunContext pipeline_run = run;
-  if (!c.pipeline_config.empty()) pipeline_run.cell = load_cell_config(c.pipeline_config);
-  if (duration <= 0) duration = run.cell.demo_duration_s;
-  fs::create_directories(run.run_dir);
-  nlohmann::json setup;
+// A cell without its measured state gets it first, as a real one would: `manyeyes calibrate`
+// when there is no calibration, `manyeyes collage` when there is no collage. Their reports.
+nlohmann::json ensure_cell_state(const Common& c, const manyeyes::dds::ContractSet& contracts) {
+  nlohmann::json setup = nlohmann::json::object();
   if (!calibration_exists(c.calibration)) {
     std::cout << "no calibration in " << c.calibration << ": calibrating the cameras first (manyeyes calibrate)\n";
     const auto r = run_calibrate(setup_options(c, contracts, false), std::cout);
@@ -396,6 +387,44 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
     print_collage(r, std::cout);
     setup["collage"] = r;
   }
+  return setup;
+}
+
+int cmd_experiment_catch(const Common& c, CatchExperimentOptions o, const std::string& lags) {
+  const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
+  const CellConfig cell = load_cell_config(c.config);
+  o.table_lags = lags == "ours" ? LagModel::kOurs : LagModel::kSeed;
+  const std::string out = c.out.empty() ? default_run_dir() : c.out;
+  fs::create_directories(out);
+  o.plot_dir = out;
+  const nlohmann::json setup = ensure_cell_state(c, contracts);
+  std::cout << "catch experiment: the pipeline's classes on a simulated clock, calibration " << c.calibration
+            << ", collage " << c.collage << ", " << o.jobs << " runs at a time\n";
+  const CatchCell catch_cell(cell, c.calibration, c.collage);
+  nlohmann::json j = run_catch_experiment(catch_cell, contracts, o, std::cerr);
+  if (!setup.empty()) j["setup"] = setup;
+  j["calibration_dir"] = c.calibration;
+  j["collage_dir"] = c.collage;
+  print_catch_experiment(j, std::cout);
+  write_json(c.json.empty() ? out + "/catch_experiment.json" : c.json, j);
+  if (c.json.empty()) std::cout << "figures: " << out << "/catch_experiment.json\n";
+  return 0;
+}
+
+int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera,
+             const std::string& self) {
+  install_signals();
+  SteadyClock clock;
+  const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
+  manyeyes::dds::RunContext run{
+      load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out, {}, 0, "", c.calibration, c.collage};
+  // the pipeline (occupancy, tracker, commander) may get a config without the simulator's
+  // camera placements: it needs only what the cameras measured
+  manyeyes::dds::RunContext pipeline_run = run;
+  if (!c.pipeline_config.empty()) pipeline_run.cell = load_cell_config(c.pipeline_config);
+  if (duration <= 0) duration = run.cell.demo_duration_s;
+  fs::create_directories(run.run_dir);
+  const nlohmann::json setup = ensure_cell_state(c, contracts);
   int kill_id = -1;
   double kill_at = 0;
   if (!kill_camera.empty()) {
@@ -749,6 +778,34 @@ int main(int argc, char** argv) {
   timing->add_option("--qos", common.qos, "timing contracts (the other terms)")->capture_default_str();
   timing->add_option("--json", common.json, "write the figures here");
 
+  auto* experiment = app.add_subcommand("experiment", "the seed's experiments on the simulated cell (docs/experiments.md)");
+  experiment->require_subcommand(1);
+  auto* catch_exp = experiment->add_subcommand(
+      "catch", "Table 3.2: catch a 70 mm object at 90/135/185 mm/s with Δq 40/80 ms, then beyond the seed");
+  CatchExperimentOptions catch_opt;
+  std::string catch_lags = "seed";
+  add_common(catch_exp, common);
+  add_cell_state(catch_exp, common);
+  catch_exp->add_option("--runs", catch_opt.runs, "runs per Table 3.2 cell")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  catch_exp->add_option("--seed", catch_opt.seed, "the first run's seed (run k: seed + k)")->capture_default_str();
+  catch_exp->add_option("--jobs", catch_opt.jobs, "runs computed at once")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  catch_exp->add_option("--lags", catch_lags, "the table's sensing lags: seed (the prototype's 23 Hz, Δl ~151 ms) or ours")
+      ->check(CLI::IsMember({"seed", "ours"}))
+      ->capture_default_str();
+  catch_exp->add_option("--strategy", catch_opt.strategy, "lunge strategy: predicted or measured (default: the config's)")
+      ->check(CLI::IsMember({"predicted", "measured"}));
+  catch_exp->add_flag("--sweeps", catch_opt.sweeps,
+                      "also sweep object speed (to the 3.6 limit), Δq, Δf and camera count, seed's lags and ours");
+  catch_exp->add_option("--sweep-runs", catch_opt.sweep_runs, "runs per sweep point")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  catch_exp->add_option("--out", common.out, "directory for the plots and the figures (default runs/<date-time>)");
+  catch_exp->add_option("--json", common.json, "write the figures here (default <out>/catch_experiment.json)");
+
   auto* snapshot = app.add_subcommand("snapshot", "write the running cell's OctoMap to a .bt file");
   add_common(snapshot, common, false);
   std::string snapshot_out = "map.bt";
@@ -851,6 +908,7 @@ int main(int argc, char** argv) {
     if (*collage) return cmd_collage(common, external);
     if (*contracts) return cmd_contracts(common);
     if (*snapshot) return cmd_snapshot(common, snapshot_out, snapshot_timeout);
+    if (*catch_exp) return cmd_experiment_catch(common, catch_opt, catch_lags);
     if (*timing) {
       timing_opt.buffering = timing_buffering == "single"   ? Buffering::kSingle
                              : timing_buffering == "double" ? Buffering::kDouble

@@ -10,9 +10,8 @@
 #include "manyeyes/timing_model.hpp"
 
 namespace manyeyes {
-namespace {
 
-nlohmann::json summary(std::vector<double> v) {
+nlohmann::json distribution_summary(std::vector<double> v) {
   if (v.empty()) return {{"samples", 0}};
   std::sort(v.begin(), v.end());
   return {{"samples", v.size()},
@@ -21,6 +20,10 @@ nlohmann::json summary(std::vector<double> v) {
           {"min", v.front()},
           {"max", v.back()}};
 }
+
+namespace {
+
+nlohmann::json summary(std::vector<double> v) { return distribution_summary(std::move(v)); }
 
 std::optional<double> median(std::vector<double> v) {
   if (v.empty()) return std::nullopt;

@@ -14,6 +14,10 @@
 
 namespace manyeyes {
 
+// samples, median, p95, min, max of a measured series ({"samples": 0} when empty): every lag
+// distribution a report prints has these fields.
+nlohmann::json distribution_summary(std::vector<double> v);
+
 // Watches a running cell from outside the pipeline: the only reader of the simulation truth
 // besides the simulator. Measures the catch, the lags (from stamps), every topic's rate and
 // the alarms, and keeps the newest occupancy map.

@@ -803,3 +803,64 @@ TEST(Cli, TimingPrototypeReproducesThePublishedFigures) {
   EXPECT_DOUBLE_EQ(j["terms_ms"]["df"].get<double>(), 130.0);
   EXPECT_EQ(read(out + "/t.svg").rfind("<svg", 0), 0u);
 }
+
+// Table 3.2 with ten runs per cell on the measured cell: every cell caught at 100 %, the belt
+// at about the seed's speeds, the plot written; a shorter run repeats the same runs exactly.
+TEST(Cli, TheCatchExperimentReproducesTable32) {
+  const auto out = tmp("experiment_catch");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const auto r = run_cli("experiment catch --runs 10" + common(150) + " --out " + out + " --json " + out + "/c.json",
+                         "experiment_catch");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("Table 3.2"), std::string::npos) << r.out;
+  const auto j = load_json(out + "/c.json");
+  ASSERT_EQ(j["cells"].size(), 6u);
+  std::map<double, int> per_dq;
+  for (const auto& c : j["cells"]) {
+    ++per_dq[c["dq_ms"].get<double>()];
+    const double nominal = c["nominal_speed_mm_s"].get<double>();
+    EXPECT_EQ(c["runs"].get<int>(), 10);
+    EXPECT_EQ(c["caught"].get<int>(), 10) << c.dump();
+    EXPECT_DOUBLE_EQ(c["catch_rate_pct"].get<double>(), 100.0);
+    EXPECT_NEAR(c["speed_mm_s"].get<double>(), nominal, 0.06 * nominal);
+    EXPECT_GE(c["speed_stdev_mm_s_range"][0].get<double>(), 0.2);
+    EXPECT_LE(c["speed_stdev_mm_s_range"][1].get<double>(), 5.0);
+    EXPECT_LT(c["error_mm"]["max"].get<double>(), c["tolerance_mm"].get<double>());
+    // the seed's lags: its pipeline's Δl (151 ms in steady state) and 23 Hz
+    EXPECT_NEAR(c["lags_ms"]["processing"]["median"].get<double>(), 151.0, 12.0);
+  }
+  EXPECT_EQ(per_dq[40.0], 3);
+  EXPECT_EQ(per_dq[80.0], 3);
+  EXPECT_GT(j["faster_than_real_time"].get<double>(), 1.0);
+  EXPECT_EQ(read(out + "/catch_table.svg").rfind("<svg", 0), 0u);
+  // repeatable: the first two runs of every cell again, alone
+  const auto again = run_cli("experiment catch --runs 2 --jobs 1" + common(150) + " --out " + out + "/again --json " +
+                                 out + "/again.json",
+                             "experiment_catch_again");
+  ASSERT_EQ(again.code, 0) << again.err;
+  const auto k = load_json(out + "/again.json");
+  for (std::size_t c = 0; c < 6; ++c)
+    for (std::size_t run = 0; run < 2; ++run)
+      EXPECT_EQ(k["cells"][c]["runs_detail"][run]["error_mm"], j["cells"][c]["runs_detail"][run]["error_mm"])
+          << "cell " << c << " run " << run;
+}
+
+// A bad calibration file stops the experiment before any run, naming the file and field.
+TEST(Cli, TheCatchExperimentRefusesABadCalibration) {
+  const auto dir = tmp("experiment_bad_calibration");
+  fs::remove_all(dir);
+  fs::copy(kCalibration, dir, fs::copy_options::recursive);
+  const std::string file = dir + "/camera_2.yaml";
+  std::string text = read(file);
+  const auto at = text.find("camera_matrix");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 13, "camera_matrx");
+  std::ofstream(file) << text;
+  const auto r = run_cli("experiment catch --runs 1" + without_cell_state(151) + " --calibration " + dir +
+                             " --collage " + kCollage + " --out " + dir + "/out",
+                         "experiment_bad");
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("camera_matrix"), std::string::npos) << r.err;
+}

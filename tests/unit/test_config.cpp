@@ -90,3 +90,19 @@ TEST(CellConfig, CameraSectionsAndTheSetUpCommandsAreChecked) {
   expect_error("flicker", std::string(kCamera) + "render: {gain_flicker: 0.5}\n", "render.gain_flicker",
                "must be in [0, 0.2]");
 }
+
+TEST(CellConfig, BeltVariationAndLungeStepsAreChecked) {
+  const auto ok = write_config("belt", std::string(kCamera) +
+                                           "objects:\n  - {start_m: [0.85, -0.3, 0], velocity_m_s: [0, 0.09, 0], "
+                                           "speed_stdev_m_s: 0.003, speed_seed: 4}\ncommander: {lunge_steps: smallest}\n");
+  const auto c = load_cell_config(ok);
+  EXPECT_DOUBLE_EQ(c.objects[0].speed_stdev_m_s, 0.003);
+  EXPECT_EQ(c.objects[0].speed_seed, 4u);
+  EXPECT_EQ(c.commander.lunge_steps, "smallest");
+  expect_error("beltstdev", std::string(kCamera) + "objects:\n  - {start_m: [0, 0, 0], speed_stdev_m_s: 0.5}\n",
+               "objects[0].speed_stdev_m_s", "must be in [0, 0.1]");
+  expect_error("beltseed", std::string(kCamera) + "objects:\n  - {start_m: [0, 0, 0], speed_seed: 1.5}\n",
+               "objects[0].speed_seed", "integer");
+  expect_error("lungesteps", std::string(kCamera) + "commander: {lunge_steps: fewest}\n", "commander.lunge_steps",
+               "'eq_3_5' or 'smallest'");
+}

@@ -152,13 +152,15 @@ CellConfig load_cell_config(const std::string& path) {
     for (std::size_t i = 0; i < root["objects"].size(); ++i) {
       const auto n = root["objects"][i];
       const std::string f = "objects[" + std::to_string(i) + "]";
-      r.keys(n, f, {"radius_m", "height_m", "start_m", "velocity_m_s", "brightness"});
+      r.keys(n, f, {"radius_m", "height_m", "start_m", "velocity_m_s", "brightness", "speed_stdev_m_s", "speed_seed"});
       ObjectSpec o;
       if (n["radius_m"]) o.radius_m = r.num(n["radius_m"], f + ".radius_m", 0.005, 0.5);
       if (n["height_m"]) o.height_m = r.num(n["height_m"], f + ".height_m", 0.005, 1.0);
       o.start = r.vec3(n["start_m"], f + ".start_m", -5, 5);
       if (n["velocity_m_s"]) o.velocity = r.vec3(n["velocity_m_s"], f + ".velocity_m_s", -2, 2);
       if (n["brightness"]) o.brightness = r.num(n["brightness"], f + ".brightness", 0, 255);
+      if (n["speed_stdev_m_s"]) o.speed_stdev_m_s = r.num(n["speed_stdev_m_s"], f + ".speed_stdev_m_s", 0, 0.1);
+      if (n["speed_seed"]) o.speed_seed = static_cast<unsigned>(r.integer(n["speed_seed"], f + ".speed_seed", 0, 1 << 30));
       c.objects.push_back(o);
     }
   }
@@ -230,7 +232,7 @@ CellConfig load_cell_config(const std::string& path) {
     if (n["gate_m"]) t.gate_m = r.num(n["gate_m"], "tracker.gate_m", 0, 10, true);
   }
   if (const auto n = root["commander"]) {
-    r.keys(n, "commander", {"hover_height_m", "follow_s", "rim_clearance_m", "strategy"});
+    r.keys(n, "commander", {"hover_height_m", "follow_s", "rim_clearance_m", "strategy", "lunge_steps"});
     auto& m = c.commander;
     if (n["hover_height_m"]) m.hover_height_m = r.num(n["hover_height_m"], "commander.hover_height_m", 0.05, 1.0);
     if (n["follow_s"]) m.follow_s = r.num(n["follow_s"], "commander.follow_s", 0, 60);
@@ -239,6 +241,11 @@ CellConfig load_cell_config(const std::string& path) {
       m.strategy = n["strategy"].as<std::string>();
       if (m.strategy != "predicted" && m.strategy != "measured")
         r.fail("commander.strategy", m.strategy, "must be 'predicted' or 'measured'");
+    }
+    if (n["lunge_steps"]) {
+      m.lunge_steps = n["lunge_steps"].as<std::string>();
+      if (m.lunge_steps != "eq_3_5" && m.lunge_steps != "smallest")
+        r.fail("commander.lunge_steps", m.lunge_steps, "must be 'eq_3_5' or 'smallest'");
     }
   }
   if (const auto n = root["calibration"]) {

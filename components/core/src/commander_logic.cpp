@@ -42,8 +42,9 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
   Vec3 x_t = present_position(track.state.head<3>(), v, ns_to_s(now - track.stamp));
   const double top = table_z_ + track.extent.z();
   x_t.z() = phase_ == CommandPhase::kLunging ? table_z_ + config_.rim_clearance_m : top + config_.hover_height_m;
-  plan_ = config_.strategy == "measured" ? plan_to_measured(x_t, commanded_, timing_)
-                                         : plan_intercept(x_t, v, commanded_, timing_);
+  plan_ = config_.strategy == "measured"       ? plan_to_measured(x_t, commanded_, timing_)
+          : config_.lunge_steps == "smallest" ? plan_intercept_smallest(x_t, v, commanded_, timing_)
+                                              : plan_intercept(x_t, v, commanded_, timing_);
   queue_.clear();
   if (!plan_.feasible) {
     ev.constraint_violated = true;

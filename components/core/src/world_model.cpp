@@ -1,13 +1,58 @@
 #include "manyeyes/world_model.hpp"
 
+#include <cmath>
+#include <random>
+
 namespace manyeyes {
+
+namespace {
+constexpr double kTwoPi = 6.283185307179586;
+}
+
+// speed(t) = |v| + σ sqrt(2/K) Σ_k sin(ω_k t + φ_k): K sinusoids of seeded periods
+// (0.7-3 s) and phases; each contributes σ²/K to the variance, so the speed's standard
+// deviation over a long run is σ. Its integral gives the position along the belt, so the
+// state stays a pure function of time.
+SpeedVariation::SpeedVariation(double stdev_m_s, unsigned seed) {
+  if (stdev_m_s <= 0) return;
+  std::mt19937 rng(seed * 2654435761u + 17u);
+  std::uniform_real_distribution<double> period(0.7, 3.0), phase(0.0, kTwoPi);
+  const double amplitude = stdev_m_s * std::sqrt(2.0 / kTerms);
+  for (auto& c : terms_) {
+    c.omega = kTwoPi / period(rng);
+    c.phase = phase(rng);
+    c.amplitude = amplitude;
+  }
+}
+
+double SpeedVariation::speed(double t) const {
+  double v = 0;
+  for (const auto& c : terms_)
+    if (c.amplitude > 0) v += c.amplitude * std::sin(c.omega * t + c.phase);
+  return v;
+}
+
+double SpeedVariation::distance(double t) const {
+  double s = 0;
+  for (const auto& c : terms_)
+    if (c.amplitude > 0) s += c.amplitude * (std::cos(c.phase) - std::cos(c.omega * t + c.phase)) / c.omega;
+  return s;
+}
+
+WorldModel::WorldModel(std::vector<ObjectSpec> objects, TimeNs start) : objects_(std::move(objects)), start_(start) {
+  for (const auto& o : objects_) variation_.emplace_back(o.speed_stdev_m_s, o.speed_seed);
+}
 
 std::vector<ObjectState> WorldModel::at(TimeNs t) const {
   std::vector<ObjectState> out;
   const double dt = ns_to_s(t - start_);
   for (std::size_t i = 0; i < objects_.size(); ++i) {
     const auto& o = objects_[i];
-    out.push_back({static_cast<int>(i), o.start + o.velocity * dt, o.velocity, o.radius_m, o.height_m, o.brightness});
+    const double mean_speed = o.velocity.norm();
+    const Vec3 along = mean_speed > 0 ? Vec3(o.velocity / mean_speed) : Vec3::Zero();
+    const Vec3 position = o.start + o.velocity * dt + along * variation_[i].distance(dt);
+    const Vec3 velocity = o.velocity + along * variation_[i].speed(dt);
+    out.push_back({static_cast<int>(i), position, velocity, o.radius_m, o.height_m, o.brightness});
   }
   return out;
 }

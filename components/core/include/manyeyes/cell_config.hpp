@@ -25,8 +25,12 @@ struct ObjectSpec {
   double radius_m = 0.035;  // the seed's 70 mm cylinder
   double height_m = 0.08;
   Vec3 start = Vec3::Zero();     // base centre at t = start of run
-  Vec3 velocity = Vec3::Zero();  // straight line, constant speed (a belt)
+  Vec3 velocity = Vec3::Zero();  // straight line, mean speed (a belt)
   double brightness = 30;        // grey level of its surface
+  // The belt's speed varies smoothly about |velocity| with this standard deviation (the
+  // seed's runs: 0.5-3.8 mm/s); speed_seed picks the variation (see WorldModel).
+  double speed_stdev_m_s = 0;
+  unsigned speed_seed = 0;
 };
 
 struct RenderConfig {
@@ -88,6 +92,7 @@ struct CommanderConfig {
   double follow_s = 1.5;               // stable following before the lunge
   double rim_clearance_m = 0.004;      // bowl rim above the table at the end of the lunge
   std::string strategy = "predicted";  // or "measured"
+  std::string lunge_steps = "eq_3_5";  // N from (3.5), or "smallest" (see lunge.hpp)
 };
 
 struct CellConfig {

@@ -39,6 +39,15 @@ Vec3 impact_point(const Vec3& x_t, const Vec3& v_t, int steps, const LungeTiming
 // position `commanded`. Infeasible (3.6 broken) plans carry the offending axis and no steps.
 LungePlan plan_intercept(const Vec3& x_t, const Vec3& v_t, const Vec3& commanded, const LungeTiming& timing);
 
+// Beyond the seed: the smallest n[i] that keeps every Alter within d, from the signed gap
+// g = x_t[i] + v[i] (Δf - Δc) - x_(t-Δq)[i] (the condition |g + v[i] Δc n| <= n d):
+//     n[i] = ceil( |g| / (d - Δc |v[i]|) )  when the object moves away from the commanded
+//     position (sign g = sign v), ceil( |g| / (d + Δc |v[i]|) ) when it comes toward it.
+// It equals (3.5) when the commanded position trails the object; when a replanned goal is
+// already ahead of it, (3.5)'s |x_t - x_(t-Δq)| overstates n, and replanning every Δq then
+// shortens the lunge only geometrically. Same (3.6) refusal, (3.7) and impact point.
+LungePlan plan_intercept_smallest(const Vec3& x_t, const Vec3& v_t, const Vec3& commanded, const LungeTiming& timing);
+
 // The "measured position" strategy: go to x_t itself (no prediction over Δi), N = max_i
 // ceil(|x_t[i] - commanded[i]| / d).
 LungePlan plan_to_measured(const Vec3& x_t, const Vec3& commanded, const LungeTiming& timing);

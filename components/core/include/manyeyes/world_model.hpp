@@ -1,6 +1,8 @@
 #pragma once
-// The simulated world: objects moving in straight lines at constant speed on the table (the
-// seed's belt-dragged cylinder). Pure: state is a function of time since the run started.
+// The simulated world: objects moving in straight lines on the table (the seed's belt-dragged
+// cylinder), at a constant speed or one varying smoothly about its mean. Pure: state is a
+// function of time since the run started.
+#include <array>
 #include <vector>
 
 #include "manyeyes/cell_config.hpp"
@@ -31,14 +33,30 @@ struct LampSchedule {
   bool steady(TimeNs t, TimeNs guard) const;
 };
 
+// A belt's smooth speed variation about its mean (ObjectSpec::speed_stdev_m_s), seeded.
+class SpeedVariation {
+ public:
+  SpeedVariation(double stdev_m_s, unsigned seed);
+  double speed(double t) const;     // added to the mean speed at t seconds
+  double distance(double t) const;  // its integral from 0: added to the distance travelled
+
+ private:
+  static constexpr int kTerms = 3;
+  struct Term {
+    double omega = 1, phase = 0, amplitude = 0;
+  };
+  std::array<Term, kTerms> terms_{};
+};
+
 class WorldModel {
  public:
-  WorldModel(std::vector<ObjectSpec> objects, TimeNs start) : objects_(std::move(objects)), start_(start) {}
+  WorldModel(std::vector<ObjectSpec> objects, TimeNs start);
   std::vector<ObjectState> at(TimeNs t) const;
   TimeNs start() const { return start_; }
 
  private:
   std::vector<ObjectSpec> objects_;
+  std::vector<SpeedVariation> variation_;
   TimeNs start_;
 };
 

@@ -1,0 +1,354 @@
+#include "catch_experiment.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <mutex>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "evaluator/evaluator.hpp"
+#include "plot.hpp"
+#include "robot/robot_component.hpp"
+
+namespace manyeyes {
+
+namespace {
+
+// Table 3.2 of the seed: Δq, nominal speed, mean speed range, speed stdev range (mm/s).
+struct SeedRow {
+  double dq_ms, speed_mm_s, mean_lo, mean_hi, stdev_lo, stdev_hi;
+};
+constexpr SeedRow kSeedTable[] = {
+    {40, 90, 84.4, 97.4, 1.3, 3.8},     {40, 135, 129.8, 146.7, 1.7, 3.2}, {40, 185, 177.6, 195.1, 0.5, 2.6},
+    {80, 90, 85.9, 95.1, 2.5, 3.7},     {80, 135, 126.1, 137.7, 1.7, 3.3}, {80, 185, 175.8, 192.8, 1.1, 2.7},
+};
+
+// One point of the experiment: a Table 3.2 cell or a sweep point, and its runs.
+struct Point {
+  std::string sweep;   // "table" or the swept term
+  std::string series;  // the line it belongs to: the lags, and the lunge's N when not (3.5)
+  double x = 0;        // the swept value
+  CatchTrialSpec spec;
+  int runs = 0;
+  std::vector<CatchTrialResult> results;
+};
+
+double mean_of(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0 : s / static_cast<double>(v.size());
+}
+
+nlohmann::json summarise(const Point& p) {
+  nlohmann::json j;
+  int caught = 0;
+  std::vector<double> speed, stdev, error, estimate, velocity, belt, dl, dk, wall;
+  std::map<std::string, int> outcomes;
+  nlohmann::json runs = nlohmann::json::array();
+  for (std::size_t k = 0; k < p.results.size(); ++k) {
+    const auto& r = p.results[k];
+    caught += r.caught;
+    ++outcomes[r.outcome];
+    speed.push_back(r.speed_mean_mm_s);
+    stdev.push_back(r.speed_stdev_mm_s);
+    if (r.error_mm >= 0) error.push_back(r.error_mm);
+    estimate.push_back(r.estimate_error_mm);
+    velocity.push_back(r.velocity_error_mm);
+    belt.push_back(r.belt_variation_mm);
+    dl.insert(dl.end(), r.processing_lag_ms.begin(), r.processing_lag_ms.end());
+    dk.insert(dk.end(), r.pickup_wait_ms.begin(), r.pickup_wait_ms.end());
+    wall.push_back(r.wall_s);
+    runs.push_back({{"seed", p.spec.seed + k},
+                    {"caught", r.caught},
+                    {"outcome", r.outcome},
+                    {"error_mm", r.error_mm >= 0 ? nlohmann::json(r.error_mm) : nlohmann::json(nullptr)},
+                    {"speed_mean_mm_s", r.speed_mean_mm_s},
+                    {"speed_stdev_mm_s", r.speed_stdev_mm_s},
+                    {"touchdown_s", r.touchdown_s >= 0 ? nlohmann::json(r.touchdown_s) : nlohmann::json(nullptr)},
+                    {"impact_in_ms", r.impact_in_ms},
+                    {"frame_sets", r.frame_sets},
+                    {"alters_rejected", r.alters_rejected},
+                    {"first_rejection", r.first_rejection},
+                    {"phase_at_end", r.phase_at_end},
+                    {"wall_s", r.wall_s}});
+  }
+  const auto [smin, smax] = std::minmax_element(speed.begin(), speed.end());
+  const auto [dmin, dmax] = std::minmax_element(stdev.begin(), stdev.end());
+  j["lags"] = to_string(p.spec.timing.lags);
+  j["series"] = p.series;
+  j["lunge_steps"] = p.spec.lunge_steps;
+  j["dq_ms"] = ns_to_ms(p.spec.timing.tracking_period);
+  j["df_ms"] = ns_to_ms(p.spec.timing.motion_lag);
+  j["cameras"] = p.spec.cameras;
+  j["nominal_speed_mm_s"] = 1e3 * p.spec.speed_m_s;
+  j["speed_mm_s"] = mean_of(speed);
+  j["speed_mm_s_range"] = {*smin, *smax};
+  j["speed_stdev_mm_s"] = mean_of(stdev);
+  j["speed_stdev_mm_s_range"] = {*dmin, *dmax};
+  j["runs"] = p.results.size();
+  j["caught"] = caught;
+  j["catch_rate_pct"] = 100.0 * caught / static_cast<double>(p.results.size());
+  j["outcomes"] = outcomes;
+  j["error_mm"] = distribution_summary(error);
+  j["tolerance_mm"] = p.results.front().tolerance_mm;
+  // the parts of the lunge error, mean over the runs: which term dominates
+  j["error_parts_mm"] = {{"estimate", mean_of(estimate)}, {"velocity", mean_of(velocity)}, {"belt", mean_of(belt)}};
+  const double parts[] = {mean_of(estimate), mean_of(velocity), mean_of(belt)};
+  static const char* names[] = {"estimate", "velocity", "belt"};
+  // what limits the point: a failure other than a plain miss (the constraint, a lunge so
+  // long the object leaves the cell) when most runs end that way, else the largest error part
+  std::string limit = names[std::max_element(parts, parts + 3) - parts];
+  for (const auto& [outcome, count] : outcomes)
+    if (outcome != "caught" && outcome != "missed" && 2 * count >= static_cast<int>(p.results.size())) limit = outcome;
+  j["dominant_term"] = limit;
+  j["lags_ms"] = {{"processing", distribution_summary(dl)}, {"pickup", distribution_summary(dk)}};
+  j["wall_s_mean"] = mean_of(wall);
+  j["runs_detail"] = runs;
+  return j;
+}
+
+}  // namespace
+
+TrialTiming nominal_timing(const dds::ContractSet& contracts, const RobotConfig& robot, LagModel lags) {
+  TrialTiming t;
+  t.frame_period = contracts.role("camera_frame").period();        // Δs
+  t.tracking_period = contracts.role("tracked_object").period();   // Δq
+  t.control_period = contracts.role("alter_command").period();     // Δc
+  t.controller_cycle = contracts.role("joint_state").period();     // the 16 ms trajectory cycle
+  t.motion_lag = motion_lag(contracts, robot);                     // Δf
+  t.joint_state_deadline = ms_to_ns(contracts.role("joint_state").writer.deadline_ms);
+  t.lags = lags;
+  // ours: capture to detections within the occupancy builder's budget (an upper bound: the
+  // live runs measure 6-10 ms, see docs/timing.md)
+  t.our_processing_lag = ms_to_ns(contracts.role("object_detections").reader.latency_budget_ms);
+  return t;
+}
+
+nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSet& contracts,
+                                    const CatchExperimentOptions& o, std::ostream& progress) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  std::vector<Point> points;
+  const int all_cameras = static_cast<int>(cell.cameras().size());
+  auto point = [&](const std::string& sweep, double x, LagModel lags, double speed_mm_s, int runs) {
+    Point p;
+    p.sweep = sweep;
+    p.x = x;
+    p.runs = runs;
+    p.spec.timing = nominal_timing(contracts, cell.cell().robot, lags);
+    p.spec.speed_m_s = speed_mm_s / 1e3;
+    p.spec.cameras = all_cameras;
+    p.spec.strategy = o.strategy;
+    p.spec.lunge_steps = cell.cell().commander.lunge_steps;
+    p.spec.seed = o.seed;
+    p.series = std::string(to_string(lags)) + " lags";
+    return p;
+  };
+  for (const auto& row : kSeedTable) {
+    Point p = point("table", row.speed_mm_s, o.table_lags, row.speed_mm_s, o.runs);
+    p.spec.timing.tracking_period = ms_to_ns(row.dq_ms);
+    points.push_back(p);
+  }
+  if (o.sweeps) {
+    const double limit_mm_s = 1e3 * cell.cell().robot.alter_max_step_m / ns_to_s(points[0].spec.timing.control_period);
+    for (LagModel lags : {LagModel::kSeed, LagModel::kOurs}) {
+      for (double f : {0.18, 0.4, 0.6, 0.8, 0.9, 0.96, 1.02}) {
+        points.push_back(point("speed", f * limit_mm_s, lags, f * limit_mm_s, o.sweep_runs));
+        if (lags == LagModel::kOurs && cell.cell().commander.lunge_steps != "smallest") {
+          Point p = point("speed", f * limit_mm_s, lags, f * limit_mm_s, o.sweep_runs);
+          p.spec.lunge_steps = "smallest";
+          p.series = "ours lags, smallest N";
+          points.push_back(p);
+        }
+      }
+      for (double dq : {20.0, 40.0, 80.0, 160.0, 320.0}) {
+        Point p = point("dq", dq, lags, 185, o.sweep_runs);
+        p.spec.timing.tracking_period = ms_to_ns(dq);
+        points.push_back(p);
+      }
+      for (double df : {130.0, 260.0, 520.0, 1040.0}) {
+        Point p = point("df", df, lags, 185, o.sweep_runs);
+        p.spec.timing.motion_lag = ms_to_ns(df);
+        points.push_back(p);
+      }
+      for (int cams = std::min(3, all_cameras); cams <= all_cameras; ++cams) {
+        Point p = point("cameras", cams, lags, 185, o.sweep_runs);
+        p.spec.cameras = cams;
+        points.push_back(p);
+      }
+    }
+  }
+  // the runs: each its own seed (noise and speed variation), computed `jobs` at a time
+  struct Job {
+    std::size_t point;
+    int run;
+    CatchTrialSpec spec;
+  };
+  std::vector<Job> jobs;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    points[i].results.resize(points[i].runs);
+    for (int k = 0; k < points[i].runs; ++k) {
+      CatchTrialSpec s = points[i].spec;
+      s.seed = o.seed + static_cast<unsigned>(k);
+      // the belt of run k of point i: the same with any --runs, so a shorter experiment repeats
+      // the first runs of a longer one exactly
+      std::mt19937 belt(s.seed * 7919u + static_cast<unsigned>(i) * 104729u);
+      s.speed_stdev_m_s = std::uniform_real_distribution<double>(0.001, 0.004)(belt);  // the seed's 1-4 mm/s
+      if (points[i].sweep == "table")  // "about 90 mm/s": its runs' means spread ±5 %
+        s.speed_m_s *= 1.0 + std::uniform_real_distribution<double>(-0.05, 0.05)(belt);
+      jobs.push_back({i, k, s});
+    }
+  }
+  std::atomic<std::size_t> next{0};
+  std::mutex out_mutex;
+  std::size_t finished = 0;
+  double simulated_s = 0;
+  auto worker = [&] {
+    for (std::size_t j = next++; j < jobs.size(); j = next++) {
+      const Job& job = jobs[j];
+      CatchTrialResult r = run_catch_trial(cell, job.spec);
+      std::lock_guard<std::mutex> lock(out_mutex);
+      const Point& p = points[job.point];
+      simulated_s += r.touchdown_s >= 0 ? r.touchdown_s : job.spec.max_s;
+      ++finished;
+      std::ostringstream line;
+      line << "[" << finished << "/" << jobs.size() << "] " << (p.sweep == "table" ? "Table 3.2" : p.sweep) << ", "
+           << to_string(job.spec.timing.lags) << " lags, Δq " << ns_to_ms(job.spec.timing.tracking_period)
+           << " ms, Δf " << ns_to_ms(job.spec.timing.motion_lag) << " ms, " << job.spec.cameras << " cameras, "
+           << std::fixed << std::setprecision(0) << r.speed_mean_mm_s << " mm/s, run " << job.run + 1 << ": "
+           << r.outcome << std::setprecision(1);
+      if (r.error_mm >= 0) line << ", error " << r.error_mm << " mm";
+      line << " (" << std::setprecision(2) << r.wall_s << " s)\n";
+      progress << line.str() << std::flush;
+      points[job.point].results[job.run] = std::move(r);
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < std::max(1, o.jobs); ++t) threads.emplace_back(worker);
+  for (auto& t : threads) t.join();
+
+  nlohmann::json result;
+  const TrialTiming nominal = nominal_timing(contracts, cell.cell().robot, o.table_lags);
+  result["timing"] = {{"frame_period_ms", ns_to_ms(nominal.frame_period)},
+                      {"control_period_ms", ns_to_ms(nominal.control_period)},
+                      {"controller_cycle_ms", ns_to_ms(nominal.controller_cycle)},
+                      {"motion_lag_ms", ns_to_ms(nominal.motion_lag)},
+                      {"our_processing_lag_ms", ns_to_ms(nominal.our_processing_lag)},
+                      {"intercept_limit_mm_s", 1e3 * cell.cell().robot.alter_max_step_m /
+                                                   ns_to_s(nominal.control_period)}};
+  result["table_lags"] = to_string(o.table_lags);
+  result["cells"] = nlohmann::json::array();
+  nlohmann::json sweeps = nlohmann::json::object();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    nlohmann::json s = summarise(points[i]);
+    if (points[i].sweep == "table") {
+      const SeedRow& row = kSeedTable[i];
+      s["seed"] = {{"speed_mm_s_range", {row.mean_lo, row.mean_hi}},
+                   {"speed_stdev_mm_s_range", {row.stdev_lo, row.stdev_hi}},
+                   {"catch_rate_pct", 100}};
+      result["cells"].push_back(s);
+    } else {
+      s["x"] = points[i].x;
+      sweeps[points[i].sweep].push_back(s);
+    }
+  }
+  if (o.sweeps) result["sweeps"] = sweeps;
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  result["runs"] = jobs.size();
+  result["wall_s"] = wall;
+  result["simulated_s"] = simulated_s;
+  result["faster_than_real_time"] = simulated_s / wall;
+
+  if (!o.plot_dir.empty()) {
+    std::filesystem::create_directories(o.plot_dir);
+    BarPlot bars;
+    bars.title = "Table 3.2: catch rate per cell (" + std::string(to_string(o.table_lags)) + " lags)";
+    bars.y_label = "catch rate (%)";
+    PlotSeries ours{"manyeyes", {}}, seed{"seed", {}};
+    for (const auto& c : result["cells"]) {
+      std::ostringstream g;
+      g << "Δq " << c["dq_ms"].get<double>() << ", " << std::lround(c["nominal_speed_mm_s"].get<double>());
+      bars.groups.push_back(g.str());
+      ours.points.emplace_back(0, c["catch_rate_pct"].get<double>());
+      seed.points.emplace_back(0, 100.0);
+    }
+    bars.series = {ours, seed};
+    const std::string table_svg = o.plot_dir + "/catch_table.svg";
+    write_bar_plot(table_svg, bars);
+    result["plots"]["table"] = table_svg;
+    static const std::map<std::string, std::string> x_labels = {{"speed", "object speed (mm/s)"},
+                                                                {"dq", "tracking period Δq (ms)"},
+                                                                {"df", "motion lag Δf (ms)"},
+                                                                {"cameras", "cameras"}};
+    for (auto& [name, pts] : sweeps.items()) {
+      LinePlot plot;
+      plot.title = "catch rate against " + x_labels.at(name);
+      plot.x_label = x_labels.at(name);
+      plot.y_label = "catch rate (%)";
+      std::vector<std::string> names;
+      for (const auto& p : pts)
+        if (std::find(names.begin(), names.end(), p["series"]) == names.end()) names.push_back(p["series"]);
+      for (const auto& n : names) {
+        PlotSeries s{n, {}};
+        for (const auto& p : pts)
+          if (p["series"] == n) s.points.emplace_back(p["x"].get<double>(), p["catch_rate_pct"].get<double>());
+        plot.series.push_back(s);
+      }
+      if (name == "speed") plot.markers.emplace_back(result["timing"]["intercept_limit_mm_s"].get<double>(), "d/Δc (3.6)");
+      const std::string path = o.plot_dir + "/catch_vs_" + name + ".svg";
+      write_line_plot(path, plot);
+      result["plots"][name] = path;
+    }
+  }
+  return result;
+}
+
+void print_catch_experiment(const nlohmann::json& r, std::ostream& out) {
+  out << "\nTable 3.2, the catch experiment (" << r["table_lags"].get<std::string>()
+      << " sensing lags; seed's values in brackets)\n";
+  out << "  Δq     mean speed (mm/s)                speed stdev (mm/s)           catch rate\n";
+  out << std::fixed << std::setprecision(1);
+  for (const auto& c : r["cells"]) {
+    const auto& sr = c["seed"];
+    out << "  " << std::setw(3) << std::lround(c["dq_ms"].get<double>()) << " ms  " << std::setw(5)
+        << c["speed_mm_s_range"][0].get<double>() << "-" << std::setw(5) << c["speed_mm_s_range"][1].get<double>()
+        << " [" << sr["speed_mm_s_range"][0].get<double>() << "-" << sr["speed_mm_s_range"][1].get<double>() << "]"
+        << "     " << c["speed_stdev_mm_s_range"][0].get<double>() << "-"
+        << c["speed_stdev_mm_s_range"][1].get<double>() << " [" << sr["speed_stdev_mm_s_range"][0].get<double>()
+        << "-" << sr["speed_stdev_mm_s_range"][1].get<double>() << "]"
+        << "        " << std::setw(5) << c["catch_rate_pct"].get<double>() << "% [100%]   ("
+        << c["caught"].get<int>() << "/" << c["runs"].get<int>() << ", error max "
+        << (c["error_mm"].contains("max") ? c["error_mm"]["max"].get<double>() : -1.0) << " mm of "
+        << c["tolerance_mm"].get<double>() << ")\n";
+  }
+  if (r.contains("sweeps")) {
+    out << "\nBeyond the seed (catch rate %, the term that dominates the lunge error)\n";
+    for (const auto& [name, pts] : r["sweeps"].items()) {
+      out << "  " << name << ":\n";
+      std::vector<std::string> names;
+      for (const auto& p : pts)
+        if (std::find(names.begin(), names.end(), p["series"]) == names.end()) names.push_back(p["series"]);
+      for (const auto& n : names) {
+        out << "    " << n << ":";
+        for (const auto& p : pts)
+          if (p["series"] == n)
+            out << "  " << std::setprecision(0) << p["x"].get<double>() << ": " << p["catch_rate_pct"].get<double>()
+                << "% (" << p["dominant_term"].get<std::string>() << ")";
+        out << "\n";
+      }
+    }
+  }
+  out << std::setprecision(1) << "\n"
+      << r["runs"].get<int>() << " runs, " << r["simulated_s"].get<double>() << " s simulated in "
+      << r["wall_s"].get<double>() << " s (" << std::setprecision(2) << r["faster_than_real_time"].get<double>()
+      << "x real time)\n"
+      << std::defaultfloat;
+  if (r.contains("plots"))
+    for (const auto& [k, v] : r["plots"].items()) out << "plot: " << v.get<std::string>() << "\n";
+}
+
+}  // namespace manyeyes

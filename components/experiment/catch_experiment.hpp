@@ -1,0 +1,38 @@
+#pragma once
+// `manyeyes experiment catch`: the seed's Table 3.2 (a 70 mm object at about 90, 135 and
+// 185 mm/s, Δq of 40 and 80 ms, ten runs per cell) with the pipeline's own classes on a
+// simulated clock (catch_trial.hpp), then beyond the seed: catch rate against object speed up
+// to the intercept constraint (3.6), against Δq, Δf and the number of cameras, for the seed's
+// sensing lags and for ours. Fields of the JSON are documented in docs/experiments.md.
+#include <ostream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "catch_trial.hpp"
+#include "manyeyes/dds/contracts.hpp"
+
+namespace manyeyes {
+
+struct CatchExperimentOptions {
+  int runs = 10;                    // per Table 3.2 cell
+  unsigned seed = 1;                // the first run's; run k of a cell uses seed + k
+  int jobs = 2;                     // runs computed at once
+  LagModel table_lags = LagModel::kSeed;
+  bool sweeps = false;              // the beyond-the-seed sweeps
+  int sweep_runs = 4;               // per sweep point
+  std::string strategy;             // predicted or measured (empty: the config's)
+  std::string plot_dir;             // where the SVG plots go (empty: none)
+};
+
+// The nominal timing terms from the contracts (Δs, Δq, Δc, the 16 ms cycle, Δf, the
+// joint-state deadline and, for our lags, the object_detections latency budget).
+TrialTiming nominal_timing(const dds::ContractSet& contracts, const RobotConfig& robot, LagModel lags);
+
+nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSet& contracts,
+                                    const CatchExperimentOptions& options, std::ostream& progress);
+
+// The table in the seed's form beside the seed's values, and the sweeps' summary.
+void print_catch_experiment(const nlohmann::json& result, std::ostream& out);
+
+}  // namespace manyeyes

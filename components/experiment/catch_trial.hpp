@@ -1,0 +1,101 @@
+#pragma once
+// One run of the seed's catch experiment (Table 3.2) on a simulated clock: the pipeline's own
+// classes, stepped in time order with no DDS and no threads, so a seed gives the same run
+// every time and a run takes less than its simulated time.
+//
+//   world (belt-dragged cylinder) -> SceneRenderer per camera (the robot, bowl and object as
+//   each camera sees them, noise and flicker) -> OccupancyBuilder on the measured calibration
+//   and collage -> TrackerLogic every Δq -> CommanderLogic every Δc (follow, then the lunge of
+//   eqs. 3.1-3.7) -> AlterController (16 ms trajectory cycle, motion lag Δf) -> the arm the
+//   cameras render next.
+//
+// The sensing lag Δl is applied per frame set by a lag model: the seed's prototype (frames go
+// through the consecutive-double-buffered pipeline of the timing model: 23 Hz, Δl about
+// 151 ms) or ours (every frame set, Δl = the object_detections latency budget). Caught: when
+// the bowl touches down its centre is within (bowl radius - object radius) of the object's.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "manyeyes/camera_model.hpp"
+#include "manyeyes/cell_config.hpp"
+#include "manyeyes/occupancy_grid.hpp"
+#include "manyeyes/scene_renderer.hpp"
+#include "manyeyes/time.hpp"
+
+namespace manyeyes {
+
+enum class LagModel { kSeed, kOurs };
+const char* to_string(LagModel m);
+
+// The timing terms of one run (nominal values come from the contracts; see catch_experiment).
+struct TrialTiming {
+  TimeNs frame_period = 0;      // Δs, camera_frame period
+  TimeNs tracking_period = 0;   // Δq, tracked_object period
+  TimeNs control_period = 0;    // Δc, alter_command period
+  TimeNs controller_cycle = 0;  // the trajectory cycle, joint_state period (16 ms)
+  TimeNs motion_lag = 0;        // Δf of the simulated controller (and the lunge's assumption)
+  TimeNs joint_state_deadline = 0;
+  LagModel lags = LagModel::kSeed;
+  TimeNs our_processing_lag = 0;  // ours: Δl of every frame set
+};
+
+// What every run of an experiment shares: the simulator's cameras (truth, for rendering) and
+// the pipeline's (measured calibration and collage), with each camera's voxel table built once.
+class CatchCell {
+ public:
+  struct Camera {
+    int id = 0;
+    std::unique_ptr<SceneRenderer> renderer;  // the truth: renders the images
+    CameraModel measured;                     // the calibration file's model: the pipeline's
+    CameraTable table;
+    cv::Mat background, revealed;  // the collage
+  };
+  // Reads <calibration>/camera_<id>.yaml and the collage for every simulated camera of the
+  // config; throws InputError naming the file when one is missing or bad.
+  CatchCell(const CellConfig& cell, const std::string& calibration_dir, const std::string& collage_dir);
+  const CellConfig& cell() const { return cell_; }
+  const std::vector<Camera>& cameras() const { return cameras_; }
+
+ private:
+  CellConfig cell_;
+  std::vector<Camera> cameras_;
+};
+
+struct CatchTrialSpec {
+  double speed_m_s = 0.09;         // the belt's mean speed (along +y)
+  double speed_stdev_m_s = 0.002;  // its variation
+  unsigned seed = 1;               // speed variation and sensor noise
+  int cameras = 0;                 // the first this many cameras (0: all)
+  TrialTiming timing;
+  std::string strategy;     // "predicted" or "measured" (empty: the config's)
+  std::string lunge_steps;  // "eq_3_5" or "smallest" (empty: the config's)
+  double max_s = 12.0;   // simulated time before the run is given up
+};
+
+struct CatchTrialResult {
+  bool caught = false;
+  std::string outcome;  // caught, missed, constraint (3.6), no touchdown, object left the cell
+  double error_mm = -1;
+  double tolerance_mm = 0;
+  double speed_mean_mm_s = 0, speed_stdev_mm_s = 0;  // the object's, measured over the run
+  double touchdown_s = -1;                           // from the start of the run
+  long frame_sets = 0, frames_skipped = 0;           // processed / never processed (seed's 23 Hz)
+  long alters = 0, alters_rejected = 0, replans = 0, constraint_violations = 0;
+  std::string first_rejection;  // the controller's reason, when it refused an Alter
+  std::string phase_at_end;     // the commander's phase when the run ended
+  // the lunge error's parts at the last replan (mm, horizontal): the estimate's error of the
+  // object's present position, the error its velocity estimate makes over the impact time Δi,
+  // and how far the belt's speed variation moved the object away from the straight prediction
+  double estimate_error_mm = 0, velocity_error_mm = 0, belt_variation_mm = 0;
+  double impact_in_ms = 0;  // Δi of the last plan
+  std::vector<double> processing_lag_ms, pickup_wait_ms;  // Δl, Δk of fused measurements
+  double wall_s = 0;                                      // the run's own compute time
+};
+
+CatchTrialResult run_catch_trial(const CatchCell& cell, const CatchTrialSpec& spec);
+
+}  // namespace manyeyes

@@ -1,0 +1,58 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "manyeyes/world_model.hpp"
+
+using namespace manyeyes;
+
+namespace {
+ObjectSpec belt(double stdev, unsigned seed) {
+  ObjectSpec o;
+  o.start = Vec3(0.85, -0.3, 0);
+  o.velocity = Vec3(0, 0.135, 0);
+  o.speed_stdev_m_s = stdev;
+  o.speed_seed = seed;
+  return o;
+}
+}  // namespace
+
+TEST(WorldModel, ConstantSpeedWithoutVariation) {
+  const WorldModel w({belt(0, 1)}, s_to_ns(1));
+  const auto o = w.at(s_to_ns(3));
+  EXPECT_NEAR(o[0].position.y(), -0.3 + 0.135 * 2, 1e-12);
+  EXPECT_NEAR(o[0].velocity.y(), 0.135, 1e-15);
+}
+
+// The belt's speed varies about its mean with the configured standard deviation, along the
+// belt only, and the position is the speed's integral.
+TEST(WorldModel, SpeedVariesAboutTheMeanWithTheGivenStdev) {
+  const WorldModel w({belt(0.003, 5)}, 0);
+  double sum = 0, sq = 0;
+  const int n = 60000;  // 600 s at 10 ms
+  for (int k = 0; k < n; ++k) {
+    const double v = w.at(ms_to_ns(10.0 * k))[0].velocity.y();
+    sum += v;
+    sq += v * v;
+  }
+  const double mean = sum / n, stdev = std::sqrt(sq / n - mean * mean);
+  EXPECT_NEAR(mean, 0.135, 0.0005);
+  EXPECT_NEAR(stdev, 0.003, 0.0006);
+  // position = integral of speed (trapezoid over 1 ms steps), and nothing moves across the belt
+  double y = -0.3;
+  for (int k = 0; k < 2000; ++k) {
+    const double a = w.at(ms_to_ns(k))[0].velocity.y(), b = w.at(ms_to_ns(k + 1))[0].velocity.y();
+    y += 0.5 * (a + b) * 1e-3;
+  }
+  const auto o = w.at(s_to_ns(2));
+  EXPECT_NEAR(o[0].position.y(), y, 1e-8);
+  EXPECT_DOUBLE_EQ(o[0].position.x(), 0.85);
+  EXPECT_DOUBLE_EQ(o[0].velocity.x(), 0);
+}
+
+TEST(WorldModel, TheVariationIsSeeded) {
+  const WorldModel a({belt(0.003, 5)}, 0), b({belt(0.003, 5)}, 0), c({belt(0.003, 6)}, 0);
+  const TimeNs t = ms_to_ns(1234);
+  EXPECT_EQ(a.at(t)[0].position, b.at(t)[0].position);
+  EXPECT_NE(a.at(t)[0].position, c.at(t)[0].position);
+}
