@@ -47,7 +47,8 @@ double mean_of(const std::vector<double>& v) {
 nlohmann::json summarise(const Point& p) {
   nlohmann::json j;
   int caught = 0;
-  std::vector<double> speed, stdev, error, estimate, velocity, belt, dl, dk, wall;
+  std::vector<double> speed, stdev, error, estimate, velocity, belt, dl, dk, wall, det_away, det_over;
+  long without_object = 0;
   std::map<std::string, int> outcomes;
   nlohmann::json runs = nlohmann::json::array();
   for (std::size_t k = 0; k < p.results.size(); ++k) {
@@ -63,6 +64,9 @@ nlohmann::json summarise(const Point& p) {
     dl.insert(dl.end(), r.processing_lag_ms.begin(), r.processing_lag_ms.end());
     dk.insert(dk.end(), r.pickup_wait_ms.begin(), r.pickup_wait_ms.end());
     wall.push_back(r.wall_s);
+    det_away.insert(det_away.end(), r.detection_error_away_mm.begin(), r.detection_error_away_mm.end());
+    det_over.insert(det_over.end(), r.detection_error_overhead_mm.begin(), r.detection_error_overhead_mm.end());
+    without_object += r.sets_without_object;
     runs.push_back({{"seed", p.spec.seed + k},
                     {"caught", r.caught},
                     {"outcome", r.outcome},
@@ -107,6 +111,9 @@ nlohmann::json summarise(const Point& p) {
     if (outcome != "caught" && outcome != "missed" && 2 * count >= static_cast<int>(p.results.size())) limit = outcome;
   j["dominant_term"] = limit;
   j["lags_ms"] = {{"processing", distribution_summary(dl)}, {"pickup", distribution_summary(dk)}};
+  j["detection_error_mm"] = {{"arm_away", distribution_summary(det_away)},
+                             {"arm_overhead", distribution_summary(det_over)},
+                             {"frame_sets_without_object", without_object}};
   j["wall_s_mean"] = mean_of(wall);
   j["runs_detail"] = runs;
   return j;
@@ -156,7 +163,7 @@ nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSe
   if (o.sweeps) {
     const double limit_mm_s = 1e3 * cell.cell().robot.alter_max_step_m / ns_to_s(points[0].spec.timing.control_period);
     for (LagModel lags : {LagModel::kSeed, LagModel::kOurs}) {
-      for (double f : {0.18, 0.4, 0.6, 0.8, 0.9, 0.96, 1.02}) {
+      for (double f : {0.18, 0.4, 0.5, 0.6, 0.8, 0.9, 0.96, 1.02}) {
         points.push_back(point("speed", f * limit_mm_s, lags, f * limit_mm_s, o.sweep_runs));
         if (lags == LagModel::kOurs && cell.cell().commander.lunge_steps != "smallest") {
           Point p = point("speed", f * limit_mm_s, lags, f * limit_mm_s, o.sweep_runs);

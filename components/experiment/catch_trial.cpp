@@ -197,6 +197,15 @@ CatchTrialResult run_catch_trial(const CatchCell& catch_cell, const CatchTrialSp
       for (const auto& f : set.frames) frames.push_back(&f);
       CarveResult r;
       builder.process(frames, &arm, r);
+      if (r.regions.empty()) {
+        ++out.sets_without_object;
+      } else {
+        const auto largest = std::max_element(r.regions.begin(), r.regions.end(),
+                                              [](const auto& a, const auto& b) { return a.voxels < b.voxels; });
+        const double e = 1e3 * horizontal(largest->centroid - truth_at(set.capture).position).norm();
+        (commander.phase() == CommandPhase::kWaiting ? out.detection_error_away_mm : out.detection_error_overhead_mm)
+            .push_back(e);
+      }
       tracker.on_detections({set.capture, t, r.regions});
       ++out.frame_sets;
       continue;

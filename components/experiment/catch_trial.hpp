@@ -93,6 +93,10 @@ struct CatchTrialResult {
   double estimate_error_mm = 0, velocity_error_mm = 0, belt_variation_mm = 0;
   double impact_in_ms = 0;  // Δi of the last plan
   std::vector<double> processing_lag_ms, pickup_wait_ms;  // Δl, Δk of fused measurements
+  // horizontal error of the largest detected region's centroid against the object at capture,
+  // before the commander starts following and while it follows or lunges (the arm overhead)
+  std::vector<double> detection_error_away_mm, detection_error_overhead_mm;
+  long sets_without_object = 0;  // processed frame sets with no region
   double wall_s = 0;                                      // the run's own compute time
 };
 
