@@ -32,6 +32,8 @@ robot:
   home_joints_deg: [0, 20, 85, 0, 75, 0]
   alter_max_step_mm: 2.0     # d: 2 mm per Alter at Δc = 4 ms allows 500 mm/s (eq. 3.6)
   # motion_lag_ms: 140       # simulate another Δf than the alter_command contract promises
+  # motion_lag_spread_ms: 30 # Δf over a 30 ms range about its mean (the seed saw 120-150 ms);
+                             # default one 16 ms cycle (122-138 ms); at most two cycles
   # (the trajectory cycle is the joint_state contract's period, 16 ms as in chapter 2)
 
 occupancy:
@@ -46,10 +48,13 @@ occupancy:
   threads: 1                 # the per-frame-set work on more threads (docs/occupancy.md)
 
 tracker:
+  model: constant_velocity   # or constant_acceleration (then accel_sigma_m_s2 is the initial
+                             # acceleration uncertainty and jerk_sigma_m_s3 the process noise)
   measurement_sigma_m: 0.004
   accel_sigma_m_s2: 0.15     # the belt runs at a nearly constant speed
   min_updates: 5
   gate_m: 0.15
+  reacquire_after: 10        # detections in a row all outside the gate: start the track again
 
 commander:
   hover_height_m: 0.30
@@ -57,6 +62,8 @@ commander:
   rim_clearance_m: 0.004
   strategy: predicted        # or measured: hold over the last measured position (section 3.3)
   lunge_steps: eq_3_5        # N of the lunge from (3.5), or smallest (docs/experiments.md)
+  max_impact_sigma_m: 0.05   # no lunge on a track coasting blind: its covariance carried to the
+                             # impact (10-16 mm converged, 20-30 mm after five updates)
 
 # `manyeyes calibrate` (docs/calibration.md): the lamp visits a grid of tool positions and blinks.
 calibration:

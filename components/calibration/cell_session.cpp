@@ -1,9 +1,12 @@
 #include "cell_session.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 
+#include "manyeyes/alter_controller.hpp"
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 
@@ -12,8 +15,9 @@ namespace {
 
 constexpr std::size_t kFramesKept = 90;  // per camera: three seconds at 30 Hz
 constexpr std::size_t kStatesKept = 256;
-constexpr double kArrivedM = 5e-5;  // the arm is at the goal within 0.05 mm...
-constexpr double kStillM = 1e-5;    // ...and moved less than 0.01 mm in one cycle
+constexpr double kArrivedM = 5e-5;    // the arm is at the goal within 0.05 mm...
+constexpr double kStillM = 1e-5;      // ...and moved less than 0.01 mm in one cycle
+constexpr double kTransitionS = 0.1;  // t_acc: half of Paul's blend at the start and the stop
 
 }  // namespace
 
@@ -59,15 +63,18 @@ void CellSession::tick(TimeNs now) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!goal_) return;  // relative commands need the controller's goal first
-    Vec3 step = Vec3::Zero();
+    AlterDelta step;
     if (!steps_.empty()) {
       step = steps_.front();
       steps_.pop_front();
     }
     cmd.sequence_number(++sequence_);
-    cmd.dx_m(step.x());
-    cmd.dy_m(step.y());
-    cmd.dz_m(step.z());
+    cmd.dx_m(step.translation.x());
+    cmd.dy_m(step.translation.y());
+    cmd.dz_m(step.translation.z());
+    cmd.rx_rad(step.rx);
+    cmd.ry_rad(step.ry);
+    cmd.rz_rad(step.rz);
   }
   cmd.stamp_ns(static_cast<unsigned long long>(now));
   alter_.write(cmd, now);
@@ -110,23 +117,54 @@ Vec3 CellSession::goal() const {
   return goal_ ? *goal_ : Vec3::Zero();
 }
 
-void CellSession::move_to(const Vec3& target, double speed_m_s, double timeout_s) {
+std::vector<AlterDelta> CellSession::plan_move(const Joints& from, const Vec3& target, double speed_m_s) const {
   const double dc = ns_to_s(node_.contract("alter_command").period());
   // d: no axis may move more than the controller's largest step in one Alter
   const double per_step = std::min(speed_m_s * dc, cell_.robot.alter_max_step_m);
+  const Rx130Kinematics kin(cell_.robot.geometry);
+  const Pose goal{target, kin.forward(from).rotation};  // the orientation is kept
+  // the tool's speed scales with the joint speed along the same path: plan, measure the
+  // largest Alter, rescale (and once more, the blends do not scale exactly)
+  double joint_speed = 0.5;  // rad/s, a first guess
+  for (int attempt = 0; attempt < 6; ++attempt) {
+    JointTrajectory trajectory(kin, from, kTransitionS, joint_speed);
+    if (auto refused = trajectory.go_to(goal, 0.0))
+      throw std::runtime_error("cannot move the tool to (" + std::to_string(target.x()) + ", " +
+                               std::to_string(target.y()) + ", " + std::to_string(target.z()) + ") m: " + *refused);
+    double end = 0;
+    while (!trajectory.done(end)) end += dc;
+    std::vector<AlterDelta> steps = alters_for(trajectory, 0.0, end, dc);
+    double largest = 0, turn = 0;
+    for (const auto& a : steps) {
+      largest = std::max(largest, a.translation.cwiseAbs().maxCoeff());
+      turn = std::max({turn, std::abs(a.rx), std::abs(a.ry), std::abs(a.rz)});
+    }
+    if (largest <= per_step * (1 + 1e-9) && turn <= AlterController::kMaxRotationStepRad) return steps;
+    joint_speed *= 0.97 * std::min(per_step / std::max(largest, 1e-12),
+                                   AlterController::kMaxRotationStepRad / std::max(turn, 1e-12));
+  }
+  throw std::runtime_error("no trajectory to (" + std::to_string(target.x()) + ", " + std::to_string(target.y()) +
+                           ", " + std::to_string(target.z()) + ") m keeps every Alter within d");
+}
+
+void CellSession::move_to(const Vec3& target, double speed_m_s, double timeout_s) {
   std::uint64_t rejected_before = 0;
+  Joints from;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!goal_) throw std::logic_error("CellSession::move_to before wait_ready");
     rejected_before = states_.empty() ? 0 : states_.back().alters_rejected();
-    const Vec3 delta = target - *goal_;
-    const int n = std::max(1, static_cast<int>(std::ceil(delta.cwiseAbs().maxCoeff() / per_step)));
-    Vec3 sent = Vec3::Zero();
-    for (int i = 1; i <= n; ++i) {
-      const Vec3 next = delta * (static_cast<double>(i) / n);
-      steps_.push_back(next - sent);
-      sent = next;
-    }
+    from = states_.back().position_rad();  // the arm stands still at its goal between moves
+  }
+  std::vector<AlterDelta> steps = plan_move(from, target, speed_m_s);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    // the plan starts where the arm measured itself (within 0.05 mm of the commanded goal);
+    // the last step takes up that difference, so the commanded goal lands on the target
+    Vec3 sum = Vec3::Zero();
+    for (const auto& a : steps) sum += a.translation;
+    if (!steps.empty()) steps.back().translation += (target - *goal_) - sum;
+    steps_.insert(steps_.end(), steps.begin(), steps.end());
     goal_ = target;
   }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);

@@ -18,6 +18,7 @@
 #include "LampCommandPubSubTypes.h"
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/node.hpp"
+#include "manyeyes/trajectory.hpp"
 #include "manyeyes/world_model.hpp"
 
 namespace manyeyes {
@@ -36,9 +37,12 @@ class CellSession {
   void wait_ready(double timeout_s);
   std::vector<int> cameras_delivering() const;
 
-  // Moves the tool point in a straight line to `target` (orientation kept) at `speed_m_s`,
-  // then waits until the arm has stopped there. Throws std::runtime_error when the controller
-  // refuses a step or the arm does not arrive within timeout_s.
+  // Moves the tool point to `target` (orientation kept) on a joint-space trajectory with
+  // Paul's transition polynomials (smooth start and stop), streamed as one Alter per Δc (the
+  // Cartesian difference of consecutive points, rotation in the Alter order), with the joint
+  // speed chosen so the tool moves at most `speed_m_s` and no Alter exceeds d; then waits
+  // until the arm has stopped there. Throws std::runtime_error when the target is out of
+  // reach, the controller refuses a step or the arm does not arrive within timeout_s.
   void move_to(const Vec3& target, double speed_m_s, double timeout_s = 30);
   Vec3 goal() const;
 
@@ -55,6 +59,7 @@ class CellSession {
 
  private:
   void tick(TimeNs now);
+  std::vector<AlterDelta> plan_move(const Joints& from, const Vec3& target, double speed_m_s) const;
   dds::Node& node_;
   const CellConfig& cell_;
   dds::Writer<AlterCommand>& alter_;
@@ -63,7 +68,7 @@ class CellSession {
   std::condition_variable changed_;
   std::deque<JointState> states_;
   std::map<int, std::deque<StampedFrame>> frames_;
-  std::deque<Vec3> steps_;
+  std::deque<AlterDelta> steps_;
   std::optional<Vec3> goal_;  // the controller's goal as we commanded it
   std::uint64_t sequence_ = 0;
   TimeNs settled_at_ = 0;

@@ -352,6 +352,9 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
     << fmt1(l["processing"]["model"], " ms") << ")\n";
   o << "pickup wait Δk:    measured " << fmt1(l["pickup_wait"]["measured"], " ms")
     << "  (at most Δq = " << fmt1(l["pickup_wait"]["model_max"], " ms") << ")\n";
+  o << "command (to Alter): measured " << fmt1(l["command"]["measured"], " ms")
+    << "  (at most Δc = " << fmt1(l["command"]["model_max"], " ms") << ", p95 "
+    << fmt1(l["command"]["distribution"].value("p95", nlohmann::json()), " ms") << ")\n";
   o << "motion lag Δf:     measured " << fmt1(l["motion"]["measured"], " ms") << "  (model "
     << fmt1(l["motion"]["model"], " ms") << ", " << l["motion"]["distribution"]["samples"] << " sample(s))\n";
   o << "tracking error:    median " << fmt1(r["tracking_error_mm"].value("median", nlohmann::json()), " mm") << "\n";
@@ -778,7 +781,8 @@ int main(int argc, char** argv) {
   timing->add_option("--qos", common.qos, "timing contracts (the other terms)")->capture_default_str();
   timing->add_option("--json", common.json, "write the figures here");
 
-  auto* experiment = app.add_subcommand("experiment", "the seed's experiments on the simulated cell (docs/experiments.md)");
+  auto* experiment =
+      app.add_subcommand("experiment", "the seed's experiments on the simulated cell (docs/experiments.md)");
   experiment->require_subcommand(1);
   auto* catch_exp = experiment->add_subcommand(
       "catch", "Table 3.2: catch a 70 mm object at 90/135/185 mm/s with Δq 40/80 ms, then beyond the seed");
@@ -793,11 +797,17 @@ int main(int argc, char** argv) {
   catch_exp->add_option("--jobs", catch_opt.jobs, "runs computed at once")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
-  catch_exp->add_option("--lags", catch_lags, "the table's sensing lags: seed (the prototype's 23 Hz, Δl ~151 ms) or ours")
+  catch_exp
+      ->add_option("--lags", catch_lags, "the table's sensing lags: seed (the prototype's 23 Hz, Δl ~151 ms) or ours")
       ->check(CLI::IsMember({"seed", "ours"}))
       ->capture_default_str();
-  catch_exp->add_option("--strategy", catch_opt.strategy, "lunge strategy: predicted or measured (default: the config's)")
+  catch_exp
+      ->add_option("--strategy", catch_opt.strategy, "lunge strategy: predicted or measured (default: the config's)")
       ->check(CLI::IsMember({"predicted", "measured"}));
+  catch_exp
+      ->add_option("--tracker-model", catch_opt.tracker_model,
+                   "constant_velocity or constant_acceleration (default: the config's)")
+      ->check(CLI::IsMember({"constant_velocity", "constant_acceleration"}));
   catch_exp->add_flag("--sweeps", catch_opt.sweeps,
                       "also sweep object speed (to the 3.6 limit), Δq, Δf and camera count, seed's lags and ours");
   catch_exp->add_option("--sweep-runs", catch_opt.sweep_runs, "runs per sweep point")

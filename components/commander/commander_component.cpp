@@ -89,7 +89,9 @@ nlohmann::json CommanderComponent::report() const {
           {"phase", to_string(logic_.phase())},
           {"constraint_violations", constraint_violations_},
           {"lunge_start_ns", logic_.lunge_started()},
-          {"hold_start_ns", hold_start_}};
+          {"hold_start_ns", hold_start_},
+          {"lunges_deferred", logic_.lunges_deferred()},
+          {"impact_sigma_mm", 1e3 * logic_.impact_sigma_m()}};
 }
 
 }  // namespace manyeyes

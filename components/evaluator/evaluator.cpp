@@ -52,6 +52,7 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
         if (closed_ || !o.valid() || !o.fresh()) return;
         processing_lag_ms_.push_back(o.processing_lag_ms());
         pickup_wait_ms_.push_back(o.pickup_wait_ms());
+        awaiting_command_ = static_cast<TimeNs>(o.stamp_ns());
         if (truth_ && !truth_->objects().empty()) {
           const auto& obj = truth_->objects()[0];
           const double dt = ns_to_s(static_cast<TimeNs>(o.stamp_ns()) - static_cast<TimeNs>(truth_->stamp_ns()));
@@ -76,8 +77,15 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
                                                             std::lock_guard<std::mutex> lock(mutex_);
                                                             map_ = m.octomap_binary();
                                                           }));
-  readers_.push_back(&node.reader<AlterCommandPubSubType>(t::alter_command(), "alter_command",
-                                                          [](AlterCommand&, const dds::SampleMeta&) {}));
+  readers_.push_back(&node.reader<AlterCommandPubSubType>(
+      t::alter_command(), "alter_command", [this](AlterCommand& a, const dds::SampleMeta&) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        // the commander re-plans on its next Δc tick after a new estimate: the first Alter
+        // stamped at or after the estimate is the one that carries it
+        if (closed_ || !awaiting_command_ || static_cast<TimeNs>(a.stamp_ns()) < *awaiting_command_) return;
+        command_lag_ms_.push_back(ns_to_ms(static_cast<TimeNs>(a.stamp_ns()) - *awaiting_command_));
+        awaiting_command_.reset();
+      }));
   for (const auto& c : run.cell.cameras)
     readers_.push_back(&node.reader<CameraFramePubSubType>(t::camera_frame(c.id), "camera_frame",
                                                            [](CameraFrame&, const dds::SampleMeta&) {}));
@@ -180,6 +188,10 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
   j["lags_ms"]["pickup_wait"] = {{"measured", measured(median(pickup_wait_ms_))},
                                  {"model_max", ns_to_ms(contracts.role("tracked_object").period())},
                                  {"distribution", summary(pickup_wait_ms_)}};
+  j["lags_ms"]["command"] = {{"measured", measured(median(command_lag_ms_))},
+                             {"model_max", ns_to_ms(contracts.role("alter_command").period())},
+                             {"model_source", "alter_command contract period: the commander's next Δc tick"},
+                             {"distribution", summary(command_lag_ms_)}};
   j["lags_ms"]["motion"] = {{"measured", measured(median(motion_lag_ms_))},
                             {"model", contracts.number("alter_command", "manyeyes.motion_lag_ms")},
                             {"model_source", "alter_command contract manyeyes.motion_lag_ms (Δf)"},

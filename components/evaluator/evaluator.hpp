@@ -49,6 +49,8 @@ class Evaluator final : public dds::Component {
   std::array<double, 5> last_track_error_{}, track_at_touchdown_{};  // dx, dy, dvx, dvy (mm, mm/s), stamp s
   std::uint64_t last_settled_alter_ = 0;
   std::vector<double> motion_lag_ms_, processing_lag_ms_, pickup_wait_ms_, track_error_mm_, detection_lag_ms_;
+  std::vector<double> command_lag_ms_;      // fresh estimate -> the first Alter after it
+  std::optional<TimeNs> awaiting_command_;  // the newest fresh estimate's stamp, not yet commanded
   std::map<std::string, long> alarms_, alarms_steady_;
   std::vector<std::pair<TimeNs, std::string>> alarm_times_;
   std::vector<nlohmann::json> alarm_log_;

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "evaluator/evaluator.hpp"
+#include "manyeyes/errors.hpp"
 #include "plot.hpp"
 #include "robot/robot_component.hpp"
 
@@ -24,8 +25,8 @@ struct SeedRow {
   double dq_ms, speed_mm_s, mean_lo, mean_hi, stdev_lo, stdev_hi;
 };
 constexpr SeedRow kSeedTable[] = {
-    {40, 90, 84.4, 97.4, 1.3, 3.8},     {40, 135, 129.8, 146.7, 1.7, 3.2}, {40, 185, 177.6, 195.1, 0.5, 2.6},
-    {80, 90, 85.9, 95.1, 2.5, 3.7},     {80, 135, 126.1, 137.7, 1.7, 3.3}, {80, 185, 175.8, 192.8, 1.1, 2.7},
+    {40, 90, 84.4, 97.4, 1.3, 3.8}, {40, 135, 129.8, 146.7, 1.7, 3.2}, {40, 185, 177.6, 195.1, 0.5, 2.6},
+    {80, 90, 85.9, 95.1, 2.5, 3.7}, {80, 135, 126.1, 137.7, 1.7, 3.3}, {80, 185, 175.8, 192.8, 1.1, 2.7},
 };
 
 // One point of the experiment: a Table 3.2 cell or a sweep point, and its runs.
@@ -75,6 +76,8 @@ nlohmann::json summarise(const Point& p) {
                     {"speed_stdev_mm_s", r.speed_stdev_mm_s},
                     {"touchdown_s", r.touchdown_s >= 0 ? nlohmann::json(r.touchdown_s) : nlohmann::json(nullptr)},
                     {"impact_in_ms", r.impact_in_ms},
+                    {"impact_sigma_mm", r.impact_sigma_mm},
+                    {"lunges_deferred", r.lunges_deferred},
                     {"frame_sets", r.frame_sets},
                     {"alters_rejected", r.alters_rejected},
                     {"first_rejection", r.first_rejection},
@@ -86,6 +89,7 @@ nlohmann::json summarise(const Point& p) {
   j["lags"] = to_string(p.spec.timing.lags);
   j["series"] = p.series;
   j["lunge_steps"] = p.spec.lunge_steps;
+  j["tracker_model"] = p.spec.tracker_model;
   j["dq_ms"] = ns_to_ms(p.spec.timing.tracking_period);
   j["df_ms"] = ns_to_ms(p.spec.timing.motion_lag);
   j["cameras"] = p.spec.cameras;
@@ -123,11 +127,11 @@ nlohmann::json summarise(const Point& p) {
 
 TrialTiming nominal_timing(const dds::ContractSet& contracts, const RobotConfig& robot, LagModel lags) {
   TrialTiming t;
-  t.frame_period = contracts.role("camera_frame").period();        // Δs
-  t.tracking_period = contracts.role("tracked_object").period();   // Δq
-  t.control_period = contracts.role("alter_command").period();     // Δc
-  t.controller_cycle = contracts.role("joint_state").period();     // the 16 ms trajectory cycle
-  t.motion_lag = motion_lag(contracts, robot);                     // Δf
+  t.frame_period = contracts.role("camera_frame").period();       // Δs
+  t.tracking_period = contracts.role("tracked_object").period();  // Δq
+  t.control_period = contracts.role("alter_command").period();    // Δc
+  t.controller_cycle = contracts.role("joint_state").period();    // the 16 ms trajectory cycle
+  t.motion_lag = motion_lag(contracts, robot);                    // Δf
   t.joint_state_deadline = ms_to_ns(contracts.role("joint_state").writer.deadline_ms);
   t.lags = lags;
   // ours: capture to detections within the occupancy builder's budget (an upper bound: the
@@ -150,6 +154,7 @@ nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSe
     p.spec.speed_m_s = speed_mm_s / 1e3;
     p.spec.cameras = all_cameras;
     p.spec.strategy = o.strategy;
+    p.spec.tracker_model = o.tracker_model.empty() ? cell.cell().tracker.model : o.tracker_model;
     p.spec.lunge_steps = cell.cell().commander.lunge_steps;
     p.spec.seed = o.seed;
     p.series = std::string(to_string(lags)) + " lags";
@@ -189,6 +194,14 @@ nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSe
       }
     }
   }
+  const RobotConfig& robot = cell.cell().robot;
+  const TimeNs cycle = points[0].spec.timing.controller_cycle;
+  if (robot.motion_lag_spread_ms >= 0 &&
+      (ms_to_ns(robot.motion_lag_spread_ms) < cycle || ms_to_ns(robot.motion_lag_spread_ms) > 2 * cycle))
+    throw InputError(cell.cell().source_file, "robot.motion_lag_spread_ms",
+                     std::to_string(robot.motion_lag_spread_ms) + " ms",
+                     "must be within one and two controller cycles (" + std::to_string(ns_to_ms(cycle)) + " to " +
+                         std::to_string(ns_to_ms(2 * cycle)) + " ms)");
   // the runs: each its own seed (noise and speed variation), computed `jobs` at a time
   struct Job {
     std::size_t point;
@@ -224,10 +237,10 @@ nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSe
       ++finished;
       std::ostringstream line;
       line << "[" << finished << "/" << jobs.size() << "] " << (p.sweep == "table" ? "Table 3.2" : p.sweep) << ", "
-           << to_string(job.spec.timing.lags) << " lags, Δq " << ns_to_ms(job.spec.timing.tracking_period)
-           << " ms, Δf " << ns_to_ms(job.spec.timing.motion_lag) << " ms, " << job.spec.cameras << " cameras, "
-           << std::fixed << std::setprecision(0) << r.speed_mean_mm_s << " mm/s, run " << job.run + 1 << ": "
-           << r.outcome << std::setprecision(1);
+           << to_string(job.spec.timing.lags) << " lags, Δq " << ns_to_ms(job.spec.timing.tracking_period) << " ms, Δf "
+           << ns_to_ms(job.spec.timing.motion_lag) << " ms, " << job.spec.cameras << " cameras, " << std::fixed
+           << std::setprecision(0) << r.speed_mean_mm_s << " mm/s, run " << job.run + 1 << ": " << r.outcome
+           << std::setprecision(1);
       if (r.error_mm >= 0) line << ", error " << r.error_mm << " mm";
       line << " (" << std::setprecision(2) << r.wall_s << " s)\n";
       progress << line.str() << std::flush;
@@ -240,13 +253,13 @@ nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSe
 
   nlohmann::json result;
   const TrialTiming nominal = nominal_timing(contracts, cell.cell().robot, o.table_lags);
-  result["timing"] = {{"frame_period_ms", ns_to_ms(nominal.frame_period)},
-                      {"control_period_ms", ns_to_ms(nominal.control_period)},
-                      {"controller_cycle_ms", ns_to_ms(nominal.controller_cycle)},
-                      {"motion_lag_ms", ns_to_ms(nominal.motion_lag)},
-                      {"our_processing_lag_ms", ns_to_ms(nominal.our_processing_lag)},
-                      {"intercept_limit_mm_s", 1e3 * cell.cell().robot.alter_max_step_m /
-                                                   ns_to_s(nominal.control_period)}};
+  result["timing"] = {
+      {"frame_period_ms", ns_to_ms(nominal.frame_period)},
+      {"control_period_ms", ns_to_ms(nominal.control_period)},
+      {"controller_cycle_ms", ns_to_ms(nominal.controller_cycle)},
+      {"motion_lag_ms", ns_to_ms(nominal.motion_lag)},
+      {"our_processing_lag_ms", ns_to_ms(nominal.our_processing_lag)},
+      {"intercept_limit_mm_s", 1e3 * cell.cell().robot.alter_max_step_m / ns_to_s(nominal.control_period)}};
   result["table_lags"] = to_string(o.table_lags);
   result["cells"] = nlohmann::json::array();
   nlohmann::json sweeps = nlohmann::json::object();
@@ -305,7 +318,8 @@ nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSe
           if (p["series"] == n) s.points.emplace_back(p["x"].get<double>(), p["catch_rate_pct"].get<double>());
         plot.series.push_back(s);
       }
-      if (name == "speed") plot.markers.emplace_back(result["timing"]["intercept_limit_mm_s"].get<double>(), "d/Δc (3.6)");
+      if (name == "speed")
+        plot.markers.emplace_back(result["timing"]["intercept_limit_mm_s"].get<double>(), "d/Δc (3.6)");
       const std::string path = o.plot_dir + "/catch_vs_" + name + ".svg";
       write_line_plot(path, plot);
       result["plots"][name] = path;
@@ -325,10 +339,10 @@ void print_catch_experiment(const nlohmann::json& r, std::ostream& out) {
         << c["speed_mm_s_range"][0].get<double>() << "-" << std::setw(5) << c["speed_mm_s_range"][1].get<double>()
         << " [" << sr["speed_mm_s_range"][0].get<double>() << "-" << sr["speed_mm_s_range"][1].get<double>() << "]"
         << "     " << c["speed_stdev_mm_s_range"][0].get<double>() << "-"
-        << c["speed_stdev_mm_s_range"][1].get<double>() << " [" << sr["speed_stdev_mm_s_range"][0].get<double>()
-        << "-" << sr["speed_stdev_mm_s_range"][1].get<double>() << "]"
-        << "        " << std::setw(5) << c["catch_rate_pct"].get<double>() << "% [100%]   ("
-        << c["caught"].get<int>() << "/" << c["runs"].get<int>() << ", error max "
+        << c["speed_stdev_mm_s_range"][1].get<double>() << " [" << sr["speed_stdev_mm_s_range"][0].get<double>() << "-"
+        << sr["speed_stdev_mm_s_range"][1].get<double>() << "]"
+        << "        " << std::setw(5) << c["catch_rate_pct"].get<double>() << "% [100%]   (" << c["caught"].get<int>()
+        << "/" << c["runs"].get<int>() << ", error max "
         << (c["error_mm"].contains("max") ? c["error_mm"]["max"].get<double>() : -1.0) << " mm of "
         << c["tolerance_mm"].get<double>() << ")\n";
   }

@@ -15,14 +15,15 @@
 namespace manyeyes {
 
 struct CatchExperimentOptions {
-  int runs = 10;                    // per Table 3.2 cell
-  unsigned seed = 1;                // the first run's; run k of a cell uses seed + k
-  int jobs = 2;                     // runs computed at once
+  int runs = 10;      // per Table 3.2 cell
+  unsigned seed = 1;  // the first run's; run k of a cell uses seed + k
+  int jobs = 2;       // runs computed at once
   LagModel table_lags = LagModel::kSeed;
-  bool sweeps = false;              // the beyond-the-seed sweeps
-  int sweep_runs = 4;               // per sweep point
-  std::string strategy;             // predicted or measured (empty: the config's)
-  std::string plot_dir;             // where the SVG plots go (empty: none)
+  bool sweeps = false;        // the beyond-the-seed sweeps
+  int sweep_runs = 4;         // per sweep point
+  std::string strategy;       // predicted or measured (empty: the config's)
+  std::string tracker_model;  // constant_velocity or constant_acceleration (empty: the config's)
+  std::string plot_dir;       // where the SVG plots go (empty: none)
 };
 
 // The nominal timing terms from the contracts (Δs, Δq, Δc, the 16 ms cycle, Δf, the

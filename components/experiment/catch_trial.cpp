@@ -28,9 +28,9 @@ CatchCell::CatchCell(const CellConfig& cell, const std::string& calibration_dir,
     if (!placement.placed) continue;  // a real camera: nothing to render in a simulated run
     Camera c;
     c.id = placement.id;
-    c.renderer = std::make_unique<SceneRenderer>(cell.true_model(c.id), cell.render.noise_sigma,
-                                                 cell.render.gain_flicker, cell.render.seed * 101 + c.id,
-                                                 cell.table_height_m);
+    c.renderer =
+        std::make_unique<SceneRenderer>(cell.true_model(c.id), cell.render.noise_sigma, cell.render.gain_flicker,
+                                        cell.render.seed * 101 + c.id, cell.table_height_m);
     c.measured = read_calibration_file(calibration_path(calibration_dir, c.id)).model;
     auto collage = read_collage(collage_dir, c.id);
     if (!collage)
@@ -89,14 +89,17 @@ CatchTrialResult run_catch_trial(const CatchCell& catch_cell, const CatchTrialSp
   const TimeNs t0 = s_to_ns(1.0);  // not 0: a zero stamp means "none" in places
   const WorldModel world({object}, t0);
   const Rx130Kinematics kinematics(cell.robot.geometry);
+  const TimeNs spread = cell.robot.motion_lag_spread_ms < 0 ? 0 : ms_to_ns(cell.robot.motion_lag_spread_ms);
   AlterController controller(kinematics, cell.robot.home, cell.robot.alter_max_step_m, tm.controller_cycle,
-                             tm.motion_lag, t0);
+                             tm.motion_lag, t0, spread, spec.seed);
   LungeTiming lunge;
   lunge.dc_s = ns_to_s(tm.control_period);
   lunge.df_s = ns_to_s(tm.motion_lag);
   lunge.d_max_m = cell.robot.alter_max_step_m;
   CommanderLogic commander(commander_config, lunge, cell.table_height_m);
-  TrackerLogic tracker(cell.tracker, cell.table_height_m);
+  TrackerConfig tracker_config = cell.tracker;
+  if (!spec.tracker_model.empty()) tracker_config.model = spec.tracker_model;
+  TrackerLogic tracker(tracker_config, cell.table_height_m);
 
   // the pipeline on the measured calibration and collage
   const int n_cameras = spec.cameras > 0 ? std::min<int>(spec.cameras, static_cast<int>(catch_cell.cameras().size()))
@@ -242,6 +245,7 @@ CatchTrialResult run_catch_trial(const CatchCell& catch_cell, const CatchTrialSp
         out.velocity_error_mm = 1e3 * horizontal((v_est - now.velocity) * di).norm();
         out.belt_variation_mm = 1e3 * horizontal(actual - straight).norm();
         out.impact_in_ms = 1e3 * di;
+        out.impact_sigma_mm = 1e3 * commander.impact_sigma_m();
       }
       pending_track.reset();
     }
@@ -254,6 +258,7 @@ CatchTrialResult run_catch_trial(const CatchCell& catch_cell, const CatchTrialSp
     next_c += tm.control_period;
   }
   out.phase_at_end = to_string(commander.phase());
+  out.lunges_deferred = commander.lunges_deferred();
   // a run the commander had to refuse (3.6) ends that way, whatever else happened after
   if (!done && (out.outcome.empty() || out.constraint_violations > 0))
     out.outcome = out.constraint_violations > 0 ? "constraint (3.6)" : "no touchdown";

@@ -71,9 +71,10 @@ struct CatchTrialSpec {
   unsigned seed = 1;               // speed variation and sensor noise
   int cameras = 0;                 // the first this many cameras (0: all)
   TrialTiming timing;
-  std::string strategy;     // "predicted" or "measured" (empty: the config's)
-  std::string lunge_steps;  // "eq_3_5" or "smallest" (empty: the config's)
-  double max_s = 12.0;   // simulated time before the run is given up
+  std::string tracker_model;  // "constant_velocity" or "constant_acceleration" (empty: the config's)
+  std::string strategy;       // "predicted" or "measured" (empty: the config's)
+  std::string lunge_steps;    // "eq_3_5" or "smallest" (empty: the config's)
+  double max_s = 12.0;        // simulated time before the run is given up
 };
 
 struct CatchTrialResult {
@@ -91,13 +92,15 @@ struct CatchTrialResult {
   // object's present position, the error its velocity estimate makes over the impact time Δi,
   // and how far the belt's speed variation moved the object away from the straight prediction
   double estimate_error_mm = 0, velocity_error_mm = 0, belt_variation_mm = 0;
-  double impact_in_ms = 0;  // Δi of the last plan
+  double impact_in_ms = 0;                                // Δi of the last plan
+  double impact_sigma_mm = 0;                             // the track's horizontal uncertainty carried to that impact
+  long lunges_deferred = 0;                               // estimates too uncertain to lunge on
   std::vector<double> processing_lag_ms, pickup_wait_ms;  // Δl, Δk of fused measurements
   // horizontal error of the largest detected region's centroid against the object at capture,
   // before the commander starts following and while it follows or lunges (the arm overhead)
   std::vector<double> detection_error_away_mm, detection_error_overhead_mm;
   long sets_without_object = 0;  // processed frame sets with no region
-  double wall_s = 0;                                      // the run's own compute time
+  double wall_s = 0;             // the run's own compute time
 };
 
 CatchTrialResult run_catch_trial(const CatchCell& cell, const CatchTrialSpec& spec);

@@ -46,8 +46,8 @@ void frame(std::ostringstream& s, const std::string& title, const std::string& y
       << "\" stroke=\"#ddd\"/>\n<text x=\"" << kLeft - 8 << "\" y=\"" << y + 4 << "\" text-anchor=\"end\">" << v
       << "</text>\n";
   }
-  s << "<text transform=\"translate(18," << kTop + h / 2 << ") rotate(-90)\" text-anchor=\"middle\">"
-    << escape(y_label) << "</text>\n";
+  s << "<text transform=\"translate(18," << kTop + h / 2 << ") rotate(-90)\" text-anchor=\"middle\">" << escape(y_label)
+    << "</text>\n";
 }
 
 }  // namespace
@@ -72,8 +72,8 @@ void write_line_plot(const std::string& path, const LinePlot& p) {
     s << "<text x=\"" << px(x) << "\" y=\"" << kTop + h + 18 << "\" text-anchor=\"middle\">" << std::lround(x)
       << "</text>\n";
   }
-  s << "<text x=\"" << kLeft + w / 2 << "\" y=\"" << kHeight - 18 << "\" text-anchor=\"middle\">"
-    << escape(p.x_label) << "</text>\n";
+  s << "<text x=\"" << kLeft + w / 2 << "\" y=\"" << kHeight - 18 << "\" text-anchor=\"middle\">" << escape(p.x_label)
+    << "</text>\n";
   for (const auto& [x, label] : p.markers)
     s << "<line x1=\"" << px(x) << "\" x2=\"" << px(x) << "\" y1=\"" << kTop << "\" y2=\"" << kTop + h
       << "\" stroke=\"#888\" stroke-dasharray=\"4 3\"/>\n<text x=\"" << px(x) - 4 << "\" y=\"" << kTop + 12

@@ -142,11 +142,11 @@ void OccupancyComponent::on_frame(std::size_t slot, CameraFrame& f, const dds::S
   Slot& s = slots_[slot];
   if (!s.calibrated) {
     if (s.frames_uncalibrated++ == 0)
-      node_.raise("camera_uncalibrated", dds::topics::camera_frame(s.camera_id), 0, 0,
-                  "frames from camera " + std::to_string(s.camera_id) +
-                      (s.info_source.empty() ? " before its camera info arrived"
-                                             : " while its voxel table is being built") +
-                      ": not fused until the camera is calibrated");
+      node_.raise(
+          "camera_uncalibrated", dds::topics::camera_frame(s.camera_id), 0, 0,
+          "frames from camera " + std::to_string(s.camera_id) +
+              (s.info_source.empty() ? " before its camera info arrived" : " while its voxel table is being built") +
+              ": not fused until the camera is calibrated");
     return;
   }
   s.last_frame = static_cast<TimeNs>(f.capture_ns());
@@ -227,9 +227,6 @@ void OccupancyComponent::process(FrameSet& set) {
   std::vector<std::pair<std::size_t, CollageImages>> new_backgrounds;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    for (std::size_t s = 0; s < slots_.size(); ++s)
-      if (!set.frames[s].empty() && !slots_[s].background_loaded)
-        if (auto bg = load_background(slots_[s])) new_backgrounds.emplace_back(s, std::move(*bg));
     // the robot as it stood at capture: without a joint state that close (none yet, or the
     // controller stalled) the arm cannot be masked, and an unmasked arm is a phantom object
     const JointState* best = dds::nearest_joint_state(joints_, set.capture);
@@ -243,6 +240,11 @@ void OccupancyComponent::process(FrameSet& set) {
       return;
     }
     robot = kinematics_.links(best->position_rad());
+    // backgrounds are read here and handed to the builder below, in the same call (a set
+    // dropped before that point must not mark them loaded)
+    for (std::size_t s = 0; s < slots_.size(); ++s)
+      if (!set.frames[s].empty() && !slots_[s].background_loaded)
+        if (auto bg = load_background(slots_[s])) new_backgrounds.emplace_back(s, std::move(*bg));
   }
   std::vector<const cv::Mat*> frames(slots_.size(), nullptr);
   for (std::size_t s = 0; s < slots_.size(); ++s)

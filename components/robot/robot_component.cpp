@@ -25,9 +25,17 @@ AlterController make_controller(const dds::Node& node, const dds::RunContext& ru
         std::to_string(ns_to_ms(lag)) + " ms",
         "must be at least 1.5 controller cycles (the joint_state period, " + std::to_string(ns_to_ms(cycle)) + " ms)");
   }
+  const TimeNs spread = run.cell.robot.motion_lag_spread_ms < 0 ? cycle : ms_to_ns(run.cell.robot.motion_lag_spread_ms);
+  if (spread < cycle || spread > 2 * cycle)
+    throw InputError(run.cell.source_file, "robot.motion_lag_spread_ms", std::to_string(ns_to_ms(spread)) + " ms",
+                     "must be within one and two controller cycles (the joint_state period: " +
+                         std::to_string(ns_to_ms(cycle)) + " to " + std::to_string(ns_to_ms(2 * cycle)) + " ms)");
+  if (2 * lag < 3 * cycle + (spread - cycle))
+    throw InputError(run.cell.source_file, "robot.motion_lag_spread_ms", std::to_string(ns_to_ms(spread)) + " ms",
+                     "too wide for a motion lag of " + std::to_string(ns_to_ms(lag)) + " ms");
   const TimeNs start = (node.clock().now() / cycle) * cycle;  // cycles on the epoch grid
   return AlterController(Rx130Kinematics(run.cell.robot.geometry), run.cell.robot.home, run.cell.robot.alter_max_step_m,
-                         cycle, lag, start);
+                         cycle, lag, start, spread, run.cell.render.seed);
 }
 
 }  // namespace
@@ -84,7 +92,9 @@ nlohmann::json RobotComponent::report() const {
   return {{"alters_applied", applied_},
           {"alters_rejected", controller_.rejected()},
           {"alters_lost", controller_.lost()},
-          {"pipeline_delay_ms", ns_to_ms(controller_.pipeline_delay())}};
+          {"pipeline_delay_ms", ns_to_ms(controller_.pipeline_delay())},
+          {"delay_jitter_ms", ns_to_ms(controller_.delay_jitter())},
+          {"alters_bunched", controller_.bunched()}};
 }
 
 }  // namespace manyeyes

@@ -21,8 +21,11 @@ class TrackerComponent final : public dds::Component {
   dds::Node& node_;
   mutable std::mutex mutex_;
   TrackerLogic logic_;
+  int run_reacquire_after_;
+  std::string model_;  // the motion model of the filter
   dds::Writer<TrackedObject>& out_;
   long published_valid_ = 0;
+  long reacquired_seen_ = 0;  // reacquisitions already alarmed (the tick thread only)
 };
 
 }  // namespace manyeyes

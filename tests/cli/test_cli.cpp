@@ -557,10 +557,10 @@ TEST(Cli, ReplayReproducesTheLiveDetectionsAndTracks) {
             << ", replayed " << (replayed.empty() ? 0 : replayed.front().frame_index()) << ".."
             << (replayed.empty() ? 0 : replayed.back().frame_index()) << "\n";
   EXPECT_GT(with_object, live.size() / 2) << "the live builder saw the object in too few frame sets\n"
-                                         << read(out + "/cell.txt");
+                                          << read(out + "/cell.txt");
   EXPECT_GT(matched, with_object * 9 / 10) << "frame sets of the live run missing from the replay";
-  EXPECT_GE(same, matched * 95 / 100) << same << " of " << matched << "; " << replayed_empty
-                                      << " replayed sets empty; " << first_difference << "\nthe replay pipeline: "
+  EXPECT_GE(same, matched * 95 / 100) << same << " of " << matched << "; " << replayed_empty << " replayed sets empty; "
+                                      << first_difference << "\nthe replay pipeline: "
                                       << read(out + "/demo/component_occupancy+tracker.json").substr(0, 3000);
   // tracked states: the same measurements give the same velocity (tick phase differs, so
   // positions are compared through the velocity estimate)
@@ -826,7 +826,7 @@ TEST(Cli, TheCatchExperimentReproducesTable32) {
     EXPECT_NEAR(c["speed_mm_s"].get<double>(), nominal, 0.06 * nominal);
     EXPECT_GE(c["speed_stdev_mm_s_range"][0].get<double>(), 0.2);
     EXPECT_LE(c["speed_stdev_mm_s_range"][1].get<double>(), 5.0);
-    EXPECT_LT(c["error_mm"]["max"].get<double>(), c["tolerance_mm"].get<double>());
+    EXPECT_LT(c["error_mm"].value("max", 1e9), c["tolerance_mm"].get<double>());
     // the seed's lags: its pipeline's Δl (151 ms in steady state) and 23 Hz
     EXPECT_NEAR(c["lags_ms"]["processing"]["median"].get<double>(), 151.0, 12.0);
   }
@@ -835,9 +835,9 @@ TEST(Cli, TheCatchExperimentReproducesTable32) {
   EXPECT_GT(j["faster_than_real_time"].get<double>(), 1.0);
   EXPECT_EQ(read(out + "/catch_table.svg").rfind("<svg", 0), 0u);
   // repeatable: the first two runs of every cell again, alone
-  const auto again = run_cli("experiment catch --runs 2 --jobs 1" + common(150) + " --out " + out + "/again --json " +
-                                 out + "/again.json",
-                             "experiment_catch_again");
+  const auto again = run_cli(
+      "experiment catch --runs 2 --jobs 1" + common(150) + " --out " + out + "/again --json " + out + "/again.json",
+      "experiment_catch_again");
   ASSERT_EQ(again.code, 0) << again.err;
   const auto k = load_json(out + "/again.json");
   for (std::size_t c = 0; c < 6; ++c)
@@ -863,4 +863,28 @@ TEST(Cli, TheCatchExperimentRefusesABadCalibration) {
   EXPECT_EQ(r.code, 2) << r.out << r.err;
   EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("camera_matrix"), std::string::npos) << r.err;
+}
+
+// Frame sets before the first joint state are dropped (the arm cannot be masked); once the
+// robot reports, the object is found: the sets dropped at start-up must not cost the builder
+// its backgrounds (they did: loaded by a dropped set, never handed over, every later set empty).
+TEST(Cli, TheOccupancyBuilderFindsTheObjectOnceTheRobotReports) {
+  const auto out = tmp("pose_late");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const std::string cell = kBin + " run world cameras occupancy --duration 8" + common(152) + " --out " + out +
+                           " --json " + out + "/cell.json > " + out + "/cell.txt 2>&1";
+  const std::string robot =
+      "sleep 3; " + kBin + " run robot --duration 4" + common(152) + " --out " + out + " > /dev/null 2>&1";
+  const std::string rec = "sleep 1; " + kBin + " record --topics object_detections,joint_state --duration 6.5" +
+                          without_cell_state(152) + " --out " + out + "/d.mcap > /dev/null 2>&1";
+  const int status = std::system(("(" + cell + " & " + robot + " & " + rec + "; wait)").c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  const auto j = load_json(out + "/cell.json");
+  EXPECT_GT(j["occupancy"]["alarms"].value("robot_pose_unknown", 0L), 10) << read(out + "/cell.txt");
+  const auto detections = decode_topic<ObjectDetectionsPubSubType>(out + "/d.mcap", "manyeyes/occupancy/detections");
+  ASSERT_GT(detections.size(), 40u);
+  std::size_t seen = 0;
+  for (const auto& d : detections) seen += !d.detections().empty() && d.cameras_used() >= 3;
+  EXPECT_GT(seen, detections.size() * 9 / 10) << seen << " of " << detections.size() << " sets found the object";
 }

@@ -10,12 +10,14 @@ namespace {
 struct Scenario {
   double speed_m_s = 0.09;
   std::string strategy = "predicted";
+  double velocity_sigma_m_s = 1e-4;  // the estimates' velocity uncertainty (position: 1 mm)
 };
 
 struct Outcome {
   std::vector<CommandPhase> phases;
   double error_mm = -1;  // horizontal tool-to-object distance when the bowl reaches the table
   long violations = 0;
+  long deferred = 0;
 };
 
 // The commander against the simulated controller, in exact simulated time: a perfect
@@ -39,6 +41,9 @@ Outcome run(const Scenario& s) {
       e.state.head<3>() = start + v * ns_to_s(t) + Vec3(0, 0, 0.03);
       e.state.tail<3>() = v;
       e.extent = Vec3(0.07, 0.07, 0.06);
+      e.covariance = Mat6::Zero();
+      e.covariance.topLeftCorner<3, 3>().diagonal().setConstant(1e-6);
+      e.covariance.bottomRightCorner<3, 3>().diagonal().setConstant(s.velocity_sigma_m_s * s.velocity_sigma_m_s);
       e.valid = true;
       if (commander.on_track(e, t).constraint_violated) ++out.violations;
     }
@@ -50,6 +55,7 @@ Outcome run(const Scenario& s) {
       out.error_mm = 1e3 * std::hypot(tool.x() - obj.x(), tool.y() - obj.y());
     }
   }
+  out.deferred = commander.lunges_deferred();
   return out;
 }
 
@@ -90,4 +96,28 @@ TEST(CommanderLogic, ReportsTheInterceptConstraint) {
   const Outcome o = run(s);
   EXPECT_GT(o.violations, 0);
   EXPECT_LT(o.error_mm, 0);  // it never lunges blindly
+}
+
+// The track's covariance carried to the impact: 1 mm and 100 mm/s (a track coasting without
+// measurements) over Δi of about 0.7 s is about 70 mm, more than the 50 mm allowed, so the
+// commander keeps following instead of lunging.
+TEST(CommanderLogic, TheLungeWaitsForAnEstimateThatFitsTheBowl) {
+  Scenario s;
+  s.velocity_sigma_m_s = 0.1;
+  const Outcome o = run(s);
+  EXPECT_EQ(o.phases, std::vector<CommandPhase>{CommandPhase::kFollowing});
+  EXPECT_GT(o.deferred, 0);
+  EXPECT_LT(o.error_mm, 0);
+  s.velocity_sigma_m_s = 0.03;  // five updates: about 21 mm at the impact, it lunges
+  const Outcome converged = run(s);
+  EXPECT_EQ(converged.deferred, 0);
+  EXPECT_GE(converged.error_mm, 0);
+  // by hand: sigma^2 = P_pp + 2 t P_pv + t^2 P_vv
+  TrackEstimate e;
+  e.covariance = Mat6::Zero();
+  e.covariance(0, 0) = 4e-6;  // 2 mm
+  e.covariance(3, 3) = 1e-4;  // 10 mm/s
+  e.covariance(0, 3) = e.covariance(3, 0) = 1e-6;
+  e.covariance(1, 1) = 1e-6;
+  EXPECT_NEAR(CommanderLogic::impact_sigma(e, 0.5), std::sqrt(4e-6 + 2 * 0.5 * 1e-6 + 0.25 * 1e-4), 1e-15);
 }

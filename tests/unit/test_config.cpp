@@ -92,9 +92,10 @@ TEST(CellConfig, CameraSectionsAndTheSetUpCommandsAreChecked) {
 }
 
 TEST(CellConfig, BeltVariationAndLungeStepsAreChecked) {
-  const auto ok = write_config("belt", std::string(kCamera) +
-                                           "objects:\n  - {start_m: [0.85, -0.3, 0], velocity_m_s: [0, 0.09, 0], "
-                                           "speed_stdev_m_s: 0.003, speed_seed: 4}\ncommander: {lunge_steps: smallest}\n");
+  const auto ok =
+      write_config("belt", std::string(kCamera) +
+                               "objects:\n  - {start_m: [0.85, -0.3, 0], velocity_m_s: [0, 0.09, 0], "
+                               "speed_stdev_m_s: 0.003, speed_seed: 4}\ncommander: {lunge_steps: smallest}\n");
   const auto c = load_cell_config(ok);
   EXPECT_DOUBLE_EQ(c.objects[0].speed_stdev_m_s, 0.003);
   EXPECT_EQ(c.objects[0].speed_seed, 4u);

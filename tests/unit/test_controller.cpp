@@ -85,3 +85,46 @@ TEST(AlterController, CountsLostSequenceNumbers) {
   EXPECT_EQ(out.lost_before, 2u);
   EXPECT_EQ(c.lost(), 2u);
 }
+
+// A wider motion-lag spread: Δf spans [Δf - S/2, Δf + S/2) about the same mean (S = 30 ms:
+// 115-145 ms, as wide as the seed's observed 120-150 ms).
+TEST(AlterController, TheMotionLagSpreadIsConfigurable) {
+  std::mt19937 rng(9);
+  const TimeNs spread = 30 * kNsPerMs;
+  double sum = 0, lo = 1e9, hi = 0;
+  const int n = 400;
+  for (int i = 0; i < n; ++i) {
+    AlterController c(Rx130Kinematics(), kHome, 0.002, kCycle, kLag, 0, spread, 7);
+    const TimeNs ta = kNsPerSec + std::uniform_int_distribution<TimeNs>(0, 20 * kCycle)(rng);
+    ASSERT_EQ(c.apply({1, Vec3(0.0, 0.0, -0.002)}, ta).status, AlterStatus::kApplied);
+    const TimeNs done = completion(c, ta);
+    ASSERT_GT(done, 0);
+    const double lag = ns_to_ms(done - ta);
+    sum += lag;
+    lo = std::min(lo, lag);
+    hi = std::max(hi, lag);
+  }
+  EXPECT_NEAR(sum / n, 130.0, 2.5);
+  EXPECT_GE(lo, 115.0 - 1.0);
+  EXPECT_LE(hi, 145.0 + 1.0);
+  EXPECT_GT(hi - lo, 24.0);  // wider than one cycle's 16 ms
+  EXPECT_THROW(AlterController(Rx130Kinematics(), kHome, 0.002, kCycle, kLag, 0, 40 * kNsPerMs), std::invalid_argument);
+}
+
+// Alters arriving faster than 500 Hz take effect one per 2 ms: the third of three that
+// arrive together is picked up a trajectory cycle later when its slot crosses a pickup.
+TEST(AlterController, AcceptsAltersAtUpTo500Hz) {
+  auto one = controller();
+  const TimeNs ta = 10 * kCycle - one.pipeline_delay() - kNsPerMs;  // 1 ms before cycle 10's pickup
+  one.apply({1, Vec3(0, 0, -0.002)}, ta);
+  EXPECT_EQ(one.bunched(), 0u);
+  auto bunched = controller();
+  bunched.apply({1, Vec3(0.001, 0, 0)}, ta);
+  bunched.apply({2, Vec3(0.001, 0, 0)}, ta);
+  bunched.apply({3, Vec3(0, 0, -0.002)}, ta);
+  EXPECT_EQ(bunched.bunched(), 2u);
+  const TimeNs t_one = completion(one, ta), t_bunched = completion(bunched, ta);
+  ASSERT_GT(t_one, 0);
+  ASSERT_GT(t_bunched, 0);
+  EXPECT_EQ(t_bunched - t_one, kCycle);
+}

@@ -76,3 +76,39 @@ TEST(TrackerLogic, NothingBeforeTheFirstMeasurement) {
   TrackerLogic tracker(cfg, 0.0);
   EXPECT_FALSE(tracker.tick(kNsPerSec));
 }
+
+// The object is elsewhere now (the track diverged in a stall, or it was moved): after
+// reacquire_after measurements in a row all outside the gate, the track starts again there.
+TEST(TrackerLogic, ReacquiresAfterEveryDetectionIsGatedOutTooLong) {
+  TrackerConfig cfg;
+  cfg.reacquire_after = 5;
+  TrackerLogic tracker(cfg, 0.0);
+  TimeNs t = 0;
+  for (int i = 0; i < 10; ++i, t += 33 * kNsPerMs) tracker.on_detections({t, t, {region(Vec3(0.8, 0, 0.03))}});
+  tracker.tick(t);
+  for (int i = 0; i < 4; ++i, t += 33 * kNsPerMs) tracker.on_detections({t, t, {region(Vec3(0.8, 0.5, 0.03))}});
+  auto e = tracker.tick(t);
+  EXPECT_EQ(tracker.counters().gated_out, 4);
+  EXPECT_EQ(tracker.counters().reacquired, 0);  // four in a row: still coasting
+  for (int i = 0; i < 8; ++i, t += 33 * kNsPerMs) tracker.on_detections({t, t, {region(Vec3(0.8, 0.5, 0.03))}});
+  e = tracker.tick(t);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(tracker.counters().reacquired, 1);
+  EXPECT_NEAR(e->state[1], 0.5, 0.01);  // the new track is where the object is
+  EXPECT_TRUE(e->valid);                // 8 updates since: more than min_updates
+}
+
+TEST(TrackerLogic, TheConstantAccelerationModelIsAnOption) {
+  TrackerConfig cfg;
+  cfg.model = "constant_acceleration";
+  TrackerLogic tracker(cfg, 0.0);
+  TimeNs t = 0;
+  for (int i = 0; i < 30; ++i, t += 33 * kNsPerMs) {
+    const double s = ns_to_s(t);
+    tracker.on_detections({t, t, {region(Vec3(0.8, 0.05 * s + 0.1 * s * s, 0.03))}});
+  }
+  const auto e = tracker.tick(t);
+  ASSERT_TRUE(e && e->valid);
+  const double s = ns_to_s(t);
+  EXPECT_NEAR(e->state[4], 0.05 + 0.2 * s, 0.02);  // the speed now, not the mean speed
+}

@@ -7,17 +7,37 @@
 namespace manyeyes {
 
 AlterController::AlterController(Rx130Kinematics kinematics, const Joints& start, double max_step_m,
-                                 TimeNs trajectory_cycle, TimeNs motion_lag, TimeNs start_time)
+                                 TimeNs trajectory_cycle, TimeNs motion_lag, TimeNs start_time,
+                                 TimeNs motion_lag_spread, unsigned seed)
     : kin_(std::move(kinematics)),
       max_step_m_(max_step_m),
       cycle_(trajectory_cycle),
-      delay_(motion_lag - 3 * trajectory_cycle / 2),
+      delay_(0),
       start_(start_time),
+      seed_(seed),
       goal_(kin_.forward(start)),
       goal_q_(start),
       initial_(start) {
   if (cycle_ <= 0) throw std::invalid_argument("AlterController: trajectory cycle must be > 0");
+  const TimeNs spread = motion_lag_spread > 0 ? motion_lag_spread : cycle_;
+  if (spread < cycle_ || spread > 2 * cycle_)
+    throw std::invalid_argument(
+        "AlterController: the motion lag's spread must be within one and two trajectory cycles");
+  jitter_ = spread - cycle_;
+  delay_ = motion_lag - 3 * cycle_ / 2 - jitter_ / 2;
   if (delay_ < 0) throw std::invalid_argument("AlterController: motion lag must be at least 1.5 trajectory cycles");
+}
+
+TimeNs AlterController::goal_time(TimeNs k) const {
+  TimeNs j = 0;
+  if (jitter_ > 0) {  // u_k from a hash of the cycle index: the same run gives the same lags
+    std::uint64_t h = static_cast<std::uint64_t>(k) * 0x9E3779B97F4A7C15ull + seed_;
+    h ^= h >> 31;
+    h *= 0xBF58476D1CE4E5B9ull;
+    h ^= h >> 29;
+    j = static_cast<TimeNs>(static_cast<double>(h >> 11) / 9007199254740992.0 * static_cast<double>(jitter_));
+  }
+  return start_ + k * cycle_ - delay_ - j;
 }
 
 AlterOutcome AlterController::apply(const AlterStep& step, TimeNs arrival) {
@@ -48,11 +68,18 @@ AlterOutcome AlterController::apply(const AlterStep& step, TimeNs arrival) {
     out.detail = "Alter " + std::to_string(step.sequence) + ": " + to_string(ik.status) + ": " + ik.detail;
     return out;
   }
+  // at most one Alter per 2 ms takes effect: a bunched one waits for its slot
+  TimeNs effective = arrival;
+  if (last_effective_ != 0 && effective < last_effective_ + kMinAlterInterval) {
+    effective = last_effective_ + kMinAlterInterval;
+    ++bunched_;
+  }
+  last_effective_ = effective;
   goal_ = next;
   goal_q_ = ik.q;
   last_alter_ns_ = arrival;
   last_goal_seq_ = step.sequence;
-  history_.emplace_back(arrival, ik.q);
+  history_.emplace_back(effective, ik.q);
   return out;
 }
 
@@ -69,10 +96,11 @@ Joints AlterController::joints_at(TimeNs t) {
   if (t < start_) return initial_;
   const TimeNs k = (t - start_) / cycle_;
   const TimeNs tk = start_ + k * cycle_;
-  const Joints from = goal_at(tk - cycle_ - delay_);
-  const Joints to = goal_at(tk - delay_);
+  const TimeNs from_time = goal_time(k - 1), to_time = goal_time(k);
+  const Joints from = goal_at(from_time);
+  const Joints to = goal_at(to_time);
   // fold goals no later query can need into the starting point (t never decreases)
-  while (!history_.empty() && history_.front().first <= tk - cycle_ - delay_) {
+  while (!history_.empty() && history_.front().first <= from_time) {
     initial_ = history_.front().second;
     history_.pop_front();
   }

@@ -160,7 +160,8 @@ CellConfig load_cell_config(const std::string& path) {
       if (n["velocity_m_s"]) o.velocity = r.vec3(n["velocity_m_s"], f + ".velocity_m_s", -2, 2);
       if (n["brightness"]) o.brightness = r.num(n["brightness"], f + ".brightness", 0, 255);
       if (n["speed_stdev_m_s"]) o.speed_stdev_m_s = r.num(n["speed_stdev_m_s"], f + ".speed_stdev_m_s", 0, 0.1);
-      if (n["speed_seed"]) o.speed_seed = static_cast<unsigned>(r.integer(n["speed_seed"], f + ".speed_seed", 0, 1 << 30));
+      if (n["speed_seed"])
+        o.speed_seed = static_cast<unsigned>(r.integer(n["speed_seed"], f + ".speed_seed", 0, 1 << 30));
       c.objects.push_back(o);
     }
   }
@@ -173,9 +174,9 @@ CellConfig load_cell_config(const std::string& path) {
     if (n["seed"]) c.render.seed = static_cast<unsigned>(r.integer(n["seed"], "render.seed", 0, 1 << 30));
   }
   if (const auto n = root["robot"]) {
-    r.keys(
-        n, "robot",
-        {"home_joints_deg", "alter_max_step_mm", "motion_lag_ms", "tool_length_m", "lamp_offset_m", "lamp_radius_m"});
+    r.keys(n, "robot",
+           {"home_joints_deg", "alter_max_step_mm", "motion_lag_ms", "motion_lag_spread_ms", "tool_length_m",
+            "lamp_offset_m", "lamp_radius_m"});
     if (n["lamp_offset_m"])
       c.robot.geometry.lamp_offset_m = r.vec3(n["lamp_offset_m"], "robot.lamp_offset_m", -0.5, 0.5);
     if (n["lamp_radius_m"])
@@ -191,6 +192,8 @@ CellConfig load_cell_config(const std::string& path) {
     if (n["alter_max_step_mm"])
       c.robot.alter_max_step_m = 1e-3 * r.num(n["alter_max_step_mm"], "robot.alter_max_step_mm", 0, 50, true);
     if (n["motion_lag_ms"]) c.robot.motion_lag_ms = r.num(n["motion_lag_ms"], "robot.motion_lag_ms", 0, 2000);
+    if (n["motion_lag_spread_ms"])
+      c.robot.motion_lag_spread_ms = r.num(n["motion_lag_spread_ms"], "robot.motion_lag_spread_ms", 0, 1000);
     if (n["tool_length_m"]) c.robot.geometry.tool_length_m = r.num(n["tool_length_m"], "robot.tool_length_m", 0.0, 0.5);
   }
   if (const auto n = root["occupancy"]) {
@@ -222,8 +225,17 @@ CellConfig load_cell_config(const std::string& path) {
       o.min_detection_voxels = r.integer(n["min_detection_voxels"], "occupancy.min_detection_voxels", 1, 100000);
   }
   if (const auto n = root["tracker"]) {
-    r.keys(n, "tracker", {"measurement_sigma_m", "accel_sigma_m_s2", "min_updates", "gate_m"});
+    r.keys(n, "tracker",
+           {"model", "measurement_sigma_m", "accel_sigma_m_s2", "jerk_sigma_m_s3", "min_updates", "gate_m",
+            "reacquire_after"});
     auto& t = c.tracker;
+    if (n["model"]) {
+      t.model = n["model"].as<std::string>();
+      if (t.model != "constant_velocity" && t.model != "constant_acceleration")
+        r.fail("tracker.model", t.model, "must be 'constant_velocity' or 'constant_acceleration'");
+    }
+    if (n["jerk_sigma_m_s3"]) t.jerk_sigma_m_s3 = r.num(n["jerk_sigma_m_s3"], "tracker.jerk_sigma_m_s3", 0, 1000, true);
+    if (n["reacquire_after"]) t.reacquire_after = r.integer(n["reacquire_after"], "tracker.reacquire_after", 1, 100000);
     if (n["measurement_sigma_m"])
       t.measurement_sigma_m = r.num(n["measurement_sigma_m"], "tracker.measurement_sigma_m", 0, 1, true);
     if (n["accel_sigma_m_s2"])
@@ -232,7 +244,10 @@ CellConfig load_cell_config(const std::string& path) {
     if (n["gate_m"]) t.gate_m = r.num(n["gate_m"], "tracker.gate_m", 0, 10, true);
   }
   if (const auto n = root["commander"]) {
-    r.keys(n, "commander", {"hover_height_m", "follow_s", "rim_clearance_m", "strategy", "lunge_steps"});
+    r.keys(n, "commander",
+           {"hover_height_m", "follow_s", "rim_clearance_m", "strategy", "lunge_steps", "max_impact_sigma_m"});
+    if (n["max_impact_sigma_m"])
+      c.commander.max_impact_sigma_m = r.num(n["max_impact_sigma_m"], "commander.max_impact_sigma_m", 0, 1, true);
     auto& m = c.commander;
     if (n["hover_height_m"]) m.hover_height_m = r.num(n["hover_height_m"], "commander.hover_height_m", 0.05, 1.0);
     if (n["follow_s"]) m.follow_s = r.num(n["follow_s"], "commander.follow_s", 0, 60);

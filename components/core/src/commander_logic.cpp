@@ -1,5 +1,6 @@
 #include "manyeyes/commander_logic.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace manyeyes {
@@ -33,18 +34,30 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
     phase_ = CommandPhase::kFollowing;
     follow_start_ = now;
   }
-  if (phase_ == CommandPhase::kFollowing && ns_to_s(now - follow_start_) >= config_.follow_s) {
-    phase_ = CommandPhase::kLunging;
-    lunge_start_ = now;
-  }
   // (3.1) from the estimate's stamp to now
   const Vec3 v(track.state[3], track.state[4], 0.0);  // the object rides on the table
   Vec3 x_t = present_position(track.state.head<3>(), v, ns_to_s(now - track.stamp));
   const double top = table_z_ + track.extent.z();
-  x_t.z() = phase_ == CommandPhase::kLunging ? table_z_ + config_.rim_clearance_m : top + config_.hover_height_m;
-  plan_ = config_.strategy == "measured"       ? plan_to_measured(x_t, commanded_, timing_)
-          : config_.lunge_steps == "smallest" ? plan_intercept_smallest(x_t, v, commanded_, timing_)
-                                              : plan_intercept(x_t, v, commanded_, timing_);
+  auto plan_to = [&](double z) {
+    Vec3 goal = x_t;
+    goal.z() = z;
+    return config_.strategy == "measured"      ? plan_to_measured(goal, commanded_, timing_)
+           : config_.lunge_steps == "smallest" ? plan_intercept_smallest(goal, v, commanded_, timing_)
+                                               : plan_intercept(goal, v, commanded_, timing_);
+  };
+  if (phase_ == CommandPhase::kFollowing && ns_to_s(now - follow_start_) >= config_.follow_s) {
+    // lunge only on an estimate whose uncertainty at the impact fits the bowl
+    const LungePlan lunge = plan_to(table_z_ + config_.rim_clearance_m);
+    const double sigma = impact_sigma(track, ns_to_s(now - track.stamp) + lunge.impact_in_s);
+    if (sigma <= config_.max_impact_sigma_m) {
+      phase_ = CommandPhase::kLunging;
+      lunge_start_ = now;
+    } else {
+      ++deferred_;
+    }
+  }
+  plan_ = plan_to(phase_ == CommandPhase::kLunging ? table_z_ + config_.rim_clearance_m : top + config_.hover_height_m);
+  impact_sigma_m_ = impact_sigma(track, ns_to_s(now - track.stamp) + plan_.impact_in_s);
   queue_.clear();
   if (!plan_.feasible) {
     ev.constraint_violated = true;
@@ -55,6 +68,16 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
   }
   for (int i = 0; i < plan_.steps; ++i) queue_.push_back(plan_.step);
   return ev;
+}
+
+double CommanderLogic::impact_sigma(const TrackEstimate& track, double ahead_s) {
+  double worst = 0;
+  for (int i = 0; i < 2; ++i) {  // x, y: position i, velocity i + 3
+    const Mat6& p = track.covariance;
+    const double var = p(i, i) + 2 * ahead_s * p(i, i + 3) + ahead_s * ahead_s * p(i + 3, i + 3);
+    worst = std::max(worst, std::sqrt(std::max(var, 0.0)));
+  }
+  return worst;
 }
 
 Vec3 CommanderLogic::next_step() {

@@ -5,13 +5,16 @@
 namespace manyeyes {
 
 TrackerLogic::TrackerLogic(const TrackerConfig& config, double table_height_m)
-    : config_(config), table_z_(table_height_m), kf_(config.measurement_sigma_m, config.accel_sigma_m_s2) {}
+    : config_(config),
+      table_z_(table_height_m),
+      kf_(make_motion_filter(config.model, config.measurement_sigma_m, config.accel_sigma_m_s2,
+                             config.jerk_sigma_m_s3)) {}
 
 void TrackerLogic::on_detections(DetectionSet set) { pending_.push_back(std::move(set)); }
 
 const DetectedRegion* TrackerLogic::choose(const DetectionSet& set) {
   const DetectedRegion* best = nullptr;
-  if (!kf_.initialised()) {
+  if (!kf_->initialised()) {
     // acquire: the largest region resting on the table
     for (const auto& r : set.regions)
       if (r.bbox_min.z() < table_z_ + 0.05 && (!best || r.voxels > best->voxels)) best = &r;
@@ -19,7 +22,7 @@ const DetectedRegion* TrackerLogic::choose(const DetectionSet& set) {
   }
   Vec6 x;
   Mat6 p;
-  kf_.predicted(ns_to_s(set.capture - filter_time_), x, p);
+  kf_->predicted(ns_to_s(set.capture - filter_time_), x, p);
   double best_d = config_.gate_m;
   for (const auto& r : set.regions) {
     const double d = (r.centroid - x.head<3>()).norm();
@@ -30,8 +33,20 @@ const DetectedRegion* TrackerLogic::choose(const DetectionSet& set) {
   }
   if (!best) {
     ++counters_.gated_out;
+    // every region far from the prediction, time after time: the track has gone (a stall, a
+    // wrong association); start again from the next acquisition rather than coast for ever
+    if (!set.regions.empty() && ++gated_in_a_row_ >= config_.reacquire_after) {
+      ++counters_.reacquired;
+      gated_in_a_row_ = 0;
+      kf_ = make_motion_filter(config_.model, config_.measurement_sigma_m, config_.accel_sigma_m_s2,
+                               config_.jerk_sigma_m_s3);
+      sizes_.clear();
+      updates_ = 0;
+      return choose(set);  // acquire from this very set
+    }
     return nullptr;
   }
+  gated_in_a_row_ = 0;
   if (sizes_.size() >= 5) {
     // the robot mask or phantom voxels change a region's size and bias its centroid
     std::vector<int> s(sizes_.begin(), sizes_.end());
@@ -50,18 +65,18 @@ std::optional<TrackEstimate> TrackerLogic::tick(TimeNs now) {
   std::sort(pending_.begin(), pending_.end(),
             [](const DetectionSet& a, const DetectionSet& b) { return a.capture < b.capture; });
   for (const auto& set : pending_) {
-    if (kf_.initialised() && set.capture <= filter_time_) {
+    if (kf_->initialised() && set.capture <= filter_time_) {
       ++counters_.out_of_order;
       continue;
     }
     ++counters_.measurements;
     const DetectedRegion* r = choose(set);
     if (!r) continue;
-    if (!kf_.initialised()) {
-      kf_.initialise(r->centroid, config_.measurement_sigma_m, 0.5);
+    if (!kf_->initialised()) {
+      kf_->initialise(r->centroid, config_.measurement_sigma_m, 0.5);
     } else {
-      kf_.predict(ns_to_s(set.capture - filter_time_));
-      kf_.update(r->centroid);
+      kf_->predict(ns_to_s(set.capture - filter_time_));
+      kf_->update(r->centroid);
     }
     filter_time_ = set.capture;
     last_capture_ = set.capture;
@@ -72,13 +87,13 @@ std::optional<TrackEstimate> TrackerLogic::tick(TimeNs now) {
     ++updates_;
   }
   pending_.clear();
-  if (!kf_.initialised()) return std::nullopt;
+  if (!kf_->initialised()) return std::nullopt;
   TrackEstimate e;
   e.stamp = now;
   e.capture = last_capture_;
   e.received = last_received_;
   // eq. 3.1: predict over Δl + Δk (= now - capture of the state) to the present
-  kf_.predicted(ns_to_s(now - filter_time_), e.state, e.covariance);
+  kf_->predicted(ns_to_s(now - filter_time_), e.state, e.covariance);
   e.extent = extent_;
   e.updates = updates_;
   e.valid = updates_ >= config_.min_updates;

@@ -9,6 +9,14 @@
 //     Δf = t_done - t_a  is uniform in [D + T, D + 2T),  mean D + 1.5 T.
 // D is set from the nominal Δf: D = Δf - 1.5 T (130 ms -> 122..138 ms, inside the seed's
 // observed 120-150 ms).
+//
+// A wider spread S (T <= S <= 2T): each cycle's delay is D + J u_k, J = S - T, u_k in [0, 1)
+// drawn per cycle (seeded, reproducible), D = Δf - 1.5 T - J / 2, so Δf spans
+// [Δf - S/2, Δf + S/2) with the same mean; S <= 2T keeps the goal times of successive cycles
+// in order (the arm never runs back to an older goal).
+//
+// Alters are accepted at up to 500 Hz: one arriving less than 2 ms after the previous one
+// (transport bunching) takes effect 2 ms after it, and is counted (`bunched`).
 #include <cstdint>
 #include <deque>
 #include <string>
@@ -36,8 +44,11 @@ class AlterController {
  public:
   static constexpr double kMaxRotationStepRad = 0.02;
 
+  static constexpr TimeNs kMinAlterInterval = 2'000'000;  // 500 Hz, the controller's maximum
+
+  // motion_lag_spread: S, 0 for one trajectory cycle (the narrowest the model has).
   AlterController(Rx130Kinematics kinematics, const Joints& start, double max_step_m, TimeNs trajectory_cycle,
-                  TimeNs motion_lag, TimeNs start_time);
+                  TimeNs motion_lag, TimeNs start_time, TimeNs motion_lag_spread = 0, unsigned seed = 1);
 
   AlterOutcome apply(const AlterStep& step, TimeNs arrival);
   // Measured joints at t; t must not decrease between calls.
@@ -51,13 +62,19 @@ class AlterController {
   std::uint64_t rejected() const { return rejected_; }
   std::uint64_t lost() const { return lost_; }
   TimeNs pipeline_delay() const { return delay_; }
+  TimeNs delay_jitter() const { return jitter_; }
+  std::uint64_t bunched() const { return bunched_; }
   const Rx130Kinematics& kinematics() const { return kin_; }
 
  private:
-  Joints goal_at(TimeNs t) const;  // the goal as it stood at time t
+  Joints goal_at(TimeNs t) const;    // the goal as it stood at time t
+  TimeNs goal_time(TimeNs k) const;  // the goal time cycle k moves to: t_k - D - J u_k
   Rx130Kinematics kin_;
   double max_step_m_;
-  TimeNs cycle_, delay_, start_;
+  TimeNs cycle_, delay_, start_, jitter_ = 0;
+  unsigned seed_;
+  TimeNs last_effective_ = 0;
+  std::uint64_t bunched_ = 0;
   Pose goal_;
   Joints goal_q_;
   std::deque<std::pair<TimeNs, Joints>> history_;  // goal changes, oldest first

@@ -66,6 +66,8 @@ struct RobotConfig {
   // The controller's trajectory cycle is the joint_state contract's period (it publishes its
   // state once per cycle), so it is not configured here.
   double motion_lag_ms = -1;  // simulated Δf; < 0: the contract's promised value
+  // the width of Δf's range (one to two trajectory cycles; < 0: one cycle, see alter_controller.hpp)
+  double motion_lag_spread_ms = -1;
 };
 
 struct OccupancyConfig {
@@ -81,10 +83,14 @@ struct OccupancyConfig {
 };
 
 struct TrackerConfig {
+  std::string model = "constant_velocity";  // or "constant_acceleration" (kalman.hpp)
   double measurement_sigma_m = 0.004;
-  double accel_sigma_m_s2 = 0.15;  // white-acceleration process noise
+  double accel_sigma_m_s2 = 0.15;  // constant velocity: white-acceleration noise; constant
+                                   // acceleration: the initial uncertainty of the acceleration
+  double jerk_sigma_m_s3 = 0.5;    // constant acceleration: white-jerk noise
   int min_updates = 5;             // before a track counts as valid
   double gate_m = 0.15;            // detections further than this from the prediction are ignored
+  int reacquire_after = 10;        // measurements in a row gated out: the track is lost, start again
 };
 
 struct CommanderConfig {
@@ -93,6 +99,12 @@ struct CommanderConfig {
   double rim_clearance_m = 0.004;      // bowl rim above the table at the end of the lunge
   std::string strategy = "predicted";  // or "measured"
   std::string lunge_steps = "eq_3_5";  // N from (3.5), or "smallest" (see lunge.hpp)
+  // the lunge waits (following on) until the track's covariance, carried to the impact time,
+  // gives at most this standard deviation on each horizontal axis. The filter's covariance is
+  // pessimistic (its process noise covers more than a belt does): a converged track gives
+  // 10-16 mm over the lunge (more with the seed's 151 ms lag), a track of five updates about
+  // 20-30 mm; one coasting without measurements grows past this within about half a second.
+  double max_impact_sigma_m = 0.05;
 };
 
 struct CellConfig {

@@ -40,6 +40,11 @@ class CommanderLogic {
   const Vec3& commanded() const { return commanded_; }
   const LungePlan& last_plan() const { return plan_; }
   TimeNs lunge_started() const { return lunge_start_; }
+  long lunges_deferred() const { return deferred_; }         // estimates too uncertain to lunge on
+  double impact_sigma_m() const { return impact_sigma_m_; }  // of the last plan (see below)
+  // The horizontal standard deviation (the larger axis) of the object's position `ahead_s`
+  // after the estimate, from its position and velocity covariance.
+  static double impact_sigma(const TrackEstimate& track, double ahead_s);
 
  private:
   CommanderConfig config_;
@@ -51,6 +56,8 @@ class CommanderLogic {
   std::deque<Vec3> queue_;
   LungePlan plan_;
   TimeNs follow_start_ = 0, lunge_start_ = 0;
+  long deferred_ = 0;
+  double impact_sigma_m_ = 0;
 };
 
 }  // namespace manyeyes

@@ -5,6 +5,7 @@
 //     x_t = x_(t-Δl-Δk) + v (Δl + Δk)
 // where Δl = received - capture (processing lag) and Δk = tick - received (pickup wait).
 #include <deque>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -40,6 +41,7 @@ struct TrackerCounters {
   long gated_out = 0;      // too far from the prediction
   long size_rejected = 0;  // region much smaller or larger than the object (robot mask, phantoms)
   long out_of_order = 0;   // older than a measurement already fused
+  long reacquired = 0;     // tracks given up after reacquire_after gated-out measurements in a row
 };
 
 class TrackerLogic {
@@ -54,7 +56,8 @@ class TrackerLogic {
   const DetectedRegion* choose(const DetectionSet& set);
   TrackerConfig config_;
   double table_z_;
-  ConstantVelocityKalman kf_;
+  std::unique_ptr<MotionFilter> kf_;
+  int gated_in_a_row_ = 0;
   std::deque<DetectionSet> pending_;
   TimeNs filter_time_ = 0;  // capture time the filter state refers to
   TimeNs last_capture_ = 0, last_received_ = 0;
