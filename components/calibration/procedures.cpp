@@ -221,6 +221,7 @@ nlohmann::json run_calibrate(const SetupOptions& o, std::ostream& log) {
     j["points_used"] = sol.points_used;
     j["points_hidden"] = sol.hidden_poses.size();
     j["outliers"] = sol.outlier_poses.size();
+    j["k2_fixed"] = sol.k2_fixed;
     j["missed"] = misses[id];
     if (!sol.ok) {
       j["reason"] = sol.reason;

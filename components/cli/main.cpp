@@ -778,6 +778,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(2, 10000))
       ->capture_default_str();
   timing->add_option("--svg", timing_opt.svg, "write the timing diagram (SVG) here");
+  timing
+      ->add_option("--recording", timing_opt.recording,
+                   "measure and draw a recorded run (MCAP with object_detections and tracked_object) "
+                   "instead of the model")
+      ->check(CLI::ExistingFile);
   timing->add_option("--qos", common.qos, "timing contracts (the other terms)")->capture_default_str();
   timing->add_option("--json", common.json, "write the figures here");
 
@@ -923,7 +928,9 @@ int main(int argc, char** argv) {
       timing_opt.buffering = timing_buffering == "single"   ? Buffering::kSingle
                              : timing_buffering == "double" ? Buffering::kDouble
                                                             : Buffering::kConsecutiveDouble;
-      const auto j = run_timing(timing_opt, manyeyes::dds::ContractSet::load(common.qos), std::cout);
+      const auto contract_set = manyeyes::dds::ContractSet::load(common.qos);
+      const auto j = timing_opt.recording.empty() ? run_timing(timing_opt, contract_set, std::cout)
+                                                  : run_timing_recording(timing_opt, contract_set, std::cout);
       write_json(common.json, j);
       return 0;
     }

@@ -4,7 +4,17 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
+#include <optional>
 #include <sstream>
+
+#include "ObjectDetectionsPubSubTypes.h"
+#include "TrackedObjectPubSubTypes.h"
+#include "evaluator/evaluator.hpp"
+#include "manyeyes/dds/raw_type.hpp"
+#include "manyeyes/dds/topics.hpp"
+#include "manyeyes/errors.hpp"
+#include "manyeyes/storage/mcap.hpp"
 
 namespace manyeyes {
 namespace {
@@ -17,47 +27,53 @@ std::string f1(double v) {
 
 }  // namespace
 
-std::string timing_svg(const PipelineRun& run, const PipelineStages& st, Buffering buffering, int images) {
-  const int n = std::min<int>(images, static_cast<int>(run.images.size()));
-  const double t_end = run.images[n - 1].display_end_ms + st.frame_ms;
-  const double px_per_ms = 1100.0 / t_end, left = 150, lane = 34;
-  const char* lanes[] = {"camera frame (Δs)", "grabber wait (Δwf)", "transfer",
-                         "host wait (Δwm)",   "processing",         "display"};
+std::string lane_svg(const std::string& title, const std::vector<std::string>& lanes, const std::vector<LaneBar>& bars,
+                     double t_end) {
+  const double px_per_ms = 1100.0 / t_end, left = 170, lane = 34;
   const char* colours[] = {"#8fb8de", "#f2c14e", "#7dcfb6", "#f79256", "#4d9de0", "#b084cc"};
+  const int n_lanes = static_cast<int>(lanes.size());
   std::ostringstream s;
-  const double width = left + t_end * px_per_ms + 20, height = 60 + 6 * lane + 40;
+  const double width = left + t_end * px_per_ms + 20, height = 60 + n_lanes * lane + 40;
   s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
     << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
-  s << "<text x=\"10\" y=\"20\" font-size=\"14\">timing model, " << to_string(buffering) << " buffering: frame "
-    << st.frame_ms << " ms, transfer " << st.transfer_ms << " ms, processing " << st.processing_ms << " ms, display "
-    << st.display_ms << " ms; " << f1(run.rate_hz) << " Hz, mean Δl " << f1(run.processing_lag_mean_ms)
-    << " ms</text>\n";
-  for (int l = 0; l < 6; ++l) s << "<text x=\"10\" y=\"" << 60 + l * lane + 20 << "\">" << lanes[l] << "</text>\n";
-  auto bar = [&](int l, double a, double b, int image) {
-    if (b - a <= 1e-9) return;
-    s << "<rect x=\"" << left + a * px_per_ms << "\" y=\"" << 60 + l * lane + 6 << "\" width=\"" << (b - a) * px_per_ms
-      << "\" height=\"" << lane - 12 << "\" fill=\"" << colours[l]
-      << "\" stroke=\"#333\" stroke-width=\"0.5\"><title>image " << image << ": " << f1(a) << "-" << f1(b)
+  s << "<text x=\"10\" y=\"20\" font-size=\"14\">" << title << "</text>\n";
+  for (int l = 0; l < n_lanes; ++l)
+    s << "<text x=\"10\" y=\"" << 60 + l * lane + 20 << "\">" << lanes[l] << "</text>\n";
+  for (const auto& b : bars) {
+    if (b.end - b.begin <= 1e-9) continue;
+    s << "<rect x=\"" << left + b.begin * px_per_ms << "\" y=\"" << 60 + b.lane * lane + 6 << "\" width=\""
+      << (b.end - b.begin) * px_per_ms << "\" height=\"" << lane - 12 << "\" fill=\"" << colours[b.lane % 6]
+      << "\" stroke=\"#333\" stroke-width=\"0.5\"><title>image " << b.image << ": " << f1(b.begin) << "-" << f1(b.end)
       << " ms</title></rect>\n";
-    s << "<text x=\"" << left + a * px_per_ms + 2 << "\" y=\"" << 60 + l * lane + 22 << "\" font-size=\"9\">" << image
-      << "</text>\n";
-  };
-  for (int i = 0; i < n; ++i) {
-    const auto& im = run.images[i];
-    bar(0, im.captured_ms, im.grabbed_ms, i);
-    bar(1, im.grabbed_ms, im.transfer_start_ms, i);
-    bar(2, im.transfer_start_ms, im.transfer_end_ms, i);
-    bar(3, im.transfer_end_ms, im.processing_start_ms, i);
-    bar(4, im.processing_start_ms, im.processing_end_ms, i);
-    bar(5, im.processing_end_ms, im.display_end_ms, i);
+    s << "<text x=\"" << left + b.begin * px_per_ms + 2 << "\" y=\"" << 60 + b.lane * lane + 22 << "\" font-size=\"9\">"
+      << b.image << "</text>\n";
   }
-  const double axis_y = 60 + 6 * lane + 10;
+  const double axis_y = 60 + n_lanes * lane + 10;
   s << "<line x1=\"" << left << "\" y1=\"" << axis_y << "\" x2=\"" << left + t_end * px_per_ms << "\" y2=\"" << axis_y
     << "\" stroke=\"#333\"/>\n";
-  for (double t = 0; t <= t_end; t += 100)
+  const double tick = t_end > 2000 ? 500 : t_end > 400 ? 100 : 20;
+  for (double t = 0; t <= t_end; t += tick)
     s << "<text x=\"" << left + t * px_per_ms - 8 << "\" y=\"" << axis_y + 15 << "\">" << t << "</text>\n";
   s << "<text x=\"" << left + t_end * px_per_ms - 20 << "\" y=\"" << axis_y + 28 << "\">ms</text>\n</svg>\n";
   return s.str();
+}
+
+std::string timing_svg(const PipelineRun& run, const PipelineStages& st, Buffering buffering, int images) {
+  const int n = std::min<int>(images, static_cast<int>(run.images.size()));
+  std::vector<LaneBar> bars;
+  for (int i = 0; i < n; ++i) {
+    const auto& im = run.images[i];
+    const double edges[] = {im.captured_ms,         im.grabbed_ms,        im.transfer_start_ms, im.transfer_end_ms,
+                            im.processing_start_ms, im.processing_end_ms, im.display_end_ms};
+    for (int l = 0; l < 6; ++l) bars.push_back({l, edges[l], edges[l + 1], i});
+  }
+  std::ostringstream title;
+  title << "timing model, " << to_string(buffering) << " buffering: frame " << st.frame_ms << " ms, transfer "
+        << st.transfer_ms << " ms, processing " << st.processing_ms << " ms, display " << st.display_ms << " ms; "
+        << f1(run.rate_hz) << " Hz, mean Δl " << f1(run.processing_lag_mean_ms) << " ms";
+  return lane_svg(title.str(),
+                  {"camera frame (Δs)", "grabber wait (Δwf)", "transfer", "host wait (Δwm)", "processing", "display"},
+                  bars, run.images[n - 1].display_end_ms + st.frame_ms);
 }
 
 nlohmann::json run_timing(const TimingOptions& o, const dds::ContractSet& contracts, std::ostream& out) {
@@ -132,6 +148,108 @@ nlohmann::json run_timing(const TimingOptions& o, const dds::ContractSet& contra
   if (!o.svg.empty()) {
     std::ofstream f(o.svg);
     f << timing_svg(run, st, buf, std::min(o.images, 12));
+    if (!f) throw std::runtime_error("cannot write " + o.svg);
+    out << "timing diagram: " << o.svg << "\n";
+    j["svg"] = o.svg;
+  }
+  return j;
+}
+
+nlohmann::json run_timing_recording(const TimingOptions& o, const dds::ContractSet& contracts, std::ostream& out) {
+  struct Stamps {
+    TimeNs capture = 0, written = 0;
+  };
+  std::map<TimeNs, Stamps> detections;  // by capture stamp
+  std::vector<TrackedObject> tracks;
+  long undecodable = 0;
+  storage::McapReader(o.recording)
+      .read([&](const storage::Message& m, const storage::Channel& c, const storage::Schema*) {
+        if (c.topic == dds::topics::object_detections()) {
+          ObjectDetections d;
+          if (!dds::decode_payload<ObjectDetectionsPubSubType>(m.data, d)) return void(++undecodable);
+          detections[static_cast<TimeNs>(d.capture_ns())] = {static_cast<TimeNs>(d.capture_ns()),
+                                                             static_cast<TimeNs>(d.processed_ns())};
+        } else if (c.topic == dds::topics::tracked_object()) {
+          TrackedObject t;
+          if (!dds::decode_payload<TrackedObjectPubSubType>(m.data, t)) return void(++undecodable);
+          if (t.valid() && t.fresh()) tracks.push_back(t);
+        }
+      });
+  std::sort(tracks.begin(), tracks.end(),
+            [](const TrackedObject& a, const TrackedObject& b) { return a.stamp_ns() < b.stamp_ns(); });
+  // one image per fresh estimate: the frame set it fused, through every stage
+  struct Image {
+    TimeNs capture, written, received, tick;
+  };
+  std::vector<Image> images;
+  for (const auto& t : tracks) {
+    const auto d = detections.find(static_cast<TimeNs>(t.capture_ns()));
+    if (d == detections.end() || d->second.written == 0) continue;  // the detections were not recorded
+    images.push_back({d->second.capture, d->second.written, static_cast<TimeNs>(t.received_ns()),
+                      static_cast<TimeNs>(t.stamp_ns())});
+  }
+  if (images.empty())
+    throw InputError(o.recording, dds::topics::tracked_object(), "(no fresh estimate with its detections)",
+                     "a recording of a running occupancy builder and tracker (object_detections and tracked_object)");
+  const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(o.images), images.size());
+  std::vector<double> du, transport, dk, dl;
+  nlohmann::json rows = nlohmann::json::array();
+  out << "== measured timing: " << o.recording << " ==\n"
+      << " image  detections Δu  to the tracker  pickup Δk  processing lag Δl\n";
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    const Image& im = images[i];
+    du.push_back(ns_to_ms(im.written - im.capture));
+    transport.push_back(ns_to_ms(im.received - im.written));
+    dk.push_back(ns_to_ms(im.tick - im.received));
+    dl.push_back(ns_to_ms(im.received - im.capture));
+    if (i < n) {
+      out << std::setw(6) << i << std::setw(12) << f1(du.back()) << " ms" << std::setw(13) << f1(transport.back())
+          << " ms" << std::setw(8) << f1(dk.back()) << " ms" << std::setw(15) << f1(dl.back()) << " ms\n";
+      rows.push_back({{"capture_ns", im.capture},
+                      {"detection_ms", du.back()},
+                      {"to_tracker_ms", transport.back()},
+                      {"pickup_wait_ms", dk.back()},
+                      {"processing_lag_ms", dl.back()}});
+    }
+  }
+  nlohmann::json j{{"source", "recording"},
+                   {"recording", o.recording},
+                   {"images", images.size()},
+                   {"undecodable", undecodable},
+                   {"per_image", rows},
+                   {"detection_ms", distribution_summary(du)},
+                   {"to_tracker_ms", distribution_summary(transport)},
+                   {"pickup_wait_ms", distribution_summary(dk)},
+                   {"processing_lag_ms", distribution_summary(dl)},
+                   {"model_ms",
+                    {{"detections_budget_from_capture", contracts.role("object_detections").reader.latency_budget_ms},
+                     {"dk_max", ns_to_ms(contracts.role("tracked_object").period())},
+                     {"seed_processing_lag", seed_prototype::processing_lag_ms()}}}};
+  const auto median = [](const nlohmann::json& d) {
+    return d.contains("median") ? f1(d["median"].get<double>()) : "-";
+  };
+  out << "\nover " << images.size() << " images, medians: Δu " << median(j["detection_ms"]) << " ms (budget "
+      << f1(j["model_ms"]["detections_budget_from_capture"].get<double>()) << "), to the tracker "
+      << median(j["to_tracker_ms"]) << " ms, Δk " << median(j["pickup_wait_ms"]) << " ms (below Δq "
+      << f1(j["model_ms"]["dk_max"].get<double>()) << "), Δl " << median(j["processing_lag_ms"])
+      << " ms (the seed prototype's " << f1(seed_prototype::processing_lag_ms()) << ")\n";
+  if (!o.svg.empty()) {
+    std::vector<LaneBar> bars;
+    const TimeNs t0 = images.front().capture;
+    double t_end = 0;
+    for (std::size_t i = 0; i < std::min<std::size_t>(n, 12); ++i) {
+      const Image& im = images[i];
+      const double c = ns_to_ms(im.capture - t0), w = ns_to_ms(im.written - t0), r = ns_to_ms(im.received - t0),
+                   k = ns_to_ms(im.tick - t0);
+      const int id = static_cast<int>(i);
+      bars.push_back({0, c, w, id});
+      bars.push_back({1, w, r, id});
+      bars.push_back({2, r, k, id});
+      t_end = std::max({t_end, k, r});
+    }
+    std::ofstream f(o.svg);
+    f << lane_svg("measured run: " + o.recording, {"capture to detections (Δu)", "to the tracker", "pickup wait (Δk)"},
+                  bars, t_end + 10);
     if (!f) throw std::runtime_error("cannot write " + o.svg);
     out << "timing diagram: " << o.svg << "\n";
     j["svg"] = o.svg;

@@ -2,6 +2,7 @@
 // `manyeyes timing`: the timing model (docs/timing.md).
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -15,7 +16,8 @@ struct TimingOptions {
   Buffering buffering = Buffering::kConsecutiveDouble;
   PipelineStages stages = seed_prototype::stages();
   int images = 24;
-  std::string svg;  // a timing diagram like the seed's Figures 3.3-3.5
+  std::string svg;        // a timing diagram like the seed's Figures 3.3-3.5
+  std::string recording;  // draw and measure a recorded run instead of the model
 };
 
 // Runs the model, prints it (beside the seed's published figures with --prototype, beside the
@@ -24,5 +26,19 @@ nlohmann::json run_timing(const TimingOptions& options, const dds::ContractSet& 
 
 // The timing diagram of a run as SVG: one lane per stage, one bar per image.
 std::string timing_svg(const PipelineRun& run, const PipelineStages& stages, Buffering buffering, int images);
+
+// A timing diagram: lanes of bars (ms from the diagram's start), one bar per image and stage.
+struct LaneBar {
+  int lane = 0;
+  double begin = 0, end = 0;
+  int image = 0;
+};
+std::string lane_svg(const std::string& title, const std::vector<std::string>& lanes, const std::vector<LaneBar>& bars,
+                     double t_end_ms);
+
+// `manyeyes timing --recording FILE`: the measured terms of a recorded run, per processed
+// image, from the samples' own stamps: capture -> detections written (Δu) -> received by the
+// tracker -> the tick that fused it (Δk); printed, as JSON and as the diagram.
+nlohmann::json run_timing_recording(const TimingOptions& options, const dds::ContractSet& contracts, std::ostream& out);
 
 }  // namespace manyeyes

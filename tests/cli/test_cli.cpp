@@ -395,6 +395,32 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   ASSERT_EQ(info.code, 0) << info.err;
   EXPECT_EQ(load_json(out + "/info.json")["messages"].get<long>(), c["messages"].get<long>());
 
+  // The run's timing from its own stamps, per image, and its diagram: the terms add up and Δk
+  // stays below Δq (it can be slightly negative: a tick that ran late fused a detection
+  // received after the tick's scheduled time, which stamps the estimate).
+  const auto timing = run_cli("timing --recording " + out + "/run.mcap --qos " + kQos + " --svg " + out +
+                                  "/timing.svg --json " + out + "/timing.json",
+                              "timing_recording");
+  ASSERT_EQ(timing.code, 0) << timing.out << timing.err;
+  const auto tj = load_json(out + "/timing.json");
+  EXPECT_GT(tj["images"].get<long>(), 50);
+  for (const auto& im : tj["per_image"]) {
+    EXPECT_GE(im["detection_ms"].get<double>(), 0);
+    EXPECT_GE(im["to_tracker_ms"].get<double>(), 0);
+    EXPECT_LT(im["pickup_wait_ms"].get<double>(), 40.0 + 1e-6);
+    EXPECT_NEAR(im["processing_lag_ms"].get<double>(),
+                im["detection_ms"].get<double>() + im["to_tracker_ms"].get<double>(), 1e-6);
+  }
+  EXPECT_GT(tj["pickup_wait_ms"]["median"].get<double>(), 0);  // one clock: the stamps and Fast DDS's receptions
+  EXPECT_EQ(read(out + "/timing.svg").rfind("<svg", 0), 0u);
+  // a recording without a tracker's estimates is refused, naming the file and the topic
+  const std::string empty = out + "/empty.mcap";
+  manyeyes::storage::McapWriter(empty).close();
+  const auto no_track = run_cli("timing --recording " + empty + " --qos " + kQos, "timing_no_track");
+  EXPECT_EQ(no_track.code, 2) << no_track.err;
+  EXPECT_NE(no_track.err.find(empty), std::string::npos) << no_track.err;
+  EXPECT_NE(no_track.err.find("manyeyes/tracker/object"), std::string::npos) << no_track.err;
+
   // The stepped replay: the recorded frames through the occupancy builder, tracker and
   // commander on a simulated clock. The same recording gives the same result every run ...
   const std::string stepped = "replay " + out + "/run.mcap --stepped --config " + kConfig + " --qos " + kQos +
@@ -420,7 +446,7 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
     same += e < 1e-3;
   }
   std::cout << "stepped: " << same << " of " << compared << " frame sets identical to the live detections\n";
-  EXPECT_GT(compared, 150u);
+  EXPECT_GT(compared, 120u);  // the sets with the object before the bowl covers it (about 5 s of them)
   EXPECT_GE(same, compared * 95 / 100);
   // ... and its lunge lands on the object: the recorded truth where the bowl arrives, Δf after
   // the lunge's last step, within the catch tolerance (bowl radius - object radius = 10 mm)

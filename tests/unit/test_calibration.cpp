@@ -62,6 +62,29 @@ TEST(Calibration, TsaiAndRefinementRecoverACameraFromExactPoints) {
   EXPECT_LT(acc.centre_error_mm, 0.1);
   EXPECT_LT(acc.ray_error_mm, 0.1);
   EXPECT_NEAR(sol.model.intrinsics().distortion[0], truth.intrinsics().distortion[0], 1e-3);
+  EXPECT_FALSE(sol.k2_fixed);
+}
+
+// A fit that puts k2 beyond what a calibration file may hold is not written as such: it is
+// fitted again with k1 alone (here the points come from a lens with k2 = -1.5, so the k1-only
+// fit cannot match them and the camera fails with the reason, instead of writing a file that
+// every reader would then refuse).
+TEST(Calibration, AnUnconstrainedK2IsFixedRatherThanWrittenOutOfRange) {
+  CameraModel truth = cell().true_model(4);
+  CameraIntrinsics k = truth.intrinsics();
+  k.distortion[1] = -1.5;
+  truth = CameraModel(k, truth.rotation(), truth.translation());
+  const auto pts = exact_points(truth, calibration_positions(cell().calibration));
+  ASSERT_GE(pts.size(), 20u);
+  const auto sol = calibrate_camera(pts, k.width, k.height);
+  EXPECT_TRUE(sol.k2_fixed);
+  if (sol.ok) {
+    EXPECT_EQ(sol.model.intrinsics().distortion[1], 0.0);
+  } else {
+    EXPECT_FALSE(sol.reason.empty());
+  }
+  for (int i = 0; i < 2; ++i)
+    EXPECT_LE(std::abs(sol.model.intrinsics().distortion[i]), kMaxDistortionCoefficient) << "k" << i + 1;
 }
 
 TEST(Calibration, DropsAnOutlierAndNamesIt) {

@@ -41,3 +41,18 @@ TEST(SteadyClock, IsMonotonicAndNearTheSystemClock) {
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
   EXPECT_LT(std::llabs(sys - b), 50 * kNsPerMs);
 }
+
+// It stays on the system clock (the one Fast DDS stamps receptions with) however long it
+// runs: a clock anchored once drifted 5 ms a second from it on this VM. And sleep_until
+// returns once now() has reached the time.
+TEST(SteadyClock, StaysOnTheSystemClockAndSleepsUntilTheTime) {
+  SteadyClock clock;
+  for (int i = 0; i < 4; ++i) {
+    const TimeNs t = clock.now() + 500 * kNsPerMs;
+    ASSERT_TRUE(clock.sleep_until(t));
+    EXPECT_GE(clock.now(), t);
+  }
+  const TimeNs sys =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  EXPECT_LT(std::llabs(sys - clock.now()), 2 * kNsPerMs);
+}

@@ -1,5 +1,7 @@
 #include "manyeyes/calibration.hpp"
 
+#include "manyeyes/calibration_file.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -157,7 +159,8 @@ Eigen::VectorXd residuals(const Params& p, const Mat3& r0, int width, int height
 }
 
 // Levenberg-Marquardt (Marquardt's diagonal scaling, numeric Jacobian).
-int refine(Params& p, const Mat3& r0, int width, int height, const std::vector<const Correspondence*>& pts) {
+int refine(Params& p, const Mat3& r0, int width, int height, const std::vector<const Correspondence*>& pts,
+           bool fix_k2 = false) {
   double lambda = 1e-3;
   Eigen::VectorXd r = residuals(p, r0, width, height, pts);
   double cost = r.squaredNorm();
@@ -165,6 +168,10 @@ int refine(Params& p, const Mat3& r0, int width, int height, const std::vector<c
   for (; it < 200; ++it) {
     Eigen::MatrixXd j(r.size(), kParams);
     for (int k = 0; k < kParams; ++k) {
+      if (fix_k2 && k == 5) {  // a zero column: the damping keeps k2 where it is
+        j.col(k).setZero();
+        continue;
+      }
       Params q = p;
       const double h = 1e-7 * std::max(1.0, std::abs(p[k]));
       q[k] += h;
@@ -341,6 +348,19 @@ CalibrationSolution calibrate_camera(const std::vector<Correspondence>& points, 
       return sol;
     }
     used = std::move(kept);
+  }
+  // k2 acts at the image's rim: points that do not reach out far enough leave it free to run
+  // off; then fit k1 alone rather than write a lens no calibration file may hold
+  if (std::abs(p[5]) > kMaxDistortionCoefficient || std::abs(p[4]) > kMaxDistortionCoefficient) {
+    p[5] = 0;
+    sol.iterations += refine(p, r, width, height, used, true);
+    sol.k2_fixed = true;
+    if (std::abs(p[4]) > kMaxDistortionCoefficient) {
+      sol.reason = "the distortion k1 = " + std::to_string(p[4]) + " is beyond ±" +
+                   std::to_string(kMaxDistortionCoefficient) +
+                   " even with k2 fixed: the points do not constrain the lens (more positions, spread wider)";
+      return sol;
+    }
   }
   sol.model = model_of(p, r, width, height);
   const Eigen::VectorXd res = residuals(p, r, width, height, used);

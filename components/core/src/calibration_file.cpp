@@ -118,7 +118,8 @@ CameraCalibration read_calibration_file(const std::string& path) {
   k.cy = f.check("camera_matrix[1][2] (cy)", km.at<double>(1, 2), 0, k.height - 1);
   const cv::Mat d = f.matrix("distortion_coefficients", 1, 5);
   for (int i = 0; i < 5; ++i)
-    k.distortion[i] = f.check("distortion_coefficients[" + std::to_string(i) + "]", d.at<double>(0, i), -1, 1);
+    k.distortion[i] = f.check("distortion_coefficients[" + std::to_string(i) + "]", d.at<double>(0, i),
+                              -kMaxDistortionCoefficient, kMaxDistortionCoefficient);
   const cv::Mat rm = f.matrix("rotation_world_to_camera", 3, 3);
   const cv::Mat tm = f.matrix("translation_world_to_camera", 3, 1);
   Mat3 r;

@@ -1,24 +1,37 @@
 #include "manyeyes/time.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace manyeyes {
 
-SteadyClock::SteadyClock() : anchor_(std::chrono::steady_clock::now()) {
-  offset_ns_ =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+namespace {
+TimeNs system_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
 }
+}  // namespace
+
+SteadyClock::SteadyClock() : last_(system_ns()) {}
 
 TimeNs SteadyClock::now() const {
-  return offset_ns_ +
-         std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - anchor_).count();
+  // the system clock, held where it was if it ever steps back
+  const TimeNs sys = system_ns();
+  TimeNs last = last_.load();
+  while (sys > last && !last_.compare_exchange_weak(last, sys)) {
+  }
+  return std::max(sys, last);
 }
 
 bool SteadyClock::sleep_until(TimeNs t) {
   std::unique_lock<std::mutex> lock(mutex_);
-  const auto deadline = anchor_ + std::chrono::nanoseconds(t - offset_ns_);
-  cv_.wait_until(lock, deadline, [this] { return stopped_; });
-  return !stopped_;
+  // waits run on the monotonic clock; the loop absorbs the two clocks' different rates
+  for (;;) {
+    if (stopped_) return false;
+    const TimeNs left = t - now();
+    if (left <= 0) return true;
+    cv_.wait_for(lock, std::chrono::nanoseconds(left), [this] { return stopped_; });
+  }
 }
 
 void SteadyClock::stop() {

@@ -79,6 +79,9 @@ struct CalibrationSolution {
   std::vector<int> outlier_poses;
   std::vector<int> hidden_poses;  // left out: the arm may cover part of the lamp from this camera
   int iterations = 0;
+  // the points left k2 unconstrained (the fit put it beyond kMaxDistortionCoefficient): the
+  // model was fitted again with k1 only
+  bool k2_fixed = false;
 };
 
 struct CalibrationSettings {

@@ -17,6 +17,10 @@ struct CameraCalibration {
   std::string method = "tsai+lm";
 };
 
+// The largest |distortion coefficient| a calibration file may hold (a larger one is no lens
+// but a fit the points did not constrain).
+constexpr double kMaxDistortionCoefficient = 1.0;
+
 // <dir>/camera_<id>.yaml
 std::string calibration_path(const std::string& dir, int camera_id);
 

@@ -1,5 +1,6 @@
 #pragma once
 // Time in the workcell: nanoseconds since the Unix epoch, as DDS source timestamps use.
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -28,9 +29,11 @@ class Clock {
   virtual void stop() = 0;
 };
 
-// Monotonic time anchored once to the system clock, so stamps from different processes (and,
-// with chrony/PTP, different PCs) are comparable while a jump of the system clock cannot make
-// time run backwards inside a run.
+// The system clock (ns since the epoch), never running backwards: held where it was if the
+// system clock steps back. It is the clock Fast DDS stamps receptions with, and the one every
+// process on a machine (and, with chrony/PTP, every PC) shares. (Anchoring the monotonic
+// clock to the system clock once does not do: on this VM the two run 0.5 % apart, so after
+// a minute every stamp was 300 ms off Fast DDS's reception stamps and another process's.)
 class SteadyClock final : public Clock {
  public:
   SteadyClock();
@@ -39,8 +42,7 @@ class SteadyClock final : public Clock {
   void stop() override;
 
  private:
-  TimeNs offset_ns_;
-  std::chrono::steady_clock::time_point anchor_;
+  mutable std::atomic<TimeNs> last_;
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   bool stopped_ = false;
