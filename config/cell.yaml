@@ -63,7 +63,7 @@ commander:
   strategy: predicted        # or measured: hold over the last measured position (section 3.3)
   lunge_steps: eq_3_5        # N of the lunge from (3.5), or smallest (docs/experiments.md)
   max_impact_sigma_m: 0.05   # no lunge on a track coasting blind: its covariance carried to the
-                             # impact (10-16 mm converged, 20-30 mm after five updates)
+                             # impact (about 10-13 mm converged, 17-26 mm after five updates)
 
 # `manyeyes calibrate` (docs/calibration.md): the lamp visits a grid of tool positions and blinks.
 calibration:

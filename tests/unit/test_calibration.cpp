@@ -66,9 +66,8 @@ TEST(Calibration, TsaiAndRefinementRecoverACameraFromExactPoints) {
 }
 
 // A fit that puts k2 beyond what a calibration file may hold is not written as such: it is
-// fitted again with k1 alone (here the points come from a lens with k2 = -1.5, so the k1-only
-// fit cannot match them and the camera fails with the reason, instead of writing a file that
-// every reader would then refuse).
+// fitted again with k1 alone (here the points come from a lens with k2 = -1.5), so no file is
+// written that every reader would then refuse.
 TEST(Calibration, AnUnconstrainedK2IsFixedRatherThanWrittenOutOfRange) {
   CameraModel truth = cell().true_model(4);
   CameraIntrinsics k = truth.intrinsics();
@@ -78,13 +77,15 @@ TEST(Calibration, AnUnconstrainedK2IsFixedRatherThanWrittenOutOfRange) {
   ASSERT_GE(pts.size(), 20u);
   const auto sol = calibrate_camera(pts, k.width, k.height);
   EXPECT_TRUE(sol.k2_fixed);
-  if (sol.ok) {
-    EXPECT_EQ(sol.model.intrinsics().distortion[1], 0.0);
-  } else {
-    EXPECT_FALSE(sol.reason.empty());
-  }
-  for (int i = 0; i < 2; ++i)
-    EXPECT_LE(std::abs(sol.model.intrinsics().distortion[i]), kMaxDistortionCoefficient) << "k" << i + 1;
+  ASSERT_TRUE(sol.ok) << sol.reason;  // k1 alone still fits these points within 1 px
+  EXPECT_EQ(sol.model.intrinsics().distortion[1], 0.0);
+  EXPECT_LE(std::abs(sol.model.intrinsics().distortion[0]), kMaxDistortionCoefficient);
+  // and a lens the points do constrain keeps both terms
+  const auto good = calibrate_camera(exact_points(cell().true_model(4), calibration_positions(cell().calibration)),
+                                     k.width, k.height);
+  ASSERT_TRUE(good.ok) << good.reason;
+  EXPECT_FALSE(good.k2_fixed);
+  EXPECT_NE(good.model.intrinsics().distortion[1], 0.0);
 }
 
 TEST(Calibration, DropsAnOutlierAndNamesIt) {

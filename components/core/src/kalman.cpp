@@ -26,6 +26,14 @@ double position_mahalanobis2(const Eigen::Matrix<double, N, 1>& x, const Eigen::
   return e.dot(s.ldlt().solve(e));
 }
 
+// x <- F x, P <- F P F^T + Q: the prediction step of both filters.
+template <int N>
+void propagate(const Eigen::Matrix<double, N, N>& f, const Eigen::Matrix<double, N, N>& q,
+               Eigen::Matrix<double, N, 1>& x, Eigen::Matrix<double, N, N>& p) {
+  x = f * x;
+  p = f * p * f.transpose() + q;
+}
+
 }  // namespace
 
 ConstantVelocityKalman::ConstantVelocityKalman(double measurement_sigma_m, double accel_sigma_m_s2)
@@ -58,16 +66,12 @@ Mat6 ConstantVelocityKalman::process_noise(double dt) const {
   return q;
 }
 
-void ConstantVelocityKalman::predict(double dt) {
-  const Mat6 f = transition(dt);
-  x_ = f * x_;
-  p_ = f * p_ * f.transpose() + process_noise(dt);
-}
+void ConstantVelocityKalman::predict(double dt) { propagate<6>(transition(dt), process_noise(dt), x_, p_); }
 
 void ConstantVelocityKalman::predicted(double dt, Vec6& state, Mat6& covariance) const {
-  const Mat6 f = transition(dt);
-  state = f * x_;
-  covariance = f * p_ * f.transpose() + process_noise(dt);
+  state = x_;
+  covariance = p_;
+  propagate<6>(transition(dt), process_noise(dt), state, covariance);
 }
 
 void ConstantVelocityKalman::update(const Vec3& z) { update_position(x_, p_, z, r_); }
@@ -109,16 +113,12 @@ Mat9 ConstantAccelerationKalman::process_noise(double dt) const {
   return q;
 }
 
-void ConstantAccelerationKalman::predict(double dt) {
-  const Mat9 f = transition(dt);
-  x_ = f * x_;
-  p_ = f * p_ * f.transpose() + process_noise(dt);
-}
+void ConstantAccelerationKalman::predict(double dt) { propagate<9>(transition(dt), process_noise(dt), x_, p_); }
 
 void ConstantAccelerationKalman::predicted(double dt, Vec6& state, Mat6& covariance) const {
-  const Mat9 f = transition(dt);
-  const Vec9 x = f * x_;
-  const Mat9 p = f * p_ * f.transpose() + process_noise(dt);
+  Vec9 x = x_;
+  Mat9 p = p_;
+  propagate<9>(transition(dt), process_noise(dt), x, p);
   state = x.head<6>();
   covariance = p.topLeftCorner<6, 6>();
 }

@@ -101,9 +101,10 @@ struct CommanderConfig {
   std::string lunge_steps = "eq_3_5";  // N from (3.5), or "smallest" (see lunge.hpp)
   // the lunge waits (following on) until the track's covariance, carried to the impact time,
   // gives at most this standard deviation on each horizontal axis. The filter's covariance is
-  // pessimistic (its process noise covers more than a belt does): a converged track gives
-  // 10-16 mm over the lunge (more with the seed's 151 ms lag), a track of five updates about
-  // 20-30 mm; one coasting without measurements grows past this within about half a second.
+  // pessimistic (its process noise covers more than a belt does): its steady-state velocity
+  // sigma is 13-14 mm/s (computed), about 10-13 mm over a 0.7-0.9 s lunge, 24-29 mm/s after five
+  // updates; the last plans of Table 3.2 runs carried 11-52 mm (measured). One coasting without
+  // measurements grows past this limit.
   double max_impact_sigma_m = 0.05;
 };
 
