@@ -18,6 +18,7 @@ find_package(octomap REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(tinyxml2 REQUIRED CONFIG)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
 # Warnings on our own targets only.
@@ -106,7 +107,7 @@ add_library(manyeyes_framework STATIC
 target_include_directories(manyeyes_framework PUBLIC components/framework/include)
 target_link_libraries(manyeyes_framework
   PUBLIC manyeyes::core manyeyes::idl fastrtps nlohmann_json::nlohmann_json
-  PRIVATE manyeyes_warnings)
+  PRIVATE tinyxml2::tinyxml2 manyeyes_warnings)
 add_library(manyeyes::framework ALIAS manyeyes_framework)
 
 # ---- components: thin DDS glue over the core ---------------------------------------------
@@ -131,6 +132,7 @@ add_library(manyeyes_components STATIC
   components/calibration/procedures.cpp
   components/experiment/catch_trial.cpp
   components/experiment/catch_experiment.cpp
+  components/experiment/live_trial.cpp
   components/experiment/plot.cpp)
 target_include_directories(manyeyes_components PUBLIC components)
 target_link_libraries(manyeyes_components

@@ -22,6 +22,7 @@
 #include "../calibration/procedures.hpp"
 #include "../evaluator/evaluator.hpp"
 #include "../experiment/catch_experiment.hpp"
+#include "../experiment/live_trial.hpp"
 #include "OccupancyMapPubSubTypes.h"
 #include "bench.hpp"
 #include "json_out.hpp"
@@ -98,36 +99,6 @@ void install_signals() {
   std::signal(SIGTERM, on_signal);
 }
 
-// Components of one process: each on its own node (participant).
-struct Process {
-  std::vector<std::unique_ptr<manyeyes::dds::Node>> nodes;
-  std::vector<std::unique_ptr<manyeyes::dds::Component>> components;
-  std::vector<std::string> names;
-
-  void add(const std::string& name, const manyeyes::dds::ContractSet& contracts, int domain, Clock& clock,
-           const manyeyes::dds::RunContext& run) {
-    nodes.push_back(std::make_unique<manyeyes::dds::Node>(name, contracts, domain, clock));
-    components.push_back(make_component(name, *nodes.back(), run));
-    names.push_back(name);
-  }
-  void start() {
-    for (auto& n : nodes) n->start();
-  }
-  nlohmann::json report() const {
-    nlohmann::json j;
-    for (std::size_t i = 0; i < nodes.size(); ++i) {
-      j[names[i]] = nodes[i]->report();
-      j[names[i]]["component"] = components[i]->report();
-    }
-    return j;
-  }
-  void stop() {
-    for (auto& n : nodes) n->stop();  // no callbacks after this
-    components.clear();
-    nodes.clear();
-  }
-};
-
 void sleep_s(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
 
 // ---- run -------------------------------------------------------------------------------
@@ -171,7 +142,7 @@ int cmd_run(const Common& c, const std::vector<std::string>& names, const std::s
                                 capture_source,
                                 c.calibration,
                                 c.collage};
-  Process p;
+  ComponentGroup p;
   for (const auto& n : names) p.add(n, contracts, c.domain, clock, run);
   p.start();
   std::cerr << "manyeyes run: " << names.size() << " component(s) on domain " << c.domain << ", run directory "
@@ -394,17 +365,44 @@ nlohmann::json ensure_cell_state(const Common& c, const manyeyes::dds::ContractS
 }
 
 int cmd_experiment_catch(const Common& c, CatchExperimentOptions o, const std::string& lags) {
+  if (o.realtime) install_signals();
   const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
   const CellConfig cell = load_cell_config(c.config);
-  o.table_lags = lags == "ours" ? LagModel::kOurs : LagModel::kSeed;
+  o.table_lags = o.realtime ? LagModel::kMeasured : (lags == "ours" ? LagModel::kOurs : LagModel::kSeed);
   const std::string out = c.out.empty() ? default_run_dir() : c.out;
   fs::create_directories(out);
   o.plot_dir = out;
   const nlohmann::json setup = ensure_cell_state(c, contracts);
-  std::cout << "catch experiment: the pipeline's classes on a simulated clock, calibration " << c.calibration
-            << ", collage " << c.collage << ", " << o.jobs << " runs at a time\n";
-  const CatchCell catch_cell(cell, c.calibration, c.collage);
-  nlohmann::json j = run_catch_experiment(catch_cell, contracts, o, std::cerr);
+  std::unique_ptr<CatchCell> catch_cell;
+  CatchTrialRunner trial;
+  int cameras = 0;
+  for (const auto& p : cell.cameras) cameras += p.placed;
+  if (o.realtime) {
+    LiveCatchCell live;
+    live.cell = cell;
+    live.qos_path = c.qos;
+    live.domain = c.domain;
+    live.calibration_dir = c.calibration;
+    live.collage_dir = c.collage;
+    live.work_dir = out + "/runs";
+    live.progress = &std::cerr;
+    std::cout << "catch experiment: in real time over DDS on domain " << c.domain << ", each run a live cell (" << out
+              << "/runs/<run>/: its contracts and report), calibration " << c.calibration << ", collage " << c.collage
+              << "\n";
+    trial = [live](const CatchTrialSpec& spec, const std::string& name) {
+      if (g_stop) throw std::runtime_error("interrupted");
+      return run_live_catch_trial(live, spec, name);
+    };
+  } else {
+    std::cout << "catch experiment: the pipeline's classes on a simulated clock, calibration " << c.calibration
+              << ", collage " << c.collage << ", " << o.jobs << " runs at a time\n";
+    catch_cell = std::make_unique<CatchCell>(cell, c.calibration, c.collage);
+    cameras = static_cast<int>(catch_cell->cameras().size());
+    trial = [&catch_cell](const CatchTrialSpec& spec, const std::string&) {
+      return run_catch_trial(*catch_cell, spec);
+    };
+  }
+  nlohmann::json j = run_catch_experiment(cell, cameras, contracts, o, trial, std::cerr);
   if (!setup.empty()) j["setup"] = setup;
   j["calibration_dir"] = c.calibration;
   j["collage_dir"] = c.collage;
@@ -447,7 +445,7 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   Evaluator eval(eval_node, run, s_to_ns(1.5));
   eval_node.start();
 
-  Process local;
+  ComponentGroup local;
   std::vector<Child> children;
   if (processes) {
     const std::vector<std::string> base = {"--qos",         c.qos,         "--domain",    std::to_string(c.domain),
@@ -799,13 +797,19 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   catch_exp->add_option("--seed", catch_opt.seed, "the first run's seed (run k: seed + k)")->capture_default_str();
-  catch_exp->add_option("--jobs", catch_opt.jobs, "runs computed at once")
-      ->check(CLI::Range(1, 64))
-      ->capture_default_str();
-  catch_exp
-      ->add_option("--lags", catch_lags, "the table's sensing lags: seed (the prototype's 23 Hz, Δl ~151 ms) or ours")
-      ->check(CLI::IsMember({"seed", "ours"}))
-      ->capture_default_str();
+  auto* catch_jobs = catch_exp->add_option("--jobs", catch_opt.jobs, "runs computed at once (simulated clock)")
+                         ->check(CLI::Range(1, 64))
+                         ->capture_default_str();
+  auto* catch_lags_opt =
+      catch_exp
+          ->add_option(
+              "--lags", catch_lags,
+              "the table's sensing lags on the simulated clock: seed (the prototype's 23 Hz, Δl ~151 ms) or ours")
+          ->check(CLI::IsMember({"seed", "ours"}))
+          ->capture_default_str();
+  catch_exp->add_flag("--realtime", catch_opt.realtime,
+                      "run the table in real time over DDS: each run a live cell (every component on its own "
+                      "participant, the run's Δq as a generated contract set) on --domain; the lags are measured");
   catch_exp
       ->add_option("--strategy", catch_opt.strategy, "lunge strategy: predicted or measured (default: the config's)")
       ->check(CLI::IsMember({"predicted", "measured"}));
@@ -923,7 +927,19 @@ int main(int argc, char** argv) {
     if (*collage) return cmd_collage(common, external);
     if (*contracts) return cmd_contracts(common);
     if (*snapshot) return cmd_snapshot(common, snapshot_out, snapshot_timeout);
-    if (*catch_exp) return cmd_experiment_catch(common, catch_opt, catch_lags);
+    if (*catch_exp) {
+      if (catch_opt.realtime && catch_lags_opt->count() > 0)
+        throw InputError("--lags", "value", catch_lags,
+                         "not with --realtime: a live cell's lags are the pipeline's own, measured from the stamps");
+      if (catch_opt.realtime && catch_opt.sweeps)
+        throw InputError("--sweeps", "flag", "set",
+                         "not with --realtime: the sweeps run on the simulated clock (260 live runs would take "
+                         "about 40 minutes, and a Δq of 20 ms cannot hold the detection chain's budgets)");
+      if (catch_opt.realtime && catch_jobs->count() > 0)
+        throw InputError("--jobs", "value", std::to_string(catch_opt.jobs),
+                         "not with --realtime: live runs take the whole machine, one at a time");
+      return cmd_experiment_catch(common, catch_opt, catch_lags);
+    }
     if (*timing) {
       timing_opt.buffering = timing_buffering == "single"   ? Buffering::kSingle
                              : timing_buffering == "double" ? Buffering::kDouble

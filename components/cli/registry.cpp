@@ -31,4 +31,31 @@ std::unique_ptr<dds::Component> make_component(const std::string& name, dds::Nod
   throw std::invalid_argument("unknown component '" + name + "'; known:" + known);
 }
 
+void ComponentGroup::add(const std::string& name, const dds::ContractSet& contracts, int domain, Clock& clock,
+                         const dds::RunContext& run) {
+  nodes_.push_back(std::make_unique<dds::Node>(name, contracts, domain, clock));
+  components_.push_back(make_component(name, *nodes_.back(), run));
+  names_.push_back(name);
+}
+
+void ComponentGroup::start() {
+  for (auto& n : nodes_) n->start();
+}
+
+nlohmann::json ComponentGroup::report() const {
+  nlohmann::json j = nlohmann::json::object();
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    j[names_[i]] = nodes_[i]->report();
+    j[names_[i]]["component"] = components_[i]->report();
+  }
+  return j;
+}
+
+void ComponentGroup::stop() {
+  for (auto& n : nodes_) n->stop();
+  components_.clear();
+  nodes_.clear();
+  names_.clear();
+}
+
 }  // namespace manyeyes

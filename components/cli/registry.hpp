@@ -3,7 +3,10 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "manyeyes/dds/component.hpp"
+#include "manyeyes/dds/node.hpp"
 
 namespace manyeyes {
 
@@ -11,5 +14,22 @@ namespace manyeyes {
 const std::vector<std::string>& component_names();
 // Builds a component on its node; throws std::invalid_argument for an unknown name.
 std::unique_ptr<dds::Component> make_component(const std::string& name, dds::Node& node, const dds::RunContext& run);
+
+// Components of one process, each on its own node (participant), started and stopped together.
+class ComponentGroup {
+ public:
+  void add(const std::string& name, const dds::ContractSet& contracts, int domain, Clock& clock,
+           const dds::RunContext& run);
+  void start();
+  // Per component: its node's endpoints, tasks and alarms, and the component's own figures.
+  nlohmann::json report() const;
+  void stop();  // no callbacks after this; the components and nodes are destroyed
+  ~ComponentGroup() { stop(); }
+
+ private:
+  std::vector<std::unique_ptr<dds::Node>> nodes_;
+  std::vector<std::unique_ptr<dds::Component>> components_;
+  std::vector<std::string> names_;
+};
 
 }  // namespace manyeyes

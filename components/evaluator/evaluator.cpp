@@ -33,6 +33,14 @@ std::optional<double> median(std::vector<double> v) {
 
 using dds::to_vec3;
 
+// samples kept for the lunge error's parts: a minute of truth at 62.5 Hz
+constexpr std::size_t kHistory = 4000;
+
+Vec3 horizontal(Vec3 v) {
+  v.z() = 0;
+  return v;
+}
+
 }  // namespace
 
 Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
@@ -42,6 +50,12 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
       &node.reader<SimTruthPubSubType>(t::sim_truth(), "sim_truth", [this](SimTruth& s, const dds::SampleMeta&) {
         std::lock_guard<std::mutex> lock(mutex_);
         truth_ = s;
+        if (!closed_ && !s.objects().empty() && truth_history_.size() < kHistory) {
+          const auto& obj = s.objects()[0];
+          truth_history_.push_back(
+              {static_cast<TimeNs>(s.stamp_ns()), to_vec3(obj.position_m()), to_vec3(obj.velocity_m_s())});
+          object_speed_mm_s_.push_back(1e3 * to_vec3(obj.velocity_m_s()).norm());
+        }
       }));
   readers_.push_back(&node.reader<JointStatePubSubType>(
       t::joint_state(), "joint_state", [this](JointState& js, const dds::SampleMeta&) { on_joint_state(js); }));
@@ -53,6 +67,9 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
         processing_lag_ms_.push_back(o.processing_lag_ms());
         pickup_wait_ms_.push_back(o.pickup_wait_ms());
         awaiting_command_ = static_cast<TimeNs>(o.stamp_ns());
+        if (track_history_.size() < kHistory)
+          track_history_.push_back(
+              {static_cast<TimeNs>(o.stamp_ns()), to_vec3(o.position_m()), to_vec3(o.velocity_m_s())});
         if (truth_ && !truth_->objects().empty()) {
           const auto& obj = truth_->objects()[0];
           const double dt = ns_to_s(static_cast<TimeNs>(o.stamp_ns()) - static_cast<TimeNs>(truth_->stamp_ns()));
@@ -140,6 +157,52 @@ long Evaluator::detections_after(TimeNs t) const {
       std::count_if(detection_times_.begin(), detection_times_.end(), [t](TimeNs r) { return r > t; }));
 }
 
+bool Evaluator::touched_down() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return lunge_error_mm_.has_value();
+}
+
+std::optional<Vec3> Evaluator::object_position() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!truth_ || truth_->objects().empty()) return std::nullopt;
+  return to_vec3(truth_->objects()[0].position_m());
+}
+
+std::vector<double> Evaluator::processing_lags_ms() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return processing_lag_ms_;
+}
+
+std::vector<double> Evaluator::pickup_waits_ms() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return pickup_wait_ms_;
+}
+
+std::optional<Evaluator::LungeErrorParts> Evaluator::lunge_error_parts(TimeNs committed) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!touchdown_ || truth_history_.empty()) return std::nullopt;
+  // the truth at t: the newest sample at or before it, moved on at its velocity
+  auto truth_at = [&](TimeNs t) {
+    const Sample* best = &truth_history_.front();
+    for (const auto& s : truth_history_)
+      if (s.t <= t) best = &s;
+    return Sample{t, best->position + best->velocity * ns_to_s(t - best->t), best->velocity};
+  };
+  const Sample* estimate = nullptr;
+  for (const auto& s : track_history_)
+    if (s.t <= committed) estimate = &s;
+  if (!estimate) return std::nullopt;
+  const Sample now = truth_at(committed), at_touchdown = truth_at(touchdown_);
+  const double di = ns_to_s(touchdown_ - committed);
+  const Vec3 x_est = estimate->position + estimate->velocity * ns_to_s(committed - estimate->t);
+  LungeErrorParts p;
+  p.estimate_mm = 1e3 * horizontal(x_est - now.position).norm();
+  p.velocity_mm = 1e3 * horizontal((estimate->velocity - now.velocity) * di).norm();
+  p.belt_mm = 1e3 * horizontal(at_touchdown.position - (now.position + now.velocity * di)).norm();
+  p.impact_in_ms = 1e3 * di;
+  return p;
+}
+
 std::string Evaluator::progress() const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::ostringstream s;
@@ -197,6 +260,17 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
                             {"model_source", "alter_command contract manyeyes.motion_lag_ms (Δf)"},
                             {"distribution", summary(motion_lag_ms_)}};
   j["tracking_error_mm"] = summary(track_error_mm_);
+  if (!object_speed_mm_s_.empty()) {
+    double sum = 0, sq = 0;
+    for (double v : object_speed_mm_s_) sum += v;
+    const double mean = sum / static_cast<double>(object_speed_mm_s_.size());
+    for (double v : object_speed_mm_s_) sq += (v - mean) * (v - mean);
+    j["object_speed_mm_s"] = {{"mean", mean},
+                              {"stdev", std::sqrt(sq / static_cast<double>(object_speed_mm_s_.size()))},
+                              {"samples", object_speed_mm_s_.size()}};
+  } else {
+    j["object_speed_mm_s"] = {{"samples", 0}};
+  }
   for (const auto* r : readers_) {
     auto s = const_cast<dds::ReaderBase*>(r)->stats().report();
     nlohmann::json t = {{"rate_hz", s["rate_hz"]}, {"samples", s["samples"]}, {"role", s["role"]}};

@@ -11,6 +11,7 @@
 #include "SimTruthPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
 #include "manyeyes/dds/component.hpp"
+#include "manyeyes/geometry.hpp"
 
 namespace manyeyes {
 
@@ -33,6 +34,22 @@ class Evaluator final : public dds::Component {
   void close();  // stop counting (components are about to shut down)
   std::optional<TimeNs> first_alarm(const std::string& kind, TimeNs after) const;
   long detections_after(TimeNs t) const;  // detection sets received after t
+
+  // For a run driven from outside (the real-time catch experiment).
+  bool touched_down() const;
+  std::optional<Vec3> object_position() const;  // the first object's, from the newest truth sample
+  // The lunge error's parts (mm, horizontal) for the plan the commander committed at
+  // `committed`, from the truth and the fresh estimates received: the newest estimate's error
+  // of the object's position at that time (eq. 3.1's input), its velocity error over the time
+  // to touchdown Δi, and how far the belt's speed variation moved the object off the straight
+  // prediction over Δi. Empty before touchdown or without an estimate by then.
+  struct LungeErrorParts {
+    double estimate_mm = 0, velocity_mm = 0, belt_mm = 0, impact_in_ms = 0;
+  };
+  std::optional<LungeErrorParts> lunge_error_parts(TimeNs committed) const;
+  // Δl and Δk of every fresh estimate (ms), in arrival order.
+  std::vector<double> processing_lags_ms() const;
+  std::vector<double> pickup_waits_ms() const;
 
  private:
   void on_joint_state(const JointState& js);
@@ -57,6 +74,13 @@ class Evaluator final : public dds::Component {
   std::vector<std::uint8_t> map_;
   std::vector<TimeNs> detection_times_;
   std::vector<dds::ReaderBase*> readers_;
+  // the first object's truth and the fresh estimates, for the lunge error's parts
+  struct Sample {
+    TimeNs t;
+    Vec3 position, velocity;
+  };
+  std::vector<Sample> truth_history_, track_history_;
+  std::vector<double> object_speed_mm_s_;
 };
 
 }  // namespace manyeyes

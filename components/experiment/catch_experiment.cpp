@@ -59,9 +59,11 @@ nlohmann::json summarise(const Point& p) {
     speed.push_back(r.speed_mean_mm_s);
     stdev.push_back(r.speed_stdev_mm_s);
     if (r.error_mm >= 0) error.push_back(r.error_mm);
-    estimate.push_back(r.estimate_error_mm);
-    velocity.push_back(r.velocity_error_mm);
-    belt.push_back(r.belt_variation_mm);
+    if (r.error_parts) {
+      estimate.push_back(r.estimate_error_mm);
+      velocity.push_back(r.velocity_error_mm);
+      belt.push_back(r.belt_variation_mm);
+    }
     dl.insert(dl.end(), r.processing_lag_ms.begin(), r.processing_lag_ms.end());
     dk.insert(dk.end(), r.pickup_wait_ms.begin(), r.pickup_wait_ms.end());
     wall.push_back(r.wall_s);
@@ -83,6 +85,7 @@ nlohmann::json summarise(const Point& p) {
                     {"first_rejection", r.first_rejection},
                     {"phase_at_end", r.phase_at_end},
                     {"wall_s", r.wall_s}});
+    if (!r.report_file.empty()) runs.back()["report_file"] = r.report_file;
   }
   const auto [smin, smax] = std::minmax_element(speed.begin(), speed.end());
   const auto [dmin, dmax] = std::minmax_element(stdev.begin(), stdev.end());
@@ -110,7 +113,7 @@ nlohmann::json summarise(const Point& p) {
   static const char* names[] = {"estimate", "velocity", "belt"};
   // what limits the point: a failure other than a plain miss (the constraint, a lunge so
   // long the object leaves the cell) when most runs end that way, else the largest error part
-  std::string limit = names[std::max_element(parts, parts + 3) - parts];
+  std::string limit = estimate.empty() ? "none measured" : names[std::max_element(parts, parts + 3) - parts];
   for (const auto& [outcome, count] : outcomes)
     if (outcome != "caught" && outcome != "missed" && 2 * count >= static_cast<int>(p.results.size())) limit = outcome;
   j["dominant_term"] = limit;
@@ -140,22 +143,22 @@ TrialTiming nominal_timing(const dds::ContractSet& contracts, const RobotConfig&
   return t;
 }
 
-nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSet& contracts,
-                                    const CatchExperimentOptions& o, std::ostream& progress) {
+nlohmann::json run_catch_experiment(const CellConfig& cell, int all_cameras, const dds::ContractSet& contracts,
+                                    const CatchExperimentOptions& o, const CatchTrialRunner& trial,
+                                    std::ostream& progress) {
   const auto wall0 = std::chrono::steady_clock::now();
   std::vector<Point> points;
-  const int all_cameras = static_cast<int>(cell.cameras().size());
   auto point = [&](const std::string& sweep, double x, LagModel lags, double speed_mm_s, int runs) {
     Point p;
     p.sweep = sweep;
     p.x = x;
     p.runs = runs;
-    p.spec.timing = nominal_timing(contracts, cell.cell().robot, lags);
+    p.spec.timing = nominal_timing(contracts, cell.robot, lags);
     p.spec.speed_m_s = speed_mm_s / 1e3;
     p.spec.cameras = all_cameras;
     p.spec.strategy = o.strategy;
-    p.spec.tracker_model = o.tracker_model.empty() ? cell.cell().tracker.model : o.tracker_model;
-    p.spec.lunge_steps = cell.cell().commander.lunge_steps;
+    p.spec.tracker_model = o.tracker_model.empty() ? cell.tracker.model : o.tracker_model;
+    p.spec.lunge_steps = cell.commander.lunge_steps;
     p.spec.seed = o.seed;
     p.series = std::string(to_string(lags)) + " lags";
     return p;
@@ -166,11 +169,11 @@ nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSe
     points.push_back(p);
   }
   if (o.sweeps) {
-    const double limit_mm_s = 1e3 * cell.cell().robot.alter_max_step_m / ns_to_s(points[0].spec.timing.control_period);
+    const double limit_mm_s = 1e3 * cell.robot.alter_max_step_m / ns_to_s(points[0].spec.timing.control_period);
     for (LagModel lags : {LagModel::kSeed, LagModel::kOurs}) {
       for (double f : {0.18, 0.4, 0.5, 0.6, 0.8, 0.9, 0.96, 1.02}) {
         points.push_back(point("speed", f * limit_mm_s, lags, f * limit_mm_s, o.sweep_runs));
-        if (lags == LagModel::kOurs && cell.cell().commander.lunge_steps != "smallest") {
+        if (lags == LagModel::kOurs && cell.commander.lunge_steps != "smallest") {
           Point p = point("speed", f * limit_mm_s, lags, f * limit_mm_s, o.sweep_runs);
           p.spec.lunge_steps = "smallest";
           p.series = "ours lags, smallest N";
@@ -194,12 +197,11 @@ nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSe
       }
     }
   }
-  const RobotConfig& robot = cell.cell().robot;
+  const RobotConfig& robot = cell.robot;
   const TimeNs cycle = points[0].spec.timing.controller_cycle;
   if (robot.motion_lag_spread_ms >= 0 &&
       (ms_to_ns(robot.motion_lag_spread_ms) < cycle || ms_to_ns(robot.motion_lag_spread_ms) > 2 * cycle))
-    throw InputError(cell.cell().source_file, "robot.motion_lag_spread_ms",
-                     std::to_string(robot.motion_lag_spread_ms) + " ms",
+    throw InputError(cell.source_file, "robot.motion_lag_spread_ms", std::to_string(robot.motion_lag_spread_ms) + " ms",
                      "must be within one and two controller cycles (" + std::to_string(ns_to_ms(cycle)) + " to " +
                          std::to_string(ns_to_ms(2 * cycle)) + " ms)");
   // the runs: each its own seed (noise and speed variation), computed `jobs` at a time
@@ -230,7 +232,11 @@ nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSe
   auto worker = [&] {
     for (std::size_t j = next++; j < jobs.size(); j = next++) {
       const Job& job = jobs[j];
-      CatchTrialResult r = run_catch_trial(cell, job.spec);
+      std::ostringstream name;
+      name << (points[job.point].sweep == "table" ? "table" : points[job.point].sweep) << "_" << job.point << "_dq"
+           << ns_to_ms(job.spec.timing.tracking_period) << "_v" << std::lround(1e3 * points[job.point].spec.speed_m_s)
+           << "_run" << job.run + 1;
+      CatchTrialResult r = trial(job.spec, name.str());
       std::lock_guard<std::mutex> lock(out_mutex);
       const Point& p = points[job.point];
       simulated_s += r.touchdown_s >= 0 ? r.touchdown_s : job.spec.max_s;
@@ -248,19 +254,19 @@ nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSe
     }
   };
   std::vector<std::thread> threads;
-  for (int t = 0; t < std::max(1, o.jobs); ++t) threads.emplace_back(worker);
+  for (int t = 0; t < (o.realtime ? 1 : std::max(1, o.jobs)); ++t) threads.emplace_back(worker);
   for (auto& t : threads) t.join();
 
   nlohmann::json result;
-  const TrialTiming nominal = nominal_timing(contracts, cell.cell().robot, o.table_lags);
-  result["timing"] = {
-      {"frame_period_ms", ns_to_ms(nominal.frame_period)},
-      {"control_period_ms", ns_to_ms(nominal.control_period)},
-      {"controller_cycle_ms", ns_to_ms(nominal.controller_cycle)},
-      {"motion_lag_ms", ns_to_ms(nominal.motion_lag)},
-      {"our_processing_lag_ms", ns_to_ms(nominal.our_processing_lag)},
-      {"intercept_limit_mm_s", 1e3 * cell.cell().robot.alter_max_step_m / ns_to_s(nominal.control_period)}};
+  const TrialTiming nominal = nominal_timing(contracts, cell.robot, o.table_lags);
+  result["timing"] = {{"frame_period_ms", ns_to_ms(nominal.frame_period)},
+                      {"control_period_ms", ns_to_ms(nominal.control_period)},
+                      {"controller_cycle_ms", ns_to_ms(nominal.controller_cycle)},
+                      {"motion_lag_ms", ns_to_ms(nominal.motion_lag)},
+                      {"our_processing_lag_ms", ns_to_ms(nominal.our_processing_lag)},
+                      {"intercept_limit_mm_s", 1e3 * cell.robot.alter_max_step_m / ns_to_s(nominal.control_period)}};
   result["table_lags"] = to_string(o.table_lags);
+  result["clock"] = o.realtime ? "real time over DDS" : "simulated";
   result["cells"] = nlohmann::json::array();
   nlohmann::json sweeps = nlohmann::json::object();
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -364,9 +370,9 @@ void print_catch_experiment(const nlohmann::json& r, std::ostream& out) {
     }
   }
   out << std::setprecision(1) << "\n"
-      << r["runs"].get<int>() << " runs, " << r["simulated_s"].get<double>() << " s simulated in "
-      << r["wall_s"].get<double>() << " s (" << std::setprecision(2) << r["faster_than_real_time"].get<double>()
-      << "x real time)\n"
+      << r["runs"].get<int>() << " runs, " << r["simulated_s"].get<double>() << " s "
+      << (r["clock"] == "simulated" ? "simulated" : "of live cell") << " in " << r["wall_s"].get<double>() << " s ("
+      << std::setprecision(2) << r["faster_than_real_time"].get<double>() << "x real time)\n"
       << std::defaultfloat;
   if (r.contains("plots"))
     for (const auto& [k, v] : r["plots"].items()) out << "plot: " << v.get<std::string>() << "\n";

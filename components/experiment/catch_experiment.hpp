@@ -4,6 +4,7 @@
 // simulated clock (catch_trial.hpp), then beyond the seed: catch rate against object speed up
 // to the intercept constraint (3.6), against Δq, Δf and the number of cameras, for the seed's
 // sensing lags and for ours. Fields of the JSON are documented in docs/experiments.md.
+#include <functional>
 #include <ostream>
 #include <string>
 
@@ -24,14 +25,21 @@ struct CatchExperimentOptions {
   std::string strategy;       // predicted or measured (empty: the config's)
   std::string tracker_model;  // constant_velocity or constant_acceleration (empty: the config's)
   std::string plot_dir;       // where the SVG plots go (empty: none)
+  bool realtime = false;      // the runs are live cells over DDS (live_trial.hpp), one at a time
 };
+
+// Runs one trial: the simulated clock's run_catch_trial or a live cell's run_live_catch_trial.
+// `name` is unique within the experiment (a live run's directory).
+using CatchTrialRunner = std::function<CatchTrialResult(const CatchTrialSpec& spec, const std::string& name)>;
 
 // The nominal timing terms from the contracts (Δs, Δq, Δc, the 16 ms cycle, Δf, the
 // joint-state deadline and, for our lags, the object_detections latency budget).
 TrialTiming nominal_timing(const dds::ContractSet& contracts, const RobotConfig& robot, LagModel lags);
 
-nlohmann::json run_catch_experiment(const CatchCell& cell, const dds::ContractSet& contracts,
-                                    const CatchExperimentOptions& options, std::ostream& progress);
+// `cameras`: how many simulated cameras the cell has (the sweep's upper end).
+nlohmann::json run_catch_experiment(const CellConfig& cell, int cameras, const dds::ContractSet& contracts,
+                                    const CatchExperimentOptions& options, const CatchTrialRunner& trial,
+                                    std::ostream& progress);
 
 // The table in the seed's form beside the seed's values, and the sweeps' summary.
 void print_catch_experiment(const nlohmann::json& result, std::ostream& out);

@@ -19,7 +19,40 @@
 
 namespace manyeyes {
 
-const char* to_string(LagModel m) { return m == LagModel::kSeed ? "seed" : "ours"; }
+const char* to_string(LagModel m) {
+  switch (m) {
+    case LagModel::kSeed:
+      return "seed";
+    case LagModel::kOurs:
+      return "ours";
+    case LagModel::kMeasured:
+      return "measured";
+  }
+  return "?";
+}
+
+CatchScenario catch_scenario(const CellConfig& cell, const CatchTrialSpec& spec) {
+  CatchScenario sc;
+  sc.object = cell.objects.empty() ? ObjectSpec{} : cell.objects.front();
+  sc.commander = cell.commander;
+  if (!spec.strategy.empty()) sc.commander.strategy = spec.strategy;
+  if (!spec.lunge_steps.empty()) sc.commander.lunge_steps = spec.lunge_steps;
+  sc.tracker = cell.tracker;
+  if (!spec.tracker_model.empty()) sc.tracker.model = spec.tracker_model;
+  const double upstream = cell.occupancy.bounds_min.y() + sc.object.radius_m + 0.06;
+  const double lunge_y = 0.1;  // where the bowl should come down
+  const double travel = lunge_y - upstream;
+  const double approach_s = 0.8 + spec.startup_s;  // start-up of the track plus the lunge itself, roughly
+  if (spec.speed_m_s * (sc.commander.follow_s + approach_s) > travel)
+    sc.commander.follow_s = std::max(0.3, travel / spec.speed_m_s - approach_s);
+  const double start_y = std::max(upstream, lunge_y - spec.speed_m_s * (sc.commander.follow_s + approach_s));
+  sc.object.start = Vec3(sc.object.start.x(), start_y, cell.table_height_m);
+  sc.object.velocity = Vec3(0, spec.speed_m_s, 0);
+  sc.object.speed_stdev_m_s = spec.speed_stdev_m_s;
+  sc.object.speed_seed = spec.seed;
+  sc.tolerance_mm = 1e3 * (cell.robot.geometry.tool_radius_m - sc.object.radius_m);
+  return sc;
+}
 
 CatchCell::CatchCell(const CellConfig& cell, const std::string& calibration_dir, const std::string& collage_dir)
     : cell_(cell) {
@@ -64,27 +97,13 @@ CatchTrialResult run_catch_trial(const CatchCell& catch_cell, const CatchTrialSp
   const CellConfig& cell = catch_cell.cell();
   const TrialTiming& tm = spec.timing;
   CatchTrialResult out;
-  const double bowl_r = cell.robot.geometry.tool_radius_m;
 
-  // the object: the config's first, on a belt along +y at the run's speed, starting where the
-  // lunge will happen inside the work volume (a faster belt starts further upstream, and its
-  // following is shortened so the object is still in the cell when the bowl comes down)
-  ObjectSpec object = cell.objects.empty() ? ObjectSpec{} : cell.objects.front();
-  CommanderConfig commander_config = cell.commander;
-  if (!spec.strategy.empty()) commander_config.strategy = spec.strategy;
-  if (!spec.lunge_steps.empty()) commander_config.lunge_steps = spec.lunge_steps;
-  const double upstream = cell.occupancy.bounds_min.y() + object.radius_m + 0.06;
-  const double lunge_y = 0.1;  // where the bowl should come down
-  const double travel = lunge_y - upstream;
-  const double approach_s = 0.8;  // start-up of the track plus the lunge itself, roughly
-  if (spec.speed_m_s * (commander_config.follow_s + approach_s) > travel)
-    commander_config.follow_s = std::max(0.3, travel / spec.speed_m_s - approach_s);
-  const double start_y = std::max(upstream, lunge_y - spec.speed_m_s * (commander_config.follow_s + approach_s));
-  object.start = Vec3(object.start.x(), start_y, cell.table_height_m);
-  object.velocity = Vec3(0, spec.speed_m_s, 0);
-  object.speed_stdev_m_s = spec.speed_stdev_m_s;
-  object.speed_seed = spec.seed;
-  out.tolerance_mm = 1e3 * (bowl_r - object.radius_m);
+  if (tm.lags == LagModel::kMeasured)
+    throw std::logic_error("run_catch_trial: measured lags are a live run's (run_live_catch_trial)");
+  const CatchScenario scenario = catch_scenario(cell, spec);
+  const ObjectSpec& object = scenario.object;
+  const CommanderConfig& commander_config = scenario.commander;
+  out.tolerance_mm = scenario.tolerance_mm;
 
   const TimeNs t0 = s_to_ns(1.0);  // not 0: a zero stamp means "none" in places
   const WorldModel world({object}, t0);
@@ -97,9 +116,7 @@ CatchTrialResult run_catch_trial(const CatchCell& catch_cell, const CatchTrialSp
   lunge.df_s = ns_to_s(tm.motion_lag);
   lunge.d_max_m = cell.robot.alter_max_step_m;
   CommanderLogic commander(commander_config, lunge, cell.table_height_m);
-  TrackerConfig tracker_config = cell.tracker;
-  if (!spec.tracker_model.empty()) tracker_config.model = spec.tracker_model;
-  TrackerLogic tracker(tracker_config, cell.table_height_m);
+  TrackerLogic tracker(scenario.tracker, cell.table_height_m);
 
   // the pipeline on the measured calibration and collage
   const int n_cameras = spec.cameras > 0 ? std::min<int>(spec.cameras, static_cast<int>(catch_cell.cameras().size()))

@@ -28,7 +28,8 @@
 
 namespace manyeyes {
 
-enum class LagModel { kSeed, kOurs };
+// kMeasured: the real-time runs over DDS, whose lags are the live pipeline's own (live_trial.hpp).
+enum class LagModel { kSeed, kOurs, kMeasured };
 const char* to_string(LagModel m);
 
 // The timing terms of one run (nominal values come from the contracts; see catch_experiment).
@@ -75,7 +76,21 @@ struct CatchTrialSpec {
   std::string strategy;       // "predicted" or "measured" (empty: the config's)
   std::string lunge_steps;    // "eq_3_5" or "smallest" (empty: the config's)
   double max_s = 12.0;        // simulated time before the run is given up
+  double startup_s = 0;       // time the pipeline takes to start (a live cell's discovery), added
+                              // to the object's approach so the lunge still comes down in the cell
 };
+
+// A run's scene: the config's first object on a belt along +y at the run's speed, starting
+// where the lunge will come down inside the work volume (a faster belt starts further upstream,
+// and its following is shortened so the object is still in the cell when the bowl comes down),
+// and the commander and tracker as the run asks for them.
+struct CatchScenario {
+  ObjectSpec object;
+  CommanderConfig commander;
+  TrackerConfig tracker;
+  double tolerance_mm = 0;  // bowl radius minus object radius
+};
+CatchScenario catch_scenario(const CellConfig& cell, const CatchTrialSpec& spec);
 
 struct CatchTrialResult {
   bool caught = false;
@@ -101,6 +116,8 @@ struct CatchTrialResult {
   std::vector<double> detection_error_away_mm, detection_error_overhead_mm;
   long sets_without_object = 0;  // processed frame sets with no region
   double wall_s = 0;             // the run's own compute time
+  bool error_parts = true;       // the three parts above were measured (live: only after a touchdown)
+  std::string report_file;       // live runs: the run's report (docs/run-report.md)
 };
 
 CatchTrialResult run_catch_trial(const CatchCell& cell, const CatchTrialSpec& spec);

@@ -872,6 +872,55 @@ TEST(Cli, TheCatchExperimentReproducesTable32) {
           << "cell " << c << " run " << run;
 }
 
+// In real time over DDS: every Table 3.2 cell, each run a live cell (every component on its own
+// participant) with the run's Δq written into its own contracts; the lags are the pipeline's,
+// measured, and the Δq shows in the tracker's measured rate.
+TEST(Cli, TheCatchExperimentRunsInRealTimeOverDds) {
+  const auto out = tmp("experiment_live");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const auto r =
+      run_cli("experiment catch --realtime --runs 1" + common(153) + " --out " + out + " --json " + out + "/c.json",
+              "experiment_live");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  const auto j = load_json(out + "/c.json");
+  EXPECT_EQ(j["clock"], "real time over DDS");
+  EXPECT_EQ(j["table_lags"], "measured");
+  ASSERT_EQ(j["cells"].size(), 6u);
+  for (const auto& c : j["cells"]) {
+    const double dq = c["dq_ms"].get<double>();
+    ASSERT_EQ(c["runs"].get<int>(), 1);
+    EXPECT_EQ(c["caught"].get<int>(), 1) << c.dump();
+    EXPECT_NEAR(c["speed_mm_s"].get<double>(), c["nominal_speed_mm_s"].get<double>(),
+                0.06 * c["nominal_speed_mm_s"].get<double>());
+    // measured from the stamps: capture to tracked state well inside the detection budget,
+    // and a measurement waits at most one Δq for the tracking line
+    EXPECT_GT(c["lags_ms"]["processing"]["median"].get<double>(), 0.0);
+    EXPECT_LT(c["lags_ms"]["processing"]["median"].get<double>(), 30.0);
+    EXPECT_LE(c["lags_ms"]["pickup"]["max"].get<double>(), dq + 5.0) << c["lags_ms"].dump();
+    const auto& run = c["runs_detail"][0];
+    const auto report = load_json(run["report_file"].get<std::string>());
+    const auto contracts = manyeyes::dds::ContractSet::load(report["contracts_file"].get<std::string>());
+    EXPECT_DOUBLE_EQ(*contracts.role("tracked_object").period_ms, dq);
+    EXPECT_DOUBLE_EQ(contracts.role("tracked_object").writer.deadline_ms, 1.5 * dq);
+    expect_rate(report, "manyeyes/tracker/object", 1000.0 / dq);
+    EXPECT_TRUE(report["caught"].get<bool>());
+  }
+  EXPECT_LE(j["faster_than_real_time"].get<double>(), 1.0);
+}
+
+// The simulated clock's options are refused with --realtime rather than ignored.
+TEST(Cli, TheRealTimeCatchExperimentRefusesTheSimulatedClocksOptions) {
+  for (const std::string option : {"--lags ours", "--sweeps", "--jobs 2"}) {
+    const auto r = run_cli(
+        "experiment catch --realtime --runs 1 " + option + common(153) + " --out " + tmp("experiment_live_refused"),
+        "experiment_live_refused");
+    EXPECT_EQ(r.code, 2) << option << "\n" << r.out << r.err;
+    EXPECT_NE(r.err.find(option.substr(0, option.find(' '))), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--realtime"), std::string::npos) << r.err;
+  }
+}
+
 // A bad calibration file stops the experiment before any run, naming the file and field.
 TEST(Cli, TheCatchExperimentRefusesABadCalibration) {
   const auto dir = tmp("experiment_bad_calibration");

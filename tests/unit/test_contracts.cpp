@@ -161,3 +161,60 @@ TEST(Contracts, TheDocumentedTableMatchesTheXml) {
   }
   for (const auto& role : kTopicRoles) EXPECT_TRUE(seen.count(role)) << "role " << role << " is not in the table";
 }
+
+// An experiment's run with another Δq and Δf: the edited copy carries the new period with its
+// deadlines and leases in the same ratio, the new property, and nothing else changed.
+TEST(Contracts, AnEditedCopyMovesThePeriodWithItsDeadlinesAndLeases) {
+  const auto out = (std::filesystem::temp_directory_path() / "manyeyes_contract_edited.xml").string();
+  ContractEdit edit;
+  edit.periods_ms["tracked_object"] = 80;
+  edit.properties[{"alter_command", "manyeyes.motion_lag_ms"}] = "260";
+  ContractSet::write_edited(kXml, edit, out);
+  const auto base = ContractSet::load(kXml);
+  const auto base_tracked = base.role("tracked_object");
+  const auto base_detections = base.role("object_detections");
+  const auto set = ContractSet::load(out);  // checked like any contract file
+  const auto& t = set.role("tracked_object");
+  EXPECT_DOUBLE_EQ(*t.period_ms, 80.0);
+  const double ratio = 80.0 / *base_tracked.period_ms;
+  EXPECT_NEAR(t.writer.deadline_ms, base_tracked.writer.deadline_ms * ratio, 1e-6);
+  EXPECT_NEAR(t.reader.deadline_ms, base_tracked.reader.deadline_ms * ratio, 1e-6);
+  EXPECT_NEAR(t.writer.lease_ms, base_tracked.writer.lease_ms * ratio, 1e-6);
+  EXPECT_NEAR(t.reader.lease_ms, base_tracked.reader.lease_ms * ratio, 1e-6);
+  EXPECT_DOUBLE_EQ(t.reader.latency_budget_ms, base_tracked.reader.latency_budget_ms);  // budgets stay
+  EXPECT_DOUBLE_EQ(set.number("alter_command", "manyeyes.motion_lag_ms"), 260.0);
+  // every other role as it was
+  EXPECT_DOUBLE_EQ(*set.role("object_detections").period_ms, *base_detections.period_ms);
+  EXPECT_DOUBLE_EQ(set.role("object_detections").writer.deadline_ms, base_detections.writer.deadline_ms);
+  EXPECT_DOUBLE_EQ(*set.role("alter_command").period_ms, *base.role("alter_command").period_ms);
+}
+
+TEST(Contracts, AnEditThatCannotApplyIsRefusedByName) {
+  const auto out = (std::filesystem::temp_directory_path() / "manyeyes_contract_bad_edit.xml").string();
+  auto refused = [&](const ContractEdit& e, const std::string& needle) {
+    try {
+      ContractSet::write_edited(kXml, e, out);
+      ADD_FAILURE() << "accepted an edit that should name " << needle;
+    } catch (const InputError& err) {
+      EXPECT_NE(std::string(err.what()).find(needle), std::string::npos) << err.what();
+    }
+  };
+  ContractEdit unknown;
+  unknown.periods_ms["tracked_objects"] = 80;
+  refused(unknown, "tracked_objects");
+  ContractEdit no_period;
+  no_period.periods_ms["alarm"] = 80;  // an event topic
+  refused(no_period, "alarm.writer property manyeyes.period_ms");
+  ContractEdit zero;
+  zero.periods_ms["tracked_object"] = 0;
+  refused(zero, "must be > 0");
+  ContractEdit property;
+  property.properties[{"tracked_object", "manyeyes.motion_lag_ms"}] = "1";
+  refused(property, "tracked_object.writer property manyeyes.motion_lag_ms");
+  // an edit that writes fine but breaks the contracts is refused when loaded: a Δq of 20 ms
+  // cannot hold the detection chain's budgets
+  ContractEdit tight;
+  tight.periods_ms["tracked_object"] = 20;
+  ContractSet::write_edited(kXml, tight, out);
+  expect_violation(out, {"tracked_object.writer", "manyeyes.chain"});
+}

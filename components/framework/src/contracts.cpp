@@ -1,5 +1,6 @@
 #include "manyeyes/dds/contracts.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -7,6 +8,7 @@
 #include <fastrtps/attributes/PublisherAttributes.h>
 #include <fastrtps/attributes/SubscriberAttributes.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <tinyxml2.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 namespace manyeyes::dds {
@@ -14,10 +16,9 @@ namespace manyeyes::dds {
 using namespace eprosima::fastdds::dds;
 namespace xml = eprosima::fastrtps::xmlparser;
 
-const std::vector<std::string> kTopicRoles = {"camera_frame",      "camera_info",   "joint_state",
-                                              "object_detections", "occupancy_map", "tracked_object",
-                                              "alter_command",     "alarm",         "sim_truth",
-                                              "lamp"};
+const std::vector<std::string> kTopicRoles = {
+    "camera_frame",   "camera_info",   "joint_state", "object_detections", "occupancy_map",
+    "tracked_object", "alter_command", "alarm",       "sim_truth",         "lamp"};
 
 namespace {
 
@@ -68,7 +69,102 @@ std::vector<std::string> split_words(const std::string& s) {
   return out;
 }
 
+// Every <data_writer>/<data_reader> element with this profile_name, wherever it sits.
+void find_profiles(tinyxml2::XMLElement* e, const std::string& name, std::vector<tinyxml2::XMLElement*>& out) {
+  for (auto* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
+    const char* pn = c->Attribute("profile_name");
+    if (pn && name == pn && (std::string(c->Name()) == "data_writer" || std::string(c->Name()) == "data_reader"))
+      out.push_back(c);
+    find_profiles(c, name, out);
+  }
+}
+
+tinyxml2::XMLElement* child_path(tinyxml2::XMLElement* e, std::initializer_list<const char*> path) {
+  for (const char* p : path) {
+    if (!e) return nullptr;
+    e = e->FirstChildElement(p);
+  }
+  return e;
+}
+
+// A <sec>/<nanosec> duration scaled by `ratio`; infinite (or symbolic) durations stay.
+void scale_duration(tinyxml2::XMLElement* d, double ratio) {
+  if (!d) return;
+  auto* sec = d->FirstChildElement("sec");
+  auto* nsec = d->FirstChildElement("nanosec");
+  int64_t s = 0, n = 0;
+  if (sec && sec->QueryInt64Text(&s) != tinyxml2::XML_SUCCESS) return;
+  if (nsec && nsec->QueryInt64Text(&n) != tinyxml2::XML_SUCCESS) return;
+  if (!sec && !nsec) return;
+  const int64_t total = std::llround(static_cast<double>(s * 1000000000LL + n) * ratio);
+  if (!sec) sec = d->InsertNewChildElement("sec");
+  if (!nsec) nsec = d->InsertNewChildElement("nanosec");
+  sec->SetText(static_cast<int64_t>(total / 1000000000));
+  nsec->SetText(static_cast<int64_t>(total % 1000000000));
+}
+
+tinyxml2::XMLElement* property_value(tinyxml2::XMLElement* writer, const std::string& name) {
+  for (auto* p = child_path(writer, {"propertiesPolicy", "properties", "property"}); p;
+       p = p->NextSiblingElement("property")) {
+    auto* n = p->FirstChildElement("name");
+    if (n && n->GetText() && name == n->GetText()) return p->FirstChildElement("value");
+  }
+  return nullptr;
+}
+
+std::string number_text(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
 }  // namespace
+
+void ContractSet::write_edited(const std::string& path, const ContractEdit& edit, const std::string& out_path) {
+  tinyxml2::XMLDocument doc;
+  if (doc.LoadFile(path.c_str()) != tinyxml2::XML_SUCCESS)
+    throw InputError(path, "(xml)", doc.ErrorStr() ? doc.ErrorStr() : "(unreadable)",
+                     "must be a readable Fast DDS XML profiles file");
+  auto profiles_of = [&](const std::string& role) {
+    if (std::find(kTopicRoles.begin(), kTopicRoles.end(), role) == kTopicRoles.end())
+      throw InputError(path, "topic role", role, "one of the workcell's topic roles (manyeyes contracts lists them)");
+    std::vector<tinyxml2::XMLElement*> writer, reader;
+    find_profiles(doc.RootElement(), role + ".writer", writer);
+    find_profiles(doc.RootElement(), role + ".reader", reader);
+    if (writer.size() != 1 || reader.size() != 1)
+      throw InputError(path, "profiles of role " + role,
+                       std::to_string(writer.size()) + " writer, " + std::to_string(reader.size()) + " reader",
+                       "exactly one of each");
+    return std::make_pair(writer[0], reader[0]);
+  };
+  for (const auto& [role, period_ms] : edit.periods_ms) {
+    const auto [writer, reader] = profiles_of(role);
+    auto* value = property_value(writer, "manyeyes.period_ms");
+    double old_ms = 0;
+    if (!value || value->QueryDoubleText(&old_ms) != tinyxml2::XML_SUCCESS || !(old_ms > 0))
+      throw InputError(path, role + ".writer property manyeyes.period_ms",
+                       value && value->GetText() ? value->GetText() : "(missing)",
+                       "a role whose period is changed must have a period > 0");
+    if (!(period_ms > 0) || !std::isfinite(period_ms))
+      throw InputError(out_path, role + " period", number_text(period_ms) + " ms", "must be > 0");
+    value->SetText(number_text(period_ms).c_str());
+    const double ratio = period_ms / old_ms;
+    for (auto* profile : {writer, reader}) {
+      scale_duration(child_path(profile, {"qos", "deadline", "period"}), ratio);
+      scale_duration(child_path(profile, {"qos", "liveliness", "lease_duration"}), ratio);
+    }
+  }
+  for (const auto& [key, text] : edit.properties) {
+    const auto [writer, reader] = profiles_of(key.first);
+    auto* value = property_value(writer, key.second);
+    if (!value)
+      throw InputError(path, key.first + ".writer property " + key.second, "(missing)",
+                       "only a property the contract defines can be changed");
+    value->SetText(text.c_str());
+  }
+  if (doc.SaveFile(out_path.c_str()) != tinyxml2::XML_SUCCESS)
+    throw InputError(out_path, "(file)", "(cannot write)", "the edited contract file must be writable");
+}
 
 TimeNs TopicContract::period() const {
   if (!period_ms) throw std::logic_error("topic role " + role + " has no manyeyes.period_ms");

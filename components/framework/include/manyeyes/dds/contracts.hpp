@@ -45,6 +45,15 @@ struct TopicContract {
   TimeNs period() const;
 };
 
+// Changes to a contract file, for a run that needs other timing than the checked-in file's
+// (an experiment's Δq or Δf). A role's new period carries its deadlines and liveliness leases
+// with it, in the same ratio to the period as in the source file, so the edited contract is as
+// tight as the original rather than broken by the change.
+struct ContractEdit {
+  std::map<std::string, double> periods_ms;                               // role -> manyeyes.period_ms
+  std::map<std::pair<std::string, std::string>, std::string> properties;  // (role, property) -> value
+};
+
 class ContractSet {
  public:
   // Loads the XML into Fast DDS (so endpoints can be created from its profiles), reads every
@@ -54,6 +63,11 @@ class ContractSet {
   // Every violation, one message each (empty when the contracts hold). Throws InputError when
   // the file cannot be read at all.
   static std::vector<std::string> check(const std::string& xml_path);
+  // Writes xml_path with `edit` applied to out_path (the rest of the file as it was). Throws
+  // InputError naming the file and role for an unknown role, a role without a period, a
+  // period <= 0 or a property the role's writer profile does not have; the result is checked
+  // when it is loaded.
+  static void write_edited(const std::string& xml_path, const ContractEdit& edit, const std::string& out_path);
 
   const TopicContract& role(const std::string& name) const;
   const std::string& file() const { return file_; }

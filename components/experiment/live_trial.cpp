@@ -1,0 +1,163 @@
+#include "live_trial.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <iomanip>
+#include <thread>
+
+#include "cli/json_out.hpp"
+#include "cli/registry.hpp"
+#include "evaluator/evaluator.hpp"
+#include "manyeyes/dds/contracts.hpp"
+
+namespace manyeyes {
+
+namespace {
+
+// The experiment's cell with the run's scene in it.
+CellConfig run_cell(const LiveCatchCell& live, const CatchTrialSpec& spec) {
+  CellConfig cell = live.cell;
+  CatchTrialSpec s = spec;
+  s.startup_s = live.startup_s;
+  const CatchScenario scenario = catch_scenario(cell, s);
+  cell.objects = {scenario.object};
+  cell.commander = scenario.commander;
+  cell.tracker = scenario.tracker;
+  cell.render.seed = spec.seed;
+  cell.robot.motion_lag_ms = -1;  // Δf is the run's contract
+  if (spec.cameras > 0) {
+    std::vector<CameraPlacement> kept;
+    for (const auto& c : cell.cameras)
+      if (c.placed && static_cast<int>(kept.size()) < spec.cameras) kept.push_back(c);
+    cell.cameras = kept;
+  }
+  return cell;
+}
+
+long number_or(const nlohmann::json& j, const char* key, long fallback) {
+  return j.contains(key) && j[key].is_number() ? j[key].get<long>() : fallback;
+}
+
+}  // namespace
+
+CatchTrialResult run_live_catch_trial(const LiveCatchCell& live, const CatchTrialSpec& spec,
+                                      const std::string& run_name) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const std::string dir = live.work_dir + "/" + run_name;
+  std::filesystem::create_directories(dir);
+
+  // the run's contracts: Δq and Δf written into a copy of the experiment's file
+  dds::ContractEdit edit;
+  edit.periods_ms["tracked_object"] = ns_to_ms(spec.timing.tracking_period);
+  {
+    std::ostringstream df;
+    df << ns_to_ms(spec.timing.motion_lag);
+    edit.properties[{"alter_command", "manyeyes.motion_lag_ms"}] = df.str();
+  }
+  const std::string contracts_path = dir + "/contracts.xml";
+  dds::ContractSet::write_edited(live.qos_path, edit, contracts_path);
+  const auto contracts = dds::ContractSet::load(contracts_path);
+
+  SteadyClock clock;
+  dds::RunContext run{run_cell(live, spec), dir, {}, 0, "", live.calibration_dir, live.collage_dir};
+  CatchTrialResult out;
+  out.tolerance_mm = 1e3 * (run.cell.robot.geometry.tool_radius_m - run.cell.objects.front().radius_m);
+  // Everything but the world first: building the components (renderers, participants) takes
+  // 0.7-3 s here, and the belt must not run meanwhile. The world's t = 0 is when it is built.
+  ComponentGroup cell, world;
+  for (const auto& name : component_names())
+    if (name != "world") cell.add(name, contracts, live.domain, clock, run);
+  run.run_start = clock.now();
+  dds::Node eval_node("evaluator", contracts, live.domain, clock);
+  Evaluator eval(eval_node, run, s_to_ns(1.5));
+  world.add("world", contracts, live.domain, clock, run);
+  eval_node.start();
+  world.start();
+  cell.start();
+
+  const double object_r = run.cell.objects.front().radius_m;
+  std::string ended;
+  double next_progress = 1.0;
+  for (;;) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const double t = ns_to_s(clock.now() - run.run_start);
+    if (live.progress && t >= next_progress) {
+      *live.progress << "  " << run_name << " [" << std::fixed << std::setprecision(1) << t << " s] " << eval.progress()
+                     << "\n"
+                     << std::defaultfloat << std::flush;
+      next_progress += 1.0;
+    }
+    if (eval.touched_down()) break;
+    if (const auto p = eval.object_position(); p && p->y() - object_r > run.cell.occupancy.bounds_max.y()) {
+      ended = "object left the cell";
+      break;
+    }
+    if (t >= spec.max_s) break;
+  }
+  const TimeNs until = clock.now();
+  eval.close();
+  nlohmann::json report = eval.report_at(until);
+  nlohmann::json components = cell.report();
+  components.update(world.report());
+  cell.stop();
+  world.stop();
+  const auto& commander = components["commander"]["component"];
+  const auto& robot = components["robot"]["component"];
+  // the plan that committed the lunge: the newest whose Alters could still move the arm before
+  // touchdown (Δf before it), and not before the lunge began
+  std::optional<Evaluator::LungeErrorParts> parts;
+  if (const TimeNs lunge = number_or(commander, "lunge_start_ns", 0); lunge > 0 && !report["touchdown_s"].is_null()) {
+    const TimeNs touchdown = run.run_start + s_to_ns(report["touchdown_s"].get<double>());
+    parts = eval.lunge_error_parts(std::max(lunge, touchdown - spec.timing.motion_lag));
+  }
+  out.processing_lag_ms = eval.processing_lags_ms();
+  out.pickup_wait_ms = eval.pickup_waits_ms();
+  eval_node.stop();
+
+  out.caught = report["caught"].get<bool>();
+  if (!report["lunge_error_mm"].is_null()) {
+    out.error_mm = report["lunge_error_mm"].get<double>();
+    out.touchdown_s = report["touchdown_s"].get<double>();
+    out.outcome = out.caught ? "caught" : "missed";
+  }
+  const auto& speed = report["object_speed_mm_s"];
+  if (speed.value("samples", 0) > 0) {
+    out.speed_mean_mm_s = speed["mean"].get<double>();
+    out.speed_stdev_mm_s = speed["stdev"].get<double>();
+  }
+  out.alters = number_or(commander, "alters_sent", 0);
+  out.replans = number_or(commander, "replans", 0);
+  out.constraint_violations = number_or(commander, "constraint_violations", 0);
+  out.lunges_deferred = number_or(commander, "lunges_deferred", 0);
+  out.impact_sigma_mm = commander.value("impact_sigma_mm", 0.0);
+  out.phase_at_end = commander.value("phase", "");
+  out.alters_rejected = number_or(robot, "alters_rejected", 0);
+  for (const auto& a : report["alarm_log"])
+    if (a.value("kind", "") == "alter_rejected") {
+      out.first_rejection = a.value("detail", "");
+      break;
+    }
+  if (const auto it = report["topics"].find("manyeyes/occupancy/detections"); it != report["topics"].end())
+    out.frame_sets = (*it)["samples"].get<long>();
+  out.error_parts = parts.has_value();
+  if (parts) {
+    out.estimate_error_mm = parts->estimate_mm;
+    out.velocity_error_mm = parts->velocity_mm;
+    out.belt_variation_mm = parts->belt_mm;
+    out.impact_in_ms = parts->impact_in_ms;
+  }
+  if (out.outcome.empty())
+    out.outcome = out.constraint_violations > 0 ? "constraint (3.6)" : (ended.empty() ? "no touchdown" : ended);
+
+  report["components"] = components;
+  report["contracts_file"] = contracts_path;
+  report["calibration_dir"] = live.calibration_dir;
+  report["collage_dir"] = live.collage_dir;
+  out.report_file = dir + "/report.json";
+  write_json(out.report_file, report);
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return out;
+}
+
+}  // namespace manyeyes
