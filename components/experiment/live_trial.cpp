@@ -100,6 +100,7 @@ CatchTrialResult run_live_catch_trial(const LiveCatchCell& live, const CatchTria
   nlohmann::json report = eval.report_at(until);
   nlohmann::json components = cell.report();
   components.update(world.report());
+  clock.stop();  // the run's own clock: wakes every task now rather than at its next tick
   cell.stop();
   world.stop();
   const auto& commander = components["commander"]["component"];
