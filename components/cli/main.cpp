@@ -288,9 +288,6 @@ struct Child {
   pid_t pid;
 };
 
-// The components that turn measurements into commands (everything but the simulated cell).
-bool is_pipeline(const std::string& name) { return name == "occupancy" || name == "tracker" || name == "commander"; }
-
 pid_t spawn(const std::string& self, const std::vector<std::string>& args) {
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("fork failed");
@@ -440,19 +437,24 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
     if (!processes)
       throw InputError("--kill-camera", "value", kill_camera, "needs --processes (a camera process to kill)");
   }
-  run.run_start = clock.now();
+  // in one process the belt starts once the components are built (InProcessCell); component
+  // processes build theirs after the world's t = 0 they are given
+  InProcessCell local;
+  if (processes)
+    run.run_start = clock.now();
+  else
+    local.build(contracts, c.domain, clock, run, &pipeline_run);
   manyeyes::dds::Node eval_node("evaluator", contracts, c.domain, clock);
   Evaluator eval(eval_node, run, s_to_ns(1.5));
   eval_node.start();
 
-  ComponentGroup local;
   std::vector<Child> children;
   if (processes) {
     const std::vector<std::string> base = {"--qos",         c.qos,         "--domain",    std::to_string(c.domain),
                                            "--out",         run.run_dir,   "--run-start", std::to_string(run.run_start),
                                            "--calibration", c.calibration, "--collage",   c.collage};
     auto args = [&](std::vector<std::string> a) {
-      const bool pipeline = a.size() > 1 && is_pipeline(a[1]);
+      const bool pipeline = a.size() > 1 && is_pipeline_component(a[1]);
       a.insert(a.end(), {"--config", pipeline && !c.pipeline_config.empty() ? c.pipeline_config : c.config});
       a.insert(a.end(), base.begin(), base.end());
       return a;
@@ -468,8 +470,6 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
     }
     std::cout << "spawned " << children.size() << " component processes\n";
   } else {
-    for (const auto& name : component_names())
-      local.add(name, contracts, c.domain, clock, is_pipeline(name) ? pipeline_run : run);
     local.start();
   }
   std::cout << "running the catch scenario for " << duration << " s (run directory " << run.run_dir << ")\n";

@@ -58,4 +58,33 @@ void ComponentGroup::stop() {
   names_.clear();
 }
 
+bool is_pipeline_component(const std::string& name) {
+  return name == "occupancy" || name == "tracker" || name == "commander";
+}
+
+void InProcessCell::build(const dds::ContractSet& contracts, int domain, Clock& clock, dds::RunContext& run,
+                          const dds::RunContext* pipeline) {
+  for (const auto& name : component_names())
+    if (name != "world")
+      others_.add(name, contracts, domain, clock, pipeline && is_pipeline_component(name) ? *pipeline : run);
+  run.run_start = clock.now();
+  world_.add("world", contracts, domain, clock, run);
+}
+
+void InProcessCell::start() {
+  world_.start();
+  others_.start();
+}
+
+nlohmann::json InProcessCell::report() const {
+  nlohmann::json j = world_.report();
+  j.update(others_.report());
+  return j;
+}
+
+void InProcessCell::stop() {
+  others_.stop();
+  world_.stop();
+}
+
 }  // namespace manyeyes

@@ -32,4 +32,26 @@ class ComponentGroup {
   std::vector<std::string> names_;
 };
 
+// A whole simulated cell in one process: every component of component_names(). The world is
+// built last, in its own group, and its belt starts (run.run_start, set by build) only once the
+// others are built: building the renderers and participants takes 0.7-3 s on a small machine,
+// and the object must not move meanwhile. It starts first, so the cameras see it from their
+// first frame.
+class InProcessCell {
+ public:
+  // `pipeline` (optional): the context of the occupancy builder, tracker and commander, when
+  // they get a config of their own.
+  void build(const dds::ContractSet& contracts, int domain, Clock& clock, dds::RunContext& run,
+             const dds::RunContext* pipeline = nullptr);
+  void start();
+  nlohmann::json report() const;
+  void stop();
+
+ private:
+  ComponentGroup world_, others_;
+};
+
+// The components that turn measurements into commands (everything but the simulated cell).
+bool is_pipeline_component(const std::string& name);
+
 }  // namespace manyeyes

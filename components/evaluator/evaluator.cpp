@@ -284,6 +284,31 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
   j["alarms_steady_state"] = nlohmann::json::object();
   for (const auto& [k, v] : alarms_steady_) j["alarms_steady_state"][k] = v;
   j["alarm_log"] = alarm_log_;
+  // After the warm-up, deadline misses grouped into episodes (misses under 200 ms apart are one):
+  // a machine that stalls for a moment misses on every endpoint at once, one short episode; a
+  // contract the cell cannot keep misses all along, one episode as long as the run.
+  {
+    std::vector<TimeNs> misses;
+    for (const auto& [t, kind] : alarm_times_)
+      if (t >= warmup_end_ &&
+          (kind == dds::alarm_kind::kDeadlineOffered || kind == dds::alarm_kind::kDeadlineRequested))
+        misses.push_back(t);
+    std::sort(misses.begin(), misses.end());
+    long episodes = 0;
+    double span_ms = 0, longest_ms = 0;
+    for (std::size_t i = 0; i < misses.size();) {
+      std::size_t k = i;
+      while (k + 1 < misses.size() && misses[k + 1] - misses[k] <= 200 * kNsPerMs) ++k;
+      const double span = ns_to_ms(misses[k] - misses[i]);
+      ++episodes;
+      span_ms += span;
+      longest_ms = std::max(longest_ms, span);
+      i = k + 1;
+    }
+    j["deadline_miss_episodes"] = {
+        {"alarms", misses.size()}, {"episodes", episodes}, {"total_ms", span_ms}, {"longest_ms", longest_ms}};
+  }
+  j["run_start_ns"] = run_.run_start;
   j["measured_s"] = ns_to_s(until - run_.run_start);
   j["warmup_s"] = ns_to_s(warmup_end_ - run_.run_start);
   return j;

@@ -63,17 +63,11 @@ CatchTrialResult run_live_catch_trial(const LiveCatchCell& live, const CatchTria
   dds::RunContext run{run_cell(live, spec), dir, {}, 0, "", live.calibration_dir, live.collage_dir};
   CatchTrialResult out;
   out.tolerance_mm = 1e3 * (run.cell.robot.geometry.tool_radius_m - run.cell.objects.front().radius_m);
-  // Everything but the world first: building the components (renderers, participants) takes
-  // 0.7-3 s here, and the belt must not run meanwhile. The world's t = 0 is when it is built.
-  ComponentGroup cell, world;
-  for (const auto& name : component_names())
-    if (name != "world") cell.add(name, contracts, live.domain, clock, run);
-  run.run_start = clock.now();
+  InProcessCell cell;
+  cell.build(contracts, live.domain, clock, run);  // the belt starts once the components are built
   dds::Node eval_node("evaluator", contracts, live.domain, clock);
   Evaluator eval(eval_node, run, s_to_ns(1.5));
-  world.add("world", contracts, live.domain, clock, run);
   eval_node.start();
-  world.start();
   cell.start();
 
   const double object_r = run.cell.objects.front().radius_m;
@@ -98,11 +92,9 @@ CatchTrialResult run_live_catch_trial(const LiveCatchCell& live, const CatchTria
   const TimeNs until = clock.now();
   eval.close();
   nlohmann::json report = eval.report_at(until);
-  nlohmann::json components = cell.report();
-  components.update(world.report());
+  const nlohmann::json components = cell.report();
   clock.stop();  // the run's own clock: wakes every task now rather than at its next tick
   cell.stop();
-  world.stop();
   const auto& commander = components["commander"]["component"];
   const auto& robot = components["robot"]["component"];
   // the plan that committed the lunge: the newest whose Alters could still move the arm before

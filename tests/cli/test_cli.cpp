@@ -345,11 +345,13 @@ TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
   EXPECT_LT(j["lags_ms"]["detection"]["measured"].get<double>(), j["lags_ms"]["detection"]["model_max"].get<double>());
   EXPECT_GT(j["lags_ms"]["detection"]["distribution"]["samples"].get<long>(), 100);
   // No sustained deadline misses in steady state. A contract the cell cannot keep misses every
-  // period (hundreds in a run); a shared 2-core machine stalls now and then for a few tens of
-  // ms, which shows as a handful of misses, reported in the alarms, not hidden.
-  const long misses = j["alarms_steady_state"].value("deadline_missed_offered", 0L) +
-                      j["alarms_steady_state"].value("deadline_missed_requested", 0L);
-  EXPECT_LE(misses, 12) << j["alarm_log"].dump(1);
+  // period, one episode as long as the run. This 2-core VM stalls the whole process for 50-100
+  // ms in about one 7 s run in ten (every task late at once, cause outside the pipeline: seen
+  // with the clock's sleeps lock-free too), which misses on every endpoint at once (26-66
+  // alarms, one short episode): reported in the alarms, not hidden, and not a broken contract.
+  const auto& episodes = j["deadline_miss_episodes"];
+  EXPECT_LE(episodes["episodes"].get<long>(), 2) << episodes.dump() << j["alarm_log"].dump(1);
+  EXPECT_LE(episodes["longest_ms"].get<double>(), 400.0) << episodes.dump() << j["alarm_log"].dump(1);
   for (const auto& [kind, n] : j["alarms_steady_state"].items())
     EXPECT_LE(n.get<long>(), j["alarms"].value(kind, 0L)) << kind;
 }
