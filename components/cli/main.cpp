@@ -383,11 +383,12 @@ int cmd_experiment_catch(const Common& c, CatchExperimentOptions o, const std::s
     live.collage_dir = c.collage;
     live.work_dir = out + "/runs";
     live.progress = &std::cerr;
+    live.stop = &g_stop;
     std::cout << "catch experiment: in real time over DDS on domain " << c.domain << ", each run a live cell (" << out
               << "/runs/<run>/: its contracts and report), calibration " << c.calibration << ", collage " << c.collage
               << "\n";
     trial = [live](const CatchTrialSpec& spec, const std::string& name) {
-      if (g_stop) throw std::runtime_error("interrupted");
+      if (g_stop) throw Interrupted();
       return run_live_catch_trial(live, spec, name);
     };
   } else {

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <filesystem>
 #include <iomanip>
 #include <mutex>
@@ -229,14 +230,26 @@ nlohmann::json run_catch_experiment(const CellConfig& cell, int all_cameras, con
   std::mutex out_mutex;
   std::size_t finished = 0;
   double simulated_s = 0;
+  std::exception_ptr failure;  // the first run's error: the others stop, and it is rethrown here
   auto worker = [&] {
     for (std::size_t j = next++; j < jobs.size(); j = next++) {
+      {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        if (failure) return;
+      }
       const Job& job = jobs[j];
       std::ostringstream name;
       name << (points[job.point].sweep == "table" ? "table" : points[job.point].sweep) << "_" << job.point << "_dq"
            << ns_to_ms(job.spec.timing.tracking_period) << "_v" << std::lround(1e3 * points[job.point].spec.speed_m_s)
            << "_run" << job.run + 1;
-      CatchTrialResult r = trial(job.spec, name.str());
+      CatchTrialResult r;
+      try {
+        r = trial(job.spec, name.str());
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        if (!failure) failure = std::current_exception();
+        return;
+      }
       std::lock_guard<std::mutex> lock(out_mutex);
       const Point& p = points[job.point];
       simulated_s += r.touchdown_s >= 0 ? r.touchdown_s : job.spec.max_s;
@@ -256,6 +269,7 @@ nlohmann::json run_catch_experiment(const CellConfig& cell, int all_cameras, con
   std::vector<std::thread> threads;
   for (int t = 0; t < (o.realtime ? 1 : std::max(1, o.jobs)); ++t) threads.emplace_back(worker);
   for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
 
   nlohmann::json result;
   const TrialTiming nominal = nominal_timing(contracts, cell.robot, o.table_lags);

@@ -83,6 +83,7 @@ CatchTrialResult run_live_catch_trial(const LiveCatchCell& live, const CatchTria
       next_progress += 1.0;
     }
     if (eval.touched_down()) break;
+    if (live.stop && live.stop->load()) break;
     if (const auto p = eval.object_position(); p && p->y() - object_r > run.cell.occupancy.bounds_max.y()) {
       ended = "object left the cell";
       break;
@@ -90,6 +91,7 @@ CatchTrialResult run_live_catch_trial(const LiveCatchCell& live, const CatchTria
     if (t >= spec.max_s) break;
   }
   const TimeNs until = clock.now();
+  const bool interrupted = live.stop && live.stop->load() && !eval.touched_down();
   eval.close();
   nlohmann::json report = eval.report_at(until);
   const nlohmann::json components = cell.report();
@@ -107,6 +109,7 @@ CatchTrialResult run_live_catch_trial(const LiveCatchCell& live, const CatchTria
   out.processing_lag_ms = eval.processing_lags_ms();
   out.pickup_wait_ms = eval.pickup_waits_ms();
   eval_node.stop();
+  if (interrupted) throw Interrupted();
 
   out.caught = report["caught"].get<bool>();
   if (!report["lunge_error_mm"].is_null()) {

@@ -12,7 +12,9 @@
 //
 // The sensing lags are the live pipeline's, measured from the samples' stamps. A run is seeded
 // (belt, noise) but not repeatable to the sample: thread and network timing vary.
+#include <atomic>
 #include <ostream>
+#include <stdexcept>
 #include <string>
 
 #include "catch_trial.hpp"
@@ -28,9 +30,15 @@ struct LiveCatchCell {
   std::string work_dir;              // each run's contracts.xml and report.json go to <work_dir>/<run name>/
   double startup_s = 1.0;            // the cell's start-up (discovery, first track) the object's approach allows for
   std::ostream* progress = nullptr;  // a line a second while a run goes (none when null)
+  const std::atomic<bool>* stop = nullptr;  // set (Ctrl-C): the run ends now and throws Interrupted
 };
 
-// Runs until the bowl touches down, the object leaves the cell or spec.max_s of real time.
+struct Interrupted : std::runtime_error {
+  Interrupted() : std::runtime_error("interrupted: the experiment stopped before its last run") {}
+};
+
+// Runs until the bowl touches down, the object leaves the cell or spec.max_s of real time
+// (Interrupted when live.stop is set first: the cell is shut down cleanly).
 // Throws InputError when the run's contracts cannot hold (e.g. a Δq shorter than the
 // detection chain's budgets) or the cell state is missing.
 CatchTrialResult run_live_catch_trial(const LiveCatchCell& live, const CatchTrialSpec& spec,

@@ -911,6 +911,39 @@ TEST(Cli, TheCatchExperimentRunsInRealTimeOverDds) {
   EXPECT_LE(j["faster_than_real_time"].get<double>(), 1.0);
 }
 
+// A run whose generated contracts cannot hold stops the experiment with the contract's error
+// (exit 2, the generated file named), not a crash: here a contract file that holds at Δq 100 ms
+// with 30 ms budgets on the tracker's topic, which the table's Δq 40 ms cannot fit.
+TEST(Cli, ARealTimeRunWhoseContractsCannotHoldStopsTheExperimentByName) {
+  const auto out = tmp("experiment_live_contracts");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  std::string xml = read(kQos);
+  const auto start = xml.find("profile_name=\"tracked_object.writer\"");
+  const auto end = xml.find("profile_name=\"alter_command.writer\"");
+  ASSERT_NE(start, std::string::npos);
+  ASSERT_NE(end, std::string::npos);
+  std::string part = xml.substr(start, end - start);
+  auto replace_all = [&](const std::string& from, const std::string& to) {
+    for (auto at = part.find(from); at != std::string::npos; at = part.find(from, at + to.size()))
+      part.replace(at, from.size(), to);
+  };
+  replace_all("<nanosec>5000000</nanosec>", "<nanosec>30000000</nanosec>");    // budgets 5 -> 30 ms
+  replace_all("<nanosec>60000000</nanosec>", "<nanosec>150000000</nanosec>");  // deadlines 60 -> 150 ms
+  replace_all("<value>40</value>", "<value>100</value>");                      // Δq 40 -> 100 ms
+  xml.replace(start, end - start, part);
+  const std::string qos = out + "/contracts.xml";
+  std::ofstream(qos) << xml;
+  ASSERT_TRUE(manyeyes::dds::ContractSet::check(qos).empty()) << "the base file must hold";
+  const auto r = run_cli("experiment catch --realtime --runs 1 --config " + kConfig + " --qos " + qos +
+                             " --domain 153" + cell_state() + " --out " + out,
+                         "experiment_live_contracts");
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find(out + "/runs/"), std::string::npos) << r.err;  // the run's generated file
+  EXPECT_NE(r.err.find("manyeyes.chain"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("terminate"), std::string::npos) << r.err;
+}
+
 // The simulated clock's options are refused with --realtime rather than ignored.
 TEST(Cli, TheRealTimeCatchExperimentRefusesTheSimulatedClocksOptions) {
   for (const std::string option : {"--lags ours", "--sweeps", "--jobs 2"}) {
