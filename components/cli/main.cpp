@@ -820,9 +820,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"constant_velocity", "constant_acceleration"}));
   catch_exp->add_flag("--sweeps", catch_opt.sweeps,
                       "also sweep object speed (to the 3.6 limit), Δq, Δf and camera count, seed's lags and ours");
-  catch_exp->add_option("--sweep-runs", catch_opt.sweep_runs, "runs per sweep point")
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
+  auto* catch_sweep_runs =
+      catch_exp->add_option("--sweep-runs", catch_opt.sweep_runs, "runs per sweep point (with --sweeps)")
+          ->check(CLI::Range(1, 1000))
+          ->capture_default_str();
   catch_exp->add_option("--out", common.out, "directory for the plots and the figures (default runs/<date-time>)");
   catch_exp->add_option("--json", common.json, "write the figures here (default <out>/catch_experiment.json)");
 
@@ -929,6 +930,9 @@ int main(int argc, char** argv) {
     if (*contracts) return cmd_contracts(common);
     if (*snapshot) return cmd_snapshot(common, snapshot_out, snapshot_timeout);
     if (*catch_exp) {
+      if (!catch_opt.sweeps && catch_sweep_runs->count() > 0)
+        throw InputError("--sweep-runs", "value", std::to_string(catch_opt.sweep_runs),
+                         "only with --sweeps: without them there is no sweep point to run");
       if (catch_opt.realtime && catch_lags_opt->count() > 0)
         throw InputError("--lags", "value", catch_lags,
                          "not with --realtime: a live cell's lags are the pipeline's own, measured from the stamps");

@@ -944,7 +944,8 @@ TEST(Cli, ARealTimeRunWhoseContractsCannotHoldStopsTheExperimentByName) {
   EXPECT_EQ(r.err.find("terminate"), std::string::npos) << r.err;
 }
 
-// The simulated clock's options are refused with --realtime rather than ignored.
+// The simulated clock's options are refused with --realtime rather than ignored, and so are the
+// sweeps' run count without the sweeps.
 TEST(Cli, TheRealTimeCatchExperimentRefusesTheSimulatedClocksOptions) {
   for (const std::string option : {"--lags ours", "--sweeps", "--jobs 2"}) {
     const auto r = run_cli(
@@ -954,6 +955,13 @@ TEST(Cli, TheRealTimeCatchExperimentRefusesTheSimulatedClocksOptions) {
     EXPECT_NE(r.err.find(option.substr(0, option.find(' '))), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("--realtime"), std::string::npos) << r.err;
   }
+  // and the sweeps' run count without the sweeps
+  const auto r =
+      run_cli("experiment catch --runs 1 --sweep-runs 2" + common(153) + " --out " + tmp("experiment_live_refused"),
+              "experiment_sweep_runs_refused");
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("--sweep-runs"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--sweeps"), std::string::npos) << r.err;
 }
 
 // A bad calibration file stops the experiment before any run, naming the file and field.
