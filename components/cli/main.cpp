@@ -446,7 +446,7 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   else
     local.build(contracts, c.domain, clock, run, &pipeline_run);
   manyeyes::dds::Node eval_node("evaluator", contracts, c.domain, clock);
-  Evaluator eval(eval_node, run, s_to_ns(1.5));
+  Evaluator eval(eval_node, run);
   eval_node.start();
 
   std::vector<Child> children;

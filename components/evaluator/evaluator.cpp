@@ -7,6 +7,7 @@
 
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
+#include "manyeyes/statistics.hpp"
 #include "manyeyes/timing_model.hpp"
 
 namespace manyeyes {
@@ -35,11 +36,8 @@ using dds::to_vec3;
 
 // samples kept for the lunge error's parts: a minute of truth at 62.5 Hz
 constexpr std::size_t kHistory = 4000;
-
-Vec3 horizontal(Vec3 v) {
-  v.z() = 0;
-  return v;
-}
+// deadline misses closer than this are one episode (a stall misses on every endpoint within it)
+constexpr TimeNs kMissEpisodeGap = 200 * kNsPerMs;
 
 }  // namespace
 
@@ -261,13 +259,8 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
                             {"distribution", summary(motion_lag_ms_)}};
   j["tracking_error_mm"] = summary(track_error_mm_);
   if (!object_speed_mm_s_.empty()) {
-    double sum = 0, sq = 0;
-    for (double v : object_speed_mm_s_) sum += v;
-    const double mean = sum / static_cast<double>(object_speed_mm_s_.size());
-    for (double v : object_speed_mm_s_) sq += (v - mean) * (v - mean);
-    j["object_speed_mm_s"] = {{"mean", mean},
-                              {"stdev", std::sqrt(sq / static_cast<double>(object_speed_mm_s_.size()))},
-                              {"samples", object_speed_mm_s_.size()}};
+    const MeanStdev speed = mean_stdev(object_speed_mm_s_);
+    j["object_speed_mm_s"] = {{"mean", speed.mean}, {"stdev", speed.stdev}, {"samples", object_speed_mm_s_.size()}};
   } else {
     j["object_speed_mm_s"] = {{"samples", 0}};
   }
@@ -298,7 +291,7 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
     double span_ms = 0, longest_ms = 0;
     for (std::size_t i = 0; i < misses.size();) {
       std::size_t k = i;
-      while (k + 1 < misses.size() && misses[k + 1] - misses[k] <= 200 * kNsPerMs) ++k;
+      while (k + 1 < misses.size() && misses[k + 1] - misses[k] <= kMissEpisodeGap) ++k;
       const double span = ns_to_ms(misses[k] - misses[i]);
       ++episodes;
       span_ms += span;

@@ -24,7 +24,9 @@ nlohmann::json distribution_summary(std::vector<double> v);
 // the alarms, and keeps the newest occupancy map.
 class Evaluator final : public dds::Component {
  public:
-  Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup);
+  // Discovery and the first frames: alarms before it are counted, but not as steady state.
+  static constexpr TimeNs kDefaultWarmup = 1'500'000'000;
+  Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup = kDefaultWarmup);
   // The run report (docs/run-report.md). `measured_until` closes the measurement window.
   nlohmann::json report_at(TimeNs measured_until) const;
   // Writes the newest map as an OctoMap .bt file; false when none arrived.

@@ -14,6 +14,7 @@
 
 #include "evaluator/evaluator.hpp"
 #include "manyeyes/errors.hpp"
+#include "manyeyes/statistics.hpp"
 #include "plot.hpp"
 #include "robot/robot_component.hpp"
 
@@ -40,11 +41,7 @@ struct Point {
   std::vector<CatchTrialResult> results;
 };
 
-double mean_of(const std::vector<double>& v) {
-  double s = 0;
-  for (double x : v) s += x;
-  return v.empty() ? 0 : s / static_cast<double>(v.size());
-}
+double mean_of(const std::vector<double>& v) { return mean_stdev(v).mean; }
 
 nlohmann::json summarise(const Point& p) {
   nlohmann::json j;

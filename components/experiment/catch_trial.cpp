@@ -13,6 +13,7 @@
 #include "manyeyes/errors.hpp"
 #include "manyeyes/occupancy_builder.hpp"
 #include "manyeyes/rx130.hpp"
+#include "manyeyes/statistics.hpp"
 #include "manyeyes/timing_model.hpp"
 #include "manyeyes/tracker_logic.hpp"
 #include "manyeyes/world_model.hpp"
@@ -84,11 +85,6 @@ struct PendingSet {
   TimeNs capture = 0, arrival = 0;
   std::vector<cv::Mat> frames;
 };
-
-Vec3 horizontal(Vec3 v) {
-  v.z() = 0;
-  return v;
-}
 
 }  // namespace
 
@@ -279,14 +275,9 @@ CatchTrialResult run_catch_trial(const CatchCell& catch_cell, const CatchTrialSp
   // a run the commander had to refuse (3.6) ends that way, whatever else happened after
   if (!done && (out.outcome.empty() || out.constraint_violations > 0))
     out.outcome = out.constraint_violations > 0 ? "constraint (3.6)" : "no touchdown";
-  if (!speeds.empty()) {
-    double sum = 0, sq = 0;
-    for (double v : speeds) sum += v;
-    const double mean = sum / static_cast<double>(speeds.size());
-    for (double v : speeds) sq += (v - mean) * (v - mean);
-    out.speed_mean_mm_s = 1e3 * mean;
-    out.speed_stdev_mm_s = 1e3 * std::sqrt(sq / static_cast<double>(speeds.size()));
-  }
+  const MeanStdev speed = mean_stdev(speeds);
+  out.speed_mean_mm_s = 1e3 * speed.mean;
+  out.speed_stdev_mm_s = 1e3 * speed.stdev;
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
 }

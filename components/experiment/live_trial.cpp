@@ -66,7 +66,7 @@ CatchTrialResult run_live_catch_trial(const LiveCatchCell& live, const CatchTria
   InProcessCell cell;
   cell.build(contracts, live.domain, clock, run);  // the belt starts once the components are built
   dds::Node eval_node("evaluator", contracts, live.domain, clock);
-  Evaluator eval(eval_node, run, s_to_ns(1.5));
+  Evaluator eval(eval_node, run);
   eval_node.start();
   cell.start();
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "manyeyes/statistics.hpp"
 #include "manyeyes/world_model.hpp"
 
 using namespace manyeyes;
@@ -55,4 +56,13 @@ TEST(WorldModel, TheVariationIsSeeded) {
   const TimeNs t = ms_to_ns(1234);
   EXPECT_EQ(a.at(t)[0].position, b.at(t)[0].position);
   EXPECT_NE(a.at(t)[0].position, c.at(t)[0].position);
+}
+
+TEST(Statistics, MeanAndPopulationStdev) {
+  const auto s = mean_stdev({2, 4, 4, 4, 5, 5, 7, 9});
+  EXPECT_DOUBLE_EQ(s.mean, 5.0);
+  EXPECT_DOUBLE_EQ(s.stdev, 2.0);
+  const auto none = mean_stdev({});
+  EXPECT_EQ(none.mean, 0.0);
+  EXPECT_EQ(none.stdev, 0.0);
 }

@@ -10,6 +10,12 @@ inline Mat3 rot_x(double a) { return Eigen::AngleAxisd(a, Vec3::UnitX()).toRotat
 inline Mat3 rot_y(double a) { return Eigen::AngleAxisd(a, Vec3::UnitY()).toRotationMatrix(); }
 inline Mat3 rot_z(double a) { return Eigen::AngleAxisd(a, Vec3::UnitZ()).toRotationMatrix(); }
 
+// The horizontal part of a vector (z = 0): catch errors are measured across the belt.
+inline Vec3 horizontal(Vec3 v) {
+  v.z() = 0;
+  return v;
+}
+
 // A tool pose in the world frame.
 struct Pose {
   Vec3 position = Vec3::Zero();
