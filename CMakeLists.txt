@@ -67,6 +67,7 @@ add_library(manyeyes_core STATIC
   components/core/src/cell_config.cpp
   components/core/src/world_model.cpp
   components/core/src/scene_renderer.cpp
+  components/core/src/sensor_response.cpp
   components/core/src/alter_controller.cpp
   components/core/src/silhouette.cpp
   components/core/src/occupancy_grid.cpp
@@ -86,6 +87,8 @@ target_link_libraries(manyeyes_core
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
   PRIVATE yaml-cpp manyeyes_warnings)
 add_library(manyeyes::core ALIAS manyeyes_core)
+# The sensor response is the one full-image pass of every rendered frame: vectorised at -O3.
+set_source_files_properties(components/core/src/sensor_response.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 
 # ---- storage: MCAP recordings (no DDS) ---------------------------------------------------
 find_package(PkgConfig REQUIRED)
@@ -122,6 +125,7 @@ add_library(manyeyes_components STATIC
   components/cli/registry.cpp
   components/cli/bench.cpp
   components/cli/bench_occupancy.cpp
+  components/cli/bench_render.cpp
   components/cli/timing_command.cpp
   components/cli/recording_commands.cpp
   components/recorder/recorder.cpp

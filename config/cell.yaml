@@ -26,6 +26,7 @@ render:
   noise_sigma: 2.0     # grey levels of Gaussian sensor noise
   gain_flicker: 0.01   # each frame's gain varies by this (standard deviation)
   seed: 1
+  threads: 2           # the simulated camera array renders a set's cameras concurrently on these
 
 robot:
   # tool pointing down, about 0.45 m above the belt

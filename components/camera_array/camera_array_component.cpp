@@ -33,6 +33,7 @@ CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContex
     : node_(node),
       kinematics_(run.cell.robot.geometry),
       object_specs_(run.cell.objects),
+      pool_(run.cell.render.threads),
       period_(node.contract("camera_frame").period()) {
   for (const auto& placement : run.cell.cameras) {
     const int id = placement.id;
@@ -42,7 +43,13 @@ CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContex
     Camera c{id,
              std::make_unique<SceneRenderer>(truth, run.cell.render.noise_sigma, run.cell.render.gain_flicker,
                                              run.cell.render.seed * 101 + id, run.cell.table_height_m),
-             &node.writer<CameraFramePubSubType>(dds::topics::camera_frame(id), "camera_frame"), nullptr};
+             &node.writer<CameraFramePubSubType>(dds::topics::camera_frame(id), "camera_frame"), nullptr, {}};
+    c.frame.camera_id(static_cast<uint32_t>(id));
+    const cv::Size size = c.renderer->background().size();
+    c.frame.width(static_cast<uint32_t>(size.width));
+    c.frame.height(static_cast<uint32_t>(size.height));
+    c.frame.step(static_cast<uint32_t>(size.width));
+    c.frame.pixels().resize(static_cast<std::size_t>(size.area()));
     auto* info_writer = &node.writer<CameraInfoPubSubType>(dds::topics::camera_info(id), "camera_info");
     c.calibration = std::make_unique<dds::CalibrationPublisher>(
         run.calibration_dir, id, placement.intrinsics.width, placement.intrinsics.height,
@@ -106,17 +113,15 @@ void CameraArrayComponent::capture(TimeNs t) {
   }
   const Scene scene = workcell_scene(robot ? &*robot : nullptr, lit, objects);
   const auto index = static_cast<std::uint64_t>(t / period_);
-  for (auto& c : cameras_) {
-    c.renderer->render(scene, index * 64 + static_cast<std::uint64_t>(c.id), image_);
-    frame_.camera_id(static_cast<uint32_t>(c.id));
-    frame_.frame_index(index);
-    frame_.capture_ns(static_cast<unsigned long long>(t));
-    frame_.width(static_cast<uint32_t>(image_.cols));
-    frame_.height(static_cast<uint32_t>(image_.rows));
-    frame_.step(static_cast<uint32_t>(image_.cols));
-    frame_.pixels().assign(image_.datastart, image_.dataend);
-    c.frames->write(frame_, t);  // source timestamp = capture stamp
-  }
+  pool_.run(cameras_.size(), [&](std::size_t k) {
+    Camera& c = cameras_[k];
+    cv::Mat image(static_cast<int>(c.frame.height()), static_cast<int>(c.frame.width()), CV_8UC1,
+                  c.frame.pixels().data());
+    c.renderer->render(scene, index * 64 + static_cast<std::uint64_t>(c.id), image);
+    c.frame.frame_index(index);
+    c.frame.capture_ns(static_cast<unsigned long long>(t));
+    c.frames->write(c.frame, t);  // source timestamp = capture stamp
+  });
   ++frames_;
   lamp_lit_frames_ += lit;
 }

@@ -10,6 +10,7 @@
 #include "manyeyes/dds/component.hpp"
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/scene_renderer.hpp"
+#include "manyeyes/worker_pool.hpp"
 
 namespace manyeyes {
 
@@ -23,6 +24,8 @@ namespace manyeyes {
 // Like a real camera driver it publishes the calibration it finds in the calibration
 // directory (camera_<id>.yaml, from `manyeyes calibrate`), again whenever the file changes,
 // never the simulator's truth; an uncalibrated camera publishes frames and no camera info.
+// The cameras of a set are rendered concurrently (render.threads) and each frame is written
+// as soon as it is drawn, so the last camera's capture-to-reception stays within Δs's budget.
 class CameraArrayComponent final : public dds::Component {
  public:
   CameraArrayComponent(dds::Node& node, const dds::RunContext& run);
@@ -34,6 +37,7 @@ class CameraArrayComponent final : public dds::Component {
     std::unique_ptr<SceneRenderer> renderer;
     dds::Writer<CameraFrame>* frames;
     std::unique_ptr<dds::CalibrationPublisher> calibration;
+    CameraFrame frame;  // rendered into in place: no copy between the renderer and the writer
   };
   void capture(TimeNs t);
   dds::Node& node_;
@@ -44,8 +48,7 @@ class CameraArrayComponent final : public dds::Component {
   std::optional<SimTruth> truth_;
   LampSchedule lamp_;
   std::vector<ObjectSpec> object_specs_;
-  CameraFrame frame_;
-  cv::Mat image_;
+  WorkerPool pool_;  // render.threads: the cameras of a set render concurrently
   TimeNs period_;
   long frames_ = 0;
   long lamp_lit_frames_ = 0;

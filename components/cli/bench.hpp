@@ -40,3 +40,13 @@ nlohmann::json bench_record(const std::string& self, const std::string& config, 
                             double seconds, const std::string& out_dir);
 
 }  // namespace manyeyes
+
+namespace manyeyes {
+
+// `manyeyes bench render`: the camera array's incremental renderer against today's full
+// renderer on the same scenes and frame indices (time per set of the cell's cameras, every
+// pixel compared, noise and flicker statistics of both), and the array's cameras rendered
+// concurrently on a pool of `threads` (docs/performance.md lists the fields).
+nlohmann::json bench_render(const std::string& config_path, int frame_sets, int threads, std::ostream& progress);
+
+}  // namespace manyeyes

@@ -848,9 +848,14 @@ int main(int argc, char** argv) {
   bench
       ->add_option("name", bench_name,
                    "occupancy: the occupancy builder for 3-24 cameras at 4-1 cm against per-frame projection; "
-                   "carve: the default cell's carve alone; record: the recorder on a live cell")
+                   "carve: the default cell's carve alone; record: the recorder on a live cell; "
+                   "render: the camera array's incremental renderer against the full one")
       ->required()
-      ->check(CLI::IsMember({"occupancy", "carve", "record"}));
+      ->check(CLI::IsMember({"occupancy", "carve", "record", "render"}));
+  int bench_threads = 2;
+  bench->add_option("--threads", bench_threads, "render: threads of the camera array's pool")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   std::vector<int> bench_cameras = {3, 6, 12, 24};
   std::vector<double> bench_voxels = {4, 2, 1};
   bench->add_option("--cameras", bench_cameras, "occupancy: camera counts")
@@ -981,6 +986,28 @@ int main(int argc, char** argv) {
                 << "x smaller)\n";
       write_json(common.json, j);
       return (j["dropped"].get<long>() == 0 && j["lost_in_transport"].get<long>() == 0) ? 0 : 1;
+    }
+    if (*bench && bench_name == "render") {
+      const auto j = bench_render(common.config, bench_sets, bench_threads, std::cerr);
+      std::cout << std::fixed << std::setprecision(2) << "render, " << j["cameras"] << " cameras " << j["width"] << "x"
+                << j["height"] << ", " << j["frame_sets"] << " frame sets of the catch\n"
+                << "  full renderer (today's):  " << j["full_render_ms_median"].get<double>()
+                << " ms per frame set (median, one camera after another)\n"
+                << "  incremental renderer:     " << j["incremental_render_ms_median"].get<double>()
+                << " ms  -> speed-up " << j["speedup_vs_full_render"].get<double>() << "x\n"
+                << "  the array, " << j["array_threads"] << " threads:      " << j["array_ms_median"].get<double>()
+                << " ms  -> speed-up " << j["array_speedup_vs_full_render"].get<double>() << "x\n"
+                << std::setprecision(6) << "  pixels identical: " << 100 * j["pixels_identical_fraction"].get<double>()
+                << " % of " << j["pixels_compared"] << "; static pixels identical: "
+                << (j["static_pixels_identical"].get<bool>() ? "yes" : "NO") << std::setprecision(3)
+                << "\n  noise sigma static " << j["noise_sigma_static"]["full"].get<double>() << " / "
+                << j["noise_sigma_static"]["incremental"].get<double>() << ", dynamic "
+                << j["noise_sigma_dynamic"]["full"].get<double>() << " / "
+                << j["noise_sigma_dynamic"]["incremental"].get<double>() << " grey levels (full / incremental)"
+                << "\n  gain flicker sigma " << j["gain_flicker_sigma"]["full"].get<double>() << " / "
+                << j["gain_flicker_sigma"]["incremental"].get<double>() << "\n";
+      write_json(common.json, j);
+      return j["static_pixels_identical"].get<bool>() ? 0 : 1;
     }
     if (*bench && bench_name == "occupancy") {
       const auto j = bench_occupancy(common.config, bench_sets, bench_cameras, bench_voxels, std::cerr);

@@ -326,7 +326,7 @@ TEST(Collage, DifferenceImagingFindsTheObjectsWithIoUAbove95Percent) {
     int seen = 0;
     for (std::size_t i = 0; i < run.renderers.size(); ++i) {
       cv::Mat img, fg, truth, robot_px;
-      run.renderers[i].render(workcell_scene(&robot, false, object), 999 + i, img);
+      run.renderers[i].render_full(workcell_scene(&robot, false, object), 999 + i, img);
       difference_mask(img, run.collages[i].background(), c.occupancy.diff_threshold, fg);
       fg &= run.collages[i].revealed();
       // the robot's own pixels are not objects: the builder masks them the same way

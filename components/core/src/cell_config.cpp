@@ -168,10 +168,11 @@ CellConfig load_cell_config(const std::string& path) {
   if (c.objects.size() > 16) r.fail("objects", std::to_string(c.objects.size()), "at most 16 objects");
 
   if (const auto n = root["render"]) {
-    r.keys(n, "render", {"noise_sigma", "gain_flicker", "seed"});
+    r.keys(n, "render", {"noise_sigma", "gain_flicker", "seed", "threads"});
     if (n["noise_sigma"]) c.render.noise_sigma = r.num(n["noise_sigma"], "render.noise_sigma", 0, 50);
     if (n["gain_flicker"]) c.render.gain_flicker = r.num(n["gain_flicker"], "render.gain_flicker", 0, 0.2);
     if (n["seed"]) c.render.seed = static_cast<unsigned>(r.integer(n["seed"], "render.seed", 0, 1 << 30));
+    if (n["threads"]) c.render.threads = r.integer(n["threads"], "render.threads", 1, 64);
   }
   if (const auto n = root["robot"]) {
     r.keys(n, "robot",

@@ -1,5 +1,6 @@
 #include "manyeyes/scene_renderer.hpp"
 
+#include "manyeyes/sensor_response.hpp"
 #include "manyeyes/silhouette.hpp"
 
 #include <algorithm>
@@ -94,6 +95,27 @@ SceneRenderer::SceneRenderer(const CameraModel& camera, double noise_sigma, doub
   std::normal_distribution<double> n(0.0, noise_sigma);
   noise_.resize(static_cast<std::size_t>(k.width) * k.height + 65536);
   for (auto& v : noise_) v = static_cast<std::int8_t>(std::clamp(std::lround(n(rng)), -127L, 127L));
+  canvas_ = background_.clone();
+}
+
+SceneRenderer::SceneRenderer(const SceneRenderer& other)
+    : camera_(other.camera_),
+      background_(other.background_),
+      canvas_(other.canvas_.clone()),
+      noise_(other.noise_),
+      noise_sigma_(other.noise_sigma_),
+      gain_flicker_(other.gain_flicker_) {}
+
+SceneRenderer& SceneRenderer::operator=(const SceneRenderer& other) {
+  if (this != &other) {
+    camera_ = other.camera_;
+    background_ = other.background_;
+    canvas_ = other.canvas_.clone();
+    noise_ = other.noise_;
+    noise_sigma_ = other.noise_sigma_;
+    gain_flicker_ = other.gain_flicker_;
+  }
+  return *this;
 }
 
 namespace {
@@ -129,7 +151,7 @@ double SceneRenderer::gain(std::uint64_t frame_index) const {
   return 1.0 + gain_flicker_ * std::sqrt(-2 * std::log(u1)) * std::cos(6.283185307179586 * u2);
 }
 
-void SceneRenderer::draw(const Scene& scene, cv::Mat& img, bool mask) const {
+void SceneRenderer::draw(const Scene& scene, cv::Mat& img, bool mask, cv::Rect* touched) const {
   const Vec3 centre = camera_.centre();
   std::vector<std::pair<double, const ShadedCylinder*>> order;
   for (const auto& s : scene.cylinders) order.push_back({-(0.5 * (s.cylinder.a + s.cylinder.b) - centre).norm(), &s});
@@ -137,13 +159,13 @@ void SceneRenderer::draw(const Scene& scene, cv::Mat& img, bool mask) const {
 
   for (const auto& [depth, s] : order) {
     (void)depth;
-    fill_cylinder(camera_, s->cylinder, mask ? 255 : s->grey, img);
+    fill_cylinder(camera_, s->cylinder, mask ? 255 : s->grey, img, touched);
   }
-  for (const auto& sphere : scene.spheres) draw_sphere(sphere, scene.cylinders, img, mask);
+  for (const auto& sphere : scene.spheres) draw_sphere(sphere, scene.cylinders, img, mask, touched);
 }
 
 void SceneRenderer::draw_sphere(const ShadedSphere& sphere, const std::vector<ShadedCylinder>& occluders, cv::Mat& img,
-                                bool mask) const {
+                                bool mask, cv::Rect* touched) const {
   constexpr int kSub = 4;  // 4 x 4 samples per pixel: coverage to 1/16, centroids to ~0.02 px
   const auto centre_px = camera_.project(sphere.centre);
   if (!centre_px) return;
@@ -159,6 +181,10 @@ void SceneRenderer::draw_sphere(const ShadedSphere& sphere, const std::vector<Sh
   const int x1 = std::min(k.width - 1, static_cast<int>(std::ceil(centre_px->x() + r_px)));
   const int y1 = std::min(k.height - 1, static_cast<int>(std::ceil(centre_px->y() + r_px)));
   if (x0 > x1 || y0 > y1) return;
+  if (touched) {
+    const cv::Rect box(cv::Point(x0, y0), cv::Point(x1 + 1, y1 + 1));
+    *touched = touched->empty() ? box : (*touched | box);
+  }
   // rays over so small a box are bilinear in the pixel (undistorting each sample is costly)
   const double bx0 = x0 - 0.5, by0 = y0 - 0.5, bx1 = x1 + 0.5, by1 = y1 + 0.5;
   const Vec3 r00 = camera_.ray({bx0, by0}), r10 = camera_.ray({bx1, by0});
@@ -195,7 +221,29 @@ void SceneRenderer::draw_sphere(const ShadedSphere& sphere, const std::vector<Sh
   }
 }
 
-void SceneRenderer::render(const Scene& scene, std::uint64_t frame_index, cv::Mat& out) const {
+void SceneRenderer::sense(const cv::Mat& src, std::uint64_t frame_index, cv::Mat& dst) const {
+  const double g = gain(frame_index);
+  const std::size_t n = static_cast<std::size_t>(src.total());
+  if (noise_sigma_ <= 0 && g == 1.0) {
+    if (dst.data != src.data) src.copyTo(dst);
+    return;
+  }
+  // the frame index picks the noise table's offset
+  const std::int8_t* noise =
+      noise_sigma_ > 0 ? noise_.data() + (mix(frame_index) % (noise_.size() - n)) : nullptr;
+  SensorResponse(g).apply(src.ptr<std::uint8_t>(), noise, dst.ptr<std::uint8_t>(), n);
+}
+
+cv::Rect SceneRenderer::render(const Scene& scene, std::uint64_t frame_index, cv::Mat& out) {
+  cv::Rect touched;
+  draw(scene, canvas_, false, &touched);
+  out.create(background_.size(), CV_8UC1);
+  sense(canvas_, frame_index, out);
+  if (!touched.empty()) background_(touched).copyTo(canvas_(touched));  // the canvas is the background again
+  return touched;
+}
+
+void SceneRenderer::render_full(const Scene& scene, std::uint64_t frame_index, cv::Mat& out) const {
   background_.copyTo(out);
   draw(scene, out, false);
   const double g = gain(frame_index);
@@ -208,7 +256,6 @@ void SceneRenderer::render(const Scene& scene, std::uint64_t frame_index, cv::Ma
     for (std::size_t i = 0; i < n; ++i) px[i] = lut[px[i]];
     return;
   }
-  // the frame index picks the noise table's offset
   const std::int8_t* noise = noise_.data() + (mix(frame_index) % (noise_.size() - n));
   for (std::size_t i = 0; i < n; ++i) {
     const int v = lut[px[i]] + noise[i];

@@ -1,6 +1,7 @@
 #include "manyeyes/silhouette.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -8,7 +9,8 @@
 
 namespace manyeyes {
 
-bool fill_cylinder(const CameraModel& camera, const Cylinder& cylinder, std::uint8_t value, cv::Mat& image) {
+bool fill_cylinder(const CameraModel& camera, const Cylinder& cylinder, std::uint8_t value, cv::Mat& image,
+                   cv::Rect* touched) {
   constexpr int kRim = 24;
   constexpr double kPi = 3.14159265358979323846;
   const Vec3 axis = cylinder.b - cylinder.a;
@@ -22,21 +24,38 @@ bool fill_cylinder(const CameraModel& camera, const Cylinder& cylinder, std::uin
   const auto& d = camera.intrinsics().distortion;
   const bool distorts = d[0] != 0 || d[1] != 0 || d[2] != 0 || d[3] != 0 || d[4] != 0;
   const int pieces = distorts ? std::max(1, static_cast<int>(std::ceil(len / kDistortedPieceM))) : 1;
-  std::vector<cv::Point> pts, hull;
-  pts.reserve(2 * kRim);
-  for (int k = 0; k < pieces; ++k) {
-    pts.clear();
-    for (const Vec3 end : {cylinder.a + (len * k / pieces) * n, cylinder.a + (len * (k + 1) / pieces) * n}) {
-      for (int i = 0; i < kRim; ++i) {
-        const double a = 2 * kPi * i / kRim;
-        const auto px = camera.project(end + cylinder.radius * (std::cos(a) * u + std::sin(a) * v));
-        if (!px) return false;
-        // fixed point (1/16 px) keeps thin silhouettes their sub-pixel width
-        pts.emplace_back(static_cast<int>(std::lround(px->x() * 16)), static_cast<int>(std::lround(px->y() * 16)));
-      }
+  // the rim's directions, once: every cylinder of every frame uses the same 24
+  static const std::array<std::pair<double, double>, kRim> rim = [] {
+    std::array<std::pair<double, double>, kRim> r{};
+    for (int i = 0; i < kRim; ++i) r[i] = {std::cos(2 * kPi * i / kRim), std::sin(2 * kPi * i / kRim)};
+    return r;
+  }();
+  // Ring k is the circle at len * k / pieces along the axis; neighbouring pieces share one.
+  auto project_ring = [&](int k, cv::Point* out) {
+    const Vec3 end = cylinder.a + (len * k / pieces) * n;
+    for (int i = 0; i < kRim; ++i) {
+      const auto px = camera.project(end + cylinder.radius * (rim[i].first * u + rim[i].second * v));
+      if (!px) return false;
+      // fixed point (1/16 px) keeps thin silhouettes their sub-pixel width
+      out[i] = cv::Point(static_cast<int>(std::lround(px->x() * 16)), static_cast<int>(std::lround(px->y() * 16)));
     }
+    return true;
+  };
+  std::vector<cv::Point> pts(2 * kRim), hull;
+  if (!project_ring(0, pts.data() + kRim)) return false;
+  for (int k = 0; k < pieces; ++k) {
+    std::copy(pts.begin() + kRim, pts.end(), pts.begin());  // this piece's near ring: the last one's far ring
+    if (!project_ring(k + 1, pts.data() + kRim)) return false;
     cv::convexHull(pts, hull);
     cv::fillConvexPoly(image, hull, cv::Scalar(value), cv::LINE_8, 4);
+    if (touched) {
+      // the hull's bounds in whole pixels (coordinates are in 1/16 px), one pixel of margin
+      const cv::Rect b = cv::boundingRect(hull);
+      const cv::Rect px(cv::Point((b.x >> 4) - 1, (b.y >> 4) - 1),
+                        cv::Point(((b.x + b.width + 15) >> 4) + 2, ((b.y + b.height + 15) >> 4) + 2));
+      const cv::Rect clipped = px & cv::Rect(0, 0, image.cols, image.rows);
+      if (!clipped.empty()) *touched = touched->empty() ? clipped : (*touched | clipped);
+    }
   }
   return true;
 }
