@@ -63,6 +63,18 @@ CaptureComponent::CaptureComponent(dds::Node& node, const dds::RunContext& run)
 
 void CaptureComponent::grab(TimeNs t) {
   if (ended_) return;
+  // A video file is played to someone: it waits for its first reader (a live device does not
+  // wait: its frames are of the moment), for at most one participant lease, the time in which
+  // a reader that is there is discovered.
+  if (!is_index(source_) && !playing_) {
+    if (wait_started_ == 0) wait_started_ = t;
+    const bool timed_out = t - wait_started_ >= node_.participant_lease();
+    if (frames_.matched() == 0 && !timed_out) return;
+    if (frames_.matched() == 0)
+      node_.raise("no_reader", dds::topics::camera_frame(camera_id_), ns_to_ms(t - wait_started_),
+                  ns_to_ms(node_.participant_lease()), source_ + ": no reader after a participant lease; playing anyway");
+    playing_ = true;
+  }
   if (!capture_.read(image_) || image_.empty()) {
     if (!is_index(source_)) {
       ended_ = true;

@@ -21,6 +21,7 @@ class CaptureComponent final : public dds::Component {
  public:
   CaptureComponent(dds::Node& node, const dds::RunContext& run);
   nlohmann::json report() const override;
+  bool finished() const override { return ended_; }
 
  private:
   void grab(TimeNs t);
@@ -35,6 +36,8 @@ class CaptureComponent final : public dds::Component {
   cv::Mat image_, grey_;
   long published_ = 0, failed_ = 0;
   bool ended_ = false;
+  bool playing_ = false;    // a file source: its first reader has matched (or the wait is over)
+  TimeNs wait_started_ = 0;
 };
 
 }  // namespace manyeyes

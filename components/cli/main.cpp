@@ -131,7 +131,7 @@ void print_components(const nlohmann::json& report, std::ostream& o) {
 }
 
 int cmd_run(const Common& c, const std::vector<std::string>& names, const std::string& cameras, double duration,
-            long long run_start, const std::string& capture_source) {
+            long long run_start, const std::string& capture_source, bool until_ended) {
   install_signals();
   SteadyClock clock;
   const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
@@ -151,6 +151,7 @@ int cmd_run(const Common& c, const std::vector<std::string>& names, const std::s
   while (!g_stop) {
     sleep_s(0.05);
     if (duration > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= duration) break;
+    if (until_ended && p.finished()) break;
   }
   const auto report = p.report();
   p.stop();
@@ -339,6 +340,24 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
   for (const auto& [k, v] : r["alarms"].items())
     o << "  " << std::left << std::setw(28) << k << std::right << std::setw(6) << v.get<long>() << " / "
       << r["alarms_steady_state"].value(k, 0L) << "\n";
+  // after the warm-up, one line per episode (a flood is one line, a single miss too)
+  if (r.contains("alarm_episodes")) {
+    const long steady = r["alarm_episodes_steady_state"].get<long>();
+    o << "alarm episodes after warm-up: " << steady << (steady ? "" : " (a quiet cell)") << "\n";
+    int shown = 0;
+    for (const auto& e : r["alarm_episodes"]) {
+      if (!e["steady_state"].get<bool>()) continue;
+      if (++shown > 20) {
+        o << "  ... (all of them in the run report)\n";
+        break;
+      }
+      o << "  " << std::fixed << std::setprecision(2) << std::setw(6) << e["start_s"].get<double>() << " s  "
+        << std::left << std::setw(10) << e["source"].get<std::string>() << " " << std::setw(30)
+        << e["topic"].get<std::string>() << " " << std::setw(26) << e["kind"].get<std::string>() << std::right
+        << " x" << e["events"].get<long>() << " over " << std::setprecision(0) << e["duration_ms"].get<double>()
+        << " ms, worst " << std::setprecision(1) << e["worst"].get<double>() << "\n";
+    }
+  }
 }
 
 // A cell without its measured state gets it first, as a real one would: `manyeyes calibrate`
@@ -476,16 +495,25 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   std::cout << "running the catch scenario for " << duration << " s (run directory " << run.run_dir << ")\n";
   const TimeNs t0 = clock.now();
   TimeNs killed_at = 0;
+  bool announced_wait = false;
   double next_progress = 1.0;
   while (!g_stop) {
     sleep_s(0.02);
     const double t = ns_to_s(clock.now() - t0);
+    // A fault is injected only into a camera seen live: its frames here, and a frame set the
+    // occupancy builder fused from every camera, so a lease exists that can expire.
     if (kill_id >= 0 && !killed_at && t >= kill_at) {
+      const bool live = eval.frames_received(kill_id) > 0 && eval.last_set_from_every_camera().has_value();
+      if (!live && !announced_wait) {
+        std::cout << "  waiting for camera " << kill_id << "'s frames to reach the occupancy builder before the kill\n";
+        announced_wait = true;
+      }
       for (auto& ch : children)
-        if (ch.label == "camera " + std::to_string(kill_id)) {
+        if (live && ch.label == "camera " + std::to_string(kill_id)) {
           ::kill(ch.pid, SIGKILL);
           killed_at = clock.now();
-          std::cout << "  killed camera " << kill_id << " (pid " << ch.pid << ") at " << t << " s\n";
+          std::cout << "  killed camera " << kill_id << " (pid " << ch.pid << ") at " << t << " s, after "
+                    << eval.frames_received(kill_id) << " of its frames were received\n";
         }
     }
     if (t >= next_progress) {
@@ -497,8 +525,15 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   const TimeNs until = clock.now();
   eval.close();
   nlohmann::json report = eval.report_at(until);
+  if (kill_id >= 0 && !killed_at) {
+    report["fault"]["killed_camera"] = kill_id;
+    report["fault"]["not_injected"] = "camera " + std::to_string(kill_id) +
+                                      "'s frames never reached the occupancy builder in the run (" +
+                                      std::to_string(eval.frames_received(kill_id)) + " received here)";
+  }
   if (killed_at) {
     report["fault"]["killed_camera"] = kill_id;
+    report["fault"]["frames_before_kill"] = eval.frames_received(kill_id);
     report["fault"]["killed_at_s"] = ns_to_s(killed_at - run.run_start);
     const auto alarm = eval.first_alarm(manyeyes::dds::alarm_kind::kLivelinessChanged, killed_at);
     report["fault"]["liveliness_alarm_after_ms"] =
@@ -723,6 +758,8 @@ int main(int argc, char** argv) {
                   "cameras: comma-separated camera ids to simulate (default all); capture: the one id to publish as");
   std::string capture_source;
   run->add_option("--source", capture_source, "capture component: a device index (0), a device path or a video file");
+  bool until_ended = false;
+  run->add_flag("--until-ended", until_ended, "stop once every component has finished (a video file has ended)");
   run->add_option("--duration", run_duration, "stop after this many seconds");
   run->add_option("--out", common.out, "run directory shared by the cell's components");
   run->add_option("--run-start", run_start, "the world's t = 0 (ns since epoch), to share it between processes");
@@ -927,7 +964,7 @@ int main(int argc, char** argv) {
                     << "' (known: world, robot, cameras, occupancy, tracker, commander, capture)\n";
           return 2;
         }
-      return cmd_run(common, names, cameras, run_duration, run_start, capture_source);
+      return cmd_run(common, names, cameras, run_duration, run_start, capture_source, until_ended);
     }
     if (*alarms) return cmd_alarms(common, alarm_duration);
     if (*calibrate) return cmd_calibrate(common, external);

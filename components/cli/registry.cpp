@@ -1,3 +1,4 @@
+#include <algorithm>
 #include "registry.hpp"
 
 #include <stdexcept>
@@ -49,6 +50,11 @@ nlohmann::json ComponentGroup::report() const {
     j[names_[i]]["component"] = components_[i]->report();
   }
   return j;
+}
+
+bool ComponentGroup::finished() const {
+  return !components_.empty() &&
+         std::all_of(components_.begin(), components_.end(), [](const auto& c) { return c && c->finished(); });
 }
 
 void ComponentGroup::stop() {

@@ -23,6 +23,7 @@ class ComponentGroup {
   void start();
   // Per component: its node's endpoints, tasks and alarms, and the component's own figures.
   nlohmann::json report() const;
+  bool finished() const;  // every component has finished (Component::finished)
   void stop();  // no callbacks after this; the components and nodes are destroyed
   ~ComponentGroup() { stop(); }
 

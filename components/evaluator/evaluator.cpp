@@ -38,6 +38,8 @@ using dds::to_vec3;
 constexpr std::size_t kHistory = 4000;
 // deadline misses closer than this are one episode (a stall misses on every endpoint within it)
 constexpr TimeNs kMissEpisodeGap = 200 * kNsPerMs;
+// episodes listed in the report (all are counted)
+constexpr std::size_t kEpisodesReported = 500;
 
 }  // namespace
 
@@ -83,6 +85,7 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
       t::object_detections(), "object_detections", [this](ObjectDetections& d, const dds::SampleMeta& m) {
         std::lock_guard<std::mutex> lock(mutex_);
         detection_times_.push_back(m.reception);
+        if (d.cameras_used() >= run_.cell.cameras.size()) last_full_set_ = m.reception;
         // Δu here: capture to detections written
         detection_lag_ms_.push_back(
             ns_to_ms(static_cast<TimeNs>(d.processed_ns()) - static_cast<TimeNs>(d.capture_ns())));
@@ -101,14 +104,33 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
         command_lag_ms_.push_back(ns_to_ms(static_cast<TimeNs>(a.stamp_ns()) - *awaiting_command_));
         awaiting_command_.reset();
       }));
-  for (const auto& c : run.cell.cameras)
+  for (const auto& c : run.cell.cameras) {
     readers_.push_back(&node.reader<CameraFramePubSubType>(t::camera_frame(c.id), "camera_frame",
                                                            [](CameraFrame&, const dds::SampleMeta&) {}));
+    camera_readers_[c.id] = readers_.back();
+  }
   node.reader<AlarmPubSubType>(t::alarms(), "alarm", [this](Alarm& a, const dds::SampleMeta&) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;
     alarms_[a.kind()] += a.count();
-    if (static_cast<TimeNs>(a.stamp_ns()) >= warmup_end_) alarms_steady_[a.kind()] += a.count();
+    alarms_by_topic_[a.topic()][a.kind()] += a.count();
+    if (static_cast<TimeNs>(a.stamp_ns()) >= warmup_end_) {
+      alarms_steady_[a.kind()] += a.count();
+      alarms_by_topic_steady_[a.topic()][a.kind()] += a.count();
+    }
+    // the samples of one episode share its first event's stamp
+    const TimeNs start = a.episode_start_ns() ? static_cast<TimeNs>(a.episode_start_ns()) : static_cast<TimeNs>(a.stamp_ns());
+    const auto key = std::make_tuple(a.source(), a.topic(), a.kind(), start);
+    auto it = episode_index_.find(key);
+    if (it == episode_index_.end()) {
+      it = episode_index_.emplace(key, alarm_episodes_.size()).first;
+      alarm_episodes_.push_back({a.source(), a.topic(), a.kind(), start, start, 0, a.measured(), a.contract(), false});
+    }
+    auto& e = alarm_episodes_[it->second];
+    e.events += a.count();
+    e.last = std::max(e.last, static_cast<TimeNs>(a.stamp_ns()));
+    e.worst = std::max({e.worst, a.measured(), a.episode_worst()});
+    e.ended = e.ended || a.episode_ended();
     alarm_times_.emplace_back(static_cast<TimeNs>(a.stamp_ns()), a.kind());
     if (alarm_log_.size() < 200) alarm_log_.push_back(dds::to_json(a));
   });
@@ -153,6 +175,16 @@ long Evaluator::detections_after(TimeNs t) const {
   std::lock_guard<std::mutex> lock(mutex_);
   return static_cast<long>(
       std::count_if(detection_times_.begin(), detection_times_.end(), [t](TimeNs r) { return r > t; }));
+}
+
+long Evaluator::frames_received(int camera_id) const {
+  const auto it = camera_readers_.find(camera_id);
+  return it == camera_readers_.end() ? -1 : it->second->stats().samples.load();
+}
+
+std::optional<TimeNs> Evaluator::last_set_from_every_camera() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return last_full_set_;
 }
 
 bool Evaluator::touched_down() const {
@@ -277,6 +309,27 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
   j["alarms_steady_state"] = nlohmann::json::object();
   for (const auto& [k, v] : alarms_steady_) j["alarms_steady_state"][k] = v;
   j["alarm_log"] = alarm_log_;
+  j["alarms_by_topic"] = alarms_by_topic_;
+  j["alarms_by_topic_steady_state"] = alarms_by_topic_steady_;
+  // Every episode: a flood is one entry with its count, a single real miss one entry too.
+  j["alarm_episodes"] = nlohmann::json::array();
+  j["alarm_episodes_steady_state"] = 0;
+  for (const auto& e : alarm_episodes_) {
+    const bool steady = e.last >= warmup_end_;
+    j["alarm_episodes_steady_state"] = j["alarm_episodes_steady_state"].get<long>() + steady;
+    if (j["alarm_episodes"].size() >= kEpisodesReported) continue;
+    j["alarm_episodes"].push_back({{"source", e.source},
+                                   {"topic", e.topic},
+                                   {"kind", e.kind},
+                                   {"start_s", ns_to_s(e.start - run_.run_start)},
+                                   {"duration_ms", ns_to_ms(e.last - e.start)},
+                                   {"events", e.events},
+                                   {"worst", e.worst},
+                                   {"contract", e.contract},
+                                   {"ended", e.ended},
+                                   {"steady_state", steady}});
+  }
+  j["alarm_episodes_total"] = alarm_episodes_.size();
   // After the warm-up, deadline misses grouped into episodes (misses under 200 ms apart are one):
   // a machine that stalls for a moment misses on every endpoint at once, one short episode; a
   // contract the cell cannot keep misses all along, one episode as long as the run.

@@ -1,6 +1,7 @@
 #pragma once
 #include <mutex>
 #include <optional>
+#include <tuple>
 
 #include "AlarmPubSubTypes.h"
 #include "AlterCommandPubSubTypes.h"
@@ -36,6 +37,11 @@ class Evaluator final : public dds::Component {
   void close();  // stop counting (components are about to shut down)
   std::optional<TimeNs> first_alarm(const std::string& kind, TimeNs after) const;
   long detections_after(TimeNs t) const;  // detection sets received after t
+  // Frames of camera `id` this evaluator has received (-1: not a camera of the cell).
+  long frames_received(int camera_id) const;
+  // When the occupancy builder last published detections fused from every camera of the cell
+  // (it has frames from all of them): empty before the first such set.
+  std::optional<TimeNs> last_set_from_every_camera() const;
 
   // For a run driven from outside (the real-time catch experiment).
   bool touched_down() const;
@@ -71,10 +77,23 @@ class Evaluator final : public dds::Component {
   std::vector<double> command_lag_ms_;      // fresh estimate -> the first Alter after it
   std::optional<TimeNs> awaiting_command_;  // the newest fresh estimate's stamp, not yet commanded
   std::map<std::string, long> alarms_, alarms_steady_;
+  std::map<std::string, std::map<std::string, long>> alarms_by_topic_, alarms_by_topic_steady_;  // topic -> kind
+  // One entry per alarm episode (source, topic, kind, first event), from its samples.
+  struct AlarmEpisode {
+    std::string source, topic, kind;
+    TimeNs start = 0, last = 0;
+    long events = 0;
+    double worst = 0, contract = 0;
+    bool ended = false;
+  };
+  std::vector<AlarmEpisode> alarm_episodes_;
+  std::map<std::tuple<std::string, std::string, std::string, TimeNs>, std::size_t> episode_index_;
   std::vector<std::pair<TimeNs, std::string>> alarm_times_;
   std::vector<nlohmann::json> alarm_log_;
   std::vector<std::uint8_t> map_;
   std::vector<TimeNs> detection_times_;
+  std::optional<TimeNs> last_full_set_;
+  std::map<int, dds::ReaderBase*> camera_readers_;
   std::vector<dds::ReaderBase*> readers_;
   // the first object's truth and the fresh estimates, for the lunge error's parts
   struct Sample {

@@ -42,8 +42,14 @@ OccupancyComponent::OccupancyComponent(dds::Node& node, const dds::RunContext& r
                                       while (joints_.size() > 32) joints_.pop_front();
                                     });
   node.every("map", node.contract("occupancy_map").period(), [this](TimeNs now) { publish_map(now); });
-  worker_ = std::thread([this] { work(); });
-  table_builder_ = std::thread([this] { build_tables(); });
+  worker_ = std::thread([this] {
+    dds::name_thread("occupancy/carve");
+    work();
+  });
+  table_builder_ = std::thread([this] {
+    dds::name_thread("occupancy/tables");
+    build_tables();
+  });
 }
 
 OccupancyComponent::~OccupancyComponent() {

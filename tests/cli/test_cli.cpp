@@ -314,16 +314,24 @@ TEST(Cli, ACorruptOrMissingCalibrationIsNamedWithItsField) {
 TEST(Cli, KillingACameraRaisesALivelinessAlarmWithinItsLease) {
   const auto out = tmp("killcam");
   fs::remove_all(out);
+  // the demo kills camera 3 no earlier than 2.5 s, and only once its frames have reached the
+  // occupancy builder (a set fused from every camera): there is a lease to expire
   const auto r = run_cli(
       "demo --processes --kill-camera 3@2.5" + common(135) + " --out " + out + " --json " + out + "/r.json", "killcam");
   const auto j = load_json(out + "/r.json");
   ASSERT_TRUE(j.contains("fault")) << r.out << r.err;
   const auto& f = j["fault"];
-  ASSERT_FALSE(f["liveliness_alarm_after_ms"].is_null()) << "no writer_not_alive alarm after the kill";
-  EXPECT_LE(f["liveliness_alarm_after_ms"].get<double>(), f["lease_ms"].get<double>() + 5.0);
+  ASSERT_FALSE(f.contains("not_injected")) << f["not_injected"] << "\n" << r.out;
+  EXPECT_GT(f["frames_before_kill"].get<long>(), 0);
+  ASSERT_FALSE(f["liveliness_alarm_after_ms"].is_null())
+      << "no writer_not_alive alarm after the kill, in the " << f["seconds_after"] << " s the run went on\n" << r.out;
+  // within the lease, plus one frame period for the listener's event to be stamped
+  const auto contracts = manyeyes::dds::ContractSet::load(kQos);
+  const double frame_period_ms = manyeyes::ns_to_ms(contracts.role("camera_frame").period());
+  EXPECT_LE(f["liveliness_alarm_after_ms"].get<double>(), f["lease_ms"].get<double>() + frame_period_ms);
   EXPECT_GE(j["alarms"].value("writer_not_alive", 0), 1);
   // the rest keeps running: detections continue at the frame rate and nothing else died
-  EXPECT_GT(f["detections_after"].get<double>(), 0.8 * 30.0 * f["seconds_after"].get<double>());
+  EXPECT_GT(f["detections_after"].get<double>(), 0.8 * 1000.0 / frame_period_ms * f["seconds_after"].get<double>());
   EXPECT_EQ(j["component_process_failures"].get<int>(), 0);
 }
 
@@ -370,10 +378,12 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   const auto out = tmp("record");
   fs::remove_all(out);
   fs::create_directories(out);
-  const std::string rec = kBin + " record --duration 9" + without_cell_state(137) + " --out " + out +
-                          "/run.mcap --json " + out + "/rec.json > " + out + "/rec.txt 2>&1";
+  // The recorder runs from before the demo until the demo has ended (then Ctrl-C), so it sees
+  // every frame the camera array says it published once their endpoints have matched.
+  const std::string rec = kBin + " record" + without_cell_state(137) + " --out " + out + "/run.mcap --json " + out +
+                          "/rec.json > " + out + "/rec.txt 2>&1";
   const std::string demo = kBin + " demo" + common(137) + " --out " + out + "/demo > " + out + "/demo.txt 2>&1";
-  const int status = std::system(("(" + rec + " & sleep 1.5; " + demo + "; wait)").c_str());
+  const int status = std::system(("bash -c '" + rec + " & rec=$!; sleep 1; " + demo + "; kill -INT $rec; wait $rec'").c_str());
   ASSERT_TRUE(WIFEXITED(status)) << read(out + "/rec.txt");
   const auto r = load_json(out + "/rec.json");
   EXPECT_EQ(r["dropped"].get<long>(), 0) << read(out + "/rec.txt");
@@ -386,7 +396,18 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   EXPECT_EQ(c["statistics_messages"].get<long>(), c["messages"].get<long>());
   EXPECT_EQ(c["topics"].size(), 20u);  // 6 x (frame, info) + 8 cell topics, the lamp among them
   long frames0 = c["topics"]["manyeyes/camera/0/frame"]["messages"].get<long>();
-  EXPECT_GT(frames0, 180);  // about 6.5 s of 30 Hz
+  // against what the camera array says it published: all of them but those written before the
+  // recorder matched the camera's writer (at most a liveliness lease's worth of frames)
+  const auto demo_report = load_json(out + "/demo/report.json");
+  long published0 = -1;
+  for (const auto& e : demo_report["components"]["cameras"]["endpoints"])
+    if (e["topic"] == "manyeyes/camera/0/frame") published0 = e["samples"].get<long>();
+  ASSERT_GT(published0, 0) << "the demo's report names no frames published on camera 0";
+  const auto contracts = manyeyes::dds::ContractSet::load(kQos);
+  const auto& frame_contract = contracts.role("camera_frame");
+  const long before_match = std::lround(std::ceil(frame_contract.reader.lease_ms / manyeyes::ns_to_ms(frame_contract.period())));
+  EXPECT_LE(frames0, published0);
+  EXPECT_GE(frames0, published0 - before_match) << "recorded " << frames0 << " of the " << published0 << " published";
   for (int cam = 1; cam < 6; ++cam)
     EXPECT_NEAR(c["topics"]["manyeyes/camera/" + std::to_string(cam) + "/frame"]["messages"].get<long>(), frames0, 2)
         << cam;
@@ -454,7 +475,7 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   // the lunge's last step, within the catch tolerance (bowl radius - object radius = 10 mm)
   ASSERT_FALSE(s["lunge_target_m"].is_null()) << "the stepped commander never committed a lunge";
   const auto truth = decode_topic<SimTruthPubSubType>(out + "/run.mcap", "manyeyes/sim/truth");
-  const auto contracts = manyeyes::dds::ContractSet::load(kQos);
+  // (the contracts loaded above)
   const long long df = std::llround(contracts.number("alter_command", "manyeyes.motion_lag_ms") * 1e6);  // Δf
   const long long arrival = s["last_step_ns"].get<long long>() + df;
   const SimTruth* at = nullptr;
@@ -671,12 +692,16 @@ TEST(Cli, AVideoFileCameraPublishesOnTheCameraTopic) {
       w.write(m);
     }
   }
-  const std::string rec = kBin + " record --topics manyeyes/camera/3/frame --duration 4" + without_cell_state(143) +
-                          " --out " + out + "/cap.mcap --json " + out + "/rec.json > /dev/null 2>&1";
-  const std::string cap = "sleep 1; " + kBin + " run capture --source " + video + " --cameras 3 --duration 2.5" +
-                          without_cell_state(143) + " --out " + out + " --json " + out + "/cap.json > /dev/null 2>&1";
-  const int status = std::system(("(" + rec + " & " + cap + "; wait)").c_str());
-  ASSERT_TRUE(WIFEXITED(status));
+  // The recorder runs until the capture has finished (then Ctrl-C); the file source plays once
+  // its first reader has matched, so every frame it publishes has a reader.
+  const std::string rec = kBin + " record --topics manyeyes/camera/3/frame" + without_cell_state(143) + " --out " +
+                          out + "/cap.mcap --json " + out + "/rec.json > " + out + "/rec.txt 2>&1";
+  const std::string cap = kBin + " run capture --source " + video + " --cameras 3 --until-ended" +
+                          without_cell_state(143) + " --out " + out + " --json " + out + "/cap.json > " + out +
+                          "/cap.txt 2>&1";
+  const int status =
+      std::system(("bash -c '" + rec + " & rec=$!; " + cap + "; kill -INT $rec; wait $rec'").c_str());
+  ASSERT_TRUE(WIFEXITED(status)) << read(out + "/rec.txt") << read(out + "/cap.txt");
   const auto c = load_json(out + "/cap.json");
   EXPECT_EQ(c["capture"]["component"]["published"].get<long>(), 30);
   EXPECT_TRUE(c["capture"]["component"]["ended"].get<bool>());

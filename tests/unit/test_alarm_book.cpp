@@ -5,20 +5,53 @@
 using namespace manyeyes;
 using namespace manyeyes::dds;
 
-TEST(AlarmBook, FirstOfABurstGoesOutAtOnceTheRestAreFolded) {
-  AlarmBook book("occupancy", 200 * kNsPerMs);
+TEST(AlarmBook, FirstOfAnEpisodeGoesOutAtOnceTheRestWhenItEnds) {
+  AlarmBook book("occupancy", 200 * kNsPerMs, 1000 * kNsPerMs);
   book.raise("latency_budget", "t", 40, 30, 1 * kNsPerMs);
-  for (int i = 0; i < 9; ++i) book.raise("latency_budget", "t", 41 + i, 30, (2 + i) * kNsPerMs);
+  for (int i = 0; i < 9; ++i) book.raise("latency_budget", "t", i == 3 ? 80 : 41 + i, 30, (2 + 30 * i) * kNsPerMs);
   auto out = book.take(20 * kNsPerMs);
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(out[0].count, 1u);
   EXPECT_EQ(out[0].source, "occupancy");
-  EXPECT_TRUE(book.take(100 * kNsPerMs).empty());  // window still open
-  out = book.take(250 * kNsPerMs);
+  EXPECT_FALSE(out[0].episode_closed);
+  EXPECT_TRUE(book.take(300 * kNsPerMs).empty());  // last event at 242 ms: the episode goes on
+  out = book.take(443 * kNsPerMs);                 // 201 ms of quiet: it has ended
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(out[0].count, 9u);
-  EXPECT_DOUBLE_EQ(out[0].measured, 49);              // the latest value
+  EXPECT_TRUE(out[0].episode_closed);
+  EXPECT_DOUBLE_EQ(out[0].measured, 49);  // the latest value
+  EXPECT_DOUBLE_EQ(out[0].episode_worst, 80);
+  EXPECT_EQ(out[0].episode_events, 10u);
+  EXPECT_EQ(out[0].episode_start, 1 * kNsPerMs);
+  EXPECT_EQ(out[0].episode_last, 242 * kNsPerMs);
+  EXPECT_NE(out[0].detail.find("episode ended: 10 events in 241 ms, worst 80"), std::string::npos) << out[0].detail;
   EXPECT_EQ(book.counts().at("latency_budget"), 10);  // every event counted
+  // a new event after the end opens a new episode, sent at once
+  book.raise("latency_budget", "t", 35, 30, 500 * kNsPerMs);
+  out = book.take(500 * kNsPerMs);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].episode_start, 500 * kNsPerMs);
+}
+
+TEST(AlarmBook, AFloodIsALineASecondAndItsCountsAddUp) {
+  AlarmBook book("cameras", 200 * kNsPerMs, 1000 * kNsPerMs);
+  long sent = 0, samples = 0;
+  for (TimeNs t = 0; t < 10 * kNsPerSec; t += 10 * kNsPerMs) {  // 100 events a second for 10 s
+    book.raise("latency_budget", "t", 12, 10, t);
+    if (t % (50 * kNsPerMs) == 0)
+      for (const auto& a : book.take(t)) {
+        sent += a.count;
+        ++samples;
+      }
+  }
+  for (const auto& a : book.take(11 * kNsPerSec)) {
+    sent += a.count;
+    ++samples;
+    EXPECT_TRUE(a.episode_closed);
+    EXPECT_EQ(a.episode_events, 1000u);
+  }
+  EXPECT_EQ(sent, 1000);
+  EXPECT_LE(samples, 12);  // the first, one a second, the end
 }
 
 TEST(AlarmBook, DifferentTopicsAndKindsAreSeparate) {

@@ -48,3 +48,34 @@ TEST(CameraModel, RayThroughAPixelProjectsBackToIt) {
     EXPECT_LT((*back - px).norm(), 1e-6);
   }
 }
+
+// A radial polynomial with k1 < 0 folds back beyond the image: without a field limit, a point
+// far outside the view would project into the image, and one near the image plane millions of
+// pixels away (a cylinder there took the renderer half a second to fill). Every point that
+// projects into the image is where the camera sees it, and nothing projects absurdly far.
+TEST(CameraModel, NoPointOutsideTheFieldProjectsIntoTheImage) {
+  CameraIntrinsics k;
+  k.distortion = {-0.25, 0.02, 0, 0, 0};  // strong barrel distortion
+  const CameraModel cam = CameraModel::look_at(k, Vec3(0, 0, 2), Vec3(0, 0, 0));
+  long inside = 0, refused = 0;
+  double farthest = 0;
+  for (double az = 0; az < 6.28; az += 0.05)
+    for (double el = 0.01; el < 1.56; el += 0.01) {  // directions from the axis to the image plane
+      const Vec3 dir_cam(std::sin(el) * std::cos(az), std::sin(el) * std::sin(az), std::cos(el));
+      const Vec3 world = cam.centre() + 1.5 * (cam.rotation().transpose() * dir_cam);
+      const auto px = cam.project(world);
+      if (!px) {
+        ++refused;
+        continue;
+      }
+      farthest = std::max(farthest, std::hypot(px->x() - k.cx, px->y() - k.cy));
+      if (!cam.sees(world)) continue;
+      ++inside;
+      const Vec3 seen = cam.ray(*px);
+      EXPECT_LT(std::acos(std::min(1.0, seen.dot((world - cam.centre()).normalized()))), 1e-3)
+          << "elevation " << el << " folded back into the image at " << px->transpose();
+    }
+  EXPECT_GT(inside, 1000);
+  EXPECT_GT(refused, 1000);
+  EXPECT_LT(farthest, 4 * std::hypot(k.width, k.height));
+}

@@ -1,10 +1,33 @@
 #include "manyeyes/camera_model.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace manyeyes {
 
-CameraModel::CameraModel(CameraIntrinsics k, Mat3 rotation, Vec3 translation) : k_(k), r_(rotation), t_(translation) {}
+CameraModel::CameraModel(CameraIntrinsics k, Mat3 rotation, Vec3 translation) : k_(k), r_(rotation), t_(translation) {
+  // The lens model holds within the image and a margin beyond it; past that a radial
+  // polynomial with k1 < 0 folds back (a point far outside the view would land inside the
+  // image) and a point near the image plane lands millions of pixels away. The field ends
+  // where the distorted radius stops growing, or at three times the image's corner radius.
+  double corner = 0;
+  for (const double u : {0.0, k_.width - 1.0})
+    for (const double v : {0.0, k_.height - 1.0})
+      corner = std::max(corner, std::hypot((u - k_.cx) / k_.fx, (v - k_.cy) / k_.fy));
+  const auto& d = k_.distortion;
+  const double step = corner / 1000, limit = 3 * corner;
+  double r = 0;
+  for (;;) {
+    const double next = r + step, r2 = next * next;
+    const double grows = 1 + 3 * d[0] * r2 + 5 * d[1] * r2 * r2 + 7 * d[4] * r2 * r2 * r2;  // d(r radial)/dr
+    const double distorted = next * (1 + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2);
+    if (grows <= 0 || next > 100 * corner) break;
+    r = next;
+    if (distorted >= limit) break;
+  }
+  max_r2_ = r * r;
+}
 
 CameraModel CameraModel::look_at(const CameraIntrinsics& k, const Vec3& position, const Vec3& target) {
   const Vec3 z = (target - position).normalized();  // optical axis
@@ -24,6 +47,7 @@ std::optional<Eigen::Vector2d> CameraModel::project(const Vec3& world) const {
   if (c.z() <= 1e-6) return std::nullopt;
   const double x = c.x() / c.z(), y = c.y() / c.z();
   const double r2 = x * x + y * y;
+  if (r2 > max_r2_) return std::nullopt;  // outside the lens model's field
   const auto& d = k_.distortion;
   const double radial = 1 + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2;
   const double xd = x * radial + 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x);

@@ -31,21 +31,30 @@ bool fill_cylinder(const CameraModel& camera, const Cylinder& cylinder, std::uin
     return r;
   }();
   // Ring k is the circle at len * k / pieces along the axis; neighbouring pieces share one.
-  auto project_ring = [&](int k, cv::Point* out) {
+  // A rim point the camera cannot project (behind it, or outside its lens model's field) is
+  // left out: the piece is filled from the points it has, and the call returns false.
+  bool all_projected = true;
+  auto project_ring = [&](int k, std::vector<cv::Point>& out) {
+    out.clear();
     const Vec3 end = cylinder.a + (len * k / pieces) * n;
     for (int i = 0; i < kRim; ++i) {
       const auto px = camera.project(end + cylinder.radius * (rim[i].first * u + rim[i].second * v));
-      if (!px) return false;
+      if (!px) {
+        all_projected = false;
+        continue;
+      }
       // fixed point (1/16 px) keeps thin silhouettes their sub-pixel width
-      out[i] = cv::Point(static_cast<int>(std::lround(px->x() * 16)), static_cast<int>(std::lround(px->y() * 16)));
+      out.emplace_back(static_cast<int>(std::lround(px->x() * 16)), static_cast<int>(std::lround(px->y() * 16)));
     }
-    return true;
   };
-  std::vector<cv::Point> pts(2 * kRim), hull;
-  if (!project_ring(0, pts.data() + kRim)) return false;
+  std::vector<cv::Point> near, far, pts, hull;
+  project_ring(0, far);
   for (int k = 0; k < pieces; ++k) {
-    std::copy(pts.begin() + kRim, pts.end(), pts.begin());  // this piece's near ring: the last one's far ring
-    if (!project_ring(k + 1, pts.data() + kRim)) return false;
+    near.swap(far);  // this piece's near ring: the last one's far ring
+    project_ring(k + 1, far);
+    pts.assign(near.begin(), near.end());
+    pts.insert(pts.end(), far.begin(), far.end());
+    if (pts.size() < 3) continue;
     cv::convexHull(pts, hull);
     cv::fillConvexPoly(image, hull, cv::Scalar(value), cv::LINE_8, 4);
     if (touched) {
@@ -57,7 +66,7 @@ bool fill_cylinder(const CameraModel& camera, const Cylinder& cylinder, std::uin
       if (!clipped.empty()) *touched = touched->empty() ? clipped : (*touched | clipped);
     }
   }
-  return true;
+  return all_projected;
 }
 
 void mark_robot(const CameraModel& camera, const LinkCylinders& robot, double margin_m, std::uint8_t value,

@@ -1,12 +1,18 @@
 #include "manyeyes/worker_pool.hpp"
 
+#include <pthread.h>
+
 #include <stdexcept>
 
 namespace manyeyes {
 
 WorkerPool::WorkerPool(int threads) {
   if (threads < 1) throw std::invalid_argument("WorkerPool: at least one thread");
-  for (int i = 1; i < threads; ++i) workers_.emplace_back([this] { work(); });
+  for (int i = 1; i < threads; ++i)
+    workers_.emplace_back([this] {
+      pthread_setname_np(pthread_self(), "worker-pool");
+      work();
+    });
 }
 
 WorkerPool::~WorkerPool() {

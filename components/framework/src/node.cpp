@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include <pthread.h>
+#include <unistd.h>
 #include <sched.h>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -63,6 +64,12 @@ bool make_realtime(const std::string& what) {
 }
 
 }  // namespace
+
+void name_thread(const std::string& name) {
+  // the kernel keeps 15 characters: the end of the name tells threads of one component apart
+  const std::string n = name.size() > 15 ? name.substr(name.size() - 15) : name;
+  pthread_setname_np(pthread_self(), n.c_str());
+}
 
 void EndpointStats::count(TimeNs t) {
   if (samples.fetch_add(1) == 0) first = t;
@@ -287,24 +294,32 @@ void Node::publish_alarms(TimeNs now, bool flush) {
     s.stamp_ns(static_cast<unsigned long long>(a.stamp));
     s.count(a.count);
     s.detail(a.detail);
+    s.episode_start_ns(static_cast<unsigned long long>(a.episode_start));
+    s.episode_events(a.episode_events);
+    s.episode_worst(a.episode_worst);
+    s.episode_ended(a.episode_closed);
     alarm_writer_->raw()->write(&s);
   }
 }
 
 void Node::start() {
   if (running_.exchange(true)) return;
+  if (const char* dir = std::getenv("MANYEYES_STALL_DUMP")) watch_for_stalls(dir);
   every("alarms", 50 * kNsPerMs, [this](TimeNs now) { publish_alarms(now, false); });
   for (auto& tp : tasks_) {
     Task* t = tp.get();
     t->thread = std::thread([this, t] {
+      name_thread(name_ + "/" + t->stats.name);
       if (t->priority == TaskPriority::kRealtime) t->stats.realtime = make_realtime(name_ + "/" + t->stats.name);
       const TimeNs p = t->stats.period;
       TimeNs next = (clock_.now() / p + 1) * p;
       while (running_) {
         if (!clock_.sleep_until(next) || !running_) break;
         const TimeNs begin = clock_.now();
+        t->busy_since = begin;
         t->fn(next);
         const TimeNs end = clock_.now();
+        t->busy_since = 0;
         const double exec = ns_to_ms(end - begin);
         bool overrun = false;
         {
@@ -327,8 +342,34 @@ void Node::start() {
   }
 }
 
+void Node::watch_for_stalls(const std::string& dir) {
+  // Diagnosis (MANYEYES_STALL_DUMP=DIR): a task busy in one tick for ten of its periods, and at
+  // least 100 ms, gets every thread's stack written to DIR by gdb, at most three times a process.
+  watchdog_ = std::thread([this, dir] {
+    name_thread(name_ + "/watchdog");
+    int dumps = 0;
+    while (running_ && dumps < 3) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      const TimeNs now = clock_.now();
+      for (auto& t : tasks_) {
+        const TimeNs since = t->busy_since.load();
+        if (since == 0 || now - since < std::max<TimeNs>(10 * t->stats.period, 100 * kNsPerMs)) continue;
+        const std::string file = dir + "/stall_" + std::to_string(::getpid()) + "_" + std::to_string(dumps) + ".txt";
+        std::cerr << "manyeyes: " << name_ << "/" << t->stats.name << " busy for " << ns_to_ms(now - since)
+                  << " ms: thread stacks in " << file << "\n";
+        const std::string cmd = "gdb -p " + std::to_string(::getpid()) +
+                                " -batch -ex 'thread apply all bt' > " + file + " 2>&1";
+        if (std::system(cmd.c_str()) != 0) std::cerr << "manyeyes: gdb could not attach\n";
+        ++dumps;
+        break;
+      }
+    }
+  });
+}
+
 void Node::stop() {
   const bool was_running = running_.exchange(false);
+  if (watchdog_.joinable()) watchdog_.join();
   for (auto& t : tasks_)
     if (t->thread.joinable()) t->thread.join();
   // Deleting a reader waits for its listener to return, so after this no callback can reach
@@ -340,6 +381,11 @@ void Node::stop() {
       r->reader_ = nullptr;
     }
   if (was_running) publish_alarms(clock_.now(), true);
+}
+
+TimeNs Node::participant_lease() const {
+  const auto& d = participant_->get_qos().wire_protocol().builtin.discovery_config.leaseDuration;
+  return static_cast<TimeNs>(d.seconds) * kNsPerSec + static_cast<TimeNs>(d.nanosec);
 }
 
 nlohmann::json Node::report() const {

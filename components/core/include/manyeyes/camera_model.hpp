@@ -1,6 +1,7 @@
 #pragma once
 // Pinhole camera with radial distortion (OpenCV's model, k1, k2, k3; no tangential terms).
 #include <array>
+#include <limits>
 #include <optional>
 
 #include <Eigen/Core>
@@ -33,7 +34,8 @@ class CameraModel {
   Vec3 centre() const { return -r_.transpose() * t_; }
 
   Vec3 to_camera(const Vec3& world) const { return r_ * world + t_; }
-  // Pixel coordinates of a world point, or nothing when it is behind the camera.
+  // Pixel coordinates of a world point, or nothing when it is behind the camera or outside the
+  // lens model's field (beyond three image radii, or where the distortion folds back).
   std::optional<Eigen::Vector2d> project(const Vec3& world) const;
   // True when the point projects inside the image and lies in front of the camera.
   bool sees(const Vec3& world) const;
@@ -44,6 +46,7 @@ class CameraModel {
   CameraIntrinsics k_;
   Mat3 r_ = Mat3::Identity();
   Vec3 t_ = Vec3::Zero();
+  double max_r2_ = std::numeric_limits<double>::infinity();  // squared normalised radius of the field
 };
 
 }  // namespace manyeyes

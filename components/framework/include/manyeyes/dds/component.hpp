@@ -27,6 +27,8 @@ class Component {
  public:
   virtual ~Component() = default;
   virtual nlohmann::json report() const { return nlohmann::json::object(); }
+  // Its work is done and it will publish nothing more (a video file that has ended).
+  virtual bool finished() const { return false; }
 };
 
 }  // namespace manyeyes::dds

@@ -52,6 +52,9 @@ struct EndpointStats {
 
 class Node;
 
+// Names the calling thread (its last 15 characters), for profilers and debuggers.
+void name_thread(const std::string& name);
+
 class WriterBase : public eprosima::fastdds::dds::DataWriterListener {
  public:
   WriterBase(Node& node, std::string topic, std::string role)
@@ -223,6 +226,9 @@ class Node {
   bool running() const { return running_; }
 
   nlohmann::json report() const;  // endpoints, tasks, alarm counts
+  // The participant profile's lease: a remote participant that is there is discovered, or one
+  // that has gone is noticed, within it.
+  TimeNs participant_lease() const;
 
  private:
   template <class PubSub>
@@ -262,7 +268,10 @@ class Node {
     TaskPriority priority = TaskPriority::kNormal;
     std::function<void(TimeNs)> fn;
     std::thread thread;
+    std::atomic<TimeNs> busy_since{0};  // the running tick's start (0: sleeping)
   };
+  void watch_for_stalls(const std::string& dir);
+  std::thread watchdog_;
   std::vector<std::unique_ptr<Task>> tasks_;
   std::atomic<bool> running_{false};
   mutable std::mutex report_mutex_;
