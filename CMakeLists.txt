@@ -9,6 +9,16 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(MANYEYES_BUILD_TESTS "Build the test suite" ON)
+# Sanitizers for every target of the project (tools/manyeyes test --sanitize ...), e.g.
+# "address,undefined" or "thread"; Debian's libraries are not instrumented.
+set(MANYEYES_SANITIZE "" CACHE STRING "sanitizers to build with: address,undefined | thread | empty for none")
+if(MANYEYES_SANITIZE)
+  if(NOT MANYEYES_SANITIZE MATCHES "^(address|undefined|thread|address,undefined|undefined,address)$")
+    message(FATAL_ERROR "MANYEYES_SANITIZE=${MANYEYES_SANITIZE}: allowed are address, undefined, address,undefined, thread")
+  endif()
+  add_compile_options(-fsanitize=${MANYEYES_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${MANYEYES_SANITIZE})
+endif()
 
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
