@@ -499,6 +499,7 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   double next_progress = 1.0;
   while (!g_stop) {
     sleep_s(0.02);
+    eval.sample(clock.now());
     const double t = ns_to_s(clock.now() - t0);
     // A fault is injected only into a camera seen live: its frames here, and a frame set the
     // occupancy builder fused from every camera, so a lease exists that can expire.
@@ -556,6 +557,7 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
     }
     report["component_process_failures"] = failed;
   } else {
+    local.halt();  // nothing is published after this: the counts are final
     report["components"] = local.report();
     local.stop();
   }

@@ -57,6 +57,10 @@ bool ComponentGroup::finished() const {
          std::all_of(components_.begin(), components_.end(), [](const auto& c) { return c && c->finished(); });
 }
 
+void ComponentGroup::halt() {
+  for (auto& n : nodes_) n->stop();
+}
+
 void ComponentGroup::stop() {
   for (auto& n : nodes_) n->stop();
   components_.clear();
@@ -86,6 +90,11 @@ nlohmann::json InProcessCell::report() const {
   nlohmann::json j = world_.report();
   j.update(others_.report());
   return j;
+}
+
+void InProcessCell::halt() {
+  others_.halt();
+  world_.halt();
 }
 
 void InProcessCell::stop() {

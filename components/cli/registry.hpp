@@ -24,6 +24,9 @@ class ComponentGroup {
   // Per component: its node's endpoints, tasks and alarms, and the component's own figures.
   nlohmann::json report() const;
   bool finished() const;  // every component has finished (Component::finished)
+  // Stops every node (tasks joined, readers deleted, alarms flushed) and keeps them: report()
+  // then counts exactly what was published.
+  void halt();
   void stop();  // no callbacks after this; the components and nodes are destroyed
   ~ComponentGroup() { stop(); }
 
@@ -46,6 +49,7 @@ class InProcessCell {
              const dds::RunContext* pipeline = nullptr);
   void start();
   nlohmann::json report() const;
+  void halt();  // as ComponentGroup::halt
   void stop();
 
  private:

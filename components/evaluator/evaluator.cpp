@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
+
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
@@ -233,6 +237,31 @@ std::optional<Evaluator::LungeErrorParts> Evaluator::lunge_error_parts(TimeNs co
   return p;
 }
 
+namespace {
+double rss_mb() {  // this process's resident set now
+  long pages = 0, resident = 0;
+  if (FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+    std::fclose(f);
+  }
+  return resident * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1e6;
+}
+}  // namespace
+
+void Evaluator::sample(TimeNs now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (closed_) return;
+  const TimeNs minute = 60 * kNsPerSec;
+  if (!minutes_.empty() && now - minutes_.back().at < minute) return;
+  Minute m{minutes_.empty() ? now : minutes_.back().at + minute, rss_mb(), {}};
+  for (const auto* r : readers_) {
+    auto& st = const_cast<dds::ReaderBase*>(r)->stats();
+    m.samples[st.topic] = st.samples.load();
+  }
+  if (minutes_.empty()) rss_start_mb_ = m.rss_mb;
+  minutes_.push_back(std::move(m));
+}
+
 std::string Evaluator::progress() const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::ostringstream s;
@@ -353,6 +382,46 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
     }
     j["deadline_miss_episodes"] = {
         {"alarms", misses.size()}, {"episodes", episodes}, {"total_ms", span_ms}, {"longest_ms", longest_ms}};
+  }
+  // Per minute: every topic's rate and the RSS at its end (the last, partial minute ends now).
+  {
+    std::vector<Minute> marks = minutes_;
+    if (!marks.empty()) {
+      Minute end{until, rss_mb(), {}};
+      for (const auto* r : readers_) {
+        auto& st = const_cast<dds::ReaderBase*>(r)->stats();
+        end.samples[st.topic] = st.samples.load();
+      }
+      marks.push_back(std::move(end));
+    }
+    nlohmann::json per_minute = nlohmann::json::array();
+    for (std::size_t i = 1; i < marks.size(); ++i) {
+      const double span = ns_to_s(marks[i].at - marks[i - 1].at);
+      if (span <= 0) continue;
+      nlohmann::json rates = nlohmann::json::object();
+      for (const auto& [topic, n] : marks[i].samples) {
+        const auto it = marks[i - 1].samples.find(topic);
+        rates[topic] = (n - (it == marks[i - 1].samples.end() ? 0 : it->second)) / span;
+      }
+      per_minute.push_back({{"from_s", ns_to_s(marks[i - 1].at - run_.run_start)},
+                            {"to_s", ns_to_s(marks[i].at - run_.run_start)},
+                            {"rss_mb", marks[i].rss_mb},
+                            {"rates_hz", rates}});
+    }
+    j["per_minute"] = per_minute;
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    nlohmann::json rss = {{"start", rss_start_mb_}, {"end", rss_mb()}, {"peak", u.ru_maxrss / 1e3}};
+    // growth after the first minute: the end against the first whole minute's end
+    if (marks.size() >= 3) {
+      const double after_first = marks[1].rss_mb;
+      rss["after_first_minute"] = after_first;
+      rss["growth_after_first_minute_pct"] = 100.0 * (marks.back().rss_mb - after_first) / after_first;
+    } else {
+      rss["after_first_minute"] = nullptr;
+      rss["growth_after_first_minute_pct"] = nullptr;
+    }
+    j["rss_mb"] = rss;
   }
   j["run_start_ns"] = run_.run_start;
   j["measured_s"] = ns_to_s(until - run_.run_start);

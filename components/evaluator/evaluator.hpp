@@ -34,6 +34,10 @@ class Evaluator final : public dds::Component {
   bool write_map(const std::string& path) const;
   // One progress line.
   std::string progress() const;
+  // Called now and then by whoever drives the run (the demo, every 20 ms): at each whole
+  // minute since the run started it keeps every topic's sample count and this process's RSS,
+  // for the report's per-minute rates and memory.
+  void sample(TimeNs now);
   void close();  // stop counting (components are about to shut down)
   std::optional<TimeNs> first_alarm(const std::string& kind, TimeNs after) const;
   long detections_after(TimeNs t) const;  // detection sets received after t
@@ -95,6 +99,13 @@ class Evaluator final : public dds::Component {
   std::optional<TimeNs> last_full_set_;
   std::map<int, dds::ReaderBase*> camera_readers_;
   std::vector<dds::ReaderBase*> readers_;
+  struct Minute {
+    TimeNs at;
+    double rss_mb;
+    std::map<std::string, long> samples;  // topic -> samples received so far
+  };
+  std::vector<Minute> minutes_;  // [0] at the first sample() call, then one per whole minute
+  double rss_start_mb_ = 0;
   // the first object's truth and the fresh estimates, for the lunge error's parts
   struct Sample {
     TimeNs t;

@@ -189,7 +189,7 @@ CatchTrialResult run_catch_trial(const CatchCell& catch_cell, const CatchTrialSp
         set.frames.resize(n_cameras);
         for (int s = 0; s < n_cameras; ++s) {
           const auto& c = catch_cell.cameras()[s];
-          c.renderer->render(scene, (static_cast<std::uint64_t>(spec.seed) << 32) + frame * 64 + c.id, image);
+          c.renderer->render_full(scene, (static_cast<std::uint64_t>(spec.seed) << 32) + frame * 64 + c.id, image);
           set.frames[s] = image.clone();
         }
         in_flight.push_back(std::move(set));  // the pipeline is first in, first out

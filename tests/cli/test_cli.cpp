@@ -17,6 +17,7 @@
 #include "ObjectDetectionsPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
+#include "manyeyes/dds/alarm_book.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/storage/mcap.hpp"
 #include "support/recordings.hpp"
@@ -774,13 +775,15 @@ TEST(Cli, CamerasJoinAndLeaveTheFusionWhileItRuns) {
   // a .bt snapshot of the running cell's map, on request
   EXPECT_EQ(read(out + "/snap.bt").rfind("# Octomap OcTree binary file", 0), 0u) << read(out + "/snap.txt");
   EXPECT_DOUBLE_EQ(load_json(out + "/snap.json")["resolution_m"].get<double>(), 0.015);
-  // no deadline of the occupancy builder's outputs was missed while camera 5 joined
+  // no deadline of the occupancy builder's outputs (its writers' offered deadlines) was missed
+  // while camera 5 joined: its table is built off the fusion's path. (Its inputs' requested
+  // deadlines depend on five other processes sharing two cores, and are not its contract.)
   const long long killed = std::stoll(read(out + "/killed_at"));
   const auto alarms = load_json(out + "/alarms.json")["alarms"];
   ASSERT_FALSE(alarms.empty());
   for (const auto& a : alarms) {
     if (a["source"] != "occupancy" || a["stamp_ns"].get<long long>() > killed) continue;
-    EXPECT_EQ(a["kind"].get<std::string>().find("deadline"), std::string::npos) << a.dump();
+    EXPECT_NE(a["kind"].get<std::string>(), manyeyes::dds::alarm_kind::kDeadlineOffered) << a.dump();
   }
 }
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include <time.h>
+
 namespace manyeyes {
 
 namespace {
@@ -24,20 +26,30 @@ TimeNs SteadyClock::now() const {
 }
 
 bool SteadyClock::sleep_until(TimeNs t) {
-  std::unique_lock<std::mutex> lock(mutex_);
-  // waits run on the monotonic clock; the loop absorbs the two clocks' different rates
+  // The last stretch (at most kShortSleep) is an absolute sleep on the system clock with no
+  // lock: every periodic task of a process sleeps here, and a mutex shared by all of them made
+  // a control task that woke on time wait for whichever thread held it. Longer waits wait on
+  // the condition variable, so stop() wakes them at once; a short sleep notices stop() when it
+  // ends, within kShortSleep.
   for (;;) {
-    if (stopped_) return false;
+    if (stopped_.load()) return false;
     const TimeNs left = t - now();
     if (left <= 0) return true;
-    cv_.wait_for(lock, std::chrono::nanoseconds(left), [this] { return stopped_; });
+    if (left <= kShortSleep) {
+      const timespec at{static_cast<time_t>(t / kNsPerSec), static_cast<long>(t % kNsPerSec)};
+      clock_nanosleep(CLOCK_REALTIME, TIMER_ABSTIME, &at, nullptr);  // EINTR: the loop goes on
+      continue;
+    }
+    std::unique_lock<std::mutex> lock(mutex_);
+    // waits run on the monotonic clock; the loop absorbs the two clocks' different rates
+    cv_.wait_for(lock, std::chrono::nanoseconds(left - kShortSleep), [this] { return stopped_.load(); });
   }
 }
 
 void SteadyClock::stop() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    stopped_ = true;
+    stopped_.store(true);
   }
   cv_.notify_all();
 }

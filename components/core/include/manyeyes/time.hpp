@@ -42,10 +42,11 @@ class SteadyClock final : public Clock {
   void stop() override;
 
  private:
+  static constexpr TimeNs kShortSleep = 20'000'000;  // the lock-free last stretch of a sleep
   mutable std::atomic<TimeNs> last_;
   mutable std::mutex mutex_;
   std::condition_variable cv_;
-  bool stopped_ = false;
+  std::atomic<bool> stopped_{false};
 };
 
 // Time that moves only when told to: for exact tests and faster-than-real-time runs.
