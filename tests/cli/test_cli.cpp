@@ -344,8 +344,20 @@ TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
   EXPECT_NE(r.out.find("caught:            YES"), std::string::npos) << r.out;
   const auto j = load_json(out + "/r.json");
   for (const char* key : {"caught", "lunge_error_mm", "lags_ms", "topics", "alarms", "alarms_steady_state",
-                          "components", "map_file", "report_file"})
+                          "alarms_by_topic", "alarm_episodes", "per_minute", "rss_mb", "components", "map_file",
+                          "report_file"})
     EXPECT_TRUE(j.contains(key)) << key;
+  // every alarm event belongs to exactly one episode, and per topic the counts add up too
+  long events = 0, by_kind = 0, by_topic = 0;
+  for (const auto& e : j["alarm_episodes"]) events += e["events"].get<long>();
+  for (const auto& [kind, n] : j["alarms"].items()) by_kind += n.get<long>();
+  for (const auto& [topic, kinds] : j["alarms_by_topic"].items())
+    for (const auto& [kind, n] : kinds.items()) by_topic += n.get<long>();
+  if (j["alarm_episodes_total"].get<std::size_t>() == j["alarm_episodes"].size()) EXPECT_EQ(events, by_kind);
+  EXPECT_EQ(by_topic, by_kind);
+  ASSERT_EQ(j["per_minute"].size(), 1u);  // a 7 s run: one partial minute
+  EXPECT_GT(j["per_minute"][0]["rates_hz"]["manyeyes/camera/0/frame"].get<double>(), 0);
+  EXPECT_GT(j["rss_mb"]["peak"].get<double>(), 0);
   for (const char* lag : {"processing", "motion"})
     for (const char* field : {"measured", "model"}) EXPECT_TRUE(j["lags_ms"][lag].contains(field)) << lag << field;
   // Δu from the detections' stamps: positive, within the contract's budget at the median
