@@ -1033,9 +1033,9 @@ int main(int argc, char** argv) {
                 << "  full renderer (today's):  " << j["full_render_ms_median"].get<double>()
                 << " ms per frame set (median, one camera after another)\n"
                 << "  incremental renderer:     " << j["incremental_render_ms_median"].get<double>()
-                << " ms  -> speed-up " << j["speedup_vs_full_render"].get<double>() << "x\n"
+                << " ms  -> " << j["incremental_speedup_single_thread"].get<double>() << "x on one thread\n"
                 << "  the array, " << j["array_threads"] << " threads:      " << j["array_ms_median"].get<double>()
-                << " ms  -> speed-up " << j["array_speedup_vs_full_render"].get<double>() << "x\n"
+                << " ms  -> speed-up " << j["speedup_vs_full_render"].get<double>() << "x (as the camera array runs)\n"
                 << std::setprecision(6) << "  pixels identical: " << 100 * j["pixels_identical_fraction"].get<double>()
                 << " % of " << j["pixels_compared"] << "; static pixels identical: "
                 << (j["static_pixels_identical"].get<bool>() ? "yes" : "NO") << std::setprecision(3)

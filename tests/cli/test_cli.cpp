@@ -822,6 +822,25 @@ TEST(Cli, TheOccupancyBenchmarkWritesItsDocumentedRows) {
 // The builder checks its own side of the detections' latency budget on every frame set: with a
 // contract of 1 ms from capture (less than rendering takes) every frame set is over it. (The
 // contracts refuse a later stage with less budget than an earlier one: frames get 0.5 ms.)
+// The renderer benchmark's documented fields; the incremental frames are the full renderer's
+// pixel for pixel (its speed is a figure for docs/performance.md, not asserted here).
+TEST(Cli, TheRenderBenchmarkReportsItsSpeedUpAndPixelAgreement) {
+  const auto out = tmp("bench_render");
+  fs::create_directories(out);
+  const auto r = run_cli("bench render --frame-sets 3 --config " + kConfig + " --json " + out + "/r.json", "bench_render");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  const auto j = load_json(out + "/r.json");
+  for (const char* key : {"full_render_ms_median", "incremental_render_ms_median", "incremental_speedup_single_thread",
+                          "array_ms_median", "speedup_vs_full_render", "static_pixels_identical",
+                          "pixels_identical_fraction", "noise_sigma_static", "noise_sigma_dynamic", "gain_flicker_sigma"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["cameras"].get<int>(), 6);
+  EXPECT_TRUE(j["static_pixels_identical"].get<bool>());
+  EXPECT_DOUBLE_EQ(j["pixels_identical_fraction"].get<double>(), 1.0);
+  EXPECT_EQ(j["noise_sigma_static"]["full"], j["noise_sigma_static"]["incremental"]);
+  EXPECT_GT(j["speedup_vs_full_render"].get<double>(), 0.0);
+}
+
 TEST(Cli, TheOccupancyBuilderAlarmsWhenAFrameSetIsOverItsBudget) {
   std::string xml = read(kQos);
   const std::string frames =
