@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -16,14 +19,11 @@ std::string tmp(const std::string& name) {
 }
 
 // Two channels, `n` messages each, payloads of varied size; small chunks so there are many.
-Statistics write_sample(const std::string& path, int n, bool close = true) {
-  WriterOptions opt;
-  opt.chunk_size = 4096;
-  auto* w = new McapWriter(path, opt);
-  const auto s1 = w->add_schema("CameraFrame", "omgidl", "struct CameraFrame { unsigned long camera_id; };");
-  const auto s2 = w->add_schema("Alarm", "omgidl", "struct Alarm { string kind; };");
-  const auto c1 = w->add_channel(s1, "manyeyes/camera/0/frame", "cdr", {{"qos_profile", "camera_frame.writer"}});
-  const auto c2 = w->add_channel(s2, "manyeyes/alarms", "cdr", {});
+Statistics write_messages(McapWriter& w, int n) {
+  const auto s1 = w.add_schema("CameraFrame", "omgidl", "struct CameraFrame { unsigned long camera_id; };");
+  const auto s2 = w.add_schema("Alarm", "omgidl", "struct Alarm { string kind; };");
+  const auto c1 = w.add_channel(s1, "manyeyes/camera/0/frame", "cdr", {{"qos_profile", "camera_frame.writer"}});
+  const auto c2 = w.add_channel(s2, "manyeyes/alarms", "cdr", {});
   std::mt19937 rng(1);
   for (int i = 0; i < n; ++i) {
     Message m;
@@ -33,12 +33,43 @@ Statistics write_sample(const std::string& path, int n, bool close = true) {
     m.publish_time = m.log_time - 3;
     m.data.resize(50 + rng() % 900);
     for (auto& b : m.data) b = static_cast<std::uint8_t>(rng());
-    w->write(m);
+    w.write(m);
   }
-  if (close) w->close();
-  Statistics st = w->statistics();
-  if (close) delete w;
-  // not closed: leak the writer on purpose, as a killed recorder would leave the file
+  return w.statistics();
+}
+
+Statistics write_sample(const std::string& path, int n, bool close = true) {
+  WriterOptions opt;
+  opt.chunk_size = 4096;
+  if (close) {
+    McapWriter w(path, opt);
+    write_messages(w, n);
+    w.close();
+    return w.statistics();
+  }
+  // Not closed, as a killed recorder leaves the file: a child process writes and ends with
+  // _exit, no destructor runs; its statistics come back through a pipe.
+  int fds[2];
+  if (pipe(fds) != 0) throw std::runtime_error("pipe");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    ::close(fds[0]);
+    McapWriter w(path, opt);
+    const Statistics st = write_messages(w, n);
+    const std::uint64_t count = st.message_count;
+    const auto written = ::write(fds[1], &count, sizeof count);
+    _exit(written == sizeof count ? 0 : 1);
+  }
+  ::close(fds[1]);
+  std::uint64_t count = 0;
+  const auto got = ::read(fds[0], &count, sizeof count);
+  ::close(fds[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (got != sizeof count || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("the writing child process failed");
+  Statistics st;
+  st.message_count = count;
   return st;
 }
 

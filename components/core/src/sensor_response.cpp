@@ -8,16 +8,34 @@ namespace {
 
 constexpr std::uint32_t kHalf = 1u << (SensorResponse::kShift - 1);
 
-// Compiled for AVX2 and for the baseline; the loader picks the one the CPU runs. The loop is
-// written to vectorise (-O3 on this file): 32-bit products, no table look-ups.
-__attribute__((target_clones("avx2", "default"))) void fused(const std::uint8_t* src, const std::int8_t* noise,
-                                                             std::uint8_t* dst, std::size_t n, std::uint32_t m) {
+inline __attribute__((always_inline)) void fused_body(const std::uint8_t* src, const std::int8_t* noise,
+                                                      std::uint8_t* dst, std::size_t n, std::uint32_t m) {
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t t = (src[i] * m + kHalf) >> SensorResponse::kShift;
     t = t > 255u ? 255u : t;
     const int v = static_cast<int>(t) + noise[i];
     dst[i] = static_cast<std::uint8_t>(v < 0 ? 0 : (v > 255 ? 255 : v));
   }
+}
+
+// The loop is written to vectorise (-O3 on this file: 32-bit products, no table look-ups),
+// compiled for AVX2 and for the baseline, and picked once by what the CPU runs. (A plain
+// function pointer, not an ifunc: a sanitizer's runtime is not up when ifunc resolvers run.)
+__attribute__((target("avx2"))) void fused_avx2(const std::uint8_t* src, const std::int8_t* noise, std::uint8_t* dst,
+                                                std::size_t n, std::uint32_t m) {
+  fused_body(src, noise, dst, n, m);
+}
+void fused_baseline(const std::uint8_t* src, const std::int8_t* noise, std::uint8_t* dst, std::size_t n,
+                    std::uint32_t m) {
+  fused_body(src, noise, dst, n, m);
+}
+using FusedPass = void (*)(const std::uint8_t*, const std::int8_t*, std::uint8_t*, std::size_t, std::uint32_t);
+FusedPass fused_pass() {
+  static const FusedPass pass = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") ? &fused_avx2 : &fused_baseline;
+  }();
+  return pass;
 }
 
 }  // namespace
@@ -45,7 +63,7 @@ void SensorResponse::apply(const std::uint8_t* src, const std::int8_t* noise, st
     for (std::size_t i = 0; i < n; ++i) dst[i] = table_[src[i]];
     return;
   }
-  if (multiplier_ != 0) return fused(src, noise, dst, n, multiplier_);
+  if (multiplier_ != 0) return fused_pass()(src, noise, dst, n, multiplier_);
   for (std::size_t i = 0; i < n; ++i) {
     const int v = table_[src[i]] + noise[i];
     dst[i] = static_cast<std::uint8_t>(v < 0 ? 0 : (v > 255 ? 255 : v));
