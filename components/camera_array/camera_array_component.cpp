@@ -43,7 +43,9 @@ CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContex
     Camera c{id,
              std::make_unique<SceneRenderer>(truth, run.cell.render.noise_sigma, run.cell.render.gain_flicker,
                                              run.cell.render.seed * 101 + id, run.cell.table_height_m),
-             &node.writer<CameraFramePubSubType>(dds::topics::camera_frame(id), "camera_frame"), nullptr, {}};
+             &node.writer<CameraFramePubSubType>(dds::topics::camera_frame(id), "camera_frame"),
+             nullptr,
+             {}};
     c.frame.camera_id(static_cast<uint32_t>(id));
     const cv::Size size = c.renderer->background().size();
     c.frame.width(static_cast<uint32_t>(size.width));

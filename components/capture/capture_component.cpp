@@ -72,7 +72,8 @@ void CaptureComponent::grab(TimeNs t) {
     if (frames_.matched() == 0 && !timed_out) return;
     if (frames_.matched() == 0)
       node_.raise("no_reader", dds::topics::camera_frame(camera_id_), ns_to_ms(t - wait_started_),
-                  ns_to_ms(node_.participant_lease()), source_ + ": no reader after a participant lease; playing anyway");
+                  ns_to_ms(node_.participant_lease()),
+                  source_ + ": no reader after a participant lease; playing anyway");
     playing_ = true;
   }
   if (!capture_.read(image_) || image_.empty()) {

@@ -36,7 +36,7 @@ class CaptureComponent final : public dds::Component {
   cv::Mat image_, grey_;
   long published_ = 0, failed_ = 0;
   bool ended_ = false;
-  bool playing_ = false;    // a file source: its first reader has matched (or the wait is over)
+  bool playing_ = false;  // a file source: its first reader has matched (or the wait is over)
   TimeNs wait_started_ = 0;
 };
 

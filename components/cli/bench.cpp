@@ -25,13 +25,9 @@
 namespace manyeyes {
 namespace {
 
+using bench_util::median;
 using bench_util::ms_since;
 using bench_util::WallClock;
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 
 }  // namespace
 

@@ -17,13 +17,9 @@
 namespace manyeyes {
 namespace {
 
+using bench_util::median;
 using bench_util::ms_since;
 using bench_util::WallClock;
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
 
 struct Moments {
   double sum = 0, sum2 = 0;
@@ -117,9 +113,8 @@ nlohmann::json bench_render(const std::string& config_path, int frame_sets, int 
   for (int f = 0; f < frame_sets; ++f) {
     const Scene& scene = scenes[static_cast<std::size_t>(f)];
     const auto t0 = WallClock::now();
-    pool.run(cams, [&](std::size_t i) {
-      renderers[i].render(scene, static_cast<std::uint64_t>(f) * 64 + i, outputs[i]);
-    });
+    pool.run(cams,
+             [&](std::size_t i) { renderers[i].render(scene, static_cast<std::uint64_t>(f) * 64 + i, outputs[i]); });
     array_ms.push_back(ms_since(t0));
   }
   if (progress) progress << "\n";

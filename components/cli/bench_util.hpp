@@ -2,7 +2,9 @@
 // What the benchmarks share: wall time and this process's CPU time.
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
+#include <vector>
 
 namespace manyeyes::bench_util {
 
@@ -10,6 +12,13 @@ using WallClock = std::chrono::steady_clock;
 
 inline double ms_since(WallClock::time_point t0) {
   return std::chrono::duration<double, std::milli>(WallClock::now() - t0).count();
+}
+
+// The median of a series of timings (0 for none).
+inline double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
 }
 
 // User + system CPU seconds of this process so far.

@@ -353,8 +353,8 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
       }
       o << "  " << std::fixed << std::setprecision(2) << std::setw(6) << e["start_s"].get<double>() << " s  "
         << std::left << std::setw(10) << e["source"].get<std::string>() << " " << std::setw(30)
-        << e["topic"].get<std::string>() << " " << std::setw(26) << e["kind"].get<std::string>() << std::right
-        << " x" << e["events"].get<long>() << " over " << std::setprecision(0) << e["duration_ms"].get<double>()
+        << e["topic"].get<std::string>() << " " << std::setw(26) << e["kind"].get<std::string>() << std::right << " x"
+        << e["events"].get<long>() << " over " << std::setprecision(0) << e["duration_ms"].get<double>()
         << " ms, worst " << std::setprecision(1) << e["worst"].get<double>() << "\n";
     }
   }
@@ -1032,15 +1032,15 @@ int main(int argc, char** argv) {
                 << j["height"] << ", " << j["frame_sets"] << " frame sets of the catch\n"
                 << "  full renderer (today's):  " << j["full_render_ms_median"].get<double>()
                 << " ms per frame set (median, one camera after another)\n"
-                << "  incremental renderer:     " << j["incremental_render_ms_median"].get<double>()
-                << " ms  -> " << j["incremental_speedup_single_thread"].get<double>() << "x on one thread\n"
+                << "  incremental renderer:     " << j["incremental_render_ms_median"].get<double>() << " ms  -> "
+                << j["incremental_speedup_single_thread"].get<double>() << "x on one thread\n"
                 << "  the array, " << j["array_threads"] << " threads:      " << j["array_ms_median"].get<double>()
                 << " ms  -> speed-up " << j["speedup_vs_full_render"].get<double>() << "x (as the camera array runs)\n"
                 << std::setprecision(6) << "  pixels identical: " << 100 * j["pixels_identical_fraction"].get<double>()
-                << " % of " << j["pixels_compared"] << "; static pixels identical: "
-                << (j["static_pixels_identical"].get<bool>() ? "yes" : "NO") << std::setprecision(3)
-                << "\n  noise sigma static " << j["noise_sigma_static"]["full"].get<double>() << " / "
-                << j["noise_sigma_static"]["incremental"].get<double>() << ", dynamic "
+                << " % of " << j["pixels_compared"]
+                << "; static pixels identical: " << (j["static_pixels_identical"].get<bool>() ? "yes" : "NO")
+                << std::setprecision(3) << "\n  noise sigma static " << j["noise_sigma_static"]["full"].get<double>()
+                << " / " << j["noise_sigma_static"]["incremental"].get<double>() << ", dynamic "
                 << j["noise_sigma_dynamic"]["full"].get<double>() << " / "
                 << j["noise_sigma_dynamic"]["incremental"].get<double>() << " grey levels (full / incremental)"
                 << "\n  gain flicker sigma " << j["gain_flicker_sigma"]["full"].get<double>() << " / "

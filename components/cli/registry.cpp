@@ -1,5 +1,5 @@
-#include <algorithm>
 #include "registry.hpp"
+#include <algorithm>
 
 #include <stdexcept>
 

@@ -123,7 +123,8 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
       alarms_by_topic_steady_[a.topic()][a.kind()] += a.count();
     }
     // the samples of one episode share its first event's stamp
-    const TimeNs start = a.episode_start_ns() ? static_cast<TimeNs>(a.episode_start_ns()) : static_cast<TimeNs>(a.stamp_ns());
+    const TimeNs start =
+        a.episode_start_ns() ? static_cast<TimeNs>(a.episode_start_ns()) : static_cast<TimeNs>(a.stamp_ns());
     const auto key = std::make_tuple(a.source(), a.topic(), a.kind(), start);
     auto it = episode_index_.find(key);
     if (it == episode_index_.end()) {

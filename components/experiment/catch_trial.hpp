@@ -53,7 +53,7 @@ class CatchCell {
     // the truth: renders the images. Shared by the runs of every job, so only its thread-safe
     // render_full is reachable (the incremental render() draws on the renderer's own canvas).
     std::unique_ptr<const SceneRenderer> renderer;
-    CameraModel measured;                     // the calibration file's model: the pipeline's
+    CameraModel measured;  // the calibration file's model: the pipeline's
     CameraTable table;
     cv::Mat background, revealed;  // the collage
   };

@@ -325,7 +325,8 @@ TEST(Cli, KillingACameraRaisesALivelinessAlarmWithinItsLease) {
   ASSERT_FALSE(f.contains("not_injected")) << f["not_injected"] << "\n" << r.out;
   EXPECT_GT(f["frames_before_kill"].get<long>(), 0);
   ASSERT_FALSE(f["liveliness_alarm_after_ms"].is_null())
-      << "no writer_not_alive alarm after the kill, in the " << f["seconds_after"] << " s the run went on\n" << r.out;
+      << "no writer_not_alive alarm after the kill, in the " << f["seconds_after"] << " s the run went on\n"
+      << r.out;
   // within the lease, plus one frame period for the listener's event to be stamped
   const auto contracts = manyeyes::dds::ContractSet::load(kQos);
   const double frame_period_ms = manyeyes::ns_to_ms(contracts.role("camera_frame").period());
@@ -343,9 +344,9 @@ TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("caught:            YES"), std::string::npos) << r.out;
   const auto j = load_json(out + "/r.json");
-  for (const char* key : {"caught", "lunge_error_mm", "lags_ms", "topics", "alarms", "alarms_steady_state",
-                          "alarms_by_topic", "alarm_episodes", "per_minute", "rss_mb", "components", "map_file",
-                          "report_file"})
+  for (const char* key :
+       {"caught", "lunge_error_mm", "lags_ms", "topics", "alarms", "alarms_steady_state", "alarms_by_topic",
+        "alarm_episodes", "per_minute", "rss_mb", "components", "map_file", "report_file"})
     EXPECT_TRUE(j.contains(key)) << key;
   // every alarm event belongs to exactly one episode, and per topic the counts add up too
   long events = 0, by_kind = 0, by_topic = 0;
@@ -396,7 +397,8 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   const std::string rec = kBin + " record" + without_cell_state(137) + " --out " + out + "/run.mcap --json " + out +
                           "/rec.json > " + out + "/rec.txt 2>&1";
   const std::string demo = kBin + " demo" + common(137) + " --out " + out + "/demo > " + out + "/demo.txt 2>&1";
-  const int status = std::system(("bash -c '" + rec + " & rec=$!; sleep 1; " + demo + "; kill -INT $rec; wait $rec'").c_str());
+  const int status =
+      std::system(("bash -c '" + rec + " & rec=$!; sleep 1; " + demo + "; kill -INT $rec; wait $rec'").c_str());
   ASSERT_TRUE(WIFEXITED(status)) << read(out + "/rec.txt");
   const auto r = load_json(out + "/rec.json");
   EXPECT_EQ(r["dropped"].get<long>(), 0) << read(out + "/rec.txt");
@@ -418,7 +420,8 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   ASSERT_GT(published0, 0) << "the demo's report names no frames published on camera 0";
   const auto contracts = manyeyes::dds::ContractSet::load(kQos);
   const auto& frame_contract = contracts.role("camera_frame");
-  const long before_match = std::lround(std::ceil(frame_contract.reader.lease_ms / manyeyes::ns_to_ms(frame_contract.period())));
+  const long before_match =
+      std::lround(std::ceil(frame_contract.reader.lease_ms / manyeyes::ns_to_ms(frame_contract.period())));
   EXPECT_LE(frames0, published0);
   EXPECT_GE(frames0, published0 - before_match) << "recorded " << frames0 << " of the " << published0 << " published";
   for (int cam = 1; cam < 6; ++cam)
@@ -712,8 +715,7 @@ TEST(Cli, AVideoFileCameraPublishesOnTheCameraTopic) {
   const std::string cap = kBin + " run capture --source " + video + " --cameras 3 --until-ended" +
                           without_cell_state(143) + " --out " + out + " --json " + out + "/cap.json > " + out +
                           "/cap.txt 2>&1";
-  const int status =
-      std::system(("bash -c '" + rec + " & rec=$!; " + cap + "; kill -INT $rec; wait $rec'").c_str());
+  const int status = std::system(("bash -c '" + rec + " & rec=$!; " + cap + "; kill -INT $rec; wait $rec'").c_str());
   ASSERT_TRUE(WIFEXITED(status)) << read(out + "/rec.txt") << read(out + "/cap.txt");
   const auto c = load_json(out + "/cap.json");
   EXPECT_EQ(c["capture"]["component"]["published"].get<long>(), 30);
@@ -827,12 +829,14 @@ TEST(Cli, TheOccupancyBenchmarkWritesItsDocumentedRows) {
 TEST(Cli, TheRenderBenchmarkReportsItsSpeedUpAndPixelAgreement) {
   const auto out = tmp("bench_render");
   fs::create_directories(out);
-  const auto r = run_cli("bench render --frame-sets 3 --config " + kConfig + " --json " + out + "/r.json", "bench_render");
+  const auto r =
+      run_cli("bench render --frame-sets 3 --config " + kConfig + " --json " + out + "/r.json", "bench_render");
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   const auto j = load_json(out + "/r.json");
-  for (const char* key : {"full_render_ms_median", "incremental_render_ms_median", "incremental_speedup_single_thread",
-                          "array_ms_median", "speedup_vs_full_render", "static_pixels_identical",
-                          "pixels_identical_fraction", "noise_sigma_static", "noise_sigma_dynamic", "gain_flicker_sigma"})
+  for (const char* key :
+       {"full_render_ms_median", "incremental_render_ms_median", "incremental_speedup_single_thread", "array_ms_median",
+        "speedup_vs_full_render", "static_pixels_identical", "pixels_identical_fraction", "noise_sigma_static",
+        "noise_sigma_dynamic", "gain_flicker_sigma"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["cameras"].get<int>(), 6);
   EXPECT_TRUE(j["static_pixels_identical"].get<bool>());

@@ -40,7 +40,8 @@ TEST(SensorResponse, TheFusedPassEqualsTheRoundedTableForEveryGainAndLevel) {
     r.apply(src.data(), noise.data(), out.data(), src.size());
     for (std::size_t i = 0; i < src.size(); ++i) {
       const int lit = static_cast<int>(std::clamp(std::lround(g * src[i]), 0L, 255L)) + noise[i];
-      ASSERT_EQ(out[i], std::clamp(lit, 0, 255)) << "gain " << g << " level " << int(src[i]) << " noise " << int(noise[i]);
+      ASSERT_EQ(out[i], std::clamp(lit, 0, 255))
+          << "gain " << g << " level " << int(src[i]) << " noise " << int(noise[i]);
     }
   }
   // the fast path is the rule, the table the exception

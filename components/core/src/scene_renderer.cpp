@@ -229,8 +229,7 @@ void SceneRenderer::sense(const cv::Mat& src, std::uint64_t frame_index, cv::Mat
     return;
   }
   // the frame index picks the noise table's offset
-  const std::int8_t* noise =
-      noise_sigma_ > 0 ? noise_.data() + (mix(frame_index) % (noise_.size() - n)) : nullptr;
+  const std::int8_t* noise = noise_sigma_ > 0 ? noise_.data() + (mix(frame_index) % (noise_.size() - n)) : nullptr;
   SensorResponse(g).apply(src.ptr<std::uint8_t>(), noise, dst.ptr<std::uint8_t>(), n);
 }
 

@@ -57,8 +57,7 @@ SensorResponse::SensorResponse(double gain) {
   }
 }
 
-void SensorResponse::apply(const std::uint8_t* src, const std::int8_t* noise, std::uint8_t* dst,
-                           std::size_t n) const {
+void SensorResponse::apply(const std::uint8_t* src, const std::int8_t* noise, std::uint8_t* dst, std::size_t n) const {
   if (noise == nullptr) {
     for (std::size_t i = 0; i < n; ++i) dst[i] = table_[src[i]];
     return;

@@ -42,10 +42,18 @@ CameraModel to_camera_model(const CameraInfo& ci) {
 }
 
 nlohmann::json to_json(const Alarm& a) {
-  return {{"source", a.source()},     {"topic", a.topic()}, {"kind", a.kind()},         {"measured", a.measured()},
-          {"contract", a.contract()}, {"count", a.count()}, {"stamp_ns", a.stamp_ns()}, {"detail", a.detail()},
-          {"episode_start_ns", a.episode_start_ns()}, {"episode_events", a.episode_events()},
-          {"episode_worst", a.episode_worst()}, {"episode_ended", a.episode_ended()}};
+  return {{"source", a.source()},
+          {"topic", a.topic()},
+          {"kind", a.kind()},
+          {"measured", a.measured()},
+          {"contract", a.contract()},
+          {"count", a.count()},
+          {"stamp_ns", a.stamp_ns()},
+          {"detail", a.detail()},
+          {"episode_start_ns", a.episode_start_ns()},
+          {"episode_events", a.episode_events()},
+          {"episode_worst", a.episode_worst()},
+          {"episode_ended", a.episode_ended()}};
 }
 
 std::optional<CameraInfo> calibrated_camera_info(const std::string& dir, int camera_id, int width, int height,

@@ -7,8 +7,8 @@
 #include <iostream>
 
 #include <pthread.h>
-#include <unistd.h>
 #include <sched.h>
+#include <unistd.h>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
@@ -357,8 +357,8 @@ void Node::watch_for_stalls(const std::string& dir) {
         const std::string file = dir + "/stall_" + std::to_string(::getpid()) + "_" + std::to_string(dumps) + ".txt";
         std::cerr << "manyeyes: " << name_ << "/" << t->stats.name << " busy for " << ns_to_ms(now - since)
                   << " ms: thread stacks in " << file << "\n";
-        const std::string cmd = "gdb -p " + std::to_string(::getpid()) +
-                                " -batch -ex 'thread apply all bt' > " + file + " 2>&1";
+        const std::string cmd =
+            "gdb -p " + std::to_string(::getpid()) + " -batch -ex 'thread apply all bt' > " + file + " 2>&1";
         if (std::system(cmd.c_str()) != 0) std::cerr << "manyeyes: gdb could not attach\n";
         ++dumps;
         break;

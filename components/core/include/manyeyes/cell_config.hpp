@@ -37,7 +37,7 @@ struct RenderConfig {
   double noise_sigma = 2.0;    // grey levels, Gaussian sensor noise
   double gain_flicker = 0.01;  // standard deviation of each frame's gain
   unsigned seed = 1;
-  int threads = 2;             // the simulated camera array renders a frame set's cameras on these
+  int threads = 2;  // the simulated camera array renders a frame set's cameras on these
 };
 
 // `manyeyes calibrate`: the lamp visits a grid of tool positions (the seed's 64) and blinks.
