@@ -100,13 +100,18 @@ void CaptureComponent::grab(TimeNs t) {
   frame_.height(static_cast<uint32_t>(grey_.rows));
   frame_.step(static_cast<uint32_t>(grey_.cols));
   frame_.pixels().assign(grey_.datastart, grey_.dataend);
-  if (frames_.write(frame_, t)) ++published_;
+  if (frames_.write(frame_, t)) {
+    if (published_++ == 0) first_index_ = frame_.frame_index();
+    last_index_ = frame_.frame_index();
+  }
 }
 
 nlohmann::json CaptureComponent::report() const {
   return {{"source", source_},
           {"camera", camera_id_},
           {"published", published_},
+          {"first_frame_index", published_ ? nlohmann::json(first_index_) : nlohmann::json(nullptr)},
+          {"last_frame_index", published_ ? nlohmann::json(last_index_) : nlohmann::json(nullptr)},
           {"failed", failed_},
           {"ended", ended_},
           {"camera_info",

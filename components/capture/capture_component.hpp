@@ -35,6 +35,7 @@ class CaptureComponent final : public dds::Component {
   CameraFrame frame_;
   cv::Mat image_, grey_;
   long published_ = 0, failed_ = 0;
+  unsigned long long first_index_ = 0, last_index_ = 0;  // frame indices of the first and last published
   bool ended_ = false;
   bool playing_ = false;  // a file source: its first reader has matched (or the wait is over)
   TimeNs wait_started_ = 0;

@@ -354,7 +354,9 @@ TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
   for (const auto& [kind, n] : j["alarms"].items()) by_kind += n.get<long>();
   for (const auto& [topic, kinds] : j["alarms_by_topic"].items())
     for (const auto& [kind, n] : kinds.items()) by_topic += n.get<long>();
-  if (j["alarm_episodes_total"].get<std::size_t>() == j["alarm_episodes"].size()) EXPECT_EQ(events, by_kind);
+  if (j["alarm_episodes_total"].get<std::size_t>() == j["alarm_episodes"].size()) {
+    EXPECT_EQ(events, by_kind);
+  }
   EXPECT_EQ(by_topic, by_kind);
   ASSERT_EQ(j["per_minute"].size(), 1u);  // a 7 s run: one partial minute
   EXPECT_GT(j["per_minute"][0]["rates_hz"]["manyeyes/camera/0/frame"].get<double>(), 0);
@@ -721,8 +723,20 @@ TEST(Cli, AVideoFileCameraPublishesOnTheCameraTopic) {
   EXPECT_EQ(c["capture"]["component"]["published"].get<long>(), 30);
   EXPECT_TRUE(c["capture"]["component"]["ended"].get<bool>());
   EXPECT_EQ(c["capture"]["alarms"].value("source_ended", 0L), 1);
+  // Against what the capture says it published: every frame from the first the recorder
+  // received to the last one published, none missing in between. The capture plays once its
+  // writer has matched the recorder's reader; under load the reader side can match the writer
+  // a few frames later, and best-effort frames sent before that are not for it.
   const auto frames = decode_topic<CameraFramePubSubType>(out + "/cap.mcap", "manyeyes/camera/3/frame");
-  ASSERT_EQ(frames.size(), 30u);
+  ASSERT_FALSE(frames.empty());
+  const auto first = c["capture"]["component"]["first_frame_index"].get<unsigned long long>();
+  const auto last = c["capture"]["component"]["last_frame_index"].get<unsigned long long>();
+  EXPECT_EQ(last - first + 1, 30u);  // one frame per period, none skipped by the capture
+  EXPECT_EQ(frames.back().frame_index(), last) << "the last published frame was not recorded";
+  for (std::size_t i = 1; i < frames.size(); ++i)
+    EXPECT_EQ(frames[i].frame_index(), frames[i - 1].frame_index() + 1) << "a frame lost after the first received";
+  std::cout << "capture: " << frames.size() << " of 30 frames recorded, from frame "
+            << frames.front().frame_index() - first << " on\n";
   EXPECT_EQ(frames[0].width(), 320u);
   EXPECT_EQ(frames[0].height(), 240u);
   EXPECT_EQ(frames[0].pixels().size(), 320u * 240u);
