@@ -52,6 +52,11 @@ TEST(CellConfig, OutOfRangeValuesNameTheRange) {
                "must be in [0.002, 0.5]");
   expect_error("focal", "cameras:\n  - {id: 0, position_m: [2, 0, 2.5], look_at_m: [0.8, 0, 0.1], focal_px: -3}\n",
                "cameras[0].focal_px", "must be in [50, 5000]");
+  expect_error("renderthreads", std::string(kCamera) + "render: {threads: 0}\n", "render.threads",
+               "must be in [1, 64]");
+  EXPECT_EQ(load_cell_config(write_config("renderthreads_ok", std::string(kCamera) + "render: {threads: 3}\n"))
+                .render.threads,
+            3);
 }
 
 TEST(CellConfig, StructuralErrors) {
