@@ -40,8 +40,9 @@ using dds::to_vec3;
 
 // samples kept for the lunge error's parts: a minute of truth at 62.5 Hz
 constexpr std::size_t kHistory = 4000;
-// deadline misses closer than this are one episode (a stall misses on every endpoint within it)
-constexpr TimeNs kMissEpisodeGap = 200 * kNsPerMs;
+// deadline misses closer than this are one episode (a stall misses on every endpoint within
+// it): the alarm book's episode gap, one rule for both
+constexpr TimeNs kMissEpisodeGap = dds::AlarmBook::kEpisodeGap;
 // episodes listed in the report (all are counted)
 constexpr std::size_t kEpisodesReported = 500;
 

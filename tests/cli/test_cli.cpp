@@ -399,9 +399,16 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   const std::string rec = kBin + " record" + without_cell_state(137) + " --out " + out + "/run.mcap --json " + out +
                           "/rec.json > " + out + "/rec.txt 2>&1";
   const std::string demo = kBin + " demo" + common(137) + " --out " + out + "/demo > " + out + "/demo.txt 2>&1";
-  const int status =
-      std::system(("bash -c '" + rec + " & rec=$!; sleep 1; " + demo + "; kill -INT $rec; wait $rec'").c_str());
+  // The demo starts once the recorder has announced its readers (its start line), not after a
+  // guessed pause; 60 s bounds the wait, and its absence is named.
+  const std::string ready = "grep -q \"manyeyes record:\" " + out + "/rec.txt";
+  const int status = std::system(("bash -c '" + rec + " & rec=$!; for i in $(seq 1200); do " + ready +
+                                  " && break; sleep 0.05; done; " + ready + " || { kill $rec; exit 3; }; " + demo +
+                                  "; kill -INT $rec; wait $rec'")
+                                     .c_str());
   ASSERT_TRUE(WIFEXITED(status)) << read(out + "/rec.txt");
+  ASSERT_NE(WEXITSTATUS(status), 3) << "the recorder never announced its readers within 60 s:\n"
+                                    << read(out + "/rec.txt");
   const auto r = load_json(out + "/rec.json");
   EXPECT_EQ(r["dropped"].get<long>(), 0) << read(out + "/rec.txt");
   EXPECT_EQ(r["alarms"].value("sample_lost", 0L), 0) << "frames lost in transport";
