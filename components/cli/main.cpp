@@ -335,11 +335,20 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
     if (t.contains("latency_ms")) o << "  latency median " << fmt1(t["latency_ms"]["median"], " ms");
     o << "\n";
   }
-  o << "alarms (whole run / after warm-up):\n";
+  o << "alarms (whole run / after warm-up / of those, explained by a pause of the machine):\n";
   if (r["alarms"].empty()) o << "  none\n";
   for (const auto& [k, v] : r["alarms"].items())
     o << "  " << std::left << std::setw(28) << k << std::right << std::setw(6) << v.get<long>() << " / "
-      << r["alarms_steady_state"].value(k, 0L) << "\n";
+      << r["alarms_steady_state"].value(k, 0L) << " / " << r["alarms_steady_state_host_stall"].value(k, 0L) << "\n";
+  if (const auto& h = r["host_stalls"]; h.value("monitored", false)) {
+    if (h["realtime"].get<bool>())
+      o << "machine pauses:    " << h["count"].get<long>() << " wake-ups of a real-time probe at least "
+        << fmt1(h["threshold_ms"], " ms") << " late on " << h["cpus"].get<int>() << " CPU(s), " << h["over_3ms"].get<long>()
+        << " of them 3 ms or more, longest " << fmt1(h["longest_ms"], " ms") << "\n";
+    else
+      o << "machine pauses:    not measured (" << h["why_not_realtime"].get<std::string>()
+        << "): no alarm is attributed to the machine\n";
+  }
   // after the warm-up, one line per episode (a flood is one line, a single miss too)
   if (r.contains("alarm_episodes")) {
     const long steady = r["alarm_episodes_steady_state"].get<long>();
@@ -355,7 +364,8 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
         << std::left << std::setw(10) << e["source"].get<std::string>() << " " << std::setw(30)
         << e["topic"].get<std::string>() << " " << std::setw(26) << e["kind"].get<std::string>() << std::right << " x"
         << e["events"].get<long>() << " over " << std::setprecision(0) << e["duration_ms"].get<double>()
-        << " ms, worst " << std::setprecision(1) << e["worst"].get<double>() << "\n";
+        << " ms, worst " << std::setprecision(1) << e["worst"].get<double>()
+        << (e.value("host_stall", false) ? "  (a pause of the machine)" : "") << "\n";
     }
   }
 }
@@ -465,7 +475,8 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   else
     local.build(contracts, c.domain, clock, run, &pipeline_run);
   manyeyes::dds::Node eval_node("evaluator", contracts, c.domain, clock);
-  Evaluator eval(eval_node, run);
+  const HostStallMonitor host_stalls;  // pauses of the machine, told apart from the cell's misses
+  Evaluator eval(eval_node, run, Evaluator::kDefaultWarmup, &host_stalls);
   eval_node.start();
 
   std::vector<Child> children;

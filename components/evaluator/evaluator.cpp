@@ -48,8 +48,8 @@ constexpr std::size_t kEpisodesReported = 500;
 
 }  // namespace
 
-Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
-    : node_(node), run_(run), warmup_end_(node.clock().now() + warmup) {
+Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup, const HostStallMonitor* host_stalls)
+    : node_(node), run_(run), warmup_min_end_(node.clock().now() + warmup), host_stalls_(host_stalls) {
   namespace t = dds::topics;
   readers_.push_back(
       &node.reader<SimTruthPubSubType>(t::sim_truth(), "sim_truth", [this](SimTruth& s, const dds::SampleMeta&) {
@@ -119,10 +119,6 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
     if (closed_) return;
     alarms_[a.kind()] += a.count();
     alarms_by_topic_[a.topic()][a.kind()] += a.count();
-    if (static_cast<TimeNs>(a.stamp_ns()) >= warmup_end_) {
-      alarms_steady_[a.kind()] += a.count();
-      alarms_by_topic_steady_[a.topic()][a.kind()] += a.count();
-    }
     // the samples of one episode share its first event's stamp
     const TimeNs start =
         a.episode_start_ns() ? static_cast<TimeNs>(a.episode_start_ns()) : static_cast<TimeNs>(a.stamp_ns());
@@ -137,7 +133,8 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup)
     e.last = std::max(e.last, static_cast<TimeNs>(a.stamp_ns()));
     e.worst = std::max({e.worst, a.measured(), a.episode_worst()});
     e.ended = e.ended || a.episode_ended();
-    alarm_times_.emplace_back(static_cast<TimeNs>(a.stamp_ns()), a.kind());
+    alarm_samples_.push_back({a.topic(), a.kind(), static_cast<TimeNs>(a.stamp_ns()), start,
+                              std::max(a.measured(), a.episode_worst()), a.contract(), a.count(), it->second});
     if (alarm_log_.size() < 200) alarm_log_.push_back(dds::to_json(a));
   });
 }
@@ -172,8 +169,8 @@ void Evaluator::close() {
 std::optional<TimeNs> Evaluator::first_alarm(const std::string& kind, TimeNs after) const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::optional<TimeNs> best;
-  for (const auto& [t, k] : alarm_times_)
-    if (k == kind && t >= after && (!best || t < *best)) best = t;
+  for (const auto& a : alarm_samples_)
+    if (a.kind == kind && a.stamp >= after && (!best || a.stamp < *best)) best = a.stamp;
   return best;
 }
 
@@ -284,8 +281,32 @@ std::string Evaluator::progress() const {
   return s.str();
 }
 
+Evaluator::Warmup Evaluator::warmup() const {
+  Warmup w;
+  w.end = warmup_min_end_;
+  w.ended_by = "fixed";
+  TimeNs last_first = 0;
+  for (const auto* r : readers_) {
+    auto& st = const_cast<dds::ReaderBase*>(r)->stats();
+    if (st.samples.load() == 0) {
+      w.never_received.push_back(st.topic);
+    } else if (st.first.load() > last_first) {
+      last_first = st.first.load();
+      w.last_topic = st.topic;
+    }
+  }
+  // a topic that never delivered leaves the fixed warm-up: what follows it is steady state
+  if (w.never_received.empty() && last_first + kSettle > w.end) {
+    w.end = last_first + kSettle;
+    w.ended_by = "first_samples";
+  }
+  return w;
+}
+
 nlohmann::json Evaluator::report_at(TimeNs until) const {
   std::lock_guard<std::mutex> lock(mutex_);
+  const Warmup warm = warmup();
+  const TimeNs warmup_end_ = warm.end;
   nlohmann::json j;
   const double bowl_r = run_.cell.robot.geometry.tool_radius_m;
   const double obj_r = run_.cell.objects.empty() ? 0.0 : run_.cell.objects[0].radius_m;
@@ -337,17 +358,85 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
   }
   j["alarms"] = nlohmann::json::object();
   for (const auto& [k, v] : alarms_) j["alarms"][k] = v;
-  j["alarms_steady_state"] = nlohmann::json::object();
-  for (const auto& [k, v] : alarms_steady_) j["alarms_steady_state"][k] = v;
+  // Steady state: every alarm after the warm-up. Each is also attributed: to a pause of the
+  // machine that explains it (host_stalls.hpp), or unexplained. Both sets are reported; an
+  // attributed alarm is still a contract the cell did not keep.
+  std::map<std::string, long> steady, by_host, unexplained;
+  std::map<std::string, std::map<std::string, long>> steady_by_topic;
+  std::map<std::size_t, bool> episode_explained;  // steady episodes: all their samples explained
+  std::map<std::size_t, std::pair<double, double>> episode_pause;  // pause overlap, pause needed (ms)
+  const std::vector<HostStall> stalls =
+      host_stalls_ && host_stalls_->realtime() ? host_stalls_->stalls() : std::vector<HostStall>{};
+  std::map<std::string, double> period_of_topic;
+  for (const auto* r : readers_) {
+    auto& st = const_cast<dds::ReaderBase*>(r)->stats();
+    if (const auto& c = node_.contracts().role(st.role); c.period_ms) period_of_topic[st.topic] = *c.period_ms;
+  }
+  for (const auto& a : alarm_samples_) {
+    if (a.stamp < warmup_end_) continue;
+    steady[a.kind] += a.count;
+    steady_by_topic[a.topic][a.kind] += a.count;
+    const auto pit = period_of_topic.find(a.topic);
+    const auto span = alarm_span(a.kind, a.measured, a.contract,
+                                 pit == period_of_topic.end() ? std::nullopt : std::optional<double>(pit->second),
+                                 a.first, a.stamp);
+    const auto overlap = span ? largest_overlap(*span, stalls) : std::nullopt;
+    const bool explained = overlap && overlap->overlap >= span->excess;
+    (explained ? by_host : unexplained)[a.kind] += a.count;
+    auto [eit, fresh] = episode_explained.emplace(a.episode, explained);
+    if (!fresh) eit->second = eit->second && explained;
+    // the sample of the episode that is least explained: how much pause it needed and had
+    if (span) {
+      const double had = overlap ? ns_to_ms(overlap->overlap) : 0.0, needed = ns_to_ms(span->excess);
+      auto [pit2, added] = episode_pause.emplace(a.episode, std::make_pair(had, needed));
+      if (!added && had - needed < pit2->second.first - pit2->second.second) pit2->second = {had, needed};
+    }
+  }
+  j["alarms_steady_state"] = steady;
+  j["alarms_steady_state_host_stall"] = by_host;
+  j["alarms_steady_state_unexplained"] = unexplained;
   j["alarm_log"] = alarm_log_;
   j["alarms_by_topic"] = alarms_by_topic_;
-  j["alarms_by_topic_steady_state"] = alarms_by_topic_steady_;
+  j["alarms_by_topic_steady_state"] = steady_by_topic;
+  {
+    nlohmann::json h = {{"monitored", host_stalls_ != nullptr}};
+    if (host_stalls_) {
+      const auto all = host_stalls_->stalls();
+      h["realtime"] = host_stalls_->realtime();
+      if (!host_stalls_->realtime()) h["why_not_realtime"] = host_stalls_->why_not_realtime();
+      h["cpus"] = host_stalls_->cpus();
+      h["probe_period_ms"] = ns_to_ms(HostStallMonitor::kPeriod);
+      h["threshold_ms"] = ns_to_ms(HostStallMonitor::kThreshold);
+      h["wakeups"] = host_stalls_->wakeups();
+      h["count"] = host_stalls_->stall_count();
+      double total = 0, longest = 0;
+      long over3 = 0;
+      for (const auto& s : all) {
+        total += ns_to_ms(s.duration());
+        longest = std::max(longest, ns_to_ms(s.duration()));
+        over3 += s.duration() >= 3 * kNsPerMs;
+      }
+      h["total_ms"] = total;
+      h["longest_ms"] = longest;
+      h["over_3ms"] = over3;
+      std::vector<HostStall> top = all;
+      std::sort(top.begin(), top.end(), [](const HostStall& a, const HostStall& b) { return a.duration() > b.duration(); });
+      if (top.size() > 10) top.resize(10);
+      h["longest"] = nlohmann::json::array();
+      for (const auto& s : top)
+        h["longest"].push_back(
+            {{"cpu", s.cpu}, {"start_s", ns_to_s(s.start - run_.run_start)}, {"ms", ns_to_ms(s.duration())}});
+    }
+    j["host_stalls"] = h;
+  }
   // Every episode: a flood is one entry with its count, a single real miss one entry too.
   j["alarm_episodes"] = nlohmann::json::array();
   j["alarm_episodes_steady_state"] = 0;
   for (const auto& e : alarm_episodes_) {
-    const bool steady = e.last >= warmup_end_;
-    j["alarm_episodes_steady_state"] = j["alarm_episodes_steady_state"].get<long>() + steady;
+    const std::size_t index = static_cast<std::size_t>(&e - alarm_episodes_.data());
+    const auto ex = episode_explained.find(index);
+    const bool in_steady_state = ex != episode_explained.end();
+    j["alarm_episodes_steady_state"] = j["alarm_episodes_steady_state"].get<long>() + in_steady_state;
     if (j["alarm_episodes"].size() >= kEpisodesReported) continue;
     j["alarm_episodes"].push_back({{"source", e.source},
                                    {"topic", e.topic},
@@ -358,7 +447,12 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
                                    {"worst", e.worst},
                                    {"contract", e.contract},
                                    {"ended", e.ended},
-                                   {"steady_state", steady}});
+                                   {"steady_state", in_steady_state},
+                                   {"host_stall", in_steady_state && ex->second}});
+    if (const auto pp = episode_pause.find(index); pp != episode_pause.end()) {
+      j["alarm_episodes"].back()["pause_overlap_ms"] = pp->second.first;
+      j["alarm_episodes"].back()["pause_needed_ms"] = pp->second.second;
+    }
   }
   j["alarm_episodes_total"] = alarm_episodes_.size();
   // After the warm-up, deadline misses grouped into episodes (misses under 200 ms apart are one):
@@ -366,10 +460,10 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
   // contract the cell cannot keep misses all along, one episode as long as the run.
   {
     std::vector<TimeNs> misses;
-    for (const auto& [t, kind] : alarm_times_)
-      if (t >= warmup_end_ &&
-          (kind == dds::alarm_kind::kDeadlineOffered || kind == dds::alarm_kind::kDeadlineRequested))
-        misses.push_back(t);
+    for (const auto& a : alarm_samples_)
+      if (a.stamp >= warmup_end_ &&
+          (a.kind == dds::alarm_kind::kDeadlineOffered || a.kind == dds::alarm_kind::kDeadlineRequested))
+        misses.push_back(a.stamp);
     std::sort(misses.begin(), misses.end());
     long episodes = 0;
     double span_ms = 0, longest_ms = 0;
@@ -428,6 +522,9 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
   j["run_start_ns"] = run_.run_start;
   j["measured_s"] = ns_to_s(until - run_.run_start);
   j["warmup_s"] = ns_to_s(warmup_end_ - run_.run_start);
+  j["warmup"] = {{"ended_by", warm.ended_by},
+                 {"last_first_sample_topic", warm.last_topic},
+                 {"topics_never_received", warm.never_received}};
   return j;
 }
 

@@ -13,6 +13,7 @@
 #include "TrackedObjectPubSubTypes.h"
 #include "manyeyes/dds/component.hpp"
 #include "manyeyes/geometry.hpp"
+#include "manyeyes/host_stalls.hpp"
 
 namespace manyeyes {
 
@@ -25,9 +26,16 @@ nlohmann::json distribution_summary(std::vector<double> v);
 // the alarms, and keeps the newest occupancy map.
 class Evaluator final : public dds::Component {
  public:
-  // Discovery and the first frames: alarms before it are counted, but not as steady state.
+  // Discovery and the first frames: alarms before the warm-up ends are counted, but not as
+  // steady state. It ends `warmup` after the evaluator started, or kSettle after every topic it
+  // reads delivered its first sample, whichever is later: component processes build after the
+  // run's t = 0, and a cell whose last camera starts at 3 s is still starting at 3 s.
   static constexpr TimeNs kDefaultWarmup = 1'500'000'000;
-  Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup = kDefaultWarmup);
+  static constexpr TimeNs kSettle = 1'000'000'000;
+  // `host_stalls`, when given, tells which steady-state alarms a pause of the machine explains
+  // (host_stalls.hpp); it must outlive the evaluator.
+  Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup = kDefaultWarmup,
+            const HostStallMonitor* host_stalls = nullptr);
   // The run report (docs/run-report.md). `measured_until` closes the measurement window.
   nlohmann::json report_at(TimeNs measured_until) const;
   // Writes the newest map as an OctoMap .bt file; false when none arrived.
@@ -67,7 +75,15 @@ class Evaluator final : public dds::Component {
   void on_joint_state(const JointState& js);
   dds::Node& node_;
   dds::RunContext run_;
-  TimeNs warmup_end_;
+  TimeNs warmup_min_end_;  // the fixed part of the warm-up
+  const HostStallMonitor* host_stalls_;
+  // when the warm-up ended (see kSettle), what ended it, and the topics never received
+  struct Warmup {
+    TimeNs end = 0;
+    std::string ended_by, last_topic;
+    std::vector<std::string> never_received;
+  };
+  Warmup warmup() const;
   mutable std::mutex mutex_;
   bool closed_ = false;
   std::optional<SimTruth> truth_;
@@ -80,8 +96,18 @@ class Evaluator final : public dds::Component {
   std::vector<double> motion_lag_ms_, processing_lag_ms_, pickup_wait_ms_, track_error_mm_, detection_lag_ms_;
   std::vector<double> command_lag_ms_;      // fresh estimate -> the first Alter after it
   std::optional<TimeNs> awaiting_command_;  // the newest fresh estimate's stamp, not yet commanded
-  std::map<std::string, long> alarms_, alarms_steady_;
-  std::map<std::string, std::map<std::string, long>> alarms_by_topic_, alarms_by_topic_steady_;  // topic -> kind
+  std::map<std::string, long> alarms_;
+  std::map<std::string, std::map<std::string, long>> alarms_by_topic_;  // topic -> kind
+  // every alarm sample received: steady state and host-stall attribution are decided at report
+  // time, when the warm-up's end and the stalls around each alarm are known
+  struct AlarmSample {
+    std::string topic, kind;
+    TimeNs stamp = 0, first = 0;
+    double measured = 0, contract = 0;
+    long count = 0;
+    std::size_t episode = 0;
+  };
+  std::vector<AlarmSample> alarm_samples_;
   // One entry per alarm episode (source, topic, kind, first event), from its samples.
   struct AlarmEpisode {
     std::string source, topic, kind;
@@ -92,7 +118,6 @@ class Evaluator final : public dds::Component {
   };
   std::vector<AlarmEpisode> alarm_episodes_;
   std::map<std::tuple<std::string, std::string, std::string, TimeNs>, std::size_t> episode_index_;
-  std::vector<std::pair<TimeNs, std::string>> alarm_times_;
   std::vector<nlohmann::json> alarm_log_;
   std::vector<std::uint8_t> map_;
   std::vector<TimeNs> detection_times_;

@@ -71,9 +71,28 @@ void name_thread(const std::string& name) {
   pthread_setname_np(pthread_self(), n.c_str());
 }
 
-void EndpointStats::count(TimeNs t) {
+TimeNs EndpointStats::count(TimeNs t) {
   if (samples.fetch_add(1) == 0) first = t;
-  last = t;
+  return last.exchange(t);
+}
+
+std::optional<double> EndpointStats::deadline_missed_at_timer(TimeNs now, double deadline_ms) {
+  const TimeNs previous = last.load();
+  const double gap = previous ? ns_to_ms(now - previous) : deadline_ms;
+  if (gap < deadline_ms) {
+    ++early_deadline_fires;
+    return std::nullopt;
+  }
+  miss_reported = true;
+  return gap;
+}
+
+std::optional<double> EndpointStats::deadline_missed_at_sample(TimeNs previous, TimeNs now, double deadline_ms) {
+  const bool reported = miss_reported.exchange(false);
+  if (!previous || reported || std::isinf(deadline_ms)) return std::nullopt;
+  const double gap = ns_to_ms(now - previous);
+  if (gap <= deadline_ms) return std::nullopt;
+  return gap;
 }
 
 void EndpointStats::latency(double ms) {
@@ -91,6 +110,7 @@ nlohmann::json EndpointStats::report() const {
   const long n = samples.load();
   const TimeNs span = last.load() - first.load();
   j["rate_hz"] = (n > 1 && span > 0) ? (n - 1) / ns_to_s(span) : 0.0;
+  if (early_deadline_fires.load()) j["deadline_timer_early"] = early_deadline_fires.load();
   auto& self = const_cast<EndpointStats&>(*this);
   std::lock_guard<std::mutex> lock(self.latency_mutex);
   if (!latencies_ms.empty()) {
@@ -121,7 +141,11 @@ bool WriterBase::write_raw(void* sample, TimeNs stamp) {
     node_.raise(alarm_kind::kWriteFailed, topic_, static_cast<double>(rc()), 0, "DataWriter::write returned an error");
     return false;
   }
-  stats_.count(node_.clock().now());
+  const TimeNs now = node_.clock().now();
+  const double deadline_ms = node_.contract(role_).writer.deadline_ms;
+  if (const auto gap = stats_.deadline_missed_at_sample(stats_.count(now), now, deadline_ms))
+    node_.alarms().raise(alarm_kind::kDeadlineOffered, topic_, *gap, deadline_ms, now,
+                         "the gap before this sample exceeded the offered deadline");
   return true;
 }
 
@@ -130,10 +154,12 @@ void WriterBase::on_publication_matched(DataWriter*, const PublicationMatchedSta
 }
 
 void WriterBase::on_offered_deadline_missed(DataWriter*, const OfferedDeadlineMissedStatus& s) {
-  const auto& c = node_.contract(role_);
-  node_.alarms().raise(alarm_kind::kDeadlineOffered, topic_, static_cast<double>(s.total_count), c.writer.deadline_ms,
-                       node_.clock().now(), "no sample written within the offered deadline",
-                       static_cast<std::uint32_t>(std::max<long>(1, static_cast<long>(s.total_count_change))));
+  const double deadline_ms = node_.contract(role_).writer.deadline_ms;
+  const TimeNs now = node_.clock().now();
+  if (const auto gap = stats_.deadline_missed_at_timer(now, deadline_ms))
+    node_.alarms().raise(alarm_kind::kDeadlineOffered, topic_, *gap, deadline_ms, now,
+                         "no sample written within the offered deadline (" + std::to_string(s.total_count) +
+                             " timer fires so far)");
 }
 
 void WriterBase::on_offered_incompatible_qos(DataWriter*, const OfferedIncompatibleQosStatus& s) {
@@ -153,7 +179,11 @@ SampleMeta ReaderBase::accept(const SampleInfo& info) {
   SampleMeta m;
   m.source = info.source_timestamp.to_ns();
   m.reception = info.reception_timestamp.to_ns();
-  stats_.count(m.reception);
+  const TimeNs previous = stats_.count(m.reception);
+  const double deadline_ms = node_.contract(role_).reader.deadline_ms;
+  if (const auto gap = stats_.deadline_missed_at_sample(previous, m.reception, deadline_ms))
+    node_.alarms().raise(alarm_kind::kDeadlineRequested, topic_, *gap, deadline_ms, m.reception,
+                         "the gap before this sample exceeded the requested deadline");
   const double lat = m.latency_ms();
   stats_.latency(lat);
   // Fast DDS carries latency_budget but never enforces it: this is the check.
@@ -168,10 +198,12 @@ void ReaderBase::on_subscription_matched(DataReader*, const SubscriptionMatchedS
 }
 
 void ReaderBase::on_requested_deadline_missed(DataReader*, const RequestedDeadlineMissedStatus& s) {
-  node_.alarms().raise(alarm_kind::kDeadlineRequested, topic_, static_cast<double>(s.total_count),
-                       node_.contract(role_).reader.deadline_ms, node_.clock().now(),
-                       "no sample received within the requested deadline",
-                       static_cast<std::uint32_t>(std::max<long>(1, static_cast<long>(s.total_count_change))));
+  const double deadline_ms = node_.contract(role_).reader.deadline_ms;
+  const TimeNs now = node_.clock().now();
+  if (const auto gap = stats_.deadline_missed_at_timer(now, deadline_ms))
+    node_.alarms().raise(alarm_kind::kDeadlineRequested, topic_, *gap, deadline_ms, now,
+                         "no sample received within the requested deadline (" + std::to_string(s.total_count) +
+                             " timer fires so far)");
 }
 
 void ReaderBase::on_requested_incompatible_qos(DataReader*, const RequestedIncompatibleQosStatus& s) {
@@ -315,7 +347,7 @@ void Node::start() {
       TimeNs next = (clock_.now() / p + 1) * p;
       while (running_) {
         if (!clock_.sleep_until(next) || !running_) break;
-        const TimeNs begin = clock_.now();
+        const TimeNs release = next, begin = clock_.now();
         t->busy_since = begin;
         t->fn(next);
         const TimeNs end = clock_.now();
@@ -334,9 +366,13 @@ void Node::start() {
             next = (end / p + 1) * p;
           }
         }
+        // measured: the tick's response time, release to end (a late wake-up counts, as it does
+        // for whatever waits on the task), with the execution time in the detail
         if (overrun)
-          raise(alarm_kind::kPeriodOverrun, t->stats.name, ns_to_ms(end - begin), ns_to_ms(p),
-                "task " + t->stats.name + " took longer than its period");
+          raise(alarm_kind::kPeriodOverrun, t->stats.name, ns_to_ms(end - release), ns_to_ms(p),
+                "task " + t->stats.name + " ended its tick " + std::to_string(ns_to_ms(end - release)) +
+                    " ms after its release (" + std::to_string(ns_to_ms(begin - release)) + " ms late, ran " +
+                    std::to_string(exec) + " ms), past its period");
       }
     });
   }

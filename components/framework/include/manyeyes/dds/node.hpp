@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -45,7 +46,18 @@ struct EndpointStats {
   std::atomic<TimeNs> first{0}, last{0};
   std::mutex latency_mutex;
   std::vector<float> latencies_ms;  // reader side, bounded sample of the run
-  void count(TimeNs t);
+  // The deadline, checked against the time since the last sample. Fast DDS 2.9 arms its
+  // deadline timer in whole milliseconds, truncated, so it fires up to 1 ms before the
+  // deadline (../shared/docs/fastdds-2.9-notes.md): its timer says when to look, the gap
+  // decides. A sample that ends a gap longer than the deadline no timer reported is a miss too.
+  std::atomic<bool> miss_reported{false};   // a miss was reported since the last sample
+  std::atomic<long> early_deadline_fires{0};  // timer fires within the deadline: not misses
+  // At a deadline timer fire at `now`: the gap (ms) if the deadline was missed.
+  std::optional<double> deadline_missed_at_timer(TimeNs now, double deadline_ms);
+  // At a sample at `now` after one at `previous` (0: the first): the gap (ms) if it missed
+  // the deadline and no timer said so.
+  std::optional<double> deadline_missed_at_sample(TimeNs previous, TimeNs now, double deadline_ms);
+  TimeNs count(TimeNs t);  // returns the previous sample's time (0 for the first)
   void latency(double ms);
   nlohmann::json report() const;
 };
