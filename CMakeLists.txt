@@ -91,6 +91,7 @@ add_library(manyeyes_core STATIC
   components/core/src/collage.cpp
   components/core/src/worker_pool.cpp
   components/core/src/host_stalls.cpp
+  components/core/src/platform.cpp
   components/core/src/timing_model.cpp
   components/core/src/trajectory.cpp)
 target_include_directories(manyeyes_core PUBLIC components/core/include)

@@ -340,6 +340,13 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
   for (const auto& [k, v] : r["alarms"].items())
     o << "  " << std::left << std::setw(28) << k << std::right << std::setw(6) << v.get<long>() << " / "
       << r["alarms_steady_state"].value(k, 0L) << " / " << r["alarms_steady_state_host_stall"].value(k, 0L) << "\n";
+  if (const auto& p = r["platform"]; p.is_object()) {
+    o << "machine:           " << p["cpu_model"].get<std::string>() << ", " << p["cpus"].get<int>() << " CPU(s)"
+      << (p["virtual_machine"].get<bool>() ? ", a virtual machine" : "") << "\n";
+    if (p["damon_on"].get<bool>())
+      o << "                   the kernel's DAMON monitor is on (sampling every " << fmt1(p["damon_sample_ms"], " ms")
+        << "): with --processes it delays the cell's threads (docs/performance.md)\n";
+  }
   if (const auto& h = r["host_stalls"]; h.value("monitored", false)) {
     if (h["realtime"].get<bool>())
       o << "machine pauses:    " << h["count"].get<long>() << " wake-ups of a real-time probe at least "

@@ -11,6 +11,7 @@
 
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
+#include "manyeyes/platform.hpp"
 #include "manyeyes/statistics.hpp"
 #include "manyeyes/timing_model.hpp"
 
@@ -518,6 +519,15 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
       rss["growth_after_first_minute_pct"] = nullptr;
     }
     j["rss_mb"] = rss;
+  }
+  {
+    const PlatformFacts p = read_platform_facts();
+    j["platform"] = {{"cpu_model", p.cpu_model},
+                     {"cpus", p.cpus},
+                     {"virtual_machine", p.virtual_machine},
+                     {"clocksource", p.clocksource},
+                     {"damon_on", p.damon_on},
+                     {"damon_sample_ms", p.damon_sample_ms ? nlohmann::json(*p.damon_sample_ms) : nlohmann::json()}};
   }
   j["run_start_ns"] = run_.run_start;
   j["measured_s"] = ns_to_s(until - run_.run_start);

@@ -346,8 +346,24 @@ TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
   const auto j = load_json(out + "/r.json");
   for (const char* key :
        {"caught", "lunge_error_mm", "lags_ms", "topics", "alarms", "alarms_steady_state", "alarms_by_topic",
-        "alarm_episodes", "per_minute", "rss_mb", "components", "map_file", "report_file"})
+        "alarm_episodes", "per_minute", "rss_mb", "components", "map_file", "report_file",
+        "alarms_steady_state_host_stall", "alarms_steady_state_unexplained", "host_stalls", "warmup", "platform"})
     EXPECT_TRUE(j.contains(key)) << key;
+  // Steady state splits into what a pause of the machine explains and the rest, kind by kind.
+  for (const auto& [kind, n] : j["alarms_steady_state"].items())
+    EXPECT_EQ(n.get<long>(), j["alarms_steady_state_host_stall"].value(kind, 0L) +
+                                 j["alarms_steady_state_unexplained"].value(kind, 0L))
+        << kind;
+  // The pause probe ran on every CPU; as root (CI) at real-time priority, and otherwise it
+  // says why not and attributes nothing.
+  const auto& stalls = j["host_stalls"];
+  EXPECT_TRUE(stalls["monitored"].get<bool>());
+  EXPECT_GE(stalls["cpus"].get<int>(), 1);
+  EXPECT_GT(stalls["wakeups"].get<long>(), 0);
+  if (!stalls["realtime"].get<bool>()) {
+    EXPECT_TRUE(j["alarms_steady_state_host_stall"].empty()) << stalls.dump();
+  }
+  EXPECT_FALSE(j["platform"]["cpu_model"].get<std::string>().empty());
   // every alarm event belongs to exactly one episode, and per topic the counts add up too
   long events = 0, by_kind = 0, by_topic = 0;
   for (const auto& e : j["alarm_episodes"]) events += e["events"].get<long>();

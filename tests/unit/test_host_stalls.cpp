@@ -44,8 +44,16 @@ TEST(HostStalls, ADeadlineMissIsExplainedByAPauseCoveringTheDeadlinesSlack) {
   EXPECT_FALSE(alarm_span("deadline_missed_requested", 1, 8.0, std::nullopt, t0, t0));
 }
 
-TEST(HostStalls, DropsDeadWritersAndBadDataAreNeverTheMachines) {
-  for (const char* kind : {"camera_dropped", "frame_set_dropped", "writer_not_alive", "malformed_sample", "sample_lost"})
+TEST(HostStalls, ALapsedLeaseIsExplainedOnlyByAPauseAsLongAsTheLeaseLessOnePeriod) {
+  // a camera: period 33.3 ms, lease 100 ms; the lapse noticed at t0 + 100 ms
+  const auto span = alarm_span("writer_not_alive", 1, 100.0, 33.333, t0 + ms(100), t0 + ms(100));
+  ASSERT_TRUE(span);
+  EXPECT_TRUE(explained_by_stalls(*span, {{0, t0 + ms(4), t0 + ms(98)}}));
+  EXPECT_FALSE(explained_by_stalls(*span, {{0, t0 + ms(40), t0 + ms(98)}}));  // 58 ms: the camera had time to write
+}
+
+TEST(HostStalls, DropsAndBadDataAreNeverTheMachines) {
+  for (const char* kind : {"camera_dropped", "frame_set_dropped", "malformed_sample", "sample_lost", "alter_rejected"})
     EXPECT_FALSE(alarm_span(kind, 100, 1, 4.0, t0, t0)) << kind;
   // a time-valued alarm within its contract has nothing to explain
   EXPECT_FALSE(alarm_span("latency_budget", 2.0, 3.0, 4.0, t0, t0));

@@ -34,7 +34,15 @@ std::optional<AlarmSpan> alarm_span(const std::string& kind, double measured_ms,
     s.excess = ms_to_ns(measured_ms - contract_ms);
     return s;
   }
-  if (kind == "deadline_missed_requested" || kind == "deadline_missed_offered") {
+  if (kind == "liveliness_lost" || kind == "writer_not_alive") {
+    // contract: the lease; the writer asserts with every sample, so a pause explains a lapse
+    // when it covers all of the lease but one period
+    if (!period_ms || !(contract_ms > *period_ms)) return std::nullopt;
+    s.window = ms_to_ns(contract_ms);
+    s.excess = ms_to_ns(contract_ms - *period_ms);
+    return s;
+  }
+  if (kind == "deadline_missed_requested" || kind == "deadline_missed_offered" || kind == "robot_pose_unknown") {
     // measured: the gap since the last sample, when the miss was noticed (at least the deadline)
     const double gap = std::max(measured_ms, contract_ms);
     if (!period_ms || !(contract_ms > *period_ms)) return std::nullopt;

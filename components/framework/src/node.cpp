@@ -8,7 +8,13 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
 #include <unistd.h>
+
+#include <fstream>
+#include <mutex>
+#include <sstream>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
@@ -63,7 +69,45 @@ bool make_realtime(const std::string& what) {
   return true;
 }
 
+// CAP_IPC_LOCK in this process's effective set (/proc/self/status CapEff, bit 14).
+bool may_lock_without_limit() {
+  rlimit lim{};
+  if (getrlimit(RLIMIT_MEMLOCK, &lim) == 0 && lim.rlim_cur == RLIM_INFINITY) return true;
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("CapEff:", 0) == 0) {
+      unsigned long long caps = 0;
+      std::istringstream(line.substr(7)) >> std::hex >> caps;
+      return (caps >> 14) & 1ULL;
+    }
+  return false;
+}
+
 }  // namespace
+
+bool lock_process_memory() {
+  // Real-time practice: a page reclaimed under a DDS thread and faulted back stalls it, so every
+  // process of the live cell keeps the pages it has touched. MCL_ONFAULT locks pages as they
+  // are touched instead of populating every mapping (thread stacks, arenas) up front. Only with
+  // CAP_IPC_LOCK or no memlock limit: under a limit, MCL_FUTURE would make allocations fail.
+  static std::once_flag once;
+  static bool locked = false;
+  std::call_once(once, [] {
+    const char* env = std::getenv("MANYEYES_REALTIME");
+    if (env && std::string(env) == "0") return;
+    if (!may_lock_without_limit()) {
+      std::cerr << "manyeyes: memory not locked (no CAP_IPC_LOCK and a memlock limit): pages may be reclaimed "
+                   "and faulted back during the run\n";
+      return;
+    }
+    if (mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) != 0) {
+      std::cerr << "manyeyes: mlockall refused (" << std::strerror(errno) << "): pages may be reclaimed\n";
+      return;
+    }
+    locked = true;
+  });
+  return locked;
+}
 
 void name_thread(const std::string& name) {
   // the kernel keeps 15 characters: the end of the name tells threads of one component apart
@@ -236,6 +280,7 @@ void ReaderBase::on_sample_rejected(DataReader*, const SampleRejectedStatus& s) 
 
 Node::Node(std::string component, const ContractSet& contracts, int domain_id, Clock& clock)
     : name_(std::move(component)), contracts_(contracts), clock_(clock), alarms_(name_) {
+  memory_locked_ = lock_process_memory();
   auto* factory = DomainParticipantFactory::get_instance();
   DomainParticipantQos pqos;
   if (factory->get_participant_qos_from_profile(kParticipantProfile, pqos) != ReturnCode_t::RETCODE_OK)
@@ -427,6 +472,7 @@ TimeNs Node::participant_lease() const {
 nlohmann::json Node::report() const {
   nlohmann::json j;
   j["component"] = name_;
+  j["memory_locked"] = memory_locked_;
   for (const auto& w : writers_) j["endpoints"].push_back(w->stats_.report());
   for (const auto& r : readers_) j["endpoints"].push_back(r->stats_.report());
   {

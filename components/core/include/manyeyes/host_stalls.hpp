@@ -42,7 +42,10 @@ struct AlarmSpan {
 // processing_over_budget) measured `measured_ms` against `contract_ms`, and a pause of at least
 // the excess inside the measured time explains it; a deadline miss had no sample for a gap of
 // `measured_ms` (at least the deadline), and a pause explains it when it covers all of the gap
-// but one period: without it, the sample would have come on time. Other kinds (drops, dead writers, bad data) are never the host's doing:
+// but one period: without it, the sample would have come on time (robot_pose_unknown, a
+// joint state older than its deadline at a frame set's capture, is one too). A lapsed
+// liveliness lease (liveliness_lost, writer_not_alive; contract: the lease) is explained by a
+// pause covering all of the lease but one period. Other kinds (drops, dead writers, bad data) are never the host's doing:
 // empty.
 std::optional<AlarmSpan> alarm_span(const std::string& kind, double measured_ms, double contract_ms,
                                     std::optional<double> period_ms, TimeNs first, TimeNs stamp);

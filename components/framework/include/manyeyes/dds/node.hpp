@@ -67,6 +67,11 @@ class Node;
 // Names the calling thread (its last 15 characters), for profilers and debuggers.
 void name_thread(const std::string& name);
 
+// Locks this process's pages as they are touched (mlockall with MCL_ONFAULT), once per
+// process, when allowed without a memlock limit; MANYEYES_REALTIME=0 skips it. Every Node
+// calls it. Returns whether the memory is locked.
+bool lock_process_memory();
+
 class WriterBase : public eprosima::fastdds::dds::DataWriterListener {
  public:
   WriterBase(Node& node, std::string topic, std::string role)
@@ -265,6 +270,7 @@ class Node {
   void publish_alarms(TimeNs now, bool flush);
 
   std::string name_;
+  bool memory_locked_ = false;
   const ContractSet& contracts_;
   Clock& clock_;
   AlarmBook alarms_;
