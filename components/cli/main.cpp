@@ -514,6 +514,8 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   const TimeNs t0 = clock.now();
   TimeNs killed_at = 0;
   bool announced_wait = false;
+  const char* extended_for = nullptr;
+  std::optional<TimeNs> settle_deadline;
   double next_progress = 1.0;
   while (!g_stop) {
     sleep_s(0.02);
@@ -539,11 +541,33 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
       std::cout << "  [" << std::fixed << std::setprecision(1) << t << " s] " << eval.progress() << "\n" << std::flush;
       next_progress += 1.0;
     }
-    if (t >= duration) break;
+    if (t >= duration) {
+      // The run ends after `duration`, but not in the middle of the catch: a cell whose
+      // processes started late (--processes) or a slow machine gets up to another `duration`
+      // for the touchdown, then up to 3 Δf (the contract's motion lag) for the arm to come to
+      // rest so that Δf is measured. Both are reported.
+      const bool down = eval.touched_down();
+      if (!down && t < 2 * duration) {
+        if (!extended_for) std::cout << "  waiting for the touchdown (up to " << duration << " s more)\n";
+        extended_for = "touchdown";
+        continue;
+      }
+      if (down && !eval.settled_after_touchdown()) {
+        if (!settle_deadline) {
+          settle_deadline = clock.now() + ms_to_ns(3 * contracts.number("alter_command", "manyeyes.motion_lag_ms"));
+          extended_for = extended_for ? "touchdown_and_rest" : "rest";
+          std::cout << "  waiting for the arm to come to rest after the touchdown (Δf)\n";
+        }
+        if (clock.now() < *settle_deadline) continue;
+      }
+      break;
+    }
   }
   const TimeNs until = clock.now();
   eval.close();
   nlohmann::json report = eval.report_at(until);
+  report["run_extended"] = extended_for ? nlohmann::json{{"for", extended_for}, {"beyond_s", ns_to_s(until - t0) - duration}}
+                                        : nlohmann::json(nullptr);
   if (kill_id >= 0 && !killed_at) {
     report["fault"]["killed_camera"] = kill_id;
     report["fault"]["not_injected"] = "camera " + std::to_string(kill_id) +

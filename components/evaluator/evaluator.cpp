@@ -149,6 +149,7 @@ void Evaluator::on_joint_state(const JointState& js) {
   if (js.last_alter_sequence() != last_settled_alter_ && js.last_alter_ns() > 0 && (tool - goal).norm() < 0.3e-3) {
     motion_lag_ms_.push_back(ns_to_ms(static_cast<TimeNs>(js.stamp_ns()) - static_cast<TimeNs>(js.last_alter_ns())));
     last_settled_alter_ = js.last_alter_sequence();
+    last_settled_ = static_cast<TimeNs>(js.stamp_ns());
   }
   const double bottom = run_.cell.table_height_m + run_.cell.commander.rim_clearance_m;
   if (!lunge_error_mm_ && tool.z() <= bottom + 0.002 && truth_ && !truth_->objects().empty()) {
@@ -194,6 +195,11 @@ std::optional<TimeNs> Evaluator::last_set_from_every_camera() const {
 bool Evaluator::touched_down() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return lunge_error_mm_.has_value();
+}
+
+bool Evaluator::settled_after_touchdown() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return lunge_error_mm_.has_value() && last_settled_ >= touchdown_;
 }
 
 std::optional<Vec3> Evaluator::object_position() const {

@@ -57,6 +57,8 @@ class Evaluator final : public dds::Component {
 
   // For a run driven from outside (the real-time catch experiment).
   bool touched_down() const;
+  // The arm came to rest at its goal (a Δf sample) after the touchdown.
+  bool settled_after_touchdown() const;
   std::optional<Vec3> object_position() const;  // the first object's, from the newest truth sample
   // The lunge error's parts (mm, horizontal) for the plan the commander committed at
   // `committed`, from the truth and the fresh estimates received: the newest estimate's error
@@ -93,6 +95,7 @@ class Evaluator final : public dds::Component {
   std::array<double, 2> lunge_error_xy_mm_{};
   std::array<double, 5> last_track_error_{}, track_at_touchdown_{};  // dx, dy, dvx, dvy (mm, mm/s), stamp s
   std::uint64_t last_settled_alter_ = 0;
+  TimeNs last_settled_ = 0;  // joint-state stamp of the newest Δf sample
   std::vector<double> motion_lag_ms_, processing_lag_ms_, pickup_wait_ms_, track_error_mm_, detection_lag_ms_;
   std::vector<double> command_lag_ms_;      // fresh estimate -> the first Alter after it
   std::optional<TimeNs> awaiting_command_;  // the newest fresh estimate's stamp, not yet commanded
