@@ -33,7 +33,8 @@ gtest_discover_tests(manyeyes_unit_tests PROPERTIES LABELS unit)
 add_executable(manyeyes_contract_tests
   unit/test_contracts.cpp
   unit/test_alarm_book.cpp
-  unit/test_deadline_gap.cpp)
+  unit/test_deadline_gap.cpp
+  unit/test_conversions.cpp)
 target_link_libraries(manyeyes_contract_tests PRIVATE manyeyes::framework GTest::gtest_main manyeyes_warnings)
 target_compile_definitions(manyeyes_contract_tests PRIVATE ${MANYEYES_TEST_DEFS})
 gtest_discover_tests(manyeyes_contract_tests PROPERTIES LABELS contracts)

@@ -22,18 +22,7 @@ CommanderComponent::CommanderComponent(dds::Node& node, const dds::RunContext& r
   node.reader<TrackedObjectPubSubType>(dds::topics::tracked_object(), "tracked_object",
                                        [this](TrackedObject& t, const dds::SampleMeta&) {
                                          if (!t.valid()) return;
-                                         TrackEstimate e;
-                                         e.stamp = static_cast<TimeNs>(t.stamp_ns());
-                                         e.capture = static_cast<TimeNs>(t.capture_ns());
-                                         e.received = static_cast<TimeNs>(t.received_ns());
-                                         for (int i = 0; i < 3; ++i) {
-                                           e.state[i] = t.position_m()[i];
-                                           e.state[i + 3] = t.velocity_m_s()[i];
-                                           e.extent[i] = t.extent_m()[i];
-                                         }
-                                         for (int i = 0; i < 36; ++i) e.covariance(i / 6, i % 6) = t.covariance()[i];
-                                         e.updates = static_cast<int>(t.updates());
-                                         e.valid = true;
+                                         const TrackEstimate e = dds::to_track_estimate(t);
                                          std::lock_guard<std::mutex> lock(mutex_);
                                          pending_track_ = e;
                                        });

@@ -265,23 +265,19 @@ void OccupancyComponent::process(FrameSet& set) {
   for (const auto s : mismatched)
     node_.raise("background_mismatch", dds::topics::camera_frame(slots_[s].camera_id), set.frames[s].cols, 0,
                 "background and frame sizes differ");
-  ObjectDetections out;
-  out.frame_index(set.index);
-  out.capture_ns(static_cast<unsigned long long>(set.capture));
-  out.cameras_used(static_cast<uint32_t>(result.cameras_used));
-  out.occupied_voxels(static_cast<uint32_t>(result.occupied.size()));
-  for (const auto& r : result.regions) {
-    if (out.detections().size() >= 64) break;
-    Detection d;
-    d.centroid_m(dds::to_array(r.centroid));
-    d.bbox_min_m(dds::to_array(r.bbox_min));
-    d.bbox_max_m(dds::to_array(r.bbox_max));
-    d.volume_m3(r.volume_m3);
-    d.voxels(static_cast<uint32_t>(r.voxels));
-    out.detections().push_back(d);
-  }
   const TimeNs done = node_.clock().now();
-  out.processed_ns(static_cast<unsigned long long>(done));
+  std::size_t truncated = 0;
+  ObjectDetections out = dds::to_object_detections(
+      {set.index, set.capture, done, static_cast<std::size_t>(result.cameras_used), result.occupied.size()},
+      result.regions, truncated);
+  if (truncated) {
+    node_.raise("detections_truncated", dds::topics::object_detections(), static_cast<double>(result.regions.size()),
+                static_cast<double>(dds::kDetectionsBound),
+                "frame set " + std::to_string(set.index) + ": " + std::to_string(truncated) +
+                    " of its smallest regions left out (the IDL holds " + std::to_string(dds::kDetectionsBound) + ")");
+    std::lock_guard<std::mutex> lock(result_mutex_);
+    regions_truncated_ += static_cast<long>(truncated);
+  }
   detections_.write(out, set.capture);  // capture-stamped: the budget runs from capture
   // the builder's own side of the contract: capture to detections written, every frame set
   if (ns_to_ms(done - set.capture) > budget_ms_) {
@@ -365,6 +361,7 @@ nlohmann::json OccupancyComponent::report() const {
           {"frame_sets_dropped", sets_dropped_},
           {"frames_malformed", frames_bad_},
           {"frame_sets_over_budget", over_budget_},
+          {"regions_truncated", regions_truncated_},
           {"cameras_joined", joined},
           {"cameras_dropped", dropped},
           {"tables_built", tables},

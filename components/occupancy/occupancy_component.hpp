@@ -105,6 +105,7 @@ class OccupancyComponent final : public dds::Component {
   double joint_state_deadline_ms_;  // a joint state further from a capture cannot mask the arm
   long sets_processed_ = 0, sets_incomplete_ = 0, sets_dropped_ = 0, frames_bad_ = 0, over_budget_ = 0;
   long cameras_joined_ = 0, cameras_dropped_ = 0;
+  long regions_truncated_ = 0;  // regions left out of ObjectDetections by the IDL bound
   double carve_ms_sum_ = 0, carve_ms_max_ = 0;
 };
 

@@ -13,18 +13,7 @@ TrackerComponent::TrackerComponent(dds::Node& node, const dds::RunContext& run)
       out_(node.writer<TrackedObjectPubSubType>(dds::topics::tracked_object(), "tracked_object")) {
   node.reader<ObjectDetectionsPubSubType>(dds::topics::object_detections(), "object_detections",
                                           [this](ObjectDetections& d, const dds::SampleMeta& m) {
-                                            DetectionSet set;
-                                            set.capture = static_cast<TimeNs>(d.capture_ns());
-                                            set.received = m.reception;
-                                            for (const auto& r : d.detections()) {
-                                              DetectedRegion g;
-                                              g.centroid = dds::to_vec3(r.centroid_m());
-                                              g.bbox_min = dds::to_vec3(r.bbox_min_m());
-                                              g.bbox_max = dds::to_vec3(r.bbox_max_m());
-                                              g.volume_m3 = r.volume_m3();
-                                              g.voxels = static_cast<int>(r.voxels());
-                                              set.regions.push_back(g);
-                                            }
+                                            DetectionSet set = dds::to_detection_set(d, m.reception);
                                             std::lock_guard<std::mutex> lock(mutex_);
                                             logic_.on_detections(std::move(set));
                                           });
@@ -43,25 +32,8 @@ TrackerComponent::TrackerComponent(dds::Node& node, const dds::RunContext& run)
                       " times in a row: the track was given up and acquired again");
       reacquired_seen_ = reacquired;
     }
-    TrackedObject msg;
-    msg.track_id(1);
-    msg.stamp_ns(static_cast<unsigned long long>(now));
-    if (e) {
-      msg.capture_ns(static_cast<unsigned long long>(e->capture));
-      msg.received_ns(static_cast<unsigned long long>(e->received));
-      msg.processing_lag_ms(e->processing_lag_ms());
-      msg.pickup_wait_ms(e->pickup_wait_ms());
-      msg.position_m(dds::to_array(e->state.head<3>()));
-      msg.velocity_m_s(dds::to_array(e->state.tail<3>()));
-      std::array<double, 36> cov;
-      for (int i = 0; i < 36; ++i) cov[i] = e->covariance(i / 6, i % 6);
-      msg.covariance(cov);
-      msg.extent_m(dds::to_array(e->extent));
-      msg.updates(static_cast<uint32_t>(e->updates));
-      msg.valid(e->valid);
-      msg.fresh(e->fresh);
-      if (e->valid) ++published_valid_;
-    }
+    TrackedObject msg = dds::to_tracked_object(1, now, e);
+    if (e && e->valid) ++published_valid_;
     out_.write(msg, now);
   });
 }

@@ -1,11 +1,89 @@
 #include "manyeyes/dds/conversions.hpp"
 
+#include <algorithm>
 #include <filesystem>
 
 #include "manyeyes/calibration_file.hpp"
 #include "manyeyes/errors.hpp"
 
 namespace manyeyes::dds {
+
+ObjectDetections to_object_detections(const FrameSetResult& set, const std::vector<DetectedRegion>& regions,
+                                       std::size_t& truncated) {
+  ObjectDetections out;
+  out.frame_index(set.frame_index);
+  out.capture_ns(static_cast<unsigned long long>(set.capture));
+  out.processed_ns(static_cast<unsigned long long>(set.processed));
+  out.cameras_used(static_cast<uint32_t>(set.cameras_used));
+  out.occupied_voxels(static_cast<uint32_t>(set.occupied_voxels));
+  const std::size_t n = std::min(regions.size(), kDetectionsBound);
+  truncated = regions.size() - n;
+  out.detections().reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& r = regions[i];
+    Detection d;
+    d.centroid_m(to_array(r.centroid));
+    d.bbox_min_m(to_array(r.bbox_min));
+    d.bbox_max_m(to_array(r.bbox_max));
+    d.volume_m3(r.volume_m3);
+    d.voxels(static_cast<uint32_t>(r.voxels));
+    out.detections().push_back(d);
+  }
+  return out;
+}
+
+DetectionSet to_detection_set(const ObjectDetections& d, TimeNs received) {
+  DetectionSet set;
+  set.capture = static_cast<TimeNs>(d.capture_ns());
+  set.received = received;
+  set.regions.reserve(d.detections().size());
+  for (const auto& r : d.detections()) {
+    DetectedRegion g;
+    g.centroid = to_vec3(r.centroid_m());
+    g.bbox_min = to_vec3(r.bbox_min_m());
+    g.bbox_max = to_vec3(r.bbox_max_m());
+    g.volume_m3 = r.volume_m3();
+    g.voxels = static_cast<int>(r.voxels());
+    set.regions.push_back(g);
+  }
+  return set;
+}
+
+TrackedObject to_tracked_object(std::uint32_t track_id, TimeNs stamp, const std::optional<TrackEstimate>& e) {
+  TrackedObject msg;
+  msg.track_id(track_id);
+  msg.stamp_ns(static_cast<unsigned long long>(stamp));
+  if (!e) return msg;
+  msg.capture_ns(static_cast<unsigned long long>(e->capture));
+  msg.received_ns(static_cast<unsigned long long>(e->received));
+  msg.processing_lag_ms(e->processing_lag_ms());
+  msg.pickup_wait_ms(e->pickup_wait_ms());
+  msg.position_m(to_array(e->state.head<3>()));
+  msg.velocity_m_s(to_array(e->state.tail<3>()));
+  std::array<double, 36> cov;
+  for (int i = 0; i < 36; ++i) cov[i] = e->covariance(i / 6, i % 6);  // row major
+  msg.covariance(cov);
+  msg.extent_m(to_array(e->extent));
+  msg.updates(static_cast<uint32_t>(e->updates));
+  msg.valid(e->valid);
+  msg.fresh(e->fresh);
+  return msg;
+}
+
+TrackEstimate to_track_estimate(const TrackedObject& t) {
+  TrackEstimate e;
+  e.stamp = static_cast<TimeNs>(t.stamp_ns());
+  e.capture = static_cast<TimeNs>(t.capture_ns());
+  e.received = static_cast<TimeNs>(t.received_ns());
+  e.state.head<3>() = to_vec3(t.position_m());
+  e.state.tail<3>() = to_vec3(t.velocity_m_s());
+  for (int i = 0; i < 36; ++i) e.covariance(i / 6, i % 6) = t.covariance()[i];
+  e.extent = to_vec3(t.extent_m());
+  e.updates = static_cast<int>(t.updates());
+  e.valid = t.valid();
+  e.fresh = t.fresh();
+  return e;
+}
 
 CameraInfo to_camera_info(int id, const CameraModel& m, const std::string& source, TimeNs stamp) {
   CameraInfo ci;

@@ -11,13 +11,37 @@
 #include "Alarm.h"
 #include "CameraInfo.h"
 #include "JointState.h"
+#include "ObjectDetections.h"
+#include "TrackedObject.h"
 #include "manyeyes/camera_model.hpp"
+#include "manyeyes/occupancy_grid.hpp"
+#include "manyeyes/tracker_logic.hpp"
 #include "manyeyes/time.hpp"
 
 namespace manyeyes::dds {
 
 inline Vec3 to_vec3(const std::array<double, 3>& a) { return Vec3(a[0], a[1], a[2]); }
 inline std::array<double, 3> to_array(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+// ObjectDetections: the occupancy builder's regions of one frame set. The IDL bounds the
+// sequence (sequence<Detection, kDetectionsBound>, idl/ObjectDetections.idl); regions beyond
+// it, the smallest (regions come largest first), are left out and their number returned in
+// `truncated`, for the writer to count and alarm.
+constexpr std::size_t kDetectionsBound = 64;
+struct FrameSetResult {
+  std::uint64_t frame_index = 0;
+  TimeNs capture = 0, processed = 0;
+  std::size_t cameras_used = 0, occupied_voxels = 0;
+};
+ObjectDetections to_object_detections(const FrameSetResult& set, const std::vector<DetectedRegion>& regions,
+                                       std::size_t& truncated);
+// The tracker's input: the regions and stamps of a received ObjectDetections.
+DetectionSet to_detection_set(const ObjectDetections& d, TimeNs received);
+
+// TrackedObject: the tracker's estimate at `stamp` (none yet: an invalid sample with only the
+// track id and stamp), and back.
+TrackedObject to_tracked_object(std::uint32_t track_id, TimeNs stamp, const std::optional<TrackEstimate>& estimate);
+TrackEstimate to_track_estimate(const TrackedObject& t);
 
 CameraInfo to_camera_info(int id, const CameraModel& model, const std::string& source, TimeNs stamp);
 CameraModel to_camera_model(const CameraInfo& info);
