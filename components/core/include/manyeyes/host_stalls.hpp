@@ -5,9 +5,12 @@
 // guest has work ready: perf shows the CPU idle in the guest while a timer fires 3-15 ms late.
 // No guest software keeps a 4 ms contract through such a pause. HostStallMonitor measures them
 // the way cyclictest does: one thread per CPU, pinned, at a real-time priority above every
-// task of the cell, wakes every millisecond and records each wake-up that came late. Only a
-// probe that outranks the cell measures the platform rather than the cell's own load, so
-// without real-time priority the monitor reports that it cannot attribute anything.
+// task of the cell, wakes every half millisecond and records each wake-up that came late.
+// Only a probe that outranks the cell measures the platform rather than the cell's own load, so
+// without real-time priority the monitor reports that it cannot attribute anything. On a kernel
+// without preemption (`Dynamic Preempt: none`, as on the issue-11 VM) a late wake-up can also be
+// a stretch of kernel code that would not yield: the probe says the platform could not run a
+// real-time thread, not why.
 #include <atomic>
 #include <cstdint>
 #include <mutex>
