@@ -39,7 +39,7 @@ CellSession::CellSession(dds::Node& node, const CellConfig& cell)
         dds::topics::camera_frame(id), "camera_frame", [this, id](CameraFrame& f, const dds::SampleMeta&) {
           const auto w = static_cast<int>(f.width()), h = static_cast<int>(f.height());
           if (w <= 0 || h <= 0 || f.step() != f.width() || f.pixels().size() != static_cast<std::size_t>(w) * h) {
-            node_.raise("malformed_sample", dds::topics::camera_frame(id), static_cast<double>(f.pixels().size()),
+            node_.raise(dds::alarm_kind::kMalformedSample, dds::topics::camera_frame(id), static_cast<double>(f.pixels().size()),
                         static_cast<double>(w) * h, "frame size does not match width x height (8-bit, unpadded)");
             return;
           }

@@ -57,7 +57,7 @@ CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContex
         run.calibration_dir, id, placement.intrinsics.width, placement.intrinsics.height,
         [info_writer](CameraInfo& info) { info_writer->write(info); },
         [this, id](const std::string& why) {
-          node_.raise("calibration_unreadable", dds::topics::camera_info(id), 0, 0, why);
+          node_.raise(dds::alarm_kind::kCalibrationUnreadable, dds::topics::camera_info(id), 0, 0, why);
         });
     c.calibration->poll(node.clock().now());
     if (c.calibration->source().empty())
@@ -81,7 +81,7 @@ CameraArrayComponent::CameraArrayComponent(dds::Node& node, const dds::RunContex
       std::lock_guard<std::mutex> lock(mutex_);
       lamp_ = s;
     } catch (const std::invalid_argument& e) {
-      node_.raise("malformed_sample", dds::topics::lamp(), static_cast<double>(cmd.mode()), 2, e.what());
+      node_.raise(dds::alarm_kind::kMalformedSample, dds::topics::lamp(), static_cast<double>(cmd.mode()), 2, e.what());
     }
   });
   node.every("capture", period_, [this](TimeNs t) { capture(t); });

@@ -50,7 +50,7 @@ CaptureComponent::CaptureComponent(dds::Node& node, const dds::RunContext& run)
       run.calibration_dir, camera_id_, image_.cols, image_.rows,
       [info_writer](CameraInfo& info) { info_writer->write(info); },
       [this](const std::string& why) {
-        node_.raise("calibration_unreadable", dds::topics::camera_info(camera_id_), 0, 0, why);
+        node_.raise(dds::alarm_kind::kCalibrationUnreadable, dds::topics::camera_info(camera_id_), 0, 0, why);
       });
   calibration_->poll(node.clock().now());
   node.every("calibration", dds::CalibrationPublisher::kPollPeriod, [this](TimeNs t) { calibration_->poll(t); });
@@ -71,7 +71,7 @@ void CaptureComponent::grab(TimeNs t) {
     const bool timed_out = t - wait_started_ >= node_.participant_lease();
     if (frames_.matched() == 0 && !timed_out) return;
     if (frames_.matched() == 0)
-      node_.raise("no_reader", dds::topics::camera_frame(camera_id_), ns_to_ms(t - wait_started_),
+      node_.raise(dds::alarm_kind::kNoReader, dds::topics::camera_frame(camera_id_), ns_to_ms(t - wait_started_),
                   ns_to_ms(node_.participant_lease()),
                   source_ + ": no reader after a participant lease; playing anyway");
     playing_ = true;
@@ -79,12 +79,12 @@ void CaptureComponent::grab(TimeNs t) {
   if (!capture_.read(image_) || image_.empty()) {
     if (!is_index(source_)) {
       ended_ = true;
-      node_.raise("source_ended", dds::topics::camera_frame(camera_id_), static_cast<double>(published_), 0,
+      node_.raise(dds::alarm_kind::kSourceEnded, dds::topics::camera_frame(camera_id_), static_cast<double>(published_), 0,
                   source_ + ": end of the video after " + std::to_string(published_) + " frames");
       return;
     }
     ++failed_;  // a device that did not deliver this period: counted and alarmed
-    node_.raise("grab_failed", dds::topics::camera_frame(camera_id_), static_cast<double>(failed_), 0,
+    node_.raise(dds::alarm_kind::kGrabFailed, dds::topics::camera_frame(camera_id_), static_cast<double>(failed_), 0,
                 source_ + ": no frame this period");
     return;
   }

@@ -60,7 +60,7 @@ void CommanderComponent::tick(TimeNs now) {
     std::ostringstream s;
     s << "object speed " << ev.speed_m_s * 1e3 << " mm/s on " << axis[ev.axis]
       << " breaks |v| < d/Δc = " << ev.limit_m_s * 1e3 << " mm/s (eq. 3.6): holding instead of chasing";
-    node_.raise("intercept_constraint", dds::topics::tracked_object(), ev.speed_m_s * 1e3, ev.limit_m_s * 1e3, s.str());
+    node_.raise(dds::alarm_kind::kInterceptConstraint, dds::topics::tracked_object(), ev.speed_m_s * 1e3, ev.limit_m_s * 1e3, s.str());
   }
   AlterCommand cmd;
   cmd.sequence_number(++sequence_);

@@ -117,7 +117,7 @@ std::optional<CollageImages> OccupancyComponent::load_background(Slot& s) {
     auto c = read_collage(run_.collage_dir, s.camera_id);
     if (!c) {
       if (!s.background_missing_raised)
-        node_.raise("background_missing", dds::topics::camera_frame(s.camera_id), 0, 0,
+        node_.raise(dds::alarm_kind::kBackgroundMissing, dds::topics::camera_frame(s.camera_id), 0, 0,
                     "no collage for camera " + std::to_string(s.camera_id) + " in " + run_.collage_dir +
                         " (run `manyeyes collage`): the camera abstains");
       s.background_missing_raised = true;
@@ -128,7 +128,7 @@ std::optional<CollageImages> OccupancyComponent::load_background(Slot& s) {
     return c;
   } catch (const InputError& e) {
     if (!s.background_missing_raised)
-      node_.raise("background_unreadable", dds::topics::camera_frame(s.camera_id), 0, 0, e.what());
+      node_.raise(dds::alarm_kind::kBackgroundUnreadable, dds::topics::camera_frame(s.camera_id), 0, 0, e.what());
     s.background_missing_raised = true;
     return std::nullopt;
   }
@@ -137,7 +137,7 @@ std::optional<CollageImages> OccupancyComponent::load_background(Slot& s) {
 void OccupancyComponent::on_frame(std::size_t slot, CameraFrame& f, const dds::SampleMeta&) {
   const auto w = static_cast<int>(f.width()), h = static_cast<int>(f.height());
   if (w <= 0 || h <= 0 || f.step() != f.width() || f.pixels().size() != static_cast<std::size_t>(w) * h) {
-    node_.raise("malformed_sample", dds::topics::camera_frame(slots_[slot].camera_id),
+    node_.raise(dds::alarm_kind::kMalformedSample, dds::topics::camera_frame(slots_[slot].camera_id),
                 static_cast<double>(f.pixels().size()), static_cast<double>(w) * h,
                 "frame size does not match width x height (8-bit, unpadded)");
     std::lock_guard<std::mutex> lock(mutex_);
@@ -149,7 +149,7 @@ void OccupancyComponent::on_frame(std::size_t slot, CameraFrame& f, const dds::S
   if (!s.calibrated) {
     if (s.frames_uncalibrated++ == 0)
       node_.raise(
-          "camera_uncalibrated", dds::topics::camera_frame(s.camera_id), 0, 0,
+          dds::alarm_kind::kCameraUncalibrated, dds::topics::camera_frame(s.camera_id), 0, 0,
           "frames from camera " + std::to_string(s.camera_id) +
               (s.info_source.empty() ? " before its camera info arrived" : " while its voxel table is being built") +
               ": not fused until the camera is calibrated");
@@ -177,7 +177,7 @@ void OccupancyComponent::release_ready(std::uint64_t newest) {
     if (now_live && !s.live) ++cameras_joined_;
     if (!now_live && s.live) {
       ++cameras_dropped_;
-      node_.raise("camera_dropped", dds::topics::camera_frame(s.camera_id), ns_to_ms(now_capture - s.last_frame),
+      node_.raise(dds::alarm_kind::kCameraDropped, dds::topics::camera_frame(s.camera_id), ns_to_ms(now_capture - s.last_frame),
                   ns_to_ms(3 * frame_period_),
                   "camera " + std::to_string(s.camera_id) +
                       " delivered nothing for three frame periods: fusion goes on without it");
@@ -199,7 +199,7 @@ void OccupancyComponent::release_ready(std::uint64_t newest) {
       cv_.notify_one();
     } else {
       ++sets_dropped_;
-      node_.raise("frame_set_dropped", dds::topics::object_detections(), set.count, run_.cell.occupancy.min_cameras,
+      node_.raise(dds::alarm_kind::kFrameSetDropped, dds::topics::object_detections(), set.count, run_.cell.occupancy.min_cameras,
                   "frame set " + std::to_string(it->first) + " had too few cameras");
     }
     it = pending_.erase(it);
@@ -207,7 +207,7 @@ void OccupancyComponent::release_ready(std::uint64_t newest) {
   // a worker that falls behind must not let sets pile up unseen
   while (ready_.size() > 2) {
     ++sets_dropped_;
-    node_.raise("frame_set_dropped", dds::topics::object_detections(), static_cast<double>(ready_.size()), 2,
+    node_.raise(dds::alarm_kind::kFrameSetDropped, dds::topics::object_detections(), static_cast<double>(ready_.size()), 2,
                 "occupancy builder is behind: oldest frame set dropped");
     ready_.pop_front();
   }
@@ -239,7 +239,7 @@ void OccupancyComponent::process(FrameSet& set) {
     const double gap_ms = best ? std::abs(ns_to_ms(static_cast<TimeNs>(best->stamp_ns()) - set.capture)) : -1.0;
     if (!best || gap_ms > joint_state_deadline_ms_) {
       ++sets_dropped_;
-      node_.raise("robot_pose_unknown", dds::topics::joint_state(), gap_ms, joint_state_deadline_ms_,
+      node_.raise(dds::alarm_kind::kRobotPoseUnknown, dds::topics::joint_state(), gap_ms, joint_state_deadline_ms_,
                   "frame set " + std::to_string(set.index) +
                       (best ? ": the nearest joint state is too far from its capture" : ": no joint state yet") +
                       ": dropped, the arm cannot be masked");
@@ -263,7 +263,7 @@ void OccupancyComponent::process(FrameSet& set) {
     mismatched = builder_.process(frames, robot ? &*robot : nullptr, result);
   }
   for (const auto s : mismatched)
-    node_.raise("background_mismatch", dds::topics::camera_frame(slots_[s].camera_id), set.frames[s].cols, 0,
+    node_.raise(dds::alarm_kind::kBackgroundMismatch, dds::topics::camera_frame(slots_[s].camera_id), set.frames[s].cols, 0,
                 "background and frame sizes differ");
   const TimeNs done = node_.clock().now();
   std::size_t truncated = 0;
@@ -271,7 +271,7 @@ void OccupancyComponent::process(FrameSet& set) {
       {set.index, set.capture, done, static_cast<std::size_t>(result.cameras_used), result.occupied.size()},
       result.regions, truncated);
   if (truncated) {
-    node_.raise("detections_truncated", dds::topics::object_detections(), static_cast<double>(result.regions.size()),
+    node_.raise(dds::alarm_kind::kDetectionsTruncated, dds::topics::object_detections(), static_cast<double>(result.regions.size()),
                 static_cast<double>(dds::kDetectionsBound),
                 "frame set " + std::to_string(set.index) + ": " + std::to_string(truncated) +
                     " of its smallest regions left out (the IDL holds " + std::to_string(dds::kDetectionsBound) + ")");
@@ -281,7 +281,7 @@ void OccupancyComponent::process(FrameSet& set) {
   detections_.write(out, set.capture);  // capture-stamped: the budget runs from capture
   // the builder's own side of the contract: capture to detections written, every frame set
   if (ns_to_ms(done - set.capture) > budget_ms_) {
-    node_.raise("processing_over_budget", dds::topics::object_detections(), ns_to_ms(done - set.capture), budget_ms_,
+    node_.raise(dds::alarm_kind::kProcessingOverBudget, dds::topics::object_detections(), ns_to_ms(done - set.capture), budget_ms_,
                 "frame set " + std::to_string(set.index) + " took longer from capture to detections than the budget");
     std::lock_guard<std::mutex> lock(result_mutex_);
     ++over_budget_;

@@ -92,7 +92,7 @@ void Player::run(const volatile bool& stop) {
           };
           if (!dds::retime(it->second.type, s.bytes, map)) {
             ++it->second.undecodable;  // counted and alarmed, never sent altered
-            node_.raise("replay_undecodable", it->second.topic, 0, 0,
+            node_.raise(dds::alarm_kind::kReplayUndecodable, it->second.topic, 0, 0,
                         "a recorded sample does not decode as " + it->second.type);
             return;
           }

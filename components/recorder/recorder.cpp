@@ -66,7 +66,7 @@ Recorder::Recorder(dds::Node& node, RecordOptions options)
         eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&a)());
         dds::RawSample s;
         if (!type.serialize(&a, &payload)) {
-          node_.raise("record_dropped", opt_.topics[i].topic, 0, 0, "an alarm sample could not be serialised");
+          node_.raise(dds::alarm_kind::kRecordDropped, opt_.topics[i].topic, 0, 0, "an alarm sample could not be serialised");
           return;
         }
         s.bytes.assign(payload.data, payload.data + payload.length);
@@ -84,7 +84,7 @@ void Recorder::enqueue(std::size_t i, dds::RawSample& s, const dds::SampleMeta& 
     std::lock_guard<std::mutex> lock(mutex_);
     if (queued_bytes_ + s.bytes.size() > opt_.queue_limit_bytes) {
       ++counts_[i].dropped;  // never silently: counted and alarmed
-      node_.raise("record_dropped", opt_.topics[i].topic, static_cast<double>(queued_bytes_),
+      node_.raise(dds::alarm_kind::kRecordDropped, opt_.topics[i].topic, static_cast<double>(queued_bytes_),
                   static_cast<double>(opt_.queue_limit_bytes), "the recorder's queue is full: the disk is too slow");
       return;
     }
@@ -104,7 +104,7 @@ void Recorder::run() {
   // Compressing and writing may fall behind for a moment (the queue absorbs it); the cell's
   // own tasks must not. One nice level below them keeps a recorder from delaying the cell.
   if (setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10) != 0)
-    node_.raise("record_priority", "", 0, 10, "could not lower the recorder's writer thread priority");
+    node_.raise(dds::alarm_kind::kRecordPriority, "", 0, 10, "could not lower the recorder's writer thread priority");
   std::vector<Pending> batch;
   for (;;) {
     {

@@ -81,10 +81,10 @@ void RobotComponent::on_alter(AlterCommand& cmd, const dds::SampleMeta& meta) {
     if (out.status == AlterStatus::kApplied) ++applied_;
   }
   if (out.lost_before)
-    node_.raise("alter_lost", dds::topics::alter_command(), static_cast<double>(out.lost_before), 0,
+    node_.raise(dds::alarm_kind::kAlterLost, dds::topics::alter_command(), static_cast<double>(out.lost_before), 0,
                 "sequence gap before Alter " + std::to_string(step.sequence) + ": every later goal is shifted");
   if (out.status != AlterStatus::kApplied)
-    node_.raise("alter_rejected", dds::topics::alter_command(), 1, 0, out.detail);
+    node_.raise(dds::alarm_kind::kAlterRejected, dds::topics::alter_command(), 1, 0, out.detail);
 }
 
 nlohmann::json RobotComponent::report() const {

@@ -27,7 +27,7 @@ TrackerComponent::TrackerComponent(dds::Node& node, const dds::RunContext& run)
       reacquired = logic_.counters().reacquired;
     }
     if (reacquired > reacquired_seen_) {
-      node_.raise("track_reacquired", dds::topics::tracked_object(), static_cast<double>(run_reacquire_after_), 0,
+      node_.raise(dds::alarm_kind::kTrackReacquired, dds::topics::tracked_object(), static_cast<double>(run_reacquire_after_), 0,
                   "every detection was outside the gate " + std::to_string(run_reacquire_after_) +
                       " times in a row: the track was given up and acquired again");
       reacquired_seen_ = reacquired;

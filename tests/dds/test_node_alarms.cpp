@@ -110,7 +110,7 @@ TEST(NodeAlarms, AlarmsArePublishedOnTheAlarmTopic) {
   });
   source.start();
   monitor.start();
-  source.raise("frame_set_dropped", "manyeyes/occupancy/detections", 2, 3, "test");
+  source.raise(manyeyes::dds::alarm_kind::kFrameSetDropped, "manyeyes/occupancy/detections", 2, 3, "test");
   ASSERT_TRUE(eventually([&] {
     std::lock_guard<std::mutex> lock(m);
     for (const auto& a : seen)

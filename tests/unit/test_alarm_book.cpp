@@ -1,5 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <regex>
+#include <set>
+#include <string>
+
 #include "manyeyes/dds/alarm_book.hpp"
 
 using namespace manyeyes;
@@ -62,4 +67,26 @@ TEST(AlarmBook, DifferentTopicsAndKindsAreSeparate) {
   EXPECT_EQ(book.take(0).size(), 3u);
   book.raise("a", "t1", 0, 0, 1);
   EXPECT_EQ(book.take(0, true).size(), 1u);  // flush
+}
+
+// The alarm kinds live in one registry (alarm_kind::kAll); docs/qos-contracts.md's alarm table
+// documents every one of them and no other.
+TEST(AlarmKinds, TheRegistryAndTheDocumentedTableAgree) {
+  std::ifstream doc(std::string(MANYEYES_SOURCE_DIR) + "/docs/qos-contracts.md");
+  ASSERT_TRUE(doc) << "docs/qos-contracts.md is missing";
+  std::set<std::string> documented;
+  bool in_alarms = false;
+  const std::regex kind("`([a-z_]+)`");
+  for (std::string line; std::getline(doc, line);) {
+    if (line.rfind("## ", 0) == 0) in_alarms = line == "## Alarms";
+    if (!in_alarms || line.rfind("| `", 0) != 0) continue;
+    const std::string first = line.substr(1, line.find('|', 1) - 1);  // the kind column
+    for (std::sregex_iterator it(first.begin(), first.end(), kind), end; it != end; ++it) documented.insert((*it)[1]);
+  }
+  std::set<std::string> registered;
+  for (const auto& k : manyeyes::dds::alarm_kind::kAll) {
+    EXPECT_TRUE(registered.insert(k.name).second) << k.name << " is registered twice";
+    EXPECT_TRUE(documented.count(k.name)) << k.name << " is raised but not in the alarm table of docs/qos-contracts.md";
+  }
+  for (const auto& d : documented) EXPECT_TRUE(registered.count(d)) << d << " is documented but not registered";
 }

@@ -33,18 +33,54 @@ struct AlarmEvent {
   bool episode_closed = false;
 };
 
-// Kinds raised by the framework itself (components add their own, e.g. intercept_constraint).
+// Every alarm kind of the cell, in one registry: Node::raise takes only these, so a kind
+// cannot be misspelt in a component, and a test checks the registry against the alarm table
+// of docs/qos-contracts.md both ways.
+struct AlarmKind {
+  const char* name;
+  // a kind reads as its name wherever a name is wanted; no name converts to a kind
+  constexpr operator const char*() const { return name; }  // NOLINT(google-explicit-constructor)
+  operator std::string() const { return name; }             // NOLINT(google-explicit-constructor)
+};
+
+inline bool operator==(const std::string& s, AlarmKind k) { return s == k.name; }
+inline bool operator==(AlarmKind k, const std::string& s) { return s == k.name; }
+inline bool operator!=(const std::string& s, AlarmKind k) { return !(s == k); }
+inline bool operator!=(AlarmKind k, const std::string& s) { return !(s == k); }
+
 namespace alarm_kind {
-constexpr const char* kDeadlineOffered = "deadline_missed_offered";
-constexpr const char* kDeadlineRequested = "deadline_missed_requested";
-constexpr const char* kLivelinessLost = "liveliness_lost";      // our writer failed to assert
-constexpr const char* kLivelinessChanged = "writer_not_alive";  // a remote writer died
-constexpr const char* kIncompatibleQos = "incompatible_qos";
-constexpr const char* kLatencyBudget = "latency_budget";
-constexpr const char* kSampleLost = "sample_lost";
-constexpr const char* kSampleRejected = "sample_rejected";
-constexpr const char* kPeriodOverrun = "period_overrun";
-constexpr const char* kWriteFailed = "write_failed";
+inline constexpr AlarmKind kDeadlineOffered{"deadline_missed_offered"};  // a writer: no sample within the offered deadline
+inline constexpr AlarmKind kDeadlineRequested{"deadline_missed_requested"};  // a reader: no sample within the requested deadline
+inline constexpr AlarmKind kLivelinessLost{"liveliness_lost"};  // our writer failed to assert liveliness
+inline constexpr AlarmKind kLivelinessChanged{"writer_not_alive"};  // a remote writer died
+inline constexpr AlarmKind kIncompatibleQos{"incompatible_qos"};
+inline constexpr AlarmKind kLatencyBudget{"latency_budget"};
+inline constexpr AlarmKind kSampleLost{"sample_lost"};
+inline constexpr AlarmKind kSampleRejected{"sample_rejected"};
+inline constexpr AlarmKind kPeriodOverrun{"period_overrun"};
+inline constexpr AlarmKind kWriteFailed{"write_failed"};
+inline constexpr AlarmKind kFrameSetDropped{"frame_set_dropped"};  // occupancy
+inline constexpr AlarmKind kRobotPoseUnknown{"robot_pose_unknown"};  // occupancy
+inline constexpr AlarmKind kProcessingOverBudget{"processing_over_budget"};  // occupancy
+inline constexpr AlarmKind kCameraDropped{"camera_dropped"};  // occupancy
+inline constexpr AlarmKind kCameraUncalibrated{"camera_uncalibrated"};  // occupancy
+inline constexpr AlarmKind kDetectionsTruncated{"detections_truncated"};  // occupancy
+inline constexpr AlarmKind kMalformedSample{"malformed_sample"};  // occupancy, tracker, commander
+inline constexpr AlarmKind kBackgroundMissing{"background_missing"};  // occupancy
+inline constexpr AlarmKind kBackgroundUnreadable{"background_unreadable"};  // occupancy
+inline constexpr AlarmKind kBackgroundMismatch{"background_mismatch"};  // occupancy
+inline constexpr AlarmKind kCalibrationUnreadable{"calibration_unreadable"};  // camera drivers
+inline constexpr AlarmKind kGrabFailed{"grab_failed"};  // capture
+inline constexpr AlarmKind kSourceEnded{"source_ended"};  // capture
+inline constexpr AlarmKind kNoReader{"no_reader"};  // capture
+inline constexpr AlarmKind kTrackReacquired{"track_reacquired"};  // tracker
+inline constexpr AlarmKind kAlterRejected{"alter_rejected"};  // robot
+inline constexpr AlarmKind kAlterLost{"alter_lost"};  // robot
+inline constexpr AlarmKind kInterceptConstraint{"intercept_constraint"};  // commander
+inline constexpr AlarmKind kRecordDropped{"record_dropped"};  // recorder
+inline constexpr AlarmKind kRecordPriority{"record_priority"};  // recorder
+inline constexpr AlarmKind kReplayUndecodable{"replay_undecodable"};  // replay
+inline constexpr AlarmKind kAll[] = {kDeadlineOffered, kDeadlineRequested, kLivelinessLost, kLivelinessChanged, kIncompatibleQos, kLatencyBudget, kSampleLost, kSampleRejected, kPeriodOverrun, kWriteFailed, kFrameSetDropped, kRobotPoseUnknown, kProcessingOverBudget, kCameraDropped, kCameraUncalibrated, kDetectionsTruncated, kMalformedSample, kBackgroundMissing, kBackgroundUnreadable, kBackgroundMismatch, kCalibrationUnreadable, kGrabFailed, kSourceEnded, kNoReader, kTrackReacquired, kAlterRejected, kAlterLost, kInterceptConstraint, kRecordDropped, kRecordPriority, kReplayUndecodable};
 }  // namespace alarm_kind
 
 class AlarmBook {
@@ -56,6 +92,10 @@ class AlarmBook {
 
   void raise(const std::string& kind, const std::string& topic, double measured, double contract, TimeNs stamp,
              const std::string& detail = "", std::uint32_t count = 1);
+  void raise(AlarmKind kind, const std::string& topic, double measured, double contract, TimeNs stamp,
+             const std::string& detail = "", std::uint32_t count = 1) {
+    raise(std::string(kind.name), topic, measured, contract, stamp, detail, count);
+  }
   // Alarms ready to publish at `now`: first events, episodes that have ended (no event for the
   // gap), re-announcements of long ones; every open episode is closed when flush.
   std::vector<AlarmEvent> take(TimeNs now, bool flush = false);

@@ -187,7 +187,7 @@ class Node {
   const TopicContract& contract(const std::string& role) const { return contracts_.role(role); }
   Clock& clock() const { return clock_; }
   AlarmBook& alarms() { return alarms_; }
-  void raise(const std::string& kind, const std::string& topic, double measured, double contract,
+  void raise(AlarmKind kind, const std::string& topic, double measured, double contract,
              const std::string& detail = "") {
     alarms_.raise(kind, topic, measured, contract, clock_.now(), detail);
   }
