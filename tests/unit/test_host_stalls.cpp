@@ -78,11 +78,15 @@ TEST(HostStalls, AFoldedEpisodeIsExplainedOnlyIfOnePauseCoversItsWorstExcessWith
 TEST(HostStalls, TheMonitorProbesEveryCpuAndSaysWhetherItOutranksTheCell) {
   const HostStallMonitor monitor;
   EXPECT_GE(monitor.cpus(), 1);
-  // the probes run: wait (bounded) for every CPU's first few wake-ups
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (monitor.wakeups() < 10L * monitor.cpus() && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  EXPECT_GE(monitor.wakeups(), 10L * monitor.cpus()) << "the probes never woke 10 times per CPU within 30 s";
+  // The probes run: wait for every CPU's first ten wake-ups, polling once a probe period. The
+  // bound is the probe's own period: ten periods per CPU with 1000x slack for a busy machine
+  // and a probe refused real-time priority.
+  const long wanted = 10L * monitor.cpus();
+  const auto period = std::chrono::nanoseconds(HostStallMonitor::kPeriod);
+  const auto until = std::chrono::steady_clock::now() + 1000 * wanted * period;
+  while (monitor.wakeups() < wanted && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(period);
+  EXPECT_GE(monitor.wakeups(), wanted) << "the probes did not wake " << wanted << " times within "
+                                       << std::chrono::duration<double>(1000 * wanted * period).count() << " s";
   if (!monitor.realtime()) {
     EXPECT_FALSE(monitor.why_not_realtime().empty());
   }

@@ -85,6 +85,19 @@ bool may_lock_without_limit() {
 
 }  // namespace
 
+namespace {
+// Fast DDS's deadline timer fired on an endpoint: a miss only if the gap since its last sample
+// exceeds the deadline (EndpointStats::deadline_missed_at_timer), for writers and readers alike.
+void raise_deadline_fire(Node& node, EndpointStats& stats, AlarmKind kind, const std::string& topic,
+                         double deadline_ms, int fires, const char* verb) {
+  const TimeNs now = node.clock().now();
+  if (const auto gap = stats.deadline_missed_at_timer(now, deadline_ms))
+    node.alarms().raise(kind, topic, *gap, deadline_ms, now,
+                        std::string("no sample ") + verb + " within the deadline (" + std::to_string(fires) +
+                            " timer fires so far)");
+}
+}  // namespace
+
 bool lock_process_memory() {
   // Real-time practice: a page reclaimed under a DDS thread and faulted back stalls it, so every
   // process of the live cell keeps the pages it has touched. MCL_ONFAULT locks pages as they
@@ -186,9 +199,8 @@ bool WriterBase::write_raw(void* sample, TimeNs stamp) {
     return false;
   }
   const TimeNs now = node_.clock().now();
-  const double deadline_ms = node_.contract(role_).writer.deadline_ms;
-  if (const auto gap = stats_.deadline_missed_at_sample(stats_.count(now), now, deadline_ms))
-    node_.alarms().raise(alarm_kind::kDeadlineOffered, topic_, *gap, deadline_ms, now,
+  if (const auto gap = stats_.deadline_missed_at_sample(stats_.count(now), now, deadline_ms_))
+    node_.alarms().raise(alarm_kind::kDeadlineOffered, topic_, *gap, deadline_ms_, now,
                          "the gap before this sample exceeded the offered deadline");
   return true;
 }
@@ -198,12 +210,7 @@ void WriterBase::on_publication_matched(DataWriter*, const PublicationMatchedSta
 }
 
 void WriterBase::on_offered_deadline_missed(DataWriter*, const OfferedDeadlineMissedStatus& s) {
-  const double deadline_ms = node_.contract(role_).writer.deadline_ms;
-  const TimeNs now = node_.clock().now();
-  if (const auto gap = stats_.deadline_missed_at_timer(now, deadline_ms))
-    node_.alarms().raise(alarm_kind::kDeadlineOffered, topic_, *gap, deadline_ms, now,
-                         "no sample written within the offered deadline (" + std::to_string(s.total_count) +
-                             " timer fires so far)");
+  raise_deadline_fire(node_, stats_, alarm_kind::kDeadlineOffered, topic_, deadline_ms_, s.total_count, "written");
 }
 
 void WriterBase::on_offered_incompatible_qos(DataWriter*, const OfferedIncompatibleQosStatus& s) {
@@ -224,9 +231,8 @@ SampleMeta ReaderBase::accept(const SampleInfo& info) {
   m.source = info.source_timestamp.to_ns();
   m.reception = info.reception_timestamp.to_ns();
   const TimeNs previous = stats_.count(m.reception);
-  const double deadline_ms = node_.contract(role_).reader.deadline_ms;
-  if (const auto gap = stats_.deadline_missed_at_sample(previous, m.reception, deadline_ms))
-    node_.alarms().raise(alarm_kind::kDeadlineRequested, topic_, *gap, deadline_ms, m.reception,
+  if (const auto gap = stats_.deadline_missed_at_sample(previous, m.reception, deadline_ms_))
+    node_.alarms().raise(alarm_kind::kDeadlineRequested, topic_, *gap, deadline_ms_, m.reception,
                          "the gap before this sample exceeded the requested deadline");
   const double lat = m.latency_ms();
   stats_.latency(lat);
@@ -242,12 +248,7 @@ void ReaderBase::on_subscription_matched(DataReader*, const SubscriptionMatchedS
 }
 
 void ReaderBase::on_requested_deadline_missed(DataReader*, const RequestedDeadlineMissedStatus& s) {
-  const double deadline_ms = node_.contract(role_).reader.deadline_ms;
-  const TimeNs now = node_.clock().now();
-  if (const auto gap = stats_.deadline_missed_at_timer(now, deadline_ms))
-    node_.alarms().raise(alarm_kind::kDeadlineRequested, topic_, *gap, deadline_ms, now,
-                         "no sample received within the requested deadline (" + std::to_string(s.total_count) +
-                             " timer fires so far)");
+  raise_deadline_fire(node_, stats_, alarm_kind::kDeadlineRequested, topic_, deadline_ms_, s.total_count, "received");
 }
 
 void ReaderBase::on_requested_incompatible_qos(DataReader*, const RequestedIncompatibleQosStatus& s) {
@@ -333,6 +334,7 @@ void Node::attach_writer(WriterBase& w, Topic* topic, const std::string& role) {
   w.stats_.direction = "out";
   // Every writer gets its own listener with the deadline mask: Fast DDS 2.9.1 crashes when a
   // writer's deadline miss falls through to the publisher/participant listener.
+  w.deadline_ms_ = c.writer.deadline_ms;
   w.writer_ = publisher_->create_datawriter_with_profile(topic, c.writer.profile, &w, StatusMask::all());
   if (!w.writer_)
     throw std::runtime_error("component " + name_ + ": cannot create writer on " + w.topic_ + " with profile " +
@@ -344,6 +346,7 @@ void Node::attach_reader(ReaderBase& r, Topic* topic, const std::string& role) {
   r.stats_.topic = r.topic_;
   r.stats_.role = role;
   r.stats_.direction = "in";
+  r.deadline_ms_ = c.reader.deadline_ms;
   r.reader_ = subscriber_->create_datareader_with_profile(topic, c.reader.profile, &r, StatusMask::all());
   if (!r.reader_)
     throw std::runtime_error("component " + name_ + ": cannot create reader on " + r.topic_ + " with profile " +

@@ -97,6 +97,7 @@ class WriterBase : public eprosima::fastdds::dds::DataWriterListener {
   Node& node_;
   std::string topic_, role_;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  double deadline_ms_ = 0;  // the contract's offered deadline, read once at attach (checked every write)
   EndpointStats stats_;
 };
 
@@ -135,6 +136,7 @@ class ReaderBase : public eprosima::fastdds::dds::DataReaderListener {
   Node& node_;
   std::string topic_, role_;
   double budget_ms_;
+  double deadline_ms_ = 0;  // the contract's requested deadline, read once at attach (checked every sample)
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   EndpointStats stats_;
 };
