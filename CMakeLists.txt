@@ -125,16 +125,41 @@ target_link_libraries(manyeyes_framework
   PRIVATE tinyxml2::tinyxml2 manyeyes_warnings)
 add_library(manyeyes::framework ALIAS manyeyes_framework)
 
-# ---- components: thin DDS glue over the core ---------------------------------------------
+# ---- systems: components' logic as plain classes with typed ports (no DDS entity) --------
+add_library(manyeyes_systems STATIC
+  components/systems/src/system.cpp
+  components/systems/src/discrete_event_executor.cpp)
+target_include_directories(manyeyes_systems PUBLIC components/systems/include)
+target_link_libraries(manyeyes_systems PUBLIC manyeyes::framework PRIVATE manyeyes_warnings)
+add_library(manyeyes::systems ALIAS manyeyes_systems)
+
+# One target per component system: each sees only its own directory and the layers below,
+# so a component including another fails to compile.
+function(manyeyes_system name)
+  add_library(manyeyes_${name} STATIC ${ARGN})
+  target_include_directories(manyeyes_${name} PUBLIC components/${name})
+  target_link_libraries(manyeyes_${name} PUBLIC manyeyes::systems PRIVATE manyeyes_warnings)
+  add_library(manyeyes::${name} ALIAS manyeyes_${name})
+endfunction()
+manyeyes_system(tracker components/tracker/tracker_system.cpp)
+manyeyes_system(commander components/commander/commander_system.cpp)
+manyeyes_system(robot components/robot/controller_system.cpp)
+manyeyes_system(occupancy components/occupancy/occupancy_systems.cpp)
+target_include_directories(manyeyes_occupancy PUBLIC ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(manyeyes_occupancy PUBLIC ${OCTOMAP_LIBRARIES} opencv_imgcodecs)
+
+# ---- runtime: the DDS executor ------------------------------------------------------------
+add_library(manyeyes_runtime STATIC components/runtime/src/dds_executor.cpp)
+target_include_directories(manyeyes_runtime PUBLIC components/runtime/include)
+target_link_libraries(manyeyes_runtime PUBLIC manyeyes::systems manyeyes::framework PRIVATE manyeyes_warnings)
+add_library(manyeyes::runtime ALIAS manyeyes_runtime)
+
+# ---- components still written as DDS glue, the assembly, procedures -----------------------
 add_library(manyeyes_components STATIC
   components/world/world_component.cpp
-  components/robot/robot_component.cpp
   components/camera_array/camera_array_component.cpp
-  components/occupancy/occupancy_component.cpp
-  components/tracker/tracker_component.cpp
-  components/commander/commander_component.cpp
   components/evaluator/evaluator.cpp
-  components/cli/registry.cpp
+  components/assembly/src/cell.cpp
   components/cli/bench.cpp
   components/cli/bench_occupancy.cpp
   components/cli/bench_render.cpp
@@ -142,7 +167,7 @@ add_library(manyeyes_components STATIC
   components/cli/recording_commands.cpp
   components/recorder/recorder.cpp
   components/player/player.cpp
-  components/player/stepped.cpp
+  components/assembly/src/stepped_replay.cpp
   components/capture/capture_component.cpp
   components/calibration/cell_session.cpp
   components/calibration/procedures.cpp
@@ -150,9 +175,10 @@ add_library(manyeyes_components STATIC
   components/experiment/catch_experiment.cpp
   components/experiment/live_trial.cpp
   components/experiment/plot.cpp)
-target_include_directories(manyeyes_components PUBLIC components)
+target_include_directories(manyeyes_components PUBLIC components components/assembly/include)
 target_link_libraries(manyeyes_components
-  PUBLIC manyeyes::framework manyeyes::storage opencv_imgcodecs opencv_videoio ${OCTOMAP_LIBRARIES}
+  PUBLIC manyeyes::framework manyeyes::storage manyeyes::runtime manyeyes::tracker manyeyes::commander
+         manyeyes::robot manyeyes::occupancy opencv_imgcodecs opencv_videoio ${OCTOMAP_LIBRARIES}
   PRIVATE manyeyes_warnings)
 target_include_directories(manyeyes_components PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 add_library(manyeyes::components ALIAS manyeyes_components)

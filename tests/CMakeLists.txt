@@ -39,6 +39,13 @@ target_link_libraries(manyeyes_contract_tests PRIVATE manyeyes::framework GTest:
 target_compile_definitions(manyeyes_contract_tests PRIVATE ${MANYEYES_TEST_DEFS})
 gtest_discover_tests(manyeyes_contract_tests PROPERTIES LABELS contracts)
 
+# The pipeline's systems on the discrete-event executor (no DDS, no threads).
+add_executable(manyeyes_system_tests unit/test_systems.cpp)
+target_link_libraries(manyeyes_system_tests PRIVATE manyeyes::occupancy manyeyes::tracker manyeyes::commander
+                      manyeyes::robot GTest::gtest_main manyeyes_warnings)
+target_compile_definitions(manyeyes_system_tests PRIVATE ${MANYEYES_TEST_DEFS})
+gtest_discover_tests(manyeyes_system_tests PROPERTIES LABELS systems)
+
 # Real DDS in one process (each test its own domain id).
 add_executable(manyeyes_dds_tests dds/test_node_alarms.cpp)
 target_link_libraries(manyeyes_dds_tests PRIVATE manyeyes::components GTest::gtest_main manyeyes_warnings)

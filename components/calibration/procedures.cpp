@@ -10,8 +10,8 @@
 #include <sstream>
 #include <thread>
 
-#include "../cli/json_out.hpp"
-#include "../cli/registry.hpp"
+#include "manyeyes/json_out.hpp"
+#include "manyeyes/assembly/cell.hpp"
 #include "cell_session.hpp"
 #include "manyeyes/calibration.hpp"
 #include "manyeyes/calibration_file.hpp"
@@ -57,21 +57,12 @@ class SimulatedCell {
     run.run_start = clock.now();
     run.calibration_dir = o.calibration_dir;
     run.collage_dir = o.collage_dir;
-    for (const std::string name : {"world", "robot", "cameras"}) {
-      nodes_.push_back(std::make_unique<dds::Node>(name, *o.contracts, o.domain, clock));
-      components_.push_back(make_component(name, *nodes_.back(), run));
-    }
-    for (auto& n : nodes_) n->start();
-  }
-  ~SimulatedCell() {
-    for (auto& n : nodes_) n->stop();
-    components_.clear();
-    nodes_.clear();
+    for (const std::string name : {"world", "robot", "cameras"}) group_.add(name, *o.contracts, o.domain, clock, run);
+    group_.start();
   }
 
  private:
-  std::vector<std::unique_ptr<dds::Node>> nodes_;
-  std::vector<std::unique_ptr<dds::Component>> components_;
+  ComponentGroup group_;
 };
 
 struct Session {

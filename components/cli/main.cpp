@@ -25,13 +25,13 @@
 #include "../experiment/live_trial.hpp"
 #include "OccupancyMapPubSubTypes.h"
 #include "bench.hpp"
-#include "json_out.hpp"
+#include "manyeyes/json_out.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/storage/mcap.hpp"
 #include "recording_commands.hpp"
-#include "registry.hpp"
+#include "manyeyes/assembly/cell.hpp"
 #include "timing_command.hpp"
 
 namespace fs = std::filesystem;

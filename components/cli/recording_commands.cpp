@@ -1,5 +1,5 @@
 #include "recording_commands.hpp"
-#include "json_out.hpp"
+#include "manyeyes/json_out.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -13,7 +13,7 @@
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "player/player.hpp"
-#include "player/stepped.hpp"
+#include "manyeyes/assembly/stepped_replay.hpp"
 #include "recorder/recorder.hpp"
 
 namespace fs = std::filesystem;

@@ -16,7 +16,7 @@
 #include "manyeyes/errors.hpp"
 #include "manyeyes/statistics.hpp"
 #include "plot.hpp"
-#include "robot/robot_component.hpp"
+#include "controller_system.hpp"
 
 namespace manyeyes {
 

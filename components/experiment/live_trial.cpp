@@ -6,8 +6,8 @@
 #include <iomanip>
 #include <thread>
 
-#include "cli/json_out.hpp"
-#include "cli/registry.hpp"
+#include "manyeyes/json_out.hpp"
+#include "manyeyes/assembly/cell.hpp"
 #include "evaluator/evaluator.hpp"
 #include "manyeyes/dds/contracts.hpp"
 

@@ -10,7 +10,7 @@
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/storage/mcap.hpp"
-#include "player/stepped.hpp"
+#include "manyeyes/assembly/stepped_replay.hpp"
 #include "support/recordings.hpp"
 
 using namespace manyeyes;

@@ -80,7 +80,9 @@ inline constexpr AlarmKind kInterceptConstraint{"intercept_constraint"};  // com
 inline constexpr AlarmKind kRecordDropped{"record_dropped"};  // recorder
 inline constexpr AlarmKind kRecordPriority{"record_priority"};  // recorder
 inline constexpr AlarmKind kReplayUndecodable{"replay_undecodable"};  // replay
-inline constexpr AlarmKind kAll[] = {kDeadlineOffered, kDeadlineRequested, kLivelinessLost, kLivelinessChanged, kIncompatibleQos, kLatencyBudget, kSampleLost, kSampleRejected, kPeriodOverrun, kWriteFailed, kFrameSetDropped, kRobotPoseUnknown, kProcessingOverBudget, kCameraDropped, kCameraUncalibrated, kDetectionsTruncated, kMalformedSample, kBackgroundMissing, kBackgroundUnreadable, kBackgroundMismatch, kCalibrationUnreadable, kGrabFailed, kSourceEnded, kNoReader, kTrackReacquired, kAlterRejected, kAlterLost, kInterceptConstraint, kRecordDropped, kRecordPriority, kReplayUndecodable};
+inline constexpr AlarmKind kHandlerFailed{"handler_failed"};  // any system: a handler threw
+inline constexpr AlarmKind kInputDropped{"input_dropped"};  // any system: a queued input was full
+inline constexpr AlarmKind kAll[] = {kDeadlineOffered, kDeadlineRequested, kLivelinessLost, kLivelinessChanged, kIncompatibleQos, kLatencyBudget, kSampleLost, kSampleRejected, kPeriodOverrun, kWriteFailed, kFrameSetDropped, kRobotPoseUnknown, kProcessingOverBudget, kCameraDropped, kCameraUncalibrated, kDetectionsTruncated, kMalformedSample, kBackgroundMissing, kBackgroundUnreadable, kBackgroundMismatch, kCalibrationUnreadable, kGrabFailed, kSourceEnded, kNoReader, kTrackReacquired, kAlterRejected, kAlterLost, kInterceptConstraint, kRecordDropped, kRecordPriority, kReplayUndecodable, kHandlerFailed, kInputDropped};
 }  // namespace alarm_kind
 
 class AlarmBook {

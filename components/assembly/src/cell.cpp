@@ -1,0 +1,146 @@
+#include "manyeyes/assembly/cell.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "camera_array/camera_array_component.hpp"
+#include "capture/capture_component.hpp"
+#include "commander_system.hpp"
+#include "controller_system.hpp"
+#include "occupancy_systems.hpp"
+#include "tracker_system.hpp"
+#include "world/world_component.hpp"
+
+namespace manyeyes {
+
+const std::vector<std::string>& component_names() {
+  static const std::vector<std::string> names = {"world", "robot", "cameras", "occupancy", "tracker", "commander"};
+  return names;
+}
+
+std::vector<std::unique_ptr<systems::System>> make_systems(const std::string& name, const dds::ContractSet& contracts,
+                                                           const dds::RunContext& run, TimeNs start) {
+  std::vector<std::unique_ptr<systems::System>> s;
+  if (name == "robot") s.push_back(std::make_unique<ControllerSystem>(run.cell, controller_timing(contracts, run.cell), start));
+  if (name == "tracker") s.push_back(std::make_unique<TrackerSystem>(run.cell, contracts));
+  if (name == "commander")
+    s.push_back(std::make_unique<CommanderSystem>(run.cell.commander, lunge_timing(contracts, run.cell.robot),
+                                                  run.cell.table_height_m, contracts));
+  if (name == "occupancy") {
+    s.push_back(std::make_unique<FrameSetAssembler>(run.cell, contracts));
+    s.push_back(std::make_unique<TableBuilder>(run.cell));
+    s.push_back(std::make_unique<Carver>(run.cell, contracts, run.collage_dir));
+  }
+  return s;
+}
+
+std::unique_ptr<dds::Component> make_component(const std::string& name, dds::Node& node, const dds::RunContext& run) {
+  if (name == "world") return std::make_unique<WorldComponent>(node, run);
+  if (name == "cameras") return std::make_unique<CameraArrayComponent>(node, run);
+  if (name == "capture") return std::make_unique<CaptureComponent>(node, run);
+  std::string known;
+  for (const auto& n : component_names()) known += " " + n;
+  known += " capture";
+  throw std::invalid_argument("unknown component '" + name + "'; known:" + known);
+}
+
+void ComponentGroup::add(const std::string& name, const dds::ContractSet& contracts, int domain, Clock& clock,
+                         const dds::RunContext& run) {
+  Unit u;
+  u.name = name;
+  u.systems = make_systems(name, contracts, run, clock.now());
+  if (u.systems.empty()) {
+    u.node = std::make_unique<dds::Node>(name, contracts, domain, clock);
+    u.component = make_component(name, *u.node, run);
+  } else {
+    std::vector<runtime::SystemNode*> nodes;
+    for (auto& s : u.systems) {
+      u.nodes.push_back(std::make_unique<runtime::SystemNode>(*s, contracts, domain, clock));
+      nodes.push_back(u.nodes.back().get());
+    }
+    runtime::connect(nodes);
+  }
+  units_.push_back(std::move(u));
+}
+
+void ComponentGroup::start() {
+  for (auto& u : units_) {
+    if (u.node) u.node->start();
+    for (auto& n : u.nodes) n->start();
+  }
+}
+
+nlohmann::json ComponentGroup::report() const {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& u : units_) {
+    if (u.node) {
+      j[u.name] = u.node->report();
+      j[u.name]["component"] = u.component->report();
+      continue;
+    }
+    std::vector<nlohmann::json> reports;
+    for (const auto& n : u.nodes) reports.push_back(n->report());
+    j[u.name] = runtime::merged_report(reports);
+  }
+  return j;
+}
+
+bool ComponentGroup::finished() const {
+  return !units_.empty() && std::all_of(units_.begin(), units_.end(), [](const Unit& u) {
+    return u.component && u.component->finished();
+  });
+}
+
+void ComponentGroup::halt() {
+  for (auto& u : units_) {
+    if (u.node) u.node->stop();
+    for (auto& n : u.nodes) n->stop();
+  }
+}
+
+void ComponentGroup::stop() {
+  halt();
+  for (auto& u : units_) {
+    u.component.reset();
+    u.node.reset();
+    u.nodes.clear();  // before the systems they run
+    u.systems.clear();
+  }
+  units_.clear();
+}
+
+bool is_pipeline_component(const std::string& name) {
+  return name == "occupancy" || name == "tracker" || name == "commander";
+}
+
+void InProcessCell::build(const dds::ContractSet& contracts, int domain, Clock& clock, dds::RunContext& run,
+                          const dds::RunContext* pipeline) {
+  for (const auto& name : component_names())
+    if (name != "world")
+      others_.add(name, contracts, domain, clock, pipeline && is_pipeline_component(name) ? *pipeline : run);
+  run.run_start = clock.now();
+  world_.add("world", contracts, domain, clock, run);
+}
+
+void InProcessCell::start() {
+  world_.start();
+  others_.start();
+}
+
+nlohmann::json InProcessCell::report() const {
+  nlohmann::json j = world_.report();
+  j.update(others_.report());
+  return j;
+}
+
+void InProcessCell::halt() {
+  others_.halt();
+  world_.halt();
+}
+
+void InProcessCell::stop() {
+  others_.stop();
+  world_.stop();
+}
+
+}  // namespace manyeyes

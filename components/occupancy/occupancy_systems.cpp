@@ -1,0 +1,346 @@
+#include "occupancy_systems.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iterator>
+#include <sstream>
+
+#include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/errors.hpp"
+
+namespace manyeyes {
+
+namespace {
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+nlohmann::json AssemblerReport::to_json() const {
+  nlohmann::json cams = nlohmann::json::array();
+  for (const auto& c : cameras)
+    cams.push_back({{"id", c.id},
+                    {"camera_info", c.camera_info.empty() ? nlohmann::json(nullptr) : nlohmann::json(c.camera_info)},
+                    {"frames_uncalibrated", c.frames_uncalibrated}});
+  return {{"cameras", cams},
+          {"frame_sets_released", frame_sets_released},
+          {"frame_sets_incomplete", frame_sets_incomplete},
+          {"frame_sets_dropped", frame_sets_dropped},
+          {"frames_malformed", frames_malformed},
+          {"cameras_joined", cameras_joined},
+          {"cameras_dropped", cameras_dropped},
+          {"robot_pose_unknown", robot_pose_unknown}};
+}
+
+// ---- the frame-set assembler ---------------------------------------------------------------
+
+FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const dds::ContractSet& contracts)
+    : System("occupancy"),
+      min_cameras_(cell.occupancy.min_cameras),
+      frame_period_(contracts.role(manyeyes::ports::kCameraFrame.role).period()),
+      joint_state_deadline_ms_(contracts.role(manyeyes::ports::kJointState.role).writer.deadline_ms),
+      out_(declare_output(ports::kFrameSet)) {
+  slots_.resize(cell.cameras.size());
+  report_.cameras.resize(cell.cameras.size());
+  for (std::size_t s = 0; s < slots_.size(); ++s) {
+    slots_[s].camera_id = report_.cameras[s].id = cell.cameras[s].id;
+    declare_input(manyeyes::ports::kCameraFrame, slots_[s].camera_id,
+                  [this, s](const CameraFrame& f, const systems::Receipt&) { on_frame(s, f); });
+  }
+  declare_input(manyeyes::ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) {
+    joints_.push_back(js);
+    while (joints_.size() > 32) joints_.pop_front();
+  });
+  declare_input(ports::kCameraReady, 0, [this](const CameraReady& r, const systems::Receipt&) {
+    // expected from now on: a set that begins before the camera's first frame arrives waits
+    // for it (up to three frame periods) rather than going out without it
+    slots_[r.slot].calibrated = true;
+    slots_[r.slot].last_frame = std::max(slots_[r.slot].last_frame, now());
+    report_.cameras[r.slot].camera_info = r.source;
+  });
+  for (auto k : {dds::alarm_kind::kMalformedSample, dds::alarm_kind::kCameraUncalibrated,
+                 dds::alarm_kind::kCameraDropped, dds::alarm_kind::kFrameSetDropped,
+                 dds::alarm_kind::kRobotPoseUnknown})
+    declare_alarm(k);
+}
+
+void FrameSetAssembler::on_frame(std::size_t slot, const CameraFrame& f) {
+  const auto w = static_cast<int>(f.width()), h = static_cast<int>(f.height());
+  const std::string topic = manyeyes::ports::kCameraFrame.topic(slots_[slot].camera_id);
+  if (w <= 0 || h <= 0 || f.step() != f.width() || f.pixels().size() != static_cast<std::size_t>(w) * h) {
+    raise(dds::alarm_kind::kMalformedSample, topic, static_cast<double>(f.pixels().size()), static_cast<double>(w) * h,
+          "frame size does not match width x height (8-bit, unpadded)");
+    ++report_.frames_malformed;
+    return;
+  }
+  Slot& s = slots_[slot];
+  if (!s.calibrated) {
+    if (report_.cameras[slot].frames_uncalibrated++ == 0)
+      raise(dds::alarm_kind::kCameraUncalibrated, topic, 0, 0,
+            "frames from camera " + std::to_string(s.camera_id) +
+                " before its voxel table was ready (camera info not received, or its table still being built)"
+                ": not fused until the camera is calibrated");
+    return;
+  }
+  s.last_frame = static_cast<TimeNs>(f.capture_ns());
+  auto& set = pending_[f.frame_index()];
+  if (set.frames.empty()) {
+    set.frames.resize(slots_.size());
+    set.capture = static_cast<TimeNs>(f.capture_ns());
+  }
+  if (!set.frames[slot].empty()) return;  // duplicate
+  set.frames[slot] = cv::Mat(h, w, CV_8UC1, const_cast<unsigned char*>(f.pixels().data())).clone();
+  ++set.count;
+  release_ready(f.frame_index());
+}
+
+void FrameSetAssembler::release_ready(std::uint64_t newest) {
+  // live cameras: calibrated and delivered within the last three frame periods
+  int live = 0;
+  const TimeNs now_capture = pending_.rbegin()->second.capture;
+  for (auto& s : slots_) {
+    const bool now_live = s.calibrated && s.last_frame >= now_capture - 3 * frame_period_;
+    if (now_live && !s.live) ++report_.cameras_joined;
+    if (!now_live && s.live) {
+      ++report_.cameras_dropped;
+      raise(dds::alarm_kind::kCameraDropped, manyeyes::ports::kCameraFrame.topic(s.camera_id),
+            ns_to_ms(now_capture - s.last_frame), ns_to_ms(3 * frame_period_),
+            "camera " + std::to_string(s.camera_id) +
+                " delivered nothing for three frame periods: fusion goes on without it");
+    }
+    s.live = now_live;
+    live += now_live;
+  }
+  for (auto it = pending_.begin(); it != pending_.end();) {
+    Pending& set = it->second;
+    const bool complete = set.count >= live;
+    const bool superseded = it->first + 1 < newest;  // two newer sets have begun
+    if (!complete && !superseded) {
+      ++it;
+      continue;
+    }
+    if (set.count >= min_cameras_) {
+      release(it->first, set, complete);
+    } else {
+      ++report_.frame_sets_dropped;
+      raise(dds::alarm_kind::kFrameSetDropped, manyeyes::ports::kObjectDetections.topic(), set.count, min_cameras_,
+            "frame set " + std::to_string(it->first) + " had too few cameras");
+    }
+    it = pending_.erase(it);
+  }
+}
+
+void FrameSetAssembler::release(std::uint64_t index, Pending& set, bool complete) {
+  // the robot as it stood at capture: without a joint state that close (none yet, or the
+  // controller stalled) the arm cannot be masked, and an unmasked arm is a phantom object
+  const JointState* best = dds::nearest_joint_state(joints_, set.capture);
+  const double gap_ms = best ? std::abs(ns_to_ms(static_cast<TimeNs>(best->stamp_ns()) - set.capture)) : -1.0;
+  if (!best || gap_ms > joint_state_deadline_ms_) {
+    ++report_.frame_sets_dropped;
+    ++report_.robot_pose_unknown;
+    raise(dds::alarm_kind::kRobotPoseUnknown, manyeyes::ports::kJointState.topic(), gap_ms, joint_state_deadline_ms_,
+          "frame set " + std::to_string(index) +
+              (best ? ": the nearest joint state is too far from its capture" : ": no joint state yet") +
+              ": dropped, the arm cannot be masked");
+    return;
+  }
+  if (!complete) ++report_.frame_sets_incomplete;
+  ++report_.frame_sets_released;
+  AssembledFrameSet out;
+  out.index = index;
+  out.capture = set.capture;
+  out.frames = std::move(set.frames);
+  out.count = set.count;
+  out.complete = complete;
+  out.joints = best->position_rad();
+  out.joints_stamp = static_cast<TimeNs>(best->stamp_ns());
+  out_.publish(out, set.capture);
+}
+
+// ---- the table builder ---------------------------------------------------------------------
+
+TableBuilder::TableBuilder(const CellConfig& cell)
+    : System("occupancy_tables"), grid_(cell.occupancy), out_(declare_output(ports::kCameraTable)) {
+  for (std::size_t s = 0; s < cell.cameras.size(); ++s)
+    // the table takes a while (a projection per voxel): queued, so no listener waits for it;
+    // a newer calibration of the same camera replaces one still waiting
+    declare_input(
+        manyeyes::ports::kCameraInfo, cell.cameras[s].id,
+        [this, s](const CameraInfo& ci, const systems::Receipt&) {
+          const auto t0 = std::chrono::steady_clock::now();
+          CameraTableBuilt t;
+          t.slot = s;
+          t.model = dds::to_camera_model(ci);
+          t.table = std::make_shared<CameraTable>(grid_.build_table(t.model));
+          t.source = ci.source();
+          t.build_ms = ms_since(t0);
+          ++built_;
+          build_ms_max_ = std::max(build_ms_max_, t.build_ms);
+          out_.publish(t);
+        },
+        systems::Delivery::queued(1, dds::alarm_kind::kInputDropped));
+  declare_alarm(dds::alarm_kind::kInputDropped);
+}
+
+// ---- the carver ----------------------------------------------------------------------------
+
+nlohmann::json CarverReport::to_json() const {
+  nlohmann::json cams = nlohmann::json::array();
+  for (const auto& c : cameras)
+    cams.push_back(
+        {{"id", c.id}, {"background", c.background.empty() ? nlohmann::json(nullptr) : nlohmann::json(c.background)}});
+  return {{"cameras", cams},
+          {"grid", grid},
+          {"voxel_m", voxel_m},
+          {"frame_sets_processed", frame_sets_processed},
+          {"frame_sets_over_budget", frame_sets_over_budget},
+          {"regions_truncated", regions_truncated},
+          {"threads", threads},
+          {"maps_published", maps_published},
+          {"map_nodes_updated", map_nodes_updated},
+          {"carve_ms_mean", carve_ms_mean},
+          {"carve_ms_max", carve_ms_max}};
+}
+
+Carver::Carver(const CellConfig& cell, const dds::ContractSet& contracts, std::string collage_dir)
+    : System("occupancy_carve"),
+      collage_dir_(std::move(collage_dir)),
+      kinematics_(cell.robot.geometry),
+      builder_(cell.occupancy),
+      budget_ms_(contracts.role(manyeyes::ports::kObjectDetections.role).reader.latency_budget_ms),
+      detections_(declare_output(manyeyes::ports::kObjectDetections)),
+      map_(declare_output(manyeyes::ports::kOccupancyMap)),
+      ready_(declare_output(ports::kCameraReady)),
+      tree_(std::make_unique<octomap::OcTree>(cell.occupancy.voxel_m)) {
+  for (const auto& c : cell.cameras) camera_ids_.push_back(c.id);
+  background_file_.resize(camera_ids_.size());
+  background_alarmed_.resize(camera_ids_.size(), false);
+  declare_input(ports::kCameraTable, 0, [this](const CameraTableBuilt& t, const systems::Receipt&) { install(t); });
+  // a carver that falls behind drops the oldest set rather than let them pile up unseen
+  declare_input(
+      ports::kFrameSet, 0, [this](const AssembledFrameSet& s, const systems::Receipt&) { carve(s); },
+      systems::Delivery::queued(2, dds::alarm_kind::kFrameSetDropped));
+  declare_periodic("map", contracts.role(manyeyes::ports::kOccupancyMap.role).period(),
+                   [this](TimeNs t) { publish_map(t); });
+  for (auto k : {dds::alarm_kind::kFrameSetDropped, dds::alarm_kind::kBackgroundMissing,
+                 dds::alarm_kind::kBackgroundUnreadable, dds::alarm_kind::kBackgroundMismatch,
+                 dds::alarm_kind::kDetectionsTruncated, dds::alarm_kind::kProcessingOverBudget})
+    declare_alarm(k);
+  report_.grid = {builder_.grid().size_x(), builder_.grid().size_y(), builder_.grid().size_z()};
+  report_.voxel_m = builder_.grid().voxel_size();
+  report_.threads = builder_.threads();
+}
+
+void Carver::install(const CameraTableBuilt& t) {
+  builder_.install_camera(t.slot, t.model, std::move(*t.table));  // a move
+  CameraReady r{t.slot, t.source};
+  ready_.publish(r);
+}
+
+void Carver::load_backgrounds(const AssembledFrameSet& set) {
+  for (std::size_t s = 0; s < camera_ids_.size(); ++s) {
+    if (set.frames[s].empty() || !background_file_[s].empty()) continue;
+    // looked for at every set until found (a collage made while the cell runs is taken up),
+    // alarmed once
+    const std::string topic = manyeyes::ports::kCameraFrame.topic(camera_ids_[s]);
+    try {
+      auto c = read_collage(collage_dir_, camera_ids_[s]);
+      if (!c) {
+        if (!background_alarmed_[s])
+          raise(dds::alarm_kind::kBackgroundMissing, topic, 0, 0,
+                "no collage for camera " + std::to_string(camera_ids_[s]) + " in " + collage_dir_ +
+                    " (run `manyeyes collage`): the camera abstains");
+        background_alarmed_[s] = true;
+        continue;
+      }
+      background_file_[s] = c->background_file;
+      builder_.set_background(s, std::move(c->background), std::move(c->revealed));
+    } catch (const InputError& e) {
+      if (!background_alarmed_[s]) raise(dds::alarm_kind::kBackgroundUnreadable, topic, 0, 0, e.what());
+      background_alarmed_[s] = true;
+    }
+  }
+}
+
+void Carver::carve(const AssembledFrameSet& set) {
+  const auto t0 = std::chrono::steady_clock::now();
+  load_backgrounds(set);
+  const LinkCylinders robot = kinematics_.links(set.joints);
+  std::vector<const cv::Mat*> frames(set.frames.size(), nullptr);
+  for (std::size_t s = 0; s < set.frames.size(); ++s)
+    if (!set.frames[s].empty()) frames[s] = &set.frames[s];
+  CarveResult result;
+  for (const auto s : builder_.process(frames, &robot, result))
+    raise(dds::alarm_kind::kBackgroundMismatch, manyeyes::ports::kCameraFrame.topic(camera_ids_[s]),
+          set.frames[s].cols, 0, "background and frame sizes differ");
+  const TimeNs done = now();
+  std::size_t truncated = 0;
+  ObjectDetections out = dds::to_object_detections(
+      {set.index, set.capture, done, static_cast<std::size_t>(result.cameras_used), result.occupied.size()},
+      result.regions, truncated);
+  if (truncated) {
+    raise(dds::alarm_kind::kDetectionsTruncated, detections_.topic(), static_cast<double>(result.regions.size()),
+          static_cast<double>(dds::kDetectionsBound),
+          "frame set " + std::to_string(set.index) + ": " + std::to_string(truncated) +
+              " of its smallest regions left out (the IDL holds " + std::to_string(dds::kDetectionsBound) + ")");
+    report_.regions_truncated += static_cast<long>(truncated);
+  }
+  detections_.publish(out, set.capture);  // capture-stamped: the budget runs from capture
+  // the builder's own side of the contract: capture to detections written, every frame set
+  if (ns_to_ms(done - set.capture) > budget_ms_) {
+    raise(dds::alarm_kind::kProcessingOverBudget, detections_.topic(), ns_to_ms(done - set.capture), budget_ms_,
+          "frame set " + std::to_string(set.index) + " took longer from capture to detections than the budget");
+    ++report_.frame_sets_over_budget;
+  }
+  last_occupied_ = std::move(result.occupied);
+  last_capture_ = set.capture;
+  ++report_.frame_sets_processed;
+  const double ms = ms_since(t0);
+  carve_ms_sum_ += ms;
+  report_.carve_ms_max = std::max(report_.carve_ms_max, ms);
+}
+
+void Carver::publish_map(TimeNs) {
+  if (last_capture_ == 0) return;
+  // OctoMap updates run at well under a million nodes a second: feed it only the change
+  std::vector<std::int32_t> added, removed;
+  std::set_difference(last_occupied_.begin(), last_occupied_.end(), in_tree_.begin(), in_tree_.end(),
+                      std::back_inserter(added));
+  std::set_difference(in_tree_.begin(), in_tree_.end(), last_occupied_.begin(), last_occupied_.end(),
+                      std::back_inserter(removed));
+  auto point = [this](std::int32_t v) {
+    const Vec3 p = builder_.grid().centre_of(v);
+    return octomap::point3d(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+  };
+  // seen empty now: free (a visual hull knows it), occupied: at the clamping maximum
+  for (const auto v : removed) tree_->setNodeValue(point(v), tree_->getClampingThresMinLog(), true);
+  for (const auto v : added) tree_->setNodeValue(point(v), tree_->getClampingThresMaxLog(), true);
+  if (!added.empty() || !removed.empty()) tree_->updateInnerOccupancy();
+  in_tree_ = last_occupied_;
+  // the .bt format: OcTree::writeBinaryConst's header (written here, as that call also
+  // prints progress to stdout) followed by the tree's binary data
+  std::ostringstream bin;
+  bin << "# Octomap OcTree binary file\nid " << tree_->getTreeType() << "\nsize " << tree_->size() << "\nres "
+      << tree_->getResolution() << "\ndata\n";
+  tree_->writeBinaryData(bin);
+  const std::string s = bin.str();
+  OccupancyMap m;
+  m.capture_ns(static_cast<unsigned long long>(last_capture_));
+  m.resolution_m(builder_.grid().voxel_size());
+  m.occupied_voxels(static_cast<uint32_t>(in_tree_.size()));
+  m.octomap_binary().assign(s.begin(), s.end());
+  map_.publish(m, last_capture_);
+  report_.map_nodes_updated += static_cast<long>(added.size() + removed.size());
+  ++report_.maps_published;
+}
+
+CarverReport Carver::typed_report() const {
+  CarverReport r = report_;
+  r.cameras.clear();
+  for (std::size_t s = 0; s < camera_ids_.size(); ++s) r.cameras.push_back({camera_ids_[s], background_file_[s]});
+  r.carve_ms_mean = r.frame_sets_processed ? carve_ms_sum_ / r.frame_sets_processed : 0.0;
+  return r;
+}
+
+}  // namespace manyeyes

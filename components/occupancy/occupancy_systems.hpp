@@ -1,0 +1,172 @@
+#pragma once
+// The occupancy builder as three systems of one component, linked in-process:
+//
+//   camera_info[id] --> TableBuilder --(table built)--> Carver --(camera ready)--> FrameSetAssembler
+//   camera_frame[id], joint_state --> FrameSetAssembler --(frame set, queued)--> Carver
+//   Carver --> object_detections (per frame set), occupancy_map (its contract's period)
+//
+// The assembler gathers each frame set (frames sharing one frame index). A set is released
+// when every live camera has delivered, or when two newer sets have begun and it has at least
+// min_cameras frames; otherwise it is dropped and counted. A camera is live once the carver has
+// its voxel table and while it delivered within three frame periods (counted from the table's
+// arrival until its first frame). A released set carries the
+// joint state nearest its capture among those received by then (the robot as it stood): with
+// none within the joint_state deadline the arm cannot be masked, and the set is dropped.
+// The table builder turns each camera info into its voxel -> pixel table off the carve's path.
+// The carver differences every frame against its camera's background (the collage: pixels it
+// never revealed abstain), marks where the arm may be seen as unknown, carves the visual hull,
+// removes the robot and publishes the connected regions stamped with the capture time.
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <octomap/OcTree.h>
+#include <opencv2/core.hpp>
+
+#include "manyeyes/cell_config.hpp"
+#include "manyeyes/collage.hpp"
+#include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/occupancy_builder.hpp"
+#include "manyeyes/rx130.hpp"
+#include "manyeyes/systems/ports.hpp"
+#include "manyeyes/systems/system.hpp"
+
+namespace manyeyes {
+
+// A frame set the assembler released: per slot its frame (empty: not delivered), and the
+// robot's joints nearest the capture.
+struct AssembledFrameSet {
+  std::uint64_t index = 0;
+  TimeNs capture = 0;
+  std::vector<cv::Mat> frames;
+  int count = 0;
+  bool complete = false;
+  Joints joints{};
+  TimeNs joints_stamp = 0;
+};
+// A camera's voxel table, built (shared: the carver moves the table out of it).
+struct CameraTableBuilt {
+  std::size_t slot = 0;
+  CameraModel model;
+  std::shared_ptr<CameraTable> table;
+  std::string source;  // the camera info's source (its calibration file)
+  double build_ms = 0;
+};
+// The carver has installed a camera's table: its frames count from now on.
+struct CameraReady {
+  std::size_t slot = 0;
+  std::string source;
+};
+
+namespace ports {
+inline constexpr systems::Port<AssembledFrameSet> kFrameSet{"occupancy.frame_set", "AssembledFrameSet", nullptr};
+inline constexpr systems::Port<CameraTableBuilt> kCameraTable{"occupancy.camera_table", "CameraTableBuilt", nullptr};
+inline constexpr systems::Port<CameraReady> kCameraReady{"occupancy.camera_ready", "CameraReady", nullptr};
+}  // namespace ports
+
+struct AssemblerReport {
+  struct Camera {
+    int id = 0;
+    std::string camera_info;
+    long frames_uncalibrated = 0;
+  };
+  std::vector<Camera> cameras;
+  long frame_sets_released = 0, frame_sets_incomplete = 0, frame_sets_dropped = 0, frames_malformed = 0;
+  long cameras_joined = 0, cameras_dropped = 0, robot_pose_unknown = 0;
+  nlohmann::json to_json() const;
+};
+
+class FrameSetAssembler final : public systems::System {
+ public:
+  FrameSetAssembler(const CellConfig& cell, const dds::ContractSet& contracts);
+  AssemblerReport typed_report() const { return report_; }
+  nlohmann::json report() const override { return report_.to_json(); }
+
+ private:
+  struct Slot {
+    int camera_id = 0;
+    bool calibrated = false;  // the carver has its table
+    TimeNs last_frame = 0;
+    bool live = false;
+  };
+  struct Pending {
+    TimeNs capture = 0;
+    std::vector<cv::Mat> frames;
+    int count = 0;
+  };
+  void on_frame(std::size_t slot, const CameraFrame& f);
+  void release_ready(std::uint64_t newest);
+  void release(std::uint64_t index, Pending& set, bool complete);
+  std::vector<Slot> slots_;
+  std::map<std::uint64_t, Pending> pending_;
+  std::deque<JointState> joints_;  // the latest, for the arm at each capture
+  int min_cameras_;
+  TimeNs frame_period_;
+  double joint_state_deadline_ms_;  // a joint state further from a capture cannot mask the arm
+  systems::Output<AssembledFrameSet> out_;
+  AssemblerReport report_;
+};
+
+class TableBuilder final : public systems::System {
+ public:
+  TableBuilder(const CellConfig& cell);
+  nlohmann::json report() const override { return {{"tables_built", built_}, {"table_build_ms_max", build_ms_max_}}; }
+
+ private:
+  OccupancyGrid grid_;
+  systems::Output<CameraTableBuilt> out_;
+  long built_ = 0;
+  double build_ms_max_ = 0;
+};
+
+struct CarverReport {
+  struct Camera {
+    int id = 0;
+    std::string background;  // the collage image in use
+  };
+  std::vector<Camera> cameras;
+  std::array<int, 3> grid{};
+  double voxel_m = 0;
+  long frame_sets_processed = 0, frame_sets_over_budget = 0, regions_truncated = 0;
+  int threads = 1;
+  long maps_published = 0, map_nodes_updated = 0;
+  double carve_ms_mean = 0, carve_ms_max = 0;
+  nlohmann::json to_json() const;
+};
+
+class Carver final : public systems::System {
+ public:
+  // collage_dir: where background_<id>.png and revealed_<id>.png are (manyeyes collage).
+  Carver(const CellConfig& cell, const dds::ContractSet& contracts, std::string collage_dir);
+  CarverReport typed_report() const;
+  nlohmann::json report() const override { return typed_report().to_json(); }
+
+ private:
+  void install(const CameraTableBuilt& t);
+  void carve(const AssembledFrameSet& set);
+  void load_backgrounds(const AssembledFrameSet& set);
+  void publish_map(TimeNs now);
+  std::vector<int> camera_ids_;
+  std::string collage_dir_;
+  Rx130Kinematics kinematics_;
+  OccupancyBuilder builder_;
+  std::vector<std::string> background_file_;
+  std::vector<bool> background_alarmed_;
+  double budget_ms_;  // object_detections' latency budget: capture to detections written
+  systems::Output<ObjectDetections> detections_;
+  systems::Output<OccupancyMap> map_;
+  systems::Output<CameraReady> ready_;
+  std::vector<std::int32_t> last_occupied_;  // voxel indices, ascending
+  TimeNs last_capture_ = 0;
+  // the map: a persistent OcTree fed only the voxels that changed since the last map
+  std::unique_ptr<octomap::OcTree> tree_;
+  std::vector<std::int32_t> in_tree_;
+  CarverReport report_;
+  double carve_ms_sum_ = 0;
+};
+
+}  // namespace manyeyes

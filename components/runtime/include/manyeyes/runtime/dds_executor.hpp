@@ -1,0 +1,79 @@
+#pragma once
+// The DDS executor: runs systems live on the bus. Each system gets its own participant (a
+// dds::Node): a reader per input port and a writer per output port, created from the
+// contract profiles of their roles, a task per periodic event, and the node's listeners turn
+// QoS events into alarms. The executor owns every thread: listeners deliver immediate inputs,
+// the node's tasks run periodic events, and one worker per system drains its queued inputs.
+// A system's handlers never run concurrently (one lock per system). A handler that throws is
+// caught, alarmed (handler_failed) and the system goes on.
+//
+// Internal ports link the systems of one unit (one component of the cell) in-process: an
+// immediate internal input runs in the publisher's thread under the reader's lock, a queued
+// one goes through the reader's queue. Two systems linked both ways with immediate inputs
+// would lock each other; connect() refuses that.
+#include <condition_variable>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "manyeyes/dds/node.hpp"
+#include "manyeyes/systems/system.hpp"
+
+namespace manyeyes::runtime {
+
+class SystemNode {
+ public:
+  // Creates the participant and every endpoint and task the system declared. Throws
+  // dds::ContractError (naming the role) when a port's role has no contract.
+  SystemNode(systems::System& system, const dds::ContractSet& contracts, int domain, Clock& clock);
+  ~SystemNode();
+  SystemNode(const SystemNode&) = delete;
+  SystemNode& operator=(const SystemNode&) = delete;
+
+  systems::System& system() { return system_; }
+  dds::Node& node() { return *node_; }
+  void start();
+  void stop();  // tasks joined, readers deleted, the queue worker joined: no handler runs after it
+  nlohmann::json report() const;
+
+  // Hands an internal message to `input` of this system (immediate or queued).
+  void deliver_internal(const systems::InputPort& input, void* msg, TimeNs source);
+
+ private:
+  class Context;
+  struct Queued {
+    const systems::InputPort* input;
+    std::shared_ptr<const void> msg;
+    systems::Receipt receipt;
+  };
+  void run(const std::string& what, const std::function<void()>& fn);  // under the lock, exceptions alarmed
+  void enqueue(const systems::InputPort& input, std::shared_ptr<const void> msg, const systems::Receipt& r);
+  void drain();
+
+  systems::System& system_;
+  std::unique_ptr<dds::Node> node_;
+  std::unique_ptr<Context> context_;
+  mutable std::mutex mutex_;  // one handler at a time
+  mutable std::mutex queue_mutex_;
+  std::condition_variable queue_cv_;
+  std::deque<Queued> queue_;
+  bool stopping_ = false, has_queue_ = false;
+  std::thread worker_;
+  long handler_failures_ = 0;  // under mutex_
+  std::map<std::string, long> dropped_;  // topic -> queued messages dropped
+};
+
+// Links the internal outputs of `unit` to the internal inputs on the same link. Throws
+// std::logic_error for an internal input nothing in the unit writes, or a two-way immediate link.
+void connect(const std::vector<SystemNode*>& unit);
+
+// One node report for several systems: endpoints and tasks listed together, alarms summed,
+// the systems' own figures merged into "component".
+nlohmann::json merged_report(const std::vector<nlohmann::json>& reports);
+
+}  // namespace manyeyes::runtime

@@ -1,0 +1,293 @@
+#include "manyeyes/runtime/dds_executor.hpp"
+
+#include <algorithm>
+#include <functional>
+#include <map>
+#include <stdexcept>
+
+#include "AlarmPubSubTypes.h"
+#include "AlterCommandPubSubTypes.h"
+#include "CameraFramePubSubTypes.h"
+#include "CameraInfoPubSubTypes.h"
+#include "JointStatePubSubTypes.h"
+#include "LampCommandPubSubTypes.h"
+#include "ObjectDetectionsPubSubTypes.h"
+#include "OccupancyMapPubSubTypes.h"
+#include "SimTruthPubSubTypes.h"
+#include "TrackedObjectPubSubTypes.h"
+
+namespace manyeyes::runtime {
+
+namespace {
+
+using Deliver = std::function<void(void*, const dds::SampleMeta&)>;
+using Sink = std::function<void(void*, TimeNs)>;
+
+// Per IDL type: how to make its reader and writer on a node.
+struct TypeBinding {
+  std::function<void(dds::Node&, const std::string& topic, const std::string& role, Deliver)> reader;
+  std::function<Sink(dds::Node&, const std::string& topic, const std::string& role)> writer;
+};
+
+template <class PubSub>
+TypeBinding binding() {
+  using T = typename PubSub::type;
+  TypeBinding b;
+  b.reader = [](dds::Node& node, const std::string& topic, const std::string& role, Deliver d) {
+    node.reader<PubSub>(topic, role, [d = std::move(d)](T& sample, const dds::SampleMeta& m) { d(&sample, m); });
+  };
+  b.writer = [](dds::Node& node, const std::string& topic, const std::string& role) -> Sink {
+    auto& w = node.writer<PubSub>(topic, role);
+    return [&w](void* msg, TimeNs source) { w.write(*static_cast<T*>(msg), source); };
+  };
+  return b;
+}
+
+const TypeBinding& binding_of(const std::string& type, const std::string& topic) {
+  static const std::map<std::string, TypeBinding> table = {
+      {"CameraFrame", binding<CameraFramePubSubType>()},       {"CameraInfo", binding<CameraInfoPubSubType>()},
+      {"JointState", binding<JointStatePubSubType>()},         {"AlterCommand", binding<AlterCommandPubSubType>()},
+      {"ObjectDetections", binding<ObjectDetectionsPubSubType>()},
+      {"OccupancyMap", binding<OccupancyMapPubSubType>()},     {"TrackedObject", binding<TrackedObjectPubSubType>()},
+      {"Alarm", binding<AlarmPubSubType>()},                   {"SimTruth", binding<SimTruthPubSubType>()},
+      {"LampCommand", binding<LampCommandPubSubType>()}};
+  const auto it = table.find(type);
+  if (it == table.end()) throw std::logic_error("topic " + topic + ": no DDS type " + type);
+  return it->second;
+}
+
+}  // namespace
+
+class SystemNode::Context final : public systems::SystemContext {
+ public:
+  explicit Context(dds::Node& node) : node_(node) {}
+  TimeNs now() const override { return node_.clock().now(); }
+  void raise(dds::AlarmKind kind, const std::string& topic, double measured, double contract,
+             const std::string& detail) override {
+    node_.raise(kind, topic, measured, contract, detail);
+  }
+
+ private:
+  dds::Node& node_;
+};
+
+SystemNode::SystemNode(systems::System& system, const dds::ContractSet& contracts, int domain, Clock& clock)
+    : system_(system),
+      node_(std::make_unique<dds::Node>(system.name(), contracts, domain, clock)),
+      context_(std::make_unique<Context>(*node_)) {
+  system_.attach(*context_);
+  for (const auto& in : system_.inputs()) {
+    if (in.delivery.mode == systems::Delivery::kQueued) has_queue_ = true;
+    if (in.internal) continue;  // connect() links it
+    contracts.role(in.role);    // throws, naming the role, when the contract has none
+    const systems::InputPort* port = &in;
+    binding_of(in.type, in.topic)
+        .reader(*node_, in.topic, in.role, [this, port](void* msg, const dds::SampleMeta& m) {
+          const systems::Receipt r{m.source, m.reception};
+          if (port->delivery.mode == systems::Delivery::kQueued)
+            enqueue(*port, port->copy(msg), r);
+          else
+            run(port->topic, [&] { port->deliver(msg, r); });
+        });
+  }
+  for (auto& out : system_.outputs()) {
+    if (out->internal) continue;
+    contracts.role(out->role);
+    out->sink = binding_of(out->type, out->topic).writer(*node_, out->topic, out->role);
+  }
+  for (const auto& e : system_.periodic_events()) {
+    const systems::PeriodicEvent* ev = &e;
+    node_->every(
+        e.name, e.period, [this, ev](TimeNs t) { run(ev->name, [&] { ev->handler(t); }); },
+        e.priority == systems::EventPriority::kRealtime ? dds::TaskPriority::kRealtime : dds::TaskPriority::kNormal);
+  }
+}
+
+SystemNode::~SystemNode() {
+  stop();
+  system_.detach();
+}
+
+void SystemNode::run(const std::string& what, const std::function<void()>& fn) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  try {
+    fn();
+  } catch (const std::exception& e) {
+    ++handler_failures_;
+    node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, system_.name() + " (" + what + "): " + e.what());
+  }
+}
+
+void SystemNode::enqueue(const systems::InputPort& input, std::shared_ptr<const void> msg,
+                         const systems::Receipt& r) {
+  std::size_t depth = 0;
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    if (stopping_) return;
+    std::size_t same = 0;
+    for (const auto& q : queue_) same += q.input == &input;
+    if (same >= input.delivery.depth) {
+      for (auto it = queue_.begin(); it != queue_.end(); ++it)
+        if (it->input == &input) {
+          queue_.erase(it);
+          break;
+        }
+      ++dropped_[input.topic];
+      depth = input.delivery.depth;
+    }
+    queue_.push_back({&input, std::move(msg), r});
+  }
+  queue_cv_.notify_one();
+  if (depth) {
+    const char* kind = input.delivery.drop_alarm ? input.delivery.drop_alarm : dds::alarm_kind::kInputDropped.name;
+    node_->alarms().raise(std::string(kind), input.topic, static_cast<double>(depth), static_cast<double>(depth),
+                          node_->clock().now(),
+                          system_.name() + " is behind: the oldest message on " + input.topic + " was dropped");
+  }
+}
+
+void SystemNode::drain() {
+  dds::name_thread(system_.name() + "/queue");
+  for (;;) {
+    Queued q;
+    {
+      std::unique_lock<std::mutex> lock(queue_mutex_);
+      queue_cv_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
+      if (stopping_) return;
+      q = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    run(q.input->topic, [&] { q.input->deliver(q.msg.get(), q.receipt); });
+  }
+}
+
+void SystemNode::deliver_internal(const systems::InputPort& input, void* msg, TimeNs source) {
+  const TimeNs now = node_->clock().now();
+  const systems::Receipt r{source ? source : now, now};
+  if (input.delivery.mode == systems::Delivery::kQueued)
+    enqueue(input, input.copy(msg), r);
+  else
+    run(input.topic, [&] { input.deliver(msg, r); });
+}
+
+void SystemNode::start() {
+  if (has_queue_ && !worker_.joinable()) worker_ = std::thread([this] { drain(); });
+  node_->start();
+}
+
+void SystemNode::stop() {
+  node_->stop();
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    stopping_ = true;
+    queue_.clear();
+  }
+  queue_cv_.notify_all();
+  if (worker_.joinable()) worker_.join();
+}
+
+nlohmann::json SystemNode::report() const {
+  nlohmann::json j = node_->report();
+  j["systems"] = {system_.name()};
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    j["component"] = system_.report();
+    j["handler_failures"] = handler_failures_;
+  }
+  std::lock_guard<std::mutex> lock(queue_mutex_);
+  j["inputs_dropped"] = dropped_;
+  return j;
+}
+
+void connect(const std::vector<SystemNode*>& unit) {
+  std::map<std::string, std::vector<std::pair<SystemNode*, const systems::InputPort*>>> readers;
+  for (auto* n : unit)
+    for (const auto& in : n->system().inputs())
+      if (in.internal) readers[in.topic].emplace_back(n, &in);
+  std::map<std::string, std::vector<SystemNode*>> writers;
+  for (auto* n : unit)
+    for (auto& out : n->system().outputs()) {
+      if (!out->internal) continue;
+      writers[out->topic].push_back(n);
+      auto targets = readers[out->topic];
+      for (const auto& [reader, in] : targets)
+        if (in->type != out->type)
+          throw std::logic_error("internal link " + out->topic + ": " + n->system().name() + " writes " + out->type +
+                                 ", " + reader->system().name() + " reads " + in->type);
+      out->sink = [targets](void* msg, TimeNs source) {
+        for (const auto& [reader, in] : targets) reader->deliver_internal(*in, msg, source);
+      };
+    }
+  for (const auto& [topic, rs] : readers) {
+    if (!writers.count(topic))
+      throw std::logic_error("internal link " + topic + ": " + rs.front().first->system().name() +
+                             " reads it and nothing in its unit writes it");
+    // a two-way immediate link: A's handler (under A's lock) calls B's under B's lock and back
+    for (const auto& [reader, in] : rs) {
+      if (in->delivery.mode == systems::Delivery::kQueued) continue;
+      for (auto* writer : writers.at(topic)) {
+        for (const auto& back : writer->system().inputs())
+          if (back.internal && back.delivery.mode != systems::Delivery::kQueued && writers.count(back.topic))
+            for (auto* w2 : writers.at(back.topic))
+              if (w2 == reader && writer != reader)
+                throw std::logic_error("internal links " + topic + " and " + back.topic + " join " +
+                                       writer->system().name() + " and " + reader->system().name() +
+                                       " both ways with immediate inputs: one of them must be queued");
+      }
+    }
+  }
+}
+
+namespace {
+
+// b's figures into a's; lists of per-camera entries (objects with an "id") merge entry by entry
+void merge_component(nlohmann::json& a, const nlohmann::json& b) {
+  for (const auto& [k, v] : b.items()) {
+    if (a.contains(k) && a[k].is_array() && v.is_array()) {
+      bool by_id = true;
+      for (const auto& e : a[k]) by_id = by_id && e.is_object() && e.contains("id");
+      for (const auto& e : v) by_id = by_id && e.is_object() && e.contains("id");
+      if (by_id) {
+        for (const auto& e : v) {
+          auto it = std::find_if(a[k].begin(), a[k].end(), [&](const nlohmann::json& x) { return x["id"] == e["id"]; });
+          if (it == a[k].end())
+            a[k].push_back(e);
+          else
+            it->update(e);
+        }
+        continue;
+      }
+    }
+    a[k] = v;
+  }
+}
+
+}  // namespace
+
+nlohmann::json merged_report(const std::vector<nlohmann::json>& reports) {
+  if (reports.size() == 1) return reports.front();
+  nlohmann::json j = nlohmann::json::object();
+  j["component"] = nlohmann::json::object();
+  j["endpoints"] = nlohmann::json::array();
+  j["tasks"] = nlohmann::json::array();
+  j["alarms"] = nlohmann::json::object();
+  j["handler_failures"] = 0;
+  j["inputs_dropped"] = nlohmann::json::object();
+  j["memory_locked"] = true;
+  j["systems"] = nlohmann::json::array();
+  for (const auto& r : reports) {
+    for (const auto& n : r.value("systems", nlohmann::json::array())) j["systems"].push_back(n);
+    if (r.contains("component") && r["component"].is_object()) merge_component(j["component"], r["component"]);
+    for (const auto& e : r.value("endpoints", nlohmann::json::array())) j["endpoints"].push_back(e);
+    for (const auto& t : r.value("tasks", nlohmann::json::array())) j["tasks"].push_back(t);
+    for (const auto& [k, v] : r.value("alarms", nlohmann::json::object()).items())
+      j["alarms"][k] = j["alarms"].value(k, 0L) + v.get<long>();
+    for (const auto& [k, v] : r.value("inputs_dropped", nlohmann::json::object()).items())
+      j["inputs_dropped"][k] = j["inputs_dropped"].value(k, 0L) + v.get<long>();
+    j["handler_failures"] = j["handler_failures"].get<long>() + r.value("handler_failures", 0L);
+    j["memory_locked"] = j["memory_locked"].get<bool>() && r.value("memory_locked", false);
+  }
+  return j;
+}
+
+}  // namespace manyeyes::runtime

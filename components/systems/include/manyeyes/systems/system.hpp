@@ -1,0 +1,164 @@
+#pragma once
+// A system is a component's logic as a plain class (Drake's LeafSystem is the example): its
+// constructor declares its typed input and output ports, its periodic events with periods
+// read from the contracts, and the alarms it may raise. It holds no DDS entity, no thread and
+// no clock. An executor runs it: the DDS executor (runtime/) live on the bus, the
+// discrete-event executor (discrete_event_executor.hpp) on a simulated clock. Both call a
+// system's handlers one at a time, never concurrently, so a system needs no lock of its own.
+#include <functional>
+#include <memory>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "manyeyes/dds/alarm_book.hpp"
+#include "manyeyes/systems/port.hpp"
+#include "manyeyes/time.hpp"
+
+namespace manyeyes::systems {
+
+// When a message was stamped by its writer and when this input received it.
+struct Receipt {
+  TimeNs source = 0;
+  TimeNs reception = 0;
+  double latency_ms() const { return ns_to_ms(reception - source); }
+};
+
+// What an executor lends a running system: the time and the alarm bus.
+class SystemContext {
+ public:
+  virtual ~SystemContext() = default;
+  virtual TimeNs now() const = 0;
+  virtual void raise(dds::AlarmKind kind, const std::string& topic, double measured, double contract,
+                     const std::string& detail) = 0;
+};
+
+// How an input's messages reach its handler. kImmediate: as they arrive (live: on the DDS
+// listener's thread). kQueued: through a bounded queue the executor drains on a thread of its
+// own for this system, so slow work (a carve, a voxel table) never blocks a listener; when the
+// queue is full the oldest message is dropped, counted and alarmed with `drop_alarm`.
+struct Delivery {
+  enum Mode { kImmediate, kQueued } mode = kImmediate;
+  std::size_t depth = 0;
+  const char* drop_alarm = nullptr;  // an alarm kind's name (dds::alarm_kind)
+  static Delivery immediate() { return {}; }
+  static Delivery queued(std::size_t depth, dds::AlarmKind drop) { return {kQueued, depth, drop.name}; }
+};
+
+struct InputPort {
+  std::string role, type, topic;
+  bool internal = false;
+  Delivery delivery;
+  std::function<void(const void*, const Receipt&)> deliver;  // type-erased handler
+  // a heap copy of a message of the port's type (for a queued delivery)
+  std::function<std::shared_ptr<const void>(const void*)> copy;
+};
+
+struct OutputPort {
+  std::string role, type, topic;
+  bool internal = false;
+  long published = 0;
+  // set by the executor: hands the message (of the port's type) on, stamped `source`
+  std::function<void(void*, TimeNs source)> sink;
+  // a heap copy of a message of the port's type (the discrete-event executor keeps these)
+  std::function<std::shared_ptr<const void>(const void*)> copy;
+};
+
+enum class EventPriority { kNormal, kRealtime };
+
+struct PeriodicEvent {
+  std::string name;
+  TimeNs period = 0;  // ticks fall on multiples of it since the epoch
+  EventPriority priority = EventPriority::kNormal;
+  std::function<void(TimeNs)> handler;
+};
+
+// A typed output: publish() hands the message to whatever the executor bound.
+template <class T>
+class Output {
+ public:
+  explicit Output(OutputPort& port) : port_(&port) {}
+  // source 0: now. Throws std::logic_error when no executor is attached.
+  void publish(T& msg, TimeNs source = 0) {
+    if (!port_->sink) throw std::logic_error("output " + port_->topic + " published before an executor attached it");
+    ++port_->published;
+    port_->sink(&msg, source);
+  }
+  const std::string& topic() const { return port_->topic; }
+
+ private:
+  OutputPort* port_;
+};
+
+class System {
+ public:
+  explicit System(std::string name) : name_(std::move(name)) {}
+  virtual ~System() = default;
+  System(const System&) = delete;
+  System& operator=(const System&) = delete;
+
+  const std::string& name() const { return name_; }
+  const std::vector<InputPort>& inputs() const { return inputs_; }
+  std::vector<std::unique_ptr<OutputPort>>& outputs() { return outputs_; }
+  const std::vector<std::unique_ptr<OutputPort>>& outputs() const { return outputs_; }
+  const std::vector<PeriodicEvent>& periodic_events() const { return events_; }
+  const std::set<std::string>& alarms() const { return alarms_; }
+
+  // The executor attaches before the first handler runs and detaches after the last one.
+  void attach(SystemContext& context) { context_ = &context; }
+  void detach() { context_ = nullptr; }
+  bool attached() const { return context_ != nullptr; }
+
+  // The system's own figures for the run report (a typed report's to_json).
+  virtual nlohmann::json report() const { return nlohmann::json::object(); }
+
+ protected:
+  template <class T, class Handler>
+  void declare_input(const Port<T>& port, int instance, Handler handler, Delivery delivery = Delivery::immediate()) {
+    InputPort in;
+    in.role = port.role;
+    in.type = port.type;
+    in.topic = port.topic(instance);
+    in.internal = port.internal();
+    in.delivery = delivery;
+    in.deliver = [h = std::move(handler)](const void* m, const Receipt& r) { h(*static_cast<const T*>(m), r); };
+    in.copy = [](const void* m) -> std::shared_ptr<const void> {
+      return std::make_shared<const T>(*static_cast<const T*>(m));
+    };
+    inputs_.push_back(std::move(in));
+  }
+  template <class T>
+  Output<T> declare_output(const Port<T>& port, int instance = 0) {
+    auto out = std::make_unique<OutputPort>();
+    out->role = port.role;
+    out->type = port.type;
+    out->topic = port.topic(instance);
+    out->internal = port.internal();
+    out->copy = [](const void* m) -> std::shared_ptr<const void> {
+      return std::make_shared<const T>(*static_cast<const T*>(m));
+    };
+    outputs_.push_back(std::move(out));
+    return Output<T>(*outputs_.back());
+  }
+  void declare_periodic(std::string name, TimeNs period, std::function<void(TimeNs)> handler,
+                        EventPriority priority = EventPriority::kNormal);
+  void declare_alarm(dds::AlarmKind kind) { alarms_.insert(kind.name); }
+
+  // Raises an alarm this system declared (an undeclared kind is a programming error: logic_error).
+  void raise(dds::AlarmKind kind, const std::string& topic, double measured, double contract,
+             const std::string& detail = "");
+  TimeNs now() const;
+
+ private:
+  std::string name_;
+  std::vector<InputPort> inputs_;
+  std::vector<std::unique_ptr<OutputPort>> outputs_;
+  std::vector<PeriodicEvent> events_;
+  std::set<std::string> alarms_;
+  SystemContext* context_ = nullptr;
+};
+
+}  // namespace manyeyes::systems

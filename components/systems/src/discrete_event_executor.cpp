@@ -1,0 +1,123 @@
+#include "manyeyes/systems/discrete_event_executor.hpp"
+
+#include <stdexcept>
+
+namespace manyeyes::systems {
+
+class DiscreteEventExecutor::Context final : public SystemContext {
+ public:
+  Context(DiscreteEventExecutor& ex, System& s) : ex_(ex), system_(s) {}
+  TimeNs now() const override { return ex_.now_; }
+  void raise(dds::AlarmKind kind, const std::string& topic, double measured, double contract,
+             const std::string& detail) override {
+    ++counts_[kind.name];
+    ex_.alarm_log_.push_back({system_.name(), kind.name, topic, detail, measured, contract, ex_.now_});
+  }
+  const System& system() const { return system_; }
+  std::map<std::string, long> counts_;
+
+ private:
+  DiscreteEventExecutor& ex_;
+  System& system_;
+};
+
+bool DiscreteEventExecutor::Later::operator()(const Event& a, const Event& b) const {
+  if (a.t != b.t) return a.t > b.t;
+  if (a.klass != b.klass) return a.klass > b.klass;
+  if (a.order != b.order) return a.order > b.order;
+  return a.seq > b.seq;
+}
+
+DiscreteEventExecutor::DiscreteEventExecutor(TimeNs start) : now_(start) {}
+
+DiscreteEventExecutor::~DiscreteEventExecutor() {
+  for (auto* s : systems_) s->detach();
+}
+
+void DiscreteEventExecutor::check_type(const std::string& topic, const std::string& type, const std::string& who) {
+  const auto [it, added] = types_.emplace(topic, type);
+  if (!added && it->second != type)
+    throw std::invalid_argument(who + ": topic " + topic + " carries " + it->second + " in this assembly, not " + type);
+}
+
+void DiscreteEventExecutor::add(System& system) {
+  if (started_) throw std::logic_error("system " + system.name() + " added after the executor started");
+  systems_.push_back(&system);
+  contexts_.push_back(std::make_unique<Context>(*this, system));
+  system.attach(*contexts_.back());
+  for (const auto& in : system.inputs()) {
+    check_type(in.topic, in.type, system.name());
+    readers_[in.topic].push_back(&in);
+  }
+  for (auto& out : system.outputs()) {
+    check_type(out->topic, out->type, system.name());
+    const OutputPort* port = out.get();
+    out->sink = [this, port](void* msg, TimeNs source) { publish(*port, msg, source); };
+  }
+  for (const auto& e : system.periodic_events()) {
+    const TimeNs first = (now_ / e.period + 1) * e.period;  // the epoch grid, as Node::every
+    schedule_periodic(system, e, periodic_order_++, first);
+  }
+}
+
+void DiscreteEventExecutor::schedule_periodic(System& s, const PeriodicEvent& e, std::size_t order, TimeNs t) {
+  queue_.push({t, 1, order, seq_++, [this, &s, &e, order, t] {
+                 e.handler(t);
+                 schedule_periodic(s, e, order, t + e.period);
+               }});
+}
+
+void DiscreteEventExecutor::publish(const OutputPort& port, void* msg, TimeNs source) {
+  const TimeNs stamp = source ? source : now_;
+  if (const auto it = taps_.find(port.topic); it != taps_.end())
+    for (const auto& tap : it->second) tap(msg, now_);
+  const auto readers = readers_.find(port.topic);
+  if (readers == readers_.end()) return;  // nobody in this assembly reads it
+  std::optional<TimeNs> at = now_;
+  if (transport_) at = transport_(port.topic, msg, now_);
+  if (!at) {
+    ++lost_[port.topic];
+    return;
+  }
+  if (*at < now_)
+    throw std::logic_error("transport model delivers " + port.topic + " at " + std::to_string(*at) +
+                           " ns, before its publication at " + std::to_string(now_) + " ns");
+  deliver(port.topic, port.copy(msg), stamp, *at);
+}
+
+void DiscreteEventExecutor::inject_copy(const std::string& topic, const std::string& type,
+                                        std::shared_ptr<const void> msg, TimeNs source, TimeNs at) {
+  check_type(topic, type, "an injected message");
+  if (at < now_)
+    throw std::invalid_argument("message on " + topic + " injected for " + std::to_string(at) +
+                                " ns, before the executor's time " + std::to_string(now_) + " ns");
+  deliver(topic, std::move(msg), source, at);
+}
+
+void DiscreteEventExecutor::deliver(const std::string& topic, std::shared_ptr<const void> msg, TimeNs source,
+                                    TimeNs at) {
+  const auto readers = readers_.find(topic);
+  if (readers == readers_.end()) return;
+  for (const InputPort* in : readers->second)
+    queue_.push({at, 0, 0, seq_++, [in, msg, source, at] { in->deliver(msg.get(), Receipt{source, at}); }});
+}
+
+void DiscreteEventExecutor::run_until(TimeNs t) {
+  started_ = true;
+  while (!queue_.empty() && queue_.top().t <= t) {
+    Event e = queue_.top();
+    queue_.pop();
+    now_ = e.t;
+    ++events_run_;
+    e.fire();
+  }
+  if (t > now_) now_ = t;
+}
+
+std::map<std::string, long> DiscreteEventExecutor::alarm_counts(const System& system) const {
+  for (const auto& c : contexts_)
+    if (&c->system() == &system) return c->counts_;
+  throw std::invalid_argument("system " + system.name() + " is not in this executor");
+}
+
+}  // namespace manyeyes::systems

@@ -1,0 +1,45 @@
+#include "tracker_system.hpp"
+
+#include "manyeyes/dds/conversions.hpp"
+
+namespace manyeyes {
+
+nlohmann::json TrackerReport::to_json() const {
+  return {{"measurements", counters.measurements},
+          {"gated_out", counters.gated_out},
+          {"size_rejected", counters.size_rejected},
+          {"out_of_order", counters.out_of_order},
+          {"reacquired", counters.reacquired},
+          {"model", model},
+          {"valid_estimates", valid_estimates}};
+}
+
+TrackerSystem::TrackerSystem(const CellConfig& cell, const dds::ContractSet& contracts)
+    : System("tracker"),
+      logic_(cell.tracker, cell.table_height_m),
+      reacquire_after_(cell.tracker.reacquire_after),
+      model_(cell.tracker.model),
+      out_(declare_output(ports::kTrackedObject)) {
+  declare_input(ports::kObjectDetections, 0, [this](const ObjectDetections& d, const systems::Receipt& r) {
+    logic_.on_detections(dds::to_detection_set(d, r.reception));
+  });
+  declare_periodic("track", contracts.role(ports::kTrackedObject.role).period(), [this](TimeNs t) { track(t); });
+  declare_alarm(dds::alarm_kind::kTrackReacquired);
+}
+
+void TrackerSystem::track(TimeNs now) {
+  const std::optional<TrackEstimate> e = logic_.tick(now);
+  if (logic_.counters().reacquired > reacquired_seen_) {
+    raise(dds::alarm_kind::kTrackReacquired, out_.topic(), static_cast<double>(reacquire_after_), 0,
+          "every detection was outside the gate " + std::to_string(reacquire_after_) +
+              " times in a row: the track was given up and acquired again");
+    reacquired_seen_ = logic_.counters().reacquired;
+  }
+  TrackedObject msg = dds::to_tracked_object(1, now, e);
+  if (e && e->valid) ++published_valid_;
+  out_.publish(msg, now);
+}
+
+TrackerReport TrackerSystem::typed_report() const { return {logic_.counters(), model_, published_valid_}; }
+
+}  // namespace manyeyes

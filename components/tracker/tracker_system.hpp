@@ -1,0 +1,39 @@
+#pragma once
+#include <string>
+
+#include "manyeyes/cell_config.hpp"
+#include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/systems/ports.hpp"
+#include "manyeyes/systems/system.hpp"
+#include "manyeyes/tracker_logic.hpp"
+
+namespace manyeyes {
+
+struct TrackerReport {
+  TrackerCounters counters;
+  std::string model;  // the filter's motion model
+  long valid_estimates = 0;
+  nlohmann::json to_json() const;
+};
+
+// The synchronous tracking line: a Kalman filter ticking every Δq (the tracked_object
+// contract's period), predicting to the present (eq. 3.1).
+//   in:  object_detections
+//   out: tracked_object every Δq (valid = false until the track is established)
+class TrackerSystem final : public systems::System {
+ public:
+  TrackerSystem(const CellConfig& cell, const dds::ContractSet& contracts);
+  TrackerReport typed_report() const;
+  nlohmann::json report() const override { return typed_report().to_json(); }
+
+ private:
+  void track(TimeNs now);  // Δq
+  TrackerLogic logic_;
+  int reacquire_after_;
+  std::string model_;
+  systems::Output<TrackedObject> out_;
+  long published_valid_ = 0;
+  long reacquired_seen_ = 0;  // reacquisitions already alarmed
+};
+
+}  // namespace manyeyes

@@ -1,0 +1,397 @@
+// The pipeline's systems run on the discrete-event executor: exact outputs at exact instants,
+// no DDS, no threads, no sleeps.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "commander_system.hpp"
+#include "controller_system.hpp"
+#include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/systems/discrete_event_executor.hpp"
+#include "occupancy_systems.hpp"
+#include "tracker_system.hpp"
+
+using namespace manyeyes;
+using systems::DiscreteEventExecutor;
+
+namespace {
+
+const std::string kSrc = MANYEYES_SOURCE_DIR;
+
+const dds::ContractSet& contracts() {
+  static const auto c = dds::ContractSet::load(kSrc + "/qos/manyeyes_profiles.xml");
+  return c;
+}
+
+CellConfig cell() {
+  CellConfig c = load_cell_config(kSrc + "/tests/data/small_cell.yaml");
+  return c;
+}
+
+constexpr TimeNs kStart = 1'000'000'000'000;  // a whole second: every period's grid starts here
+
+// A system that records what reaches it and ticks, for the executor's own rules.
+class Probe final : public systems::System {
+ public:
+  explicit Probe(TimeNs period) : System("probe") {
+    declare_input(ports::kJointState, 0, [this](const JointState& js, const systems::Receipt& r) {
+      log.push_back("joint_state " + std::to_string(js.stamp_ns()) + " at " + std::to_string(r.reception));
+    });
+    declare_periodic("tick", period, [this](TimeNs t) { log.push_back("tick " + std::to_string(t)); });
+  }
+  void raise_undeclared() { raise(dds::alarm_kind::kAlterLost, "x", 0, 0); }
+  std::vector<std::string> log;
+};
+
+JointState joint_state(TimeNs stamp, const Joints& q = {}) {
+  JointState js;
+  js.stamp_ns(static_cast<unsigned long long>(stamp));
+  js.position_rad(q);
+  return js;
+}
+
+}  // namespace
+
+TEST(DiscreteEventExecutor, TicksOnTheEpochGridAndDeliversBeforeTheTickAtTheSameInstant) {
+  Probe p(10 * kNsPerMs);
+  DiscreteEventExecutor ex(kStart);
+  ex.add(p);
+  ex.inject(ports::kJointState, 0, joint_state(7), 7, kStart + 20 * kNsPerMs);
+  ex.run_until(kStart + 30 * kNsPerMs);
+  const std::string s = std::to_string(kStart / kNsPerMs);
+  EXPECT_EQ(p.log, (std::vector<std::string>{"tick " + std::to_string(kStart + 10 * kNsPerMs),
+                                             "joint_state 7 at " + std::to_string(kStart + 20 * kNsPerMs),
+                                             "tick " + std::to_string(kStart + 20 * kNsPerMs),
+                                             "tick " + std::to_string(kStart + 30 * kNsPerMs)}));
+  EXPECT_EQ(ex.now(), kStart + 30 * kNsPerMs);
+}
+
+TEST(DiscreteEventExecutor, RefusesAMessageInThePastAnUndeclaredAlarmAndATopicOfTwoTypes) {
+  Probe p(10 * kNsPerMs);
+  DiscreteEventExecutor ex(kStart);
+  ex.add(p);
+  ex.run_until(kStart + 5 * kNsPerMs);
+  EXPECT_THROW(ex.inject(ports::kJointState, 0, joint_state(1), 1, kStart), std::invalid_argument);
+  EXPECT_THROW(p.raise_undeclared(), std::logic_error);
+  // a port on the joint_state topic with another type
+  static constexpr systems::Port<::AlterCommand> kWrong{"alter_command", "AlterCommand", "manyeyes/robot/joint_state"};
+  try {
+    ex.inject(kWrong, 0, AlterCommand{}, 0, kStart + 6 * kNsPerMs);
+    FAIL() << "a topic carried two types";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("manyeyes/robot/joint_state"), std::string::npos) << e.what();
+  }
+}
+
+TEST(DiscreteEventExecutor, ATransportModelDelaysOrLosesMessagesAndCountsTheLost) {
+  ControllerSystem robot(cell(), controller_timing(contracts(), cell()), kStart);
+  Probe p(1000 * kNsPerMs);
+  DiscreteEventExecutor ex(kStart);
+  ex.add(robot);
+  ex.add(p);
+  long published = 0;
+  ex.tap(ports::kJointState.topic(), [&](const void*, TimeNs) { ++published; });
+  ex.set_transport([](const std::string&, const void* msg, TimeNs at) -> std::optional<TimeNs> {
+    const auto& js = *static_cast<const JointState*>(msg);
+    if ((js.stamp_ns() / 16'000'000) % 2) return std::nullopt;  // every other cycle lost
+    return at + 3 * kNsPerMs;
+  });
+  ex.run_until(kStart + 16 * 10 * kNsPerMs + 3 * kNsPerMs);
+  EXPECT_EQ(published, 10);
+  EXPECT_EQ(ex.lost().at(ports::kJointState.topic()), 5);
+  ASSERT_EQ(p.log.size(), 5u);
+  const TimeNs first = kStart + 2 * 16 * kNsPerMs;  // kStart is an even multiple of 16 ms
+  EXPECT_EQ(p.log[0], "joint_state " + std::to_string(first) + " at " + std::to_string(first + 3 * kNsPerMs));
+}
+
+// ---- the frame-set assembler -----------------------------------------------------------------
+
+namespace {
+
+CameraFrame frame(int camera, std::uint64_t index, TimeNs capture, int w = 8, int h = 6) {
+  CameraFrame f;
+  f.camera_id(camera);
+  f.frame_index(index);
+  f.capture_ns(static_cast<unsigned long long>(capture));
+  f.width(w);
+  f.height(h);
+  f.step(w);
+  f.pixels().assign(static_cast<std::size_t>(w) * h, static_cast<unsigned char>(index));
+  return f;
+}
+
+struct AssemblerRig {
+  CellConfig c = cell();
+  FrameSetAssembler assembler{c, contracts()};
+  DiscreteEventExecutor ex{kStart};
+  std::vector<AssembledFrameSet> released;
+  TimeNs period = contracts().role("camera_frame").period();
+  AssemblerRig() {
+    ex.add(assembler);
+    ex.tap(ports::kFrameSet.topic(), [this](const void* m, TimeNs) {
+      released.push_back(*static_cast<const AssembledFrameSet*>(m));
+    });
+  }
+  void ready(std::size_t slot, TimeNs at) { ex.inject(ports::kCameraReady, 0, CameraReady{slot, "test"}, at, at); }
+  TimeNs capture(std::uint64_t index) const { return kStart + static_cast<TimeNs>(index) * period; }
+  void frames(std::uint64_t index, const std::vector<int>& cameras, TimeNs delay = kNsPerMs) {
+    for (int id : cameras)
+      ex.inject(ports::kCameraFrame, id, frame(id, index, capture(index)), capture(index), capture(index) + delay);
+  }
+  long alarms(dds::AlarmKind k) const {
+    const auto counts = ex.alarm_counts(assembler);
+    const auto it = counts.find(k.name);
+    return it == counts.end() ? 0 : it->second;
+  }
+};
+
+}  // namespace
+
+TEST(FrameSetAssembler, ReleasesASetWhenEveryLiveCameraDeliveredWithTheJointStateNearestItsCapture) {
+  AssemblerRig r;
+  ASSERT_EQ(r.c.cameras.size(), 6u);
+  for (std::size_t s = 0; s < 6; ++s) r.ready(s, kStart);
+  // joint states every 16 ms; capture 1 lies 2 ms after one of them
+  for (int k = 0; k < 8; ++k) r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs, Joints{double(k)}), 0, kStart + k * 16 * kNsPerMs);
+  r.frames(1, {0, 1, 2, 3, 4});
+  r.ex.run_until(r.capture(1) + 5 * kNsPerMs);
+  EXPECT_TRUE(r.released.empty()) << "released before camera 5 delivered";
+  r.frames(1, {5}, 6 * kNsPerMs);
+  r.ex.run_until(r.capture(1) + 10 * kNsPerMs);
+  EXPECT_TRUE(r.ex.alarm_log().empty()) << r.ex.alarm_log().front().kind << ": " << r.ex.alarm_log().front().detail;
+  ASSERT_EQ(r.released.size(), 1u);
+  const auto& set = r.released[0];
+  EXPECT_EQ(set.index, 1u);
+  EXPECT_EQ(set.capture, r.capture(1));
+  EXPECT_TRUE(set.complete);
+  EXPECT_EQ(set.count, 6);
+  for (const auto& f : set.frames) EXPECT_EQ(f.at<unsigned char>(0, 0), 1);
+  // the joint state nearest the capture
+  const TimeNs nearest = ((r.capture(1) - kStart + 8 * kNsPerMs) / (16 * kNsPerMs)) * 16 * kNsPerMs + kStart;
+  EXPECT_EQ(set.joints_stamp, nearest);
+  EXPECT_EQ(set.joints[0], double((nearest - kStart) / (16 * kNsPerMs)));
+}
+
+TEST(FrameSetAssembler, AnIncompleteSetGoesWhenTwoNewerBeganAndTooFewCamerasIsDroppedAndAlarmed) {
+  AssemblerRig r;
+  for (std::size_t s = 0; s < 6; ++s) r.ready(s, kStart);
+  for (int k = 0; k < 20; ++k) r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs), 0, kStart + k * 16 * kNsPerMs);
+  r.frames(1, {0, 1, 2, 3, 4, 5});
+  r.frames(2, {0, 1, 2, 3});     // four of six: enough (min_cameras 3) once superseded
+  r.frames(3, {0, 1});           // two: too few
+  r.frames(4, {0, 1, 2, 3, 4, 5});
+  r.frames(5, {0, 1, 2, 3, 4, 5});
+  r.ex.run_until(r.capture(6));
+  ASSERT_EQ(r.released.size(), 4u);
+  EXPECT_EQ(r.released[0].index, 1u);
+  EXPECT_EQ(r.released[1].index, 2u);
+  EXPECT_FALSE(r.released[1].complete);
+  EXPECT_EQ(r.released[1].count, 4);
+  EXPECT_TRUE(r.released[1].frames[4].empty());
+  EXPECT_EQ(r.released[2].index, 4u);
+  EXPECT_EQ(r.released[3].index, 5u);
+  EXPECT_EQ(r.alarms(dds::alarm_kind::kFrameSetDropped), 1);
+  const auto rep = r.assembler.typed_report();
+  EXPECT_EQ(rep.frame_sets_incomplete, 1);
+  EXPECT_EQ(rep.frame_sets_dropped, 1);
+}
+
+TEST(FrameSetAssembler, FramesBeforeTheTableAreNotFusedAndASilentCameraLeavesAfterThreePeriods) {
+  AssemblerRig r;
+  for (int k = 0; k < 40; ++k) r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs), 0, kStart + k * 16 * kNsPerMs);
+  r.frames(1, {0, 1, 2, 3, 4, 5});  // no camera ready yet
+  r.ex.run_until(r.capture(2));
+  EXPECT_TRUE(r.released.empty());
+  EXPECT_EQ(r.alarms(dds::alarm_kind::kCameraUncalibrated), 6);  // once per camera
+  for (std::size_t s = 0; s < 6; ++s) r.ready(s, r.capture(2));
+  for (std::uint64_t i = 3; i < 10; ++i) r.frames(i, i < 5 ? std::vector<int>{0, 1, 2, 3, 4, 5} : std::vector<int>{0, 1, 2, 3, 4});
+  r.ex.run_until(r.capture(10));
+  const auto rep = r.assembler.typed_report();
+  EXPECT_EQ(rep.cameras[0].frames_uncalibrated, 1);
+  EXPECT_EQ(rep.cameras_joined, 6);
+  EXPECT_EQ(rep.cameras_dropped, 1);
+  EXPECT_EQ(r.alarms(dds::alarm_kind::kCameraDropped), 1);
+  // sets 5 and 6 waited for camera 5 until superseded; from set 8 on it no longer counts
+  ASSERT_FALSE(r.released.empty());
+  EXPECT_EQ(r.released.back().index, 9u);
+  EXPECT_TRUE(r.released.back().complete);
+}
+
+TEST(FrameSetAssembler, WithoutAJointStateNearTheCaptureTheSetIsDropped) {
+  AssemblerRig r;
+  for (std::size_t s = 0; s < 6; ++s) r.ready(s, kStart);
+  r.frames(1, {0, 1, 2, 3, 4, 5});
+  r.ex.run_until(r.capture(2));
+  EXPECT_TRUE(r.released.empty());
+  EXPECT_EQ(r.alarms(dds::alarm_kind::kRobotPoseUnknown), 1);
+  // a malformed frame is counted and alarmed, never assembled
+  CameraFrame bad = frame(0, 3, r.capture(3));
+  bad.pixels().pop_back();
+  r.ex.inject(ports::kCameraFrame, 0, bad, r.capture(3), r.capture(3));
+  r.ex.run_until(r.capture(4));
+  EXPECT_EQ(r.alarms(dds::alarm_kind::kMalformedSample), 1);
+  EXPECT_EQ(r.assembler.typed_report().frames_malformed, 1);
+}
+
+// ---- the tracker -------------------------------------------------------------------------------
+
+namespace {
+
+ObjectDetections detections_of(std::uint64_t index, TimeNs capture, const Vec3& centroid) {
+  DetectedRegion g;
+  g.centroid = centroid;
+  g.bbox_min = centroid - Vec3(0.035, 0.035, 0.04);
+  g.bbox_max = centroid + Vec3(0.035, 0.035, 0.04);
+  g.voxels = 120;
+  g.volume_m3 = 120 * 0.015 * 0.015 * 0.015;
+  std::size_t truncated = 0;
+  return dds::to_object_detections({index, capture, capture, 6, 120}, {g}, truncated);
+}
+
+}  // namespace
+
+// The system is its logic on the contract's Δq grid: the same detections at the same instants
+// give the same estimates, to the bit, as TrackerLogic driven by hand.
+TEST(TrackerSystem, EstimatesEveryDeltaQAsItsLogicDrivenByHand) {
+  const CellConfig c = cell();
+  TrackerSystem tracker(c, contracts());
+  DiscreteEventExecutor ex(kStart);
+  ex.add(tracker);
+  std::vector<TrackedObject> out;
+  ex.tap(ports::kTrackedObject.topic(), [&](const void* m, TimeNs) { out.push_back(*static_cast<const TrackedObject*>(m)); });
+  const TimeNs dq = contracts().role("tracked_object").period();  // Δq
+  const TimeNs ds = contracts().role("camera_frame").period();    // Δs
+  const TimeNs lag = 17 * kNsPerMs;                                 // Δl of every set
+  TrackerLogic by_hand(c.tracker, c.table_height_m);
+  std::vector<std::pair<TimeNs, DetectionSet>> arrivals;
+  for (int i = 1; i <= 40; ++i) {
+    const TimeNs capture = kStart + i * ds;
+    const Vec3 p(0.8, -0.3 + 0.09 * ns_to_s(capture - kStart), 0.04);
+    const ObjectDetections d = detections_of(i, capture, p);
+    ex.inject(ports::kObjectDetections, 0, d, capture, capture + lag);
+    arrivals.emplace_back(capture + lag, dds::to_detection_set(d, capture + lag));
+  }
+  const TimeNs end = kStart + 41 * ds + lag;
+  ex.run_until(end);
+  std::size_t next = 0, k = 0;
+  for (TimeNs t = (kStart / dq + 1) * dq; t <= end; t += dq, ++k) {
+    while (next < arrivals.size() && arrivals[next].first <= t) by_hand.on_detections(arrivals[next++].second);
+    const auto e = by_hand.tick(t);
+    ASSERT_LT(k, out.size());
+    EXPECT_EQ(static_cast<TimeNs>(out[k].stamp_ns()), t);
+    ASSERT_EQ(out[k].valid(), e && e->valid) << "tick " << k;
+    if (!out[k].valid()) continue;
+    const TrackEstimate got = dds::to_track_estimate(out[k]);
+    for (int j = 0; j < 6; ++j) EXPECT_EQ(got.state[j], e->state[j]) << "tick " << k << " state " << j;
+  }
+  EXPECT_EQ(out.size(), k);
+  EXPECT_GT(tracker.typed_report().valid_estimates, 20);
+  EXPECT_NEAR(dds::to_track_estimate(out.back()).state[4], 0.09, 0.005);
+}
+
+// ---- the commander -----------------------------------------------------------------------------
+
+TEST(CommanderSystem, SendsNothingBeforeTheGoalThenOneAlterEveryDeltaCInSequence) {
+  const CellConfig c = cell();
+  CommanderSystem commander(c.commander, lunge_timing(contracts(), c.robot), c.table_height_m, contracts());
+  DiscreteEventExecutor ex(kStart);
+  ex.add(commander);
+  std::vector<AlterCommand> alters;
+  ex.tap(ports::kAlterCommand.topic(), [&](const void* m, TimeNs) { alters.push_back(*static_cast<const AlterCommand*>(m)); });
+  const TimeNs dc = contracts().role("alter_command").period();  // Δc
+  ex.run_until(kStart + 10 * dc);
+  EXPECT_TRUE(alters.empty()) << "Alters are relative: none before the robot's goal is known";
+  JointState js = joint_state(kStart + 10 * dc);
+  js.goal_position_m({0.8, -0.2, 0.5});
+  ex.inject(ports::kJointState, 0, js, kStart + 10 * dc, kStart + 10 * dc + 1);
+  // a resting object: the commander moves over it, at most d per axis and Alter
+  TrackEstimate e;
+  e.valid = true;
+  e.state << 0.85, -0.25, 0.04, 0, 0, 0;
+  e.extent = Vec3(0.07, 0.07, 0.08);
+  e.covariance = Mat6::Identity() * 1e-8;
+  for (int i = 0; i < 100; ++i) {
+    const TimeNs t = kStart + 11 * dc + i * 10 * dc;
+    e.stamp = e.capture = e.received = t;
+    ex.inject(ports::kTrackedObject, 0, dds::to_tracked_object(1, t, e), t, t + 1);
+  }
+  ex.run_until(kStart + 1011 * dc);
+  ASSERT_EQ(alters.size(), 1001u);
+  Vec3 sum = Vec3::Zero();
+  for (std::size_t i = 0; i < alters.size(); ++i) {
+    EXPECT_EQ(alters[i].sequence_number(), i + 1);
+    EXPECT_EQ(static_cast<TimeNs>(alters[i].stamp_ns()), kStart + static_cast<TimeNs>(11 + i) * dc);
+    const Vec3 step(alters[i].dx_m(), alters[i].dy_m(), alters[i].dz_m());
+    EXPECT_LE(step.cwiseAbs().maxCoeff(), c.robot.alter_max_step_m + 1e-12);  // d per axis (eq. 3.6)
+    sum += step;
+  }
+  const CommanderReport rep = commander.typed_report();
+  EXPECT_LT((Vec3(0.8, -0.2, 0.5) + sum - rep.commanded).norm(), 1e-12);
+  EXPECT_EQ(rep.replans, 100);
+  ASSERT_FALSE(rep.phase_changes.empty());
+  // the first estimate arrived 1 ns after the tick at 11 Δc: the next tick acts on it
+  EXPECT_EQ(rep.phase_changes.front().first, kStart + 12 * dc);
+}
+
+TEST(CommanderSystem, AnObjectFasterThanDOverDeltaCIsAlarmedNotChased) {
+  const CellConfig c = cell();
+  CommanderSystem commander(c.commander, lunge_timing(contracts(), c.robot), c.table_height_m, contracts());
+  DiscreteEventExecutor ex(kStart);
+  ex.add(commander);
+  const TimeNs dc = contracts().role("alter_command").period();
+  JointState js = joint_state(kStart);
+  js.goal_position_m({0.8, -0.2, 0.5});
+  ex.inject(ports::kJointState, 0, js, kStart, kStart + 1);
+  TrackEstimate e;
+  e.valid = true;
+  const double limit = c.robot.alter_max_step_m / ns_to_s(dc);  // d/Δc (eq. 3.6)
+  e.state << 0.85, -0.25, 0.04, 0, 1.5 * limit, 0;
+  e.extent = Vec3(0.07, 0.07, 0.08);
+  e.covariance = Mat6::Identity() * 1e-8;
+  e.stamp = e.capture = e.received = kStart + dc;
+  ex.inject(ports::kTrackedObject, 0, dds::to_tracked_object(1, e.stamp, e), e.stamp, e.stamp + 1);
+  ex.run_until(kStart + 5 * dc);
+  EXPECT_EQ(ex.alarm_counts(commander).at(dds::alarm_kind::kInterceptConstraint.name), 1);
+  EXPECT_EQ(commander.typed_report().constraint_violations, 1);
+}
+
+// ---- the controller ----------------------------------------------------------------------------
+
+TEST(ControllerSystem, ReportsItsJointsEveryCycleAndRefusesOversizedAndAlarmsLostAlters) {
+  const CellConfig c = cell();
+  const ControllerTiming timing = controller_timing(contracts(), c);
+  ControllerSystem robot(c, timing, kStart);
+  DiscreteEventExecutor ex(kStart);
+  ex.add(robot);
+  std::vector<JointState> states;
+  ex.tap(ports::kJointState.topic(), [&](const void* m, TimeNs) { states.push_back(*static_cast<const JointState*>(m)); });
+  ex.run_until(kStart + 4 * timing.cycle);
+  ASSERT_EQ(states.size(), 4u);
+  const Vec3 home(states[0].goal_position_m()[0], states[0].goal_position_m()[1], states[0].goal_position_m()[2]);
+  for (std::size_t i = 0; i < states.size(); ++i)
+    EXPECT_EQ(static_cast<TimeNs>(states[i].stamp_ns()), kStart + static_cast<TimeNs>(i + 1) * timing.cycle);
+  auto alter = [&](std::uint64_t seq, const Vec3& d, TimeNs at) {
+    AlterCommand a;
+    a.sequence_number(seq);
+    a.stamp_ns(static_cast<unsigned long long>(at));
+    a.dx_m(d.x());
+    a.dy_m(d.y());
+    a.dz_m(d.z());
+    ex.inject(ports::kAlterCommand, 0, a, at, at);
+  };
+  const TimeNs t0 = kStart + 5 * timing.cycle;
+  alter(1, Vec3(0.001, 0, 0), t0);
+  alter(2, Vec3(0.01, 0, 0), t0 + 4 * kNsPerMs);   // over d: refused
+  alter(4, Vec3(0, 0.001, 0), t0 + 8 * kNsPerMs);  // 3 never came
+  ex.run_until(t0 + timing.motion_lag + 3 * timing.cycle);
+  const auto& last = states.back();
+  EXPECT_NEAR(last.goal_position_m()[0], home.x() + 0.001, 1e-12);
+  EXPECT_NEAR(last.goal_position_m()[1], home.y() + 0.001, 1e-12);
+  EXPECT_EQ(last.alters_rejected(), 1u);
+  EXPECT_EQ(last.last_alter_sequence(), 4u);
+  // Δf after the last Alter the arm is there
+  EXPECT_NEAR(last.tool_position_m()[0], home.x() + 0.001, 1e-6);
+  EXPECT_EQ(ex.alarm_counts(robot).at(dds::alarm_kind::kAlterRejected.name), 1);
+  EXPECT_EQ(ex.alarm_counts(robot).at(dds::alarm_kind::kAlterLost.name), 1);
+  EXPECT_EQ(robot.typed_report().alters_applied, 2);
+}
