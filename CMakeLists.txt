@@ -145,6 +145,8 @@ manyeyes_system(tracker components/tracker/tracker_system.cpp)
 manyeyes_system(commander components/commander/commander_system.cpp)
 manyeyes_system(robot components/robot/controller_system.cpp)
 manyeyes_system(occupancy components/occupancy/occupancy_systems.cpp)
+manyeyes_system(world components/world/world_system.cpp)
+manyeyes_system(camera_array components/camera_array/camera_array_system.cpp)
 target_include_directories(manyeyes_occupancy PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(manyeyes_occupancy PUBLIC ${OCTOMAP_LIBRARIES} opencv_imgcodecs)
 
@@ -156,8 +158,6 @@ add_library(manyeyes::runtime ALIAS manyeyes_runtime)
 
 # ---- components still written as DDS glue, the assembly, procedures -----------------------
 add_library(manyeyes_components STATIC
-  components/world/world_component.cpp
-  components/camera_array/camera_array_component.cpp
   components/evaluator/evaluator.cpp
   components/assembly/src/cell.cpp
   components/cli/bench.cpp
@@ -178,7 +178,7 @@ add_library(manyeyes_components STATIC
 target_include_directories(manyeyes_components PUBLIC components components/assembly/include)
 target_link_libraries(manyeyes_components
   PUBLIC manyeyes::framework manyeyes::storage manyeyes::runtime manyeyes::tracker manyeyes::commander
-         manyeyes::robot manyeyes::occupancy opencv_imgcodecs opencv_videoio ${OCTOMAP_LIBRARIES}
+         manyeyes::robot manyeyes::occupancy manyeyes::world manyeyes::camera_array opencv_imgcodecs opencv_videoio ${OCTOMAP_LIBRARIES}
   PRIVATE manyeyes_warnings)
 target_include_directories(manyeyes_components PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 add_library(manyeyes::components ALIAS manyeyes_components)

@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "camera_array/camera_array_component.hpp"
+#include "camera_array_system.hpp"
 #include "capture/capture_component.hpp"
 #include "commander_system.hpp"
 #include "controller_system.hpp"
 #include "occupancy_systems.hpp"
 #include "tracker_system.hpp"
-#include "world/world_component.hpp"
+#include "world_system.hpp"
 
 namespace manyeyes {
 
@@ -26,6 +26,13 @@ std::vector<std::unique_ptr<systems::System>> make_systems(const std::string& na
   if (name == "commander")
     s.push_back(std::make_unique<CommanderSystem>(run.cell.commander, lunge_timing(contracts, run.cell.robot),
                                                   run.cell.table_height_m, contracts));
+  if (name == "world") s.push_back(std::make_unique<WorldSystem>(run.cell.objects, run.run_start, contracts));
+  if (name == "cameras") {
+    CameraArraySystem::Options o;
+    o.camera_ids = run.camera_ids;
+    o.calibration_dir = run.calibration_dir;
+    s.push_back(std::make_unique<CameraArraySystem>(run.cell, contracts, o));
+  }
   if (name == "occupancy") {
     s.push_back(std::make_unique<FrameSetAssembler>(run.cell, contracts));
     s.push_back(std::make_unique<TableBuilder>(run.cell));
@@ -35,8 +42,6 @@ std::vector<std::unique_ptr<systems::System>> make_systems(const std::string& na
 }
 
 std::unique_ptr<dds::Component> make_component(const std::string& name, dds::Node& node, const dds::RunContext& run) {
-  if (name == "world") return std::make_unique<WorldComponent>(node, run);
-  if (name == "cameras") return std::make_unique<CameraArrayComponent>(node, run);
   if (name == "capture") return std::make_unique<CaptureComponent>(node, run);
   std::string known;
   for (const auto& n : component_names()) known += " " + n;

@@ -23,6 +23,13 @@ namespace {
 using Deliver = std::function<void(void*, const dds::SampleMeta&)>;
 using Sink = std::function<void(void*, TimeNs)>;
 
+// Writes a handler makes on a reliable writer wait here until the handler's lock is released:
+// a reliable write can block on its readers' acknowledgements, and a reader's listener may be
+// waiting for that very lock (two systems writing to each other would lock each other). Set
+// by the outermost SystemNode::run on this thread; handlers nested in it (immediate internal
+// deliveries) add to the same box.
+thread_local std::vector<std::function<void()>>* t_outbox = nullptr;
+
 // Per IDL type: how to make its reader and writer on a node.
 struct TypeBinding {
   std::function<void(dds::Node&, const std::string& topic, const std::string& role, Deliver)> reader;
@@ -38,7 +45,15 @@ TypeBinding binding() {
   };
   b.writer = [](dds::Node& node, const std::string& topic, const std::string& role) -> Sink {
     auto& w = node.writer<PubSub>(topic, role);
-    return [&w](void* msg, TimeNs source) { w.write(*static_cast<T*>(msg), source); };
+    const bool reliable = node.contract(role).writer.reliable;
+    return [&w, reliable](void* msg, TimeNs source) {
+      if (reliable && t_outbox) {
+        auto copy = std::make_shared<T>(*static_cast<T*>(msg));
+        t_outbox->push_back([&w, copy, source] { w.write(*copy, source); });
+        return;
+      }
+      w.write(*static_cast<T*>(msg), source);  // best effort never blocks: at once, no copy
+    };
   };
   return b;
 }
@@ -109,13 +124,21 @@ SystemNode::~SystemNode() {
 }
 
 void SystemNode::run(const std::string& what, const std::function<void()>& fn) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  try {
-    fn();
-  } catch (const std::exception& e) {
-    ++handler_failures_;
-    node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, system_.name() + " (" + what + "): " + e.what());
+  std::vector<std::function<void()>> box;
+  const bool outermost = t_outbox == nullptr;
+  if (outermost) t_outbox = &box;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    try {
+      fn();
+    } catch (const std::exception& e) {
+      ++handler_failures_;
+      node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, system_.name() + " (" + what + "): " + e.what());
+    }
   }
+  if (!outermost) return;
+  t_outbox = nullptr;
+  for (auto& write : box) write();  // in the order the handler made them, with no lock held
 }
 
 void SystemNode::enqueue(const systems::InputPort& input, std::shared_ptr<const void> msg,
@@ -276,16 +299,23 @@ nlohmann::json merged_report(const std::vector<nlohmann::json>& reports) {
   j["memory_locked"] = true;
   j["systems"] = nlohmann::json::array();
   for (const auto& r : reports) {
-    for (const auto& n : r.value("systems", nlohmann::json::array())) j["systems"].push_back(n);
+    auto each = [&r](const char* key, const std::function<void(const std::string&, const nlohmann::json&)>& fn) {
+      if (const auto it = r.find(key); it != r.end())
+        for (const auto& [k, v] : it->items()) fn(k, v);
+    };
+    each("systems", [&](const std::string&, const nlohmann::json& v) { j["systems"].push_back(v); });
+    each("endpoints", [&](const std::string&, const nlohmann::json& v) { j["endpoints"].push_back(v); });
+    each("tasks", [&](const std::string&, const nlohmann::json& v) { j["tasks"].push_back(v); });
+    each("alarms", [&](const std::string& k, const nlohmann::json& v) {
+      j["alarms"][k] = (j["alarms"].contains(k) ? j["alarms"][k].get<long>() : 0L) + v.get<long>();
+    });
+    each("inputs_dropped", [&](const std::string& k, const nlohmann::json& v) {
+      j["inputs_dropped"][k] = (j["inputs_dropped"].contains(k) ? j["inputs_dropped"][k].get<long>() : 0L) + v.get<long>();
+    });
     if (r.contains("component") && r["component"].is_object()) merge_component(j["component"], r["component"]);
-    for (const auto& e : r.value("endpoints", nlohmann::json::array())) j["endpoints"].push_back(e);
-    for (const auto& t : r.value("tasks", nlohmann::json::array())) j["tasks"].push_back(t);
-    for (const auto& [k, v] : r.value("alarms", nlohmann::json::object()).items())
-      j["alarms"][k] = j["alarms"].value(k, 0L) + v.get<long>();
-    for (const auto& [k, v] : r.value("inputs_dropped", nlohmann::json::object()).items())
-      j["inputs_dropped"][k] = j["inputs_dropped"].value(k, 0L) + v.get<long>();
-    j["handler_failures"] = j["handler_failures"].get<long>() + r.value("handler_failures", 0L);
-    j["memory_locked"] = j["memory_locked"].get<bool>() && r.value("memory_locked", false);
+    if (r.contains("handler_failures"))
+      j["handler_failures"] = j["handler_failures"].get<long>() + r["handler_failures"].get<long>();
+    j["memory_locked"] = j["memory_locked"].get<bool>() && r.contains("memory_locked") && r["memory_locked"].get<bool>();
   }
   return j;
 }

@@ -5,6 +5,7 @@
 // no clock. An executor runs it: the DDS executor (runtime/) live on the bus, the
 // discrete-event executor (discrete_event_executor.hpp) on a simulated clock. Both call a
 // system's handlers one at a time, never concurrently, so a system needs no lock of its own.
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <set>
@@ -60,7 +61,7 @@ struct InputPort {
 struct OutputPort {
   std::string role, type, topic;
   bool internal = false;
-  long published = 0;
+  std::atomic<long> published{0};  // a system may publish from its own worker pool
   // set by the executor: hands the message (of the port's type) on, stamped `source`
   std::function<void(void*, TimeNs source)> sink;
   // a heap copy of a message of the port's type (the discrete-event executor keeps these)

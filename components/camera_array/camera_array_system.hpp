@@ -1,15 +1,15 @@
 #pragma once
-#include <mutex>
+#include <memory>
 #include <optional>
+#include <string>
+#include <vector>
 
-#include "CameraFramePubSubTypes.h"
-#include "CameraInfoPubSubTypes.h"
-#include "JointStatePubSubTypes.h"
-#include "LampCommandPubSubTypes.h"
-#include "SimTruthPubSubTypes.h"
-#include "manyeyes/dds/component.hpp"
+#include "manyeyes/cell_config.hpp"
+#include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/scene_renderer.hpp"
+#include "manyeyes/systems/ports.hpp"
+#include "manyeyes/systems/system.hpp"
 #include "manyeyes/worker_pool.hpp"
 
 namespace manyeyes {
@@ -17,41 +17,50 @@ namespace manyeyes {
 // The simulated camera array: synchronised cameras on the cube frame, each with its lens
 // distortion, sensor noise and gain flicker. Every Δs (the camera_frame contract's period)
 // each camera renders the cell as it is at the shared capture instant (objects from the
-// simulation truth, the robot from its joint state, the lamp from its schedule) and publishes
-// the frame stamped with that instant on its own topic.
+// simulation truth extrapolated to it, the robot from its latest joint state, the lamp from
+// its schedule) and publishes the frame stamped with that instant on its own topic.
 //   in:  joint_state, sim_truth, lamp
 //   out: camera_frame (one topic per camera), camera_info (durable)
 // Like a real camera driver it publishes the calibration it finds in the calibration
 // directory (camera_<id>.yaml, from `manyeyes calibrate`), again whenever the file changes,
 // never the simulator's truth; an uncalibrated camera publishes frames and no camera info.
-// The cameras of a set are rendered concurrently (render.threads) and each frame is written
+// The cameras of a set are rendered concurrently (render.threads) and each frame is published
 // as soon as it is drawn, so the last camera's capture-to-reception stays within Δs's budget.
-class CameraArrayComponent final : public dds::Component {
+class CameraArraySystem final : public systems::System {
  public:
-  CameraArrayComponent(dds::Node& node, const dds::RunContext& run);
+  struct Options {
+    std::vector<int> camera_ids;  // the cameras to simulate (empty: all of the config)
+    std::string calibration_dir;  // empty: publish no camera info (an experiment's cameras)
+    // Renderers shared with other runs (an experiment's): drawn with the const, thread-safe
+    // render_full. Empty: the system builds its own and renders incrementally.
+    std::vector<const SceneRenderer*> shared_renderers;
+    std::uint64_t noise_seed = 0;  // added to each frame's noise index (an experiment's run seed)
+  };
+  CameraArraySystem(const CellConfig& cell, const dds::ContractSet& contracts, const Options& options);
   nlohmann::json report() const override;
 
  private:
   struct Camera {
-    int id;
-    std::unique_ptr<SceneRenderer> renderer;
-    dds::Writer<CameraFrame>* frames;
+    int id = 0;
+    std::unique_ptr<SceneRenderer> own;
+    const SceneRenderer* renderer = nullptr;
+    std::optional<systems::Output<CameraFrame>> frames;
+    std::optional<systems::Output<CameraInfo>> info;
     std::unique_ptr<dds::CalibrationPublisher> calibration;
+    std::optional<CameraInfo> initial;  // found at construction, published at the first capture
     CameraFrame frame;  // rendered into in place: no copy between the renderer and the writer
   };
   void capture(TimeNs t);
-  dds::Node& node_;
   Rx130Kinematics kinematics_;
   std::vector<Camera> cameras_;
-  mutable std::mutex mutex_;
   std::optional<JointState> joints_;
   std::optional<SimTruth> truth_;
   LampSchedule lamp_;
   std::vector<ObjectSpec> object_specs_;
-  WorkerPool pool_;  // render.threads: the cameras of a set render concurrently
+  std::unique_ptr<WorkerPool> pool_;  // render.threads: the cameras of a set render concurrently
   TimeNs period_;
-  long frames_ = 0;
-  long lamp_lit_frames_ = 0;
+  std::uint64_t noise_seed_;
+  long frames_ = 0, lamp_lit_frames_ = 0;
 };
 
 // The lamp command as a schedule (mode 0 off, 1 on, 2 blinking); throws std::invalid_argument

@@ -1,15 +1,12 @@
-#include "world_component.hpp"
+#include "world_system.hpp"
 
 #include "manyeyes/dds/conversions.hpp"
-#include "manyeyes/dds/topics.hpp"
 
 namespace manyeyes {
 
-WorldComponent::WorldComponent(dds::Node& node, const dds::RunContext& run)
-    : node_(node),
-      world_(run.cell.objects, run.run_start),
-      truth_(node.writer<SimTruthPubSubType>(dds::topics::sim_truth(), "sim_truth")) {
-  node.every("truth", node.contract("sim_truth").period(), [this](TimeNs now) {
+WorldSystem::WorldSystem(const std::vector<ObjectSpec>& objects, TimeNs start, const dds::ContractSet& contracts)
+    : System("world"), world_(objects, start), truth_(declare_output(ports::kSimTruth)) {
+  declare_periodic("truth", contracts.role(ports::kSimTruth.role).period(), [this](TimeNs now) {
     SimTruth msg;
     msg.stamp_ns(static_cast<unsigned long long>(now));
     for (const auto& o : world_.at(now)) {
@@ -21,7 +18,7 @@ WorldComponent::WorldComponent(dds::Node& node, const dds::RunContext& run)
       t.height_m(o.height_m);
       msg.objects().push_back(t);
     }
-    truth_.write(msg, now);
+    truth_.publish(msg, now);
   });
 }
 

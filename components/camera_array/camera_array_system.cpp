@@ -1,0 +1,162 @@
+#include "camera_array_system.hpp"
+
+#include <algorithm>
+#include <iostream>
+#include <stdexcept>
+
+namespace manyeyes {
+
+LampSchedule to_lamp_schedule(const LampCommand& cmd) {
+  LampSchedule s;
+  switch (cmd.mode()) {
+    case 0:
+      s.mode = LampSchedule::Mode::kOff;
+      break;
+    case 1:
+      s.mode = LampSchedule::Mode::kOn;
+      break;
+    case 2:
+      s.mode = LampSchedule::Mode::kBlink;
+      if (cmd.half_period_ns() == 0) throw std::invalid_argument("blinking lamp command with half_period_ns = 0");
+      break;
+    default:
+      throw std::invalid_argument("lamp command mode " + std::to_string(cmd.mode()) + " (0 off, 1 on, 2 blink)");
+  }
+  s.origin = static_cast<TimeNs>(cmd.origin_ns());
+  s.half_period = static_cast<TimeNs>(cmd.half_period_ns());
+  return s;
+}
+
+CameraArraySystem::CameraArraySystem(const CellConfig& cell, const dds::ContractSet& contracts,
+                                     const Options& options)
+    : System("cameras"),
+      kinematics_(cell.robot.geometry),
+      object_specs_(cell.objects),
+      period_(contracts.role(ports::kCameraFrame.role).period()),
+      noise_seed_(options.noise_seed) {
+  const auto& ids = options.camera_ids;
+  for (const auto& placement : cell.cameras) {
+    const int id = placement.id;
+    if (!ids.empty() && std::find(ids.begin(), ids.end(), id) == ids.end()) continue;
+    if (!placement.placed) continue;  // a real camera: nothing to render
+    Camera c;
+    c.id = id;
+    if (options.shared_renderers.empty()) {
+      // the simulator renders with the truth
+      c.own = std::make_unique<SceneRenderer>(cell.true_model(id), cell.render.noise_sigma, cell.render.gain_flicker,
+                                              cell.render.seed * 101 + id, cell.table_height_m);
+      c.renderer = c.own.get();
+    } else {
+      const std::size_t k = cameras_.size();
+      if (k >= options.shared_renderers.size())
+        throw std::invalid_argument("camera array: " + std::to_string(options.shared_renderers.size()) +
+                                    " shared renderers for more simulated cameras");
+      c.renderer = options.shared_renderers[k];
+    }
+    c.frames.emplace(declare_output(ports::kCameraFrame, id));
+    c.frame.camera_id(static_cast<uint32_t>(id));
+    const cv::Size size = c.renderer->background().size();
+    c.frame.width(static_cast<uint32_t>(size.width));
+    c.frame.height(static_cast<uint32_t>(size.height));
+    c.frame.step(static_cast<uint32_t>(size.width));
+    c.frame.pixels().resize(static_cast<std::size_t>(size.area()));
+    if (!options.calibration_dir.empty()) {
+      c.info.emplace(declare_output(ports::kCameraInfo, id));
+      auto* info = &*c.info;
+      const std::string topic = ports::kCameraInfo.topic(id);
+      auto* initial = &c.initial;
+      c.calibration = std::make_unique<dds::CalibrationPublisher>(
+          options.calibration_dir, id, placement.intrinsics.width, placement.intrinsics.height,
+          [info, initial, this](CameraInfo& ci) {
+            if (attached())
+              info->publish(ci);
+            else
+              *initial = ci;  // the start-up poll: published at the first capture
+          },
+          [this, topic](const std::string& why) {
+            raise(dds::alarm_kind::kCalibrationUnreadable, topic, 0, 0, why);
+          });
+      // the start-up poll: a corrupt calibration file fails the start, as a driver's would
+      c.calibration->poll(0);
+      if (c.calibration->source().empty())
+        std::cerr << "camera " << id << ": no calibration in " << options.calibration_dir
+                  << " (run `manyeyes calibrate`): frames without camera info\n";
+    }
+    cameras_.push_back(std::move(c));
+  }
+  if (cameras_.empty()) throw std::runtime_error("camera array: none of the requested cameras is in the cell config");
+  pool_ = std::make_unique<WorkerPool>(options.shared_renderers.empty() ? cell.render.threads : 1);
+  declare_input(ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) { joints_ = js; });
+  declare_input(ports::kSimTruth, 0, [this](const SimTruth& t, const systems::Receipt&) { truth_ = t; });
+  declare_input(ports::kLamp, 0, [this](const LampCommand& cmd, const systems::Receipt&) {
+    try {
+      lamp_ = to_lamp_schedule(cmd);
+    } catch (const std::invalid_argument& e) {
+      raise(dds::alarm_kind::kMalformedSample, ports::kLamp.topic(), static_cast<double>(cmd.mode()), 2, e.what());
+    }
+  });
+  declare_periodic("capture", period_, [this](TimeNs t) { capture(t); });  // Δs
+  if (!options.calibration_dir.empty())
+    declare_periodic("calibration", dds::CalibrationPublisher::kPollPeriod, [this](TimeNs t) {
+      for (auto& c : cameras_) c.calibration->poll(t);
+    });
+  declare_alarm(dds::alarm_kind::kCalibrationUnreadable);
+  declare_alarm(dds::alarm_kind::kMalformedSample);
+}
+
+void CameraArraySystem::capture(TimeNs t) {
+  for (auto& c : cameras_)
+    if (c.initial) {
+      c.initial->stamp_ns(static_cast<unsigned long long>(t));
+      c.info->publish(*c.initial);
+      c.initial.reset();
+    }
+  std::optional<LinkCylinders> robot;
+  std::vector<ObjectState> objects;
+  // the lamp's stalk is out whenever the lamp is not switched off
+  if (joints_) robot = kinematics_.links(joints_->position_rad(), lamp_.mode != LampSchedule::Mode::kOff);
+  const bool lit = lamp_.lit(t);
+  if (truth_) {
+    const double dt = ns_to_s(t - static_cast<TimeNs>(truth_->stamp_ns()));
+    for (const auto& o : truth_->objects()) {
+      // extrapolate the truth to the capture instant
+      ObjectState s;
+      s.id = static_cast<int>(o.id());
+      s.position = dds::to_vec3(o.position_m()) + dt * dds::to_vec3(o.velocity_m_s());
+      s.velocity = dds::to_vec3(o.velocity_m_s());
+      s.radius_m = o.radius_m();
+      s.height_m = o.height_m();
+      s.brightness = o.id() < object_specs_.size() ? object_specs_[o.id()].brightness : 30.0;
+      objects.push_back(s);
+    }
+  }
+  const Scene scene = workcell_scene(robot ? &*robot : nullptr, lit, objects);
+  const auto index = static_cast<std::uint64_t>(t / period_);
+  pool_->run(cameras_.size(), [&](std::size_t k) {
+    Camera& c = cameras_[k];
+    cv::Mat image(static_cast<int>(c.frame.height()), static_cast<int>(c.frame.width()), CV_8UC1,
+                  c.frame.pixels().data());
+    const std::uint64_t noise = noise_seed_ + index * 64 + static_cast<std::uint64_t>(c.id);
+    if (c.own)
+      c.own->render(scene, noise, image);
+    else
+      c.renderer->render_full(scene, noise, image);
+    c.frame.frame_index(index);
+    c.frame.capture_ns(static_cast<unsigned long long>(t));
+    c.frames->publish(c.frame, t);  // source timestamp = capture stamp
+  });
+  ++frames_;
+  lamp_lit_frames_ += lit;
+}
+
+nlohmann::json CameraArraySystem::report() const {
+  nlohmann::json cams = nlohmann::json::array();
+  for (const auto& c : cameras_)
+    cams.push_back({{"id", c.id},
+                    {"camera_info", !c.calibration || c.calibration->source().empty()
+                                        ? nlohmann::json(nullptr)
+                                        : nlohmann::json(c.calibration->source())}});
+  return {{"cameras", cams}, {"frame_sets", frames_}, {"lamp_lit_frame_sets", lamp_lit_frames_}};
+}
+
+}  // namespace manyeyes
