@@ -27,12 +27,11 @@ LampSchedule to_lamp_schedule(const LampCommand& cmd) {
   return s;
 }
 
-CameraArraySystem::CameraArraySystem(const CellConfig& cell, const dds::ContractSet& contracts,
-                                     const Options& options)
+CameraArraySystem::CameraArraySystem(const CellConfig& cell, TimeNs frame_period, const Options& options)
     : System("cameras"),
       kinematics_(cell.robot.geometry),
       object_specs_(cell.objects),
-      period_(contracts.role(ports::kCameraFrame.role).period()),
+      period_(frame_period),
       noise_seed_(options.noise_seed) {
   const auto& ids = options.camera_ids;
   for (const auto& placement : cell.cameras) {

@@ -36,7 +36,8 @@ class CameraArraySystem final : public systems::System {
     std::vector<const SceneRenderer*> shared_renderers;
     std::uint64_t noise_seed = 0;  // added to each frame's noise index (an experiment's run seed)
   };
-  CameraArraySystem(const CellConfig& cell, const dds::ContractSet& contracts, const Options& options);
+  // frame_period: Δs, the camera_frame contract's period.
+  CameraArraySystem(const CellConfig& cell, TimeNs frame_period, const Options& options);
   nlohmann::json report() const override;
 
  private:

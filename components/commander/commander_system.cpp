@@ -29,8 +29,7 @@ nlohmann::json CommanderReport::to_json() const {
           {"commanded_m", {commanded.x(), commanded.y(), commanded.z()}}};
 }
 
-CommanderSystem::CommanderSystem(const CommanderConfig& config, const LungeTiming& timing, double table_height_m,
-                                 const dds::ContractSet& contracts)
+CommanderSystem::CommanderSystem(const CommanderConfig& config, const LungeTiming& timing, double table_height_m)
     : System("commander"), logic_(config, timing, table_height_m), out_(declare_output(ports::kAlterCommand)) {
   declare_input(ports::kTrackedObject, 0, [this](const TrackedObject& t, const systems::Receipt&) {
     if (t.valid()) pending_track_ = dds::to_track_estimate(t);
@@ -39,7 +38,7 @@ CommanderSystem::CommanderSystem(const CommanderConfig& config, const LungeTimin
     if (!start_goal_) start_goal_ = dds::to_vec3(js.goal_position_m());
   });
   declare_periodic(
-      "alter", contracts.role(ports::kAlterCommand.role).period(), [this](TimeNs t) { tick(t); },
+      "alter", s_to_ns(timing.dc_s), [this](TimeNs t) { tick(t); },
       systems::EventPriority::kRealtime);  // Δc
   declare_alarm(dds::alarm_kind::kInterceptConstraint);
 }

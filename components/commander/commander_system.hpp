@@ -31,9 +31,9 @@ LungeTiming lunge_timing(const dds::ContractSet& contracts, const RobotConfig& r
 //   out: alter_command every Δc
 class CommanderSystem final : public systems::System {
  public:
-  // `timing`: the lunge's Δc, Δf and d (lunge_timing(), or an experiment's own).
-  CommanderSystem(const CommanderConfig& config, const LungeTiming& timing, double table_height_m,
-                  const dds::ContractSet& contracts);
+  // `timing`: the lunge's Δc, Δf and d (lunge_timing(), or an experiment's own); Alters go
+  // out every timing.dc_s.
+  CommanderSystem(const CommanderConfig& config, const LungeTiming& timing, double table_height_m);
   CommanderReport typed_report() const;
   nlohmann::json report() const override { return typed_report().to_json(); }
   const CommanderLogic& logic() const { return logic_; }

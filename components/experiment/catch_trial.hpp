@@ -3,13 +3,14 @@
 // classes, stepped in time order with no DDS and no threads, so a seed gives the same run
 // every time and a run takes less than its simulated time.
 //
-//   world (belt-dragged cylinder) -> SceneRenderer per camera (the robot, bowl and object as
-//   each camera sees them, noise and flicker) -> OccupancyBuilder on the measured calibration
-//   and collage -> TrackerLogic every Δq -> CommanderLogic every Δc (follow, then the lunge of
-//   eqs. 3.1-3.7) -> AlterController (16 ms trajectory cycle, motion lag Δf) -> the arm the
+//   the live cell's own systems on the discrete-event executor, with the trial's timing:
+//   world (belt-dragged cylinder) -> camera array (the robot, bowl and object as each camera
+//   sees them, noise and flicker) -> frame-set assembler and carver on the measured
+//   calibration and collage -> tracker every Δq -> commander every Δc (follow, then the lunge
+//   of eqs. 3.1-3.7) -> controller (16 ms trajectory cycle, motion lag Δf) -> the arm the
 //   cameras render next.
 //
-// The sensing lag Δl is applied per frame set by a lag model: the seed's prototype (frames go
+// The sensing lag Δl is applied per frame set by a lag model (the transport of the frames): the seed's prototype (frames go
 // through the consecutive-double-buffered pipeline of the timing model: 23 Hz, Δl about
 // 151 ms) or ours (every frame set, Δl = the object_detections latency budget). Caught: when
 // the bowl touches down its centre is within (bowl radius - object radius) of the object's.
@@ -55,16 +56,17 @@ class CatchCell {
     std::unique_ptr<const SceneRenderer> renderer;
     CameraModel measured;  // the calibration file's model: the pipeline's
     CameraTable table;
-    cv::Mat background, revealed;  // the collage
   };
   // Reads <calibration>/camera_<id>.yaml and the collage for every simulated camera of the
   // config; throws InputError naming the file when one is missing or bad.
   CatchCell(const CellConfig& cell, const std::string& calibration_dir, const std::string& collage_dir);
   const CellConfig& cell() const { return cell_; }
   const std::vector<Camera>& cameras() const { return cameras_; }
+  const std::string& collage_dir() const { return collage_dir_; }  // the carver reads the collage there
 
  private:
   CellConfig cell_;
+  std::string collage_dir_;
   std::vector<Camera> cameras_;
 };
 

@@ -35,11 +35,21 @@ nlohmann::json AssemblerReport::to_json() const {
 
 // ---- the frame-set assembler ---------------------------------------------------------------
 
-FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const dds::ContractSet& contracts)
+AssemblerTiming AssemblerTiming::from(const dds::ContractSet& contracts) {
+  return {contracts.role(manyeyes::ports::kCameraFrame.role).period(),
+          contracts.role(manyeyes::ports::kJointState.role).writer.deadline_ms};
+}
+
+CarverTiming CarverTiming::from(const dds::ContractSet& contracts) {
+  return {contracts.role(manyeyes::ports::kObjectDetections.role).reader.latency_budget_ms,
+          contracts.role(manyeyes::ports::kOccupancyMap.role).period()};
+}
+
+FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTiming& timing)
     : System("occupancy"),
       min_cameras_(cell.occupancy.min_cameras),
-      frame_period_(contracts.role(manyeyes::ports::kCameraFrame.role).period()),
-      joint_state_deadline_ms_(contracts.role(manyeyes::ports::kJointState.role).writer.deadline_ms),
+      frame_period_(timing.frame_period),
+      joint_state_deadline_ms_(timing.joint_state_deadline_ms),
       out_(declare_output(ports::kFrameSet)) {
   slots_.resize(cell.cameras.size());
   report_.cameras.resize(cell.cameras.size());
@@ -203,12 +213,12 @@ nlohmann::json CarverReport::to_json() const {
           {"carve_ms_max", carve_ms_max}};
 }
 
-Carver::Carver(const CellConfig& cell, const dds::ContractSet& contracts, std::string collage_dir)
+Carver::Carver(const CellConfig& cell, const CarverTiming& timing, std::string collage_dir)
     : System("occupancy_carve"),
       collage_dir_(std::move(collage_dir)),
       kinematics_(cell.robot.geometry),
       builder_(cell.occupancy),
-      budget_ms_(contracts.role(manyeyes::ports::kObjectDetections.role).reader.latency_budget_ms),
+      budget_ms_(timing.budget_ms),
       detections_(declare_output(manyeyes::ports::kObjectDetections)),
       map_(declare_output(manyeyes::ports::kOccupancyMap)),
       ready_(declare_output(ports::kCameraReady)),
@@ -221,8 +231,7 @@ Carver::Carver(const CellConfig& cell, const dds::ContractSet& contracts, std::s
   declare_input(
       ports::kFrameSet, 0, [this](const AssembledFrameSet& s, const systems::Receipt&) { carve(s); },
       systems::Delivery::queued(2, dds::alarm_kind::kFrameSetDropped));
-  declare_periodic("map", contracts.role(manyeyes::ports::kOccupancyMap.role).period(),
-                   [this](TimeNs t) { publish_map(t); });
+  declare_periodic("map", timing.map_period, [this](TimeNs t) { publish_map(t); });
   for (auto k : {dds::alarm_kind::kFrameSetDropped, dds::alarm_kind::kBackgroundMissing,
                  dds::alarm_kind::kBackgroundUnreadable, dds::alarm_kind::kBackgroundMismatch,
                  dds::alarm_kind::kDetectionsTruncated, dds::alarm_kind::kProcessingOverBudget})

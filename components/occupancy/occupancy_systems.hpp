@@ -80,9 +80,16 @@ struct AssemblerReport {
   nlohmann::json to_json() const;
 };
 
+// The assembler's timing: Δs (the camera_frame period) and the joint_state deadline.
+struct AssemblerTiming {
+  TimeNs frame_period = 0;
+  double joint_state_deadline_ms = 0;
+  static AssemblerTiming from(const dds::ContractSet& contracts);
+};
+
 class FrameSetAssembler final : public systems::System {
  public:
-  FrameSetAssembler(const CellConfig& cell, const dds::ContractSet& contracts);
+  FrameSetAssembler(const CellConfig& cell, const AssemblerTiming& timing);
   AssemblerReport typed_report() const { return report_; }
   nlohmann::json report() const override { return report_.to_json(); }
 
@@ -138,10 +145,17 @@ struct CarverReport {
   nlohmann::json to_json() const;
 };
 
+// The carver's timing: the object_detections budget and the occupancy_map period.
+struct CarverTiming {
+  double budget_ms = 0;
+  TimeNs map_period = 0;
+  static CarverTiming from(const dds::ContractSet& contracts);
+};
+
 class Carver final : public systems::System {
  public:
   // collage_dir: where background_<id>.png and revealed_<id>.png are (manyeyes collage).
-  Carver(const CellConfig& cell, const dds::ContractSet& contracts, std::string collage_dir);
+  Carver(const CellConfig& cell, const CarverTiming& timing, std::string collage_dir);
   CarverReport typed_report() const;
   nlohmann::json report() const override { return typed_report().to_json(); }
 

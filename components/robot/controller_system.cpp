@@ -40,10 +40,11 @@ ControllerTiming controller_timing(const dds::ContractSet& contracts, const Cell
   return t;
 }
 
-ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTiming& timing, TimeNs start)
+ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTiming& timing, TimeNs start,
+                                   unsigned seed)
     : System("robot"),
       controller_(Rx130Kinematics(cell.robot.geometry), cell.robot.home, cell.robot.alter_max_step_m, timing.cycle,
-                  timing.motion_lag, (start / timing.cycle) * timing.cycle, timing.spread, cell.render.seed),
+                  timing.motion_lag, (start / timing.cycle) * timing.cycle, timing.spread, seed),
       state_(declare_output(ports::kJointState)) {
   declare_input(ports::kAlterCommand, 0, [this](const AlterCommand& cmd, const systems::Receipt& r) {
     AlterStep step;

@@ -30,8 +30,9 @@ ControllerTiming controller_timing(const dds::ContractSet& contracts, const Cell
 //   out: joint_state every trajectory cycle
 class ControllerSystem final : public systems::System {
  public:
-  // `start`: the controller's first cycle (a multiple of the cycle, on the epoch grid).
-  ControllerSystem(const CellConfig& cell, const ControllerTiming& timing, TimeNs start);
+  // `start`: the controller's first cycle (a multiple of the cycle, on the epoch grid); `seed`
+  // draws the per-cycle spread of Δf (alter_controller.hpp).
+  ControllerSystem(const CellConfig& cell, const ControllerTiming& timing, TimeNs start, unsigned seed);
   ControllerReport typed_report() const;
   nlohmann::json report() const override { return typed_report().to_json(); }
   const AlterController& controller() const { return controller_; }

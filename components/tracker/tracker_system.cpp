@@ -14,16 +14,20 @@ nlohmann::json TrackerReport::to_json() const {
           {"valid_estimates", valid_estimates}};
 }
 
-TrackerSystem::TrackerSystem(const CellConfig& cell, const dds::ContractSet& contracts)
+TimeNs tracking_period(const dds::ContractSet& contracts) {
+  return contracts.role(ports::kTrackedObject.role).period();
+}
+
+TrackerSystem::TrackerSystem(const TrackerConfig& config, double table_height_m, TimeNs period)
     : System("tracker"),
-      logic_(cell.tracker, cell.table_height_m),
-      reacquire_after_(cell.tracker.reacquire_after),
-      model_(cell.tracker.model),
+      logic_(config, table_height_m),
+      reacquire_after_(config.reacquire_after),
+      model_(config.model),
       out_(declare_output(ports::kTrackedObject)) {
   declare_input(ports::kObjectDetections, 0, [this](const ObjectDetections& d, const systems::Receipt& r) {
     logic_.on_detections(dds::to_detection_set(d, r.reception));
   });
-  declare_periodic("track", contracts.role(ports::kTrackedObject.role).period(), [this](TimeNs t) { track(t); });
+  declare_periodic("track", period, [this](TimeNs t) { track(t); });  // Δq
   declare_alarm(dds::alarm_kind::kTrackReacquired);
 }
 

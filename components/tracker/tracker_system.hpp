@@ -20,9 +20,13 @@ struct TrackerReport {
 // contract's period), predicting to the present (eq. 3.1).
 //   in:  object_detections
 //   out: tracked_object every Δq (valid = false until the track is established)
+// Δq: the tracked_object contract's period.
+TimeNs tracking_period(const dds::ContractSet& contracts);
+
 class TrackerSystem final : public systems::System {
  public:
-  TrackerSystem(const CellConfig& cell, const dds::ContractSet& contracts);
+  // tracking_period: Δq, the tracked_object contract's period (tracking_period()) or an experiment's.
+  TrackerSystem(const TrackerConfig& config, double table_height_m, TimeNs tracking_period);
   TrackerReport typed_report() const;
   nlohmann::json report() const override { return typed_report().to_json(); }
 

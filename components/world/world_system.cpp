@@ -4,9 +4,9 @@
 
 namespace manyeyes {
 
-WorldSystem::WorldSystem(const std::vector<ObjectSpec>& objects, TimeNs start, const dds::ContractSet& contracts)
+WorldSystem::WorldSystem(const std::vector<ObjectSpec>& objects, TimeNs start, TimeNs period)
     : System("world"), world_(objects, start), truth_(declare_output(ports::kSimTruth)) {
-  declare_periodic("truth", contracts.role(ports::kSimTruth.role).period(), [this](TimeNs now) {
+  declare_periodic("truth", period, [this](TimeNs now) {
     SimTruth msg;
     msg.stamp_ns(static_cast<unsigned long long>(now));
     for (const auto& o : world_.at(now)) {

@@ -10,8 +10,8 @@ namespace manyeyes {
 //   out: sim_truth
 class WorldSystem final : public systems::System {
  public:
-  // `start`: the world's t = 0 (the belt starts then).
-  WorldSystem(const std::vector<ObjectSpec>& objects, TimeNs start, const dds::ContractSet& contracts);
+  // `start`: the world's t = 0 (the belt starts then); `period`: the sim_truth contract's.
+  WorldSystem(const std::vector<ObjectSpec>& objects, TimeNs start, TimeNs period);
   const WorldModel& world() const { return world_; }
 
  private:

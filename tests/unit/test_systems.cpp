@@ -84,7 +84,7 @@ TEST(DiscreteEventExecutor, RefusesAMessageInThePastAnUndeclaredAlarmAndATopicOf
 }
 
 TEST(DiscreteEventExecutor, ATransportModelDelaysOrLosesMessagesAndCountsTheLost) {
-  ControllerSystem robot(cell(), controller_timing(contracts(), cell()), kStart);
+  ControllerSystem robot(cell(), controller_timing(contracts(), cell()), kStart, 1);
   Probe p(1000 * kNsPerMs);
   DiscreteEventExecutor ex(kStart);
   ex.add(robot);
@@ -122,7 +122,7 @@ CameraFrame frame(int camera, std::uint64_t index, TimeNs capture, int w = 8, in
 
 struct AssemblerRig {
   CellConfig c = cell();
-  FrameSetAssembler assembler{c, contracts()};
+  FrameSetAssembler assembler{c, AssemblerTiming::from(contracts())};
   DiscreteEventExecutor ex{kStart};
   std::vector<AssembledFrameSet> released;
   TimeNs period = contracts().role("camera_frame").period();
@@ -254,7 +254,7 @@ ObjectDetections detections_of(std::uint64_t index, TimeNs capture, const Vec3& 
 // give the same estimates, to the bit, as TrackerLogic driven by hand.
 TEST(TrackerSystem, EstimatesEveryDeltaQAsItsLogicDrivenByHand) {
   const CellConfig c = cell();
-  TrackerSystem tracker(c, contracts());
+  TrackerSystem tracker(c.tracker, c.table_height_m, tracking_period(contracts()));
   DiscreteEventExecutor ex(kStart);
   ex.add(tracker);
   std::vector<TrackedObject> out;
@@ -293,7 +293,7 @@ TEST(TrackerSystem, EstimatesEveryDeltaQAsItsLogicDrivenByHand) {
 
 TEST(CommanderSystem, SendsNothingBeforeTheGoalThenOneAlterEveryDeltaCInSequence) {
   const CellConfig c = cell();
-  CommanderSystem commander(c.commander, lunge_timing(contracts(), c.robot), c.table_height_m, contracts());
+  CommanderSystem commander(c.commander, lunge_timing(contracts(), c.robot), c.table_height_m);
   DiscreteEventExecutor ex(kStart);
   ex.add(commander);
   std::vector<AlterCommand> alters;
@@ -335,7 +335,7 @@ TEST(CommanderSystem, SendsNothingBeforeTheGoalThenOneAlterEveryDeltaCInSequence
 
 TEST(CommanderSystem, AnObjectFasterThanDOverDeltaCIsAlarmedNotChased) {
   const CellConfig c = cell();
-  CommanderSystem commander(c.commander, lunge_timing(contracts(), c.robot), c.table_height_m, contracts());
+  CommanderSystem commander(c.commander, lunge_timing(contracts(), c.robot), c.table_height_m);
   DiscreteEventExecutor ex(kStart);
   ex.add(commander);
   const TimeNs dc = contracts().role("alter_command").period();
@@ -360,7 +360,7 @@ TEST(CommanderSystem, AnObjectFasterThanDOverDeltaCIsAlarmedNotChased) {
 TEST(ControllerSystem, ReportsItsJointsEveryCycleAndRefusesOversizedAndAlarmsLostAlters) {
   const CellConfig c = cell();
   const ControllerTiming timing = controller_timing(contracts(), c);
-  ControllerSystem robot(c, timing, kStart);
+  ControllerSystem robot(c, timing, kStart, 1);
   DiscreteEventExecutor ex(kStart);
   ex.add(robot);
   std::vector<JointState> states;

@@ -21,22 +21,26 @@ const std::vector<std::string>& component_names() {
 std::vector<std::unique_ptr<systems::System>> make_systems(const std::string& name, const dds::ContractSet& contracts,
                                                            const dds::RunContext& run, TimeNs start) {
   std::vector<std::unique_ptr<systems::System>> s;
-  if (name == "robot") s.push_back(std::make_unique<ControllerSystem>(run.cell, controller_timing(contracts, run.cell), start));
-  if (name == "tracker") s.push_back(std::make_unique<TrackerSystem>(run.cell, contracts));
+  const CellConfig& cell = run.cell;
+  if (name == "robot")
+    s.push_back(std::make_unique<ControllerSystem>(cell, controller_timing(contracts, cell), start, cell.render.seed));
+  if (name == "tracker")
+    s.push_back(std::make_unique<TrackerSystem>(cell.tracker, cell.table_height_m, tracking_period(contracts)));
   if (name == "commander")
-    s.push_back(std::make_unique<CommanderSystem>(run.cell.commander, lunge_timing(contracts, run.cell.robot),
-                                                  run.cell.table_height_m, contracts));
-  if (name == "world") s.push_back(std::make_unique<WorldSystem>(run.cell.objects, run.run_start, contracts));
+    s.push_back(std::make_unique<CommanderSystem>(cell.commander, lunge_timing(contracts, cell.robot),
+                                                  cell.table_height_m));
+  if (name == "world")
+    s.push_back(std::make_unique<WorldSystem>(cell.objects, run.run_start, contracts.role(ports::kSimTruth.role).period()));
   if (name == "cameras") {
     CameraArraySystem::Options o;
     o.camera_ids = run.camera_ids;
     o.calibration_dir = run.calibration_dir;
-    s.push_back(std::make_unique<CameraArraySystem>(run.cell, contracts, o));
+    s.push_back(std::make_unique<CameraArraySystem>(cell, contracts.role(ports::kCameraFrame.role).period(), o));
   }
   if (name == "occupancy") {
-    s.push_back(std::make_unique<FrameSetAssembler>(run.cell, contracts));
-    s.push_back(std::make_unique<TableBuilder>(run.cell));
-    s.push_back(std::make_unique<Carver>(run.cell, contracts, run.collage_dir));
+    s.push_back(std::make_unique<FrameSetAssembler>(cell, AssemblerTiming::from(contracts)));
+    s.push_back(std::make_unique<TableBuilder>(cell));
+    s.push_back(std::make_unique<Carver>(cell, CarverTiming::from(contracts), run.collage_dir));
   }
   return s;
 }
