@@ -156,35 +156,62 @@ target_include_directories(manyeyes_runtime PUBLIC components/runtime/include)
 target_link_libraries(manyeyes_runtime PUBLIC manyeyes::systems manyeyes::framework PRIVATE manyeyes_warnings)
 add_library(manyeyes::runtime ALIAS manyeyes_runtime)
 
-# ---- components still written as DDS glue, the assembly, procedures -----------------------
-add_library(manyeyes_components STATIC
-  components/evaluator/evaluator.cpp
+# ---- DDS tools: components that are DDS by nature (recording, replay, a capture device, the
+# run's evaluator), each a target of its own like the systems
+function(manyeyes_tool name)
+  add_library(manyeyes_${name} STATIC ${ARGN})
+  target_include_directories(manyeyes_${name} PUBLIC components/${name})
+  target_link_libraries(manyeyes_${name} PUBLIC manyeyes::framework manyeyes::storage PRIVATE manyeyes_warnings)
+  add_library(manyeyes::${name} ALIAS manyeyes_${name})
+endfunction()
+manyeyes_tool(evaluator components/evaluator/evaluator.cpp)
+target_link_libraries(manyeyes_evaluator PUBLIC manyeyes::occupancy)
+manyeyes_tool(recorder components/recorder/recorder.cpp)
+manyeyes_tool(player components/player/player.cpp)
+manyeyes_tool(capture components/capture/capture_component.cpp)
+target_link_libraries(manyeyes_capture PUBLIC opencv_videoio)
+
+# ---- the assembly: the cell described once, run live (DDS executor) or stepped ------------
+add_library(manyeyes_assembly STATIC
   components/assembly/src/cell.cpp
+  components/assembly/src/stepped_replay.cpp
+  components/assembly/src/catch_trial.cpp)
+target_include_directories(manyeyes_assembly PUBLIC components/assembly/include)
+target_link_libraries(manyeyes_assembly
+  PUBLIC manyeyes::runtime manyeyes::storage manyeyes::tracker manyeyes::commander manyeyes::robot
+         manyeyes::occupancy manyeyes::world manyeyes::camera_array manyeyes::capture
+  PRIVATE manyeyes_warnings)
+add_library(manyeyes::assembly ALIAS manyeyes_assembly)
+
+# ---- procedures that drive a cell: calibration, collage, experiments ----------------------
+add_library(manyeyes_procedures STATIC
+  components/calibration/cell_session.cpp
+  components/calibration/procedures.cpp
+  components/experiment/catch_experiment.cpp
+  components/experiment/live_trial.cpp
+  components/experiment/plot.cpp)
+target_include_directories(manyeyes_procedures PUBLIC components/calibration components/experiment)
+target_link_libraries(manyeyes_procedures PUBLIC manyeyes::assembly manyeyes::evaluator PRIVATE manyeyes_warnings)
+add_library(manyeyes::procedures ALIAS manyeyes_procedures)
+
+# ---- the command line: one file per subcommand, on top of everything -----------------------
+add_library(manyeyes_cli STATIC
   components/cli/bench.cpp
   components/cli/bench_occupancy.cpp
   components/cli/bench_render.cpp
   components/cli/timing_command.cpp
-  components/cli/recording_commands.cpp
-  components/recorder/recorder.cpp
-  components/player/player.cpp
-  components/assembly/src/stepped_replay.cpp
-  components/capture/capture_component.cpp
-  components/calibration/cell_session.cpp
-  components/calibration/procedures.cpp
-  components/experiment/catch_trial.cpp
-  components/experiment/catch_experiment.cpp
-  components/experiment/live_trial.cpp
-  components/experiment/plot.cpp)
-target_include_directories(manyeyes_components PUBLIC components components/assembly/include)
-target_link_libraries(manyeyes_components
-  PUBLIC manyeyes::framework manyeyes::storage manyeyes::runtime manyeyes::tracker manyeyes::commander
-         manyeyes::robot manyeyes::occupancy manyeyes::world manyeyes::camera_array opencv_imgcodecs opencv_videoio ${OCTOMAP_LIBRARIES}
+  components/cli/recording_commands.cpp)
+target_include_directories(manyeyes_cli PUBLIC components/cli)
+target_link_libraries(manyeyes_cli
+  PUBLIC manyeyes::procedures manyeyes::recorder manyeyes::player CLI11::CLI11
   PRIVATE manyeyes_warnings)
-target_include_directories(manyeyes_components PUBLIC ${OCTOMAP_INCLUDE_DIRS})
-add_library(manyeyes::components ALIAS manyeyes_components)
-
 add_executable(manyeyes components/cli/main.cpp)
-target_link_libraries(manyeyes PRIVATE manyeyes::components CLI11::CLI11 manyeyes_warnings)
+target_link_libraries(manyeyes PRIVATE manyeyes_cli manyeyes_warnings)
+
+# Everything, for the tests that drive whole cells.
+add_library(manyeyes_components INTERFACE)
+target_link_libraries(manyeyes_components INTERFACE manyeyes_cli)
+add_library(manyeyes::components ALIAS manyeyes_components)
 
 if(MANYEYES_BUILD_TESTS)
   enable_testing()

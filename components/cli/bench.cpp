@@ -10,7 +10,7 @@
 #include <thread>
 
 #include "manyeyes/dds/topics.hpp"
-#include "recorder/recorder.hpp"
+#include "recorder.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -19,10 +19,10 @@
 
 #include <fastdds/dds/log/Log.hpp>
 
-#include "../calibration/procedures.hpp"
-#include "../evaluator/evaluator.hpp"
-#include "../experiment/catch_experiment.hpp"
-#include "../experiment/live_trial.hpp"
+#include "procedures.hpp"
+#include "evaluator.hpp"
+#include "catch_experiment.hpp"
+#include "live_trial.hpp"
 #include "OccupancyMapPubSubTypes.h"
 #include "bench.hpp"
 #include "manyeyes/json_out.hpp"

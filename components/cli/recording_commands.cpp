@@ -12,9 +12,9 @@
 
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/topics.hpp"
-#include "player/player.hpp"
+#include "player.hpp"
 #include "manyeyes/assembly/stepped_replay.hpp"
-#include "recorder/recorder.hpp"
+#include "recorder.hpp"
 
 namespace fs = std::filesystem;
 

@@ -9,7 +9,7 @@
 
 #include "ObjectDetectionsPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
-#include "evaluator/evaluator.hpp"
+#include "evaluator.hpp"
 #include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/errors.hpp"

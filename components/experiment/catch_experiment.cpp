@@ -12,7 +12,7 @@
 #include <sstream>
 #include <thread>
 
-#include "evaluator/evaluator.hpp"
+#include "evaluator.hpp"
 #include "manyeyes/errors.hpp"
 #include "manyeyes/statistics.hpp"
 #include "plot.hpp"

@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "catch_trial.hpp"
+#include "manyeyes/assembly/catch_trial.hpp"
 #include "manyeyes/dds/contracts.hpp"
 
 namespace manyeyes {

@@ -8,7 +8,7 @@
 
 #include "manyeyes/json_out.hpp"
 #include "manyeyes/assembly/cell.hpp"
-#include "evaluator/evaluator.hpp"
+#include "evaluator.hpp"
 #include "manyeyes/dds/contracts.hpp"
 
 namespace manyeyes {

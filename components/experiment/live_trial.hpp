@@ -17,7 +17,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "catch_trial.hpp"
+#include "manyeyes/assembly/catch_trial.hpp"
 #include "manyeyes/cell_config.hpp"
 
 namespace manyeyes {

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../recorder/recorder.hpp"
 #include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/errors.hpp"
 

@@ -10,37 +10,6 @@
 #include <sstream>
 
 namespace manyeyes {
-namespace {
-
-std::string num(double v) {
-  if (std::isinf(v)) return "infinite";
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-}  // namespace
-
-std::map<std::string, std::string> contract_metadata(const dds::ContractSet& contracts, const dds::TopicSpec& t) {
-  const auto& c = contracts.role(t.role);
-  const char* live[] = {"automatic", "manual_by_participant", "manual_by_topic"};
-  const char* dur[] = {"volatile", "transient_local", "transient", "persistent"};
-  return {{"role", t.role},
-          {"type", t.type_name},
-          {"qos_writer_profile", c.writer.profile},
-          {"qos_reader_profile", c.reader.profile},
-          {"qos_file", contracts.file()},
-          {"period_ms", c.period_ms ? num(*c.period_ms) : "event"},
-          {"deadline_ms", num(c.writer.deadline_ms)},
-          {"latency_budget_ms", num(c.reader.latency_budget_ms)},
-          {"reliability", c.writer.reliable ? "reliable" : "best_effort"},
-          {"durability", dur[c.writer.durability]},
-          {"history", c.writer.keep_all ? "keep_all" : "keep_last " + std::to_string(c.writer.depth)},
-          {"liveliness", live[c.writer.liveliness]},
-          {"lease_ms", num(c.writer.lease_ms)},
-          {"capture_stamped", c.capture_stamped ? "true" : "false"}};
-}
-
 Recorder::Recorder(dds::Node& node, RecordOptions options)
     : node_(node), opt_(std::move(options)), writer_(opt_.path, opt_.writer) {
   std::map<std::string, std::uint16_t> schema_ids;

@@ -63,7 +63,5 @@ class Recorder {
   std::atomic<std::uint64_t> file_bytes_{0}, uncompressed_bytes_{0};
 };
 
-// The channel metadata for a topic: its contract, as recorded.
-std::map<std::string, std::string> contract_metadata(const dds::ContractSet& contracts, const dds::TopicSpec& t);
 
 }  // namespace manyeyes

@@ -492,26 +492,32 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   ASSERT_EQ(run_cli(stepped + out + "/stepped1.json", "stepped1").code, 0);
   ASSERT_EQ(run_cli(stepped + out + "/stepped2.json", "stepped2").code, 0);
   EXPECT_EQ(read(out + "/stepped1.json"), read(out + "/stepped2.json"));
-  // ... and matches what the live pipeline recorded: detections per frame set to 1 mm, the
-  // lunge target to 10 mm (the live tracker saw the detections at other instants)
+  // ... and it runs the live cell's own systems: every frame set the live builder published
+  // from frames the recording holds whole gives the same regions to 1 mm, and the lunge puts
+  // the bowl where the live commander did, to 1 mm
   const auto s = load_json(out + "/stepped1.json");
   const auto live = decode_topic<ObjectDetectionsPubSubType>(out + "/run.mcap", "manyeyes/occupancy/detections");
-  std::map<unsigned long long, std::array<double, 3>> live_centroid;
-  for (const auto& d : live)
-    if (!d.detections().empty()) live_centroid[d.frame_index()] = d.detections()[0].centroid_m();
-  std::size_t compared = 0, same = 0;
-  for (const auto& d : s["detections"]) {
-    const auto it = live_centroid.find(d["frame_index"].get<unsigned long long>());
-    if (it == live_centroid.end() || d["regions"].empty()) continue;
+  std::map<unsigned long long, int> frames_of;
+  for (int cam = 0; cam < 6; ++cam)
+    for (const auto& f : decode_topic<CameraFramePubSubType>(out + "/run.mcap",
+                                                             "manyeyes/camera/" + std::to_string(cam) + "/frame"))
+      ++frames_of[f.frame_index()];
+  std::map<unsigned long long, nlohmann::json> stepped_sets;
+  for (const auto& d : s["detections"]) stepped_sets[d["frame_index"].get<unsigned long long>()] = d;
+  std::size_t compared = 0;
+  for (const auto& d : live) {
+    if (frames_of[d.frame_index()] < 6) continue;  // the recorder missed a frame of it
     ++compared;
-    double e = 0;
-    for (int k = 0; k < 3; ++k)
-      e = std::max(e, std::abs(d["regions"][0]["centroid_m"][k].get<double>() - it->second[k]));
-    same += e < 1e-3;
+    ASSERT_TRUE(stepped_sets.count(d.frame_index())) << "frame set " << d.frame_index() << " was not carved stepped";
+    const auto& regions = stepped_sets[d.frame_index()]["regions"];
+    ASSERT_EQ(regions.size(), d.detections().size()) << "frame set " << d.frame_index();
+    for (std::size_t k = 0; k < regions.size(); ++k)
+      for (int j = 0; j < 3; ++j)
+        EXPECT_NEAR(regions[k]["centroid_m"][j].get<double>(), d.detections()[k].centroid_m()[j], 1e-3)
+            << "frame set " << d.frame_index() << " region " << k << " axis " << j;
   }
-  std::cout << "stepped: " << same << " of " << compared << " frame sets identical to the live detections\n";
-  EXPECT_GT(compared, 120u);  // the sets with the object before the bowl covers it (about 5 s of them)
-  EXPECT_GE(same, compared * 95 / 100);
+  std::cout << "stepped: " << compared << " whole frame sets compared with the live detections\n";
+  EXPECT_GT(compared, 120u);  // about 5 s of frame sets
   // ... and its lunge lands on the object: the recorded truth where the bowl arrives, Δf after
   // the lunge's last step, within the catch tolerance (bowl radius - object radius = 10 mm)
   ASSERT_FALSE(s["lunge_target_m"].is_null()) << "the stepped commander never committed a lunge";
@@ -534,6 +540,7 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
             << s["lunge_target_m"][0] << ", " << s["lunge_target_m"][1] << "), live goal (" << goal[0] << ", "
             << goal[1] << ") m\n";
   EXPECT_LT(std::hypot(ex, ey), 0.010);
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(s["lunge_target_m"][j].get<double>(), goal[j], 1e-3) << "axis " << j;
 }
 
 TEST(Cli, AKilledRecordersFileIsRecovered) {

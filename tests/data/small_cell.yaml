@@ -24,6 +24,7 @@ objects:
 
 render:
   noise_sigma: 0.0
+  gain_flicker: 0.0         # no flicker either: frames compress to almost nothing
   seed: 1
 
 robot:

@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <map>
 
+#include "CameraFramePubSubTypes.h"
 #include "JointStatePubSubTypes.h"
 #include "ObjectDetectionsPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
@@ -41,39 +43,66 @@ TEST(RecordedCatch, TheSameRecordingGivesTheSameResult) {
   EXPECT_EQ(replay().to_json().dump(), replay().to_json().dump());
 }
 
-TEST(RecordedCatch, DetectionsMatchTheLiveOccupancyBuilder) {
+// The stepped replay runs the live cell's own systems: every frame set the live builder
+// published from frames the recording holds whole gives the same regions, to 1 mm.
+TEST(RecordedCatch, DetectionsMatchTheLiveOccupancyBuilderForEveryWholeFrameSet) {
   const auto r = replay();
-  std::map<unsigned long long, std::array<double, 3>> live;
-  for (const auto& d : decode_topic<ObjectDetectionsPubSubType>("manyeyes/occupancy/detections"))
-    if (!d.detections().empty()) live[d.frame_index()] = d.detections()[0].centroid_m();
-  ASSERT_GT(live.size(), 80u);
-  std::size_t compared = 0, same = 0;
-  for (const auto& d : r.detections) {
-    const auto it = live.find(d.frame_index);
-    if (it == live.end() || d.regions.empty()) continue;
+  std::map<unsigned long long, int> frames_of;  // frame index -> frames recorded
+  for (int cam = 0; cam < 6; ++cam)
+    for (const auto& f : decode_topic<CameraFramePubSubType>("manyeyes/camera/" + std::to_string(cam) + "/frame"))
+      ++frames_of[f.frame_index()];
+  std::map<std::uint64_t, const SteppedDetection*> stepped;
+  for (const auto& d : r.detections) stepped[d.frame_index] = &d;
+  const auto live = decode_topic<ObjectDetectionsPubSubType>("manyeyes/occupancy/detections");
+  ASSERT_GT(live.size(), 100u);
+  std::size_t compared = 0;
+  for (const auto& d : live) {
+    if (frames_of[d.frame_index()] < 6) continue;  // the recorder missed a frame of it
     ++compared;
-    double e = 0;
-    for (int k = 0; k < 3; ++k) e = std::max(e, std::abs(d.regions[0].centroid[k] - it->second[k]));
-    same += e < 1e-3;
+    const auto it = stepped.find(d.frame_index());
+    ASSERT_NE(it, stepped.end()) << "frame set " << d.frame_index() << ": the live builder published it, the stepped one did not";
+    const auto& regions = it->second->regions;
+    ASSERT_EQ(regions.size(), d.detections().size()) << "frame set " << d.frame_index();
+    for (std::size_t k = 0; k < regions.size(); ++k) {
+      EXPECT_EQ(regions[k].voxels, d.detections()[k].voxels()) << "frame set " << d.frame_index() << " region " << k;
+      for (int j = 0; j < 3; ++j)
+        EXPECT_NEAR(regions[k].centroid[j], d.detections()[k].centroid_m()[j], 1e-3)
+            << "frame set " << d.frame_index() << " region " << k << " axis " << j;
+    }
   }
-  EXPECT_GE(compared, live.size() * 9 / 10);
-  EXPECT_GE(same, compared * 95 / 100) << same << " of " << compared;
+  EXPECT_GE(compared, live.size() * 95 / 100) << "frame sets the recording holds whole";
 }
 
-// Compared at the last estimate that fused a measurement: after the catch the bowl hides the
-// object and both tracks coast.
-TEST(RecordedCatch, TrackedVelocityMatchesTheLiveTracker) {
+// The live and stepped tracks agree to 1 mm at every estimate of the live tracker.
+TEST(RecordedCatch, TheSteppedTrackIsTheLiveTrack) {
   const auto r = replay();
+  std::map<TimeNs, const TrackEstimate*> stepped;
+  for (const auto& t : r.tracks) stepped[t.stamp] = &t;
+  std::size_t compared = 0;
+  for (const auto& t : decode_topic<TrackedObjectPubSubType>("manyeyes/tracker/object")) {
+    if (!t.valid()) continue;
+    const auto it = stepped.find(static_cast<TimeNs>(t.stamp_ns()));
+    ASSERT_NE(it, stepped.end()) << "no stepped estimate at the live estimate's stamp " << t.stamp_ns();
+    ++compared;
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(it->second->state[j], t.position_m()[j], 1e-3) << "estimate at " << t.stamp_ns() << " axis " << j;
+  }
+  EXPECT_GT(compared, 50u);
   const TrackEstimate* last = nullptr;
   for (const auto& t : r.tracks)
     if (t.fresh) last = &t;
   ASSERT_NE(last, nullptr);
-  std::array<double, 3> live{};
-  for (const auto& t : decode_topic<TrackedObjectPubSubType>("manyeyes/tracker/object"))
-    if (t.valid() && t.fresh()) live = t.velocity_m_s();
-  EXPECT_NEAR(last->state[3], live[0], 0.010);
-  EXPECT_NEAR(last->state[4], live[1], 0.010);
   EXPECT_NEAR(last->state[4], 0.090, 0.015);  // the belt's 90 mm/s
+}
+
+// ... and the stepped commander's lunge puts the bowl where the live one did, to 1 mm.
+TEST(RecordedCatch, TheSteppedLungeTargetIsTheLiveOne) {
+  const auto r = replay();
+  ASSERT_TRUE(r.lunge_target) << "no lunge committed";
+  const auto js = decode_topic<JointStatePubSubType>("manyeyes/robot/joint_state");
+  ASSERT_FALSE(js.empty());
+  const auto goal = js.back().goal_position_m();  // the sum of the live commander's Alters
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR((*r.lunge_target)[j], goal[j], 1e-3) << "axis " << j;
 }
 
 TEST(RecordedCatch, TheLungeLandsOnTheObject) {

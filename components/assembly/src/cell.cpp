@@ -4,7 +4,7 @@
 #include <stdexcept>
 
 #include "camera_array_system.hpp"
-#include "capture/capture_component.hpp"
+#include "capture_component.hpp"
 #include "commander_system.hpp"
 #include "controller_system.hpp"
 #include "occupancy_systems.hpp"

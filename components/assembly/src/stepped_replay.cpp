@@ -15,6 +15,7 @@
 #include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/storage/mcap.hpp"
 #include "manyeyes/systems/discrete_event_executor.hpp"
+#include "occupancy_systems.hpp"
 
 namespace manyeyes {
 
@@ -57,6 +58,7 @@ typename PubSub::type decode(const std::string& file, const storage::Message& m,
 struct LiveDeliveries {
   std::map<std::uint64_t, TimeNs> detections;
   std::map<TimeNs, TimeNs> tracks;
+  std::vector<std::pair<TimeNs, unsigned>> cameras_used;  // per live set in order: capture, cameras fused
   bool has_detections = false, has_tracks = false;
 };
 
@@ -66,7 +68,9 @@ LiveDeliveries live_deliveries(const std::string& mcap) {
     const std::string type = s ? s->name : "";
     if (type == "ObjectDetections") {
       live.has_detections = true;
-      live.detections[decode<ObjectDetectionsPubSubType>(mcap, m, ch).frame_index()] = static_cast<TimeNs>(m.log_time);
+      const ObjectDetections d = decode<ObjectDetectionsPubSubType>(mcap, m, ch);
+      live.detections[d.frame_index()] = static_cast<TimeNs>(m.log_time);
+      live.cameras_used.emplace_back(static_cast<TimeNs>(d.capture_ns()), d.cameras_used());
     } else if (type == "TrackedObject") {
       live.has_tracks = true;
       live.tracks[static_cast<TimeNs>(decode<TrackedObjectPubSubType>(mcap, m, ch).stamp_ns())] =
@@ -96,7 +100,16 @@ SteppedResult replay_stepped(const std::string& mcap, const CellConfig& cell, co
       ex->add(*s);
       if (auto* c = dynamic_cast<CommanderSystem*>(s.get())) commander = c;
     }
-    ex->set_transport([&](const std::string& topic, const void* msg, TimeNs published) -> std::optional<TimeNs> {
+    ex->set_transport([&, tables = 0u](const std::string& topic, const void* msg,
+                                       TimeNs published) mutable -> std::optional<TimeNs> {
+      // The live table builder took its time over each camera's table, in the order the camera
+      // infos came: the n-th camera joined the live fusion at the first set it fused n cameras.
+      if (topic == ports::kCameraTable.topic() && live.has_detections) {
+        ++tables;
+        for (const auto& [capture, used] : live.cameras_used)
+          if (used >= tables) return std::max(capture, published);
+        return std::nullopt;  // never in the live fusion
+      }
       if (topic == ports::kObjectDetections.topic() && live.has_detections) {
         const auto it = live.detections.find(static_cast<const ObjectDetections*>(msg)->frame_index());
         if (it == live.detections.end()) return std::nullopt;

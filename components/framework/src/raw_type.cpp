@@ -1,6 +1,8 @@
 #include "manyeyes/dds/raw_type.hpp"
 
+#include <cmath>
 #include <cstring>
+#include <sstream>
 #include <stdexcept>
 
 #include "AlarmPubSubTypes.h"
@@ -125,6 +127,37 @@ const TypeInfo& type_info(const std::string& name) {
   std::string known;
   for (const auto& t : all_types()) known += (known.empty() ? "" : ", ") + t.name;
   throw std::invalid_argument("unknown type '" + name + "' (known: " + known + ")");
+}
+
+namespace {
+
+std::string num(double v) {
+  if (std::isinf(v)) return "infinite";
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+std::map<std::string, std::string> contract_metadata(const ContractSet& contracts, const TopicSpec& t) {
+  const auto& c = contracts.role(t.role);
+  const char* live[] = {"automatic", "manual_by_participant", "manual_by_topic"};
+  const char* dur[] = {"volatile", "transient_local", "transient", "persistent"};
+  return {{"role", t.role},
+          {"type", t.type_name},
+          {"qos_writer_profile", c.writer.profile},
+          {"qos_reader_profile", c.reader.profile},
+          {"qos_file", contracts.file()},
+          {"period_ms", c.period_ms ? num(*c.period_ms) : "event"},
+          {"deadline_ms", num(c.writer.deadline_ms)},
+          {"latency_budget_ms", num(c.reader.latency_budget_ms)},
+          {"reliability", c.writer.reliable ? "reliable" : "best_effort"},
+          {"durability", dur[c.writer.durability]},
+          {"history", c.writer.keep_all ? "keep_all" : "keep_last " + std::to_string(c.writer.depth)},
+          {"liveliness", live[c.writer.liveliness]},
+          {"lease_ms", num(c.writer.lease_ms)},
+          {"capture_stamped", c.capture_stamped ? "true" : "false"}};
 }
 
 }  // namespace manyeyes::dds

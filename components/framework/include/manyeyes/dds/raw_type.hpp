@@ -5,10 +5,13 @@
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
 #include <fastdds/dds/topic/TopicDataType.hpp>
+
+#include "manyeyes/dds/contracts.hpp"
 
 namespace manyeyes::dds {
 
@@ -66,5 +69,8 @@ struct TopicSpec {
   std::string role;
   std::string type_name;
 };
+
+// The channel metadata of a recorded topic: its contract, as recorded (docs/recording.md).
+std::map<std::string, std::string> contract_metadata(const ContractSet& contracts, const TopicSpec& t);
 
 }  // namespace manyeyes::dds

@@ -1,4 +1,4 @@
-#include "catch_trial.hpp"
+#include "manyeyes/assembly/catch_trial.hpp"
 
 #include <algorithm>
 #include <chrono>
