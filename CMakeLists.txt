@@ -200,7 +200,16 @@ add_library(manyeyes_cli STATIC
   components/cli/bench_occupancy.cpp
   components/cli/bench_render.cpp
   components/cli/timing_command.cpp
-  components/cli/recording_commands.cpp)
+  components/cli/recording_commands.cpp
+  components/cli/common.cpp
+  components/cli/verb_demo.cpp
+  components/cli/verb_run.cpp
+  components/cli/verb_setup.cpp
+  components/cli/verb_experiment.cpp
+  components/cli/verb_watch.cpp
+  components/cli/verb_timing.cpp
+  components/cli/verb_bench.cpp
+  components/cli/verb_recording.cpp)
 target_include_directories(manyeyes_cli PUBLIC components/cli)
 target_link_libraries(manyeyes_cli
   PUBLIC manyeyes::procedures manyeyes::recorder manyeyes::player CLI11::CLI11

@@ -4,11 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <sstream>
+#include <iostream>
 #include <stdexcept>
 
 #include "manyeyes/alter_controller.hpp"
 #include "manyeyes/dds/conversions.hpp"
-#include "manyeyes/dds/topics.hpp"
 
 namespace manyeyes {
 namespace {
@@ -21,41 +21,41 @@ constexpr double kTransitionS = 0.1;  // t_acc: half of Paul's blend at the star
 
 }  // namespace
 
-CellSession::CellSession(dds::Node& node, const CellConfig& cell)
-    : node_(node),
+CellSession::CellSession(const CellConfig& cell, const dds::ContractSet& contracts, const std::string& name)
+    : System(name),
       cell_(cell),
-      alter_(node.writer<AlterCommandPubSubType>(dds::topics::alter_command(), "alter_command")),
-      lamp_(node.writer<LampCommandPubSubType>(dds::topics::lamp(), "lamp")) {
-  node.reader<JointStatePubSubType>(dds::topics::joint_state(), "joint_state",
-                                    [this](JointState& js, const dds::SampleMeta&) {
-                                      std::lock_guard<std::mutex> lock(mutex_);
-                                      states_.push_back(js);
-                                      while (states_.size() > kStatesKept) states_.pop_front();
-                                      changed_.notify_all();
-                                    });
+      control_period_(contracts.role(ports::kAlterCommand.role).period()),
+      alter_(declare_output(ports::kAlterCommand)),
+      lamp_(declare_output(ports::kLamp)) {
+  declare_input(ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    states_.push_back(js);
+    while (states_.size() > kStatesKept) states_.pop_front();
+    changed_.notify_all();
+  });
   for (const auto& cam : cell.cameras) {
     const int id = cam.id;
-    node.reader<CameraFramePubSubType>(
-        dds::topics::camera_frame(id), "camera_frame", [this, id](CameraFrame& f, const dds::SampleMeta&) {
-          const auto w = static_cast<int>(f.width()), h = static_cast<int>(f.height());
-          if (w <= 0 || h <= 0 || f.step() != f.width() || f.pixels().size() != static_cast<std::size_t>(w) * h) {
-            node_.raise(dds::alarm_kind::kMalformedSample, dds::topics::camera_frame(id), static_cast<double>(f.pixels().size()),
-                        static_cast<double>(w) * h, "frame size does not match width x height (8-bit, unpadded)");
-            return;
-          }
-          StampedFrame sf{static_cast<TimeNs>(f.capture_ns()), cv::Mat(h, w, CV_8UC1, f.pixels().data()).clone()};
-          std::lock_guard<std::mutex> lock(mutex_);
-          auto& q = frames_[id];
-          q.push_back(std::move(sf));
-          while (q.size() > kFramesKept) q.pop_front();
-          changed_.notify_all();
-        });
+    declare_input(ports::kCameraFrame, id, [this, id](const CameraFrame& f, const systems::Receipt&) {
+      const auto w = static_cast<int>(f.width()), h = static_cast<int>(f.height());
+      if (w <= 0 || h <= 0 || f.step() != f.width() || f.pixels().size() != static_cast<std::size_t>(w) * h) {
+        raise(dds::alarm_kind::kMalformedSample, ports::kCameraFrame.topic(id), static_cast<double>(f.pixels().size()),
+              static_cast<double>(w) * h, "frame size does not match width x height (8-bit, unpadded)");
+        return;
+      }
+      StampedFrame sf{static_cast<TimeNs>(f.capture_ns()),
+                      cv::Mat(h, w, CV_8UC1, const_cast<unsigned char*>(f.pixels().data())).clone()};
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto& q = frames_[id];
+      q.push_back(std::move(sf));
+      while (q.size() > kFramesKept) q.pop_front();
+      changed_.notify_all();
+    });
   }
   // Δc: one Alter per control period, a zero Alter when there is nothing to move (the
   // controller's liveliness lease on alter_command expects the stream)
-  node.every(
-      "alter", node.contract("alter_command").period(), [this](TimeNs now) { tick(now); },
-      dds::TaskPriority::kRealtime);
+  declare_periodic(
+      "alter", control_period_, [this](TimeNs now) { tick(now); }, systems::EventPriority::kRealtime);
+  declare_alarm(dds::alarm_kind::kMalformedSample);
 }
 
 void CellSession::tick(TimeNs now) {
@@ -77,7 +77,7 @@ void CellSession::tick(TimeNs now) {
     cmd.rz_rad(step.rz);
   }
   cmd.stamp_ns(static_cast<unsigned long long>(now));
-  alter_.write(cmd, now);
+  alter_.publish(cmd, now);
 }
 
 void CellSession::wait_ready(double timeout_s) {
@@ -90,7 +90,7 @@ void CellSession::wait_ready(double timeout_s) {
     return true;
   });
   if (states_.empty())
-    throw std::runtime_error("no joint state on " + dds::topics::joint_state() + " within " +
+    throw std::runtime_error("no joint state on " + ports::kJointState.topic() + " within " +
                              std::to_string(timeout_s) + " s: is the robot (controller) running on this domain?");
   if (!ok) {
     std::string missing;
@@ -118,7 +118,7 @@ Vec3 CellSession::goal() const {
 }
 
 std::vector<AlterDelta> CellSession::plan_move(const Joints& from, const Vec3& target, double speed_m_s) const {
-  const double dc = ns_to_s(node_.contract("alter_command").period());
+  const double dc = ns_to_s(control_period_);
   // d: no axis may move more than the controller's largest step in one Alter
   const double per_step = std::min(speed_m_s * dc, cell_.robot.alter_max_step_m);
   const Rx130Kinematics kin(cell_.robot.geometry);
@@ -202,7 +202,7 @@ void CellSession::set_lamp(const LampSchedule& lamp) {
   cmd.mode(lamp.mode == LampSchedule::Mode::kOff ? 0 : lamp.mode == LampSchedule::Mode::kOn ? 1 : 2);
   cmd.origin_ns(static_cast<unsigned long long>(lamp.origin));
   cmd.half_period_ns(static_cast<unsigned long long>(lamp.half_period));
-  lamp_.write(cmd);
+  lamp_.publish(cmd);
 }
 
 std::vector<StampedFrame> CellSession::take_frames(int camera, TimeNs since) {

@@ -12,12 +12,10 @@
 
 #include <opencv2/core.hpp>
 
-#include "AlterCommandPubSubTypes.h"
-#include "CameraFramePubSubTypes.h"
-#include "JointStatePubSubTypes.h"
-#include "LampCommandPubSubTypes.h"
 #include "manyeyes/cell_config.hpp"
-#include "manyeyes/dds/node.hpp"
+#include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/systems/ports.hpp"
+#include "manyeyes/systems/system.hpp"
 #include "manyeyes/trajectory.hpp"
 #include "manyeyes/world_model.hpp"
 
@@ -28,9 +26,12 @@ struct StampedFrame {
   cv::Mat image;
 };
 
-class CellSession {
+// A system (run by the DDS executor) with a blocking API for the procedure's own thread: its
+// handlers and the API share the session's lock.
+class CellSession final : public systems::System {
  public:
-  CellSession(dds::Node& node, const CellConfig& cell);
+  // `name`: the system's (and participant's) name, the procedure's.
+  CellSession(const CellConfig& cell, const dds::ContractSet& contracts, const std::string& name);
 
   // Waits for the robot's first joint state (the goal Alters are relative to) and a frame of
   // every camera; throws std::runtime_error naming what did not arrive.
@@ -52,7 +53,7 @@ class CellSession {
   std::vector<StampedFrame> take_frames(int camera, TimeNs since);
   // The mean measured joints over the states stamped at or after `since`.
   Joints mean_joints(TimeNs since) const;
-  TimeNs now() const { return node_.clock().now(); }
+  using System::now;
 
   // When the arm was last seen standing still at the goal (move_to's return).
   TimeNs settled_at() const { return settled_at_; }
@@ -60,10 +61,10 @@ class CellSession {
  private:
   void tick(TimeNs now);
   std::vector<AlterDelta> plan_move(const Joints& from, const Vec3& target, double speed_m_s) const;
-  dds::Node& node_;
   const CellConfig& cell_;
-  dds::Writer<AlterCommand>& alter_;
-  dds::Writer<LampCommand>& lamp_;
+  TimeNs control_period_;  // Δc
+  systems::Output<AlterCommand> alter_;
+  systems::Output<LampCommand> lamp_;
   mutable std::mutex mutex_;
   std::condition_variable changed_;
   std::deque<JointState> states_;

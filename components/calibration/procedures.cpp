@@ -13,6 +13,7 @@
 #include "manyeyes/json_out.hpp"
 #include "manyeyes/assembly/cell.hpp"
 #include "cell_session.hpp"
+#include "manyeyes/runtime/dds_executor.hpp"
 #include "manyeyes/calibration.hpp"
 #include "manyeyes/calibration_file.hpp"
 #include "manyeyes/collage.hpp"
@@ -68,20 +69,20 @@ class SimulatedCell {
 struct Session {
   SteadyClock clock;
   std::unique_ptr<SimulatedCell> sim;
-  std::unique_ptr<dds::Node> node;
   std::unique_ptr<CellSession> cell;
+  std::unique_ptr<runtime::SystemNode> node;
   Session(const SetupOptions& o, const std::string& name) {
     if (!o.contracts) throw std::logic_error("SetupOptions without contracts");
     if (o.simulate) sim = std::make_unique<SimulatedCell>(o, clock);
-    node = std::make_unique<dds::Node>(name, *o.contracts, o.domain, clock);
-    cell = std::make_unique<CellSession>(*node, o.cell);
+    cell = std::make_unique<CellSession>(o.cell, *o.contracts, name);
+    node = std::make_unique<runtime::SystemNode>(*cell, *o.contracts, o.domain, clock);
     node->start();
     cell->wait_ready(kReadyTimeoutS);
   }
   ~Session() {
     node->stop();
-    cell.reset();
     node.reset();
+    cell.reset();
     sim.reset();
   }
 };
@@ -109,6 +110,55 @@ bool collage_exists(const std::string& dir) { return fs::exists(dir + "/collage_
 
 // ---- calibrate ------------------------------------------------------------------------------
 
+// One camera's solution from its sightings, written to its calibration file; its report entry.
+nlohmann::json solve_camera(const SetupOptions& o, const CameraPlacement& cam, bool delivered,
+                            const std::vector<Correspondence>& points, cv::Size seen,
+                            const std::map<std::string, int>& misses, const CalibrationSettings& settings,
+                            const std::vector<Vec3>& probes) {
+  const int id = cam.id;
+  nlohmann::json j{{"camera", id}};
+  if (!delivered) {
+    j["ok"] = false;
+    j["reason"] = "delivered no frames";
+    j["points_used"] = 0;
+    return j;
+  }
+  const cv::Size size = seen.area() > 0 ? seen : cv::Size(cam.intrinsics.width, cam.intrinsics.height);
+  const auto sol = calibrate_camera(points, size.width, size.height, settings);
+  j["ok"] = sol.ok;
+  j["points_offered"] = sol.points_offered;
+  j["points_used"] = sol.points_used;
+  j["points_hidden"] = sol.hidden_poses.size();
+  j["outliers"] = sol.outlier_poses.size();
+  j["k2_fixed"] = sol.k2_fixed;
+  j["missed"] = misses;
+  if (!sol.ok) {
+    j["reason"] = sol.reason;
+    return j;
+  }
+  const auto& k = sol.model.intrinsics();
+  j["reprojection_rms_px"] = sol.reprojection_rms_px;
+  j["worst_residual_px"] = sol.worst_residual_px;
+  j["worst_position"] = sol.worst_pose + 1;
+  j["focal_px"] = {k.fx, k.fy};
+  j["principal_point_px"] = {k.cx, k.cy};
+  j["distortion"] = {k.distortion[0], k.distortion[1]};
+  const Vec3 c = sol.model.centre();
+  j["centre_m"] = {c.x(), c.y(), c.z()};
+  CameraCalibration file{id, sol.model, sol.points_used, sol.reprojection_rms_px, utc_now(), "tsai+lm"};
+  const std::string path = calibration_path(o.calibration_dir, id);
+  write_calibration_file(path, file);
+  j["file"] = path;
+  if (cam.placed) {  // simulation: how close is the measurement to what the simulator renders
+    const auto a = compare_to_truth(sol.model, o.cell.true_model(id), probes);
+    j["focal_error_pct"] = a.focal_error_pct;
+    j["principal_point_error_px"] = a.principal_point_error_px;
+    j["centre_error_mm"] = a.centre_error_mm;
+    j["ray_error_mm"] = a.ray_error_mm;
+  }
+  return j;
+}
+
 nlohmann::json run_calibrate(const SetupOptions& o, std::ostream& log) {
   const auto t_start = std::chrono::steady_clock::now();
   const CalibrationConfig& cfg = o.cell.calibration;
@@ -118,7 +168,7 @@ nlohmann::json run_calibrate(const SetupOptions& o, std::ostream& log) {
   const std::vector<int> cameras = s.cell->cameras_delivering();
   if (cameras.empty()) throw std::runtime_error("calibrate: no camera delivers frames");
   const Vec3 start = s.cell->goal();
-  const TimeNs frame_period = s.node->contract("camera_frame").period();
+  const TimeNs frame_period = s.node->node().contract("camera_frame").period();
 
   LampSchedule lamp;
   lamp.mode = LampSchedule::Mode::kBlink;
@@ -196,51 +246,10 @@ nlohmann::json run_calibrate(const SetupOptions& o, std::ostream& log) {
   nlohmann::json report_cams = nlohmann::json::array();
   int solved = 0;
   for (const auto& cam : o.cell.cameras) {
-    const int id = cam.id;
-    nlohmann::json j{{"camera", id}};
-    if (std::find(cameras.begin(), cameras.end(), id) == cameras.end()) {
-      j["ok"] = false;
-      j["reason"] = "delivered no frames";
-      j["points_used"] = 0;
-      report_cams.push_back(j);
-      continue;
-    }
-    const cv::Size size = sizes.count(id) ? sizes[id] : cv::Size(cam.intrinsics.width, cam.intrinsics.height);
-    const auto sol = calibrate_camera(points[id], size.width, size.height, settings);
-    j["ok"] = sol.ok;
-    j["points_offered"] = sol.points_offered;
-    j["points_used"] = sol.points_used;
-    j["points_hidden"] = sol.hidden_poses.size();
-    j["outliers"] = sol.outlier_poses.size();
-    j["k2_fixed"] = sol.k2_fixed;
-    j["missed"] = misses[id];
-    if (!sol.ok) {
-      j["reason"] = sol.reason;
-      report_cams.push_back(j);
-      continue;
-    }
-    ++solved;
-    const auto& k = sol.model.intrinsics();
-    j["reprojection_rms_px"] = sol.reprojection_rms_px;
-    j["worst_residual_px"] = sol.worst_residual_px;
-    j["worst_position"] = sol.worst_pose + 1;
-    j["focal_px"] = {k.fx, k.fy};
-    j["principal_point_px"] = {k.cx, k.cy};
-    j["distortion"] = {k.distortion[0], k.distortion[1]};
-    const Vec3 c = sol.model.centre();
-    j["centre_m"] = {c.x(), c.y(), c.z()};
-    CameraCalibration file{id, sol.model, sol.points_used, sol.reprojection_rms_px, utc_now(), "tsai+lm"};
-    const std::string path = calibration_path(o.calibration_dir, id);
-    write_calibration_file(path, file);
-    j["file"] = path;
-    if (cam.placed) {  // simulation: how close is the measurement to what the simulator renders
-      const auto a = compare_to_truth(sol.model, o.cell.true_model(id), probes);
-      j["focal_error_pct"] = a.focal_error_pct;
-      j["principal_point_error_px"] = a.principal_point_error_px;
-      j["centre_error_mm"] = a.centre_error_mm;
-      j["ray_error_mm"] = a.ray_error_mm;
-    }
-    report_cams.push_back(j);
+    const bool delivered = std::find(cameras.begin(), cameras.end(), cam.id) != cameras.end();
+    report_cams.push_back(solve_camera(o, cam, delivered, points[cam.id], sizes.count(cam.id) ? sizes[cam.id] : cv::Size(),
+                                       misses[cam.id], settings, probes));
+    solved += report_cams.back()["ok"].get<bool>();
   }
   const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   nlohmann::json report{{"calibration_dir", o.calibration_dir},
@@ -301,7 +310,7 @@ nlohmann::json run_collage(const SetupOptions& o, std::ostream& log) {
   s.cell->set_lamp(LampSchedule{});  // the lamp's stalk retracted
   const Rx130Kinematics kin(o.cell.robot.geometry);
   const Vec3 start = s.cell->goal();
-  const TimeNs frame_period = s.node->contract("camera_frame").period();
+  const TimeNs frame_period = s.node->node().contract("camera_frame").period();
   log << "collage of " << cams.size() << " camera(s) from " << cfg.positions.size() << " robot poses, "
       << cfg.frames_per_pose << " frames each\n";
   Joints seed = s.cell->mean_joints(0);

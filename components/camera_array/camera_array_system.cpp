@@ -59,29 +59,8 @@ CameraArraySystem::CameraArraySystem(const CellConfig& cell, TimeNs frame_period
     c.frame.height(static_cast<uint32_t>(size.height));
     c.frame.step(static_cast<uint32_t>(size.width));
     c.frame.pixels().resize(static_cast<std::size_t>(size.area()));
-    if (!options.calibration_dir.empty()) {
-      c.info.emplace(declare_output(ports::kCameraInfo, id));
-      auto* info = &*c.info;
-      const std::string topic = ports::kCameraInfo.topic(id);
-      auto* initial = &c.initial;
-      c.calibration = std::make_unique<dds::CalibrationPublisher>(
-          options.calibration_dir, id, placement.intrinsics.width, placement.intrinsics.height,
-          [info, initial, this](CameraInfo& ci) {
-            if (attached())
-              info->publish(ci);
-            else
-              *initial = ci;  // the start-up poll: published at the first capture
-          },
-          [this, topic](const std::string& why) {
-            raise(dds::alarm_kind::kCalibrationUnreadable, topic, 0, 0, why);
-          });
-      // the start-up poll: a corrupt calibration file fails the start, as a driver's would
-      c.calibration->poll(0);
-      if (c.calibration->source().empty())
-        std::cerr << "camera " << id << ": no calibration in " << options.calibration_dir
-                  << " (run `manyeyes calibrate`): frames without camera info\n";
-    }
     cameras_.push_back(std::move(c));
+    if (!options.calibration_dir.empty()) attach_calibration(cameras_.size() - 1, options.calibration_dir, placement);
   }
   if (cameras_.empty()) throw std::runtime_error("camera array: none of the requested cameras is in the cell config");
   pool_ = std::make_unique<WorkerPool>(options.shared_renderers.empty() ? cell.render.threads : 1);
@@ -101,6 +80,29 @@ CameraArraySystem::CameraArraySystem(const CellConfig& cell, TimeNs frame_period
     });
   declare_alarm(dds::alarm_kind::kCalibrationUnreadable);
   declare_alarm(dds::alarm_kind::kMalformedSample);
+}
+
+// The camera's calibration file as its camera info (a driver's): found now, published at the
+// first capture; a later change, when it is noticed. Callbacks look the camera up by index,
+// as cameras_ may move while it is filled.
+void CameraArraySystem::attach_calibration(std::size_t k, const std::string& dir, const CameraPlacement& placement) {
+  Camera& c = cameras_[k];
+  c.info.emplace(declare_output(ports::kCameraInfo, c.id));
+  const std::string topic = ports::kCameraInfo.topic(c.id);
+  c.calibration = std::make_unique<dds::CalibrationPublisher>(
+      dir, c.id, placement.intrinsics.width, placement.intrinsics.height,
+      [this, k](CameraInfo& ci) {
+        if (attached())
+          cameras_[k].info->publish(ci);
+        else
+          cameras_[k].initial = ci;  // the start-up poll: published at the first capture
+      },
+      [this, topic](const std::string& why) { raise(dds::alarm_kind::kCalibrationUnreadable, topic, 0, 0, why); });
+  // the start-up poll: a corrupt calibration file fails the start, as a driver's would
+  c.calibration->poll(0);
+  if (c.calibration->source().empty())
+    std::cerr << "camera " << c.id << ": no calibration in " << dir
+              << " (run `manyeyes calibrate`): frames without camera info\n";
 }
 
 void CameraArraySystem::capture(TimeNs t) {
@@ -151,10 +153,10 @@ void CameraArraySystem::capture(TimeNs t) {
 nlohmann::json CameraArraySystem::report() const {
   nlohmann::json cams = nlohmann::json::array();
   for (const auto& c : cameras_)
-    cams.push_back({{"id", c.id},
-                    {"camera_info", !c.calibration || c.calibration->source().empty()
-                                        ? nlohmann::json(nullptr)
-                                        : nlohmann::json(c.calibration->source())}});
+    cams.push_back(
+        {{"id", c.id},
+         {"camera_info", !c.calibration || c.calibration->source().empty() ? nlohmann::json(nullptr)
+                                                                           : nlohmann::json(c.calibration->source())}});
   return {{"cameras", cams}, {"frame_sets", frames_}, {"lamp_lit_frame_sets", lamp_lit_frames_}};
 }
 

@@ -49,9 +49,10 @@ class CameraArraySystem final : public systems::System {
     std::optional<systems::Output<CameraInfo>> info;
     std::unique_ptr<dds::CalibrationPublisher> calibration;
     std::optional<CameraInfo> initial;  // found at construction, published at the first capture
-    CameraFrame frame;  // rendered into in place: no copy between the renderer and the writer
+    CameraFrame frame;                  // rendered into in place: no copy between the renderer and the writer
   };
   void capture(TimeNs t);
+  void attach_calibration(std::size_t k, const std::string& dir, const CameraPlacement& placement);
   Rx130Kinematics kinematics_;
   std::vector<Camera> cameras_;
   std::optional<JointState> joints_;

@@ -10,10 +10,10 @@
 #include <iostream>
 #include <thread>
 
+#include "manyeyes/assembly/stepped_replay.hpp"
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "player.hpp"
-#include "manyeyes/assembly/stepped_replay.hpp"
 #include "recorder.hpp"
 
 namespace fs = std::filesystem;

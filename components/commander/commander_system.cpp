@@ -66,8 +66,8 @@ void CommanderSystem::tick(TimeNs now) {
     std::ostringstream s;
     s << "object speed " << ev.speed_m_s * 1e3 << " mm/s on " << axis[ev.axis]
       << " breaks |v| < d/Δc = " << ev.limit_m_s * 1e3 << " mm/s (eq. 3.6): holding instead of chasing";
-    raise(dds::alarm_kind::kInterceptConstraint, ports::kTrackedObject.topic(), ev.speed_m_s * 1e3,
-          ev.limit_m_s * 1e3, s.str());
+    raise(dds::alarm_kind::kInterceptConstraint, ports::kTrackedObject.topic(), ev.speed_m_s * 1e3, ev.limit_m_s * 1e3,
+          s.str());
   }
   AlterCommand cmd;
   cmd.sequence_number(++sequence_);

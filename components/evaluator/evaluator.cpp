@@ -310,11 +310,8 @@ Evaluator::Warmup Evaluator::warmup() const {
   return w;
 }
 
-nlohmann::json Evaluator::report_at(TimeNs until) const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  const Warmup warm = warmup();
-  const TimeNs warmup_end_ = warm.end;
-  nlohmann::json j;
+// The catch, the lags against their models and every topic's rate (report_at, mutex_ held).
+void Evaluator::report_catch(nlohmann::json& j) const {
   const double bowl_r = run_.cell.robot.geometry.tool_radius_m;
   const double obj_r = run_.cell.objects.empty() ? 0.0 : run_.cell.objects[0].radius_m;
   const double tolerance_mm = 1e3 * (bowl_r - obj_r);
@@ -363,6 +360,10 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
     if (c.period_ms) t["contract_period_ms"] = *c.period_ms;
     j["topics"][s["topic"].get<std::string>()] = t;
   }
+}
+
+// Alarms: counts, the steady state and its attribution to pauses of the machine, episodes.
+void Evaluator::report_alarms(nlohmann::json& j, TimeNs warmup_end_) const {
   j["alarms"] = nlohmann::json::object();
   for (const auto& [k, v] : alarms_) j["alarms"][k] = v;
   // Steady state: every alarm after the warm-up. Each is also attributed: to a pause of the
@@ -370,7 +371,7 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
   // attributed alarm is still a contract the cell did not keep.
   std::map<std::string, long> steady, by_host, unexplained;
   std::map<std::string, std::map<std::string, long>> steady_by_topic;
-  std::map<std::size_t, bool> episode_explained;  // steady episodes: all their samples explained
+  std::map<std::size_t, bool> episode_explained;                   // steady episodes: all their samples explained
   std::map<std::size_t, std::pair<double, double>> episode_pause;  // pause overlap, pause needed (ms)
   const std::vector<HostStall> stalls =
       host_stalls_ && host_stalls_->realtime() ? host_stalls_->stalls() : std::vector<HostStall>{};
@@ -384,9 +385,9 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
     steady[a.kind] += a.count;
     steady_by_topic[a.topic][a.kind] += a.count;
     const auto pit = period_of_topic.find(a.topic);
-    const auto span = alarm_span(a.kind, a.measured, a.contract,
-                                 pit == period_of_topic.end() ? std::nullopt : std::optional<double>(pit->second),
-                                 a.first, a.stamp);
+    const auto span =
+        alarm_span(a.kind, a.measured, a.contract,
+                   pit == period_of_topic.end() ? std::nullopt : std::optional<double>(pit->second), a.first, a.stamp);
     const auto overlap = span ? largest_overlap(*span, stalls) : std::nullopt;
     const bool explained = overlap && overlap->overlap >= span->excess;
     (explained ? by_host : unexplained)[a.kind] += a.count;
@@ -427,7 +428,8 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
       h["longest_ms"] = longest;
       h["over_3ms"] = over3;
       std::vector<HostStall> top = all;
-      std::sort(top.begin(), top.end(), [](const HostStall& a, const HostStall& b) { return a.duration() > b.duration(); });
+      std::sort(top.begin(), top.end(),
+                [](const HostStall& a, const HostStall& b) { return a.duration() > b.duration(); });
       if (top.size() > 10) top.resize(10);
       h["longest"] = nlohmann::json::array();
       for (const auto& s : top)
@@ -461,6 +463,9 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
       j["alarm_episodes"].back()["pause_needed_ms"] = pp->second.second;
     }
   }
+}
+
+void Evaluator::report_deadline_episodes(nlohmann::json& j, TimeNs warmup_end_) const {
   j["alarm_episodes_total"] = alarm_episodes_.size();
   // After the warm-up, deadline misses grouped into episodes (misses under 200 ms apart are one):
   // a machine that stalls for a moment misses on every endpoint at once, one short episode; a
@@ -486,6 +491,10 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
     j["deadline_miss_episodes"] = {
         {"alarms", misses.size()}, {"episodes", episodes}, {"total_ms", span_ms}, {"longest_ms", longest_ms}};
   }
+}
+
+// Per minute (rates, RSS) and the machine the run was on.
+void Evaluator::report_minutes_and_platform(nlohmann::json& j, TimeNs until) const {
   // Per minute: every topic's rate and the RSS at its end (the last, partial minute ends now).
   {
     std::vector<Minute> marks = minutes_;
@@ -535,6 +544,17 @@ nlohmann::json Evaluator::report_at(TimeNs until) const {
                      {"damon_on", p.damon_on},
                      {"damon_sample_ms", p.damon_sample_ms ? nlohmann::json(*p.damon_sample_ms) : nlohmann::json()}};
   }
+}
+
+nlohmann::json Evaluator::report_at(TimeNs until) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const Warmup warm = warmup();
+  const TimeNs warmup_end_ = warm.end;
+  nlohmann::json j;
+  report_catch(j);
+  report_alarms(j, warmup_end_);
+  report_deadline_episodes(j, warmup_end_);
+  report_minutes_and_platform(j, until);
   j["run_start_ns"] = run_.run_start;
   j["measured_s"] = ns_to_s(until - run_.run_start);
   j["warmup_s"] = ns_to_s(warmup_end_ - run_.run_start);

@@ -74,6 +74,11 @@ class Evaluator final : public dds::Component {
   std::vector<double> pickup_waits_ms() const;
 
  private:
+  // the parts of report_at (mutex_ held)
+  void report_catch(nlohmann::json& j) const;
+  void report_alarms(nlohmann::json& j, TimeNs warmup_end) const;
+  void report_deadline_episodes(nlohmann::json& j, TimeNs warmup_end) const;
+  void report_minutes_and_platform(nlohmann::json& j, TimeNs until) const;
   void on_joint_state(const JointState& js);
   dds::Node& node_;
   dds::RunContext run_;

@@ -12,11 +12,11 @@
 #include <sstream>
 #include <thread>
 
+#include "controller_system.hpp"
 #include "evaluator.hpp"
 #include "manyeyes/errors.hpp"
 #include "manyeyes/statistics.hpp"
 #include "plot.hpp"
-#include "controller_system.hpp"
 
 namespace manyeyes {
 
@@ -68,21 +68,9 @@ nlohmann::json summarise(const Point& p) {
     det_away.insert(det_away.end(), r.detection_error_away_mm.begin(), r.detection_error_away_mm.end());
     det_over.insert(det_over.end(), r.detection_error_overhead_mm.begin(), r.detection_error_overhead_mm.end());
     without_object += r.sets_without_object;
-    runs.push_back({{"seed", p.spec.seed + k},
-                    {"caught", r.caught},
-                    {"outcome", r.outcome},
-                    {"error_mm", r.error_mm >= 0 ? nlohmann::json(r.error_mm) : nlohmann::json(nullptr)},
-                    {"speed_mean_mm_s", r.speed_mean_mm_s},
-                    {"speed_stdev_mm_s", r.speed_stdev_mm_s},
-                    {"touchdown_s", r.touchdown_s >= 0 ? nlohmann::json(r.touchdown_s) : nlohmann::json(nullptr)},
-                    {"impact_in_ms", r.impact_in_ms},
-                    {"impact_sigma_mm", r.impact_sigma_mm},
-                    {"lunges_deferred", r.lunges_deferred},
-                    {"frame_sets", r.frame_sets},
-                    {"alters_rejected", r.alters_rejected},
-                    {"first_rejection", r.first_rejection},
-                    {"phase_at_end", r.phase_at_end},
-                    {"wall_s", r.wall_s}});
+    nlohmann::json run = r.to_json();
+    run["seed"] = p.spec.seed + k;
+    runs.push_back(run);
     if (!r.report_file.empty()) runs.back()["report_file"] = r.report_file;
   }
   const auto [smin, smax] = std::minmax_element(speed.begin(), speed.end());
@@ -124,27 +112,10 @@ nlohmann::json summarise(const Point& p) {
   return j;
 }
 
-}  // namespace
-
-TrialTiming nominal_timing(const dds::ContractSet& contracts, const RobotConfig& robot, LagModel lags) {
-  TrialTiming t;
-  t.frame_period = contracts.role("camera_frame").period();       // Δs
-  t.tracking_period = contracts.role("tracked_object").period();  // Δq
-  t.control_period = contracts.role("alter_command").period();    // Δc
-  t.controller_cycle = contracts.role("joint_state").period();    // the 16 ms trajectory cycle
-  t.motion_lag = motion_lag(contracts, robot);                    // Δf
-  t.joint_state_deadline = ms_to_ns(contracts.role("joint_state").writer.deadline_ms);
-  t.lags = lags;
-  // ours: capture to detections within the occupancy builder's budget (an upper bound: the
-  // live runs measure 6-10 ms, see docs/timing.md)
-  t.our_processing_lag = ms_to_ns(contracts.role("object_detections").reader.latency_budget_ms);
-  return t;
-}
-
-nlohmann::json run_catch_experiment(const CellConfig& cell, int all_cameras, const dds::ContractSet& contracts,
-                                    const CatchExperimentOptions& o, const CatchTrialRunner& trial,
-                                    std::ostream& progress) {
-  const auto wall0 = std::chrono::steady_clock::now();
+// The experiment's points: Table 3.2's six cells, then (with sweeps) speed, Δq, Δf and
+// camera count for the seed's lags and ours.
+std::vector<Point> experiment_points(const CellConfig& cell, int all_cameras, const dds::ContractSet& contracts,
+                                     const CatchExperimentOptions& o) {
   std::vector<Point> points;
   auto point = [&](const std::string& sweep, double x, LagModel lags, double speed_mm_s, int runs) {
     Point p;
@@ -195,19 +166,17 @@ nlohmann::json run_catch_experiment(const CellConfig& cell, int all_cameras, con
       }
     }
   }
-  const RobotConfig& robot = cell.robot;
-  const TimeNs cycle = points[0].spec.timing.controller_cycle;
-  if (robot.motion_lag_spread_ms >= 0 &&
-      (ms_to_ns(robot.motion_lag_spread_ms) < cycle || ms_to_ns(robot.motion_lag_spread_ms) > 2 * cycle))
-    throw InputError(cell.source_file, "robot.motion_lag_spread_ms", std::to_string(robot.motion_lag_spread_ms) + " ms",
-                     "must be within one and two controller cycles (" + std::to_string(ns_to_ms(cycle)) + " to " +
-                         std::to_string(ns_to_ms(2 * cycle)) + " ms)");
+  return points;
+}
+
+struct Job {
+  std::size_t point;
+  int run;
+  CatchTrialSpec spec;
+};
+
+std::vector<Job> experiment_jobs(std::vector<Point>& points, const CatchExperimentOptions& o) {
   // the runs: each its own seed (noise and speed variation), computed `jobs` at a time
-  struct Job {
-    std::size_t point;
-    int run;
-    CatchTrialSpec spec;
-  };
   std::vector<Job> jobs;
   for (std::size_t i = 0; i < points.size(); ++i) {
     points[i].results.resize(points[i].runs);
@@ -223,6 +192,13 @@ nlohmann::json run_catch_experiment(const CellConfig& cell, int all_cameras, con
       jobs.push_back({i, k, s});
     }
   }
+  return jobs;
+}
+
+// Runs the jobs `o.jobs` at a time (one at a time live) into their points; the simulated
+// seconds they covered. The first run's error stops the others and is rethrown.
+double run_jobs(std::vector<Point>& points, const std::vector<Job>& jobs, const CatchExperimentOptions& o,
+                const CatchTrialRunner& trial, std::ostream& progress) {
   std::atomic<std::size_t> next{0};
   std::mutex out_mutex;
   std::size_t finished = 0;
@@ -268,6 +244,87 @@ nlohmann::json run_catch_experiment(const CellConfig& cell, int all_cameras, con
   for (auto& t : threads) t.join();
   if (failure) std::rethrow_exception(failure);
 
+  return simulated_s;
+}
+
+void write_plots(nlohmann::json& result, const nlohmann::json& sweeps, const CatchExperimentOptions& o) {
+  if (o.plot_dir.empty()) return;
+  {
+    std::filesystem::create_directories(o.plot_dir);
+    BarPlot bars;
+    bars.title = "Table 3.2: catch rate per cell (" + std::string(to_string(o.table_lags)) + " lags)";
+    bars.y_label = "catch rate (%)";
+    PlotSeries ours{"manyeyes", {}}, seed{"seed", {}};
+    for (const auto& c : result["cells"]) {
+      std::ostringstream g;
+      g << "Δq " << c["dq_ms"].get<double>() << ", " << std::lround(c["nominal_speed_mm_s"].get<double>());
+      bars.groups.push_back(g.str());
+      ours.points.emplace_back(0, c["catch_rate_pct"].get<double>());
+      seed.points.emplace_back(0, 100.0);
+    }
+    bars.series = {ours, seed};
+    const std::string table_svg = o.plot_dir + "/catch_table.svg";
+    write_bar_plot(table_svg, bars);
+    result["plots"]["table"] = table_svg;
+    static const std::map<std::string, std::string> x_labels = {{"speed", "object speed (mm/s)"},
+                                                                {"dq", "tracking period Δq (ms)"},
+                                                                {"df", "motion lag Δf (ms)"},
+                                                                {"cameras", "cameras"}};
+    for (const auto& [name, pts] : sweeps.items()) {
+      LinePlot plot;
+      plot.title = "catch rate against " + x_labels.at(name);
+      plot.x_label = x_labels.at(name);
+      plot.y_label = "catch rate (%)";
+      std::vector<std::string> names;
+      for (const auto& p : pts)
+        if (std::find(names.begin(), names.end(), p["series"]) == names.end()) names.push_back(p["series"]);
+      for (const auto& n : names) {
+        PlotSeries s{n, {}};
+        for (const auto& p : pts)
+          if (p["series"] == n) s.points.emplace_back(p["x"].get<double>(), p["catch_rate_pct"].get<double>());
+        plot.series.push_back(s);
+      }
+      if (name == "speed")
+        plot.markers.emplace_back(result["timing"]["intercept_limit_mm_s"].get<double>(), "d/Δc (3.6)");
+      const std::string path = o.plot_dir + "/catch_vs_" + name + ".svg";
+      write_line_plot(path, plot);
+      result["plots"][name] = path;
+    }
+  }
+}
+
+}  // namespace
+
+TrialTiming nominal_timing(const dds::ContractSet& contracts, const RobotConfig& robot, LagModel lags) {
+  TrialTiming t;
+  t.frame_period = contracts.role("camera_frame").period();       // Δs
+  t.tracking_period = contracts.role("tracked_object").period();  // Δq
+  t.control_period = contracts.role("alter_command").period();    // Δc
+  t.controller_cycle = contracts.role("joint_state").period();    // the 16 ms trajectory cycle
+  t.motion_lag = motion_lag(contracts, robot);                    // Δf
+  t.joint_state_deadline = ms_to_ns(contracts.role("joint_state").writer.deadline_ms);
+  t.lags = lags;
+  // ours: capture to detections within the occupancy builder's budget (an upper bound: the
+  // live runs measure 6-10 ms, see docs/timing.md)
+  t.our_processing_lag = ms_to_ns(contracts.role("object_detections").reader.latency_budget_ms);
+  return t;
+}
+
+nlohmann::json run_catch_experiment(const CellConfig& cell, int all_cameras, const dds::ContractSet& contracts,
+                                    const CatchExperimentOptions& o, const CatchTrialRunner& trial,
+                                    std::ostream& progress) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  std::vector<Point> points = experiment_points(cell, all_cameras, contracts, o);
+  const RobotConfig& robot = cell.robot;
+  const TimeNs cycle = points[0].spec.timing.controller_cycle;
+  if (robot.motion_lag_spread_ms >= 0 &&
+      (ms_to_ns(robot.motion_lag_spread_ms) < cycle || ms_to_ns(robot.motion_lag_spread_ms) > 2 * cycle))
+    throw InputError(cell.source_file, "robot.motion_lag_spread_ms", std::to_string(robot.motion_lag_spread_ms) + " ms",
+                     "must be within one and two controller cycles (" + std::to_string(ns_to_ms(cycle)) + " to " +
+                         std::to_string(ns_to_ms(2 * cycle)) + " ms)");
+  const std::vector<Job> jobs = experiment_jobs(points, o);
+  const double simulated_s = run_jobs(points, jobs, o, trial, progress);
+
   nlohmann::json result;
   const TrialTiming nominal = nominal_timing(contracts, cell.robot, o.table_lags);
   result["timing"] = {{"frame_period_ms", ns_to_ms(nominal.frame_period)},
@@ -300,48 +357,7 @@ nlohmann::json run_catch_experiment(const CellConfig& cell, int all_cameras, con
   result["simulated_s"] = simulated_s;
   result["faster_than_real_time"] = simulated_s / wall;
 
-  if (!o.plot_dir.empty()) {
-    std::filesystem::create_directories(o.plot_dir);
-    BarPlot bars;
-    bars.title = "Table 3.2: catch rate per cell (" + std::string(to_string(o.table_lags)) + " lags)";
-    bars.y_label = "catch rate (%)";
-    PlotSeries ours{"manyeyes", {}}, seed{"seed", {}};
-    for (const auto& c : result["cells"]) {
-      std::ostringstream g;
-      g << "Δq " << c["dq_ms"].get<double>() << ", " << std::lround(c["nominal_speed_mm_s"].get<double>());
-      bars.groups.push_back(g.str());
-      ours.points.emplace_back(0, c["catch_rate_pct"].get<double>());
-      seed.points.emplace_back(0, 100.0);
-    }
-    bars.series = {ours, seed};
-    const std::string table_svg = o.plot_dir + "/catch_table.svg";
-    write_bar_plot(table_svg, bars);
-    result["plots"]["table"] = table_svg;
-    static const std::map<std::string, std::string> x_labels = {{"speed", "object speed (mm/s)"},
-                                                                {"dq", "tracking period Δq (ms)"},
-                                                                {"df", "motion lag Δf (ms)"},
-                                                                {"cameras", "cameras"}};
-    for (auto& [name, pts] : sweeps.items()) {
-      LinePlot plot;
-      plot.title = "catch rate against " + x_labels.at(name);
-      plot.x_label = x_labels.at(name);
-      plot.y_label = "catch rate (%)";
-      std::vector<std::string> names;
-      for (const auto& p : pts)
-        if (std::find(names.begin(), names.end(), p["series"]) == names.end()) names.push_back(p["series"]);
-      for (const auto& n : names) {
-        PlotSeries s{n, {}};
-        for (const auto& p : pts)
-          if (p["series"] == n) s.points.emplace_back(p["x"].get<double>(), p["catch_rate_pct"].get<double>());
-        plot.series.push_back(s);
-      }
-      if (name == "speed")
-        plot.markers.emplace_back(result["timing"]["intercept_limit_mm_s"].get<double>(), "d/Δc (3.6)");
-      const std::string path = o.plot_dir + "/catch_vs_" + name + ".svg";
-      write_line_plot(path, plot);
-      result["plots"][name] = path;
-    }
-  }
+  write_plots(result, sweeps, o);
   return result;
 }
 

@@ -69,9 +69,9 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
     slots_[r.slot].last_frame = std::max(slots_[r.slot].last_frame, now());
     report_.cameras[r.slot].camera_info = r.source;
   });
-  for (auto k : {dds::alarm_kind::kMalformedSample, dds::alarm_kind::kCameraUncalibrated,
-                 dds::alarm_kind::kCameraDropped, dds::alarm_kind::kFrameSetDropped,
-                 dds::alarm_kind::kRobotPoseUnknown})
+  for (auto k :
+       {dds::alarm_kind::kMalformedSample, dds::alarm_kind::kCameraUncalibrated, dds::alarm_kind::kCameraDropped,
+        dds::alarm_kind::kFrameSetDropped, dds::alarm_kind::kRobotPoseUnknown})
     declare_alarm(k);
 }
 
@@ -281,8 +281,8 @@ void Carver::carve(const AssembledFrameSet& set) {
     if (!set.frames[s].empty()) frames[s] = &set.frames[s];
   CarveResult result;
   for (const auto s : builder_.process(frames, &robot, result))
-    raise(dds::alarm_kind::kBackgroundMismatch, manyeyes::ports::kCameraFrame.topic(camera_ids_[s]),
-          set.frames[s].cols, 0, "background and frame sizes differ");
+    raise(dds::alarm_kind::kBackgroundMismatch, manyeyes::ports::kCameraFrame.topic(camera_ids_[s]), set.frames[s].cols,
+          0, "background and frame sizes differ");
   const TimeNs done = now();
   std::size_t truncated = 0;
   ObjectDetections out = dds::to_object_detections(

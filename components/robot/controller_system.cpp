@@ -6,9 +6,9 @@
 namespace manyeyes {
 
 nlohmann::json ControllerReport::to_json() const {
-  return {{"alters_applied", alters_applied},       {"alters_rejected", alters_rejected},
-          {"alters_lost", alters_lost},             {"pipeline_delay_ms", pipeline_delay_ms},
-          {"delay_jitter_ms", delay_jitter_ms},     {"alters_bunched", alters_bunched}};
+  return {{"alters_applied", alters_applied},   {"alters_rejected", alters_rejected},
+          {"alters_lost", alters_lost},         {"pipeline_delay_ms", pipeline_delay_ms},
+          {"delay_jitter_ms", delay_jitter_ms}, {"alters_bunched", alters_bunched}};
 }
 
 TimeNs motion_lag(const dds::ContractSet& contracts, const RobotConfig& robot) {
@@ -40,8 +40,7 @@ ControllerTiming controller_timing(const dds::ContractSet& contracts, const Cell
   return t;
 }
 
-ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTiming& timing, TimeNs start,
-                                   unsigned seed)
+ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTiming& timing, TimeNs start, unsigned seed)
     : System("robot"),
       controller_(Rx130Kinematics(cell.robot.geometry), cell.robot.home, cell.robot.alter_max_step_m, timing.cycle,
                   timing.motion_lag, (start / timing.cycle) * timing.cycle, timing.spread, seed),

@@ -5,12 +5,9 @@
 namespace manyeyes {
 
 nlohmann::json TrackerReport::to_json() const {
-  return {{"measurements", counters.measurements},
-          {"gated_out", counters.gated_out},
-          {"size_rejected", counters.size_rejected},
-          {"out_of_order", counters.out_of_order},
-          {"reacquired", counters.reacquired},
-          {"model", model},
+  return {{"measurements", counters.measurements},   {"gated_out", counters.gated_out},
+          {"size_rejected", counters.size_rejected}, {"out_of_order", counters.out_of_order},
+          {"reacquired", counters.reacquired},       {"model", model},
           {"valid_estimates", valid_estimates}};
 }
 

@@ -9,10 +9,12 @@
 #include "ObjectDetectionsPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
+#include "catch_experiment.hpp"
+#include "manyeyes/assembly/catch_trial.hpp"
+#include "manyeyes/assembly/stepped_replay.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/storage/mcap.hpp"
-#include "manyeyes/assembly/stepped_replay.hpp"
 #include "support/recordings.hpp"
 
 using namespace manyeyes;
@@ -60,7 +62,8 @@ TEST(RecordedCatch, DetectionsMatchTheLiveOccupancyBuilderForEveryWholeFrameSet)
     if (frames_of[d.frame_index()] < 6) continue;  // the recorder missed a frame of it
     ++compared;
     const auto it = stepped.find(d.frame_index());
-    ASSERT_NE(it, stepped.end()) << "frame set " << d.frame_index() << ": the live builder published it, the stepped one did not";
+    ASSERT_NE(it, stepped.end()) << "frame set " << d.frame_index()
+                                 << ": the live builder published it, the stepped one did not";
     const auto& regions = it->second->regions;
     ASSERT_EQ(regions.size(), d.detections().size()) << "frame set " << d.frame_index();
     for (std::size_t k = 0; k < regions.size(); ++k) {
@@ -120,4 +123,26 @@ TEST(RecordedCatch, TheLungeLandsOnTheObject) {
   const double ey = r.lunge_target->y() - (o.position_m()[1] + dt * o.velocity_m_s()[1]);
   EXPECT_LT(std::hypot(ex, ey), 0.010) << "lunge error " << 1e3 * std::hypot(ex, ey) << " mm";
   EXPECT_NEAR(r.lunge_target->z(), 0.004, 1e-6);  // the bowl's rim at the table
+}
+
+// The catch experiment runs the live cell's systems on the discrete-event executor: the same
+// scenario and seed give the same run, figure for figure, and the small cell catches.
+TEST(CatchTrial, TheSameSpecGivesAByteIdenticalReportAndACatch) {
+  const CellConfig cell = load_cell_config(kSrc + "/tests/data/small_cell.yaml");
+  const CatchCell catch_cell(cell, kSrc + "/tests/data/catch_small_calibration",
+                             kSrc + "/tests/data/catch_small_backgrounds");
+  CatchTrialSpec spec;
+  spec.timing = nominal_timing(contracts(), cell.robot, LagModel::kOurs);
+  spec.speed_m_s = 0.09;
+  spec.seed = 7;
+  const CatchTrialResult a = run_catch_trial(catch_cell, spec);
+  const CatchTrialResult b = run_catch_trial(catch_cell, spec);
+  EXPECT_EQ(a.to_json(false).dump(), b.to_json(false).dump());
+  EXPECT_TRUE(a.caught) << a.to_json().dump(1);
+  EXPECT_GT(a.frame_sets, 30);
+  EXPECT_EQ(a.frames_skipped, 0);  // our lags: every frame set processed
+  spec.timing.lags = LagModel::kSeed;
+  const CatchTrialResult seed = run_catch_trial(catch_cell, spec);
+  EXPECT_GT(seed.frames_skipped, 0) << "the seed's 23 Hz pipeline skips frames";
+  EXPECT_TRUE(seed.caught) << seed.to_json().dump(1);
 }

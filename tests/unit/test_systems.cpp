@@ -128,9 +128,8 @@ struct AssemblerRig {
   TimeNs period = contracts().role("camera_frame").period();
   AssemblerRig() {
     ex.add(assembler);
-    ex.tap(ports::kFrameSet.topic(), [this](const void* m, TimeNs) {
-      released.push_back(*static_cast<const AssembledFrameSet*>(m));
-    });
+    ex.tap(ports::kFrameSet.topic(),
+           [this](const void* m, TimeNs) { released.push_back(*static_cast<const AssembledFrameSet*>(m)); });
   }
   void ready(std::size_t slot, TimeNs at) { ex.inject(ports::kCameraReady, 0, CameraReady{slot, "test"}, at, at); }
   TimeNs capture(std::uint64_t index) const { return kStart + static_cast<TimeNs>(index) * period; }
@@ -152,7 +151,9 @@ TEST(FrameSetAssembler, ReleasesASetWhenEveryLiveCameraDeliveredWithTheJointStat
   ASSERT_EQ(r.c.cameras.size(), 6u);
   for (std::size_t s = 0; s < 6; ++s) r.ready(s, kStart);
   // joint states every 16 ms; capture 1 lies 2 ms after one of them
-  for (int k = 0; k < 8; ++k) r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs, Joints{double(k)}), 0, kStart + k * 16 * kNsPerMs);
+  for (int k = 0; k < 8; ++k)
+    r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs, Joints{double(k)}), 0,
+                kStart + k * 16 * kNsPerMs);
   r.frames(1, {0, 1, 2, 3, 4});
   r.ex.run_until(r.capture(1) + 5 * kNsPerMs);
   EXPECT_TRUE(r.released.empty()) << "released before camera 5 delivered";
@@ -175,10 +176,11 @@ TEST(FrameSetAssembler, ReleasesASetWhenEveryLiveCameraDeliveredWithTheJointStat
 TEST(FrameSetAssembler, AnIncompleteSetGoesWhenTwoNewerBeganAndTooFewCamerasIsDroppedAndAlarmed) {
   AssemblerRig r;
   for (std::size_t s = 0; s < 6; ++s) r.ready(s, kStart);
-  for (int k = 0; k < 20; ++k) r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs), 0, kStart + k * 16 * kNsPerMs);
+  for (int k = 0; k < 20; ++k)
+    r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs), 0, kStart + k * 16 * kNsPerMs);
   r.frames(1, {0, 1, 2, 3, 4, 5});
-  r.frames(2, {0, 1, 2, 3});     // four of six: enough (min_cameras 3) once superseded
-  r.frames(3, {0, 1});           // two: too few
+  r.frames(2, {0, 1, 2, 3});  // four of six: enough (min_cameras 3) once superseded
+  r.frames(3, {0, 1});        // two: too few
   r.frames(4, {0, 1, 2, 3, 4, 5});
   r.frames(5, {0, 1, 2, 3, 4, 5});
   r.ex.run_until(r.capture(6));
@@ -198,13 +200,15 @@ TEST(FrameSetAssembler, AnIncompleteSetGoesWhenTwoNewerBeganAndTooFewCamerasIsDr
 
 TEST(FrameSetAssembler, FramesBeforeTheTableAreNotFusedAndASilentCameraLeavesAfterThreePeriods) {
   AssemblerRig r;
-  for (int k = 0; k < 40; ++k) r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs), 0, kStart + k * 16 * kNsPerMs);
+  for (int k = 0; k < 40; ++k)
+    r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs), 0, kStart + k * 16 * kNsPerMs);
   r.frames(1, {0, 1, 2, 3, 4, 5});  // no camera ready yet
   r.ex.run_until(r.capture(2));
   EXPECT_TRUE(r.released.empty());
   EXPECT_EQ(r.alarms(dds::alarm_kind::kCameraUncalibrated), 6);  // once per camera
   for (std::size_t s = 0; s < 6; ++s) r.ready(s, r.capture(2));
-  for (std::uint64_t i = 3; i < 10; ++i) r.frames(i, i < 5 ? std::vector<int>{0, 1, 2, 3, 4, 5} : std::vector<int>{0, 1, 2, 3, 4});
+  for (std::uint64_t i = 3; i < 10; ++i)
+    r.frames(i, i < 5 ? std::vector<int>{0, 1, 2, 3, 4, 5} : std::vector<int>{0, 1, 2, 3, 4});
   r.ex.run_until(r.capture(10));
   const auto rep = r.assembler.typed_report();
   EXPECT_EQ(rep.cameras[0].frames_uncalibrated, 1);
@@ -258,10 +262,11 @@ TEST(TrackerSystem, EstimatesEveryDeltaQAsItsLogicDrivenByHand) {
   DiscreteEventExecutor ex(kStart);
   ex.add(tracker);
   std::vector<TrackedObject> out;
-  ex.tap(ports::kTrackedObject.topic(), [&](const void* m, TimeNs) { out.push_back(*static_cast<const TrackedObject*>(m)); });
+  ex.tap(ports::kTrackedObject.topic(),
+         [&](const void* m, TimeNs) { out.push_back(*static_cast<const TrackedObject*>(m)); });
   const TimeNs dq = contracts().role("tracked_object").period();  // Δq
   const TimeNs ds = contracts().role("camera_frame").period();    // Δs
-  const TimeNs lag = 17 * kNsPerMs;                                 // Δl of every set
+  const TimeNs lag = 17 * kNsPerMs;                               // Δl of every set
   TrackerLogic by_hand(c.tracker, c.table_height_m);
   std::vector<std::pair<TimeNs, DetectionSet>> arrivals;
   for (int i = 1; i <= 40; ++i) {
@@ -297,7 +302,8 @@ TEST(CommanderSystem, SendsNothingBeforeTheGoalThenOneAlterEveryDeltaCInSequence
   DiscreteEventExecutor ex(kStart);
   ex.add(commander);
   std::vector<AlterCommand> alters;
-  ex.tap(ports::kAlterCommand.topic(), [&](const void* m, TimeNs) { alters.push_back(*static_cast<const AlterCommand*>(m)); });
+  ex.tap(ports::kAlterCommand.topic(),
+         [&](const void* m, TimeNs) { alters.push_back(*static_cast<const AlterCommand*>(m)); });
   const TimeNs dc = contracts().role("alter_command").period();  // Δc
   ex.run_until(kStart + 10 * dc);
   EXPECT_TRUE(alters.empty()) << "Alters are relative: none before the robot's goal is known";
@@ -364,7 +370,8 @@ TEST(ControllerSystem, ReportsItsJointsEveryCycleAndRefusesOversizedAndAlarmsLos
   DiscreteEventExecutor ex(kStart);
   ex.add(robot);
   std::vector<JointState> states;
-  ex.tap(ports::kJointState.topic(), [&](const void* m, TimeNs) { states.push_back(*static_cast<const JointState*>(m)); });
+  ex.tap(ports::kJointState.topic(),
+         [&](const void* m, TimeNs) { states.push_back(*static_cast<const JointState*>(m)); });
   ex.run_until(kStart + 4 * timing.cycle);
   ASSERT_EQ(states.size(), 4u);
   const Vec3 home(states[0].goal_position_m()[0], states[0].goal_position_m()[1], states[0].goal_position_m()[2]);

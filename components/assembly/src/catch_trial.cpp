@@ -36,6 +36,39 @@ const char* to_string(LagModel m) {
   return "?";
 }
 
+nlohmann::json CatchTrialResult::to_json(bool with_wall) const {
+  auto or_null = [](double v) { return v >= 0 ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  nlohmann::json j = {{"caught", caught},
+                      {"outcome", outcome},
+                      {"error_mm", or_null(error_mm)},
+                      {"tolerance_mm", tolerance_mm},
+                      {"speed_mean_mm_s", speed_mean_mm_s},
+                      {"speed_stdev_mm_s", speed_stdev_mm_s},
+                      {"touchdown_s", or_null(touchdown_s)},
+                      {"impact_in_ms", impact_in_ms},
+                      {"impact_sigma_mm", impact_sigma_mm},
+                      {"lunges_deferred", lunges_deferred},
+                      {"frame_sets", frame_sets},
+                      {"frames_skipped", frames_skipped},
+                      {"alters", alters},
+                      {"alters_rejected", alters_rejected},
+                      {"first_rejection", first_rejection},
+                      {"replans", replans},
+                      {"constraint_violations", constraint_violations},
+                      {"phase_at_end", phase_at_end},
+                      {"estimate_error_mm", estimate_error_mm},
+                      {"velocity_error_mm", velocity_error_mm},
+                      {"belt_variation_mm", belt_variation_mm},
+                      {"sets_without_object", sets_without_object},
+                      {"processing_lag_ms", processing_lag_ms},
+                      {"pickup_wait_ms", pickup_wait_ms},
+                      {"detection_error_away_mm", detection_error_away_mm},
+                      {"detection_error_overhead_mm", detection_error_overhead_mm}};
+  if (with_wall) j["wall_s"] = wall_s;
+  if (!report_file.empty()) j["report_file"] = report_file;
+  return j;
+}
+
 CatchScenario catch_scenario(const CellConfig& cell, const CatchTrialSpec& spec) {
   CatchScenario sc;
   sc.object = cell.objects.empty() ? ObjectSpec{} : cell.objects.front();
@@ -82,189 +115,251 @@ CatchCell::CatchCell(const CellConfig& cell, const std::string& calibration_dir,
 
 namespace {
 
-// What a trial watches of the assembly as it runs: the measurements of CatchTrialResult.
-struct TrialWatch {
-  const WorldModel* world = nullptr;
-  const CommanderSystem* commander = nullptr;
-  std::optional<TrackEstimate> last_track;  // the latest valid estimate the commander was sent
-  long replans_seen = 0;
-  CommandPhase phase_seen = CommandPhase::kWaiting;
+CameraArraySystem::Options trial_cameras(const CatchCell& cell, int n_cameras, unsigned seed) {
+  CameraArraySystem::Options o;
+  for (int s = 0; s < n_cameras; ++s) {
+    o.camera_ids.push_back(cell.cameras()[s].id);
+    o.shared_renderers.push_back(cell.cameras()[s].renderer.get());
+  }
+  o.noise_seed = static_cast<std::uint64_t>(seed) << 32;
+  return o;
+}
+
+ControllerTiming trial_controller(const CellConfig& cell, const TrialTiming& tm) {
+  ControllerTiming t;
+  t.cycle = tm.controller_cycle;
+  t.motion_lag = tm.motion_lag;
+  t.spread = cell.robot.motion_lag_spread_ms < 0 ? tm.controller_cycle : ms_to_ns(cell.robot.motion_lag_spread_ms);
+  return t;
+}
+
+LungeTiming trial_lunge(const CellConfig& cell, const TrialTiming& tm) {
+  LungeTiming lunge;
+  lunge.dc_s = ns_to_s(tm.control_period);  // Δc
+  lunge.df_s = ns_to_s(tm.motion_lag);      // Δf
+  lunge.d_max_m = cell.robot.alter_max_step_m;
+  return lunge;
+}
+
+// The seed's lag model: which frames its pipeline processes, and each one's Δl.
+std::map<long, TimeNs> seed_lags(const TrialTiming& tm, double max_s) {
+  std::map<long, TimeNs> lags;
+  PipelineStages stages = seed_prototype::stages();
+  stages.frame_ms = ns_to_ms(tm.frame_period);
+  const int images = static_cast<int>(max_s * 1e3 / stages.frame_ms) + 4;
+  for (const auto& im : simulate_pipeline(stages, Buffering::kConsecutiveDouble, images).images)
+    lags[im.frame] = ms_to_ns(im.processing_lag_ms());
+  return lags;
+}
+
+// One trial's cell: the live cell's systems with the trial's timing on the discrete-event
+// executor, and what the trial measures of it as it runs.
+class TrialCell {
+ public:
+  static constexpr TimeNs kStart = kNsPerSec;  // not 0: a zero stamp means "none" in places
+
+  TrialCell(const CatchCell& catch_cell, const CatchTrialSpec& spec, const CatchScenario& scenario)
+      : cell_(catch_cell.cell()),
+        spec_(spec),
+        scenario_(scenario),
+        n_cameras_(spec.cameras > 0 ? std::min<int>(spec.cameras, static_cast<int>(catch_cell.cameras().size()))
+                                    : static_cast<int>(catch_cell.cameras().size())),
+        // truth as often as the sim_truth contract (16 ms, the controller's cycle)
+        world_({scenario.object}, kStart, spec.timing.controller_cycle),
+        cameras_(cell_, spec.timing.frame_period, trial_cameras(catch_cell, n_cameras_, spec.seed)),
+        robot_(cell_, trial_controller(cell_, spec.timing), kStart, spec.seed),
+        assembler_(cell_, {spec.timing.frame_period, ns_to_ms(spec.timing.joint_state_deadline)}),
+        carver_(cell_, {dds::kInfinite, s_to_ns(3600)}, catch_cell.collage_dir()),  // no budget, no map
+        tracker_(scenario.tracker, cell_.table_height_m, spec.timing.tracking_period),
+        commander_(scenario.commander, trial_lunge(cell_, spec.timing), cell_.table_height_m),
+        ex_(kStart),
+        first_capture_((kStart / spec.timing.frame_period + 1) * spec.timing.frame_period) {
+    for (systems::System* s : std::initializer_list<systems::System*>{&world_, &robot_, &cameras_, &assembler_,
+                                                                      &carver_, &tracker_, &commander_})
+      ex_.add(*s);
+    install_tables(catch_cell);
+    for (int s = 0; s < n_cameras_; ++s) frame_topics_.insert(ports::kCameraFrame.topic(catch_cell.cameras()[s].id));
+    if (spec.timing.lags == LagModel::kSeed) seed_lag_ = seed_lags(spec.timing, spec.max_s);
+    ex_.set_transport(
+        [this](const std::string& topic, const void* msg, TimeNs at) { return transport(topic, msg, at); });
+    watch();
+  }
+
+  // Runs until the touchdown, the object leaves the cell, or max_s.
+  void run(CatchTrialResult& out) {
+    out_ = &out;
+    const TimeNs end = kStart + s_to_ns(spec_.max_s);
+    for (TimeNs t = first_capture_; !done_ && t <= end; t += spec_.timing.frame_period) {
+      ex_.run_until(t);
+      const ObjectState o = truth_at(t);
+      if (!done_ && o.position.y() - o.radius_m > cell_.occupancy.bounds_max.y()) {
+        out.outcome = "object left the cell";
+        break;
+      }
+    }
+    collect(out);
+  }
+
+ private:
+  ObjectState truth_at(TimeNs t) const { return world_.world().at(t).front(); }
+
+  // the measured calibration's tables, built once per experiment (CatchCell), as the table
+  // builder would hand them over
+  void install_tables(const CatchCell& catch_cell) {
+    for (int s = 0; s < n_cameras_; ++s) {
+      const auto& c = catch_cell.cameras()[s];
+      const auto slot = static_cast<std::size_t>(
+          std::find_if(cell_.cameras.begin(), cell_.cameras.end(), [&](const auto& p) { return p.id == c.id; }) -
+          cell_.cameras.begin());
+      ex_.inject(ports::kCameraTable, 0,
+                 CameraTableBuilt{slot, c.measured, std::make_shared<CameraTable>(c.table), "calibration", 0}, kStart,
+                 kStart);
+    }
+  }
+
+  // The lag model is the transport of the frames: the seed's pipeline processes only some
+  // frames (the others are lost), each after its own Δl; ours processes every one after Δl.
+  // The cell's own links take no time (under 1 ms in the seed).
+  std::optional<TimeNs> transport(const std::string& topic, const void* msg, TimeNs at) const {
+    if (!frame_topics_.count(topic)) return at;
+    const auto& f = *static_cast<const CameraFrame*>(msg);
+    if (spec_.timing.lags == LagModel::kOurs) return at + spec_.timing.our_processing_lag;
+    const long frame =
+        static_cast<long>((static_cast<TimeNs>(f.capture_ns()) - first_capture_) / spec_.timing.frame_period);
+    const auto it = seed_lag_.find(frame);
+    if (it == seed_lag_.end()) return std::nullopt;  // the seed's pipeline was busy: never processed
+    return at + it->second;
+  }
+
+  void watch() {
+    ex_.tap(*frame_topics_.begin(), [this](const void* msg, TimeNs) {
+      const auto capture = static_cast<TimeNs>(static_cast<const CameraFrame*>(msg)->capture_ns());
+      speeds_.push_back(truth_at(capture).velocity.norm());
+    });
+    ex_.tap(ports::kJointState.topic(),
+            [this](const void* msg, TimeNs t) { on_joint_state(*static_cast<const JointState*>(msg), t); });
+    ex_.tap(ports::kObjectDetections.topic(),
+            [this](const void* msg, TimeNs) { on_detections(*static_cast<const ObjectDetections*>(msg)); });
+    ex_.tap(ports::kTrackedObject.topic(), [this](const void* msg, TimeNs) {
+      const auto& t = *static_cast<const TrackedObject*>(msg);
+      if (!t.valid()) return;
+      last_track_ = dds::to_track_estimate(t);
+      if (last_track_->fresh) {
+        out_->processing_lag_ms.push_back(last_track_->processing_lag_ms());  // Δl
+        out_->pickup_wait_ms.push_back(last_track_->pickup_wait_ms());        // Δk
+      }
+    });
+    ex_.tap(ports::kAlterCommand.topic(), [this](const void*, TimeNs t) { on_alter(t); });
+  }
+
+  // the touchdown: the bowl's rim at the table
+  void on_joint_state(const JointState& js, TimeNs t) {
+    if (done_ || js.tool_position_m()[2] > cell_.table_height_m + scenario_.commander.rim_clearance_m + 0.002) return;
+    const Vec3 p = truth_at(t).position;
+    out_->error_mm = 1e3 * std::hypot(js.tool_position_m()[0] - p.x(), js.tool_position_m()[1] - p.y());
+    out_->touchdown_s = ns_to_s(t - kStart);
+    out_->caught = out_->error_mm <= out_->tolerance_mm;
+    out_->outcome = out_->caught ? "caught" : "missed";
+    done_ = true;
+  }
+
+  // the largest region against the object at capture, away from the arm or under it
+  void on_detections(const ObjectDetections& msg) {
+    const DetectionSet d = dds::to_detection_set(msg, 0);
+    if (d.regions.empty()) {
+      ++out_->sets_without_object;
+      return;
+    }
+    const auto largest = std::max_element(d.regions.begin(), d.regions.end(),
+                                          [](const auto& a, const auto& b) { return a.voxels < b.voxels; });
+    const double e = 1e3 * horizontal(largest->centroid - truth_at(d.capture).position).norm();
+    (commander_.logic().phase() == CommandPhase::kWaiting ? out_->detection_error_away_mm
+                                                          : out_->detection_error_overhead_mm)
+        .push_back(e);
+  }
+
+  // the parts of the lunge error the plan that commits the lunge makes (the last plan before
+  // the commitment is the one that counts), at the Δc tick it was made
+  void on_alter(TimeNs t) {
+    const CommanderReport c = commander_.typed_report();
+    if (c.replans > replans_seen_ && c.phase == CommandPhase::kLunging && phase_seen_ != CommandPhase::kHolding &&
+        last_track_) {
+      const TrackEstimate& e = *last_track_;
+      const ObjectState now = truth_at(t);
+      const Vec3 v_est(e.state[3], e.state[4], 0);
+      const Vec3 x_est = e.state.head<3>() + v_est * ns_to_s(t - e.stamp);
+      const double di = commander_.logic().last_plan().impact_in_s;
+      const Vec3 straight = now.position + now.velocity * di;
+      const Vec3 actual = truth_at(t + s_to_ns(di)).position;
+      out_->estimate_error_mm = 1e3 * horizontal(x_est - now.position).norm();
+      out_->velocity_error_mm = 1e3 * horizontal((v_est - now.velocity) * di).norm();
+      out_->belt_variation_mm = 1e3 * horizontal(actual - straight).norm();
+      out_->impact_in_ms = 1e3 * di;
+      out_->impact_sigma_mm = c.impact_sigma_mm;
+    }
+    replans_seen_ = c.replans;
+    phase_seen_ = c.phase;
+  }
+
+  void collect(CatchTrialResult& out) const {
+    const CommanderReport c = commander_.typed_report();
+    const ControllerReport r = robot_.typed_report();
+    out.frame_sets = carver_.typed_report().frame_sets_processed;
+    long frames_lost = 0;
+    for (const auto& [topic, n] : ex_.lost()) frames_lost += frame_topics_.count(topic) ? n : 0;
+    out.frames_skipped = frames_lost / n_cameras_;
+    out.alters = static_cast<long>(c.alters_sent);
+    out.alters_rejected = static_cast<long>(r.alters_rejected);
+    for (const auto& a : ex_.alarm_log())
+      if (a.kind == dds::alarm_kind::kAlterRejected.name) {
+        out.first_rejection = a.detail;
+        break;
+      }
+    out.replans = c.replans;
+    out.constraint_violations = c.constraint_violations;
+    out.phase_at_end = to_string(c.phase);
+    out.lunges_deferred = c.lunges_deferred;
+    // a run the commander had to refuse (3.6) ends that way, whatever else happened after
+    if (!done_ && (out.outcome.empty() || out.constraint_violations > 0))
+      out.outcome = out.constraint_violations > 0 ? "constraint (3.6)" : "no touchdown";
+    const MeanStdev speed = mean_stdev(speeds_);
+    out.speed_mean_mm_s = 1e3 * speed.mean;
+    out.speed_stdev_mm_s = 1e3 * speed.stdev;
+  }
+
+  const CellConfig& cell_;
+  const CatchTrialSpec& spec_;
+  const CatchScenario& scenario_;
+  int n_cameras_;
+  WorldSystem world_;
+  CameraArraySystem cameras_;
+  ControllerSystem robot_;
+  FrameSetAssembler assembler_;
+  Carver carver_;
+  TrackerSystem tracker_;
+  CommanderSystem commander_;
+  systems::DiscreteEventExecutor ex_;
+  TimeNs first_capture_;
+  std::set<std::string> frame_topics_;
+  std::map<long, TimeNs> seed_lag_;
+  CatchTrialResult* out_ = nullptr;
+  std::vector<double> speeds_;
+  std::optional<TrackEstimate> last_track_;  // the latest valid estimate the commander was sent
+  long replans_seen_ = 0;
+  CommandPhase phase_seen_ = CommandPhase::kWaiting;
+  bool done_ = false;
 };
 
 }  // namespace
 
 CatchTrialResult run_catch_trial(const CatchCell& catch_cell, const CatchTrialSpec& spec) {
   const auto wall0 = std::chrono::steady_clock::now();
-  const CellConfig& cell = catch_cell.cell();
-  const TrialTiming& tm = spec.timing;
-  CatchTrialResult out;
-  if (tm.lags == LagModel::kMeasured)
+  if (spec.timing.lags == LagModel::kMeasured)
     throw std::logic_error("run_catch_trial: measured lags are a live run's (run_live_catch_trial)");
-  const CatchScenario scenario = catch_scenario(cell, spec);
+  const CatchScenario scenario = catch_scenario(catch_cell.cell(), spec);
+  CatchTrialResult out;
   out.tolerance_mm = scenario.tolerance_mm;
-
-  // The live cell's systems, with the trial's timing, on the discrete-event executor.
-  const TimeNs t0 = s_to_ns(1.0);  // not 0: a zero stamp means "none" in places
-  const int n_cameras = spec.cameras > 0 ? std::min<int>(spec.cameras, static_cast<int>(catch_cell.cameras().size()))
-                                         : static_cast<int>(catch_cell.cameras().size());
-  WorldSystem world({scenario.object}, t0, tm.controller_cycle);  // truth as often as the sim_truth contract (16 ms)
-  CameraArraySystem::Options camera_options;
-  for (int s = 0; s < n_cameras; ++s) {
-    camera_options.camera_ids.push_back(catch_cell.cameras()[s].id);
-    camera_options.shared_renderers.push_back(catch_cell.cameras()[s].renderer.get());
-  }
-  camera_options.noise_seed = static_cast<std::uint64_t>(spec.seed) << 32;
-  CameraArraySystem cameras(cell, tm.frame_period, camera_options);
-  ControllerTiming controller_timing;
-  controller_timing.cycle = tm.controller_cycle;
-  controller_timing.motion_lag = tm.motion_lag;
-  controller_timing.spread = cell.robot.motion_lag_spread_ms < 0 ? tm.controller_cycle
-                                                                 : ms_to_ns(cell.robot.motion_lag_spread_ms);
-  ControllerSystem robot(cell, controller_timing, t0, spec.seed);
-  FrameSetAssembler assembler(cell, {tm.frame_period, ns_to_ms(tm.joint_state_deadline)});
-  Carver carver(cell, {dds::kInfinite, s_to_ns(3600)}, catch_cell.collage_dir());  // no budget, no map in a trial
-  TrackerSystem tracker(scenario.tracker, cell.table_height_m, tm.tracking_period);
-  LungeTiming lunge;
-  lunge.dc_s = ns_to_s(tm.control_period);  // Δc
-  lunge.df_s = ns_to_s(tm.motion_lag);      // Δf
-  lunge.d_max_m = cell.robot.alter_max_step_m;
-  CommanderSystem commander(scenario.commander, lunge, cell.table_height_m);
-  systems::DiscreteEventExecutor ex(t0);
-  for (systems::System* s : std::initializer_list<systems::System*>{&world, &robot, &cameras, &assembler, &carver,
-                                                                    &tracker, &commander})
-    ex.add(*s);
-  // the measured calibration's tables, built once per experiment (CatchCell), as the table
-  // builder would hand them over
-  for (int s = 0; s < n_cameras; ++s) {
-    const auto& c = catch_cell.cameras()[s];
-    const auto slot = static_cast<std::size_t>(
-        std::find_if(cell.cameras.begin(), cell.cameras.end(), [&](const auto& p) { return p.id == c.id; }) -
-        cell.cameras.begin());
-    ex.inject(ports::kCameraTable, 0,
-              CameraTableBuilt{slot, c.measured, std::make_shared<CameraTable>(c.table), "calibration", 0}, t0, t0);
-  }
-
-  // The lag model is the transport of the frames: the seed's pipeline processes only some
-  // frames (the others are lost), each after its own Δl; ours processes every one after Δl.
-  std::map<long, TimeNs> seed_lag;
-  if (tm.lags == LagModel::kSeed) {
-    PipelineStages stages = seed_prototype::stages();
-    stages.frame_ms = ns_to_ms(tm.frame_period);
-    const int images = static_cast<int>(spec.max_s * 1e3 / stages.frame_ms) + 4;
-    for (const auto& im : simulate_pipeline(stages, Buffering::kConsecutiveDouble, images).images)
-      seed_lag[im.frame] = ms_to_ns(im.processing_lag_ms());
-  }
-  const TimeNs first_capture = (t0 / tm.frame_period + 1) * tm.frame_period;
-  std::set<std::string> frame_topics;
-  for (int id : camera_options.camera_ids) frame_topics.insert(ports::kCameraFrame.topic(id));
-  ex.set_transport([&](const std::string& topic, const void* msg, TimeNs at) -> std::optional<TimeNs> {
-    if (!frame_topics.count(topic)) return at;  // the cell's own links: under 1 ms in the seed
-    const auto& f = *static_cast<const CameraFrame*>(msg);
-    const long frame = static_cast<long>((static_cast<TimeNs>(f.capture_ns()) - first_capture) / tm.frame_period);
-    if (tm.lags == LagModel::kOurs) return at + tm.our_processing_lag;
-    const auto it = seed_lag.find(frame);
-    if (it == seed_lag.end()) return std::nullopt;  // the seed's pipeline was busy: never processed
-    return at + it->second;
-  });
-
-  TrialWatch watch;
-  watch.world = &world.world();
-  watch.commander = &commander;
-  auto truth_at = [&](TimeNs t) { return world.world().at(t).front(); };
-  std::vector<double> speeds;
-  bool done = false;
-  ex.tap(ports::kCameraFrame.topic(camera_options.camera_ids.front()), [&](const void* msg, TimeNs) {
-    speeds.push_back(truth_at(static_cast<TimeNs>(static_cast<const CameraFrame*>(msg)->capture_ns())).velocity.norm());
-  });
-  ex.tap(ports::kJointState.topic(), [&](const void* msg, TimeNs t) {  // the touchdown
-    const auto& js = *static_cast<const JointState*>(msg);
-    if (done || js.tool_position_m()[2] > cell.table_height_m + scenario.commander.rim_clearance_m + 0.002) return;
-    const Vec3 p = truth_at(t).position;
-    out.error_mm = 1e3 * std::hypot(js.tool_position_m()[0] - p.x(), js.tool_position_m()[1] - p.y());
-    out.touchdown_s = ns_to_s(t - t0);
-    out.caught = out.error_mm <= out.tolerance_mm;
-    out.outcome = out.caught ? "caught" : "missed";
-    done = true;
-  });
-  ex.tap(ports::kObjectDetections.topic(), [&](const void* msg, TimeNs) {
-    const DetectionSet d = dds::to_detection_set(*static_cast<const ObjectDetections*>(msg), 0);
-    if (d.regions.empty()) {
-      ++out.sets_without_object;
-      return;
-    }
-    const auto largest = std::max_element(d.regions.begin(), d.regions.end(),
-                                          [](const auto& a, const auto& b) { return a.voxels < b.voxels; });
-    const double e = 1e3 * horizontal(largest->centroid - truth_at(d.capture).position).norm();
-    (commander.logic().phase() == CommandPhase::kWaiting ? out.detection_error_away_mm
-                                                         : out.detection_error_overhead_mm)
-        .push_back(e);
-  });
-  ex.tap(ports::kTrackedObject.topic(), [&](const void* msg, TimeNs) {
-    const auto& t = *static_cast<const TrackedObject*>(msg);
-    if (!t.valid()) return;
-    const TrackEstimate e = dds::to_track_estimate(t);
-    if (e.fresh) {
-      out.processing_lag_ms.push_back(e.processing_lag_ms());  // Δl
-      out.pickup_wait_ms.push_back(e.pickup_wait_ms());        // Δk
-    }
-    watch.last_track = e;
-  });
-  // the parts of the lunge error the plan that commits the lunge makes (the last plan before
-  // the commitment is the one that counts), at the Δc tick it was made
-  ex.tap(ports::kAlterCommand.topic(), [&](const void*, TimeNs t) {
-    const CommanderReport c = commander.typed_report();
-    const bool replanned = c.replans > watch.replans_seen;
-    if (replanned && c.phase == CommandPhase::kLunging && watch.phase_seen != CommandPhase::kHolding &&
-        watch.last_track) {
-      const TrackEstimate& e = *watch.last_track;
-      const ObjectState now = truth_at(t);
-      const Vec3 v_est(e.state[3], e.state[4], 0);
-      const Vec3 x_est = e.state.head<3>() + v_est * ns_to_s(t - e.stamp);
-      const double di = commander.logic().last_plan().impact_in_s;
-      const Vec3 straight = now.position + now.velocity * di;
-      const Vec3 actual = truth_at(t + s_to_ns(di)).position;
-      out.estimate_error_mm = 1e3 * horizontal(x_est - now.position).norm();
-      out.velocity_error_mm = 1e3 * horizontal((v_est - now.velocity) * di).norm();
-      out.belt_variation_mm = 1e3 * horizontal(actual - straight).norm();
-      out.impact_in_ms = 1e3 * di;
-      out.impact_sigma_mm = c.impact_sigma_mm;
-    }
-    watch.replans_seen = c.replans;
-    watch.phase_seen = c.phase;
-  });
-
-  const TimeNs end = t0 + s_to_ns(spec.max_s);
-  for (TimeNs t = first_capture; !done && t <= end; t += tm.frame_period) {
-    ex.run_until(t);
-    const ObjectState o = truth_at(t);
-    if (!done && o.position.y() - o.radius_m > cell.occupancy.bounds_max.y()) {
-      out.outcome = "object left the cell";
-      break;
-    }
-  }
-  const CommanderReport c = commander.typed_report();
-  const ControllerReport r = robot.typed_report();
-  out.frame_sets = carver.typed_report().frame_sets_processed;
-  long frames_lost = 0;
-  for (const auto& [topic, n] : ex.lost()) frames_lost += frame_topics.count(topic) ? n : 0;
-  out.frames_skipped = frames_lost / n_cameras;
-  out.alters = static_cast<long>(c.alters_sent);
-  out.alters_rejected = static_cast<long>(r.alters_rejected);
-  for (const auto& a : ex.alarm_log())
-    if (a.kind == dds::alarm_kind::kAlterRejected.name) {
-      out.first_rejection = a.detail;
-      break;
-    }
-  out.replans = c.replans;
-  out.constraint_violations = c.constraint_violations;
-  out.phase_at_end = to_string(c.phase);
-  out.lunges_deferred = c.lunges_deferred;
-  // a run the commander had to refuse (3.6) ends that way, whatever else happened after
-  if (!done && (out.outcome.empty() || out.constraint_violations > 0))
-    out.outcome = out.constraint_violations > 0 ? "constraint (3.6)" : "no touchdown";
-  const MeanStdev speed = mean_stdev(speeds);
-  out.speed_mean_mm_s = 1e3 * speed.mean;
-  out.speed_stdev_mm_s = 1e3 * speed.stdev;
+  TrialCell(catch_cell, spec, scenario).run(out);
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
 }

@@ -27,10 +27,11 @@ std::vector<std::unique_ptr<systems::System>> make_systems(const std::string& na
   if (name == "tracker")
     s.push_back(std::make_unique<TrackerSystem>(cell.tracker, cell.table_height_m, tracking_period(contracts)));
   if (name == "commander")
-    s.push_back(std::make_unique<CommanderSystem>(cell.commander, lunge_timing(contracts, cell.robot),
-                                                  cell.table_height_m));
+    s.push_back(
+        std::make_unique<CommanderSystem>(cell.commander, lunge_timing(contracts, cell.robot), cell.table_height_m));
   if (name == "world")
-    s.push_back(std::make_unique<WorldSystem>(cell.objects, run.run_start, contracts.role(ports::kSimTruth.role).period()));
+    s.push_back(
+        std::make_unique<WorldSystem>(cell.objects, run.run_start, contracts.role(ports::kSimTruth.role).period()));
   if (name == "cameras") {
     CameraArraySystem::Options o;
     o.camera_ids = run.camera_ids;
@@ -95,9 +96,8 @@ nlohmann::json ComponentGroup::report() const {
 }
 
 bool ComponentGroup::finished() const {
-  return !units_.empty() && std::all_of(units_.begin(), units_.end(), [](const Unit& u) {
-    return u.component && u.component->finished();
-  });
+  return !units_.empty() && std::all_of(units_.begin(), units_.end(),
+                                        [](const Unit& u) { return u.component && u.component->finished(); });
 }
 
 void ComponentGroup::halt() {

@@ -56,11 +56,24 @@ typename PubSub::type decode(const std::string& file, const storage::Message& m,
 
 // When the live run's readers got its detections (by frame index) and estimates (by stamp).
 struct LiveDeliveries {
-  std::map<std::uint64_t, TimeNs> detections;
+  std::map<std::uint64_t, TimeNs> detections;  // frame index -> when the recorder got them
+  std::map<TimeNs, TimeNs> tracker_received;   // capture -> when the live tracker got that set (its estimates say)
+  std::map<TimeNs, TimeNs> tracker_fused_by;   // capture -> the first live estimate with a measurement that new
   std::map<TimeNs, TimeNs> tracks;
   std::vector<std::pair<TimeNs, unsigned>> cameras_used;  // per live set in order: capture, cameras fused
   bool has_detections = false, has_tracks = false;
 };
+
+// When the live tracker had a set's detections: its own reception stamp when an estimate names
+// the set as its newest measurement; else (fused beside a newer one) before the first estimate
+// that fused something as new, when that came before the recorder got them (a tick that ran
+// late takes what arrived after its scheduled time); else when the recorder got them.
+TimeNs live_tracker_reception(const LiveDeliveries& live, TimeNs capture, TimeNs recorded) {
+  if (const auto it = live.tracker_received.find(capture); it != live.tracker_received.end()) return it->second;
+  if (const auto it = live.tracker_fused_by.lower_bound(capture); it != live.tracker_fused_by.end())
+    return std::min(recorded, it->second - 1);
+  return recorded;
+}
 
 LiveDeliveries live_deliveries(const std::string& mcap) {
   LiveDeliveries live;
@@ -73,8 +86,12 @@ LiveDeliveries live_deliveries(const std::string& mcap) {
       live.cameras_used.emplace_back(static_cast<TimeNs>(d.capture_ns()), d.cameras_used());
     } else if (type == "TrackedObject") {
       live.has_tracks = true;
-      live.tracks[static_cast<TimeNs>(decode<TrackedObjectPubSubType>(mcap, m, ch).stamp_ns())] =
-          static_cast<TimeNs>(m.log_time);
+      const TrackedObject t = decode<TrackedObjectPubSubType>(mcap, m, ch);
+      live.tracks[static_cast<TimeNs>(t.stamp_ns())] = static_cast<TimeNs>(m.log_time);
+      if (t.capture_ns() != 0) {
+        live.tracker_received.emplace(static_cast<TimeNs>(t.capture_ns()), static_cast<TimeNs>(t.received_ns()));
+        live.tracker_fused_by.emplace(static_cast<TimeNs>(t.capture_ns()), static_cast<TimeNs>(t.stamp_ns()));
+      }
     }
   });
   return live;
@@ -100,30 +117,32 @@ SteppedResult replay_stepped(const std::string& mcap, const CellConfig& cell, co
       ex->add(*s);
       if (auto* c = dynamic_cast<CommanderSystem*>(s.get())) commander = c;
     }
-    ex->set_transport([&, tables = 0u](const std::string& topic, const void* msg,
-                                       TimeNs published) mutable -> std::optional<TimeNs> {
-      // The live table builder took its time over each camera's table, in the order the camera
-      // infos came: the n-th camera joined the live fusion at the first set it fused n cameras.
-      if (topic == ports::kCameraTable.topic() && live.has_detections) {
-        ++tables;
-        for (const auto& [capture, used] : live.cameras_used)
-          if (used >= tables) return std::max(capture, published);
-        return std::nullopt;  // never in the live fusion
-      }
-      if (topic == ports::kObjectDetections.topic() && live.has_detections) {
-        const auto it = live.detections.find(static_cast<const ObjectDetections*>(msg)->frame_index());
-        if (it == live.detections.end()) return std::nullopt;
-        return std::max(it->second, published);
-      }
-      if (topic == ports::kTrackedObject.topic() && live.has_tracks) {
-        const auto it = live.tracks.find(static_cast<TimeNs>(static_cast<const TrackedObject*>(msg)->stamp_ns()));
-        if (it != live.tracks.end()) return std::max(it->second, published);
-      }
-      return published;
-    });
+    ex->set_transport(
+        [&, tables = 0u](const std::string& topic, const void* msg, TimeNs published) mutable -> std::optional<TimeNs> {
+          // The live table builder took its time over each camera's table, in the order the camera
+          // infos came: the n-th camera joined the live fusion at the first set it fused n cameras.
+          if (topic == ports::kCameraTable.topic() && live.has_detections) {
+            ++tables;
+            for (const auto& [capture, used] : live.cameras_used)
+              if (used >= tables) return std::max(capture, published);
+            return std::nullopt;  // never in the live fusion
+          }
+          if (topic == ports::kObjectDetections.topic() && live.has_detections) {
+            const auto& d = *static_cast<const ObjectDetections*>(msg);
+            const auto it = live.detections.find(d.frame_index());
+            if (it == live.detections.end()) return std::nullopt;
+            return std::max(live_tracker_reception(live, static_cast<TimeNs>(d.capture_ns()), it->second), published);
+          }
+          if (topic == ports::kTrackedObject.topic() && live.has_tracks) {
+            const auto it = live.tracks.find(static_cast<TimeNs>(static_cast<const TrackedObject*>(msg)->stamp_ns()));
+            if (it != live.tracks.end()) return std::max(it->second, published);
+          }
+          return published;
+        });
     ex->tap(ports::kObjectDetections.topic(), [&](const void* msg, TimeNs) {
       const auto& d = *static_cast<const ObjectDetections*>(msg);
-      out.detections.push_back({d.frame_index(), static_cast<TimeNs>(d.capture_ns()), dds::to_detection_set(d, 0).regions});
+      out.detections.push_back(
+          {d.frame_index(), static_cast<TimeNs>(d.capture_ns()), dds::to_detection_set(d, 0).regions});
     });
     ex->tap(ports::kTrackedObject.topic(), [&](const void* msg, TimeNs) {
       const auto& t = *static_cast<const TrackedObject*>(msg);
@@ -160,18 +179,21 @@ SteppedResult replay_stepped(const std::string& mcap, const CellConfig& cell, co
     }
     if (t < fed)
       throw storage::McapError(mcap, 0,
-                               ch.topic + ": a message logged at " + std::to_string(t) + " ns comes after one logged at " +
-                                   std::to_string(fed) + " ns, more than the replay's reorder window (" +
+                               ch.topic + ": a message logged at " + std::to_string(t) +
+                                   " ns comes after one logged at " + std::to_string(fed) +
+                                   " ns, more than the replay's reorder window (" +
                                    std::to_string(ns_to_ms(kReorderWindow)) + " ms) out of order");
     out.start = std::min(out.start, t);
     last = std::max(last, t);
     const std::string type = s ? s->name : "";
     if (type == "CameraInfo") {
       const CameraInfo ci = decode<CameraInfoPubSubType>(mcap, m, ch);
-      held.emplace(t, [&, ci, source, t] { ex->inject(ports::kCameraInfo, static_cast<int>(ci.camera_id()), ci, source, t); });
+      held.emplace(
+          t, [&, ci, source, t] { ex->inject(ports::kCameraInfo, static_cast<int>(ci.camera_id()), ci, source, t); });
     } else if (type == "CameraFrame") {
       auto f = std::make_shared<CameraFrame>(decode<CameraFramePubSubType>(mcap, m, ch));
-      held.emplace(t, [&, f, source, t] { ex->inject(ports::kCameraFrame, static_cast<int>(f->camera_id()), *f, source, t); });
+      held.emplace(
+          t, [&, f, source, t] { ex->inject(ports::kCameraFrame, static_cast<int>(f->camera_id()), *f, source, t); });
     } else if (type == "JointState") {
       const JointState js = decode<JointStatePubSubType>(mcap, m, ch);
       held.emplace(t, [&, js, source, t] { ex->inject(ports::kJointState, 0, js, source, t); });

@@ -3,6 +3,7 @@
 #include "manyeyes/calibration_file.hpp"
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <sstream>
 
@@ -226,38 +227,20 @@ bool partly_hidden(const Vec3& eye, const Correspondence& c, double clearance) {
 
 }  // namespace
 
-CalibrationSolution calibrate_camera(const std::vector<Correspondence>& points, int width, int height,
-                                     const CalibrationSettings& st) {
-  CalibrationSolution sol;
-  sol.points_offered = static_cast<int>(points.size());
-  const int n = static_cast<int>(points.size());
-  if (n < st.min_points) {
-    sol.reason = "only " + std::to_string(n) + " positions seen the lamp (at least " + std::to_string(st.min_points) +
-                 " needed)";
-    return sol;
-  }
-  // non-coplanar method: the points must fill a volume
-  Vec3 mean = Vec3::Zero();
-  for (const auto& c : points) mean += c.world;
-  mean /= n;
-  Mat3 cov = Mat3::Zero();
-  for (const auto& c : points) cov += (c.world - mean) * (c.world - mean).transpose();
-  cov /= n;
-  const Eigen::SelfAdjointEigenSolver<Mat3> eig(cov);
-  const double thin = std::sqrt(std::max(0.0, eig.eigenvalues()[0])), wide = std::sqrt(eig.eigenvalues()[2]);
-  if (thin < st.min_thickness_ratio * wide) {
-    std::ostringstream s;
-    s.precision(3);
-    s << "the " << n << " points are nearly coplanar (spread " << thin * 1e3 << " mm out of their plane vs "
-      << wide * 1e3 << " mm across it; Tsai's non-coplanar method needs a ratio of at least " << st.min_thickness_ratio
-      << ")";
-    sol.reason = s.str();
-    return sol;
-  }
+namespace {
 
+// Tsai's linear stages: the rotation, Tx, Ty, sx, f and Tz the nonlinear fit starts from;
+// nothing when they give a negative focal length.
+struct TsaiStart {
+  Mat3 r;
+  Params p;
+};
+
+std::optional<TsaiStart> tsai_linear(const std::vector<Correspondence>& points, int width, int height) {
   // Stage 1 (radial alignment): Xd y_c = sx Yd x_c, linear in
   // L = [sx r1, sx r2, sx r3, sx Tx, r4, r5, r6] / Ty.
   const double cx0 = (width - 1) / 2.0, cy0 = (height - 1) / 2.0;
+  const int n = static_cast<int>(points.size());
   Eigen::MatrixXd a(n, 7);
   Eigen::VectorXd b(n);
   for (int i = 0; i < n; ++i) {
@@ -301,12 +284,52 @@ CalibrationSolution calibrate_camera(const std::vector<Correspondence>& points, 
     b2[2 * i + 1] = w * xd;
   }
   const Eigen::Vector2d ftz = a2.colPivHouseholderQr().solve(b2);
-  if (!(ftz[0] > 0) || !std::isfinite(ftz[1])) {
+  if (!(ftz[0] > 0) || !std::isfinite(ftz[1])) return std::nullopt;
+  TsaiStart start;
+  start.r = r;
+  start.p << sx * ftz[0], ftz[0], cx0, cy0, 0, 0, 0, 0, 0, tx, ty, ftz[1];
+  return start;
+
+}
+
+}  // namespace
+
+CalibrationSolution calibrate_camera(const std::vector<Correspondence>& points, int width, int height,
+                                     const CalibrationSettings& st) {
+  CalibrationSolution sol;
+  sol.points_offered = static_cast<int>(points.size());
+  const int n = static_cast<int>(points.size());
+  if (n < st.min_points) {
+    sol.reason = "only " + std::to_string(n) + " positions seen the lamp (at least " + std::to_string(st.min_points) +
+                 " needed)";
+    return sol;
+  }
+  // non-coplanar method: the points must fill a volume
+  Vec3 mean = Vec3::Zero();
+  for (const auto& c : points) mean += c.world;
+  mean /= n;
+  Mat3 cov = Mat3::Zero();
+  for (const auto& c : points) cov += (c.world - mean) * (c.world - mean).transpose();
+  cov /= n;
+  const Eigen::SelfAdjointEigenSolver<Mat3> eig(cov);
+  const double thin = std::sqrt(std::max(0.0, eig.eigenvalues()[0])), wide = std::sqrt(eig.eigenvalues()[2]);
+  if (thin < st.min_thickness_ratio * wide) {
+    std::ostringstream s;
+    s.precision(3);
+    s << "the " << n << " points are nearly coplanar (spread " << thin * 1e3 << " mm out of their plane vs "
+      << wide * 1e3 << " mm across it; Tsai's non-coplanar method needs a ratio of at least " << st.min_thickness_ratio
+      << ")";
+    sol.reason = s.str();
+    return sol;
+  }
+
+  const auto start = tsai_linear(points, width, height);
+  if (!start) {
     sol.reason = "Tsai's linear stage gave a negative focal length: the points do not fit a camera";
     return sol;
   }
-  Params p;
-  p << sx * ftz[0], ftz[0], cx0, cy0, 0, 0, 0, 0, 0, tx, ty, ftz[1];
+  Mat3 r = start->r;
+  Params p = start->p;
 
   // Stage 3: nonlinear least squares over every parameter, dropping outliers and refitting.
   std::vector<const Correspondence*> used;

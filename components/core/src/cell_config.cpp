@@ -89,23 +89,9 @@ std::vector<CameraModel> CellConfig::camera_models() const {
   return out;
 }
 
-CellConfig load_cell_config(const std::string& path) {
-  Reader r(path);
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw InputError(path, "(file)", "(unreadable)", "the cell config must exist and be readable");
-  } catch (const YAML::ParserException& e) {
-    throw InputError(path, "(syntax)", "line " + std::to_string(e.mark.line + 1),
-                     std::string("not valid YAML: ") + e.msg);
-  }
-  CellConfig c;
-  c.source_file = path;
-  r.keys(root, "",
-         {"cameras", "objects", "render", "robot", "occupancy", "tracker", "commander", "calibration", "collage",
-          "demo_duration_s", "table_height_m"});
+namespace {
 
+void read_cameras(const Reader& r, const YAML::Node& root, CellConfig& c) {
   if (!root["cameras"] || !root["cameras"].IsSequence() || root["cameras"].size() == 0)
     r.fail("cameras", "(missing)", "a list of at least one camera");
   std::set<int> ids;
@@ -146,7 +132,9 @@ CellConfig load_cell_config(const std::string& path) {
     }
     c.cameras.push_back(p);
   }
+}
 
+void read_objects(const Reader& r, const YAML::Node& root, CellConfig& c) {
   if (root["objects"]) {
     if (!root["objects"].IsSequence()) r.fail("objects", "(not a list)", "a list of objects");
     for (std::size_t i = 0; i < root["objects"].size(); ++i) {
@@ -167,6 +155,9 @@ CellConfig load_cell_config(const std::string& path) {
   }
   if (c.objects.size() > 16) r.fail("objects", std::to_string(c.objects.size()), "at most 16 objects");
 
+}
+
+void read_render_and_robot(const Reader& r, const YAML::Node& root, CellConfig& c) {
   if (const auto n = root["render"]) {
     r.keys(n, "render", {"noise_sigma", "gain_flicker", "seed", "threads"});
     if (n["noise_sigma"]) c.render.noise_sigma = r.num(n["noise_sigma"], "render.noise_sigma", 0, 50);
@@ -197,6 +188,9 @@ CellConfig load_cell_config(const std::string& path) {
       c.robot.motion_lag_spread_ms = r.num(n["motion_lag_spread_ms"], "robot.motion_lag_spread_ms", 0, 1000);
     if (n["tool_length_m"]) c.robot.geometry.tool_length_m = r.num(n["tool_length_m"], "robot.tool_length_m", 0.0, 0.5);
   }
+}
+
+void read_pipeline(const Reader& r, const YAML::Node& root, CellConfig& c) {
   if (const auto n = root["occupancy"]) {
     r.keys(n, "occupancy",
            {"voxel_m", "bounds_min_m", "bounds_max_m", "min_cameras", "diff_threshold", "robot_margin_m",
@@ -264,6 +258,9 @@ CellConfig load_cell_config(const std::string& path) {
         r.fail("commander.lunge_steps", m.lunge_steps, "must be 'eq_3_5' or 'smallest'");
     }
   }
+}
+
+void read_setup(const Reader& r, const YAML::Node& root, CellConfig& c) {
   if (const auto n = root["calibration"]) {
     r.keys(n, "calibration",
            {"grid", "box_min_m", "box_max_m", "blink_half_period_ms", "frames_per_state", "min_points",
@@ -303,6 +300,31 @@ CellConfig load_cell_config(const std::string& path) {
     if (n["margin_m"]) k.margin_m = r.num(n["margin_m"], "collage.margin_m", 0, 0.3);
     if (n["speed_m_s"]) k.speed_m_s = r.num(n["speed_m_s"], "collage.speed_m_s", 0.01, 2.0);
   }
+}
+
+}  // namespace
+
+CellConfig load_cell_config(const std::string& path) {
+  Reader r(path);
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw InputError(path, "(file)", "(unreadable)", "the cell config must exist and be readable");
+  } catch (const YAML::ParserException& e) {
+    throw InputError(path, "(syntax)", "line " + std::to_string(e.mark.line + 1),
+                     std::string("not valid YAML: ") + e.msg);
+  }
+  CellConfig c;
+  c.source_file = path;
+  r.keys(root, "",
+         {"cameras", "objects", "render", "robot", "occupancy", "tracker", "commander", "calibration", "collage",
+          "demo_duration_s", "table_height_m"});
+  read_cameras(r, root, c);
+  read_objects(r, root, c);
+  read_render_and_robot(r, root, c);
+  read_pipeline(r, root, c);
+  read_setup(r, root, c);
   if (root["demo_duration_s"]) c.demo_duration_s = r.num(root["demo_duration_s"], "demo_duration_s", 0.5, 3600);
   if (root["table_height_m"]) c.table_height_m = r.num(root["table_height_m"], "table_height_m", -1, 2);
   return c;

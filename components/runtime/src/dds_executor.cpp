@@ -59,13 +59,16 @@ TypeBinding binding() {
 }
 
 const TypeBinding& binding_of(const std::string& type, const std::string& topic) {
-  static const std::map<std::string, TypeBinding> table = {
-      {"CameraFrame", binding<CameraFramePubSubType>()},       {"CameraInfo", binding<CameraInfoPubSubType>()},
-      {"JointState", binding<JointStatePubSubType>()},         {"AlterCommand", binding<AlterCommandPubSubType>()},
-      {"ObjectDetections", binding<ObjectDetectionsPubSubType>()},
-      {"OccupancyMap", binding<OccupancyMapPubSubType>()},     {"TrackedObject", binding<TrackedObjectPubSubType>()},
-      {"Alarm", binding<AlarmPubSubType>()},                   {"SimTruth", binding<SimTruthPubSubType>()},
-      {"LampCommand", binding<LampCommandPubSubType>()}};
+  static const std::map<std::string, TypeBinding> table = {{"CameraFrame", binding<CameraFramePubSubType>()},
+                                                           {"CameraInfo", binding<CameraInfoPubSubType>()},
+                                                           {"JointState", binding<JointStatePubSubType>()},
+                                                           {"AlterCommand", binding<AlterCommandPubSubType>()},
+                                                           {"ObjectDetections", binding<ObjectDetectionsPubSubType>()},
+                                                           {"OccupancyMap", binding<OccupancyMapPubSubType>()},
+                                                           {"TrackedObject", binding<TrackedObjectPubSubType>()},
+                                                           {"Alarm", binding<AlarmPubSubType>()},
+                                                           {"SimTruth", binding<SimTruthPubSubType>()},
+                                                           {"LampCommand", binding<LampCommandPubSubType>()}};
   const auto it = table.find(type);
   if (it == table.end()) throw std::logic_error("topic " + topic + ": no DDS type " + type);
   return it->second;
@@ -96,14 +99,13 @@ SystemNode::SystemNode(systems::System& system, const dds::ContractSet& contract
     if (in.internal) continue;  // connect() links it
     contracts.role(in.role);    // throws, naming the role, when the contract has none
     const systems::InputPort* port = &in;
-    binding_of(in.type, in.topic)
-        .reader(*node_, in.topic, in.role, [this, port](void* msg, const dds::SampleMeta& m) {
-          const systems::Receipt r{m.source, m.reception};
-          if (port->delivery.mode == systems::Delivery::kQueued)
-            enqueue(*port, port->copy(msg), r);
-          else
-            run(port->topic, [&] { port->deliver(msg, r); });
-        });
+    binding_of(in.type, in.topic).reader(*node_, in.topic, in.role, [this, port](void* msg, const dds::SampleMeta& m) {
+      const systems::Receipt r{m.source, m.reception};
+      if (port->delivery.mode == systems::Delivery::kQueued)
+        enqueue(*port, port->copy(msg), r);
+      else
+        run(port->topic, [&] { port->deliver(msg, r); });
+    });
   }
   for (auto& out : system_.outputs()) {
     if (out->internal) continue;
@@ -141,8 +143,7 @@ void SystemNode::run(const std::string& what, const std::function<void()>& fn) {
   for (auto& write : box) write();  // in the order the handler made them, with no lock held
 }
 
-void SystemNode::enqueue(const systems::InputPort& input, std::shared_ptr<const void> msg,
-                         const systems::Receipt& r) {
+void SystemNode::enqueue(const systems::InputPort& input, std::shared_ptr<const void> msg, const systems::Receipt& r) {
   std::size_t depth = 0;
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
@@ -310,12 +311,14 @@ nlohmann::json merged_report(const std::vector<nlohmann::json>& reports) {
       j["alarms"][k] = (j["alarms"].contains(k) ? j["alarms"][k].get<long>() : 0L) + v.get<long>();
     });
     each("inputs_dropped", [&](const std::string& k, const nlohmann::json& v) {
-      j["inputs_dropped"][k] = (j["inputs_dropped"].contains(k) ? j["inputs_dropped"][k].get<long>() : 0L) + v.get<long>();
+      j["inputs_dropped"][k] =
+          (j["inputs_dropped"].contains(k) ? j["inputs_dropped"][k].get<long>() : 0L) + v.get<long>();
     });
     if (r.contains("component") && r["component"].is_object()) merge_component(j["component"], r["component"]);
     if (r.contains("handler_failures"))
       j["handler_failures"] = j["handler_failures"].get<long>() + r["handler_failures"].get<long>();
-    j["memory_locked"] = j["memory_locked"].get<bool>() && r.contains("memory_locked") && r["memory_locked"].get<bool>();
+    j["memory_locked"] =
+        j["memory_locked"].get<bool>() && r.contains("memory_locked") && r["memory_locked"].get<bool>();
   }
   return j;
 }

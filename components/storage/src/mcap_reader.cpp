@@ -79,19 +79,19 @@ std::string hex(std::uint32_t v) {
 
 McapReader::McapReader(std::string path) : path_(std::move(path)) {}
 
-ReadResult McapReader::read(const std::function<void(const Message&, const Channel&, const Schema*)>& on_message,
-                            bool require_summary, bool strict) {
-  std::ifstream f(path_, std::ios::binary);
-  if (!f) throw McapError(path_, 0, "cannot open the file");
-  f.seekg(0, std::ios::end);
-  const std::uint64_t size = static_cast<std::uint64_t>(f.tellg());
-  f.seekg(0);
+namespace {
+
+// One pass over a file: the reader's state and a method per record kind.
+struct ReadPass {
+  ReadPass(const std::string& file, const std::function<void(const Message&, const Channel&, const Schema*)>& cb)
+      : path_(file), on_message(cb) {}
+
+  const std::string& path_;
+  const std::function<void(const Message&, const Channel&, const Schema*)>& on_message;
+  std::ifstream f;
+  std::uint64_t size = 0;
   ReadResult out;
-  out.file_bytes = size;
-  std::uint8_t magic[8];
-  if (size < 8 || !f.read(reinterpret_cast<char*>(magic), 8) || std::memcmp(magic, kMcapMagic, 8) != 0)
-    throw McapError(path_, 0, "not an MCAP file: it does not begin with the MCAP magic bytes");
-  std::uint32_t data_crc = crc32(magic, 8), summary_crc = 0;
+  std::uint32_t data_crc = 0, summary_crc = 0;
   std::uint64_t offset = 8, summary_start = 0;
   bool header = false, data_end = false, footer = false;
   std::map<std::uint16_t, Schema> schemas;
@@ -107,8 +107,22 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
   std::map<std::uint64_t, Indexed> last_chunk;  // uncompressed offset -> message
   std::uint64_t last_chunk_offset = 0;
   std::vector<std::uint8_t> buf, plain;
+  std::uint8_t head[9];
 
-  auto deliver = [&](In& in, std::uint64_t len) {
+  void open() {
+    f.open(path_, std::ios::binary);
+    if (!f) throw McapError(path_, 0, "cannot open the file");
+    f.seekg(0, std::ios::end);
+    size = static_cast<std::uint64_t>(f.tellg());
+    f.seekg(0);
+    out.file_bytes = size;
+    std::uint8_t magic[8];
+    if (size < 8 || !f.read(reinterpret_cast<char*>(magic), 8) || std::memcmp(magic, kMcapMagic, 8) != 0)
+      throw McapError(path_, 0, "not an MCAP file: it does not begin with the MCAP magic bytes");
+    data_crc = crc32(magic, 8);
+  }
+
+  Message deliver(In& in, std::uint64_t len) {
     Message m;
     m.channel_id = in.u16("message channel id");
     m.sequence = in.u32("message sequence");
@@ -123,8 +137,9 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
     ++per_channel[m.channel_id];
     if (on_message) on_message(m, ch->second, sc == schemas.end() ? nullptr : &sc->second);
     return m;
-  };
-  auto define_schema = [&](In& in) {
+  }
+
+  void define_schema(In& in) {
     Schema s;
     s.id = in.u16("schema id");
     s.name = in.str("schema name");
@@ -135,8 +150,9 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
     if (it != schemas.end() && (it->second.name != s.name || it->second.data != s.data))
       in.fail("schema " + std::to_string(s.id) + " is defined twice with different contents");
     schemas[s.id] = s;
-  };
-  auto define_channel = [&](In& in) {
+  }
+
+  void define_channel(In& in) {
     Channel c;
     c.id = in.u16("channel id");
     c.schema_id = in.u16("channel schema id");
@@ -150,31 +166,30 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
     if (it != channels.end() && (it->second.topic != c.topic || it->second.schema_id != c.schema_id))
       in.fail("channel " + std::to_string(c.id) + " is defined twice with different contents");
     channels[c.id] = c;
-  };
+  }
 
-  while (offset < size) {
+  // The next record's header and body into `buf`; false where a tolerated truncation ends the data.
+  bool next(bool strict, std::uint8_t& op, std::uint64_t& len) {
     if (size - offset < 9) {
       if (strict || data_end)
         throw McapError(path_, offset,
                         "truncated: " + std::to_string(size - offset) + " bytes left where a record header needs 9");
-      break;
+      return false;
     }
-    std::uint8_t head[9];
     f.read(reinterpret_cast<char*>(head), 9);
-    const std::uint8_t op = head[0];
-    std::uint64_t len = 0;
+    op = head[0];
+    len = 0;
     for (int i = 0; i < 8; ++i) len |= static_cast<std::uint64_t>(head[1 + i]) << (8 * i);
     if (len > size - offset - 9) {
       if (strict || data_end)
         throw McapError(path_, offset,
                         "truncated: a record (opcode " + std::to_string(op) + ") of " + std::to_string(len) +
                             " bytes runs past the end of the file (" + std::to_string(size) + " bytes)");
-      break;
+      return false;
     }
     buf.resize(len);
     if (len && !f.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(len)))
       throw McapError(path_, offset, "read error");
-    In in(buf.data(), len, path_, offset + 9);
     if (!header && op != 0x01) throw McapError(path_, offset, "the first record is not a Header");
     if (!data_end && op != 0x0F) {
       data_crc = crc32(head, 9, data_crc);
@@ -185,6 +200,167 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
       summary_crc = crc32(buf.data(), len, summary_crc);
       summary_at[op].insert(offset);
     }
+    return true;
+  }
+
+  void chunk(In& in, std::uint64_t len) {
+    if (data_end) throw McapError(path_, offset, "a Chunk record in the summary section");
+    in.u64("chunk start time");
+    in.u64("chunk end time");
+    const std::uint64_t usize = in.u64("chunk uncompressed size");
+    const std::uint32_t ucrc = in.u32("chunk uncompressed crc");
+    const std::string compression = in.str("chunk compression");
+    const std::uint64_t clen = in.u64("chunk records length");
+    if (clen != len - in.pos) in.fail("chunk records length " + std::to_string(clen) + " does not match the record");
+    const std::uint8_t* data = buf.data() + in.pos;
+    if (usize > (1ull << 32)) in.fail("chunk claims " + std::to_string(usize) + " uncompressed bytes");
+    if (compression == "zstd") {
+      plain.resize(usize);
+      const std::size_t n = ZSTD_decompress(plain.data(), usize, data, clen);
+      if (ZSTD_isError(n) || n != usize)
+        throw McapError(path_, offset,
+                        "chunk does not decompress to its " + std::to_string(usize) + " bytes (zstd: " +
+                            (ZSTD_isError(n) ? ZSTD_getErrorName(n) : std::to_string(n) + " bytes") + ")");
+    } else if (compression.empty()) {
+      if (clen != usize) throw McapError(path_, offset, "uncompressed chunk size mismatch");
+      plain.assign(data, data + clen);
+    } else {
+      throw McapError(path_, offset, "chunk compression '" + compression + "' is not supported (zstd or none)");
+    }
+    if (ucrc != 0) {
+      const std::uint32_t got = crc32(plain.data(), plain.size());
+      if (got != ucrc)
+        throw McapError(path_, offset,
+                        "chunk CRC mismatch: the record says " + hex(ucrc) + ", the data gives " + hex(got));
+    }
+    last_chunk.clear();
+    last_chunk_offset = offset;
+    const std::string where = "in the chunk at byte " + std::to_string(offset) + ", uncompressed offset";
+    std::size_t pos = 0;
+    while (pos < plain.size()) {
+      In rec(plain.data() + pos, plain.size() - pos, path_, offset, where);
+      const std::uint8_t iop = rec.u8("record opcode");
+      const std::uint64_t ilen = rec.u64("record length");
+      if (ilen > plain.size() - pos - 9) rec.fail("a record runs past the end of its chunk");
+      In body(plain.data() + pos + 9, ilen, path_, offset, where);
+      if (iop == 0x03)
+        define_schema(body);
+      else if (iop == 0x04)
+        define_channel(body);
+      else if (iop == 0x05) {
+        const Message m = deliver(body, ilen);
+        last_chunk[pos] = {m.channel_id, m.log_time};
+      } else
+        rec.fail("record opcode " + std::to_string(iop) + " inside a chunk");
+      pos += 9 + ilen;
+    }
+    chunk_lengths[offset] = 9 + len;
+  }
+
+  void message_index(In& in, std::uint64_t len) {
+    const std::uint16_t ch = in.u16("message index channel");
+    const std::uint32_t blen = in.u32("message index records");
+    if (blen % 16 || blen != len - in.pos) in.fail("malformed message index");
+    std::size_t count = 0;
+    for (std::uint32_t i = 0; i < blen / 16; ++i) {
+      const std::uint64_t t = in.u64("index time"), o = in.u64("index offset");
+      const auto it = last_chunk.find(o);
+      if (it == last_chunk.end() || it->second.channel != ch || it->second.log_time != t)
+        in.fail("message index of channel " + std::to_string(ch) + " points at offset " + std::to_string(o) +
+                " of the chunk at byte " + std::to_string(last_chunk_offset) + ", where there is no such message");
+      ++count;
+    }
+    const auto n =
+        std::count_if(last_chunk.begin(), last_chunk.end(), [&](const auto& e) { return e.second.channel == ch; });
+    if (static_cast<std::size_t>(n) != count)
+      in.fail("message index of channel " + std::to_string(ch) + " lists " + std::to_string(count) +
+              " of the chunk's " + std::to_string(n) + " messages");
+  }
+
+  void end_of_data(In& in, std::uint64_t len) {
+    const std::uint32_t crc = in.u32("data section crc");
+    if (crc != 0 && crc != data_crc)
+      throw McapError(path_, offset,
+                      "data section CRC mismatch: the file says " + hex(crc) + ", the data gives " + hex(data_crc));
+    data_end = true;
+    summary_start = offset + 9 + len;
+  }
+
+  void statistics(In& in) {
+    Statistics& s = out.statistics;
+    s.message_count = in.u64("statistics");
+    s.schema_count = in.u16("statistics");
+    s.channel_count = in.u32("statistics");
+    s.attachment_count = in.u32("statistics");
+    s.metadata_count = in.u32("statistics");
+    s.chunk_count = in.u32("statistics");
+    s.message_start_time = in.u64("statistics");
+    s.message_end_time = in.u64("statistics");
+    s.channel_message_counts = in.count_map("statistics");
+    if (s.message_count != messages || s.channel_message_counts != per_channel)
+      throw McapError(path_, offset,
+                      "statistics say " + std::to_string(s.message_count) + " messages, the file holds " +
+                          std::to_string(messages));
+    if (s.chunk_count != chunk_lengths.size())
+      throw McapError(path_, offset,
+                      "statistics say " + std::to_string(s.chunk_count) + " chunks, the file holds " +
+                          std::to_string(chunk_lengths.size()));
+  }
+
+  void chunk_index(In& in) {
+    ChunkIndex ix;
+    ix.message_start_time = in.u64("chunk index");
+    ix.message_end_time = in.u64("chunk index");
+    ix.chunk_start_offset = in.u64("chunk index");
+    ix.chunk_length = in.u64("chunk index");
+    ix.message_index_offsets = in.count_map("chunk index");
+    ix.message_index_length = in.u64("chunk index");
+    ix.compression = in.str("chunk index");
+    ix.compressed_size = in.u64("chunk index");
+    ix.uncompressed_size = in.u64("chunk index");
+    const auto it = chunk_lengths.find(ix.chunk_start_offset);
+    if (it == chunk_lengths.end() || it->second != ix.chunk_length)
+      throw McapError(path_, offset,
+                      "chunk index points at byte " + std::to_string(ix.chunk_start_offset) +
+                          ", where there is no chunk of " + std::to_string(ix.chunk_length) + " bytes");
+    out.chunks.push_back(ix);
+  }
+
+  void summary_offset(In& in) {
+    const std::uint8_t gop = in.u8("summary offset");
+    const std::uint64_t start = in.u64("summary offset"), glen = in.u64("summary offset");
+    const auto& at = summary_at[gop];
+    if (!at.count(start) || start + glen > offset)
+      throw McapError(path_, offset,
+                      "summary offset for opcode " + std::to_string(gop) + " points at byte " + std::to_string(start) +
+                          ", where that group does not start");
+  }
+
+  void end_of_file(In& in, std::uint64_t len) {
+    const std::uint64_t ss = in.u64("footer"), sos = in.u64("footer");
+    (void)sos;
+    summary_crc = crc32(head, 9, summary_crc);
+    summary_crc = crc32(buf.data(), 16, summary_crc);
+    const std::uint32_t crc = in.u32("footer");
+    if (ss != 0 && ss != summary_start)
+      throw McapError(path_, offset,
+                      "footer says the summary starts at byte " + std::to_string(ss) + ", it starts at " +
+                          std::to_string(summary_start));
+    if (ss != 0 && crc != 0 && crc != summary_crc)
+      throw McapError(path_, offset,
+                      "summary CRC mismatch: the footer says " + hex(crc) + ", the summary gives " + hex(summary_crc));
+    std::uint8_t tail[8];
+    if (size - (offset + 9 + len) != 8 || !f.read(reinterpret_cast<char*>(tail), 8) ||
+        std::memcmp(tail, kMcapMagic, 8) != 0)
+      throw McapError(path_, offset + 9 + len,
+                      "the footer is not followed by the closing magic bytes at the end of the file");
+    footer = true;
+    out.has_summary = ss != 0;
+  }
+
+  // One record of the file's top level; false after the footer.
+  bool record(std::uint8_t op, std::uint64_t len) {
+    In in(buf.data(), len, path_, offset + 9);
     switch (op) {
       case 0x01:  // Header
         if (header) throw McapError(path_, offset, "a second Header record");
@@ -202,181 +378,63 @@ ReadResult McapReader::read(const std::function<void(const Message&, const Chann
         if (data_end) throw McapError(path_, offset, "a Message record in the summary section");
         deliver(in, len);
         break;
-      case 0x06: {  // Chunk
-        if (data_end) throw McapError(path_, offset, "a Chunk record in the summary section");
-        in.u64("chunk start time");
-        in.u64("chunk end time");
-        const std::uint64_t usize = in.u64("chunk uncompressed size");
-        const std::uint32_t ucrc = in.u32("chunk uncompressed crc");
-        const std::string compression = in.str("chunk compression");
-        const std::uint64_t clen = in.u64("chunk records length");
-        if (clen != len - in.pos)
-          in.fail("chunk records length " + std::to_string(clen) + " does not match the record");
-        const std::uint8_t* data = buf.data() + in.pos;
-        if (usize > (1ull << 32)) in.fail("chunk claims " + std::to_string(usize) + " uncompressed bytes");
-        if (compression == "zstd") {
-          plain.resize(usize);
-          const std::size_t n = ZSTD_decompress(plain.data(), usize, data, clen);
-          if (ZSTD_isError(n) || n != usize)
-            throw McapError(path_, offset,
-                            "chunk does not decompress to its " + std::to_string(usize) + " bytes (zstd: " +
-                                (ZSTD_isError(n) ? ZSTD_getErrorName(n) : std::to_string(n) + " bytes") + ")");
-        } else if (compression.empty()) {
-          if (clen != usize) throw McapError(path_, offset, "uncompressed chunk size mismatch");
-          plain.assign(data, data + clen);
-        } else {
-          throw McapError(path_, offset, "chunk compression '" + compression + "' is not supported (zstd or none)");
-        }
-        if (ucrc != 0) {
-          const std::uint32_t got = crc32(plain.data(), plain.size());
-          if (got != ucrc)
-            throw McapError(path_, offset,
-                            "chunk CRC mismatch: the record says " + hex(ucrc) + ", the data gives " + hex(got));
-        }
-        last_chunk.clear();
-        last_chunk_offset = offset;
-        const std::string where = "in the chunk at byte " + std::to_string(offset) + ", uncompressed offset";
-        std::size_t pos = 0;
-        while (pos < plain.size()) {
-          In rec(plain.data() + pos, plain.size() - pos, path_, offset, where);
-          const std::uint8_t iop = rec.u8("record opcode");
-          const std::uint64_t ilen = rec.u64("record length");
-          if (ilen > plain.size() - pos - 9) rec.fail("a record runs past the end of its chunk");
-          In body(plain.data() + pos + 9, ilen, path_, offset, where);
-          if (iop == 0x03)
-            define_schema(body);
-          else if (iop == 0x04)
-            define_channel(body);
-          else if (iop == 0x05) {
-            const Message m = deliver(body, ilen);
-            last_chunk[pos] = {m.channel_id, m.log_time};
-          } else
-            rec.fail("record opcode " + std::to_string(iop) + " inside a chunk");
-          pos += 9 + ilen;
-        }
-        chunk_lengths[offset] = 9 + len;
+      case 0x06:  // Chunk
+        chunk(in, len);
         break;
-      }
-      case 0x07: {  // Message Index: must describe the chunk before it
-        const std::uint16_t ch = in.u16("message index channel");
-        const std::uint32_t blen = in.u32("message index records");
-        if (blen % 16 || blen != len - in.pos) in.fail("malformed message index");
-        std::size_t count = 0;
-        for (std::uint32_t i = 0; i < blen / 16; ++i) {
-          const std::uint64_t t = in.u64("index time"), o = in.u64("index offset");
-          const auto it = last_chunk.find(o);
-          if (it == last_chunk.end() || it->second.channel != ch || it->second.log_time != t)
-            in.fail("message index of channel " + std::to_string(ch) + " points at offset " + std::to_string(o) +
-                    " of the chunk at byte " + std::to_string(last_chunk_offset) + ", where there is no such message");
-          ++count;
-        }
-        const auto n =
-            std::count_if(last_chunk.begin(), last_chunk.end(), [&](const auto& e) { return e.second.channel == ch; });
-        if (static_cast<std::size_t>(n) != count)
-          in.fail("message index of channel " + std::to_string(ch) + " lists " + std::to_string(count) +
-                  " of the chunk's " + std::to_string(n) + " messages");
+      case 0x07:  // Message Index: must describe the chunk before it
+        message_index(in, len);
         break;
-      }
-      case 0x0F: {  // Data End
-        const std::uint32_t crc = in.u32("data section crc");
-        if (crc != 0 && crc != data_crc)
-          throw McapError(path_, offset,
-                          "data section CRC mismatch: the file says " + hex(crc) + ", the data gives " + hex(data_crc));
-        data_end = true;
-        summary_start = offset + 9 + len;
+      case 0x0F:  // Data End
+        end_of_data(in, len);
         break;
-      }
-      case 0x0B: {  // Statistics
-        Statistics& s = out.statistics;
-        s.message_count = in.u64("statistics");
-        s.schema_count = in.u16("statistics");
-        s.channel_count = in.u32("statistics");
-        s.attachment_count = in.u32("statistics");
-        s.metadata_count = in.u32("statistics");
-        s.chunk_count = in.u32("statistics");
-        s.message_start_time = in.u64("statistics");
-        s.message_end_time = in.u64("statistics");
-        s.channel_message_counts = in.count_map("statistics");
-        if (s.message_count != messages || s.channel_message_counts != per_channel)
-          throw McapError(path_, offset,
-                          "statistics say " + std::to_string(s.message_count) + " messages, the file holds " +
-                              std::to_string(messages));
-        if (s.chunk_count != chunk_lengths.size())
-          throw McapError(path_, offset,
-                          "statistics say " + std::to_string(s.chunk_count) + " chunks, the file holds " +
-                              std::to_string(chunk_lengths.size()));
+      case 0x0B:
+        statistics(in);
         break;
-      }
-      case 0x08: {  // Chunk Index
-        ChunkIndex ix;
-        ix.message_start_time = in.u64("chunk index");
-        ix.message_end_time = in.u64("chunk index");
-        ix.chunk_start_offset = in.u64("chunk index");
-        ix.chunk_length = in.u64("chunk index");
-        ix.message_index_offsets = in.count_map("chunk index");
-        ix.message_index_length = in.u64("chunk index");
-        ix.compression = in.str("chunk index");
-        ix.compressed_size = in.u64("chunk index");
-        ix.uncompressed_size = in.u64("chunk index");
-        const auto it = chunk_lengths.find(ix.chunk_start_offset);
-        if (it == chunk_lengths.end() || it->second != ix.chunk_length)
-          throw McapError(path_, offset,
-                          "chunk index points at byte " + std::to_string(ix.chunk_start_offset) +
-                              ", where there is no chunk of " + std::to_string(ix.chunk_length) + " bytes");
-        out.chunks.push_back(ix);
+      case 0x08:
+        chunk_index(in);
         break;
-      }
-      case 0x0E: {  // Summary Offset
-        const std::uint8_t gop = in.u8("summary offset");
-        const std::uint64_t start = in.u64("summary offset"), glen = in.u64("summary offset");
-        const auto& at = summary_at[gop];
-        if (!at.count(start) || start + glen > offset)
-          throw McapError(path_, offset,
-                          "summary offset for opcode " + std::to_string(gop) + " points at byte " +
-                              std::to_string(start) + ", where that group does not start");
+      case 0x0E:
+        summary_offset(in);
         break;
-      }
-      case 0x02: {  // Footer
-        const std::uint64_t ss = in.u64("footer"), sos = in.u64("footer");
-        (void)sos;
-        summary_crc = crc32(head, 9, summary_crc);
-        summary_crc = crc32(buf.data(), 16, summary_crc);
-        const std::uint32_t crc = in.u32("footer");
-        if (ss != 0 && ss != summary_start)
-          throw McapError(path_, offset,
-                          "footer says the summary starts at byte " + std::to_string(ss) + ", it starts at " +
-                              std::to_string(summary_start));
-        if (ss != 0 && crc != 0 && crc != summary_crc)
-          throw McapError(
-              path_, offset,
-              "summary CRC mismatch: the footer says " + hex(crc) + ", the summary gives " + hex(summary_crc));
-        std::uint8_t tail[8];
-        if (size - (offset + 9 + len) != 8 || !f.read(reinterpret_cast<char*>(tail), 8) ||
-            std::memcmp(tail, kMcapMagic, 8) != 0)
-          throw McapError(path_, offset + 9 + len,
-                          "the footer is not followed by the closing magic bytes at the end of the file");
-        footer = true;
-        out.has_summary = ss != 0;
+      case 0x02:  // Footer
+        end_of_file(in, len);
         offset = size;  // done
-        continue;
-      }
+        return false;
       default:  // attachments, metadata and their indexes, unknown opcodes: skipped, as the spec allows
         break;
     }
     offset += 9 + len;
+    return true;
   }
+};
+
+}  // namespace
+
+ReadResult McapReader::read(const std::function<void(const Message&, const Channel&, const Schema*)>& on_message,
+                            bool require_summary, bool strict) {
+  ReadPass r(path_, on_message);
+  r.open();
+  std::uint8_t op = 0;
+  std::uint64_t len = 0;
+  while (r.offset < r.size && r.next(strict, op, len) && r.record(op, len)) {
+  }
+  auto& out = r.out;
+  const auto& footer = r.footer;
+  const auto& data_end = r.data_end;
+  const auto& offset = r.offset;
+  const auto& size = r.size;
   out.readable_bytes = footer ? size : offset;
   if (!footer && require_summary)
     throw McapError(path_, offset,
                     data_end ? "the file ends before its footer"
                              : "no summary or footer: the recording was not closed (was the recorder "
                                "killed?); `manyeyes record --recover` rebuilds it");
-  for (const auto& [id, s] : schemas) out.schemas.push_back(s);
-  for (const auto& [id, c] : channels) out.channels.push_back(c);
-  out.message_count = messages;
+  for (const auto& [id, s] : r.schemas) out.schemas.push_back(s);
+  for (const auto& [id, c] : r.channels) out.channels.push_back(c);
+  out.message_count = r.messages;
   if (!footer) {
-    out.statistics.message_count = messages;
-    out.statistics.channel_message_counts = per_channel;
+    out.statistics.message_count = r.messages;
+    out.statistics.channel_message_counts = r.per_channel;
   }
   return out;
 }

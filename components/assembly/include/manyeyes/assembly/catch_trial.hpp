@@ -10,15 +10,16 @@
 //   of eqs. 3.1-3.7) -> controller (16 ms trajectory cycle, motion lag Δf) -> the arm the
 //   cameras render next.
 //
-// The sensing lag Δl is applied per frame set by a lag model (the transport of the frames): the seed's prototype (frames go
-// through the consecutive-double-buffered pipeline of the timing model: 23 Hz, Δl about
-// 151 ms) or ours (every frame set, Δl = the object_detections latency budget). Caught: when
-// the bowl touches down its centre is within (bowl radius - object radius) of the object's.
+// The sensing lag Δl is applied per frame set by a lag model (the transport of the frames): the seed's prototype
+// (frames go through the consecutive-double-buffered pipeline of the timing model: 23 Hz, Δl about 151 ms) or ours
+// (every frame set, Δl = the object_detections latency budget). Caught: when the bowl touches down its centre is within
+// (bowl radius - object radius) of the object's.
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include "manyeyes/camera_model.hpp"
@@ -122,6 +123,9 @@ struct CatchTrialResult {
   double wall_s = 0;             // the run's own compute time
   bool error_parts = true;       // the three parts above were measured (live: only after a touchdown)
   std::string report_file;       // live runs: the run's report (docs/run-report.md)
+  // One run's figures (docs/experiments.md, runs_detail); `with_wall` adds its compute time,
+  // the one figure that differs between two runs of the same spec.
+  nlohmann::json to_json(bool with_wall = true) const;
 };
 
 CatchTrialResult run_catch_trial(const CatchCell& cell, const CatchTrialSpec& spec);

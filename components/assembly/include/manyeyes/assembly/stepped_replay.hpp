@@ -38,9 +38,9 @@ struct SteppedResult {
   TimeNs last_step = 0;              // when the last non-zero Alter step went out
   Vec3 final_commanded = Vec3::Zero();
   long frame_sets = 0, alters = 0;
-  long detections_not_delivered = 0;  // sets the live builder never published
+  long detections_not_delivered = 0;   // sets the live builder never published
   std::map<std::string, long> alarms;  // raised by the pipeline's systems, kind -> events
-  TimeNs start = 0;                   // the first message's log time
+  TimeNs start = 0;                    // the first message's log time
   nlohmann::json to_json() const;
 };
 

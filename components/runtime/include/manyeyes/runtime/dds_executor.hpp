@@ -64,7 +64,7 @@ class SystemNode {
   std::deque<Queued> queue_;
   bool stopping_ = false, has_queue_ = false;
   std::thread worker_;
-  long handler_failures_ = 0;  // under mutex_
+  long handler_failures_ = 0;            // under mutex_
   std::map<std::string, long> dropped_;  // topic -> queued messages dropped
 };
 

@@ -15,7 +15,9 @@ struct Port {
   const char* role;           // the contract role (qos/manyeyes_profiles.xml); the link's name when internal
   const char* type;           // the IDL type name (the message type's name when internal)
   const char* topic_pattern;  // "{}" stands for the instance (a camera id); nullptr: internal
-  bool per_instance() const { return topic_pattern && std::string_view(topic_pattern).find("{}") != std::string_view::npos; }
+  bool per_instance() const {
+    return topic_pattern && std::string_view(topic_pattern).find("{}") != std::string_view::npos;
+  }
   bool internal() const { return topic_pattern == nullptr; }
   std::string topic(int instance = 0) const {
     if (internal()) return std::string("internal/") + role;

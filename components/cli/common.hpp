@@ -1,0 +1,72 @@
+#pragma once
+// What every subcommand of the command line shares: the common options, the cell-state
+// options, signals, number formatting, and the subcommands' registration (one file each, as
+// rosbag2's verbs: each registers its options and returns what runs it).
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "manyeyes/dds/contracts.hpp"
+#include "procedures.hpp"
+
+namespace manyeyes::cli {
+
+struct Common {
+  std::string config = "config/cell.yaml";
+  std::string qos = "qos/manyeyes_profiles.xml";
+  int domain = 0;
+  std::string out;
+  std::string json;
+  std::string calibration = "var/calibration";
+  std::string collage = "var/collage";
+  std::string pipeline_config;  // demo: the config the pipeline components get ("" = --config)
+};
+
+// A subcommand: its parsed app and what runs it (the exit status).
+struct Verb {
+  CLI::App* app = nullptr;
+  std::function<int(const Common&)> run;
+};
+
+Verb add_demo(CLI::App& app, Common& c);
+Verb add_run(CLI::App& app, Common& c);
+Verb add_calibrate(CLI::App& app, Common& c);
+Verb add_collage(CLI::App& app, Common& c);
+Verb add_alarms(CLI::App& app, Common& c);
+Verb add_timing(CLI::App& app, Common& c);
+Verb add_experiment(CLI::App& app, Common& c);
+Verb add_snapshot(CLI::App& app, Common& c);
+Verb add_contracts(CLI::App& app, Common& c);
+Verb add_bench(CLI::App& app, Common& c);
+Verb add_record(CLI::App& app, Common& c);
+Verb add_info(CLI::App& app, Common& c);
+Verb add_replay(CLI::App& app, Common& c);
+
+extern std::atomic<bool> g_stop;  // Ctrl-C or SIGTERM (install_signals)
+extern volatile bool g_stop_flag;
+void install_signals();
+void add_cell_state(CLI::App* app, Common& c);
+void add_common(CLI::App* app, Common& c, bool with_config = true);
+std::string default_run_dir();
+std::vector<int> parse_ids(const std::string& s);
+void sleep_s(double s);
+std::string fixed1(double v);
+std::string num(const nlohmann::json& v, int digits);
+std::string fmt1(const nlohmann::json& v, const char* unit);
+// The figures of `manyeyes run`: per component, its endpoints, tasks and alarms.
+void print_components(const nlohmann::json& report, std::ostream& o);
+void print_calibration(const nlohmann::json& r, std::ostream& o);
+void print_collage(const nlohmann::json& r, std::ostream& o);
+// A cell without its measured state gets it first, as a real one would: `manyeyes calibrate`
+// when there is no calibration, `manyeyes collage` when there is no collage. Their reports.
+nlohmann::json ensure_cell_state(const Common& c, const dds::ContractSet& contracts);
+// The calibrate and collage procedures' options from the command line's.
+SetupOptions setup_options(const Common& c, const dds::ContractSet& contracts, bool external);
+// The path of this executable (component processes are spawned from it).
+std::string self_path();
+
+}  // namespace manyeyes::cli

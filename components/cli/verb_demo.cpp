@@ -1,0 +1,372 @@
+// `manyeyes demo`: the simulated catch end to end, in one process or one per component.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <csignal>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <optional>
+#include <thread>
+
+#include <fastdds/dds/log/Log.hpp>
+
+#include "OccupancyMapPubSubTypes.h"
+#include "bench.hpp"
+#include "catch_experiment.hpp"
+#include "common.hpp"
+#include "evaluator.hpp"
+#include "live_trial.hpp"
+#include "manyeyes/assembly/cell.hpp"
+#include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/dds/topics.hpp"
+#include "manyeyes/json_out.hpp"
+#include "manyeyes/storage/mcap.hpp"
+#include "procedures.hpp"
+#include "recording_commands.hpp"
+#include "timing_command.hpp"
+
+namespace fs = std::filesystem;
+
+namespace manyeyes::cli {
+
+namespace {
+
+struct Child {
+  std::string label;
+  pid_t pid;
+};
+
+pid_t spawn(const std::string& self, const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(self.c_str()));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(self.c_str(), argv.data());
+    std::perror("execv");
+    _exit(127);
+  }
+  return pid;
+}
+
+void print_summary(const nlohmann::json& r, std::ostream& o) {
+  o << "\n== manyeyes catch demo ==\n";
+  o << "caught:            " << (r["caught"].get<bool>() ? "YES" : "NO") << "  (lunge error "
+    << fmt1(r["lunge_error_mm"], " mm") << ", tolerance " << fmt1(r["catch_tolerance_mm"], " mm") << ", touchdown at "
+    << fmt1(r["touchdown_s"], " s") << ")\n";
+  const auto& l = r["lags_ms"];
+  o << "detection Δu:      measured " << fmt1(l["detection"]["measured"], " ms") << "  (capture to detections; budget "
+    << fmt1(l["detection"]["model_max"], " ms") << ", p95 "
+    << fmt1(l["detection"]["distribution"].value("p95", nlohmann::json()), " ms") << ")\n";
+  o << "processing lag Δl: measured " << fmt1(l["processing"]["measured"], " ms") << "  (seed prototype model "
+    << fmt1(l["processing"]["model"], " ms") << ")\n";
+  o << "pickup wait Δk:    measured " << fmt1(l["pickup_wait"]["measured"], " ms")
+    << "  (at most Δq = " << fmt1(l["pickup_wait"]["model_max"], " ms") << ")\n";
+  o << "command (to Alter): measured " << fmt1(l["command"]["measured"], " ms")
+    << "  (at most Δc = " << fmt1(l["command"]["model_max"], " ms") << ", p95 "
+    << fmt1(l["command"]["distribution"].value("p95", nlohmann::json()), " ms") << ")\n";
+  o << "motion lag Δf:     measured " << fmt1(l["motion"]["measured"], " ms") << "  (model "
+    << fmt1(l["motion"]["model"], " ms") << ", " << l["motion"]["distribution"]["samples"] << " sample(s))\n";
+  o << "tracking error:    median " << fmt1(r["tracking_error_mm"].value("median", nlohmann::json()), " mm") << "\n";
+  o << "topic rates (as received by the evaluator):\n";
+  for (const auto& [topic, t] : r["topics"].items()) {
+    o << "  " << std::left << std::setw(34) << topic << std::right << std::setw(8) << fmt1(t["rate_hz"], " Hz");
+    if (t.contains("contract_period_ms"))
+      o << "  (contract " << fmt1(1000.0 / t["contract_period_ms"].get<double>(), " Hz") << ")";
+    if (t.contains("latency_ms")) o << "  latency median " << fmt1(t["latency_ms"]["median"], " ms");
+    o << "\n";
+  }
+  o << "alarms (whole run / after warm-up / of those, explained by a pause of the machine):\n";
+  if (r["alarms"].empty()) o << "  none\n";
+  for (const auto& [k, v] : r["alarms"].items())
+    o << "  " << std::left << std::setw(28) << k << std::right << std::setw(6) << v.get<long>() << " / "
+      << r["alarms_steady_state"].value(k, 0L) << " / " << r["alarms_steady_state_host_stall"].value(k, 0L) << "\n";
+  if (const auto& p = r["platform"]; p.is_object()) {
+    o << "machine:           " << p["cpu_model"].get<std::string>() << ", " << p["cpus"].get<int>() << " CPU(s)"
+      << (p["virtual_machine"].get<bool>() ? ", a virtual machine" : "") << "\n";
+    if (p["damon_on"].get<bool>())
+      o << "                   the kernel's DAMON monitor is on (sampling every " << fmt1(p["damon_sample_ms"], " ms")
+        << "): with --processes it delays the cell's threads (docs/performance.md)\n";
+  }
+  if (const auto& h = r["host_stalls"]; h.value("monitored", false)) {
+    if (h["realtime"].get<bool>())
+      o << "machine pauses:    " << h["count"].get<long>() << " wake-ups of a real-time probe at least "
+        << fmt1(h["threshold_ms"], " ms") << " late on " << h["cpus"].get<int>() << " CPU(s), "
+        << h["over_3ms"].get<long>() << " of them 3 ms or more, longest " << fmt1(h["longest_ms"], " ms") << "\n";
+    else
+      o << "machine pauses:    not measured (" << h["why_not_realtime"].get<std::string>()
+        << "): no alarm is attributed to the machine\n";
+  }
+  // after the warm-up, one line per episode (a flood is one line, a single miss too)
+  if (r.contains("alarm_episodes")) {
+    const long steady = r["alarm_episodes_steady_state"].get<long>();
+    o << "alarm episodes after warm-up: " << steady << (steady ? "" : " (a quiet cell)") << "\n";
+    int shown = 0;
+    for (const auto& e : r["alarm_episodes"]) {
+      if (!e["steady_state"].get<bool>()) continue;
+      if (++shown > 20) {
+        o << "  ... (all of them in the run report)\n";
+        break;
+      }
+      o << "  " << std::fixed << std::setprecision(2) << std::setw(6) << e["start_s"].get<double>() << " s  "
+        << std::left << std::setw(10) << e["source"].get<std::string>() << " " << std::setw(30)
+        << e["topic"].get<std::string>() << " " << std::setw(26) << e["kind"].get<std::string>() << std::right << " x"
+        << e["events"].get<long>() << " over " << std::setprecision(0) << e["duration_ms"].get<double>()
+        << " ms, worst " << std::setprecision(1) << e["worst"].get<double>()
+        << (e.value("host_stall", false) ? "  (a pause of the machine)" : "") << "\n";
+    }
+  }
+}
+
+// --kill-camera ID@SECONDS: the fault to inject (kill_id < 0: none).
+struct KillPlan {
+  int id = -1;
+  double at_s = 0;
+};
+
+KillPlan parse_kill(const std::string& kill_camera, bool processes) {
+  KillPlan k;
+  if (kill_camera.empty()) return k;
+  const auto at = kill_camera.find('@');
+  try {
+    if (at == std::string::npos) throw std::invalid_argument("no @");
+    k.id = std::stoi(kill_camera.substr(0, at));
+    k.at_s = std::stod(kill_camera.substr(at + 1));
+  } catch (const std::exception&) {
+    throw InputError("--kill-camera", "value", kill_camera, "ID@SECONDS, e.g. 2@3.0");
+  }
+  if (!processes)
+    throw InputError("--kill-camera", "value", kill_camera, "needs --processes (a camera process to kill)");
+  return k;
+}
+
+// Every component as its own process (each camera its own), started from this executable.
+std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run) {
+  const std::string self = self_path();
+  const std::vector<std::string> base = {"--qos",         c.qos,         "--domain",    std::to_string(c.domain),
+                                         "--out",         run.run_dir,   "--run-start", std::to_string(run.run_start),
+                                         "--calibration", c.calibration, "--collage",   c.collage};
+  auto args = [&](std::vector<std::string> a) {
+    const bool pipeline = a.size() > 1 && is_pipeline_component(a[1]);
+    a.insert(a.end(), {"--config", pipeline && !c.pipeline_config.empty() ? c.pipeline_config : c.config});
+    a.insert(a.end(), base.begin(), base.end());
+    return a;
+  };
+  std::vector<Child> children;
+  for (const auto& name : component_names()) {
+    if (name == "cameras") {
+      for (const auto& cam : run.cell.cameras)
+        children.push_back({"camera " + std::to_string(cam.id),
+                            spawn(self, args({"run", "cameras", "--cameras", std::to_string(cam.id)}))});
+    } else {
+      children.push_back({name, spawn(self, args({"run", name}))});
+    }
+  }
+  std::cout << "spawned " << children.size() << " component processes\n";
+  return children;
+}
+
+// The run as it went: when it ended, whether (and when) the fault was injected, what it was
+// extended for.
+struct Watched {
+  TimeNs t0 = 0, until = 0, killed_at = 0;
+  const char* extended_for = nullptr;
+};
+
+// Samples the cell every 20 ms until `duration` (and the catch) is over or Ctrl-C, injecting
+// the fault once its target has been seen live.
+Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contracts, double duration,
+                   const KillPlan& kill, std::vector<Child>& children) {
+  Watched w;
+  w.t0 = clock.now();
+  bool announced_wait = false;
+  std::optional<TimeNs> settle_deadline;
+  double next_progress = 1.0;
+  while (!g_stop) {
+    sleep_s(0.02);
+    eval.sample(clock.now());
+    const double t = ns_to_s(clock.now() - w.t0);
+    // A fault is injected only into a camera seen live: its frames here, and a frame set the
+    // occupancy builder fused from every camera, so a lease exists that can expire.
+    if (kill.id >= 0 && !w.killed_at && t >= kill.at_s) {
+      const bool live = eval.frames_received(kill.id) > 0 && eval.last_set_from_every_camera().has_value();
+      if (!live && !announced_wait) {
+        std::cout << "  waiting for camera " << kill.id << "'s frames to reach the occupancy builder before the kill\n";
+        announced_wait = true;
+      }
+      for (auto& ch : children)
+        if (live && ch.label == "camera " + std::to_string(kill.id)) {
+          ::kill(ch.pid, SIGKILL);
+          w.killed_at = clock.now();
+          std::cout << "  killed camera " << kill.id << " (pid " << ch.pid << ") at " << t << " s, after "
+                    << eval.frames_received(kill.id) << " of its frames were received\n";
+        }
+    }
+    if (t >= next_progress) {
+      std::cout << "  [" << std::fixed << std::setprecision(1) << t << " s] " << eval.progress() << "\n" << std::flush;
+      next_progress += 1.0;
+    }
+    if (t < duration) continue;
+    // The run ends after `duration`, but not in the middle of the catch: a cell whose
+    // processes started late (--processes) or a slow machine gets up to another `duration`
+    // for the touchdown, then up to 3 Δf (the contract's motion lag) for the arm to come to
+    // rest so that Δf is measured. Both are reported.
+    const bool down = eval.touched_down();
+    if (!down && t < 2 * duration) {
+      if (!w.extended_for) std::cout << "  waiting for the touchdown (up to " << duration << " s more)\n";
+      w.extended_for = "touchdown";
+      continue;
+    }
+    if (down && !eval.settled_after_touchdown()) {
+      if (!settle_deadline) {
+        settle_deadline = clock.now() + ms_to_ns(3 * contracts.number("alter_command", "manyeyes.motion_lag_ms"));
+        w.extended_for = w.extended_for ? "touchdown_and_rest" : "rest";
+        std::cout << "  waiting for the arm to come to rest after the touchdown (Δf)\n";
+      }
+      if (clock.now() < *settle_deadline) continue;
+    }
+    break;
+  }
+  w.until = clock.now();
+  return w;
+}
+
+void report_fault(nlohmann::json& report, const Evaluator& eval, const dds::ContractSet& contracts,
+                  const dds::RunContext& run, const KillPlan& kill, const Watched& w) {
+  if (kill.id >= 0 && !w.killed_at) {
+    report["fault"]["killed_camera"] = kill.id;
+    report["fault"]["not_injected"] = "camera " + std::to_string(kill.id) +
+                                      "'s frames never reached the occupancy builder in the run (" +
+                                      std::to_string(eval.frames_received(kill.id)) + " received here)";
+  }
+  if (!w.killed_at) return;
+  report["fault"]["killed_camera"] = kill.id;
+  report["fault"]["frames_before_kill"] = eval.frames_received(kill.id);
+  report["fault"]["killed_at_s"] = ns_to_s(w.killed_at - run.run_start);
+  const auto alarm = eval.first_alarm(dds::alarm_kind::kLivelinessChanged, w.killed_at);
+  report["fault"]["liveliness_alarm_after_ms"] =
+      alarm ? nlohmann::json(ns_to_ms(*alarm - w.killed_at)) : nlohmann::json(nullptr);
+  report["fault"]["lease_ms"] = contracts.role("camera_frame").reader.lease_ms;
+  report["fault"]["detections_after"] = eval.detections_after(w.killed_at);
+  report["fault"]["seconds_after"] = ns_to_s(w.until - w.killed_at);
+}
+
+// Ends the component processes; those that did not exit cleanly (but the killed camera).
+int end_children(std::vector<Child>& children, const KillPlan& kill, const Watched& w) {
+  for (auto& ch : children) ::kill(ch.pid, SIGTERM);
+  int failed = 0;
+  for (auto& ch : children) {
+    int status = 0;
+    waitpid(ch.pid, &status, 0);
+    const bool killed = w.killed_at && ch.label == "camera " + std::to_string(kill.id);
+    if (!killed && !(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
+      std::cerr << "component process " << ch.label << " exited abnormally (status " << status << ")\n";
+      ++failed;
+    }
+  }
+  return failed;
+}
+
+int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera) {
+  install_signals();
+  SteadyClock clock;
+  const auto contracts = dds::ContractSet::load(c.qos);
+  dds::RunContext run{
+      load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out, {}, 0, "", c.calibration, c.collage};
+  // the pipeline (occupancy, tracker, commander) may get a config without the simulator's
+  // camera placements: it needs only what the cameras measured
+  dds::RunContext pipeline_run = run;
+  if (!c.pipeline_config.empty()) pipeline_run.cell = load_cell_config(c.pipeline_config);
+  if (duration <= 0) duration = run.cell.demo_duration_s;
+  fs::create_directories(run.run_dir);
+  const nlohmann::json setup = ensure_cell_state(c, contracts);
+  const KillPlan kill = parse_kill(kill_camera, processes);
+  // in one process the belt starts once the components are built (InProcessCell); component
+  // processes build theirs after the world's t = 0 they are given
+  InProcessCell local;
+  if (processes)
+    run.run_start = clock.now();
+  else
+    local.build(contracts, c.domain, clock, run, &pipeline_run);
+  dds::Node eval_node("evaluator", contracts, c.domain, clock);
+  const HostStallMonitor host_stalls;  // pauses of the machine, told apart from the cell's misses
+  Evaluator eval(eval_node, run, Evaluator::kDefaultWarmup, &host_stalls);
+  eval_node.start();
+  std::vector<Child> children;
+  if (processes)
+    children = spawn_components(c, run);
+  else
+    local.start();
+  std::cout << "running the catch scenario for " << duration << " s (run directory " << run.run_dir << ")\n";
+  const Watched w = watch_demo(eval, clock, contracts, duration, kill, children);
+  eval.close();
+  nlohmann::json report = eval.report_at(w.until);
+  report["run_extended"] =
+      w.extended_for ? nlohmann::json{{"for", w.extended_for}, {"beyond_s", ns_to_s(w.until - w.t0) - duration}}
+                     : nlohmann::json(nullptr);
+  report_fault(report, eval, contracts, run, kill, w);
+  if (processes) {
+    report["component_process_failures"] = end_children(children, kill, w);
+  } else {
+    local.halt();  // nothing is published after this: the counts are final
+    report["components"] = local.report();
+    local.stop();
+  }
+  const std::string map_path = run.run_dir + "/final_map.bt";
+  report["map_file"] = eval.write_map(map_path) ? nlohmann::json(map_path) : nlohmann::json(nullptr);
+  eval_node.stop();
+  const std::string report_path = run.run_dir + "/report.json";
+  report["report_file"] = report_path;
+  report["calibration_dir"] = c.calibration;
+  report["collage_dir"] = c.collage;
+  if (!c.pipeline_config.empty()) report["pipeline_config"] = c.pipeline_config;
+  if (!setup.empty()) report["setup"] = setup;
+  write_json(report_path, report);
+  write_json(c.json, report);
+  print_summary(report, std::cout);
+  std::cout << "run report: " << report_path << "\n";
+  std::cout << "final map:  " << (report["map_file"].is_null() ? "(no map received)" : map_path) << "\n";
+  if (!report["caught"].get<bool>()) {
+    std::cout << "the object was NOT caught\n";
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace
+
+Verb add_demo(CLI::App& app, Common& common) {
+  struct Options {
+    double duration = 0;
+    bool processes = false;
+    std::string kill_camera;
+  };
+  auto o = std::make_shared<Options>();
+  auto* demo = app.add_subcommand("demo", "run the simulated catch scenario end to end and report it");
+  add_common(demo, common);
+  demo->add_option("--duration", o->duration, "seconds to run (default: the config's o->duration_s)");
+  demo->add_flag("--processes", o->processes, "run every component (and each camera) as its own process");
+  demo->add_option("--kill-camera", o->kill_camera,
+                   "fault injection with --processes: ID@SECONDS kills that camera's process");
+  demo->add_option("--out", common.out, "run directory (default runs/<date-time>)");
+  add_cell_state(demo, common);
+  demo->add_option("--pipeline-config", common.pipeline_config,
+                   "cell configuration for the occupancy builder, tracker and commander (default --config); "
+                   "it needs no camera placements, as the pipeline uses only the calibration files");
+  demo->add_option("--json", common.json, "also write the run report here");
+  return {demo, [o](const Common& c) { return cmd_demo(c, o->duration, o->processes, o->kill_camera); }};
+}
+
+}  // namespace manyeyes::cli

@@ -1,0 +1,162 @@
+// `manyeyes experiment catch`: Table 3.2 and the sweeps beyond it (docs/experiments.md).
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <csignal>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <optional>
+#include <thread>
+
+#include <fastdds/dds/log/Log.hpp>
+
+#include "OccupancyMapPubSubTypes.h"
+#include "bench.hpp"
+#include "catch_experiment.hpp"
+#include "common.hpp"
+#include "evaluator.hpp"
+#include "live_trial.hpp"
+#include "manyeyes/assembly/cell.hpp"
+#include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/dds/topics.hpp"
+#include "manyeyes/json_out.hpp"
+#include "manyeyes/storage/mcap.hpp"
+#include "procedures.hpp"
+#include "recording_commands.hpp"
+#include "timing_command.hpp"
+
+namespace fs = std::filesystem;
+
+namespace manyeyes::cli {
+
+namespace {
+
+int cmd_experiment_catch(const Common& c, CatchExperimentOptions o, const std::string& lags) {
+  if (o.realtime) install_signals();
+  const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
+  const CellConfig cell = load_cell_config(c.config);
+  o.table_lags = o.realtime ? LagModel::kMeasured : (lags == "ours" ? LagModel::kOurs : LagModel::kSeed);
+  const std::string out = c.out.empty() ? default_run_dir() : c.out;
+  fs::create_directories(out);
+  o.plot_dir = out;
+  const nlohmann::json setup = ensure_cell_state(c, contracts);
+  std::unique_ptr<CatchCell> catch_cell;
+  CatchTrialRunner trial;
+  int cameras = 0;
+  for (const auto& p : cell.cameras) cameras += p.placed;
+  if (o.realtime) {
+    LiveCatchCell live;
+    live.cell = cell;
+    live.qos_path = c.qos;
+    live.domain = c.domain;
+    live.calibration_dir = c.calibration;
+    live.collage_dir = c.collage;
+    live.work_dir = out + "/runs";
+    live.progress = &std::cerr;
+    live.stop = &g_stop;
+    std::cout << "catch experiment: in real time over DDS on domain " << c.domain << ", each run a live cell (" << out
+              << "/runs/<run>/: its contracts and report), calibration " << c.calibration << ", collage " << c.collage
+              << "\n";
+    trial = [live](const CatchTrialSpec& spec, const std::string& name) {
+      if (g_stop) throw Interrupted();
+      return run_live_catch_trial(live, spec, name);
+    };
+  } else {
+    std::cout << "catch experiment: the pipeline's classes on a simulated clock, calibration " << c.calibration
+              << ", collage " << c.collage << ", " << o.jobs << " runs at a time\n";
+    catch_cell = std::make_unique<CatchCell>(cell, c.calibration, c.collage);
+    cameras = static_cast<int>(catch_cell->cameras().size());
+    trial = [&catch_cell](const CatchTrialSpec& spec, const std::string&) {
+      return run_catch_trial(*catch_cell, spec);
+    };
+  }
+  nlohmann::json j = run_catch_experiment(cell, cameras, contracts, o, trial, std::cerr);
+  if (!setup.empty()) j["setup"] = setup;
+  j["calibration_dir"] = c.calibration;
+  j["collage_dir"] = c.collage;
+  print_catch_experiment(j, std::cout);
+  write_json(c.json.empty() ? out + "/catch_experiment.json" : c.json, j);
+  if (c.json.empty()) std::cout << "figures: " << out << "/catch_experiment.json\n";
+  return 0;
+}
+
+}  // namespace
+
+Verb add_experiment(CLI::App& app, Common& common) {
+  struct Options {
+    CatchExperimentOptions catch_opt;
+    std::string lags = "seed";
+    CLI::Option *jobs = nullptr, *lags_opt = nullptr, *sweep_runs = nullptr;
+  };
+  auto o = std::make_shared<Options>();
+  auto& catch_opt = o->catch_opt;
+  auto* experiment =
+      app.add_subcommand("experiment", "the seed's experiments on the simulated cell (docs/experiments.md)");
+  experiment->require_subcommand(1);
+  auto* catch_exp = experiment->add_subcommand(
+      "catch", "Table 3.2: catch a 70 mm object at 90/135/185 mm/s with Δq 40/80 ms, then beyond the seed");
+  add_common(catch_exp, common);
+  add_cell_state(catch_exp, common);
+  catch_exp->add_option("--runs", catch_opt.runs, "runs per Table 3.2 cell")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  catch_exp->add_option("--seed", catch_opt.seed, "the first run's seed (run k: seed + k)")->capture_default_str();
+  o->jobs = catch_exp->add_option("--jobs", catch_opt.jobs, "runs computed at once (simulated clock)")
+                ->check(CLI::Range(1, 64))
+                ->capture_default_str();
+  o->lags_opt =
+      catch_exp
+          ->add_option(
+              "--lags", o->lags,
+              "the table's sensing lags on the simulated clock: seed (the prototype's 23 Hz, Δl ~151 ms) or ours")
+          ->check(CLI::IsMember({"seed", "ours"}))
+          ->capture_default_str();
+  catch_exp->add_flag("--realtime", catch_opt.realtime,
+                      "run the table in real time over DDS: each run a live cell (every component on its own "
+                      "participant, the run's Δq as a generated contract set) on --domain; the lags are measured");
+  catch_exp
+      ->add_option("--strategy", catch_opt.strategy, "lunge strategy: predicted or measured (default: the config's)")
+      ->check(CLI::IsMember({"predicted", "measured"}));
+  catch_exp
+      ->add_option("--tracker-model", catch_opt.tracker_model,
+                   "constant_velocity or constant_acceleration (default: the config's)")
+      ->check(CLI::IsMember({"constant_velocity", "constant_acceleration"}));
+  catch_exp->add_flag("--sweeps", catch_opt.sweeps,
+                      "also sweep object speed (to the 3.6 limit), Δq, Δf and camera count, seed's lags and ours");
+  o->sweep_runs = catch_exp->add_option("--sweep-runs", catch_opt.sweep_runs, "runs per sweep point (with --sweeps)")
+                      ->check(CLI::Range(1, 1000))
+                      ->capture_default_str();
+  catch_exp->add_option("--out", common.out, "directory for the plots and the figures (default runs/<date-time>)");
+  catch_exp->add_option("--json", common.json, "write the figures here (default <out>/catch_experiment.json)");
+
+  return {catch_exp, [o](const Common& c) {
+            const auto& catch_opt = o->catch_opt;
+            if (!catch_opt.sweeps && o->sweep_runs->count() > 0)
+              throw InputError("--sweep-runs", "value", std::to_string(catch_opt.sweep_runs),
+                               "only with --sweeps: without them there is no sweep point to run");
+            if (catch_opt.realtime && o->lags_opt->count() > 0)
+              throw InputError(
+                  "--lags", "value", o->lags,
+                  "not with --realtime: a live cell's lags are the pipeline's own, measured from the stamps");
+            if (catch_opt.realtime && catch_opt.sweeps)
+              throw InputError("--sweeps", "flag", "set",
+                               "not with --realtime: the sweeps run on the simulated clock (260 live runs would take "
+                               "about 40 minutes, and a Δq of 20 ms cannot hold the detection chain's budgets)");
+            if (catch_opt.realtime && o->jobs->count() > 0)
+              throw InputError("--jobs", "value", std::to_string(catch_opt.jobs),
+                               "not with --realtime: live runs take the whole machine, one at a time");
+            return cmd_experiment_catch(c, catch_opt, o->lags);
+          }};
+}
+
+}  // namespace manyeyes::cli
