@@ -24,7 +24,8 @@ add_executable(manyeyes_unit_tests
   unit/test_world.cpp
   unit/test_worker_pool.cpp
   unit/test_renderer.cpp
-  unit/test_host_stalls.cpp)
+  unit/test_host_stalls.cpp
+  unit/test_layout.cpp)
 target_link_libraries(manyeyes_unit_tests PRIVATE manyeyes::core manyeyes::storage GTest::gtest_main manyeyes_warnings)
 target_compile_definitions(manyeyes_unit_tests PRIVATE ${MANYEYES_TEST_DEFS})
 gtest_discover_tests(manyeyes_unit_tests PROPERTIES LABELS unit)
