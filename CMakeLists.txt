@@ -133,20 +133,20 @@ target_include_directories(manyeyes_systems PUBLIC components/systems/include)
 target_link_libraries(manyeyes_systems PUBLIC manyeyes::framework PRIVATE manyeyes_warnings)
 add_library(manyeyes::systems ALIAS manyeyes_systems)
 
-# One target per component system: each sees only its own directory and the layers below,
-# so a component including another fails to compile.
-function(manyeyes_system name)
+# One target per component: each sees only its own directory and the layer it stands on, so a
+# component including another fails to compile. manyeyes_component(NAME LAYER SOURCES...)
+function(manyeyes_component name layer)
   add_library(manyeyes_${name} STATIC ${ARGN})
   target_include_directories(manyeyes_${name} PUBLIC components/${name})
-  target_link_libraries(manyeyes_${name} PUBLIC manyeyes::systems PRIVATE manyeyes_warnings)
+  target_link_libraries(manyeyes_${name} PUBLIC ${layer} PRIVATE manyeyes_warnings)
   add_library(manyeyes::${name} ALIAS manyeyes_${name})
 endfunction()
-manyeyes_system(tracker components/tracker/tracker_system.cpp)
-manyeyes_system(commander components/commander/commander_system.cpp)
-manyeyes_system(robot components/robot/controller_system.cpp)
-manyeyes_system(occupancy components/occupancy/occupancy_systems.cpp)
-manyeyes_system(world components/world/world_system.cpp)
-manyeyes_system(camera_array components/camera_array/camera_array_system.cpp)
+manyeyes_component(tracker manyeyes::systems components/tracker/tracker_system.cpp)
+manyeyes_component(commander manyeyes::systems components/commander/commander_system.cpp)
+manyeyes_component(robot manyeyes::systems components/robot/controller_system.cpp)
+manyeyes_component(occupancy manyeyes::systems components/occupancy/occupancy_systems.cpp)
+manyeyes_component(world manyeyes::systems components/world/world_system.cpp)
+manyeyes_component(camera_array manyeyes::systems components/camera_array/camera_array_system.cpp)
 target_include_directories(manyeyes_occupancy PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(manyeyes_occupancy PUBLIC ${OCTOMAP_LIBRARIES} opencv_imgcodecs)
 
@@ -158,16 +158,12 @@ add_library(manyeyes::runtime ALIAS manyeyes_runtime)
 
 # ---- DDS tools: components that are DDS by nature (recording, replay, a capture device, the
 # run's evaluator), each a target of its own like the systems
-function(manyeyes_tool name)
-  add_library(manyeyes_${name} STATIC ${ARGN})
-  target_include_directories(manyeyes_${name} PUBLIC components/${name})
-  target_link_libraries(manyeyes_${name} PUBLIC manyeyes::framework manyeyes::storage PRIVATE manyeyes_warnings)
-  add_library(manyeyes::${name} ALIAS manyeyes_${name})
-endfunction()
-manyeyes_tool(evaluator components/evaluator/evaluator.cpp)
-manyeyes_tool(recorder components/recorder/recorder.cpp)
-manyeyes_tool(player components/player/player.cpp)
-manyeyes_tool(capture components/capture/capture_component.cpp)
+add_library(manyeyes_dds_tool INTERFACE)
+target_link_libraries(manyeyes_dds_tool INTERFACE manyeyes::framework manyeyes::storage)
+manyeyes_component(evaluator manyeyes_dds_tool components/evaluator/evaluator.cpp)
+manyeyes_component(recorder manyeyes_dds_tool components/recorder/recorder.cpp)
+manyeyes_component(player manyeyes_dds_tool components/player/player.cpp)
+manyeyes_component(capture manyeyes_dds_tool components/capture/capture_component.cpp)
 target_link_libraries(manyeyes_capture PUBLIC opencv_videoio)
 
 # ---- the assembly: the cell described once, run live (DDS executor) or stepped ------------

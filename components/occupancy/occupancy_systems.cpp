@@ -63,10 +63,9 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
     while (joints_.size() > 32) joints_.pop_front();
   });
   declare_input(ports::kCameraReady, 0, [this](const CameraReady& r, const systems::Receipt&) {
-    // expected from now on: a set that begins before the camera's first frame arrives waits
-    // for it (up to three frame periods) rather than going out without it
+    // live from its first frame on: a camera whose process has just started may take longer
+    // than three frame periods to deliver, and would be dropped before it ever joined
     slots_[r.slot].calibrated = true;
-    slots_[r.slot].last_frame = std::max(slots_[r.slot].last_frame, now());
     report_.cameras[r.slot].camera_info = r.source;
   });
   for (auto k :

@@ -518,6 +518,19 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   }
   std::cout << "stepped: " << compared << " whole frame sets compared with the live detections\n";
   EXPECT_GT(compared, 120u);  // about 5 s of frame sets
+  // ... and the stepped tracker's estimates are the live ones, to 1 mm, at every live stamp
+  std::map<unsigned long long, nlohmann::json> stepped_tracks;
+  for (const auto& t : s["tracks"]) stepped_tracks[t["stamp_ns"].get<unsigned long long>()] = t;
+  std::size_t tracks = 0;
+  for (const auto& t : decode_topic<TrackedObjectPubSubType>(out + "/run.mcap", "manyeyes/tracker/object")) {
+    if (!t.valid()) continue;
+    ++tracks;
+    ASSERT_TRUE(stepped_tracks.count(t.stamp_ns())) << "no stepped estimate at the live stamp " << t.stamp_ns();
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(stepped_tracks[t.stamp_ns()]["position_m"][j].get<double>(), t.position_m()[j], 1e-3)
+          << "estimate at " << t.stamp_ns() << " axis " << j;
+  }
+  EXPECT_GT(tracks, 50u);
   // ... and its lunge lands on the object: the recorded truth where the bowl arrives, Δf after
   // the lunge's last step, within the catch tolerance (bowl radius - object radius = 10 mm)
   ASSERT_FALSE(s["lunge_target_m"].is_null()) << "the stepped commander never committed a lunge";

@@ -137,6 +137,18 @@ struct AssemblerRig {
     for (int id : cameras)
       ex.inject(ports::kCameraFrame, id, frame(id, index, capture(index)), capture(index), capture(index) + delay);
   }
+  // Start-up: the first frame of set 0 makes one camera live, so that set goes out at once and is
+  // dropped (too few cameras), the rest of it waits until two newer sets began. After sets 0-2
+  // every camera is live and nothing is pending; what the test then sees is counted from here.
+  void warm_up() {
+    for (std::uint64_t i = 0; i < 3; ++i) frames(i, {0, 1, 2, 3, 4, 5});
+    ex.run_until(capture(3));
+    released.clear();
+    baseline = assembler.typed_report();
+    baseline_dropped_alarms = alarms(dds::alarm_kind::kFrameSetDropped);
+  }
+  AssemblerReport baseline;
+  long baseline_dropped_alarms = 0;
   long alarms(dds::AlarmKind k) const {
     const auto counts = ex.alarm_counts(assembler);
     const auto it = counts.find(k.name);
@@ -154,12 +166,18 @@ TEST(FrameSetAssembler, ReleasesASetWhenEveryLiveCameraDeliveredWithTheJointStat
   for (int k = 0; k < 8; ++k)
     r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs, Joints{double(k)}), 0,
                 kStart + k * 16 * kNsPerMs);
+  // start-up: set 0's first frame makes one camera live, so that set goes out at once with one
+  // camera and is dropped (too few); from then on every camera is live
+  r.frames(0, {0, 1, 2, 3, 4, 5});
+  r.ex.run_until(r.capture(1));
+  ASSERT_EQ(r.alarms(dds::alarm_kind::kFrameSetDropped), 1);
+  r.released.clear();
   r.frames(1, {0, 1, 2, 3, 4});
   r.ex.run_until(r.capture(1) + 5 * kNsPerMs);
   EXPECT_TRUE(r.released.empty()) << "released before camera 5 delivered";
   r.frames(1, {5}, 6 * kNsPerMs);
   r.ex.run_until(r.capture(1) + 10 * kNsPerMs);
-  EXPECT_TRUE(r.ex.alarm_log().empty()) << r.ex.alarm_log().front().kind << ": " << r.ex.alarm_log().front().detail;
+  EXPECT_EQ(r.ex.alarm_log().size(), 1u) << r.ex.alarm_log().back().kind << ": " << r.ex.alarm_log().back().detail;
   ASSERT_EQ(r.released.size(), 1u);
   const auto& set = r.released[0];
   EXPECT_EQ(set.index, 1u);
@@ -178,24 +196,26 @@ TEST(FrameSetAssembler, AnIncompleteSetGoesWhenTwoNewerBeganAndTooFewCamerasIsDr
   for (std::size_t s = 0; s < 6; ++s) r.ready(s, kStart);
   for (int k = 0; k < 20; ++k)
     r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs), 0, kStart + k * 16 * kNsPerMs);
-  r.frames(1, {0, 1, 2, 3, 4, 5});
-  r.frames(2, {0, 1, 2, 3});  // four of six: enough (min_cameras 3) once superseded
-  r.frames(3, {0, 1});        // two: too few
+  r.warm_up();
+  EXPECT_EQ(r.baseline.frame_sets_dropped, 1);  // set 0's first frame
   r.frames(4, {0, 1, 2, 3, 4, 5});
-  r.frames(5, {0, 1, 2, 3, 4, 5});
-  r.ex.run_until(r.capture(6));
+  r.frames(5, {0, 1, 2, 3});  // four of six: enough (min_cameras 3) once superseded
+  r.frames(6, {0, 1});        // two: too few
+  r.frames(7, {0, 1, 2, 3, 4, 5});
+  r.frames(8, {0, 1, 2, 3, 4, 5});
+  r.ex.run_until(r.capture(9));
   ASSERT_EQ(r.released.size(), 4u);
-  EXPECT_EQ(r.released[0].index, 1u);
-  EXPECT_EQ(r.released[1].index, 2u);
+  EXPECT_EQ(r.released[0].index, 4u);
+  EXPECT_EQ(r.released[1].index, 5u);
   EXPECT_FALSE(r.released[1].complete);
   EXPECT_EQ(r.released[1].count, 4);
   EXPECT_TRUE(r.released[1].frames[4].empty());
-  EXPECT_EQ(r.released[2].index, 4u);
-  EXPECT_EQ(r.released[3].index, 5u);
-  EXPECT_EQ(r.alarms(dds::alarm_kind::kFrameSetDropped), 1);
+  EXPECT_EQ(r.released[2].index, 7u);
+  EXPECT_EQ(r.released[3].index, 8u);
+  EXPECT_EQ(r.alarms(dds::alarm_kind::kFrameSetDropped) - r.baseline_dropped_alarms, 1);
   const auto rep = r.assembler.typed_report();
-  EXPECT_EQ(rep.frame_sets_incomplete, 1);
-  EXPECT_EQ(rep.frame_sets_dropped, 1);
+  EXPECT_EQ(rep.frame_sets_incomplete - r.baseline.frame_sets_incomplete, 1);
+  EXPECT_EQ(rep.frame_sets_dropped - r.baseline.frame_sets_dropped, 1);
 }
 
 TEST(FrameSetAssembler, FramesBeforeTheTableAreNotFusedAndASilentCameraLeavesAfterThreePeriods) {
@@ -224,10 +244,10 @@ TEST(FrameSetAssembler, FramesBeforeTheTableAreNotFusedAndASilentCameraLeavesAft
 TEST(FrameSetAssembler, WithoutAJointStateNearTheCaptureTheSetIsDropped) {
   AssemblerRig r;
   for (std::size_t s = 0; s < 6; ++s) r.ready(s, kStart);
-  r.frames(1, {0, 1, 2, 3, 4, 5});
-  r.ex.run_until(r.capture(2));
+  r.warm_up();  // sets 0 (its remnant), 1 and 2 are released into no joint state at all
   EXPECT_TRUE(r.released.empty());
-  EXPECT_EQ(r.alarms(dds::alarm_kind::kRobotPoseUnknown), 1);
+  EXPECT_EQ(r.alarms(dds::alarm_kind::kRobotPoseUnknown), 3);
+  EXPECT_EQ(r.baseline.robot_pose_unknown, 3);
   // a malformed frame is counted and alarmed, never assembled
   CameraFrame bad = frame(0, 3, r.capture(3));
   bad.pixels().pop_back();
