@@ -63,8 +63,6 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
     while (joints_.size() > 32) joints_.pop_front();
   });
   declare_input(ports::kCameraReady, 0, [this](const CameraReady& r, const systems::Receipt&) {
-    // live from its first frame on: a camera whose process has just started may take longer
-    // than three frame periods to deliver, and would be dropped before it ever joined
     slots_[r.slot].calibrated = true;
     report_.cameras[r.slot].camera_info = r.source;
   });
@@ -84,6 +82,9 @@ void FrameSetAssembler::on_frame(std::size_t slot, const CameraFrame& f) {
     return;
   }
   Slot& s = slots_[slot];
+  // delivering, calibrated or not: a camera is live from the moment its table is ready if it
+  // has been delivering all along, and a set then waits for its frame
+  s.last_frame = std::max(s.last_frame, static_cast<TimeNs>(f.capture_ns()));
   if (!s.calibrated) {
     if (report_.cameras[slot].frames_uncalibrated++ == 0)
       raise(dds::alarm_kind::kCameraUncalibrated, topic, 0, 0,
@@ -92,7 +93,6 @@ void FrameSetAssembler::on_frame(std::size_t slot, const CameraFrame& f) {
                 ": not fused until the camera is calibrated");
     return;
   }
-  s.last_frame = static_cast<TimeNs>(f.capture_ns());
   auto& set = pending_[f.frame_index()];
   if (set.frames.empty()) {
     set.frames.resize(slots_.size());

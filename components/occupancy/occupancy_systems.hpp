@@ -7,10 +7,12 @@
 //
 // The assembler gathers each frame set (frames sharing one frame index). A set is released
 // when every live camera has delivered, or when two newer sets have begun and it has at least
-// min_cameras frames; otherwise it is dropped and counted. A camera is live once the carver has
-// its voxel table and while it delivered within three frame periods. (At start-up the first
-// frame of the first set makes one camera live: that set goes out at once with too few cameras
-// and is dropped, alarmed; the next sets wait for the cameras heard from.) A released set carries the
+// min_cameras frames; otherwise it is dropped and counted. A camera is live while the carver has
+// its voxel table and it delivered (calibrated or not yet) within three frame periods: a camera
+// that has been delivering joins the moment its table is ready, one that has not yet delivered
+// (a process just started) joins with its first frame. (So a cell whose tables are all ready
+// before any frame, as an experiment's, drops its first set: its first frame's camera is then
+// the only live one.) A released set carries the
 // joint state nearest its capture among those received by then (the robot as it stood): with
 // none within the joint_state deadline the arm cannot be masked, and the set is dropped.
 // The table builder turns each camera info into its voxel -> pixel table off the carve's path.

@@ -137,9 +137,10 @@ struct AssemblerRig {
     for (int id : cameras)
       ex.inject(ports::kCameraFrame, id, frame(id, index, capture(index)), capture(index), capture(index) + delay);
   }
-  // Start-up: the first frame of set 0 makes one camera live, so that set goes out at once and is
-  // dropped (too few cameras), the rest of it waits until two newer sets began. After sets 0-2
-  // every camera is live and nothing is pending; what the test then sees is counted from here.
+  // Start-up with every table ready before any frame: the first frame of set 0 makes its own
+  // camera the only live one, so that set goes out at once and is dropped (too few cameras); the
+  // rest of it waits until two newer sets began. After sets 0-2 every camera is live and nothing
+  // is pending; what the test then sees is counted from here.
   void warm_up() {
     for (std::uint64_t i = 0; i < 3; ++i) frames(i, {0, 1, 2, 3, 4, 5});
     ex.run_until(capture(3));
