@@ -31,8 +31,8 @@ nlohmann::json CommanderReport::to_json() const {
 
 CommanderSystem::CommanderSystem(const CommanderConfig& config, const LungeTiming& timing, double table_height_m)
     : System("commander"), logic_(config, timing, table_height_m), out_(declare_output(ports::kAlterCommand)) {
-  declare_input(ports::kTrackedObject, 0, [this](const TrackedObject& t, const systems::Receipt&) {
-    if (t.valid()) pending_track_ = dds::to_track_estimate(t);
+  declare_input(ports::kTrackedObject, 0, [this](const TrackedObject& t, const systems::Receipt& r) {
+    if (t.valid()) arrived_.push_back({r.reception, dds::to_track_estimate(t)});
   });
   declare_input(ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) {
     if (!start_goal_) start_goal_ = dds::to_vec3(js.goal_position_m());
@@ -47,6 +47,13 @@ void CommanderSystem::tick(TimeNs now) {
   if (!logic_.started()) {
     if (!start_goal_) return;  // Alters are relative: nothing to send before the robot's goal is known
     logic_.set_start(*start_goal_);
+  }
+  // the tick at `now` acts on the estimates received by `now`: one that came while a late tick
+  // was waking waits for the next tick, so what the commander does depends on the stamps, not
+  // on how late its thread ran (and a stepped replay does the same)
+  while (!arrived_.empty() && arrived_.front().first <= now) {
+    pending_track_ = arrived_.front().second;
+    arrived_.pop_front();
   }
   CommanderEvent ev;
   if (pending_track_) {

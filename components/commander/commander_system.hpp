@@ -1,4 +1,5 @@
 #pragma once
+#include <deque>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -41,6 +42,7 @@ class CommanderSystem final : public systems::System {
  private:
   void tick(TimeNs now);  // Δc
   CommanderLogic logic_;
+  std::deque<std::pair<TimeNs, TrackEstimate>> arrived_;  // received (reception, estimate), not yet due
   std::optional<TrackEstimate> pending_track_;
   std::optional<Vec3> start_goal_;
   systems::Output<AlterCommand> out_;

@@ -22,13 +22,20 @@ TrackerSystem::TrackerSystem(const TrackerConfig& config, double table_height_m,
       model_(config.model),
       out_(declare_output(ports::kTrackedObject)) {
   declare_input(ports::kObjectDetections, 0, [this](const ObjectDetections& d, const systems::Receipt& r) {
-    logic_.on_detections(dds::to_detection_set(d, r.reception));
+    arrived_.push_back(dds::to_detection_set(d, r.reception));
   });
   declare_periodic("track", period, [this](TimeNs t) { track(t); });  // Δq
   declare_alarm(dds::alarm_kind::kTrackReacquired);
 }
 
 void TrackerSystem::track(TimeNs now) {
+  // the tick at `now` fuses the sets received by `now` (Δk >= 0): one that came while a late
+  // tick was waking waits for the next tick, so the estimates depend on the stamps, not on how
+  // late the thread ran
+  while (!arrived_.empty() && arrived_.front().received <= now) {
+    logic_.on_detections(std::move(arrived_.front()));
+    arrived_.pop_front();
+  }
   const std::optional<TrackEstimate> e = logic_.tick(now);
   if (logic_.counters().reacquired > reacquired_seen_) {
     raise(dds::alarm_kind::kTrackReacquired, out_.topic(), static_cast<double>(reacquire_after_), 0,

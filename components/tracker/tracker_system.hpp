@@ -1,4 +1,5 @@
 #pragma once
+#include <deque>
 #include <string>
 
 #include "manyeyes/cell_config.hpp"
@@ -33,6 +34,7 @@ class TrackerSystem final : public systems::System {
  private:
   void track(TimeNs now);  // Δq
   TrackerLogic logic_;
+  std::deque<DetectionSet> arrived_;  // received, not yet due (reception order)
   int reacquire_after_;
   std::string model_;
   systems::Output<TrackedObject> out_;

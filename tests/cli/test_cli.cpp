@@ -499,8 +499,8 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   const auto live = decode_topic<ObjectDetectionsPubSubType>(out + "/run.mcap", "manyeyes/occupancy/detections");
   std::map<unsigned long long, int> frames_of;
   for (int cam = 0; cam < 6; ++cam)
-    for (const auto& f : decode_topic<CameraFramePubSubType>(out + "/run.mcap",
-                                                             "manyeyes/camera/" + std::to_string(cam) + "/frame"))
+    for (const auto& f :
+         decode_topic<CameraFramePubSubType>(out + "/run.mcap", "manyeyes/camera/" + std::to_string(cam) + "/frame"))
       ++frames_of[f.frame_index()];
   std::map<unsigned long long, nlohmann::json> stepped_sets;
   for (const auto& d : s["detections"]) stepped_sets[d["frame_index"].get<unsigned long long>()] = d;

@@ -43,8 +43,7 @@ TEST(Layout, NoComponentIncludesAnotherComponentOrTheCommandLine) {
         const std::string name = fs::path(target).filename().string();
         const auto owner = header_owner.find(name);
         if (owner != header_owner.end()) {
-          EXPECT_EQ(owner->second, dir) << f.path() << ":" << n << " includes " << target << " of "
-                                        << owner->second;
+          EXPECT_EQ(owner->second, dir) << f.path() << ":" << n << " includes " << target << " of " << owner->second;
         }
       }
     }
