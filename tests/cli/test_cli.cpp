@@ -705,7 +705,17 @@ TEST(Cli, ReplayHonoursRateStartTopicsAndLoop) {
   ASSERT_EQ(j["topics"].size(), 1u);
   const long sent = j["topics"]["manyeyes/robot/joint_state"]["sent"].get<long>();
   const double recorded = j["recording_s"].get<double>();
-  EXPECT_NEAR(sent, (recorded - 1.0) * 62.5, 12.0);  // the joint states after the first second
+  // the joint states the recording holds after its first second, counted from the file
+  std::uint64_t first = UINT64_MAX;
+  std::vector<std::uint64_t> joint_times;
+  manyeyes::storage::McapReader(file).read(
+      [&](const manyeyes::storage::Message& m, const manyeyes::storage::Channel& c, const manyeyes::storage::Schema*) {
+        first = std::min(first, m.log_time);
+        if (c.topic == "manyeyes/robot/joint_state") joint_times.push_back(m.log_time);
+      });
+  const long after_first_second = static_cast<long>(
+      std::count_if(joint_times.begin(), joint_times.end(), [&](std::uint64_t t) { return t >= first + 1'000'000'000; }));
+  EXPECT_EQ(sent, after_first_second);
   // (recorded - 1) / 4 s of playback plus a second for discovery, with slack for a busy machine
   EXPECT_LT(wall, (recorded - 1.0) / 4 + 1.0 + 1.5);
   EXPECT_GT(wall, (recorded - 1.0) / 4 + 0.8);
