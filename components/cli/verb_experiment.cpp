@@ -140,22 +140,22 @@ Verb add_experiment(CLI::App& app, Common& common) {
   catch_exp->add_option("--json", common.json, "write the figures here (default <out>/catch_experiment.json)");
 
   return {catch_exp, [o](const Common& c) {
-            const auto& catch_opt = o->catch_opt;
-            if (!catch_opt.sweeps && o->sweep_runs->count() > 0)
-              throw InputError("--sweep-runs", "value", std::to_string(catch_opt.sweep_runs),
+            const auto& opt = o->catch_opt;
+            if (!opt.sweeps && o->sweep_runs->count() > 0)
+              throw InputError("--sweep-runs", "value", std::to_string(opt.sweep_runs),
                                "only with --sweeps: without them there is no sweep point to run");
-            if (catch_opt.realtime && o->lags_opt->count() > 0)
+            if (opt.realtime && o->lags_opt->count() > 0)
               throw InputError(
                   "--lags", "value", o->lags,
                   "not with --realtime: a live cell's lags are the pipeline's own, measured from the stamps");
-            if (catch_opt.realtime && catch_opt.sweeps)
+            if (opt.realtime && opt.sweeps)
               throw InputError("--sweeps", "flag", "set",
                                "not with --realtime: the sweeps run on the simulated clock (260 live runs would take "
                                "about 40 minutes, and a Δq of 20 ms cannot hold the detection chain's budgets)");
-            if (catch_opt.realtime && o->jobs->count() > 0)
-              throw InputError("--jobs", "value", std::to_string(catch_opt.jobs),
+            if (opt.realtime && o->jobs->count() > 0)
+              throw InputError("--jobs", "value", std::to_string(opt.jobs),
                                "not with --realtime: live runs take the whole machine, one at a time");
-            return cmd_experiment_catch(c, catch_opt, o->lags);
+            return cmd_experiment_catch(c, opt, o->lags);
           }};
 }
 

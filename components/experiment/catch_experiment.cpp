@@ -301,6 +301,7 @@ TrialTiming nominal_timing(const dds::ContractSet& contracts, const RobotConfig&
   t.tracking_period = contracts.role("tracked_object").period();  // Δq
   t.control_period = contracts.role("alter_command").period();    // Δc
   t.controller_cycle = contracts.role("joint_state").period();    // the 16 ms trajectory cycle
+  t.truth_period = contracts.role("sim_truth").period();
   t.motion_lag = motion_lag(contracts, robot);                    // Δf
   t.joint_state_deadline = ms_to_ns(contracts.role("joint_state").writer.deadline_ms);
   t.lags = lags;

@@ -164,8 +164,7 @@ class TrialCell {
         scenario_(scenario),
         n_cameras_(spec.cameras > 0 ? std::min<int>(spec.cameras, static_cast<int>(catch_cell.cameras().size()))
                                     : static_cast<int>(catch_cell.cameras().size())),
-        // truth as often as the sim_truth contract (16 ms, the controller's cycle)
-        world_({scenario.object}, kStart, spec.timing.controller_cycle),
+        world_({scenario.object}, kStart, spec.timing.truth_period),
         cameras_(cell_, spec.timing.frame_period, trial_cameras(catch_cell, n_cameras_, spec.seed)),
         robot_(cell_, trial_controller(cell_, spec.timing), kStart, spec.seed),
         assembler_(cell_, {spec.timing.frame_period, ns_to_ms(spec.timing.joint_state_deadline)}),

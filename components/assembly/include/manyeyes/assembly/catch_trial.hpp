@@ -40,6 +40,7 @@ struct TrialTiming {
   TimeNs tracking_period = 0;   // Δq, tracked_object period
   TimeNs control_period = 0;    // Δc, alter_command period
   TimeNs controller_cycle = 0;  // the trajectory cycle, joint_state period (16 ms)
+  TimeNs truth_period = 0;      // the world's, sim_truth period
   TimeNs motion_lag = 0;        // Δf of the simulated controller (and the lunge's assumption)
   TimeNs joint_state_deadline = 0;
   LagModel lags = LagModel::kSeed;

@@ -1,40 +1,39 @@
 #pragma once
-// Topic names of the workcell. One unkeyed topic per camera (a keyed topic for all cameras
-// lost frames in Fast DDS 2.9).
+// Topic names of the workcell, from the ports (manyeyes/systems/ports.hpp), where each is
+// written once. One unkeyed topic per camera (a keyed topic for all cameras lost frames in
+// Fast DDS 2.9).
 #include <string>
 #include <vector>
 
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/raw_type.hpp"
+#include "manyeyes/systems/ports.hpp"
 
 namespace manyeyes::dds::topics {
 
-inline std::string camera_frame(int camera) { return "manyeyes/camera/" + std::to_string(camera) + "/frame"; }
-inline std::string camera_info(int camera) { return "manyeyes/camera/" + std::to_string(camera) + "/info"; }
-inline std::string joint_state() { return "manyeyes/robot/joint_state"; }
-inline std::string alter_command() { return "manyeyes/robot/alter"; }
-inline std::string object_detections() { return "manyeyes/occupancy/detections"; }
-inline std::string occupancy_map() { return "manyeyes/occupancy/map"; }
-inline std::string tracked_object() { return "manyeyes/tracker/object"; }
-inline std::string alarms() { return "manyeyes/alarms"; }
-inline std::string sim_truth() { return "manyeyes/sim/truth"; }
-inline std::string lamp() { return "manyeyes/robot/lamp"; }
+inline std::string camera_frame(int camera) { return ports::kCameraFrame.topic(camera); }
+inline std::string camera_info(int camera) { return ports::kCameraInfo.topic(camera); }
+inline std::string joint_state() { return ports::kJointState.topic(); }
+inline std::string alter_command() { return ports::kAlterCommand.topic(); }
+inline std::string object_detections() { return ports::kObjectDetections.topic(); }
+inline std::string occupancy_map() { return ports::kOccupancyMap.topic(); }
+inline std::string tracked_object() { return ports::kTrackedObject.topic(); }
+inline std::string alarms() { return ports::kAlarm.topic(); }
+inline std::string sim_truth() { return ports::kSimTruth.topic(); }
+inline std::string lamp() { return ports::kLamp.topic(); }
 
 // Every topic of a cell with this config: what `manyeyes record` records by default.
 inline std::vector<TopicSpec> workcell(const CellConfig& cell) {
+  auto spec = [](const auto& port, int instance = 0) { return TopicSpec{port.topic(instance), port.role, port.type}; };
   std::vector<TopicSpec> t;
   for (const auto& c : cell.cameras) {
-    t.push_back({camera_frame(c.id), "camera_frame", "CameraFrame"});
-    t.push_back({camera_info(c.id), "camera_info", "CameraInfo"});
+    t.push_back(spec(ports::kCameraFrame, c.id));
+    t.push_back(spec(ports::kCameraInfo, c.id));
   }
-  t.push_back({joint_state(), "joint_state", "JointState"});
-  t.push_back({alter_command(), "alter_command", "AlterCommand"});
-  t.push_back({object_detections(), "object_detections", "ObjectDetections"});
-  t.push_back({occupancy_map(), "occupancy_map", "OccupancyMap"});
-  t.push_back({tracked_object(), "tracked_object", "TrackedObject"});
-  t.push_back({alarms(), "alarm", "Alarm"});
-  t.push_back({sim_truth(), "sim_truth", "SimTruth"});
-  t.push_back({lamp(), "lamp", "LampCommand"});
+  for (const TopicSpec& s : {spec(ports::kJointState), spec(ports::kAlterCommand), spec(ports::kObjectDetections),
+                             spec(ports::kOccupancyMap), spec(ports::kTrackedObject), spec(ports::kAlarm),
+                             spec(ports::kSimTruth), spec(ports::kLamp)})
+    t.push_back(s);
   return t;
 }
 
