@@ -37,7 +37,7 @@ target_compile_options(manyeyes_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 
 # ---- IDL types, generated at build time by fastddsgen ------------------------------------
 set(MANYEYES_IDL CameraFrame CameraInfo JointState AlterCommand ObjectDetections TrackedObject
-    OccupancyMap Alarm SimTruth LampCommand)
+    OccupancyMap Alarm SimTruth LampCommand SupervisorStatus)
 set(IDL_OUT ${CMAKE_BINARY_DIR}/idl_gen)
 file(MAKE_DIRECTORY ${IDL_OUT})
 set(IDL_SOURCES)
@@ -93,7 +93,8 @@ add_library(manyeyes_core STATIC
   components/core/src/host_stalls.cpp
   components/core/src/platform.cpp
   components/core/src/timing_model.cpp
-  components/core/src/trajectory.cpp)
+  components/core/src/trajectory.cpp
+  components/core/src/supervisor.cpp)
 target_include_directories(manyeyes_core PUBLIC components/core/include)
 target_link_libraries(manyeyes_core
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
@@ -118,7 +119,8 @@ add_library(manyeyes_framework STATIC
   components/framework/src/alarm_book.cpp
   components/framework/src/node.cpp
   components/framework/src/conversions.cpp
-  components/framework/src/raw_type.cpp)
+  components/framework/src/raw_type.cpp
+  components/framework/src/robot_limits.cpp)
 target_include_directories(manyeyes_framework PUBLIC components/framework/include)
 target_link_libraries(manyeyes_framework
   PUBLIC manyeyes::core manyeyes::idl fastrtps nlohmann_json::nlohmann_json

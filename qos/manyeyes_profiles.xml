@@ -290,6 +290,57 @@
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <!-- What the robot's supervisor does about each alarm kind (docs/safety.md): log, hold (bring the
+           tool to rest, resume when the episode ends and every input is fresh) or protective_stop
+           (latched: resume only when the cause has been clear for robot.protective_clear_s). Every
+           kind of the registry is listed; the supervisor's own leases cover the rest (a stale
+           input holds whatever alarm announced it). -->
+      <propertiesPolicy>
+        <properties>
+          <property><name>manyeyes.reaction.deadline_missed_offered</name><value>log</value></property>
+          <property><name>manyeyes.reaction.deadline_missed_requested</name><value>log</value></property>
+          <property><name>manyeyes.reaction.liveliness_lost</name><value>log</value></property>
+          <property><name>manyeyes.reaction.writer_not_alive</name><value>log</value></property>
+          <property><name>manyeyes.reaction.incompatible_qos</name><value>log</value></property>
+          <property><name>manyeyes.reaction.latency_budget</name><value>log</value></property>
+          <property><name>manyeyes.reaction.sample_lost</name><value>log</value></property>
+          <property><name>manyeyes.reaction.sample_rejected</name><value>log</value></property>
+          <property><name>manyeyes.reaction.period_overrun</name><value>log</value></property>
+          <property><name>manyeyes.reaction.write_failed</name><value>log</value></property>
+          <property><name>manyeyes.reaction.frame_set_dropped</name><value>log</value></property>
+          <property><name>manyeyes.reaction.robot_pose_unknown</name><value>log</value></property>
+          <property><name>manyeyes.reaction.processing_over_budget</name><value>log</value></property>
+          <property><name>manyeyes.reaction.camera_dropped</name><value>log</value></property>
+          <property><name>manyeyes.reaction.camera_uncalibrated</name><value>log</value></property>
+          <property><name>manyeyes.reaction.detections_truncated</name><value>log</value></property>
+          <property><name>manyeyes.reaction.malformed_sample</name><value>log</value></property>
+          <property><name>manyeyes.reaction.background_missing</name><value>log</value></property>
+          <property><name>manyeyes.reaction.background_unreadable</name><value>log</value></property>
+          <property><name>manyeyes.reaction.background_mismatch</name><value>log</value></property>
+          <property><name>manyeyes.reaction.calibration_unreadable</name><value>log</value></property>
+          <property><name>manyeyes.reaction.grab_failed</name><value>log</value></property>
+          <property><name>manyeyes.reaction.source_ended</name><value>log</value></property>
+          <property><name>manyeyes.reaction.no_reader</name><value>log</value></property>
+          <property><name>manyeyes.reaction.track_reacquired</name><value>log</value></property>
+          <property><name>manyeyes.reaction.alter_rejected</name><value>log</value></property>
+          <property><name>manyeyes.reaction.alter_lost</name><value>hold</value></property>
+          <property><name>manyeyes.reaction.intercept_constraint</name><value>log</value></property>
+          <property><name>manyeyes.reaction.record_dropped</name><value>log</value></property>
+          <property><name>manyeyes.reaction.record_priority</name><value>log</value></property>
+          <property><name>manyeyes.reaction.replay_undecodable</name><value>log</value></property>
+          <property><name>manyeyes.reaction.handler_failed</name><value>protective_stop</value></property>
+          <property><name>manyeyes.reaction.input_dropped</name><value>log</value></property>
+          <property><name>manyeyes.reaction.input_stale</name><value>hold</value></property>
+          <property><name>manyeyes.reaction.protective_stop</name><value>protective_stop</value></property>
+          <property><name>manyeyes.reaction.robot_fault</name><value>protective_stop</value></property>
+          <property><name>manyeyes.reaction.supervisor_resumed</name><value>log</value></property>
+          <property><name>manyeyes.reaction.intrusion</name><value>protective_stop</value></property>
+          <property><name>manyeyes.reaction.track_lost</name><value>log</value></property>
+          <property><name>manyeyes.reaction.region_rejected</name><value>log</value></property>
+          <property><name>manyeyes.reaction.plan_refused</name><value>log</value></property>
+          <property><name>manyeyes.reaction.goal_resync</name><value>log</value></property>
+        </properties>
+      </propertiesPolicy>
     </data_writer>
     <data_reader profile_name="alarm.reader">
       <topic>
@@ -353,6 +404,38 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- supervisor_status: The robot's supervisor state (docs/safety.md), at every change and every 100 ms. Reliable and transient local: a commander or monitor that joins late learns at once whether the robot runs. Deadline twice the period. -->
+    <data_writer profile_name="supervisor_status.writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>200000000</nanosec></period></deadline>
+        <liveliness><kind>AUTOMATIC</kind></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <propertiesPolicy>
+        <properties>
+          <property><name>manyeyes.period_ms</name><value>100</value></property>
+        </properties>
+      </propertiesPolicy>
+    </data_writer>
+    <data_reader profile_name="supervisor_status.reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>200000000</nanosec></period></deadline>
         <liveliness><kind>AUTOMATIC</kind></liveliness>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>

@@ -33,6 +33,11 @@ CellSession::CellSession(const CellConfig& cell, const dds::ContractSet& contrac
     while (states_.size() > kStatesKept) states_.pop_front();
     changed_.notify_all();
   });
+  declare_input(ports::kSupervisorStatus, 0, [this](const SupervisorStatus& st, const systems::Receipt&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    robot_state_ = st.state();
+    changed_.notify_all();
+  });
   for (const auto& cam : cell.cameras) {
     const int id = cam.id;
     declare_input(ports::kCameraFrame, id, [this, id](const CameraFrame& f, const systems::Receipt&) {
@@ -102,6 +107,11 @@ void CellSession::wait_ready(double timeout_s) {
   goal_ = dds::to_vec3(states_.back().goal_position_m());
   // continue the controller's sequence so it counts no gap
   sequence_ = std::max<std::uint64_t>(sequence_, states_.back().last_alter_sequence());
+  // the Alter stream starts now; the robot's supervisor runs once it has been fresh for a lease
+  if (!changed_.wait_until(lock, deadline, [this] { return robot_state_ == "running"; }))
+    throw std::runtime_error("the robot's supervisor is not running within " + std::to_string(timeout_s) +
+                             " s (state '" + (robot_state_.empty() ? "unheard" : robot_state_) + "' on " +
+                             ports::kSupervisorStatus.topic() + ")");
 }
 
 std::vector<int> CellSession::cameras_delivering() const {

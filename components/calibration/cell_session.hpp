@@ -68,6 +68,7 @@ class CellSession final : public systems::System {
   mutable std::mutex mutex_;
   std::condition_variable changed_;
   std::deque<JointState> states_;
+  std::string robot_state_;  // the robot's supervisor (supervisor_status), "" before it is heard
   std::map<int, std::deque<StampedFrame>> frames_;
   std::deque<AlterDelta> steps_;
   std::optional<Vec3> goal_;  // the controller's goal as we commanded it

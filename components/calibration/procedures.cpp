@@ -58,6 +58,7 @@ class SimulatedCell {
     run.run_start = clock.now();
     run.calibration_dir = o.calibration_dir;
     run.collage_dir = o.collage_dir;
+    run.robot_follows_track = false;  // the procedure plans its moves from the joint state
     for (const std::string name : {"world", "robot", "cameras"}) group_.add(name, *o.contracts, o.domain, clock, run);
     group_.start();
   }

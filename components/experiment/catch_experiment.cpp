@@ -1,5 +1,7 @@
 #include "catch_experiment.hpp"
 
+#include "manyeyes/dds/robot_limits.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -122,7 +124,7 @@ std::vector<Point> experiment_points(const CellConfig& cell, int all_cameras, co
     p.sweep = sweep;
     p.x = x;
     p.runs = runs;
-    p.spec.timing = nominal_timing(contracts, cell.robot, lags);
+    p.spec.timing = nominal_timing(contracts, cell, lags);
     p.spec.speed_m_s = speed_mm_s / 1e3;
     p.spec.cameras = all_cameras;
     p.spec.strategy = o.strategy;
@@ -295,14 +297,17 @@ void write_plots(nlohmann::json& result, const nlohmann::json& sweeps, const Cat
 
 }  // namespace
 
-TrialTiming nominal_timing(const dds::ContractSet& contracts, const RobotConfig& robot, LagModel lags) {
+TrialTiming nominal_timing(const dds::ContractSet& contracts, const CellConfig& cell, LagModel lags) {
+  const RobotConfig& robot = cell.robot;
   TrialTiming t;
   t.frame_period = contracts.role("camera_frame").period();       // Δs
   t.tracking_period = contracts.role("tracked_object").period();  // Δq
   t.control_period = contracts.role("alter_command").period();    // Δc
   t.controller_cycle = contracts.role("joint_state").period();    // the 16 ms trajectory cycle
   t.truth_period = contracts.role("sim_truth").period();
-  t.motion_lag = motion_lag(contracts, robot);                    // Δf
+  t.motion_lag = dds::motion_lag(contracts, robot);               // Δf
+  t.supervisor = dds::supervisor_timing(contracts, robot, cell.source_file, true);
+  t.supervisor_tracking_period = t.tracking_period;
   t.joint_state_deadline = ms_to_ns(contracts.role("joint_state").writer.deadline_ms);
   t.lags = lags;
   // ours: capture to detections within the occupancy builder's budget (an upper bound: the
@@ -327,7 +332,7 @@ nlohmann::json run_catch_experiment(const CellConfig& cell, int all_cameras, con
   const double simulated_s = run_jobs(points, jobs, o, trial, progress);
 
   nlohmann::json result;
-  const TrialTiming nominal = nominal_timing(contracts, cell.robot, o.table_lags);
+  const TrialTiming nominal = nominal_timing(contracts, cell, o.table_lags);
   result["timing"] = {{"frame_period_ms", ns_to_ms(nominal.frame_period)},
                       {"control_period_ms", ns_to_ms(nominal.control_period)},
                       {"controller_cycle_ms", ns_to_ms(nominal.controller_cycle)},

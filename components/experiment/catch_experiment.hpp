@@ -34,7 +34,7 @@ using CatchTrialRunner = std::function<CatchTrialResult(const CatchTrialSpec& sp
 
 // The nominal timing terms from the contracts (Δs, Δq, Δc, the 16 ms cycle, Δf, the
 // joint-state deadline and, for our lags, the object_detections latency budget).
-TrialTiming nominal_timing(const dds::ContractSet& contracts, const RobotConfig& robot, LagModel lags);
+TrialTiming nominal_timing(const dds::ContractSet& contracts, const CellConfig& cell, LagModel lags);
 
 // `cameras`: how many simulated cameras the cell has (the sweep's upper end).
 nlohmann::json run_catch_experiment(const CellConfig& cell, int cameras, const dds::ContractSet& contracts,

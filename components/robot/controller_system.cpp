@@ -1,26 +1,44 @@
 #include "controller_system.hpp"
 
+#include <sstream>
+
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/errors.hpp"
+#include "manyeyes/sample_check.hpp"
 
 namespace manyeyes {
 
 nlohmann::json ControllerReport::to_json() const {
-  return {{"alters_applied", alters_applied},   {"alters_rejected", alters_rejected},
-          {"alters_lost", alters_lost},         {"pipeline_delay_ms", pipeline_delay_ms},
-          {"delay_jitter_ms", delay_jitter_ms}, {"alters_bunched", alters_bunched}};
-}
-
-TimeNs motion_lag(const dds::ContractSet& contracts, const RobotConfig& robot) {
-  return robot.motion_lag_ms >= 0 ? ms_to_ns(robot.motion_lag_ms)
-                                  : ms_to_ns(contracts.number(ports::kAlterCommand.role, "manyeyes.motion_lag_ms"));
+  nlohmann::json tr = nlohmann::json::array();
+  for (const auto& t : transitions)
+    tr.push_back({{"stamp_ns", t.at},
+                  {"from", to_string(t.from)},
+                  {"to", to_string(t.to)},
+                  {"cause", t.cause},
+                  {"interrupted_motion", t.interrupted_motion}});
+  return {{"alters_applied", alters_applied},
+          {"alters_rejected", alters_rejected},
+          {"alters_lost", alters_lost},
+          {"pipeline_delay_ms", pipeline_delay_ms},
+          {"delay_jitter_ms", delay_jitter_ms},
+          {"alters_bunched", alters_bunched},
+          {"supervisor",
+           {{"state", supervisor_state},
+            {"alters_refused", alters_refused},
+            {"alters_held", alters_held},
+            {"alters_invalid", alters_invalid},
+            {"tracks_invalid", tracks_invalid},
+            {"stop_steps", stop_steps},
+            {"max_stop_step_m", max_stop_step_m},
+            {"transitions", tr},
+            {"reactions", reactions}}}};
 }
 
 // The model's pipeline delay D = Δf - 1.5 T - J/2 must stay >= 0 (alter_controller.hpp).
 ControllerTiming controller_timing(const dds::ContractSet& contracts, const CellConfig& cell) {
   ControllerTiming t;
   t.cycle = contracts.role(ports::kJointState.role).period();
-  t.motion_lag = motion_lag(contracts, cell.robot);
+  t.motion_lag = dds::motion_lag(contracts, cell.robot);
   if (2 * t.motion_lag < 3 * t.cycle) {
     const bool from_config = cell.robot.motion_lag_ms >= 0;
     throw InputError(from_config ? cell.source_file : contracts.file(),
@@ -37,36 +55,195 @@ ControllerTiming controller_timing(const dds::ContractSet& contracts, const Cell
   if (2 * t.motion_lag < 3 * t.cycle + (t.spread - t.cycle))
     throw InputError(cell.source_file, "robot.motion_lag_spread_ms", std::to_string(ns_to_ms(t.spread)) + " ms",
                      "too wide for a motion lag of " + std::to_string(ns_to_ms(t.motion_lag)) + " ms");
+  dds::alter_step(contracts, cell);  // d within what the controller model allows
   return t;
 }
 
-ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTiming& timing, TimeNs start, unsigned seed)
+MotionEnvelope motion_envelope(const CellConfig& cell, TimeNs alter_period) {
+  MotionEnvelope e;
+  e.set = true;
+  e.fence_min = cell.robot.fence_min;
+  e.fence_max = cell.robot.fence_max;
+  e.floor_z_m = cell.table_height_m;
+  e.joint_speed_rad_s = cell.robot.joint_speed_rad_s;
+  e.alter_period = alter_period;
+  return e;
+}
+
+ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTiming& timing,
+                                   const SupervisorTiming& supervision, bool watch_track, TimeNs start, unsigned seed,
+                                   std::map<std::string, dds::Reaction> reactions, TimeNs status_period)
     : System("robot"),
       controller_(Rx130Kinematics(cell.robot.geometry), cell.robot.home, cell.robot.alter_max_step_m, timing.cycle,
                   timing.motion_lag, (start / timing.cycle) * timing.cycle, timing.spread, seed),
-      state_(declare_output(ports::kJointState)) {
-  declare_input(ports::kAlterCommand, 0, [this](const AlterCommand& cmd, const systems::Receipt& r) {
-    AlterStep step;
-    step.sequence = cmd.sequence_number();
-    step.translation = Vec3(cmd.dx_m(), cmd.dy_m(), cmd.dz_m());
-    step.rx = cmd.rx_rad();
-    step.ry = cmd.ry_rad();
-    step.rz = cmd.rz_rad();
-    const AlterOutcome out = controller_.apply(step, r.reception);
-    if (out.status == AlterStatus::kApplied) ++applied_;
-    if (out.lost_before)
-      raise(dds::alarm_kind::kAlterLost, ports::kAlterCommand.topic(), static_cast<double>(out.lost_before), 0,
-            "sequence gap before Alter " + std::to_string(step.sequence) + ": every later goal is shifted");
-    if (out.status != AlterStatus::kApplied)
-      raise(dds::alarm_kind::kAlterRejected, ports::kAlterCommand.topic(), 1, 0, out.detail);
-  });
+      supervisor_(supervision, cell.robot.alter_max_step_m, watch_track),
+      timing_(supervision),
+      d_m_(cell.robot.alter_max_step_m),
+      reactions_(std::move(reactions)),
+      state_(declare_output(ports::kJointState)),
+      status_(declare_output(ports::kSupervisorStatus)) {
+  controller_.set_envelope(motion_envelope(cell, supervision.dc));
+  declare_input(ports::kAlterCommand, 0,
+                [this](const AlterCommand& cmd, const systems::Receipt& r) { on_alter(cmd, r.reception); });
+  if (watch_track) {
+    const Vec3 lo = cell.robot.fence_min - Vec3::Constant(0.5), hi = cell.robot.fence_max + Vec3::Constant(0.5);
+    declare_input(ports::kTrackedObject, 0, [this, lo, hi](const TrackedObject& t, const systems::Receipt& r) {
+      SampleCheck c("TrackedObject");
+      c.finite("position_m", t.position_m().data(), 3)
+          .finite("velocity_m_s", t.velocity_m_s().data(), 3)
+          .finite("covariance", t.covariance().data(), 36);
+      for (int i = 0; i < 3; ++i)
+        c.range("position_m[" + std::to_string(i) + "]", t.position_m()[i], lo[i], hi[i], " m");
+      c.stamp("stamp_ns", static_cast<TimeNs>(t.stamp_ns()), r.reception, timing_.track_deadline, timing_.track_lease);
+      if (!c.ok()) {
+        ++tracks_invalid_;
+        raise(dds::alarm_kind::kMalformedSample, ports::kTrackedObject.topic(), 0, 0, "refused: " + c.message());
+        return;
+      }
+      supervisor_.on_track(t.valid(), t.fresh(), r.reception);
+    });
+  }
+  if (!reactions_.empty())
+    declare_input(ports::kAlarm, 0, [this](const Alarm& a, const systems::Receipt& r) { on_alarm(a, r.reception); });
   declare_periodic(
       "joint_state", timing.cycle, [this](TimeNs t) { cycle(t); }, systems::EventPriority::kRealtime);
-  declare_alarm(dds::alarm_kind::kAlterLost);
-  declare_alarm(dds::alarm_kind::kAlterRejected);
+  declare_periodic(
+      "supervisor", supervision.dc, [this](TimeNs t) { supervise(t); }, systems::EventPriority::kRealtime);  // Δc
+  declare_periodic("supervisor_status", status_period, [this](TimeNs t) { publish_status(t); });
+  for (const auto k : {dds::alarm_kind::kAlterLost, dds::alarm_kind::kAlterRejected, dds::alarm_kind::kMalformedSample,
+                       dds::alarm_kind::kInputStale, dds::alarm_kind::kProtectiveStop, dds::alarm_kind::kRobotFault,
+                       dds::alarm_kind::kResumed})
+    declare_alarm(k);
+}
+
+void ControllerSystem::on_alter(const AlterCommand& cmd, TimeNs reception) {
+  SampleCheck c("AlterCommand");
+  const double d[3] = {cmd.dx_m(), cmd.dy_m(), cmd.dz_m()};
+  const double rot[3] = {cmd.rx_rad(), cmd.ry_rad(), cmd.rz_rad()};
+  c.finite("d", d, 3).finite("r", rot, 3);
+  c.that(cmd.sequence_number() > last_valid_sequence_, "sequence_number",
+         "sequence_number = " + std::to_string(cmd.sequence_number()) + " repeats or goes back (the last was " +
+             std::to_string(last_valid_sequence_) + ")");
+  c.stamp("stamp_ns", static_cast<TimeNs>(cmd.stamp_ns()), reception, timing_.alter_deadline, timing_.alter_max_age);
+  c.that(cmd.basis_ns() <= cmd.stamp_ns(), "basis_ns",
+         "basis_ns = " + std::to_string(cmd.basis_ns()) + " is after the Alter's own stamp " +
+             std::to_string(cmd.stamp_ns()));
+  c.that(cmd.committed_until_ns() == 0 || cmd.committed_until_ns() >= cmd.stamp_ns(), "committed_until_ns",
+         "committed_until_ns = " + std::to_string(cmd.committed_until_ns()) + " is before the Alter's own stamp");
+  if (!c.ok()) {  // the robot never moves on it; the stream is not refreshed by it either
+    ++invalid_;
+    raise(dds::alarm_kind::kMalformedSample, ports::kAlterCommand.topic(), 0, 0, "refused: " + c.message());
+    return;
+  }
+  last_valid_sequence_ = cmd.sequence_number();
+  AlterStep step;
+  step.sequence = cmd.sequence_number();
+  step.translation = Vec3(d[0], d[1], d[2]);
+  step.rx = rot[0];
+  step.ry = rot[1];
+  step.rz = rot[2];
+  const AlterBasis basis{static_cast<TimeNs>(cmd.basis_ns()), static_cast<TimeNs>(cmd.committed_until_ns())};
+  const AlterVerdict v =
+      supervisor_.on_alter(step.translation, step.rx != 0 || step.ry != 0 || step.rz != 0, basis, reception);
+  AlterOutcome out;
+  if (v.apply) {
+    out = controller_.apply(step, reception);
+    if (out.status == AlterStatus::kApplied) ++applied_;
+  } else {
+    out.lost_before = controller_.account(step.sequence);
+  }
+  if (out.lost_before)
+    raise(dds::alarm_kind::kAlterLost, ports::kAlterCommand.topic(), static_cast<double>(out.lost_before), 0,
+          "sequence gap before Alter " + std::to_string(step.sequence) + ": every later goal is shifted");
+  if (out.status != AlterStatus::kApplied)
+    raise(dds::alarm_kind::kAlterRejected, ports::kAlterCommand.topic(), 1, 0, out.detail);
+  if (!v.refusal.empty())
+    raise(dds::alarm_kind::kAlterRejected, ports::kAlterCommand.topic(), 1, 0,
+          "Alter " + std::to_string(step.sequence) + " " + v.refusal);
+}
+
+void ControllerSystem::on_alarm(const Alarm& a, TimeNs reception) {
+  if (a.source() == name()) return;  // its own alarms: the supervisor has already acted
+  const auto it = reactions_.find(a.kind());
+  if (it == reactions_.end()) {
+    raise(dds::alarm_kind::kMalformedSample, ports::kAlarm.topic(), 0, 0,
+          "Alarm.kind: '" + a.kind() + "' from " + a.source() + " is no alarm kind of the registry: logged only");
+    return;
+  }
+  if (it->second == dds::Reaction::kLog || a.episode_ended()) return;
+  // an episode announces itself again at least every kReannounce while it lasts
+  const TimeNs lease = dds::AlarmBook::kReannounce + dds::AlarmBook::kEpisodeGap;
+  if (reception - static_cast<TimeNs>(a.stamp_ns()) > lease) return;  // history of a durable writer
+  const std::string cause = a.kind() + " from " + a.source() + (a.topic().empty() ? "" : " on " + a.topic());
+  ++reactions_taken_[std::string(to_string(it->second)) + " " + a.kind()];
+  if (it->second == dds::Reaction::kHold)
+    supervisor_.hold_for(cause, reception + lease);
+  else
+    supervisor_.protective_stop(cause, reception);
+}
+
+void ControllerSystem::enter_safe_state(const std::string& why, TimeNs now) noexcept {
+  try {
+    supervisor_.fault(why, now);
+  } catch (...) {
+  }
+}
+
+void ControllerSystem::supervise(TimeNs now) {
+  if (const auto step = supervisor_.tick(now)) {
+    ++stop_steps_;
+    const AlterOutcome out = controller_.apply_stop(*step, now);
+    if (out.status != AlterStatus::kApplied)
+      raise(dds::alarm_kind::kAlterRejected, ports::kAlterCommand.topic(), 1, 0,
+            out.detail + ": the goal stops where it is");
+  }
+  const auto changes = supervisor_.take_transitions();
+  for (const auto& tr : changes) {
+    if (transitions_.size() < kMaxTransitions) transitions_.push_back(tr);
+    const bool from_running = tr.from == SupervisorState::kRunning;
+    if (from_running && tr.to != SupervisorState::kRunning) stop_started_ = tr.at;
+    const std::string detail = std::string(to_string(tr.from)) + " -> " + to_string(tr.to) + ": " + tr.cause;
+    switch (tr.to) {
+      case SupervisorState::kHolding:
+        // a hold that stops nothing (the tool at rest) is no alarm: the cell is only waiting
+        if (from_running && tr.interrupted_motion)
+          raise(dds::alarm_kind::kInputStale, ports::kAlterCommand.topic(), 0, 0, detail + ": bringing the tool to rest");
+        break;
+      case SupervisorState::kProtectiveStop:
+        ++protective_stops_;
+        raise(dds::alarm_kind::kProtectiveStop, ports::kAlterCommand.topic(), 0, 0, detail);
+        break;
+      case SupervisorState::kFault:
+        raise(dds::alarm_kind::kRobotFault, ports::kAlterCommand.topic(), 0, 0, detail + ": stopped until restarted");
+        break;
+      case SupervisorState::kRunning:
+        if (stop_started_) raise(dds::alarm_kind::kResumed, ports::kAlterCommand.topic(), 0, 0, detail);
+        break;
+    }
+  }
+  if (!changes.empty()) publish_status(now);
+}
+
+void ControllerSystem::publish_status(TimeNs now) {
+  SupervisorStatus s;
+  s.stamp_ns(static_cast<unsigned long long>(now));
+  s.state(to_string(supervisor_.state()));
+  s.cause(supervisor_.cause());
+  s.since_ns(static_cast<unsigned long long>(supervisor_.since()));
+  s.transitions(static_cast<std::uint32_t>(supervisor_.transition_count()));
+  s.stopping(supervisor_.stopping());
+  s.stop_started_ns(static_cast<unsigned long long>(stop_started_));
+  s.stop_max_step_m(supervisor_.max_stop_step_m());
+  s.alters_refused(static_cast<unsigned long long>(supervisor_.alters_refused()));
+  s.alters_invalid(static_cast<unsigned long long>(invalid_));
+  s.protective_stops(static_cast<std::uint32_t>(protective_stops_));
+  s.separation_m(-1);
+  s.required_separation_m(0);
+  status_.publish(s, now);
 }
 
 void ControllerSystem::cycle(TimeNs now) {
+  supervisor_.on_joint_state(now);  // the controller's own feedback: this cycle ran
   JointState js;
   const Joints q = controller_.joints_at(now);
   js.position_rad(q);
@@ -74,7 +251,9 @@ void ControllerSystem::cycle(TimeNs now) {
   js.goal_position_m(dds::to_array(controller_.goal().position));
   js.last_alter_sequence(controller_.last_goal_sequence());
   js.last_alter_ns(static_cast<unsigned long long>(controller_.last_alter_time()));
-  js.alters_rejected(controller_.rejected());
+  // every refusal, the controller's, the supervisor's and validation's: the commander replans
+  // from the robot's goal when this grows
+  js.alters_rejected(controller_.rejected() + static_cast<std::uint64_t>(supervisor_.alters_refused() + invalid_));
   js.stamp_ns(static_cast<unsigned long long>(now));
   state_.publish(js, now);
 }
@@ -87,6 +266,15 @@ ControllerReport ControllerSystem::typed_report() const {
   r.alters_bunched = controller_.bunched();
   r.pipeline_delay_ms = ns_to_ms(controller_.pipeline_delay());
   r.delay_jitter_ms = ns_to_ms(controller_.delay_jitter());
+  r.supervisor_state = to_string(supervisor_.state());
+  r.alters_refused = supervisor_.alters_refused();
+  r.alters_held = supervisor_.alters_held();
+  r.alters_invalid = invalid_;
+  r.tracks_invalid = tracks_invalid_;
+  r.stop_steps = stop_steps_;
+  r.max_stop_step_m = supervisor_.max_stop_step_m();
+  r.transitions = transitions_;
+  r.reactions = reactions_taken_;
   return r;
 }
 

@@ -1,7 +1,12 @@
 #pragma once
+#include <map>
+#include <vector>
+
 #include "manyeyes/alter_controller.hpp"
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/dds/robot_limits.hpp"
+#include "manyeyes/supervisor.hpp"
 #include "manyeyes/systems/ports.hpp"
 #include "manyeyes/systems/system.hpp"
 
@@ -11,37 +16,65 @@ struct ControllerReport {
   long alters_applied = 0;
   std::uint64_t alters_rejected = 0, alters_lost = 0, alters_bunched = 0;
   double pipeline_delay_ms = 0, delay_jitter_ms = 0;
+  // the supervisor's
+  std::string supervisor_state;
+  long alters_refused = 0, alters_held = 0, alters_invalid = 0, tracks_invalid = 0, stop_steps = 0;
+  double max_stop_step_m = 0;
+  std::vector<SupervisorTransition> transitions;
+  std::map<std::string, long> reactions;  // "<reaction> <kind>" -> alarms acted on
   nlohmann::json to_json() const;
 };
 
-// Δf the simulated controller uses: the cell config's override, else the contract's promise.
-TimeNs motion_lag(const dds::ContractSet& contracts, const RobotConfig& robot);
-
 // The timing of the simulated controller: its trajectory cycle is the joint_state period, Δf
-// comes from motion_lag(), the spread from the config (one cycle when unset). Throws
+// comes from dds::motion_lag(), the spread from the config (one cycle when unset). Throws
 // InputError naming the file and field when Δf or the spread leave the model no room.
 struct ControllerTiming {
   TimeNs cycle = 0, motion_lag = 0, spread = 0;
 };
 ControllerTiming controller_timing(const dds::ContractSet& contracts, const CellConfig& cell);
 
-// The simulated RX-130 and its controller.
-//   in:  alter_command (relative, cumulative Alters; motion completes Δf after the last one)
-//   out: joint_state every trajectory cycle
+// The envelope of the config for Alters every `alter_period`.
+MotionEnvelope motion_envelope(const CellConfig& cell, TimeNs alter_period);
+
+// The robot end: the simulated RX-130 and its controller, behind the supervisor
+// (supervisor.hpp), the last line before motion.
+//   in:  alter_command (relative, cumulative Alters; validated, then applied only while the
+//        supervisor runs), tracked_object (watched: the robot follows it), alarm (each kind's
+//        declared reaction)
+//   out: joint_state every trajectory cycle, supervisor_status at every change and period
 class ControllerSystem final : public systems::System {
  public:
   // `start`: the controller's first cycle (a multiple of the cycle, on the epoch grid); `seed`
-  // draws the per-cycle spread of Δf (alter_controller.hpp).
-  ControllerSystem(const CellConfig& cell, const ControllerTiming& timing, TimeNs start, unsigned seed);
+  // draws the per-cycle spread of Δf (alter_controller.hpp). `reactions`: the contracts'
+  // alarm reactions (empty: alarms are not watched).
+  ControllerSystem(const CellConfig& cell, const ControllerTiming& timing, const SupervisorTiming& supervision,
+                   bool watch_track, TimeNs start, unsigned seed, std::map<std::string, dds::Reaction> reactions = {},
+                   TimeNs status_period = 100 * kNsPerMs);
   ControllerReport typed_report() const;
   nlohmann::json report() const override { return typed_report().to_json(); }
   const AlterController& controller() const { return controller_; }
+  const Supervisor& supervisor() const { return supervisor_; }
+  void enter_safe_state(const std::string& why, TimeNs now) noexcept override;
 
  private:
+  void on_alter(const AlterCommand& cmd, TimeNs reception);
+  void on_alarm(const Alarm& a, TimeNs reception);
   void cycle(TimeNs now);
+  void supervise(TimeNs now);  // Δc
+  void publish_status(TimeNs now);
   AlterController controller_;
+  Supervisor supervisor_;
+  SupervisorTiming timing_;
+  double d_m_;
+  std::map<std::string, dds::Reaction> reactions_;
   systems::Output<JointState> state_;
-  long applied_ = 0;
+  systems::Output<SupervisorStatus> status_;
+  long applied_ = 0, invalid_ = 0, tracks_invalid_ = 0, stop_steps_ = 0, protective_stops_ = 0;
+  std::uint64_t last_valid_sequence_ = 0;
+  std::map<std::string, long> reactions_taken_;
+  std::vector<SupervisorTransition> transitions_;  // the first kMaxTransitions, for the report
+  static constexpr std::size_t kMaxTransitions = 256;
+  TimeNs stop_started_ = 0;
 };
 
 }  // namespace manyeyes

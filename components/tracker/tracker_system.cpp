@@ -1,6 +1,8 @@
 #include "tracker_system.hpp"
 
 #include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/errors.hpp"
+#include "manyeyes/sample_check.hpp"
 
 namespace manyeyes {
 
@@ -8,24 +10,73 @@ nlohmann::json TrackerReport::to_json() const {
   return {{"measurements", counters.measurements},   {"gated_out", counters.gated_out},
           {"size_rejected", counters.size_rejected}, {"out_of_order", counters.out_of_order},
           {"reacquired", counters.reacquired},       {"model", model},
-          {"valid_estimates", valid_estimates}};
+          {"valid_estimates", valid_estimates},     {"shape_rejected", counters.shape_rejected},
+          {"tracks_lost", counters.lost},           {"detections_refused", detections_refused}};
 }
 
 TimeNs tracking_period(const dds::ContractSet& contracts) {
   return contracts.role(ports::kTrackedObject.role).period();
 }
 
-TrackerSystem::TrackerSystem(const TrackerConfig& config, double table_height_m, TimeNs period)
+TrackerTiming TrackerTiming::from(const dds::ContractSet& contracts) {
+  TrackerTiming t;
+  const auto& track = contracts.role(ports::kTrackedObject.role);
+  t.period = track.period();
+  t.lease = ms_to_ns(track.reader.lease_ms);
+  t.max_future = contracts.role(ports::kCameraFrame.role).period();
+  if (!(track.reader.lease_ms < dds::kInfinite))
+    throw InputError(contracts.file(), track.reader.profile, "lease infinite",
+                     "a track ends after its lease without a measurement: the lease must be finite");
+  return t;
+}
+
+TrackerTiming TrackerTiming::with_period(TimeNs dq) const {
+  TrackerTiming t = *this;
+  t.lease = static_cast<TimeNs>(static_cast<double>(lease) * static_cast<double>(dq) / static_cast<double>(period));
+  t.period = dq;
+  return t;
+}
+
+TrackerSystem::TrackerSystem(const TrackerConfig& config, double table_height_m, const TrackerTiming& timing)
     : System("tracker"),
-      logic_(config, table_height_m),
+      logic_(config, table_height_m, timing.lease),
       reacquire_after_(config.reacquire_after),
       model_(config.model),
-      out_(declare_output(ports::kTrackedObject)) {
+      out_(declare_output(ports::kTrackedObject)),
+      timing_(timing) {
   declare_input(ports::kObjectDetections, 0, [this](const ObjectDetections& d, const systems::Receipt& r) {
+    SampleCheck c("ObjectDetections");
+    // a set from the future would hold every later one out of order; one older than the lease
+    // carries nothing a track may still use
+    c.stamp("capture_ns", static_cast<TimeNs>(d.capture_ns()), r.reception, timing_.max_future, timing_.lease);
+    for (std::size_t i = 0; i < d.detections().size() && c.ok(); ++i) {
+      const auto& x = d.detections()[i];
+      const std::string k = "detections[" + std::to_string(i) + "].";
+      c.finite(k + "centroid_m", x.centroid_m().data(), 3)
+          .finite(k + "bbox_min_m", x.bbox_min_m().data(), 3)
+          .finite(k + "bbox_max_m", x.bbox_max_m().data(), 3)
+          .range(k + "volume_m3", x.volume_m3(), 0, 1e3);
+      for (int a = 0; a < 3; ++a)
+        c.that(x.bbox_min_m()[a] <= x.bbox_max_m()[a], k + "bbox_max_m",
+               "bbox_max_m[" + std::to_string(a) + "] is below bbox_min_m");
+    }
+    if (!c.ok()) {
+      ++refused_;
+      raise(dds::alarm_kind::kMalformedSample, ports::kObjectDetections.topic(), 0, 0, "refused: " + c.message());
+      return;
+    }
     arrived_.push_back(dds::to_detection_set(d, r.reception));
+    // a tick takes every set received by then; more than a second of sets waiting is a stall
+    while (arrived_.size() > 64) {
+      arrived_.pop_front();
+      raise(dds::alarm_kind::kInputDropped, ports::kObjectDetections.topic(), 64, 64,
+            "detection sets waiting for the tracking line: the oldest dropped");
+    }
   });
-  declare_periodic("track", period, [this](TimeNs t) { track(t); });  // Δq
-  declare_alarm(dds::alarm_kind::kTrackReacquired);
+  declare_periodic("track", timing.period, [this](TimeNs t) { track(t); });  // Δq
+  for (const auto k : {dds::alarm_kind::kTrackReacquired, dds::alarm_kind::kMalformedSample,
+                       dds::alarm_kind::kTrackLost, dds::alarm_kind::kRegionRejected, dds::alarm_kind::kInputDropped})
+    declare_alarm(k);
 }
 
 void TrackerSystem::track(TimeNs now) {
@@ -43,11 +94,17 @@ void TrackerSystem::track(TimeNs now) {
               " times in a row: the track was given up and acquired again");
     reacquired_seen_ = logic_.counters().reacquired;
   }
+  if (logic_.counters().lost > lost_seen_) {
+    raise(dds::alarm_kind::kTrackLost, out_.topic(), ns_to_ms(timing_.lease), ns_to_ms(timing_.lease),
+          "no measurement for the track's lease: the track ends (valid = false) until it is acquired again");
+    lost_seen_ = logic_.counters().lost;
+  }
+  if (auto why = logic_.take_shape_refusal()) raise(dds::alarm_kind::kRegionRejected, out_.topic(), 0, 0, *why);
   TrackedObject msg = dds::to_tracked_object(1, now, e);
   if (e && e->valid) ++published_valid_;
   out_.publish(msg, now);
 }
 
-TrackerReport TrackerSystem::typed_report() const { return {logic_.counters(), model_, published_valid_}; }
+TrackerReport TrackerSystem::typed_report() const { return {logic_.counters(), model_, published_valid_, refused_}; }
 
 }  // namespace manyeyes

@@ -14,6 +14,7 @@ struct TrackerReport {
   TrackerCounters counters;
   std::string model;  // the filter's motion model
   long valid_estimates = 0;
+  long detections_refused = 0;
   nlohmann::json to_json() const;
 };
 
@@ -24,10 +25,19 @@ struct TrackerReport {
 // Δq: the tracked_object contract's period.
 TimeNs tracking_period(const dds::ContractSet& contracts);
 
+struct TrackerTiming {
+  TimeNs period = 0;      // Δq
+  TimeNs lease = 0;       // tracked_object lease: a track with no measurement this long ends
+  TimeNs max_future = 0;  // camera_frame period Δs: a capture stamp at most one frame ahead
+  // Δq, the lease from the tracked_object contract, Δs from camera_frame's
+  static TrackerTiming from(const dds::ContractSet& contracts);
+  // the same ratios for another Δq (an experiment's)
+  TrackerTiming with_period(TimeNs dq) const;
+};
+
 class TrackerSystem final : public systems::System {
  public:
-  // tracking_period: Δq, the tracked_object contract's period (tracking_period()) or an experiment's.
-  TrackerSystem(const TrackerConfig& config, double table_height_m, TimeNs tracking_period);
+  TrackerSystem(const TrackerConfig& config, double table_height_m, const TrackerTiming& timing);
   TrackerReport typed_report() const;
   nlohmann::json report() const override { return typed_report().to_json(); }
 
@@ -40,6 +50,10 @@ class TrackerSystem final : public systems::System {
   systems::Output<TrackedObject> out_;
   long published_valid_ = 0;
   long reacquired_seen_ = 0;  // reacquisitions already alarmed
+  long lost_seen_ = 0;
+  long refused_ = 0;          // ObjectDetections refused by validation
+  TrackerTiming timing_;
+  TimeNs newest_capture_ = 0;
 };
 
 }  // namespace manyeyes

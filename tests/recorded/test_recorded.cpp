@@ -132,7 +132,7 @@ TEST(CatchTrial, TheSameSpecGivesAByteIdenticalReportAndACatch) {
   const CatchCell catch_cell(cell, kSrc + "/tests/data/catch_small_calibration",
                              kSrc + "/tests/data/catch_small_backgrounds");
   CatchTrialSpec spec;
-  spec.timing = nominal_timing(contracts(), cell.robot, LagModel::kOurs);
+  spec.timing = nominal_timing(contracts(), cell, LagModel::kOurs);
   spec.speed_m_s = 0.09;
   spec.seed = 7;
   const CatchTrialResult a = run_catch_trial(catch_cell, spec);

@@ -83,8 +83,15 @@ TEST(DiscreteEventExecutor, RefusesAMessageInThePastAnUndeclaredAlarmAndATopicOf
   }
 }
 
+// The simulated robot behind its supervisor, watching the track or not.
+ControllerSystem robot_of(const CellConfig& c, bool watch_track = false) {
+  return ControllerSystem(c, controller_timing(contracts(), c),
+                          dds::supervisor_timing(contracts(), c.robot, c.source_file, watch_track), watch_track, kStart,
+                          1);
+}
+
 TEST(DiscreteEventExecutor, ATransportModelDelaysOrLosesMessagesAndCountsTheLost) {
-  ControllerSystem robot(cell(), controller_timing(contracts(), cell()), kStart, 1);
+  ControllerSystem robot = robot_of(cell());
   Probe p(1000 * kNsPerMs);
   DiscreteEventExecutor ex(kStart);
   ex.add(robot);
@@ -279,7 +286,7 @@ ObjectDetections detections_of(std::uint64_t index, TimeNs capture, const Vec3& 
 // give the same estimates, to the bit, as TrackerLogic driven by hand.
 TEST(TrackerSystem, EstimatesEveryDeltaQAsItsLogicDrivenByHand) {
   const CellConfig c = cell();
-  TrackerSystem tracker(c.tracker, c.table_height_m, tracking_period(contracts()));
+  TrackerSystem tracker(c.tracker, c.table_height_m, TrackerTiming::from(contracts()));
   DiscreteEventExecutor ex(kStart);
   ex.add(tracker);
   std::vector<TrackedObject> out;
@@ -288,7 +295,7 @@ TEST(TrackerSystem, EstimatesEveryDeltaQAsItsLogicDrivenByHand) {
   const TimeNs dq = contracts().role("tracked_object").period();  // Δq
   const TimeNs ds = contracts().role("camera_frame").period();    // Δs
   const TimeNs lag = 17 * kNsPerMs;                               // Δl of every set
-  TrackerLogic by_hand(c.tracker, c.table_height_m);
+  TrackerLogic by_hand(c.tracker, c.table_height_m, TrackerTiming::from(contracts()).lease);
   std::vector<std::pair<TimeNs, DetectionSet>> arrivals;
   for (int i = 1; i <= 40; ++i) {
     const TimeNs capture = kStart + i * ds;
@@ -319,7 +326,8 @@ TEST(TrackerSystem, EstimatesEveryDeltaQAsItsLogicDrivenByHand) {
 
 TEST(CommanderSystem, SendsNothingBeforeTheGoalThenOneAlterEveryDeltaCInSequence) {
   const CellConfig c = cell();
-  CommanderSystem commander(c.commander, lunge_timing(contracts(), c.robot), c.table_height_m);
+  CommanderSystem commander(c.commander, lunge_timing(contracts(), c), c.table_height_m,
+                            track_acceptance(contracts(), c));
   DiscreteEventExecutor ex(kStart);
   ex.add(commander);
   std::vector<AlterCommand> alters;
@@ -334,6 +342,7 @@ TEST(CommanderSystem, SendsNothingBeforeTheGoalThenOneAlterEveryDeltaCInSequence
   // a resting object: the commander moves over it, at most d per axis and Alter
   TrackEstimate e;
   e.valid = true;
+  e.fresh = true;  // a measurement every estimate
   e.state << 0.85, -0.25, 0.04, 0, 0, 0;
   e.extent = Vec3(0.07, 0.07, 0.08);
   e.covariance = Mat6::Identity() * 1e-8;
@@ -362,7 +371,8 @@ TEST(CommanderSystem, SendsNothingBeforeTheGoalThenOneAlterEveryDeltaCInSequence
 
 TEST(CommanderSystem, AnObjectFasterThanDOverDeltaCIsAlarmedNotChased) {
   const CellConfig c = cell();
-  CommanderSystem commander(c.commander, lunge_timing(contracts(), c.robot), c.table_height_m);
+  CommanderSystem commander(c.commander, lunge_timing(contracts(), c), c.table_height_m,
+                            track_acceptance(contracts(), c));
   DiscreteEventExecutor ex(kStart);
   ex.add(commander);
   const TimeNs dc = contracts().role("alter_command").period();
@@ -371,6 +381,7 @@ TEST(CommanderSystem, AnObjectFasterThanDOverDeltaCIsAlarmedNotChased) {
   ex.inject(ports::kJointState, 0, js, kStart, kStart + 1);
   TrackEstimate e;
   e.valid = true;
+  e.fresh = true;
   const double limit = c.robot.alter_max_step_m / ns_to_s(dc);  // d/Δc (eq. 3.6)
   e.state << 0.85, -0.25, 0.04, 0, 1.5 * limit, 0;
   e.extent = Vec3(0.07, 0.07, 0.08);
@@ -387,7 +398,7 @@ TEST(CommanderSystem, AnObjectFasterThanDOverDeltaCIsAlarmedNotChased) {
 TEST(ControllerSystem, ReportsItsJointsEveryCycleAndRefusesOversizedAndAlarmsLostAlters) {
   const CellConfig c = cell();
   const ControllerTiming timing = controller_timing(contracts(), c);
-  ControllerSystem robot(c, timing, kStart, 1);
+  ControllerSystem robot = robot_of(c);
   DiscreteEventExecutor ex(kStart);
   ex.add(robot);
   std::vector<JointState> states;
@@ -407,19 +418,37 @@ TEST(ControllerSystem, ReportsItsJointsEveryCycleAndRefusesOversizedAndAlarmsLos
     a.dz_m(d.z());
     ex.inject(ports::kAlterCommand, 0, a, at, at);
   };
-  const TimeNs t0 = kStart + 5 * timing.cycle;
-  alter(1, Vec3(0.001, 0, 0), t0);
-  alter(2, Vec3(0.01, 0, 0), t0 + 4 * kNsPerMs);   // over d: refused
-  alter(4, Vec3(0, 0.001, 0), t0 + 8 * kNsPerMs);  // 3 never came
-  ex.run_until(t0 + timing.motion_lag + 3 * timing.cycle);
+  // the supervisor runs once the Alter stream has been fresh for its lease: zero Alters first
+  const TimeNs dc = contracts().role("alter_command").period();
+  const auto st = dds::supervisor_timing(contracts(), c.robot, c.source_file, false);
+  std::uint64_t seq = 0;
+  TimeNs t = kStart + 4 * timing.cycle;
+  for (; t < kStart + 4 * timing.cycle + st.resume_after + 2 * dc; t += dc) alter(++seq, Vec3::Zero(), t);
+  ex.run_until(t);
+  ASSERT_EQ(robot.supervisor().state(), SupervisorState::kRunning);
+  const TimeNs t0 = t;
+  alter(seq + 1, Vec3(0.001, 0, 0), t0);
+  alter(seq + 2, Vec3(0.01, 0, 0), t0 + 4 * kNsPerMs);   // over d: refused
+  alter(seq + 4, Vec3(0, 0.001, 0), t0 + 8 * kNsPerMs);  // seq + 3 never came
+  // the stream goes on with zero Alters (had it stopped, the supervisor would have brought the
+  // goal to rest itself: ControllerSystem.AStoppedStreamEndsInTheSupervisorsSmoothStop)
+  seq += 4;
+  const TimeNs end = t0 + timing.motion_lag + 3 * timing.cycle;
+  for (TimeNs z = t0 + 12 * kNsPerMs; z <= end; z += dc) alter(++seq, Vec3::Zero(), z);
+  ex.run_until(end);
   const auto& last = states.back();
   EXPECT_NEAR(last.goal_position_m()[0], home.x() + 0.001, 1e-12);
   EXPECT_NEAR(last.goal_position_m()[1], home.y() + 0.001, 1e-12);
   EXPECT_EQ(last.alters_rejected(), 1u);
-  EXPECT_EQ(last.last_alter_sequence(), 4u);
+  EXPECT_EQ(last.last_alter_sequence(), seq - (end - t0 - 12 * kNsPerMs) / dc - 1);  // the last that moved
   // Δf after the last Alter the arm is there
   EXPECT_NEAR(last.tool_position_m()[0], home.x() + 0.001, 1e-6);
   EXPECT_EQ(ex.alarm_counts(robot).at(dds::alarm_kind::kAlterRejected.name), 1);
   EXPECT_EQ(ex.alarm_counts(robot).at(dds::alarm_kind::kAlterLost.name), 1);
-  EXPECT_EQ(robot.typed_report().alters_applied, 2);
+  // every Alter but the refused one and the one that never came: applied, or held (zero, while
+  // the supervisor waited for the stream to be fresh for its lease)
+  const ControllerReport rep = robot.typed_report();
+  EXPECT_EQ(rep.alters_applied + rep.alters_held, static_cast<long>(seq) - 2);
+  EXPECT_GT(rep.alters_held, 0);
+  EXPECT_EQ(rep.alters_refused, 0);
 }

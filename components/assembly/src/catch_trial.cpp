@@ -63,7 +63,10 @@ nlohmann::json CatchTrialResult::to_json(bool with_wall) const {
                       {"processing_lag_ms", processing_lag_ms},
                       {"pickup_wait_ms", pickup_wait_ms},
                       {"detection_error_away_mm", detection_error_away_mm},
-                      {"detection_error_overhead_mm", detection_error_overhead_mm}};
+                      {"detection_error_overhead_mm", detection_error_overhead_mm},
+                      {"supervisor_stops", supervisor_stops},
+                      {"tracks_lost", tracks_lost},
+                      {"supervisor_transitions", supervisor_transitions}};
   if (with_wall) j["wall_s"] = wall_s;
   if (!report_file.empty()) j["report_file"] = report_file;
   return j;
@@ -133,12 +136,59 @@ ControllerTiming trial_controller(const CellConfig& cell, const TrialTiming& tm)
   return t;
 }
 
+// The supervisor of a trial: the contracts' figures, the track's deadline and lease in the same
+// ratio to the trial's Δq, Δf_max from the trial's Δf.
+SupervisorTiming trial_supervisor(const CellConfig& cell, const TrialTiming& tm) {
+  if (tm.supervisor.dc <= 0 || tm.supervisor_tracking_period <= 0)
+    throw std::logic_error("TrialTiming without the supervisor's timing (nominal_timing sets it)");
+  SupervisorTiming s = tm.supervisor;
+  const double r = static_cast<double>(tm.tracking_period) / static_cast<double>(tm.supervisor_tracking_period);
+  s.track_deadline = static_cast<TimeNs>(static_cast<double>(s.track_deadline) * r);
+  s.track_lease = static_cast<TimeNs>(static_cast<double>(s.track_lease) * r);
+  s.resume_after = std::max({s.alter_deadline, s.joint_deadline, s.track_lease});
+  const TimeNs spread =
+      cell.robot.motion_lag_spread_ms < 0 ? tm.controller_cycle : ms_to_ns(cell.robot.motion_lag_spread_ms);
+  s.motion_lag_max = tm.motion_lag + spread / 2;
+  return s;
+}
+
+TimeNs trial_supervisor_track_lease(const TrialTiming& tm) {
+  return static_cast<TimeNs>(static_cast<double>(tm.supervisor.track_lease) * static_cast<double>(tm.tracking_period) /
+                             static_cast<double>(tm.supervisor_tracking_period));
+}
+
 LungeTiming trial_lunge(const CellConfig& cell, const TrialTiming& tm) {
   LungeTiming lunge;
   lunge.dc_s = ns_to_s(tm.control_period);  // Δc
   lunge.df_s = ns_to_s(tm.motion_lag);      // Δf
   lunge.d_max_m = cell.robot.alter_max_step_m;
+  lunge.stop_t_acc_s = cell.robot.stop_t_acc_ms / 1e3;
   return lunge;
+}
+
+TrackerTiming trial_tracker(const TrialTiming& tm) {
+  TrackerTiming t;
+  t.period = tm.tracking_period;
+  t.lease = trial_supervisor_track_lease(tm);
+  t.max_future = tm.frame_period;
+  return t;
+}
+
+// What the trial's commander accepts: the live contracts' figures at the trial's Δq. Alters
+// reach the stepped robot at once; one Δc covers them.
+TrackAcceptance trial_acceptance(const CellConfig& cell, const TrialTiming& tm) {
+  TrackAcceptance a;
+  a.bounds_min = cell.occupancy.bounds_min;
+  a.bounds_max = cell.occupancy.bounds_max;
+  a.max_speed_m_s = 10 * cell.robot.alter_max_step_m / ns_to_s(tm.control_period);
+  a.max_extent_m = (a.bounds_max - a.bounds_min).maxCoeff();
+  const SupervisorTiming s = trial_supervisor(cell, tm);
+  a.lease = s.track_lease;
+  a.max_future = s.track_deadline;
+  a.robot_lease = tm.joint_state_deadline;
+  a.alter_budget = tm.control_period;
+  a.max_blind = s_to_ns(cell.robot.max_blind_s);
+  return a;
 }
 
 // The seed's lag model: which frames its pipeline processes, and each one's Δl.
@@ -166,11 +216,13 @@ class TrialCell {
                                     : static_cast<int>(catch_cell.cameras().size())),
         world_({scenario.object}, kStart, spec.timing.truth_period),
         cameras_(cell_, spec.timing.frame_period, trial_cameras(catch_cell, n_cameras_, spec.seed)),
-        robot_(cell_, trial_controller(cell_, spec.timing), kStart, spec.seed),
+        robot_(cell_, trial_controller(cell_, spec.timing), trial_supervisor(cell_, spec.timing), true, kStart,
+               spec.seed),
         assembler_(cell_, {spec.timing.frame_period, ns_to_ms(spec.timing.joint_state_deadline)}),
         carver_(cell_, {dds::kInfinite, s_to_ns(3600)}, catch_cell.collage_dir()),  // no budget, no map
-        tracker_(scenario.tracker, cell_.table_height_m, spec.timing.tracking_period),
-        commander_(scenario.commander, trial_lunge(cell_, spec.timing), cell_.table_height_m),
+        tracker_(scenario.tracker, cell_.table_height_m, trial_tracker(spec.timing)),
+        commander_(scenario.commander, trial_lunge(cell_, spec.timing), cell_.table_height_m,
+                   trial_acceptance(cell_, spec.timing)),
         ex_(kStart),
         first_capture_((kStart / spec.timing.frame_period + 1) * spec.timing.frame_period) {
     for (systems::System* s : std::initializer_list<systems::System*>{&world_, &robot_, &cameras_, &assembler_,
@@ -318,6 +370,14 @@ class TrialCell {
     out.constraint_violations = c.constraint_violations;
     out.phase_at_end = to_string(c.phase);
     out.lunges_deferred = c.lunges_deferred;
+    for (const auto& tr : r.transitions) {
+      out.supervisor_stops += tr.interrupted_motion;
+      out.supervisor_transitions.push_back({{"at_s", ns_to_s(tr.at - kStart)},
+                                            {"to", to_string(tr.to)},
+                                            {"cause", tr.cause},
+                                            {"interrupted_motion", tr.interrupted_motion}});
+    }
+    out.tracks_lost = c.tracks_lost;
     // a run the commander had to refuse (3.6) ends that way, whatever else happened after
     if (!done_ && (out.outcome.empty() || out.constraint_violations > 0))
       out.outcome = out.constraint_violations > 0 ? "constraint (3.6)" : "no touchdown";

@@ -23,12 +23,17 @@ std::vector<std::unique_ptr<systems::System>> make_systems(const std::string& na
   std::vector<std::unique_ptr<systems::System>> s;
   const CellConfig& cell = run.cell;
   if (name == "robot")
-    s.push_back(std::make_unique<ControllerSystem>(cell, controller_timing(contracts, cell), start, cell.render.seed));
+    s.push_back(std::make_unique<ControllerSystem>(
+        cell, controller_timing(contracts, cell),
+        dds::supervisor_timing(contracts, cell.robot, cell.source_file, run.robot_follows_track),
+        run.robot_follows_track, start, cell.render.seed, contracts.reactions(),
+        contracts.role(ports::kSupervisorStatus.role).period()));
   if (name == "tracker")
-    s.push_back(std::make_unique<TrackerSystem>(cell.tracker, cell.table_height_m, tracking_period(contracts)));
+    s.push_back(std::make_unique<TrackerSystem>(cell.tracker, cell.table_height_m, TrackerTiming::from(contracts)));
   if (name == "commander")
     s.push_back(
-        std::make_unique<CommanderSystem>(cell.commander, lunge_timing(contracts, cell.robot), cell.table_height_m));
+        std::make_unique<CommanderSystem>(cell.commander, lunge_timing(contracts, cell), cell.table_height_m,
+                                          track_acceptance(contracts, cell)));
   if (name == "world")
     s.push_back(
         std::make_unique<WorldSystem>(cell.objects, run.run_start, contracts.role(ports::kSimTruth.role).period()));

@@ -40,45 +40,112 @@ TimeNs AlterController::goal_time(TimeNs k) const {
   return start_ + k * cycle_ - delay_ - j;
 }
 
-AlterOutcome AlterController::apply(const AlterStep& step, TimeNs arrival) {
-  AlterOutcome out;
-  if (last_seq_ != 0 && step.sequence > last_seq_ + 1) {
-    out.lost_before = step.sequence - last_seq_ - 1;
-    lost_ += out.lost_before;
+const char* to_string(AlterStatus s) {
+  switch (s) {
+    case AlterStatus::kApplied:
+      return "applied";
+    case AlterStatus::kStepTooLarge:
+      return "step_too_large";
+    case AlterStatus::kUnreachable:
+      return "unreachable";
+    case AlterStatus::kOutsideEnvelope:
+      return "outside_envelope";
+    case AlterStatus::kJointSpeed:
+      return "joint_speed";
+    case AlterStatus::kTooFast:
+      return "too_fast";
   }
-  if (step.sequence > last_seq_) last_seq_ = step.sequence;
+  return "?";
+}
+
+std::uint64_t AlterController::account(std::uint64_t sequence) {
+  std::uint64_t lost = 0;
+  if (last_seq_ != 0 && sequence > last_seq_ + 1) {
+    lost = sequence - last_seq_ - 1;
+    lost_ += lost;
+  }
+  if (sequence > last_seq_) last_seq_ = sequence;
+  return lost;
+}
+
+AlterOutcome AlterController::apply(const AlterStep& step, TimeNs arrival) {
+  const std::uint64_t lost = account(step.sequence);
+  AlterOutcome out = move_goal(step, arrival, true);
+  out.lost_before = lost;
+  return out;
+}
+
+AlterOutcome AlterController::apply_stop(const Vec3& translation, TimeNs arrival) {
+  AlterStep step;
+  step.translation = translation;
+  return move_goal(step, arrival, false);
+}
+
+AlterOutcome AlterController::move_goal(const AlterStep& step, TimeNs arrival, bool commanded) {
+  AlterOutcome out;
+  const std::string name = commanded ? "Alter " + std::to_string(step.sequence) : std::string("stop step");
+  auto refuse = [&](AlterStatus status, const std::string& detail) {
+    ++rejected_;
+    out.status = status;
+    out.detail = detail;
+    return out;
+  };
   // d limits each axis, as in the lunge equations (3.4)-(3.6)
   const double len = step.translation.cwiseAbs().maxCoeff();
-  if (len > max_step_m_ * (1 + 1e-9) || std::abs(step.rx) > kMaxRotationStepRad ||
-      std::abs(step.ry) > kMaxRotationStepRad || std::abs(step.rz) > kMaxRotationStepRad) {
+  if (!(len <= max_step_m_ * (1 + 1e-9)) || !(std::abs(step.rx) <= kMaxRotationStepRad) ||
+      !(std::abs(step.ry) <= kMaxRotationStepRad) || !(std::abs(step.rz) <= kMaxRotationStepRad)) {
     std::ostringstream s;
-    s << "Alter " << step.sequence << " moves " << len * 1e3 << " mm on one axis; the limit is " << max_step_m_ * 1e3
-      << " mm (rotation " << kMaxRotationStepRad << " rad)";
-    ++rejected_;
-    out.status = AlterStatus::kStepTooLarge;
-    out.detail = s.str();
-    return out;
+    s << name << " moves " << len * 1e3 << " mm on one axis; the limit is " << max_step_m_ * 1e3 << " mm (rotation "
+      << kMaxRotationStepRad << " rad)";
+    return refuse(AlterStatus::kStepTooLarge, s.str());
   }
   if (len == 0 && step.rx == 0 && step.ry == 0 && step.rz == 0) return out;  // hold
   Pose next{goal_.position + step.translation, alter_rotation(step.rx, step.ry, step.rz) * goal_.rotation};
-  const IkResult ik = kin_.inverse(next, goal_q_);
-  if (ik.status != IkStatus::kOk) {
-    ++rejected_;
-    out.status = AlterStatus::kUnreachable;
-    out.detail = "Alter " + std::to_string(step.sequence) + ": " + to_string(ik.status) + ": " + ik.detail;
-    return out;
+  if (envelope_.set) {
+    const Vec3& p = next.position;
+    for (int i = 0; i < 3; ++i)
+      if (p[i] < envelope_.fence_min[i] || p[i] > envelope_.fence_max[i]) {
+        std::ostringstream s;
+        s << name << " would take the tool to " << "xyz"[i] << " = " << p[i] << " m, outside the fence ["
+          << envelope_.fence_min[i] << ", " << envelope_.fence_max[i] << "] m";
+        return refuse(AlterStatus::kOutsideEnvelope, s.str());
+      }
+    if (p.z() < envelope_.floor_z_m) {
+      std::ostringstream s;
+      s << name << " would take the tool to z = " << p.z() << " m, below the table plane at " << envelope_.floor_z_m
+        << " m";
+      return refuse(AlterStatus::kOutsideEnvelope, s.str());
+    }
   }
+  const IkResult ik = kin_.inverse(next, goal_q_);
+  if (ik.status != IkStatus::kOk)
+    return refuse(AlterStatus::kUnreachable, name + ": " + to_string(ik.status) + ": " + ik.detail);
+  if (envelope_.set)
+    for (int i = 0; i < 6; ++i) {
+      const double speed = std::abs(ik.q[i] - goal_q_[i]) / ns_to_s(envelope_.alter_period);
+      if (speed > envelope_.joint_speed_rad_s[i] * (1 + 1e-9)) {
+        std::ostringstream s;
+        s << name << " would turn joint " << i + 1 << " at " << speed * 180 / 3.14159265358979323846
+          << " deg/s over one Alter period; its limit is " << envelope_.joint_speed_rad_s[i] * 180 / 3.14159265358979323846
+          << " deg/s";
+        return refuse(AlterStatus::kJointSpeed, s.str());
+      }
+    }
   // at most one Alter per 2 ms takes effect: a bunched one waits for its slot
   TimeNs effective = arrival;
   if (last_effective_ != 0 && effective < last_effective_ + kMinAlterInterval) {
     effective = last_effective_ + kMinAlterInterval;
+    if (effective - arrival > kMaxAlterLead)
+      return refuse(AlterStatus::kTooFast, name + " arrives faster than the controller's 500 Hz: it could take effect only " +
+                                               std::to_string(ns_to_ms(effective - arrival)) + " ms after it came (at most " +
+                                               std::to_string(ns_to_ms(kMaxAlterLead)) + " ms)");
     ++bunched_;
   }
   last_effective_ = effective;
   goal_ = next;
   goal_q_ = ik.q;
   last_alter_ns_ = arrival;
-  last_goal_seq_ = step.sequence;
+  if (commanded) last_goal_seq_ = step.sequence;
   history_.emplace_back(effective, ik.q);
   return out;
 }

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -168,7 +169,29 @@ void read_render_and_robot(const Reader& r, const YAML::Node& root, CellConfig& 
   if (const auto n = root["robot"]) {
     r.keys(n, "robot",
            {"home_joints_deg", "alter_max_step_mm", "motion_lag_ms", "motion_lag_spread_ms", "tool_length_m",
-            "lamp_offset_m", "lamp_radius_m"});
+            "lamp_offset_m", "lamp_radius_m", "max_tool_speed_m_s", "stop_t_acc_ms", "protective_clear_s", "envelope", "max_blind_s"});
+    if (n["max_blind_s"]) c.robot.max_blind_s = r.num(n["max_blind_s"], "robot.max_blind_s", 0, 5);
+    if (n["max_tool_speed_m_s"])
+      c.robot.max_tool_speed_m_s = r.num(n["max_tool_speed_m_s"], "robot.max_tool_speed_m_s", 0.01, 10);
+    if (n["stop_t_acc_ms"]) c.robot.stop_t_acc_ms = r.num(n["stop_t_acc_ms"], "robot.stop_t_acc_ms", 1, 1000);
+    if (n["protective_clear_s"])
+      c.robot.protective_clear_s = r.num(n["protective_clear_s"], "robot.protective_clear_s", 0, 60);
+    if (const auto e = n["envelope"]) {
+      r.keys(e, "robot.envelope", {"fence_min_m", "fence_max_m", "joint_speed_deg_s"});
+      if (e["fence_min_m"]) c.robot.fence_min = r.vec3(e["fence_min_m"], "robot.envelope.fence_min_m", -10, 10);
+      if (e["fence_max_m"]) c.robot.fence_max = r.vec3(e["fence_max_m"], "robot.envelope.fence_max_m", -10, 10);
+      for (int k = 0; k < 3; ++k)
+        if (c.robot.fence_max[k] <= c.robot.fence_min[k])
+          r.fail("robot.envelope.fence_max_m[" + std::to_string(k) + "]", std::to_string(c.robot.fence_max[k]),
+                 "must exceed fence_min_m[" + std::to_string(k) + "] (" + std::to_string(c.robot.fence_min[k]) + ")");
+      if (const auto j = e["joint_speed_deg_s"]) {
+        if (!j.IsSequence() || j.size() != 6)
+          r.fail("robot.envelope.joint_speed_deg_s", YAML::Dump(j), "six joint speeds in degrees per second");
+        for (int k = 0; k < 6; ++k)
+          c.robot.joint_speed_rad_s[k] =
+              kDeg * r.num(j[k], "robot.envelope.joint_speed_deg_s[" + std::to_string(k) + "]", 1, 2000);
+      }
+    }
     if (n["lamp_offset_m"])
       c.robot.geometry.lamp_offset_m = r.vec3(n["lamp_offset_m"], "robot.lamp_offset_m", -0.5, 0.5);
     if (n["lamp_radius_m"])
@@ -222,8 +245,12 @@ void read_pipeline(const Reader& r, const YAML::Node& root, CellConfig& c) {
   if (const auto n = root["tracker"]) {
     r.keys(n, "tracker",
            {"model", "measurement_sigma_m", "accel_sigma_m_s2", "jerk_sigma_m_s3", "min_updates", "gate_m",
-            "reacquire_after"});
+            "reacquire_after", "target_max_width_m", "target_max_height_m"});
     auto& t = c.tracker;
+    if (n["target_max_width_m"])
+      t.target_max_width_m = r.num(n["target_max_width_m"], "tracker.target_max_width_m", 0.005, 2);
+    if (n["target_max_height_m"])
+      t.target_max_height_m = r.num(n["target_max_height_m"], "tracker.target_max_height_m", 0.005, 2);
     if (n["model"]) {
       t.model = n["model"].as<std::string>();
       if (t.model != "constant_velocity" && t.model != "constant_acceleration")
@@ -325,6 +352,17 @@ CellConfig load_cell_config(const std::string& path) {
   read_render_and_robot(r, root, c);
   read_pipeline(r, root, c);
   read_setup(r, root, c);
+  // the target's size gate from the objects the cell is for (cell_config.hpp)
+  double width = 0, height = 0;
+  for (const auto& o : c.objects) {
+    width = std::max(width, 2 * o.radius_m);
+    height = std::max(height, o.height_m);
+  }
+  const auto tracker = root["tracker"];
+  if (!c.objects.empty() && !(tracker && tracker["target_max_width_m"]))
+    c.tracker.target_max_width_m = width + 3 * c.occupancy.voxel_m;
+  if (!c.objects.empty() && !(tracker && tracker["target_max_height_m"]))
+    c.tracker.target_max_height_m = height + 3 * c.occupancy.voxel_m;
   if (root["demo_duration_s"]) c.demo_duration_s = r.num(root["demo_duration_s"], "demo_duration_s", 0.5, 3600);
   if (root["table_height_m"]) c.table_height_m = r.num(root["table_height_m"], "table_height_m", -1, 2);
   return c;

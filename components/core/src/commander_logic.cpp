@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "manyeyes/trajectory.hpp"
+
 namespace manyeyes {
 
 const char* to_string(CommandPhase p) {
@@ -66,8 +68,28 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
     ev.limit_m_s = timing_.d_max_m / timing_.dc_s;
     return ev;  // hold where we are rather than chase what cannot be caught
   }
+  if (plan_.steps > kMaxPlanSteps) {
+    ++plans_refused_;
+    ev.plan_too_long = true;
+    ev.plan_steps = plan_.steps;
+    return ev;  // hold: the queue stays empty
+  }
   for (int i = 0; i < plan_.steps; ++i) queue_.push_back(plan_.step);
   return ev;
+}
+
+void CommanderLogic::lose_track() {
+  queue_.clear();
+  for (const Vec3& s : stopping_alters(last_step_, timing_.dc_s, std::max(timing_.stop_t_acc_s, timing_.dc_s)))
+    queue_.push_back(s);
+  phase_ = started_ ? CommandPhase::kWaiting : phase_;
+}
+
+void CommanderLogic::resync(const Vec3& robot_goal) {
+  queue_.clear();
+  last_step_ = Vec3::Zero();
+  commanded_ = robot_goal;
+  if (started_) phase_ = CommandPhase::kWaiting;
 }
 
 double CommanderLogic::impact_sigma(const TrackEstimate& track, double ahead_s) {
@@ -81,10 +103,14 @@ double CommanderLogic::impact_sigma(const TrackEstimate& track, double ahead_s) 
 }
 
 Vec3 CommanderLogic::next_step() {
-  if (queue_.empty()) return Vec3::Zero();
+  if (queue_.empty()) {
+    last_step_ = Vec3::Zero();
+    return Vec3::Zero();
+  }
   const Vec3 s = queue_.front();
   queue_.pop_front();
   commanded_ += s;
+  last_step_ = s;
   // Once the bowl's commanded height reaches the table the lunge is committed: the rest of
   // the last plan runs out and no later estimate re-plans it. (Eq. 3.5 takes |x_t - x_(t-Δq)|,
   // so with the goal ahead of the object its N always spans more than one Δq and the queue

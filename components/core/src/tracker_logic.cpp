@@ -1,47 +1,81 @@
 #include "manyeyes/tracker_logic.hpp"
 
 #include <algorithm>
+#include <sstream>
 
 namespace manyeyes {
 
-TrackerLogic::TrackerLogic(const TrackerConfig& config, double table_height_m)
+std::optional<std::string> target_size_refusal(const DetectedRegion& r, const TrackerConfig& config) {
+  const Vec3 size = r.bbox_max - r.bbox_min;
+  const double width = std::max(size.x(), size.y());
+  if (width <= config.target_max_width_m && size.z() <= config.target_max_height_m) return std::nullopt;
+  std::ostringstream s;
+  s << "a region of " << size.x() << " x " << size.y() << " x " << size.z() << " m at (" << r.centroid.x() << ", "
+    << r.centroid.y() << ", " << r.centroid.z() << ") is larger than the target (at most " << config.target_max_width_m
+    << " m wide, " << config.target_max_height_m << " m tall): not taken as the target";
+  return s.str();
+}
+
+TrackerLogic::TrackerLogic(const TrackerConfig& config, double table_height_m, TimeNs lease)
     : config_(config),
       table_z_(table_height_m),
+      lease_(lease),
       kf_(make_motion_filter(config.model, config.measurement_sigma_m, config.accel_sigma_m_s2,
                              config.jerk_sigma_m_s3)) {}
+
+void TrackerLogic::restart() {
+  kf_ = make_motion_filter(config_.model, config_.measurement_sigma_m, config_.accel_sigma_m_s2,
+                           config_.jerk_sigma_m_s3);
+  sizes_.clear();
+  updates_ = 0;
+  gated_in_a_row_ = 0;
+}
+
+std::optional<std::string> TrackerLogic::take_shape_refusal() {
+  auto r = std::move(shape_refusal_);
+  shape_refusal_.reset();
+  return r;
+}
 
 void TrackerLogic::on_detections(DetectionSet set) { pending_.push_back(std::move(set)); }
 
 const DetectedRegion* TrackerLogic::choose(const DetectionSet& set) {
   const DetectedRegion* best = nullptr;
+  // the size gate first: a region larger than the target is never it, whether acquiring or
+  // following (an arm reaching in next to the object is not associated with the track)
+  std::vector<const DetectedRegion*> fit;
+  for (const auto& r : set.regions) {
+    if (auto why = target_size_refusal(r, config_)) {
+      ++counters_.shape_rejected;
+      shape_refusal_ = std::move(why);
+      continue;
+    }
+    fit.push_back(&r);
+  }
   if (!kf_->initialised()) {
     // acquire: the largest region resting on the table
-    for (const auto& r : set.regions)
-      if (r.bbox_min.z() < table_z_ + 0.05 && (!best || r.voxels > best->voxels)) best = &r;
+    for (const DetectedRegion* r : fit)
+      if (r->bbox_min.z() < table_z_ + 0.05 && (!best || r->voxels > best->voxels)) best = r;
     return best;
   }
   Vec6 x;
   Mat6 p;
   kf_->predicted(ns_to_s(set.capture - filter_time_), x, p);
   double best_d = config_.gate_m;
-  for (const auto& r : set.regions) {
-    const double d = (r.centroid - x.head<3>()).norm();
+  for (const DetectedRegion* r : fit) {
+    const double d = (r->centroid - x.head<3>()).norm();
     if (d < best_d) {
       best_d = d;
-      best = &r;
+      best = r;
     }
   }
   if (!best) {
     ++counters_.gated_out;
     // every region far from the prediction, time after time: the track has gone (a stall, a
     // wrong association); start again from the next acquisition rather than coast for ever
-    if (!set.regions.empty() && ++gated_in_a_row_ >= config_.reacquire_after) {
+    if (!fit.empty() && ++gated_in_a_row_ >= config_.reacquire_after) {
       ++counters_.reacquired;
-      gated_in_a_row_ = 0;
-      kf_ = make_motion_filter(config_.model, config_.measurement_sigma_m, config_.accel_sigma_m_s2,
-                               config_.jerk_sigma_m_s3);
-      sizes_.clear();
-      updates_ = 0;
+      restart();
       return choose(set);  // acquire from this very set
     }
     return nullptr;
@@ -88,6 +122,13 @@ std::optional<TrackEstimate> TrackerLogic::tick(TimeNs now) {
   }
   pending_.clear();
   if (!kf_->initialised()) return std::nullopt;
+  // the lease: a track that no measurement has refreshed for this long is not coasted on (its
+  // prediction's error grows without bound); it ends, and the next acquisition starts again
+  if (lease_ > 0 && now - last_received_ > lease_) {
+    ++counters_.lost;
+    restart();
+    return std::nullopt;
+  }
   TrackEstimate e;
   e.stamp = now;
   e.capture = last_capture_;

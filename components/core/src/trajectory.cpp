@@ -101,6 +101,25 @@ std::vector<AlterDelta> alters_for(const JointTrajectory& tr, double t_begin, do
   return out;
 }
 
+std::vector<Vec3> stopping_alters(const Vec3& step, double dc_s, double t_acc_s) {
+  if (!(dc_s > 0) || !(t_acc_s > 0)) throw std::invalid_argument("stopping_alters: Δc and t_acc must be > 0");
+  std::vector<Vec3> out;
+  if (step.isZero(0)) return out;
+  PaulSegment stop;  // per axis of the goal, relative to where it stands: A = 0, B = C = t_acc v
+  stop.t_acc = t_acc_s;
+  stop.t1 = 2 * t_acc_s;
+  for (int i = 0; i < 3; ++i) stop.b[i] = stop.c[i] = t_acc_s * step[i] / dc_s;
+  const int n = static_cast<int>(std::ceil(2 * t_acc_s / dc_s - 1e-9));
+  Vec3 prev = Vec3::Zero();
+  for (int k = 1; k <= n; ++k) {
+    const JointSample s = stop.at(std::min(-t_acc_s + k * dc_s, t_acc_s));
+    const Vec3 q(s.q[0], s.q[1], s.q[2]);
+    out.push_back(q - prev);
+    prev = q;
+  }
+  return out;
+}
+
 Mat3 ypr_rotation(double yaw, double pitch, double roll) { return rot_z(yaw) * rot_y(pitch) * rot_x(roll); }
 
 void ypr_angles(const Mat3& r, double& yaw, double& pitch, double& roll) {

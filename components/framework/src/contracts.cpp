@@ -1,5 +1,7 @@
 #include "manyeyes/dds/contracts.hpp"
 
+#include "manyeyes/dds/alarm_book.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -18,7 +20,8 @@ namespace xml = eprosima::fastrtps::xmlparser;
 
 const std::vector<std::string> kTopicRoles = {
     "camera_frame",   "camera_info",   "joint_state", "object_detections", "occupancy_map",
-    "tracked_object", "alter_command", "alarm",       "sim_truth",         "lamp"};
+    "tracked_object", "alter_command", "alarm",       "sim_truth",         "lamp",
+    "supervisor_status"};
 
 namespace {
 
@@ -187,6 +190,49 @@ double ContractSet::number(const std::string& role_name, const std::string& prop
   }
 }
 
+const char* to_string(Reaction r) {
+  switch (r) {
+    case Reaction::kLog:
+      return "log";
+    case Reaction::kHold:
+      return "hold";
+    case Reaction::kProtectiveStop:
+      return "protective_stop";
+  }
+  return "?";
+}
+
+void ContractSet::read_reactions() {
+  const auto& alarm = role("alarm");
+  for (const auto& [k, v] : alarm.properties) {
+    if (k.rfind(kReactionPrefix, 0) != 0) continue;
+    const std::string kind = k.substr(std::string(kReactionPrefix).size());
+    bool known = false;
+    for (const auto& a : alarm_kind::kAll) known = known || kind == a;
+    if (!known)
+      throw InputError(file_, alarm.writer.profile + " property " + k, v,
+                       "names no alarm kind of the registry (docs/qos-contracts.md lists them)");
+    if (v == "log")
+      reactions_[kind] = Reaction::kLog;
+    else if (v == "hold")
+      reactions_[kind] = Reaction::kHold;
+    else if (v == "protective_stop")
+      reactions_[kind] = Reaction::kProtectiveStop;
+    else
+      throw InputError(file_, alarm.writer.profile + " property " + k, v, "one of log, hold, protective_stop");
+  }
+  for (const auto& a : alarm_kind::kAll)
+    if (!reactions_.count(a.name))
+      throw InputError(file_, alarm.writer.profile + " property " + std::string(kReactionPrefix) + a.name, "(missing)",
+                       "every alarm kind declares its reaction: log, hold or protective_stop");
+}
+
+Reaction ContractSet::reaction(const std::string& kind) const {
+  const auto it = reactions_.find(kind);
+  if (it == reactions_.end()) throw std::logic_error("no reaction for alarm kind " + kind);
+  return it->second;
+}
+
 const TopicContract& ContractSet::role(const std::string& name) const {
   const auto it = roles_.find(name);
   if (it == roles_.end()) throw std::logic_error("no contract for topic role " + name);
@@ -242,12 +288,15 @@ ContractSet ContractSet::read(const std::string& path) {
     }
     if (const auto it = c.properties.find("manyeyes.chain"); it != c.properties.end())
       c.chain = split_words(it->second);
-    for (const auto& [k, v] : c.properties)
+    for (const auto& [k, v] : c.properties) {
+      if (name == "alarm" && k.rfind(kReactionPrefix, 0) == 0) continue;
       if (k != "manyeyes.period_ms" && k != "manyeyes.stamp" && k != "manyeyes.chain" && k != "manyeyes.motion_lag_ms")
-        throw InputError(
-            path, c.writer.profile + " property " + k, v,
-            "known properties: manyeyes.period_ms, manyeyes.stamp, manyeyes.chain, manyeyes.motion_lag_ms");
+        throw InputError(path, c.writer.profile + " property " + k, v,
+                         "known properties: manyeyes.period_ms, manyeyes.stamp, manyeyes.chain, "
+                         "manyeyes.motion_lag_ms, and on alarm.writer manyeyes.reaction.<alarm kind>");
+    }
   }
+  set.read_reactions();
   return set;
 }
 

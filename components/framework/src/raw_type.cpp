@@ -14,6 +14,7 @@
 #include "ObjectDetectionsPubSubTypes.h"
 #include "OccupancyMapPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
+#include "SupervisorStatusPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
 
 namespace manyeyes::idl {
@@ -63,7 +64,7 @@ const std::vector<TypeInfo>& all_types() {
       info<AlarmPubSubType>(),        info<AlterCommandPubSubType>(), info<CameraFramePubSubType>(),
       info<CameraInfoPubSubType>(),   info<JointStatePubSubType>(),   info<ObjectDetectionsPubSubType>(),
       info<OccupancyMapPubSubType>(), info<SimTruthPubSubType>(),     info<TrackedObjectPubSubType>(),
-      info<LampCommandPubSubType>()};
+      info<LampCommandPubSubType>(), info<SupervisorStatusPubSubType>()};
   return types;
 }
 
@@ -96,7 +97,11 @@ bool retime(const std::string& type_name, std::vector<std::uint8_t>& bytes,
       x.last_alter_ns(m(x.last_alter_ns()));
     });
   if (type_name == "AlterCommand")
-    return retime_as<AlterCommandPubSubType>(bytes, [&](AlterCommand& x) { x.stamp_ns(m(x.stamp_ns())); });
+    return retime_as<AlterCommandPubSubType>(bytes, [&](AlterCommand& x) {
+      x.stamp_ns(m(x.stamp_ns()));
+      if (x.basis_ns()) x.basis_ns(m(x.basis_ns()));  // 0 means none
+      if (x.committed_until_ns()) x.committed_until_ns(m(x.committed_until_ns()));
+    });
   if (type_name == "ObjectDetections")
     return retime_as<ObjectDetectionsPubSubType>(bytes, [&](ObjectDetections& x) {
       x.capture_ns(m(x.capture_ns()));

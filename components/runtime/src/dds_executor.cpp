@@ -14,6 +14,7 @@
 #include "ObjectDetectionsPubSubTypes.h"
 #include "OccupancyMapPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
+#include "SupervisorStatusPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
 
 namespace manyeyes::runtime {
@@ -68,7 +69,8 @@ const TypeBinding& binding_of(const std::string& type, const std::string& topic)
                                                            {"TrackedObject", binding<TrackedObjectPubSubType>()},
                                                            {"Alarm", binding<AlarmPubSubType>()},
                                                            {"SimTruth", binding<SimTruthPubSubType>()},
-                                                           {"LampCommand", binding<LampCommandPubSubType>()}};
+                                                           {"LampCommand", binding<LampCommandPubSubType>()},
+                                                           {"SupervisorStatus", binding<SupervisorStatusPubSubType>()}};
   const auto it = table.find(type);
   if (it == table.end()) throw std::logic_error("topic " + topic + ": no DDS type " + type);
   return it->second;
@@ -131,16 +133,36 @@ void SystemNode::run(const std::string& what, const std::function<void()>& fn) {
   if (outermost) t_outbox = &box;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    // nothing thrown by a handler leaves the executor: it is alarmed, and the system goes to
+    // its safe state
+    std::string failure;
     try {
       fn();
     } catch (const std::exception& e) {
+      failure = e.what();
+    } catch (...) {
+      failure = "an exception that is not a std::exception";
+    }
+    if (!failure.empty()) {
       ++handler_failures_;
-      node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, system_.name() + " (" + what + "): " + e.what());
+      const std::string detail = system_.name() + " (" + what + "): " + failure;
+      try {
+        node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, detail);
+      } catch (...) {
+      }
+      system_.enter_safe_state(detail, node_->clock().now());
     }
   }
   if (!outermost) return;
   t_outbox = nullptr;
-  for (auto& write : box) write();  // in the order the handler made them, with no lock held
+  for (auto& write : box) {  // in the order the handler made them, with no lock held
+    try {
+      write();
+    } catch (const std::exception& e) {
+      ++handler_failures_;
+      node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, system_.name() + " (" + what + "): write: " + e.what());
+    }
+  }
 }
 
 void SystemNode::enqueue(const systems::InputPort& input, std::shared_ptr<const void> msg, const systems::Receipt& r) {

@@ -16,7 +16,10 @@
 // in order (the arm never runs back to an older goal).
 //
 // Alters are accepted at up to 500 Hz: one arriving less than 2 ms after the previous one
-// (transport bunching) takes effect 2 ms after it, and is counted (`bunched`).
+// (transport bunching) takes effect 2 ms after it, and is counted (`bunched`). A stream faster
+// than that on average would push the goal ever further ahead of its arrival and grow the goal
+// history without bound, so an Alter that could take effect only more than kMaxAlterLead after
+// it arrived is refused (kTooFast).
 #include <cstdint>
 #include <deque>
 #include <string>
@@ -32,7 +35,19 @@ struct AlterStep {
   double rx = 0, ry = 0, rz = 0;
 };
 
-enum class AlterStatus { kApplied, kStepTooLarge, kUnreachable };
+enum class AlterStatus { kApplied, kStepTooLarge, kUnreachable, kOutsideEnvelope, kJointSpeed, kTooFast };
+const char* to_string(AlterStatus s);
+
+// Where the tool may go (robot.envelope in the cell config): the goal's tool point stays
+// inside the fence and above the floor plane (the table), and no joint moves faster than its
+// limit over one Alter period. Alters that would cross it are refused.
+struct MotionEnvelope {
+  bool set = false;
+  Vec3 fence_min = Vec3::Zero(), fence_max = Vec3::Zero();
+  double floor_z_m = 0;
+  Joints joint_speed_rad_s{};
+  TimeNs alter_period = 0;  // Δc: the time one Alter's joint motion may take
+};
 
 struct AlterOutcome {
   AlterStatus status = AlterStatus::kApplied;
@@ -45,12 +60,21 @@ class AlterController {
   static constexpr double kMaxRotationStepRad = 0.02;
 
   static constexpr TimeNs kMinAlterInterval = 2'000'000;  // 500 Hz, the controller's maximum
+  static constexpr TimeNs kMaxAlterLead = 4 * kMinAlterInterval;
 
   // motion_lag_spread: S, 0 for one trajectory cycle (the narrowest the model has).
   AlterController(Rx130Kinematics kinematics, const Joints& start, double max_step_m, TimeNs trajectory_cycle,
                   TimeNs motion_lag, TimeNs start_time, TimeNs motion_lag_spread = 0, unsigned seed = 1);
 
+  void set_envelope(const MotionEnvelope& envelope) { envelope_ = envelope; }
+  const MotionEnvelope& envelope() const { return envelope_; }
+
   AlterOutcome apply(const AlterStep& step, TimeNs arrival);
+  // Counts the sequence number of an Alter that is not applied (refused before the controller):
+  // returns how many were skipped before it.
+  std::uint64_t account(std::uint64_t sequence);
+  // One step of the supervisor's own stop: moves the goal like an Alter, with no sequence number.
+  AlterOutcome apply_stop(const Vec3& translation, TimeNs arrival);
   // Measured joints at t; t must not decrease between calls.
   Joints joints_at(TimeNs t);
 
@@ -67,6 +91,7 @@ class AlterController {
   const Rx130Kinematics& kinematics() const { return kin_; }
 
  private:
+  AlterOutcome move_goal(const AlterStep& step, TimeNs arrival, bool commanded);
   Joints goal_at(TimeNs t) const;    // the goal as it stood at time t
   TimeNs goal_time(TimeNs k) const;  // the goal time cycle k moves to: t_k - D - J u_k
   Rx130Kinematics kin_;
@@ -81,6 +106,7 @@ class AlterController {
   Joints initial_;
   std::uint64_t last_seq_ = 0, last_goal_seq_ = 0, rejected_ = 0, lost_ = 0;
   TimeNs last_alter_ns_ = 0;
+  MotionEnvelope envelope_;
 };
 
 }  // namespace manyeyes

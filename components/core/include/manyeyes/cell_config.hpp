@@ -69,6 +69,22 @@ struct RobotConfig {
   double motion_lag_ms = -1;  // simulated Δf; < 0: the contract's promised value
   // the width of Δf's range (one to two trajectory cycles; < 0: one cycle, see alter_controller.hpp)
   double motion_lag_spread_ms = -1;
+  // The controller model's tool speed: d may be at most this far per Alter period (d <= v Δc).
+  double max_tool_speed_m_s = 1.0;
+  // The supervisor (supervisor.hpp): half of its stopping blend (Paul's case 3; at least Δc),
+  // and how long a protective stop's cause must be clear before the cell resumes.
+  double stop_t_acc_ms = 100;
+  double protective_clear_s = 1.0;
+  // the longest a committed lunge may run on after its last fresh measurement: the bowl hides
+  // the object for its last stretch (about 0.25 s in the Table 3.2 trials). A track lost
+  // earlier in the lunge stops it.
+  double max_blind_s = 0.5;
+  // The motion envelope (alter_controller.hpp): the tool point's fence, above the table plane;
+  // joint speed limits over one Alter period. The defaults are the project's, of the order of
+  // an arm this size; set them from the arm's data sheet.
+  Vec3 fence_min = Vec3(0.2, -1.0, -1.0);  // the floor is the table plane (table_height_m)
+  Vec3 fence_max = Vec3(1.5, 1.0, 1.5);
+  Joints joint_speed_rad_s{{3.49, 3.49, 4.45, 5.50, 6.28, 15.2}};  // 200 200 255 315 360 870 deg/s
 };
 
 struct OccupancyConfig {
@@ -92,6 +108,11 @@ struct TrackerConfig {
   int min_updates = 5;             // before a track counts as valid
   double gate_m = 0.15;            // detections further than this from the prediction are ignored
   int reacquire_after = 10;        // measurements in a row gated out: the track is lost, start again
+  // The target's size gate: a region wider or taller than this is never the target (a hand, an
+  // arm reaching in). Unset in the file: from the cell's objects, 2 r + 3 voxels and h + 3 voxels
+  // (here: the seed's 70 x 80 mm cylinder with 15 mm voxels).
+  double target_max_width_m = 0.115;
+  double target_max_height_m = 0.125;
 };
 
 struct CommanderConfig {

@@ -22,6 +22,8 @@ struct CommanderEvent {
   int axis = -1;
   double speed_m_s = 0;
   double limit_m_s = 0;
+  bool plan_too_long = false;  // more than kMaxPlanSteps steps: refused, holding
+  int plan_steps = 0;
 };
 
 class CommanderLogic {
@@ -35,6 +37,18 @@ class CommanderLogic {
   CommanderEvent on_track(const TrackEstimate& track, TimeNs now);
   // The next Alter translation (zero when holding).
   Vec3 next_step();
+  // The track is lost (stale past its lease, or no longer valid): the following and any lunge
+  // end. The tool comes to rest smoothly from its last step (Paul's case 3), and the next track
+  // starts a new following from the waiting phase.
+  void lose_track();
+  // The robot did not do what was commanded (it refused Alters, or its supervisor stopped the
+  // tool): drop the plan, and plan on from the robot's goal.
+  void resync(const Vec3& robot_goal);
+  // A plan of more steps than this is refused (kPlanTooLong): no track of the cell needs one.
+  static constexpr int kMaxPlanSteps = 5000;  // 20 s at Δc = 4 ms
+  long plans_refused() const { return plans_refused_; }
+  std::size_t queued() const { return queue_.size(); }  // planned Alters not yet sent
+  const LungeTiming& timing() const { return timing_; }
 
   CommandPhase phase() const { return phase_; }
   const Vec3& commanded() const { return commanded_; }
@@ -54,6 +68,8 @@ class CommanderLogic {
   CommandPhase phase_ = CommandPhase::kWaiting;
   Vec3 commanded_ = Vec3::Zero();
   std::deque<Vec3> queue_;
+  Vec3 last_step_ = Vec3::Zero();
+  long plans_refused_ = 0;
   LungePlan plan_;
   TimeNs follow_start_ = 0, lunge_start_ = 0;
   long deferred_ = 0;

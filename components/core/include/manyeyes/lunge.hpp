@@ -16,6 +16,7 @@ struct LungeTiming {
   double dc_s = 0.004;     // Δc, control (Alter) period
   double df_s = 0.130;     // Δf, motion lag
   double d_max_m = 0.002;  // d, largest translation of one Alter (per axis)
+  double stop_t_acc_s = 0.1;  // half of the smooth stop's blend when a track is lost (robot.stop_t_acc_ms)
 };
 
 struct LungePlan {

@@ -42,20 +42,32 @@ struct TrackerCounters {
   long size_rejected = 0;  // region much smaller or larger than the object (robot mask, phantoms)
   long out_of_order = 0;   // older than a measurement already fused
   long reacquired = 0;     // tracks given up after reacquire_after gated-out measurements in a row
+  long shape_rejected = 0; // regions wider or taller than the target (an intruder, a hand)
+  long lost = 0;           // tracks ended after their lease without a measurement
 };
+
+// Why a region is not the target, or nothing when it fits the target's size gate.
+std::optional<std::string> target_size_refusal(const DetectedRegion& r, const TrackerConfig& config);
 
 class TrackerLogic {
  public:
-  explicit TrackerLogic(const TrackerConfig& config, double table_height_m);
+  // lease: a track with no measurement fused for this long is lost (ends; the next
+  // acquisition starts a new one); 0: coasts for ever (no lease).
+  TrackerLogic(const TrackerConfig& config, double table_height_m, TimeNs lease = 0);
   void on_detections(DetectionSet set);
   // One step of the tracking line at `now`; nothing until the first measurement.
   std::optional<TrackEstimate> tick(TimeNs now);
   const TrackerCounters& counters() const { return counters_; }
+  // The last region refused by the size gate, and why (for the alarm), since the last call.
+  std::optional<std::string> take_shape_refusal();
 
  private:
   const DetectedRegion* choose(const DetectionSet& set);
+  void restart();
   TrackerConfig config_;
   double table_z_;
+  TimeNs lease_ = 0;
+  std::optional<std::string> shape_refusal_;
   std::unique_ptr<MotionFilter> kf_;
   int gated_in_a_row_ = 0;
   std::deque<DetectionSet> pending_;

@@ -70,6 +70,13 @@ AlterDelta alter_between(const Pose& previous, const Pose& next);
 // and the Alters between consecutive points.
 std::vector<AlterDelta> alters_for(const JointTrajectory& trajectory, double t_begin, double t_end, double dc_s);
 
+// Paul's smooth stop (case 3) of an Alter stream moving `step` per Δc: A = the goal now, B = C =
+// A + t_acc v with v = step / Δc. Returns the Alters, one per Δc, that bring the goal to rest
+// over the blend 2 t_acc (rounded up to whole periods). The speed falls as v (1 - 3h^2 + 2h^3),
+// so no Alter is longer than `step` and consecutive ones differ by at most 0.75 |step| Δc / t_acc;
+// they add up to t_acc v, the stopping distance of the goal.
+std::vector<Vec3> stopping_alters(const Vec3& step, double dc_s, double t_acc_s);
+
 // Planning's yaw-pitch-roll (R = Rz(yaw) Ry(pitch) Rx(roll)).
 Mat3 ypr_rotation(double yaw, double pitch, double roll);
 void ypr_angles(const Mat3& r, double& yaw, double& pitch, double& roll);

@@ -24,6 +24,7 @@
 
 #include "manyeyes/camera_model.hpp"
 #include "manyeyes/cell_config.hpp"
+#include "manyeyes/supervisor.hpp"
 #include "manyeyes/occupancy_grid.hpp"
 #include "manyeyes/scene_renderer.hpp"
 #include "manyeyes/time.hpp"
@@ -45,6 +46,11 @@ struct TrialTiming {
   TimeNs joint_state_deadline = 0;
   LagModel lags = LagModel::kSeed;
   TimeNs our_processing_lag = 0;  // ours: Δl of every frame set
+  // the robot's supervisor, from the contracts at their own periods: a trial with another Δq
+  // or Δf carries the tracked_object deadline and lease in the same ratio to Δq, and Δf_max
+  // with its Δf (trial_supervisor in catch_trial.cpp)
+  SupervisorTiming supervisor;
+  TimeNs supervisor_tracking_period = 0;  // the Δq `supervisor` was read at
 };
 
 // What every run of an experiment shares: the simulator's cameras (truth, for rendering) and
@@ -121,6 +127,9 @@ struct CatchTrialResult {
   // before the commander starts following and while it follows or lunges (the arm overhead)
   std::vector<double> detection_error_away_mm, detection_error_overhead_mm;
   long sets_without_object = 0;  // processed frame sets with no region
+  long supervisor_stops = 0;     // the robot's supervisor stopped a moving tool (docs/safety.md)
+  long tracks_lost = 0;          // the commander lost its track (no measurement for the lease)
+  nlohmann::json supervisor_transitions = nlohmann::json::array();  // at_s, to, cause, interrupted_motion
   double wall_s = 0;             // the run's own compute time
   bool error_parts = true;       // the three parts above were measured (live: only after a touchdown)
   std::string report_file;       // live runs: the run's report (docs/run-report.md)

@@ -82,7 +82,16 @@ inline constexpr AlarmKind kRecordPriority{"record_priority"};  // recorder
 inline constexpr AlarmKind kReplayUndecodable{"replay_undecodable"};  // replay
 inline constexpr AlarmKind kHandlerFailed{"handler_failed"};  // any system: a handler threw
 inline constexpr AlarmKind kInputDropped{"input_dropped"};  // any system: a queued input was full
-inline constexpr AlarmKind kAll[] = {kDeadlineOffered, kDeadlineRequested, kLivelinessLost, kLivelinessChanged, kIncompatibleQos, kLatencyBudget, kSampleLost, kSampleRejected, kPeriodOverrun, kWriteFailed, kFrameSetDropped, kRobotPoseUnknown, kProcessingOverBudget, kCameraDropped, kCameraUncalibrated, kDetectionsTruncated, kMalformedSample, kBackgroundMissing, kBackgroundUnreadable, kBackgroundMismatch, kCalibrationUnreadable, kGrabFailed, kSourceEnded, kNoReader, kTrackReacquired, kAlterRejected, kAlterLost, kInterceptConstraint, kRecordDropped, kRecordPriority, kReplayUndecodable, kHandlerFailed, kInputDropped};
+inline constexpr AlarmKind kInputStale{"input_stale"};  // robot: a watched input went stale, the supervisor holds
+inline constexpr AlarmKind kProtectiveStop{"protective_stop"};  // robot: the supervisor stopped the arm (intrusion, alarm)
+inline constexpr AlarmKind kRobotFault{"robot_fault"};  // robot: the robot component failed; stopped until restarted
+inline constexpr AlarmKind kResumed{"supervisor_resumed"};  // robot: back to running after an interruption
+inline constexpr AlarmKind kIntrusion{"intrusion"};  // occupancy: a foreign body within the separation distance
+inline constexpr AlarmKind kTrackLost{"track_lost"};  // tracker: no measurement for the track's lease
+inline constexpr AlarmKind kRegionRejected{"region_rejected"};  // tracker: a region fails the target's size gate
+inline constexpr AlarmKind kPlanRefused{"plan_refused"};  // commander: a plan longer than its bound
+inline constexpr AlarmKind kGoalResync{"goal_resync"};  // commander: replanned from the robot's goal
+inline constexpr AlarmKind kAll[] = {kDeadlineOffered, kDeadlineRequested, kLivelinessLost, kLivelinessChanged, kIncompatibleQos, kLatencyBudget, kSampleLost, kSampleRejected, kPeriodOverrun, kWriteFailed, kFrameSetDropped, kRobotPoseUnknown, kProcessingOverBudget, kCameraDropped, kCameraUncalibrated, kDetectionsTruncated, kMalformedSample, kBackgroundMissing, kBackgroundUnreadable, kBackgroundMismatch, kCalibrationUnreadable, kGrabFailed, kSourceEnded, kNoReader, kTrackReacquired, kAlterRejected, kAlterLost, kInterceptConstraint, kRecordDropped, kRecordPriority, kReplayUndecodable, kHandlerFailed, kInputDropped, kInputStale, kProtectiveStop, kRobotFault, kResumed, kIntrusion, kTrackLost, kRegionRejected, kPlanRefused, kGoalResync};
 }  // namespace alarm_kind
 
 class AlarmBook {

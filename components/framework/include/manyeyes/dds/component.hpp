@@ -21,6 +21,9 @@ struct RunContext {
   std::string capture_source;   // the capture component's device or video file
   std::string calibration_dir = "var/calibration";  // camera_<id>.yaml (manyeyes calibrate)
   std::string collage_dir = "var/collage";          // background_<id>.png, revealed_<id>.png (manyeyes collage)
+  // The robot follows the track (the catch): its supervisor watches tracked_object. A procedure
+  // that plans its own moves from the joint state (calibrate, collage) sets this false.
+  bool robot_follows_track = true;
 };
 
 class Component {

@@ -19,6 +19,13 @@ extern const std::vector<std::string> kTopicRoles;
 constexpr const char* kParticipantProfile = "manyeyes.participant";
 constexpr double kInfinite = std::numeric_limits<double>::infinity();
 
+// What the robot's supervisor does about an alarm of a kind (docs/safety.md), declared once per
+// kind on the alarm writer profile as manyeyes.reaction.<kind>; every kind of the registry has
+// one, checked at load.
+enum class Reaction { kLog, kHold, kProtectiveStop };
+const char* to_string(Reaction r);
+constexpr const char* kReactionPrefix = "manyeyes.reaction.";
+
 // The policies of one endpoint profile that the contract checks reason about.
 struct EndpointContract {
   std::string profile;
@@ -74,11 +81,16 @@ class ContractSet {
   const std::map<std::string, TopicContract>& roles() const { return roles_; }
   // A numeric property of a role's writer profile; InputError when missing or malformed.
   double number(const std::string& role, const std::string& property) const;
+  // The declared reaction to an alarm kind (std::logic_error for a kind not in the registry).
+  Reaction reaction(const std::string& kind) const;
+  const std::map<std::string, Reaction>& reactions() const { return reactions_; }
 
  private:
   static ContractSet read(const std::string& xml_path);
   std::vector<std::string> violations() const;
+  void read_reactions();
   std::string file_;
+  std::map<std::string, Reaction> reactions_;
   std::map<std::string, TopicContract> roles_;
 };
 

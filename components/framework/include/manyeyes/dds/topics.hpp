@@ -21,6 +21,7 @@ inline std::string tracked_object() { return ports::kTrackedObject.topic(); }
 inline std::string alarms() { return ports::kAlarm.topic(); }
 inline std::string sim_truth() { return ports::kSimTruth.topic(); }
 inline std::string lamp() { return ports::kLamp.topic(); }
+inline std::string supervisor_status() { return ports::kSupervisorStatus.topic(); }
 
 // Every topic of a cell with this config: what `manyeyes record` records by default.
 inline std::vector<TopicSpec> workcell(const CellConfig& cell) {
@@ -32,7 +33,7 @@ inline std::vector<TopicSpec> workcell(const CellConfig& cell) {
   }
   for (const TopicSpec& s : {spec(ports::kJointState), spec(ports::kAlterCommand), spec(ports::kObjectDetections),
                              spec(ports::kOccupancyMap), spec(ports::kTrackedObject), spec(ports::kAlarm),
-                             spec(ports::kSimTruth), spec(ports::kLamp)})
+                             spec(ports::kSimTruth), spec(ports::kLamp), spec(ports::kSupervisorStatus)})
     t.push_back(s);
   return t;
 }

@@ -9,6 +9,7 @@
 #include "ObjectDetections.h"
 #include "OccupancyMap.h"
 #include "SimTruth.h"
+#include "SupervisorStatus.h"
 #include "TrackedObject.h"
 #include "manyeyes/systems/port.hpp"
 
@@ -26,5 +27,7 @@ inline constexpr systems::Port<::TrackedObject> kTrackedObject{"tracked_object",
 inline constexpr systems::Port<::Alarm> kAlarm{"alarm", "Alarm", "manyeyes/alarms"};
 inline constexpr systems::Port<::SimTruth> kSimTruth{"sim_truth", "SimTruth", "manyeyes/sim/truth"};
 inline constexpr systems::Port<::LampCommand> kLamp{"lamp", "LampCommand", "manyeyes/robot/lamp"};
+inline constexpr systems::Port<::SupervisorStatus> kSupervisorStatus{"supervisor_status", "SupervisorStatus",
+                                                                     "manyeyes/robot/supervisor"};
 
 }  // namespace manyeyes::ports

@@ -115,6 +115,9 @@ class System {
 
   // The system's own figures for the run report (a typed report's to_json).
   virtual nlohmann::json report() const { return nlohmann::json::object(); }
+  // An executor caught an exception from one of this system's handlers (and alarmed it): the
+  // system goes to its safe state (the robot stops and stays stopped). Must not throw.
+  virtual void enter_safe_state(const std::string& /*why*/, TimeNs /*now*/) noexcept {}
 
  protected:
   template <class T, class Handler>

@@ -1,0 +1,66 @@
+#pragma once
+// Validation of a sample where it enters a component: each check names the field, and the
+// first that fails is the refusal (a `malformed_sample` alarm). NaN and inf fail every range.
+#include <cmath>
+#include <sstream>
+#include <string>
+
+#include "manyeyes/time.hpp"
+
+namespace manyeyes {
+
+class SampleCheck {
+ public:
+  explicit SampleCheck(std::string type) : type_(std::move(type)) {}
+
+  SampleCheck& range(const std::string& field, double v, double lo, double hi, const char* unit = "") {
+    if (failed_ || (std::isfinite(v) && v >= lo && v <= hi)) return *this;
+    std::ostringstream s;
+    s << field << " = " << v << unit << ", allowed [" << lo << ", " << hi << "]" << unit;
+    return fail(field, s.str());
+  }
+  SampleCheck& finite(const std::string& field, const double* v, int n) {
+    for (int i = 0; i < n && !failed_; ++i)
+      if (!std::isfinite(v[i])) fail(field + "[" + std::to_string(i) + "]", field + "[" + std::to_string(i) + "] is " + std::to_string(v[i]));
+    return *this;
+  }
+  // A stamp on the shared clock: at most `max_future` ahead of `now`, at most `max_age` behind.
+  SampleCheck& stamp(const std::string& field, TimeNs stamp, TimeNs now, TimeNs max_future, TimeNs max_age) {
+    if (failed_) return *this;
+    std::ostringstream s;
+    if (stamp <= 0) {
+      s << field << " = " << stamp << ": no stamp";
+      return fail(field, s.str());
+    }
+    if (stamp > now + max_future) {
+      s << field << " is " << ns_to_ms(stamp - now) << " ms in the future (at most " << ns_to_ms(max_future) << " ms)";
+      return fail(field, s.str());
+    }
+    if (now - stamp > max_age) {
+      s << field << " is " << ns_to_ms(now - stamp) << " ms old (at most " << ns_to_ms(max_age) << " ms)";
+      return fail(field, s.str());
+    }
+    return *this;
+  }
+  SampleCheck& that(bool ok, const std::string& field, const std::string& what) {
+    if (!failed_ && !ok) fail(field, what);
+    return *this;
+  }
+
+  bool ok() const { return !failed_; }
+  const std::string& field() const { return field_; }
+  // "<Type>.<field>: <what>"
+  std::string message() const { return type_ + "." + field_ + ": " + what_; }
+
+ private:
+  SampleCheck& fail(const std::string& field, const std::string& what) {
+    failed_ = true;
+    field_ = field;
+    what_ = what;
+    return *this;
+  }
+  std::string type_, field_, what_;
+  bool failed_ = false;
+};
+
+}  // namespace manyeyes

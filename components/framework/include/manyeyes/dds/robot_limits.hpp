@@ -1,0 +1,25 @@
+#pragma once
+// The robot's limits that join the cell config to the contracts: d against the controller
+// model's tool speed at Δc, and the supervisor's timing (supervisor.hpp), every figure from
+// the contract of the input it watches.
+#include "manyeyes/cell_config.hpp"
+#include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/supervisor.hpp"
+
+namespace manyeyes::dds {
+
+// d, the largest Alter step: throws InputError naming the cell file and field when it exceeds
+// what the controller model allows, robot.max_tool_speed_m_s per Alter period Δc.
+double alter_step(const ContractSet& contracts, const CellConfig& cell);
+
+// Δf the simulated controller uses: the cell config's override, else the contract's promise.
+TimeNs motion_lag(const ContractSet& contracts, const RobotConfig& robot);
+// The upper end of Δf's range (alter_controller.hpp: Δf ± S/2).
+TimeNs motion_lag_max(const ContractSet& contracts, const RobotConfig& robot);
+
+// watch_track: whether the supervisor needs the track (the catch) or not (a procedure).
+// `cell_file` is named in errors.
+SupervisorTiming supervisor_timing(const ContractSet& contracts, const RobotConfig& robot, const std::string& cell_file,
+                                   bool watch_track);
+
+}  // namespace manyeyes::dds

@@ -1,0 +1,64 @@
+#include "manyeyes/dds/robot_limits.hpp"
+
+#include <algorithm>
+#include <sstream>
+
+#include "manyeyes/systems/ports.hpp"
+
+namespace manyeyes::dds {
+
+double alter_step(const ContractSet& contracts, const CellConfig& cell) {
+  const double dc_s = ns_to_s(contracts.role(ports::kAlterCommand.role).period());
+  const double limit = cell.robot.max_tool_speed_m_s * dc_s;
+  if (cell.robot.alter_max_step_m > limit * (1 + 1e-9)) {
+    std::ostringstream s;
+    s << "at most " << limit * 1e3 << " mm: the controller model moves the tool at most robot.max_tool_speed_m_s = "
+      << cell.robot.max_tool_speed_m_s << " m/s over one Alter period Δc = " << dc_s * 1e3 << " ms";
+    throw InputError(cell.source_file, "robot.alter_max_step_mm", std::to_string(cell.robot.alter_max_step_m * 1e3),
+                     s.str());
+  }
+  return cell.robot.alter_max_step_m;
+}
+
+TimeNs motion_lag(const ContractSet& contracts, const RobotConfig& robot) {
+  return robot.motion_lag_ms >= 0 ? ms_to_ns(robot.motion_lag_ms)
+                                  : ms_to_ns(contracts.number(ports::kAlterCommand.role, "manyeyes.motion_lag_ms"));
+}
+
+TimeNs motion_lag_max(const ContractSet& contracts, const RobotConfig& robot) {
+  const TimeNs cycle = contracts.role(ports::kJointState.role).period();
+  const TimeNs spread = robot.motion_lag_spread_ms < 0 ? cycle : ms_to_ns(robot.motion_lag_spread_ms);
+  return motion_lag(contracts, robot) + spread / 2;
+}
+
+SupervisorTiming supervisor_timing(const ContractSet& contracts, const RobotConfig& robot, const std::string& cell_file,
+                                   bool watch_track) {
+  SupervisorTiming t;
+  const auto& alter = contracts.role(ports::kAlterCommand.role);
+  const auto& joint = contracts.role(ports::kJointState.role);
+  const auto& track = contracts.role(ports::kTrackedObject.role);
+  t.dc = alter.period();
+  t.alter_deadline = ms_to_ns(alter.reader.deadline_ms);
+  t.alter_max_age = ms_to_ns(alter.reader.lease_ms);
+  t.joint_deadline = ms_to_ns(joint.reader.deadline_ms);
+  t.track_deadline = ms_to_ns(track.reader.deadline_ms);
+  t.track_lease = ms_to_ns(track.reader.lease_ms);
+  t.motion_lag_max = motion_lag_max(contracts, robot);
+  t.stop_t_acc = ms_to_ns(robot.stop_t_acc_ms);
+  if (t.stop_t_acc < t.dc)
+    throw InputError(cell_file, "robot.stop_t_acc_ms", std::to_string(robot.stop_t_acc_ms),
+                     "at least one Alter period Δc (" + std::to_string(ns_to_ms(t.dc)) + " ms)");
+  // resuming takes every watched input fresh for its longest lease: one whole lease of good data
+  t.resume_after = std::max({t.alter_deadline, t.joint_deadline, watch_track ? t.track_lease : TimeNs(0)});
+  t.protective_clear = s_to_ns(robot.protective_clear_s);
+  t.max_blind = s_to_ns(robot.max_blind_s);
+  for (const auto* c : {&alter, &joint, &track})
+    if (!(c->reader.deadline_ms < kInfinite) || !(c->reader.lease_ms < kInfinite))
+      throw InputError(contracts.file(), c->reader.profile,
+                       "deadline " + std::to_string(c->reader.deadline_ms) + " ms, lease " +
+                           std::to_string(c->reader.lease_ms) + " ms",
+                       "the robot's supervisor watches this input: both must be finite");
+  return t;
+}
+
+}  // namespace manyeyes::dds
