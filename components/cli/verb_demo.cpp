@@ -28,6 +28,7 @@
 #include "manyeyes/assembly/cell.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/dds/robot_limits.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/json_out.hpp"
 #include "manyeyes/storage/mcap.hpp"
@@ -136,6 +137,43 @@ struct KillPlan {
   double at_s = 0;
 };
 
+// --kill COMPONENT@SECONDS: a pipeline component's process to kill once it has been seen live.
+struct ComponentKill {
+  std::string name;  // occupancy, tracker or commander ("": none)
+  double at_s = 0;
+  // the topic its output is seen live on, and the input of the robot's supervisor it feeds
+  std::string live_topic;
+  WatchedInput feeds = WatchedInput::kTrack;
+  TimeNs settle = 2 * kNsPerSec;  // the run goes on this long after the kill
+};
+
+ComponentKill parse_component_kill(const std::string& kill, bool processes) {
+  ComponentKill k;
+  if (kill.empty()) return k;
+  const auto at = kill.find('@');
+  try {
+    if (at == std::string::npos) throw std::invalid_argument("no @");
+    k.name = kill.substr(0, at);
+    std::size_t used = 0;
+    k.at_s = std::stod(kill.substr(at + 1), &used);
+    if (used != kill.size() - at - 1 || !(k.at_s >= 0)) throw std::invalid_argument("seconds");
+  } catch (const std::exception&) {
+    throw InputError("--kill", "value", kill, "COMPONENT@SECONDS, e.g. occupancy@2.0 (SECONDS >= 0)");
+  }
+  if (k.name == "occupancy") {
+    k.live_topic = ports::kObjectDetections.topic();
+  } else if (k.name == "tracker") {
+    k.live_topic = ports::kTrackedObject.topic();
+  } else if (k.name == "commander") {
+    k.live_topic = ports::kAlterCommand.topic();
+    k.feeds = WatchedInput::kAlterStream;
+  } else {
+    throw InputError("--kill", "component", k.name, "one of occupancy, tracker, commander");
+  }
+  if (!processes) throw InputError("--kill", "value", kill, "needs --processes (a component process to kill)");
+  return k;
+}
+
 KillPlan parse_kill(const std::string& kill_camera, bool processes) {
   KillPlan k;
   if (kill_camera.empty()) return k;
@@ -181,14 +219,15 @@ std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run)
 // The run as it went: when it ended, whether (and when) the fault was injected, what it was
 // extended for.
 struct Watched {
-  TimeNs t0 = 0, until = 0, killed_at = 0;
+  TimeNs t0 = 0, until = 0, killed_at = 0, component_killed_at = 0;
+  std::string component_killed;
   const char* extended_for = nullptr;
 };
 
 // Samples the cell every 20 ms until `duration` (and the catch) is over or Ctrl-C, injecting
 // the fault once its target has been seen live.
 Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contracts, double duration,
-                   const KillPlan& kill, std::vector<Child>& children) {
+                   const KillPlan& kill, const ComponentKill& ckill, std::vector<Child>& children) {
   Watched w;
   w.t0 = clock.now();
   bool announced_wait = false;
@@ -214,17 +253,34 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
                     << eval.frames_received(kill.id) << " of its frames were received\n";
         }
     }
+    // a component is killed only once its output has been seen live and the robot follows (its
+    // supervisor runs and the tool moves)
+    if (!ckill.name.empty() && !w.component_killed_at && t >= ckill.at_s) {
+      const bool live = eval.samples_received(ckill.live_topic) > 0 && eval.robot_following(100 * kNsPerMs);
+      for (auto& ch : children)
+        if (live && ch.label == ckill.name) {
+          ::kill(ch.pid, SIGKILL);
+          w.component_killed_at = clock.now();
+          w.component_killed = ckill.name;
+          std::cout << "  killed " << ckill.name << " (pid " << ch.pid << ") at " << t << " s, after "
+                    << eval.samples_received(ckill.live_topic) << " samples on " << ckill.live_topic << "\n";
+        }
+    }
     if (t >= next_progress) {
       std::cout << "  [" << std::fixed << std::setprecision(1) << t << " s] " << eval.progress() << "\n" << std::flush;
       next_progress += 1.0;
     }
     if (t < duration) continue;
+    // a component kill waits (up to another `duration`) for the robot to follow, and the run
+    // then lasts until the arm has had twice the time to come to rest that the contracts allow
+    if (!ckill.name.empty() && !w.component_killed_at && t < 2 * duration) continue;
+    if (w.component_killed_at && clock.now() - w.component_killed_at < ckill.settle) continue;
     // The run ends after `duration`, but not in the middle of the catch: a cell whose
     // processes started late (--processes) or a slow machine gets up to another `duration`
     // for the touchdown, then up to 3 Δf (the contract's motion lag) for the arm to come to
     // rest so that Δf is measured. Both are reported.
     const bool down = eval.touched_down();
-    if (!down && t < 2 * duration) {
+    if (!down && t < 2 * duration && !w.component_killed_at) {
       if (!w.extended_for) std::cout << "  waiting for the touchdown (up to " << duration << " s more)\n";
       w.extended_for = "touchdown";
       continue;
@@ -263,6 +319,37 @@ void report_fault(nlohmann::json& report, const Evaluator& eval, const dds::Cont
   report["fault"]["seconds_after"] = ns_to_s(w.until - w.killed_at);
 }
 
+// safety.stale_stop: what the robot did after the component was killed, against the bound.
+void report_stale_stop(nlohmann::json& report, const Evaluator& eval, const dds::ContractSet& contracts,
+                       const dds::RunContext& run, const ComponentKill& ckill, const Watched& w) {
+  if (ckill.name.empty()) return;
+  nlohmann::json s;
+  s["killed"] = ckill.name;
+  if (!w.component_killed_at) {
+    s["not_injected"] = ckill.name + "'s output (" + ckill.live_topic + ") was never seen live in the run";
+    report["safety"]["stale_stop"] = s;
+    return;
+  }
+  s.update(eval.stale_stop(w.component_killed_at));
+  s["killed_at_s"] = ns_to_s(w.component_killed_at - run.run_start);
+  // what may still be in flight when the process dies: the watched input's transport (its
+  // latency budget), and for the occupancy builder a detection set the tracker fuses at its
+  // next tick (Δq)
+  const std::string role = ckill.feeds == WatchedInput::kAlterStream ? ports::kAlterCommand.role
+                                                                     : ports::kTrackedObject.role;
+  TimeNs upstream = ms_to_ns(contracts.role(role).reader.latency_budget_ms);
+  if (ckill.name == "occupancy") upstream += contracts.role(ports::kTrackedObject.role).period();
+  const StopBound b = stop_bound(dds::supervisor_timing(contracts, run.cell.robot, run.cell.source_file, true),
+                                 dds::alter_step(contracts, run.cell), ckill.feeds, upstream);
+  s["upstream_ms"] = b.upstream_ms;
+  s["watched_input"] = b.input;
+  s["bound_ms"] = b.time_ms;
+  s["bound_distance_m"] = b.distance_m;
+  s["d_m"] = b.max_step_m;
+  s["within_bound"] = s["at_rest_after_ms"].get<double>() <= b.time_ms && s["max_step_m"].get<double>() <= b.max_step_m * (1 + 1e-9);
+  report["safety"]["stale_stop"] = s;
+}
+
 // Ends the component processes; those that did not exit cleanly (but the killed camera).
 int end_children(std::vector<Child>& children, const KillPlan& kill, const Watched& w) {
   for (auto& ch : children) ::kill(ch.pid, SIGTERM);
@@ -270,7 +357,8 @@ int end_children(std::vector<Child>& children, const KillPlan& kill, const Watch
   for (auto& ch : children) {
     int status = 0;
     waitpid(ch.pid, &status, 0);
-    const bool killed = w.killed_at && ch.label == "camera " + std::to_string(kill.id);
+    const bool killed = (w.killed_at && ch.label == "camera " + std::to_string(kill.id)) ||
+                        (w.component_killed_at && ch.label == w.component_killed);
     if (!killed && !(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
       std::cerr << "component process " << ch.label << " exited abnormally (status " << status << ")\n";
       ++failed;
@@ -279,7 +367,8 @@ int end_children(std::vector<Child>& children, const KillPlan& kill, const Watch
   return failed;
 }
 
-int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera) {
+int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera,
+             const std::string& kill_component) {
   install_signals();
   SteadyClock clock;
   const auto contracts = dds::ContractSet::load(c.qos);
@@ -293,6 +382,7 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   fs::create_directories(run.run_dir);
   const nlohmann::json setup = ensure_cell_state(c, contracts);
   const KillPlan kill = parse_kill(kill_camera, processes);
+  const ComponentKill ckill = parse_component_kill(kill_component, processes);
   // in one process the belt starts once the components are built (InProcessCell); component
   // processes build theirs after the world's t = 0 they are given
   InProcessCell local;
@@ -310,13 +400,15 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   else
     local.start();
   std::cout << "running the catch scenario for " << duration << " s (run directory " << run.run_dir << ")\n";
-  const Watched w = watch_demo(eval, clock, contracts, duration, kill, children);
+  const Watched w = watch_demo(eval, clock, contracts, duration, kill, ckill, children);
   eval.close();
   nlohmann::json report = eval.report_at(w.until);
   report["run_extended"] =
       w.extended_for ? nlohmann::json{{"for", w.extended_for}, {"beyond_s", ns_to_s(w.until - w.t0) - duration}}
                      : nlohmann::json(nullptr);
   report_fault(report, eval, contracts, run, kill, w);
+  report["safety"]["supervisor"] = eval.supervisor_report();
+  report_stale_stop(report, eval, contracts, run, ckill, w);
   if (processes) {
     report["component_process_failures"] = end_children(children, kill, w);
   } else {
@@ -351,7 +443,7 @@ Verb add_demo(CLI::App& app, Common& common) {
   struct Options {
     double duration = 0;
     bool processes = false;
-    std::string kill_camera;
+    std::string kill_camera, kill;
   };
   auto o = std::make_shared<Options>();
   auto* demo = app.add_subcommand("demo", "run the simulated catch scenario end to end and report it");
@@ -360,13 +452,16 @@ Verb add_demo(CLI::App& app, Common& common) {
   demo->add_flag("--processes", o->processes, "run every component (and each camera) as its own process");
   demo->add_option("--kill-camera", o->kill_camera,
                    "fault injection with --processes: ID@SECONDS kills that camera's process");
+  demo->add_option("--kill", o->kill,
+                   "fault injection with --processes: COMPONENT@SECONDS kills occupancy, tracker or commander once "
+                   "its output has been seen live; the report's safety.stale_stop says how the robot came to rest");
   demo->add_option("--out", common.out, "run directory (default runs/<date-time>)");
   add_cell_state(demo, common);
   demo->add_option("--pipeline-config", common.pipeline_config,
                    "cell configuration for the occupancy builder, tracker and commander (default --config); "
                    "it needs no camera placements, as the pipeline uses only the calibration files");
   demo->add_option("--json", common.json, "also write the run report here");
-  return {demo, [o](const Common& c) { return cmd_demo(c, o->duration, o->processes, o->kill_camera); }};
+  return {demo, [o](const Common& c) { return cmd_demo(c, o->duration, o->processes, o->kill_camera, o->kill); }};
 }
 
 }  // namespace manyeyes::cli

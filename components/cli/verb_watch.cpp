@@ -26,7 +26,9 @@
 #include "evaluator.hpp"
 #include "live_trial.hpp"
 #include "manyeyes/assembly/cell.hpp"
+#include "SupervisorStatusPubSubTypes.h"
 #include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/dds/robot_limits.hpp"
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/json_out.hpp"
@@ -48,6 +50,10 @@ int cmd_alarms(const Common& c, double duration) {
   const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
   manyeyes::dds::Node node("alarm-monitor", contracts, c.domain, clock);
   std::mutex out_mutex;
+  auto reaction_of = [&](const std::string& kind) -> std::string {
+    const auto it = contracts.reactions().find(kind);
+    return it == contracts.reactions().end() ? "unknown kind" : to_string(it->second);
+  };
   nlohmann::json all = nlohmann::json::array();
   node.reader<AlarmPubSubType>(
       manyeyes::dds::topics::alarms(), "alarm", [&](Alarm& a, const manyeyes::dds::SampleMeta&) {
@@ -62,9 +68,25 @@ int cmd_alarms(const Common& c, double duration) {
                   << (a.contract() > 0   ? "  contract " + fixed1(a.contract())
                       : a.contract() < 0 ? "  contract inf"
                                          : "")
-                  << (a.count() > 1 ? "  x" + std::to_string(a.count()) : "") << "  " << a.detail() << "\n"
+                  << (a.count() > 1 ? "  x" + std::to_string(a.count()) : "") << "  reaction " << reaction_of(a.kind())
+                  << "  " << a.detail() << "\n"
                   << std::flush;
-        all.push_back(manyeyes::dds::to_json(a));
+        auto j = manyeyes::dds::to_json(a);
+        j["reaction"] = reaction_of(a.kind());
+        all.push_back(j);
+      });
+  // what the reactions did: the robot's supervisor, at each change of its state
+  std::string last_state;
+  node.reader<SupervisorStatusPubSubType>(
+      manyeyes::dds::topics::supervisor_status(), "supervisor_status",
+      [&](SupervisorStatus& st, const manyeyes::dds::SampleMeta&) {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        if (st.state() == last_state) return;
+        std::cout << "robot supervisor: " << (last_state.empty() ? "(first heard)" : last_state) << " -> " << st.state()
+                  << " (" << st.cause() << ")\n"
+                  << std::flush;
+        all.push_back({{"supervisor_state", st.state()}, {"cause", st.cause()}, {"stamp_ns", st.stamp_ns()}});
+        last_state = st.state();
       });
   node.start();
   std::cerr << "manyeyes alarms: watching domain " << c.domain << (duration > 0 ? "" : " (Ctrl-C to stop)") << "\n";
@@ -172,6 +194,44 @@ int cmd_contracts(const Common& c) {
           {"chain", t.chain},
           {"properties", t.properties}};
     }
+    // what the robot's supervisor does about each alarm kind (docs/safety.md)
+    std::cout << "\nalarm reactions (the robot's supervisor):\n";
+    std::map<std::string, std::vector<std::string>> by_reaction;
+    for (const auto& [kind, r] : set.reactions()) {
+      by_reaction[to_string(r)].push_back(kind);
+      j["reactions"][kind] = to_string(r);
+    }
+    for (const auto& [r, kinds] : by_reaction) {
+      std::cout << "  " << std::left << std::setw(16) << r << std::right;
+      for (std::size_t i = 0; i < kinds.size(); ++i) std::cout << (i ? ", " : "") << kinds[i];
+      std::cout << "\n";
+    }
+    // the stop the supervisor makes when an input goes stale, bounded from d, Δc and Δf
+    const CellConfig cell = load_cell_config(c.config);
+    const double d = manyeyes::dds::alter_step(set, cell);
+    const SupervisorTiming st = manyeyes::dds::supervisor_timing(set, cell.robot, cell.source_file, true);
+    std::cout << "\nstop bounds (a stale input to the tool at rest; d = " << fixed1(d * 1e3) << " mm, Δc = "
+              << ms(ns_to_ms(st.dc)) << " ms, Δf_max = " << ms(ns_to_ms(st.motion_lag_max)) << " ms, stop blend 2 t_acc = "
+              << ms(ns_to_ms(2 * st.stop_t_acc)) << " ms):\n";
+    std::cout << "  " << std::left << std::setw(16) << "input" << std::right << std::setw(10) << "lease" << std::setw(8)
+              << "tick" << std::setw(8) << "blend" << std::setw(8) << "Δf_max" << std::setw(10) << "time"
+              << std::setw(12) << "distance" << std::setw(10) << "max step\n";
+    j["stop_bounds"] = nlohmann::json::array();
+    for (const auto in : {WatchedInput::kAlterStream, WatchedInput::kJointState, WatchedInput::kTrack}) {
+      const StopBound b = stop_bound(st, d, in);
+      std::cout << "  " << std::left << std::setw(16) << b.input << std::right << std::setw(7) << ms(b.lease_ms)
+                << " ms" << std::setw(8) << ms(b.tick_ms) << std::setw(8) << ms(b.blend_ms) << std::setw(8)
+                << ms(b.motion_lag_ms) << std::setw(7) << ms(b.time_ms) << " ms" << std::setw(9)
+                << fixed1(b.distance_m * 1e3) << " mm" << std::setw(7) << fixed1(b.max_step_m * 1e3) << " mm\n";
+      j["stop_bounds"].push_back({{"input", b.input},
+                                  {"lease_ms", b.lease_ms},
+                                  {"tick_ms", b.tick_ms},
+                                  {"blend_ms", b.blend_ms},
+                                  {"motion_lag_max_ms", b.motion_lag_ms},
+                                  {"bound_ms", b.time_ms},
+                                  {"distance_m", b.distance_m},
+                                  {"max_step_m", b.max_step_m}});
+    }
     std::cout << "contracts hold (" << c.qos << ")\n";
   } else {
     std::cerr << "contracts refused (" << violations.size() << " violation(s)):\n";
@@ -207,8 +267,8 @@ Verb add_snapshot(CLI::App& app, Common& common) {
 
 Verb add_contracts(CLI::App& app, Common& common) {
   auto* contracts = app.add_subcommand("contracts", "check the timing contracts and print them as a table");
-  add_common(contracts, common, false);
-  contracts->add_option("--json", common.json, "write the contract table here");
+  add_common(contracts, common, true);
+  contracts->add_option("--json", common.json, "write the contract table, the alarm reactions and the stop bounds here");
   return {contracts, [](const Common& c) { return cmd_contracts(c); }};
 }
 

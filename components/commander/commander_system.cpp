@@ -80,21 +80,24 @@ CommanderSystem::CommanderSystem(const CommanderConfig& config, const LungeTimin
 
 void CommanderSystem::on_track(const TrackedObject& t, TimeNs reception) {
   SampleCheck c("TrackedObject");
-  c.finite("position_m", t.position_m().data(), 3)
-      .finite("velocity_m_s", t.velocity_m_s().data(), 3)
-      .finite("covariance", t.covariance().data(), 36)
-      .finite("extent_m", t.extent_m().data(), 3);
-  const double margin = 0.1;  // a track may run a little past the grid's edge as the object leaves
-  for (int i = 0; i < 3; ++i) {
-    const std::string k = "[" + std::to_string(i) + "]";
-    c.range("position_m" + k, t.position_m()[i], accept_.bounds_min[i] - margin, accept_.bounds_max[i] + margin, " m")
-        .range("velocity_m_s" + k, t.velocity_m_s()[i], -accept_.max_speed_m_s, accept_.max_speed_m_s, " m/s")
-        .range("extent_m" + k, t.extent_m()[i], 0, accept_.max_extent_m, " m");
-  }
-  for (int i = 0; i < 6; ++i) c.range("covariance[" + std::to_string(7 * i) + "]", t.covariance()[7 * i], 0, 1e6);
   c.stamp("stamp_ns", static_cast<TimeNs>(t.stamp_ns()), reception, accept_.max_future, accept_.lease);
-  c.that(t.updates() == 0 || (t.capture_ns() > 0 && t.capture_ns() <= t.stamp_ns()), "capture_ns",
-         "capture_ns = " + std::to_string(t.capture_ns()) + " is not before stamp_ns = " + std::to_string(t.stamp_ns()));
+  if (t.valid()) {  // an invalid track's state carries nothing to check
+    c.finite("position_m", t.position_m().data(), 3)
+        .finite("velocity_m_s", t.velocity_m_s().data(), 3)
+        .finite("covariance", t.covariance().data(), 36)
+        .finite("extent_m", t.extent_m().data(), 3);
+    const double margin = 0.1;  // a track may run a little past the grid's edge as the object leaves
+    for (int i = 0; i < 3; ++i) {
+      const std::string k = "[" + std::to_string(i) + "]";
+      c.range("position_m" + k, t.position_m()[i], accept_.bounds_min[i] - margin, accept_.bounds_max[i] + margin,
+              " m")
+          .range("velocity_m_s" + k, t.velocity_m_s()[i], -accept_.max_speed_m_s, accept_.max_speed_m_s, " m/s")
+          .range("extent_m" + k, t.extent_m()[i], 0, accept_.max_extent_m, " m");
+    }
+    for (int i = 0; i < 6; ++i) c.range("covariance[" + std::to_string(7 * i) + "]", t.covariance()[7 * i], 0, 1e6);
+    c.that(t.capture_ns() > 0 && t.capture_ns() <= t.stamp_ns(), "capture_ns",
+           "capture_ns = " + std::to_string(t.capture_ns()) + " is not before stamp_ns = " + std::to_string(t.stamp_ns()));
+  }
   if (!c.ok()) {
     ++tracks_refused_;
     raise(dds::alarm_kind::kMalformedSample, ports::kTrackedObject.topic(), 0, 0, "refused: " + c.message());
@@ -164,8 +167,11 @@ void CommanderSystem::tick(TimeNs now) {
       logic_.resync(goal);
       resync_pending_ = false;
       ++resyncs_;
-      raise(dds::alarm_kind::kGoalResync, ports::kAlterCommand.topic(), off_mm, 0,
-            "replanning from the robot's goal after it refused Alters or stopped the tool");
+      // alarmed only when the commander's idea of the goal was off (a refusal, the supervisor's
+      // stop); a hold of a tool at rest changes nothing
+      if (off_mm > 1e-3)
+        raise(dds::alarm_kind::kGoalResync, ports::kAlterCommand.topic(), off_mm, 0,
+              "replanning from the robot's goal after it refused Alters or stopped the tool");
     }
   }
   // the tick at `now` acts on the estimates received by `now`: one that came while a late tick

@@ -106,9 +106,21 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup,
         std::lock_guard<std::mutex> lock(mutex_);
         // the commander re-plans on its next Δc tick after a new estimate: the first Alter
         // stamped at or after the estimate is the one that carries it
-        if (closed_ || !awaiting_command_ || static_cast<TimeNs>(a.stamp_ns()) < *awaiting_command_) return;
+        if (closed_) return;
+        if (alter_steps_.size() < kMaxLog)
+          alter_steps_.emplace_back(static_cast<TimeNs>(a.stamp_ns()),
+                                    std::max({std::abs(a.dx_m()), std::abs(a.dy_m()), std::abs(a.dz_m())}));
+        if (!awaiting_command_ || static_cast<TimeNs>(a.stamp_ns()) < *awaiting_command_) return;
         command_lag_ms_.push_back(ns_to_ms(static_cast<TimeNs>(a.stamp_ns()) - *awaiting_command_));
         awaiting_command_.reset();
+      }));
+  readers_.push_back(&node.reader<SupervisorStatusPubSubType>(
+      t::supervisor_status(), "supervisor_status", [this](SupervisorStatus& st, const dds::SampleMeta&) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (closed_) return;
+        if ((!supervisor_last_ || supervisor_last_->state() != st.state()) && supervisor_changes_.size() < 1024)
+          supervisor_changes_.push_back(st);
+        supervisor_last_ = st;
       }));
   for (const auto& c : run.cell.cameras) {
     readers_.push_back(&node.reader<CameraFramePubSubType>(t::camera_frame(c.id), "camera_frame",
@@ -145,6 +157,10 @@ void Evaluator::on_joint_state(const JointState& js) {
   if (closed_) return;
   last_js_ = js;
   const Vec3 tool = to_vec3(js.tool_position_m()), goal = to_vec3(js.goal_position_m());
+  if (tool_log_.size() < kMaxLog)
+    tool_log_.push_back({static_cast<TimeNs>(js.stamp_ns()), tool, goal});
+  else
+    ++tool_log_dropped_;
   // Δf measured: first sample at the goal after the goal last changed
   if (js.last_alter_sequence() != last_settled_alter_ && js.last_alter_ns() > 0 && (tool - goal).norm() < 0.3e-3) {
     motion_lag_ms_.push_back(ns_to_ms(static_cast<TimeNs>(js.stamp_ns()) - static_cast<TimeNs>(js.last_alter_ns())));
@@ -185,6 +201,21 @@ long Evaluator::detections_after(TimeNs t) const {
 long Evaluator::frames_received(int camera_id) const {
   const auto it = camera_readers_.find(camera_id);
   return it == camera_readers_.end() ? -1 : it->second->stats().samples.load();
+}
+
+bool Evaluator::robot_following(TimeNs within) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!supervisor_last_ || supervisor_last_->state() != "running" || tool_log_.size() < 2) return false;
+  const TimeNs newest = tool_log_.back().stamp;
+  for (auto it = tool_log_.rbegin(); it + 1 != tool_log_.rend() && newest - it->stamp <= within; ++it)
+    if ((it->tool - (it + 1)->tool).norm() > 1e-5) return true;
+  return false;
+}
+
+long Evaluator::samples_received(const std::string& topic) const {
+  for (auto* r : readers_)
+    if (r->topic() == topic) return r->stats().samples.load();
+  return -1;
 }
 
 std::optional<TimeNs> Evaluator::last_set_from_every_camera() const {
@@ -544,6 +575,69 @@ void Evaluator::report_minutes_and_platform(nlohmann::json& j, TimeNs until) con
                      {"damon_on", p.damon_on},
                      {"damon_sample_ms", p.damon_sample_ms ? nlohmann::json(*p.damon_sample_ms) : nlohmann::json()}};
   }
+}
+
+nlohmann::json Evaluator::supervisor_report() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  nlohmann::json j;
+  j["heard"] = supervisor_last_.has_value();
+  if (!supervisor_last_) return j;
+  const auto& s = *supervisor_last_;
+  j["state"] = s.state();
+  j["cause"] = s.cause();
+  j["protective_stops"] = s.protective_stops();
+  j["alters_refused"] = s.alters_refused();
+  j["alters_invalid"] = s.alters_invalid();
+  j["stop_max_step_m"] = s.stop_max_step_m();
+  j["changes"] = nlohmann::json::array();
+  for (const auto& c : supervisor_changes_)
+    j["changes"].push_back({{"at_s", c.since_ns() ? nlohmann::json(ns_to_s(static_cast<TimeNs>(c.since_ns()) - run_.run_start))
+                                                  : nlohmann::json(nullptr)},
+                            {"state", c.state()},
+                            {"cause", c.cause()}});
+  return j;
+}
+
+nlohmann::json Evaluator::stale_stop(TimeNs killed_at) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  nlohmann::json j;
+  // the supervisor's first stop after the kill
+  const SupervisorStatus* stop = nullptr;
+  for (const auto& c : supervisor_changes_)
+    if (static_cast<TimeNs>(c.since_ns()) >= killed_at && c.state() != "running") {
+      stop = &c;
+      break;
+    }
+  j["supervisor_stopped"] = stop != nullptr;
+  j["stop_started_after_ms"] =
+      stop ? nlohmann::json(ns_to_ms(static_cast<TimeNs>(stop->since_ns()) - killed_at)) : nlohmann::json(nullptr);
+  j["stop_cause"] = stop ? nlohmann::json(stop->cause()) : nlohmann::json(nullptr);
+  // at rest: from the first joint state after which the tool never moved more than 0.01 mm a cycle
+  constexpr double kStill = 1e-5;
+  std::optional<TimeNs> moving_last;
+  const ToolSample* prev = nullptr;
+  const ToolSample* at_stop = nullptr;
+  for (const auto& s : tool_log_) {
+    if (s.stamp < killed_at) {
+      prev = &s;
+      continue;
+    }
+    if (stop && !at_stop && s.stamp >= static_cast<TimeNs>(stop->since_ns())) at_stop = &s;
+    if (prev && (s.tool - prev->tool).norm() > kStill) moving_last = s.stamp;
+    prev = &s;
+  }
+  j["at_rest_after_ms"] = moving_last ? ns_to_ms(*moving_last - killed_at) : 0.0;
+  j["moving_at_kill"] = moving_last.has_value();
+  // the longest step: the commander's Alters after the kill and the supervisor's own stop
+  double longest = supervisor_last_ ? supervisor_last_->stop_max_step_m() : 0;
+  for (const auto& [t, step] : alter_steps_)
+    if (t >= killed_at) longest = std::max(longest, step);
+  j["max_step_m"] = longest;
+  // after the stop began, the goal moved only by the stop itself
+  j["goal_moved_after_stop_m"] =
+      at_stop && !tool_log_.empty() ? nlohmann::json((tool_log_.back().goal - at_stop->goal).norm()) : nlohmann::json(nullptr);
+  j["alters_refused"] = supervisor_last_ ? supervisor_last_->alters_refused() : 0;
+  return j;
 }
 
 nlohmann::json Evaluator::report_at(TimeNs until) const {

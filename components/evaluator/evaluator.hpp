@@ -10,6 +10,7 @@
 #include "ObjectDetectionsPubSubTypes.h"
 #include "OccupancyMapPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
+#include "SupervisorStatusPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
 #include "manyeyes/dds/component.hpp"
 #include "manyeyes/geometry.hpp"
@@ -51,6 +52,11 @@ class Evaluator final : public dds::Component {
   long detections_after(TimeNs t) const;  // detection sets received after t
   // Frames of camera `id` this evaluator has received (-1: not a camera of the cell).
   long frames_received(int camera_id) const;
+  // The robot's supervisor was last heard running and the tool moved within `within` of the
+  // newest joint state: the robot follows (a fault injected now meets a moving arm).
+  bool robot_following(TimeNs within) const;
+  // Samples this evaluator has received on a topic (-1: a topic it does not read).
+  long samples_received(const std::string& topic) const;
   // When the occupancy builder last published detections fused from every camera of the cell
   // (it has frames from all of them): empty before the first such set.
   std::optional<TimeNs> last_set_from_every_camera() const;
@@ -69,6 +75,12 @@ class Evaluator final : public dds::Component {
     double estimate_mm = 0, velocity_mm = 0, belt_mm = 0, impact_in_ms = 0;
   };
   std::optional<LungeErrorParts> lunge_error_parts(TimeNs committed) const;
+  // What the robot did after a component was killed at `killed_at` (docs/run-report.md,
+  // safety.stale_stop): when its supervisor stopped and why, when the arm was at rest, the
+  // longest step, and whether the goal moved on after the stop beyond the stop itself.
+  nlohmann::json stale_stop(TimeNs killed_at) const;
+  // The robot's supervisor as heard (safety.supervisor).
+  nlohmann::json supervisor_report() const;
   // Δl and Δk of every fresh estimate (ms), in arrival order.
   std::vector<double> processing_lags_ms() const;
   std::vector<double> pickup_waits_ms() const;
@@ -95,6 +107,16 @@ class Evaluator final : public dds::Component {
   bool closed_ = false;
   std::optional<SimTruth> truth_;
   std::optional<JointState> last_js_;
+  struct ToolSample {
+    TimeNs stamp;
+    Vec3 tool, goal;
+  };
+  std::vector<ToolSample> tool_log_;                    // every joint state (bounded: kMaxLog)
+  std::vector<std::pair<TimeNs, double>> alter_steps_;  // stamp, largest axis step (bounded: kMaxLog)
+  std::vector<SupervisorStatus> supervisor_changes_;    // each change of state (bounded)
+  std::optional<SupervisorStatus> supervisor_last_;
+  long tool_log_dropped_ = 0;
+  static constexpr std::size_t kMaxLog = 200000;
   std::optional<double> lunge_error_mm_;
   TimeNs touchdown_ = 0;
   std::array<double, 2> lunge_error_xy_mm_{};

@@ -89,11 +89,13 @@ ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTimin
     const Vec3 lo = cell.robot.fence_min - Vec3::Constant(0.5), hi = cell.robot.fence_max + Vec3::Constant(0.5);
     declare_input(ports::kTrackedObject, 0, [this, lo, hi](const TrackedObject& t, const systems::Receipt& r) {
       SampleCheck c("TrackedObject");
-      c.finite("position_m", t.position_m().data(), 3)
-          .finite("velocity_m_s", t.velocity_m_s().data(), 3)
-          .finite("covariance", t.covariance().data(), 36);
-      for (int i = 0; i < 3; ++i)
-        c.range("position_m[" + std::to_string(i) + "]", t.position_m()[i], lo[i], hi[i], " m");
+      if (t.valid()) {  // an invalid track's state carries nothing to check
+        c.finite("position_m", t.position_m().data(), 3)
+            .finite("velocity_m_s", t.velocity_m_s().data(), 3)
+            .finite("covariance", t.covariance().data(), 36);
+        for (int i = 0; i < 3; ++i)
+          c.range("position_m[" + std::to_string(i) + "]", t.position_m()[i], lo[i], hi[i], " m");
+      }
       c.stamp("stamp_ns", static_cast<TimeNs>(t.stamp_ns()), r.reception, timing_.track_deadline, timing_.track_lease);
       if (!c.ok()) {
         ++tracks_invalid_;
@@ -201,7 +203,12 @@ void ControllerSystem::supervise(TimeNs now) {
   for (const auto& tr : changes) {
     if (transitions_.size() < kMaxTransitions) transitions_.push_back(tr);
     const bool from_running = tr.from == SupervisorState::kRunning;
-    if (from_running && tr.to != SupervisorState::kRunning) stop_started_ = tr.at;
+    const bool stops = tr.interrupted_motion || tr.to == SupervisorState::kProtectiveStop ||
+                       tr.to == SupervisorState::kFault;
+    if (from_running && tr.to != SupervisorState::kRunning && stops) {
+      stop_started_ = tr.at;
+      resume_alarm_due_ = true;
+    }
     const std::string detail = std::string(to_string(tr.from)) + " -> " + to_string(tr.to) + ": " + tr.cause;
     switch (tr.to) {
       case SupervisorState::kHolding:
@@ -217,7 +224,8 @@ void ControllerSystem::supervise(TimeNs now) {
         raise(dds::alarm_kind::kRobotFault, ports::kAlterCommand.topic(), 0, 0, detail + ": stopped until restarted");
         break;
       case SupervisorState::kRunning:
-        if (stop_started_) raise(dds::alarm_kind::kResumed, ports::kAlterCommand.topic(), 0, 0, detail);
+        if (resume_alarm_due_) raise(dds::alarm_kind::kResumed, ports::kAlterCommand.topic(), 0, 0, detail);
+        resume_alarm_due_ = false;
         break;
     }
   }

@@ -75,6 +75,7 @@ class ControllerSystem final : public systems::System {
   std::vector<SupervisorTransition> transitions_;  // the first kMaxTransitions, for the report
   static constexpr std::size_t kMaxTransitions = 256;
   TimeNs stop_started_ = 0;
+  bool resume_alarm_due_ = false;  // a stop that stopped something: its end is alarmed too
 };
 
 }  // namespace manyeyes

@@ -11,7 +11,8 @@ nlohmann::json TrackerReport::to_json() const {
           {"size_rejected", counters.size_rejected}, {"out_of_order", counters.out_of_order},
           {"reacquired", counters.reacquired},       {"model", model},
           {"valid_estimates", valid_estimates},     {"shape_rejected", counters.shape_rejected},
-          {"tracks_lost", counters.lost},           {"detections_refused", detections_refused}};
+          {"tracks_lost", counters.lost},           {"detections_refused", detections_refused},
+          {"last_region_refusals", last_region_refusals}};
 }
 
 TimeNs tracking_period(const dds::ContractSet& contracts) {
@@ -75,7 +76,7 @@ TrackerSystem::TrackerSystem(const TrackerConfig& config, double table_height_m,
   });
   declare_periodic("track", timing.period, [this](TimeNs t) { track(t); });  // Δq
   for (const auto k : {dds::alarm_kind::kTrackReacquired, dds::alarm_kind::kMalformedSample,
-                       dds::alarm_kind::kTrackLost, dds::alarm_kind::kRegionRejected, dds::alarm_kind::kInputDropped})
+                       dds::alarm_kind::kRegionRejected, dds::alarm_kind::kInputDropped})
     declare_alarm(k);
 }
 
@@ -94,17 +95,27 @@ void TrackerSystem::track(TimeNs now) {
               " times in a row: the track was given up and acquired again");
     reacquired_seen_ = logic_.counters().reacquired;
   }
-  if (logic_.counters().lost > lost_seen_) {
-    raise(dds::alarm_kind::kTrackLost, out_.topic(), ns_to_ms(timing_.lease), ns_to_ms(timing_.lease),
-          "no measurement for the track's lease: the track ends (valid = false) until it is acquired again");
-    lost_seen_ = logic_.counters().lost;
+  // a track that ends after its lease is published as valid = false and counted: whoever acts
+  // on it alarms what it did (the commander, the robot's supervisor); at a catch the bowl hides
+  // the object, and that is no alarm
+  // a region the size gate refuses in kPersistentRejections sets in a row is something that
+  // stays in the cell (an arm reaching in): alarmed, with why; a single set's (the robot mask's
+  // fringe merging with the object) is only counted and kept for the report
+  if (auto why = logic_.take_shape_refusal()) {
+    if (last_refusals_.size() >= 8) last_refusals_.erase(last_refusals_.begin());
+    last_refusals_.push_back(*why);
+    if (++rejected_in_a_row_ == kPersistentRejections)
+      raise(dds::alarm_kind::kRegionRejected, out_.topic(), rejected_in_a_row_, kPersistentRejections, *why);
+  } else if (e) {
+    rejected_in_a_row_ = 0;
   }
-  if (auto why = logic_.take_shape_refusal()) raise(dds::alarm_kind::kRegionRejected, out_.topic(), 0, 0, *why);
   TrackedObject msg = dds::to_tracked_object(1, now, e);
   if (e && e->valid) ++published_valid_;
   out_.publish(msg, now);
 }
 
-TrackerReport TrackerSystem::typed_report() const { return {logic_.counters(), model_, published_valid_, refused_}; }
+TrackerReport TrackerSystem::typed_report() const {
+  return {logic_.counters(), model_, published_valid_, refused_, last_refusals_};
+}
 
 }  // namespace manyeyes

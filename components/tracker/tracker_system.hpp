@@ -1,6 +1,7 @@
 #pragma once
 #include <deque>
 #include <string>
+#include <vector>
 
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/contracts.hpp"
@@ -15,6 +16,7 @@ struct TrackerReport {
   std::string model;  // the filter's motion model
   long valid_estimates = 0;
   long detections_refused = 0;
+  std::vector<std::string> last_region_refusals;  // why, for the last few regions the size gate refused
   nlohmann::json to_json() const;
 };
 
@@ -50,7 +52,9 @@ class TrackerSystem final : public systems::System {
   systems::Output<TrackedObject> out_;
   long published_valid_ = 0;
   long reacquired_seen_ = 0;  // reacquisitions already alarmed
-  long lost_seen_ = 0;
+  static constexpr int kPersistentRejections = 3;
+  int rejected_in_a_row_ = 0;
+  std::vector<std::string> last_refusals_;
   long refused_ = 0;          // ObjectDetections refused by validation
   TrackerTiming timing_;
   TimeNs newest_capture_ = 0;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +19,7 @@
 #include "SimTruthPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
 #include "manyeyes/dds/alarm_book.hpp"
+#include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/storage/mcap.hpp"
 #include "support/recordings.hpp"
@@ -336,6 +338,43 @@ TEST(Cli, KillingACameraRaisesALivelinessAlarmWithinItsLease) {
   EXPECT_GT(f["detections_after"].get<double>(), 0.8 * 1000.0 / frame_period_ms * f["seconds_after"].get<double>());
   EXPECT_EQ(j["component_process_failures"].get<int>(), 0);
 }
+
+// A pipeline component killed while the robot follows: the robot's supervisor sees its input go
+// stale and brings the tool to rest itself, within the bound the contracts give (manyeyes
+// contracts prints it), never stepping more than d.
+class KillComponent : public ::testing::TestWithParam<std::pair<const char*, int>> {};
+
+TEST_P(KillComponent, TheSupervisorBringsTheToolToRestWithinTheBound) {
+  const auto [name, domain] = GetParam();
+  const auto out = tmp(std::string("kill_") + name);
+  fs::remove_all(out);
+  // killed at 1.5 s at the earliest, and only once its output has been seen and the tool moves
+  const auto r = run_cli("demo --processes --kill " + std::string(name) + "@1.5" + common(domain) + " --out " + out +
+                             " --json " + out + "/r.json",
+                         std::string("kill_") + name);
+  const auto j = load_json(out + "/r.json");
+  ASSERT_TRUE(j.contains("safety") && j["safety"].contains("stale_stop")) << r.out << r.err;
+  const auto& s = j["safety"]["stale_stop"];
+  ASSERT_FALSE(s.contains("not_injected")) << s["not_injected"] << "\n" << r.out;
+  ASSERT_TRUE(s["moving_at_kill"].get<bool>()) << "the tool was already at rest when " << name << " was killed\n"
+                                               << s.dump(1);
+  ASSERT_TRUE(s["supervisor_stopped"].get<bool>()) << "the supervisor never left running after the kill\n"
+                                                   << s.dump(1) << "\n" << r.out;
+  EXPECT_LE(s["at_rest_after_ms"].get<double>(), s["bound_ms"].get<double>()) << s.dump(1);
+  EXPECT_LE(s["max_step_m"].get<double>(), s["d_m"].get<double>() * (1 + 1e-9)) << s.dump(1);
+  // after the stop began the goal moved only by the stop: at most t_acc v_max (Paul's case 3)
+  const auto contracts = manyeyes::dds::ContractSet::load(kQos);
+  const auto cell = manyeyes::load_cell_config(kConfig);
+  const double v_max = std::sqrt(3.0) * s["d_m"].get<double>() / manyeyes::ns_to_s(contracts.role("alter_command").period());
+  ASSERT_FALSE(s["goal_moved_after_stop_m"].is_null()) << s.dump(1);
+  EXPECT_LE(s["goal_moved_after_stop_m"].get<double>(), v_max * cell.robot.stop_t_acc_ms / 1e3 + 1e-6) << s.dump(1);
+  EXPECT_TRUE(s["within_bound"].get<bool>()) << s.dump(1);
+}
+
+INSTANTIATE_TEST_SUITE_P(Cli, KillComponent,
+                         ::testing::Values(std::make_pair("occupancy", 154), std::make_pair("tracker", 155),
+                                           std::make_pair("commander", 156)),
+                         [](const auto& info) { return std::string(info.param.first); });
 
 TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
   const auto out = tmp("inprocess");

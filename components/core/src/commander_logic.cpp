@@ -82,14 +82,15 @@ void CommanderLogic::lose_track() {
   queue_.clear();
   for (const Vec3& s : stopping_alters(last_step_, timing_.dc_s, std::max(timing_.stop_t_acc_s, timing_.dc_s)))
     queue_.push_back(s);
-  phase_ = started_ ? CommandPhase::kWaiting : phase_;
+  if (started_ && phase_ != CommandPhase::kHolding) phase_ = CommandPhase::kWaiting;
 }
 
 void CommanderLogic::resync(const Vec3& robot_goal) {
   queue_.clear();
   last_step_ = Vec3::Zero();
   commanded_ = robot_goal;
-  if (started_) phase_ = CommandPhase::kWaiting;
+  // a lunge that has come down (holding) is done: the task is not started again
+  if (started_ && phase_ != CommandPhase::kHolding) phase_ = CommandPhase::kWaiting;
 }
 
 double CommanderLogic::impact_sigma(const TrackEstimate& track, double ahead_s) {

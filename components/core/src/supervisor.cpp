@@ -1,6 +1,7 @@
 #include "manyeyes/supervisor.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 
@@ -46,17 +47,18 @@ TimeNs lease_of(const SupervisorTiming& t, WatchedInput input) {
   return 0;
 }
 
-StopBound stop_bound(const SupervisorTiming& t, double d_m, WatchedInput input) {
+StopBound stop_bound(const SupervisorTiming& t, double d_m, WatchedInput input, TimeNs upstream) {
   StopBound b;
   b.input = to_string(input);
   const TimeNs lease = lease_of(t, input);
+  b.upstream_ms = ns_to_ms(upstream);
   b.lease_ms = ns_to_ms(lease);
   b.tick_ms = ns_to_ms(t.dc);
   b.blend_ms = ns_to_ms(2 * t.stop_t_acc);
   b.motion_lag_ms = ns_to_ms(t.motion_lag_max);
-  b.time_ms = b.lease_ms + b.tick_ms + b.blend_ms + b.motion_lag_ms;
-  const double v_max = d_m / ns_to_s(t.dc);  // d/Δc
-  b.distance_m = v_max * ns_to_s(t.motion_lag_max + lease + t.dc + t.stop_t_acc);
+  b.time_ms = b.upstream_ms + b.lease_ms + b.tick_ms + b.blend_ms + b.motion_lag_ms;
+  const double v_max = std::sqrt(3.0) * d_m / ns_to_s(t.dc);  // d per axis per Δc
+  b.distance_m = v_max * ns_to_s(t.motion_lag_max + upstream + lease + t.dc + t.stop_t_acc);
   b.max_step_m = d_m;
   return b;
 }
@@ -119,21 +121,21 @@ void Supervisor::fault(const std::string& cause, TimeNs now) {
   if (state_ != SupervisorState::kFault) enter(SupervisorState::kFault, cause, now);
 }
 
-std::optional<std::pair<WatchedInput, TimeNs>> Supervisor::stale_input(TimeNs now) const {
+std::optional<Supervisor::Stale> Supervisor::stale_input(TimeNs now) const {
   auto age = [now](const std::optional<TimeNs>& t) { return t ? now - *t : now; };
   if (!last_joint_ || age(last_joint_) > timing_.joint_deadline)
-    return std::make_pair(WatchedInput::kJointState, age(last_joint_));
+    return Stale{WatchedInput::kJointState, age(last_joint_), timing_.joint_deadline, "deadline"};
   if (!last_alter_ || age(last_alter_) > timing_.alter_deadline)
-    return std::make_pair(WatchedInput::kAlterStream, age(last_alter_));
+    return Stale{WatchedInput::kAlterStream, age(last_alter_), timing_.alter_deadline, "deadline"};
   // a committed lunge may run its last stretch, at most max_blind, without the track: the bowl
   // hides the object (the commitment must end within max_blind of the last fresh measurement)
   const bool blind_ok = committed_until_ >= now && last_fresh_track_ &&
                         committed_until_ - *last_fresh_track_ <= timing_.max_blind;
   if (watch_track_ && !blind_ok) {
     if (!last_track_ || age(last_track_) > timing_.track_deadline)
-      return std::make_pair(WatchedInput::kTrack, age(last_track_));
+      return Stale{WatchedInput::kTrack, age(last_track_), timing_.track_deadline, "deadline"};
     if (!track_valid_ || !last_fresh_track_ || age(last_fresh_track_) > timing_.track_lease)
-      return std::make_pair(WatchedInput::kTrack, age(last_fresh_track_));
+      return Stale{WatchedInput::kTrack, age(last_fresh_track_), timing_.track_lease, "lease"};
   }
   return std::nullopt;
 }
@@ -173,8 +175,9 @@ std::optional<Vec3> Supervisor::tick(TimeNs now) {
     case SupervisorState::kRunning:
       if (stale) {
         std::ostringstream s;
-        s << to_string(stale->first) << " stale: nothing fresh for " << ns_to_ms(stale->second) << " ms (lease "
-          << ns_to_ms(lease_of(timing_, stale->first)) << " ms)";
+        s << to_string(stale->input) << " stale: "
+          << (std::string(stale->what) == "lease" ? "no fresh measurement for " : "no sample for ")
+          << ns_to_ms(stale->age) << " ms (" << stale->what << " " << ns_to_ms(stale->limit) << " ms)";
         enter(SupervisorState::kHolding, s.str(), now);
       } else if (hold_until_ > now) {
         enter(SupervisorState::kHolding, hold_cause_, now);

@@ -51,16 +51,20 @@ struct AlterBasis {
 };
 
 // The worst case of a stop caused by an input whose lease (or deadline) is `lease`, from the
-// input's last fresh sample to the arm at rest, with the goal moving at most d per Δc:
-//   time     = lease + Δc (the tick that sees it) + 2 t_acc (the blend) + Δf_max (the arm follows)
-//   distance = d/Δc · (Δf_max + lease + Δc + t_acc)  (the arm trails the goal by at most Δf_max,
-//              the goal runs on at most d/Δc until the stop and covers v t_acc in the blend)
+// moment its source stopped to the arm at rest, with the goal moving at most d per axis per Δc
+// (so at most v_max = sqrt(3) d/Δc):
+//   time     = upstream + lease + Δc (the tick that sees it) + 2 t_acc (the blend) + Δf_max
+//   distance = v_max (Δf_max + upstream + lease + Δc + t_acc)  (the arm trails the goal by at
+//              most Δf_max, the goal runs on at most v_max until the stop and covers v t_acc in
+//              the blend)
+// `upstream`: how long after its source stopped the input's last fresh sample may still come
+// (what was in flight: a detection set the tracker fuses at its next tick, a sample's transport).
 struct StopBound {
   std::string input;
-  double lease_ms = 0, tick_ms = 0, blend_ms = 0, motion_lag_ms = 0, time_ms = 0;
+  double upstream_ms = 0, lease_ms = 0, tick_ms = 0, blend_ms = 0, motion_lag_ms = 0, time_ms = 0;
   double distance_m = 0, max_step_m = 0;
 };
-StopBound stop_bound(const SupervisorTiming& t, double d_m, WatchedInput input);
+StopBound stop_bound(const SupervisorTiming& t, double d_m, WatchedInput input, TimeNs upstream = 0);
 TimeNs lease_of(const SupervisorTiming& t, WatchedInput input);
 
 // What the supervisor made of one Alter from the commander.
@@ -109,8 +113,13 @@ class Supervisor {
   std::vector<SupervisorTransition> take_transitions();
   long transition_count() const { return transitions_; }
   TimeNs since() const { return since_; }
-  // The input that is stale at `now`, with its age, or nothing.
-  std::optional<std::pair<WatchedInput, TimeNs>> stale_input(TimeNs now) const;
+  // The input that is stale at `now`: which, how old, the limit it broke and which limit.
+  struct Stale {
+    WatchedInput input;
+    TimeNs age = 0, limit = 0;
+    const char* what = "";  // "deadline" (no sample) or "lease" (no fresh measurement)
+  };
+  std::optional<Stale> stale_input(TimeNs now) const;
   long alters_refused() const { return refused_; }
   long alters_held() const { return held_; }
   double max_stop_step_m() const { return max_stop_step_m_; }
