@@ -108,6 +108,9 @@ void CommanderSystem::on_track(const TrackedObject& t, TimeNs reception) {
     if (following_track_ && !blind_ok(reception)) lose_track(reception, "the tracker reports no valid track");
     return;
   }
+  // a track not (or no longer) followed is taken up only on an estimate with a new measurement:
+  // a lost track's coasting is never followed again
+  if (!following_track_ && !t.fresh()) return;
   if (t.fresh()) last_fresh_ = reception;
   arrived_.push_back({reception, dds::to_track_estimate(t)});
   while (arrived_.size() > 64) arrived_.pop_front();  // a tick takes the newest; never more than a few wait

@@ -452,3 +452,208 @@ TEST(ControllerSystem, ReportsItsJointsEveryCycleAndRefusesOversizedAndAlarmsLos
   EXPECT_GT(rep.alters_held, 0);
   EXPECT_EQ(rep.alters_refused, 0);
 }
+
+// ---- enforcement: leases, refusals, the supervisor on the contracts -----------------------------
+
+namespace {
+
+// A commander on the contracts, its Alters and alarms collected, the robot's goal known.
+struct CommanderRig {
+  CellConfig c = cell();
+  std::unique_ptr<CommanderSystem> commander;
+  DiscreteEventExecutor ex{kStart};
+  std::vector<AlterCommand> alters;
+  TimeNs dc = contracts().role("alter_command").period();
+  explicit CommanderRig(double follow_s = 1.5) {
+    c.commander.follow_s = follow_s;
+    commander = std::make_unique<CommanderSystem>(c.commander, lunge_timing(contracts(), c), c.table_height_m,
+                                                  track_acceptance(contracts(), c));
+    ex.add(*commander);
+    ex.tap(ports::kAlterCommand.topic(),
+           [&](const void* m, TimeNs) { alters.push_back(*static_cast<const AlterCommand*>(m)); });
+    JointState js = joint_state(kStart);
+    js.goal_position_m({0.85, -0.25, 0.40});
+    ex.inject(ports::kJointState, 0, js, kStart, kStart + 1);
+  }
+  // an estimate at t of the object on the belt at 90 mm/s along +y
+  TrackedObject track(TimeNs t, bool fresh) const {
+    TrackEstimate e;
+    e.valid = true;
+    e.fresh = fresh;
+    e.updates = 20;
+    e.stamp = t;
+    e.capture = e.received = fresh ? t - 10 * kNsPerMs : t - 100 * kNsPerMs;
+    e.state << 0.85, -0.25 + 0.09 * ns_to_s(t - kStart), 0.0, 0, 0.09, 0;
+    e.extent = Vec3(0.07, 0.07, 0.06);
+    e.covariance = Mat6::Identity() * 1e-8;
+    return dds::to_tracked_object(1, t, e);
+  }
+  long alarms(dds::AlarmKind k) {
+    const auto a = ex.alarm_counts(*commander);
+    return a.count(k.name) ? a.at(k.name) : 0;
+  }
+};
+
+}  // namespace
+
+// The tracker's estimates stop carrying measurements (valid, coasting): after the track's lease
+// the following ends, the tool comes to rest smoothly, and nothing moves after that. The same
+// early in a lunge, whose impact is further from the last measurement than max_blind.
+TEST(CommanderSystem, ATrackLostForLongerThanItsLeaseStopsTheFollowingAndTheLunge) {
+  const TimeNs dq = contracts().role("tracked_object").period();
+  const TimeNs lease = ms_to_ns(contracts().role("tracked_object").reader.lease_ms);
+  for (const bool in_lunge : {false, true}) {
+    CommanderRig rig(in_lunge ? 0.2 : 5.0);
+    TimeNs t = kStart + dq;
+    // fresh until the commander follows (or lunges) and the tool moves
+    for (; t < kStart + 3 * kNsPerSec; t += dq) {
+      rig.ex.inject(ports::kTrackedObject, 0, rig.track(t, true), t, t + 1);
+      rig.ex.run_until(t + dq - 1);
+      const CommandPhase want = in_lunge ? CommandPhase::kLunging : CommandPhase::kFollowing;
+      if (rig.commander->typed_report().phase == want && t > kStart + 10 * dq) break;
+    }
+    ASSERT_EQ(rig.commander->typed_report().phase, in_lunge ? CommandPhase::kLunging : CommandPhase::kFollowing);
+    const Vec3 moving(rig.alters.back().dx_m(), rig.alters.back().dy_m(), rig.alters.back().dz_m());
+    ASSERT_GT(moving.norm(), 0) << "the tool must be moving when the track goes";
+    const TimeNs lost_from = t + dq;
+    // coasting estimates, every Δq, with no new measurement
+    for (t = lost_from; t < lost_from + 2 * lease; t += dq) rig.ex.inject(ports::kTrackedObject, 0, rig.track(t, false), t, t + 1);
+    rig.ex.run_until(lost_from + 2 * lease);
+    const CommanderReport r = rig.commander->typed_report();
+    EXPECT_EQ(r.tracks_lost, 1) << (in_lunge ? "lunge" : "following");
+    EXPECT_EQ(rig.alarms(dds::alarm_kind::kTrackLost), 1);
+    EXPECT_EQ(r.phase, CommandPhase::kWaiting);
+    // after the stop, nothing moves; the stop itself never steps the velocity by more than d
+    std::size_t lost_at = 0;
+    while (lost_at < rig.alters.size() && static_cast<TimeNs>(rig.alters[lost_at].stamp_ns()) < lost_from + lease) ++lost_at;
+    const CellConfig& c = rig.c;
+    Vec3 prev = moving;
+    double moved_after = 0;
+    for (std::size_t i = lost_at; i < rig.alters.size(); ++i) {
+      const Vec3 s(rig.alters[i].dx_m(), rig.alters[i].dy_m(), rig.alters[i].dz_m());
+      EXPECT_LE((s - prev).cwiseAbs().maxCoeff(), c.robot.alter_max_step_m);
+      if (static_cast<TimeNs>(rig.alters[i].stamp_ns()) > lost_from + lease + s_to_ns(2 * c.robot.stop_t_acc_ms / 1e3) + rig.dc)
+        moved_after += s.norm();
+      prev = s;
+    }
+    EXPECT_EQ(moved_after, 0.0) << "Alters moved the tool after the stop";
+  }
+}
+
+// Each kind of bad sample is refused where it enters, alarmed, and changes nothing.
+TEST(CommanderSystem, RefusesMalformedTracksAndKeepsItsStateFinite) {
+  CommanderRig rig(5.0);
+  const TimeNs dq = contracts().role("tracked_object").period();
+  TimeNs t = kStart + dq;
+  for (int i = 0; i < 5; ++i, t += dq) rig.ex.inject(ports::kTrackedObject, 0, rig.track(t, true), t, t + 1);
+  rig.ex.run_until(t);
+  const Vec3 before = rig.commander->typed_report().commanded;
+  const long refused_before = rig.commander->typed_report().tracks_refused;
+  const double nan = std::nan("");
+  std::vector<std::pair<std::string, TrackedObject>> bad;
+  auto with = [&](const std::string& field, auto edit) {
+    TrackedObject m = rig.track(t, true);
+    edit(m);
+    bad.emplace_back(field, m);
+  };
+  with("position_m[0]", [&](TrackedObject& m) { m.position_m()[0] = nan; });
+  with("position_m[1]", [&](TrackedObject& m) { m.position_m()[1] = 4e6; });
+  with("velocity_m_s[1]", [&](TrackedObject& m) { m.velocity_m_s()[1] = 1e3; });
+  with("extent_m[2]", [&](TrackedObject& m) { m.extent_m()[2] = -0.5; });
+  with("stamp_ns", [&](TrackedObject& m) { m.stamp_ns(0); });
+  with("stamp_ns", [&](TrackedObject& m) { m.stamp_ns(static_cast<unsigned long long>(t + kNsPerSec)); });
+  with("covariance", [&](TrackedObject& m) { m.covariance()[8] = std::numeric_limits<double>::infinity(); });
+  for (const auto& [field, m] : bad) {
+    rig.ex.inject(ports::kTrackedObject, 0, m, t, t + 1);
+    rig.ex.run_until(t + rig.dc);
+    t += rig.dc;
+    const auto log = rig.ex.alarm_log();
+    ASSERT_FALSE(log.empty());
+    EXPECT_EQ(log.back().kind, dds::alarm_kind::kMalformedSample.name) << field;
+    EXPECT_NE(log.back().detail.find("TrackedObject." + field), std::string::npos) << log.back().detail;
+  }
+  const CommanderReport r = rig.commander->typed_report();
+  EXPECT_EQ(r.tracks_refused - refused_before, static_cast<long>(bad.size()));
+  EXPECT_TRUE(r.commanded.allFinite());
+  EXPECT_LT((r.commanded - before).norm(), 0.1) << "no plan was made from a refused sample";
+  for (const auto& a : rig.alters) {
+    EXPECT_TRUE(std::isfinite(a.dx_m()) && std::isfinite(a.dy_m()) && std::isfinite(a.dz_m()));
+    EXPECT_LE(std::max({std::abs(a.dx_m()), std::abs(a.dy_m()), std::abs(a.dz_m())}), rig.c.robot.alter_max_step_m + 1e-12);
+  }
+}
+
+// One set stamped in the future is refused: it would otherwise hold every later one out of order.
+TEST(TrackerSystem, AFutureStampedSetIsRefusedAndLaterSetsStillFuse) {
+  const CellConfig c = cell();
+  TrackerSystem tracker(c.tracker, c.table_height_m, TrackerTiming::from(contracts()));
+  DiscreteEventExecutor ex(kStart);
+  ex.add(tracker);
+  const TimeNs ds = contracts().role("camera_frame").period();
+  const Vec3 p(0.8, -0.3, 0.04);
+  ex.inject(ports::kObjectDetections, 0, detections_of(1, kStart + 3600 * kNsPerSec, p), kStart + ds, kStart + ds + 1);
+  for (int i = 2; i <= 20; ++i) {
+    const TimeNs capture = kStart + i * ds;
+    ex.inject(ports::kObjectDetections, 0, detections_of(i, capture, p), capture, capture + 5 * kNsPerMs);
+  }
+  ex.run_until(kStart + 22 * ds);
+  const TrackerReport r = tracker.typed_report();
+  EXPECT_EQ(r.detections_refused, 1);
+  EXPECT_EQ(r.counters.out_of_order, 0);
+  EXPECT_EQ(r.counters.measurements, 19);
+  EXPECT_GT(r.valid_estimates, 0);
+  EXPECT_EQ(ex.alarm_counts(tracker).at(dds::alarm_kind::kMalformedSample.name), 1);
+}
+
+// Alters whose sequence repeats or goes back, that are stale, from the future or not finite are
+// refused by the robot; the stream's good Alters still move it, and when the stream stops while
+// the goal moves the supervisor brings it to rest itself.
+TEST(ControllerSystem, RefusesBadAltersAndAStoppedStreamEndsInTheSupervisorsSmoothStop) {
+  const CellConfig c = cell();
+  ControllerSystem robot = robot_of(c);
+  DiscreteEventExecutor ex(kStart);
+  ex.add(robot);
+  std::vector<JointState> states;
+  ex.tap(ports::kJointState.topic(), [&](const void* m, TimeNs) { states.push_back(*static_cast<const JointState*>(m)); });
+  const TimeNs dc = contracts().role("alter_command").period();
+  std::uint64_t seq = 0;
+  auto alter = [&](std::uint64_t s, const Vec3& d, TimeNs at, TimeNs stamp) {
+    AlterCommand a;
+    a.sequence_number(s);
+    a.stamp_ns(static_cast<unsigned long long>(stamp));
+    a.dx_m(d.x());
+    a.dy_m(d.y());
+    a.dz_m(d.z());
+    ex.inject(ports::kAlterCommand, 0, a, stamp, at);
+  };
+  TimeNs t = kStart + dc;
+  for (; t < kStart + 400 * kNsPerMs; t += dc) alter(++seq, Vec3::Zero(), t, t);
+  ex.run_until(t);
+  ASSERT_EQ(robot.supervisor().state(), SupervisorState::kRunning);
+  const Vec3 v(0.001, 0, 0);
+  for (int i = 0; i < 20; ++i, t += dc) alter(++seq, v, t, t);
+  const double nan = std::nan("");
+  alter(seq, v, t, t);                                // repeated sequence
+  alter(seq - 5, v, t + 1, t);                        // backwards
+  alter(seq + 1, v, t + 2, t - kNsPerSec);            // stale
+  alter(seq + 2, v, t + 3, t + kNsPerSec);            // from the future
+  alter(seq + 3, Vec3(nan, 0, 0), t + 4, t);          // not finite
+  seq += 3;
+  ex.run_until(t + dc);
+  const auto log = ex.alarm_log();
+  int malformed = 0;
+  for (const auto& a : log) malformed += a.kind == dds::alarm_kind::kMalformedSample.name;
+  EXPECT_EQ(malformed, 5);
+  EXPECT_EQ(robot.typed_report().alters_invalid, 5);
+  // the stream stops while the goal moves at 1 mm per Δc
+  const Vec3 goal_at_stop = dds::to_vec3(states.back().goal_position_m());
+  ex.run_until(t + 2 * kNsPerSec);
+  EXPECT_EQ(robot.supervisor().state(), SupervisorState::kHolding);
+  const ControllerReport r = robot.typed_report();
+  EXPECT_EQ(r.stop_steps, 2 * static_cast<long>(ms_to_ns(c.robot.stop_t_acc_ms) / dc));
+  EXPECT_LE(r.max_stop_step_m, 0.001 + 1e-12);
+  const Vec3 end = dds::to_vec3(states.back().goal_position_m());
+  // the goal ran on by t_acc v (Paul's case 3), plus what it moved before the stop began
+  EXPECT_NEAR(end.x() - goal_at_stop.x(), 0.001 / ns_to_s(dc) * c.robot.stop_t_acc_ms / 1e3, 0.0035);
+  EXPECT_LT((dds::to_vec3(states.back().tool_position_m()) - end).norm(), 1e-6) << "the arm is at rest at the goal";
+  EXPECT_EQ(ex.alarm_counts(robot).at(dds::alarm_kind::kInputStale.name), 1);
+}
