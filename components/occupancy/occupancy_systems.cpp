@@ -1,5 +1,7 @@
 #include "occupancy_systems.hpp"
 
+#include "manyeyes/sample_check.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -75,6 +77,13 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
 void FrameSetAssembler::on_frame(std::size_t slot, const CameraFrame& f) {
   const auto w = static_cast<int>(f.width()), h = static_cast<int>(f.height());
   const std::string topic = manyeyes::ports::kCameraFrame.topic(slots_[slot].camera_id);
+  if (static_cast<int>(f.camera_id()) != slots_[slot].camera_id) {
+    raise(dds::alarm_kind::kMalformedSample, topic, f.camera_id(), slots_[slot].camera_id,
+          "refused: CameraFrame.camera_id = " + std::to_string(f.camera_id()) + " on the topic of camera " +
+              std::to_string(slots_[slot].camera_id));
+    ++report_.frames_malformed;
+    return;
+  }
   if (w <= 0 || h <= 0 || f.step() != f.width() || f.pixels().size() != static_cast<std::size_t>(w) * h) {
     raise(dds::alarm_kind::kMalformedSample, topic, static_cast<double>(f.pixels().size()), static_cast<double>(w) * h,
           "frame size does not match width x height (8-bit, unpadded)");
@@ -176,7 +185,12 @@ TableBuilder::TableBuilder(const CellConfig& cell)
     // a newer calibration of the same camera replaces one still waiting
     declare_input(
         manyeyes::ports::kCameraInfo, cell.cameras[s].id,
-        [this, s](const CameraInfo& ci, const systems::Receipt&) {
+        [this, s, id = cell.cameras[s].id](const CameraInfo& ci, const systems::Receipt&) {
+          if (const auto why = camera_info_refusal(ci, id)) {
+            ++refused_;
+            raise(dds::alarm_kind::kMalformedSample, manyeyes::ports::kCameraInfo.topic(id), 0, 0, "refused: " + *why);
+            return;
+          }
           const auto t0 = std::chrono::steady_clock::now();
           CameraTableBuilt t;
           t.slot = s;
@@ -190,6 +204,29 @@ TableBuilder::TableBuilder(const CellConfig& cell)
         },
         systems::Delivery::queued(1, dds::alarm_kind::kInputDropped));
   declare_alarm(dds::alarm_kind::kInputDropped);
+  declare_alarm(dds::alarm_kind::kMalformedSample);
+}
+
+std::optional<std::string> camera_info_refusal(const CameraInfo& ci, int camera_id) {
+  SampleCheck c("CameraInfo");
+  c.that(static_cast<int>(ci.camera_id()) == camera_id, "camera_id",
+         "camera_id = " + std::to_string(ci.camera_id()) + " on the topic of camera " + std::to_string(camera_id));
+  c.range("width", ci.width(), 16, 8192, " px").range("height", ci.height(), 16, 8192, " px");
+  c.range("fx", ci.fx(), 1, 1e5, " px").range("fy", ci.fy(), 1, 1e5, " px");
+  c.range("cx", ci.cx(), 0, ci.width(), " px").range("cy", ci.cy(), 0, ci.height(), " px");
+  c.finite("distortion", ci.distortion().data(), 5)
+      .finite("rotation_world_to_camera", ci.rotation_world_to_camera().data(), 9)
+      .finite("translation_world_to_camera", ci.translation_world_to_camera().data(), 3);
+  for (int i = 0; i < 3; ++i) c.range("translation_world_to_camera", ci.translation_world_to_camera()[i], -100, 100, " m");
+  if (c.ok()) {
+    Mat3 r;
+    for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = ci.rotation_world_to_camera()[i];
+    const double off = (r * r.transpose() - Mat3::Identity()).cwiseAbs().maxCoeff();
+    c.that(off < 1e-6 && r.determinant() > 0, "rotation_world_to_camera",
+           "not a rotation (|R R^T - I| = " + std::to_string(off) + ", det " + std::to_string(r.determinant()) + ")");
+  }
+  if (c.ok()) return std::nullopt;
+  return c.message();
 }
 
 // ---- the carver ----------------------------------------------------------------------------
@@ -281,7 +318,9 @@ void Carver::carve(const AssembledFrameSet& set) {
   CarveResult result;
   for (const auto s : builder_.process(frames, &robot, result))
     raise(dds::alarm_kind::kBackgroundMismatch, manyeyes::ports::kCameraFrame.topic(camera_ids_[s]), set.frames[s].cols,
-          0, "background and frame sizes differ");
+          0,
+          "frame " + std::to_string(set.frames[s].cols) + "x" + std::to_string(set.frames[s].rows) +
+              " differs from the camera's background or its calibration's image size: the camera abstains");
   const TimeNs done = now();
   std::size_t truncated = 0;
   ObjectDetections out = dds::to_object_detections(

@@ -121,15 +121,21 @@ class FrameSetAssembler final : public systems::System {
   AssemblerReport report_;
 };
 
+// Why a camera info cannot be used for camera `camera_id` (its topic's), or nothing: the field,
+// the value and the allowed range, as a malformed_sample alarm's detail.
+std::optional<std::string> camera_info_refusal(const CameraInfo& ci, int camera_id);
+
 class TableBuilder final : public systems::System {
  public:
   TableBuilder(const CellConfig& cell);
-  nlohmann::json report() const override { return {{"tables_built", built_}, {"table_build_ms_max", build_ms_max_}}; }
+  nlohmann::json report() const override {
+    return {{"tables_built", built_}, {"table_build_ms_max", build_ms_max_}, {"camera_infos_refused", refused_}};
+  }
 
  private:
   OccupancyGrid grid_;
   systems::Output<CameraTableBuilt> out_;
-  long built_ = 0;
+  long built_ = 0, refused_ = 0;
   double build_ms_max_ = 0;
 };
 

@@ -657,3 +657,28 @@ TEST(ControllerSystem, RefusesBadAltersAndAStoppedStreamEndsInTheSupervisorsSmoo
   EXPECT_LT((dds::to_vec3(states.back().tool_position_m()) - end).norm(), 1e-6) << "the arm is at rest at the goal";
   EXPECT_EQ(ex.alarm_counts(robot).at(dds::alarm_kind::kInputStale.name), 1);
 }
+
+// A camera info that cannot be the camera's is refused before a voxel table is built from it.
+TEST(TableBuilder, RefusesACameraInfoInconsistentWithItsTopicOrNotACamera) {
+  const CellConfig c = cell();
+  const int id = c.cameras.front().id;
+  const CameraInfo good = dds::to_camera_info(id, c.true_model(id), "test", kStart);
+  EXPECT_FALSE(camera_info_refusal(good, id).has_value());
+  std::vector<std::pair<std::string, CameraInfo>> bad;
+  auto with = [&](const std::string& field, auto edit) {
+    CameraInfo ci = good;
+    edit(ci);
+    bad.emplace_back(field, ci);
+  };
+  with("camera_id", [&](CameraInfo& ci) { ci.camera_id(id + 1); });
+  with("width", [&](CameraInfo& ci) { ci.width(0); });
+  with("fx", [&](CameraInfo& ci) { ci.fx(std::nan("")); });
+  with("cx", [&](CameraInfo& ci) { ci.cx(-5); });
+  with("rotation_world_to_camera", [&](CameraInfo& ci) { ci.rotation_world_to_camera()[0] += 0.5; });
+  with("distortion[1]", [&](CameraInfo& ci) { ci.distortion()[1] = std::numeric_limits<double>::infinity(); });
+  for (const auto& [field, ci] : bad) {
+    const auto why = camera_info_refusal(ci, id);
+    ASSERT_TRUE(why.has_value()) << field;
+    EXPECT_NE(why->find("CameraInfo." + field), std::string::npos) << *why;
+  }
+}

@@ -48,7 +48,9 @@ std::vector<std::size_t> OccupancyBuilder::process(const std::vector<const cv::M
   std::vector<std::size_t> todo;
   for (std::size_t s = 0; s < frames.size(); ++s) {
     if (!frames[s] || !has_camera(s) || !has_background(s)) continue;
-    if (backgrounds_[s].size() != frames[s]->size()) {
+    // a frame must match both its background and the calibration its voxel table was built for
+    const auto& k = models_[s].intrinsics();
+    if (backgrounds_[s].size() != frames[s]->size() || frames[s]->cols != k.width || frames[s]->rows != k.height) {
       mismatched.push_back(s);
       continue;
     }
