@@ -3,7 +3,8 @@ include(GoogleTest)
 
 set(MANYEYES_TEST_DEFS
   MANYEYES_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  MANYEYES_BINARY="$<TARGET_FILE:manyeyes>")
+  MANYEYES_BINARY="$<TARGET_FILE:manyeyes>"
+  MANYEYES_BINARY_DIR="${CMAKE_BINARY_DIR}")
 
 # Pure computation: no DDS.
 add_executable(manyeyes_unit_tests
@@ -49,6 +50,14 @@ target_compile_definitions(manyeyes_system_tests PRIVATE ${MANYEYES_TEST_DEFS})
 gtest_discover_tests(manyeyes_system_tests PROPERTIES LABELS systems)
 
 # Real DDS in one process (each test its own domain id).
+# Hostile samples through every deserializer, the entry validation and the logic (label fuzz:
+# in the sanitizer pass too)
+add_executable(manyeyes_fuzz_tests fuzz/test_fuzz.cpp)
+target_link_libraries(manyeyes_fuzz_tests PRIVATE manyeyes::occupancy manyeyes::tracker manyeyes::commander
+                      manyeyes::robot GTest::gtest_main manyeyes_warnings)
+target_compile_definitions(manyeyes_fuzz_tests PRIVATE ${MANYEYES_TEST_DEFS})
+gtest_discover_tests(manyeyes_fuzz_tests PROPERTIES LABELS fuzz DISCOVERY_TIMEOUT 60)
+
 add_executable(manyeyes_dds_tests dds/test_node_alarms.cpp)
 target_link_libraries(manyeyes_dds_tests PRIVATE manyeyes::components GTest::gtest_main manyeyes_warnings)
 target_compile_definitions(manyeyes_dds_tests PRIVATE ${MANYEYES_TEST_DEFS})

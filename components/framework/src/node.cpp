@@ -364,6 +364,17 @@ void Node::every(const std::string& task, TimeNs period, std::function<void(Time
 }
 
 void Node::publish_alarms(TimeNs now, bool flush) {
+  std::unique_lock<std::mutex> undecodable_lock(undecodable_mutex_);
+  for (auto& u : undecodable_) {
+    const long n = u.refused->load();
+    if (n == u.alarmed) continue;
+    alarms_.raise(alarm_kind::kMalformedSample, u.topic, static_cast<double>(n - u.alarmed), 0, now,
+                  "refused: " + std::to_string(n - u.alarmed) +
+                      " sample(s) that do not decode as the topic's type (the deserializer threw or ran out)",
+                  static_cast<std::uint32_t>(n - u.alarmed));
+    u.alarmed = n;
+  }
+  undecodable_lock.unlock();
   for (auto& a : alarms_.take(now, flush)) {
     Alarm s;
     s.source(a.source);

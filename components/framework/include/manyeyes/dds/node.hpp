@@ -28,6 +28,7 @@
 #include "manyeyes/dds/alarm_book.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/raw_type.hpp"
+#include "manyeyes/dds/safe_type.hpp"
 #include "manyeyes/time.hpp"
 
 namespace manyeyes::dds {
@@ -252,7 +253,11 @@ class Node {
  private:
   template <class PubSub>
   eprosima::fastdds::dds::Topic* topic_for(const std::string& name) {
-    PubSub* type = new PubSub();
+    auto* type = new SafePubSubType<PubSub>();  // never throws from a listener thread
+    {
+      std::lock_guard<std::mutex> lock(undecodable_mutex_);
+      undecodable_.push_back({name, &type->refused(), 0});
+    }
     // No TypeObject in discovery: Fast DDS 2.9.1 segfaults building a dynamic type from a
     // remote endpoint's TypeObject (PDP::check_and_notify_type_discovery) when components run
     // in separate processes. Endpoints still match by type name.
@@ -280,6 +285,15 @@ class Node {
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  // samples a topic's deserializer refused (SafePubSubType), and how many were alarmed; the
+  // types live as long as the participant that registered them
+  struct Undecodable {
+    std::string topic;
+    const std::atomic<long>* refused;
+    long alarmed;
+  };
+  std::vector<Undecodable> undecodable_;
+  std::mutex undecodable_mutex_;
   std::vector<std::unique_ptr<WriterBase>> writers_;
   std::vector<std::unique_ptr<ReaderBase>> readers_;
   WriterBase* alarm_writer_ = nullptr;
