@@ -132,8 +132,12 @@ void CommanderSystem::on_joint_state(const JointState& js) {
 }
 
 bool CommanderSystem::blind_ok(TimeNs now) const {
-  return (logic_.phase() == CommandPhase::kLunging || logic_.phase() == CommandPhase::kHolding) &&
-         committed_until_ >= now && committed_until_ - last_fresh_ <= accept_.max_blind;
+  // a lunge that has come down (holding) has nothing left that rests on the track: the rest of
+  // its plan runs out, and the object in the bowl is not seen; the robot's supervisor still
+  // watches the lease for whatever moves
+  if (logic_.phase() == CommandPhase::kHolding) return true;
+  return logic_.phase() == CommandPhase::kLunging && committed_until_ >= now &&
+         committed_until_ - last_fresh_ <= accept_.max_blind;
 }
 
 void CommanderSystem::lose_track(TimeNs now, const std::string& why) {

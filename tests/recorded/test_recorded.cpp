@@ -76,14 +76,19 @@ TEST(RecordedCatch, DetectionsMatchTheLiveOccupancyBuilderForEveryWholeFrameSet)
   EXPECT_GE(compared, live.size() * 95 / 100) << "frame sets the recording holds whole";
 }
 
-// The live and stepped tracks agree to 1 mm at every estimate of the live tracker.
+// The live and stepped tracks agree to 1 mm at every estimate of the live tracker, and neither
+// holds a valid track further than the track's lease from its newest measurement (a recording
+// made before the lease, issue 13, coasted on under the bowl for 1.6 s).
 TEST(RecordedCatch, TheSteppedTrackIsTheLiveTrack) {
   const auto r = replay();
   std::map<TimeNs, const TrackEstimate*> stepped;
   for (const auto& t : r.tracks) stepped[t.stamp] = &t;
+  const TimeNs lease = ms_to_ns(contracts().role("tracked_object").reader.lease_ms);
   std::size_t compared = 0;
+  for (const auto& t : r.tracks) EXPECT_LE(t.stamp - t.received, lease) << "the stepped track coasted past its lease";
   for (const auto& t : decode_topic<TrackedObjectPubSubType>("manyeyes/tracker/object")) {
     if (!t.valid()) continue;
+    EXPECT_LE(static_cast<TimeNs>(t.stamp_ns() - t.received_ns()), lease) << "the live track coasted past its lease";
     const auto it = stepped.find(static_cast<TimeNs>(t.stamp_ns()));
     ASSERT_NE(it, stepped.end()) << "no stepped estimate at the live estimate's stamp " << t.stamp_ns();
     ++compared;

@@ -17,10 +17,10 @@ constexpr TimeNs kMs = kNsPerMs;
 SupervisorTiming timing() {
   SupervisorTiming t;
   t.dc = 4 * kMs;
-  t.alter_deadline = 8 * kMs;
+  t.alter_deadline = 50 * kMs;  // the leases (dds::supervisor_timing)
   t.alter_max_age = 50 * kMs;
-  t.joint_deadline = 32 * kMs;
-  t.track_deadline = 60 * kMs;
+  t.joint_deadline = 100 * kMs;
+  t.track_deadline = 200 * kMs;
   t.track_lease = 200 * kMs;
   t.motion_lag_max = 138 * kMs;
   t.stop_t_acc = 100 * kMs;
@@ -100,8 +100,8 @@ TEST(Supervisor, ADeadCommanderIsStoppedSmoothlyWithinTheBound) {
   EXPECT_TRUE(stop.interrupted_motion);
   EXPECT_LE(stop.at - (died - t.dc), t.alter_deadline + t.dc);
   const StopBound b = stop_bound(t, kD, WatchedInput::kAlterStream);
-  EXPECT_DOUBLE_EQ(b.time_ms, 8 + 4 + 200 + 138);
-  EXPECT_NEAR(b.distance_m, std::sqrt(3.0) * kD / 0.004 * (0.138 + 0.008 + 0.004 + 0.1), 1e-12);
+  EXPECT_DOUBLE_EQ(b.time_ms, 50 + 4 + 200 + 138);
+  EXPECT_NEAR(b.distance_m, std::sqrt(3.0) * kD / 0.004 * (0.138 + 0.05 + 0.004 + 0.1), 1e-12);
   EXPECT_LE(ns_to_ms(stop.at - died) + 2 * ns_to_ms(t.stop_t_acc) + ns_to_ms(t.motion_lag_max), b.time_ms);
 }
 

@@ -1,5 +1,7 @@
 #include "manyeyes/assembly/stepped_replay.hpp"
 
+#include "SupervisorStatusPubSubTypes.h"
+
 #include <functional>
 #include <map>
 #include <memory>
@@ -197,6 +199,9 @@ SteppedResult replay_stepped(const std::string& mcap, const CellConfig& cell, co
     } else if (type == "JointState") {
       const JointState js = decode<JointStatePubSubType>(mcap, m, ch);
       held.emplace(t, [&, js, source, t] { ex->inject(ports::kJointState, 0, js, source, t); });
+    } else if (type == "SupervisorStatus") {  // the live robot's: whether the commander may move it
+      const SupervisorStatus st = decode<SupervisorStatusPubSubType>(mcap, m, ch);
+      held.emplace(t, [&, st, source, t] { ex->inject(ports::kSupervisorStatus, 0, st, source, t); });
     }
     feed_until(last - kReorderWindow);
   });

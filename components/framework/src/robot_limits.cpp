@@ -38,10 +38,13 @@ SupervisorTiming supervisor_timing(const ContractSet& contracts, const RobotConf
   const auto& joint = contracts.role(ports::kJointState.role);
   const auto& track = contracts.role(ports::kTrackedObject.role);
   t.dc = alter.period();
-  t.alter_deadline = ms_to_ns(alter.reader.deadline_ms);
+  // the liveliness leases, not the deadlines: a deadline is a period with room for the 1 ms
+  // timer and jitter (a 12 ms pause of a loaded 2-core machine breaks the Alter stream's 8 ms),
+  // and missing it is alarmed as such; the lease is the contract's "this writer is gone"
+  t.alter_deadline = ms_to_ns(alter.reader.lease_ms);
   t.alter_max_age = ms_to_ns(alter.reader.lease_ms);
-  t.joint_deadline = ms_to_ns(joint.reader.deadline_ms);
-  t.track_deadline = ms_to_ns(track.reader.deadline_ms);
+  t.joint_deadline = ms_to_ns(joint.reader.lease_ms);
+  t.track_deadline = ms_to_ns(track.reader.lease_ms);
   t.track_lease = ms_to_ns(track.reader.lease_ms);
   t.motion_lag_max = motion_lag_max(contracts, robot);
   t.stop_t_acc = ms_to_ns(robot.stop_t_acc_ms);

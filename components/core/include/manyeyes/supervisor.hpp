@@ -31,10 +31,10 @@ const char* to_string(WatchedInput w);
 // Every figure from the contracts (robot/supervisor_timing in the robot component).
 struct SupervisorTiming {
   TimeNs dc = 0;              // Δc: the Alter period, and the supervisor's tick
-  TimeNs alter_deadline = 0;  // alter_command deadline: the commander's stream may pause this long
+  TimeNs alter_deadline = 0;  // alter_command lease: the commander's stream may pause this long
   TimeNs alter_max_age = 0;   // alter_command lease: an Alter older than this is not acted on
-  TimeNs joint_deadline = 0;  // joint_state deadline
-  TimeNs track_deadline = 0;  // tracked_object deadline: a sample at least this often
+  TimeNs joint_deadline = 0;  // joint_state lease
+  TimeNs track_deadline = 0;  // tracked_object lease: a sample at least this often
   TimeNs track_lease = 0;     // tracked_object lease: a measurement fused (`fresh`) at least this often
   TimeNs motion_lag_max = 0;  // the upper end of Δf: the arm ends the goal's motion this long after
   TimeNs stop_t_acc = 0;      // half of the stopping blend (Paul's case 3)
