@@ -16,6 +16,7 @@
 #include <iostream>
 #include <optional>
 #include <thread>
+#include <tuple>
 
 #include <fastdds/dds/log/Log.hpp>
 
@@ -147,19 +148,26 @@ struct ComponentKill {
   TimeNs settle = 2 * kNsPerSec;  // the run goes on this long after the kill
 };
 
+// A fault option's TARGET@SECONDS (SECONDS >= 0, all of it a number); InputError naming the
+// option, with `form` (e.g. "ID@SECONDS, e.g. 2@3.0"), when it is not that.
+std::pair<std::string, double> parse_target_at(const std::string& value, const std::string& option,
+                                               const std::string& form) {
+  const auto at = value.find('@');
+  try {
+    if (at == std::string::npos || at == 0) throw std::invalid_argument("no target@");
+    std::size_t used = 0;
+    const double s = std::stod(value.substr(at + 1), &used);
+    if (used != value.size() - at - 1 || !(s >= 0)) throw std::invalid_argument("seconds");
+    return {value.substr(0, at), s};
+  } catch (const std::exception&) {
+    throw InputError(option, "value", value, form + " (SECONDS >= 0)");
+  }
+}
+
 ComponentKill parse_component_kill(const std::string& kill, bool processes) {
   ComponentKill k;
   if (kill.empty()) return k;
-  const auto at = kill.find('@');
-  try {
-    if (at == std::string::npos) throw std::invalid_argument("no @");
-    k.name = kill.substr(0, at);
-    std::size_t used = 0;
-    k.at_s = std::stod(kill.substr(at + 1), &used);
-    if (used != kill.size() - at - 1 || !(k.at_s >= 0)) throw std::invalid_argument("seconds");
-  } catch (const std::exception&) {
-    throw InputError("--kill", "value", kill, "COMPONENT@SECONDS, e.g. occupancy@2.0 (SECONDS >= 0)");
-  }
+  std::tie(k.name, k.at_s) = parse_target_at(kill, "--kill", "COMPONENT@SECONDS, e.g. occupancy@2.0");
   if (k.name == "occupancy") {
     k.live_topic = ports::kObjectDetections.topic();
   } else if (k.name == "tracker") {
@@ -177,14 +185,15 @@ ComponentKill parse_component_kill(const std::string& kill, bool processes) {
 KillPlan parse_kill(const std::string& kill_camera, bool processes) {
   KillPlan k;
   if (kill_camera.empty()) return k;
-  const auto at = kill_camera.find('@');
+  const auto [id, at_s] = parse_target_at(kill_camera, "--kill-camera", "ID@SECONDS, e.g. 2@3.0");
   try {
-    if (at == std::string::npos) throw std::invalid_argument("no @");
-    k.id = std::stoi(kill_camera.substr(0, at));
-    k.at_s = std::stod(kill_camera.substr(at + 1));
+    std::size_t used = 0;
+    k.id = std::stoi(id, &used);
+    if (used != id.size() || k.id < 0) throw std::invalid_argument("id");
   } catch (const std::exception&) {
-    throw InputError("--kill-camera", "value", kill_camera, "ID@SECONDS, e.g. 2@3.0");
+    throw InputError("--kill-camera", "camera id", id, "a camera id (a non-negative integer)");
   }
+  k.at_s = at_s;
   if (!processes)
     throw InputError("--kill-camera", "value", kill_camera, "needs --processes (a camera process to kill)");
   return k;

@@ -137,12 +137,42 @@ TEST(Cli, AContractThatCannotHoldIsRefusedAtStartUp) {
 
 TEST(Cli, ContractsTableAsJson) {
   const auto json = tmp("contracts.json");
-  const auto r = run_cli("contracts --qos " + kQos + " --json " + json, "contracts");
+  const auto r = run_cli("contracts --qos " + kQos + " --config " + kConfig + " --json " + json, "contracts");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("contracts hold"), std::string::npos);
   const auto j = load_json(json);
   EXPECT_DOUBLE_EQ(j["roles"]["alter_command"]["period_ms"].get<double>(), 4.0);
   EXPECT_TRUE(j["violations"].empty());
+  // every alarm kind's reaction, and the supervisor's stop bound for each input it watches
+  EXPECT_EQ(j["reactions"].size(), std::size(manyeyes::dds::alarm_kind::kAll));
+  EXPECT_EQ(j["reactions"]["intrusion"], "protective_stop");
+  ASSERT_EQ(j["stop_bounds"].size(), 3u);
+  for (const auto& b : j["stop_bounds"]) {
+    EXPECT_DOUBLE_EQ(b["bound_ms"].get<double>(), b["lease_ms"].get<double>() + b["tick_ms"].get<double>() +
+                                                       b["blend_ms"].get<double>() + b["motion_lag_max_ms"].get<double>())
+        << b.dump();
+    EXPECT_DOUBLE_EQ(b["max_step_m"].get<double>(), 0.002);
+  }
+}
+
+// A reaction that is not one, or a kind without one, is refused when the contracts load.
+TEST(Cli, ContractsRefuseAnUnknownReactionAndAKindWithoutOne) {
+  std::string xml = read(kQos);
+  const std::string key = "<name>manyeyes.reaction.intrusion</name><value>protective_stop</value>";
+  const auto at = xml.find(key);
+  ASSERT_NE(at, std::string::npos);
+  std::string bad = xml;
+  bad.replace(at, key.size(), "<name>manyeyes.reaction.intrusion</name><value>ignore</value>");
+  auto r = run_cli("contracts --config " + kConfig + " --qos " + write("bad_reaction.xml", bad), "bad_reaction");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE((r.out + r.err).find("manyeyes.reaction.intrusion"), std::string::npos) << r.out << r.err;
+  EXPECT_NE((r.out + r.err).find("one of log, hold, protective_stop"), std::string::npos) << r.out << r.err;
+  std::string missing = xml;
+  missing.replace(at - std::string("<property>").size(),
+                  std::string("<property>").size() + key.size() + std::string("</property>").size(), "");
+  r = run_cli("contracts --config " + kConfig + " --qos " + write("missing_reaction.xml", missing), "missing_reaction");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE((r.out + r.err).find("every alarm kind declares its reaction"), std::string::npos) << r.out << r.err;
 }
 
 TEST(Cli, UnknownComponentIsRefused) {

@@ -117,7 +117,8 @@ class Supervisor {
   struct Stale {
     WatchedInput input;
     TimeNs age = 0, limit = 0;
-    const char* what = "";  // "deadline" (no sample) or "lease" (no fresh measurement)
+    const char* what = "lease";  // the limit it broke (the contracts' leases)
+    bool fresh_check = false;     // the track: a sample came, but no fresh measurement
   };
   std::optional<Stale> stale_input(TimeNs now) const;
   long alters_refused() const { return refused_; }
