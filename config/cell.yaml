@@ -36,6 +36,15 @@ robot:
   # motion_lag_spread_ms: 30 # Δf over a 30 ms range about its mean (the seed saw 120-150 ms);
                              # default one 16 ms cycle (122-138 ms); at most two cycles
   # (the trajectory cycle is the joint_state contract's period, 16 ms as in chapter 2)
+  max_tool_speed_m_s: 1.0    # the controller model's tool speed: d may be at most this per Δc
+  # the robot's supervisor (docs/safety.md)
+  stop_t_acc_ms: 100         # half of its smooth stop's blend (Paul's case 3)
+  protective_clear_s: 1.0    # a protective stop's cause clear this long before the cell resumes
+  max_blind_s: 0.5           # a lunge may end this long after its last fresh measurement (the bowl hides the object)
+  envelope:                  # Alters that would leave it are refused (tool point, world frame)
+    fence_min_m: [0.2, -1.0, -1.0]   # z: the floor is the table plane (table_height_m)
+    fence_max_m: [1.5, 1.0, 1.5]
+    joint_speed_deg_s: [200, 200, 255, 315, 360, 870]  # the project's, of the order of an arm this size
 
 occupancy:
   voxel_m: 0.015

@@ -353,6 +353,13 @@ void Node::attach_reader(ReaderBase& r, Topic* topic, const std::string& role) {
                              c.reader.profile + " of " + contracts_.file());
 }
 
+void ReaderBase::failed(const std::string& what) {
+  try {
+    node_.raise(alarm_kind::kHandlerFailed, topic_, 1, 0, node_.name() + " (reader " + topic_ + "): " + what);
+  } catch (...) {
+  }
+}
+
 void Node::every(const std::string& task, TimeNs period, std::function<void(TimeNs)> fn, TaskPriority priority) {
   if (period <= 0) throw std::invalid_argument("task " + task + ": period must be > 0");
   auto t = std::make_unique<Task>();
@@ -408,7 +415,14 @@ void Node::start() {
         if (!clock_.sleep_until(next) || !running_) break;
         const TimeNs release = next, begin = clock_.now();
         t->busy_since = begin;
-        t->fn(next);
+        // nothing thrown by a task leaves its thread: alarmed, and the task ticks on
+        try {
+          t->fn(next);
+        } catch (const std::exception& e) {
+          raise(alarm_kind::kHandlerFailed, t->stats.name, 1, 0, name_ + " (task " + t->stats.name + "): " + e.what());
+        } catch (...) {
+          raise(alarm_kind::kHandlerFailed, t->stats.name, 1, 0, name_ + " (task " + t->stats.name + "): unknown exception");
+        }
         const TimeNs end = clock_.now();
         t->busy_since = 0;
         const double exec = ns_to_ms(end - begin);

@@ -138,6 +138,7 @@ class ReaderBase : public eprosima::fastdds::dds::DataReaderListener {
   std::string topic_, role_;
   double budget_ms_;
   double deadline_ms_ = 0;  // the contract's requested deadline, read once at attach (checked every sample)
+  void failed(const std::string& what);  // a callback threw: handler_failed on this topic
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   EndpointStats stats_;
 };
@@ -155,7 +156,14 @@ class Reader final : public ReaderBase {
     while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       const SampleMeta meta = accept(info);
-      callback_(sample_, meta);
+      // nothing thrown by a callback leaves Fast DDS's listener thread
+      try {
+        callback_(sample_, meta);
+      } catch (const std::exception& e) {
+        failed(e.what());
+      } catch (...) {
+        failed("an exception that is not a std::exception");
+      }
     }
   }
 
