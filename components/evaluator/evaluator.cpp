@@ -615,6 +615,7 @@ nlohmann::json Evaluator::stale_stop(TimeNs killed_at) const {
   // at rest: from the first joint state after which the tool never moved more than 0.01 mm a cycle
   constexpr double kStill = 1e-5;
   std::optional<TimeNs> moving_last;
+  nlohmann::json late = nlohmann::json::array();
   const ToolSample* prev = nullptr;
   const ToolSample* at_stop = nullptr;
   for (const auto& s : tool_log_) {
@@ -623,9 +624,18 @@ nlohmann::json Evaluator::stale_stop(TimeNs killed_at) const {
       continue;
     }
     if (stop && !at_stop && s.stamp >= static_cast<TimeNs>(stop->since_ns())) at_stop = &s;
-    if (prev && (s.tool - prev->tool).norm() > kStill) moving_last = s.stamp;
+    if (prev && (s.tool - prev->tool).norm() > kStill) {
+      moving_last = s.stamp;
+      // the motion the stop's own should have ended: what still moved late, for the diagnosis
+      if (at_stop && late.size() < 20 && s.stamp > static_cast<TimeNs>(stop->since_ns()) + 400 * kNsPerMs)
+        late.push_back({{"after_kill_ms", ns_to_ms(s.stamp - killed_at)},
+                        {"since_previous_ms", ns_to_ms(s.stamp - prev->stamp)},
+                        {"moved_mm", 1e3 * (s.tool - prev->tool).norm()},
+                        {"goal_moved_mm", 1e3 * (s.goal - prev->goal).norm()}});
+    }
     prev = &s;
   }
+  j["late_motion"] = late;
   j["at_rest_after_ms"] = moving_last ? ns_to_ms(*moving_last - killed_at) : 0.0;
   j["moving_at_kill"] = moving_last.has_value();
   // the longest step: the commander's Alters after the kill and the supervisor's own stop
