@@ -64,6 +64,10 @@ nlohmann::json load_json(const std::string& path) {
   return nlohmann::json::parse(f);
 }
 
+// Shared-memory files of killed processes (tools/manyeyes shm-clean: `fastdds shm clean`, then
+// the data-sharing pools and ports no live process has open or mapped).
+void clean_shm() { EXPECT_EQ(std::system((kSrc + "/tools/manyeyes shm-clean").c_str()), 0); }
+
 std::string write(const std::string& name, const std::string& text) {
   const auto path = tmp(name);
   std::ofstream(path) << text;
@@ -367,12 +371,17 @@ TEST(Cli, KillingACameraRaisesALivelinessAlarmWithinItsLease) {
   // the rest keeps running: detections continue at the frame rate and nothing else died
   EXPECT_GT(f["detections_after"].get<double>(), 0.8 * 1000.0 / frame_period_ms * f["seconds_after"].get<double>());
   EXPECT_EQ(j["component_process_failures"].get<int>(), 0);
+  clean_shm();
 }
 
 // A pipeline component killed while the robot follows: the robot's supervisor sees its input go
 // stale and brings the tool to rest itself, within the bound the contracts give (manyeyes
 // contracts prints it), never stepping more than d.
-class KillComponent : public ::testing::TestWithParam<std::pair<const char*, int>> {};
+class KillComponent : public ::testing::TestWithParam<std::pair<const char*, int>> {
+ protected:
+  // a SIGKILLed process leaves its shared-memory files: removed once nothing maps them
+  void TearDown() override { clean_shm(); }
+};
 
 TEST_P(KillComponent, TheSupervisorBringsTheToolToRestWithinTheBound) {
   const auto [name, domain] = GetParam();
@@ -633,6 +642,7 @@ TEST(Cli, AKilledRecordersFileIsRecovered) {
   const std::string rec = kBin + " record --topics sim_truth,joint_state" + without_cell_state(138) + " --out " + out +
                           "/killed.mcap > /dev/null 2>&1 & pid=$!; sleep 4; kill -9 $pid";
   const int status = std::system(("(" + cell + " & " + rec + "; wait)").c_str());
+  clean_shm();  // the recorder was SIGKILLed
   ASSERT_TRUE(WIFEXITED(status));
   const auto unclosed = run_cli("info " + out + "/killed.mcap", "info_killed");
   EXPECT_EQ(unclosed.code, 2);
@@ -913,6 +923,7 @@ TEST(Cli, CamerasJoinAndLeaveTheFusionWhileItRuns) {
       " --domain 148 --out " + out + "/snap.bt --json " + out + "/snap.json > " + out +
       "/snap.txt 2>&1; sleep 1.5; kill -9 $pid2; date +%s%N > " + out + "/killed_at; wait)";
   const int status = std::system(("bash -c '" + script + "'").c_str());
+  clean_shm();  // a camera was SIGKILLed
   ASSERT_TRUE(WIFEXITED(status));
   const auto occ = load_json(out + "/occ.json")["occupancy"];
   const auto& comp = occ["component"];
