@@ -150,3 +150,32 @@ TEST(NodeAlarms, PeriodicTasksTickOnTheEpochGrid) {
   for (std::size_t i = 0; i < ticks.size(); ++i)
     EXPECT_EQ(ticks[i], 1'010'000'000 + static_cast<TimeNs>(i) * 10 * kNsPerMs);
 }
+
+// Two topics of one type share the registered type and its refusal counter: a sample that does
+// not decode on the second topic is refused, never delivered, and alarmed with its count (the
+// second topic's type support was once freed while the node still read its counter).
+TEST(NodeAlarms, AnUndecodableSampleOnASecondTopicOfATypeIsRefusedAndAlarmed) {
+  SteadyClock clock;
+  Node writer_node("writer", contracts(), 105, clock);
+  Node reader_node("reader", contracts(), 105, clock);
+  std::atomic<int> delivered{0};
+  ReaderBase* second = nullptr;
+  for (const char* topic : {"test/a/joint_state", "test/b/joint_state"})
+    second = &reader_node.reader<JointStatePubSubType>(topic, "joint_state",
+                                                       [&](JointState&, const SampleMeta&) { ++delivered; });
+  auto& w = writer_node.raw_writer("test/b/joint_state", "joint_state", type_info("JointState"));
+  writer_node.start();
+  reader_node.start();
+  // best effort: both ends must have matched before a sample is sure to arrive
+  ASSERT_TRUE(eventually([&] { return w.matched() > 0 && second->stats().matched.load() > 0; }))
+      << "the raw writer and the second topic's reader never matched each other";
+  RawSample truncated;
+  truncated.bytes = {0, 1, 0, 0, 7, 0, 0};  // CDR little-endian header, then 3 bytes of a JointState
+  const int sent = 3;
+  for (int i = 0; i < sent; ++i) w.write(truncated);
+  ASSERT_TRUE(eventually([&] { return count(reader_node, alarm_kind::kMalformedSample) >= sent; }))
+      << "malformed_sample counted " << count(reader_node, alarm_kind::kMalformedSample) << " of the " << sent
+      << " undecodable samples sent";
+  EXPECT_EQ(count(reader_node, alarm_kind::kMalformedSample), sent);
+  EXPECT_EQ(delivered.load(), 0);
+}

@@ -311,17 +311,14 @@ void Node::require_new_topic(const std::string& name) const {
     throw std::logic_error("component " + name_ + ": topic " + name + " already has a typed endpoint on this node");
 }
 
-Topic* Node::topic_named(const std::string& name, TypeSupport type) {
+Topic* Node::topic_named(const std::string& name, const std::string& type_name) {
   if (auto it = topics_.find(name); it != topics_.end()) {
-    if (it->second->get_type_name() != type.get_type_name())
+    if (it->second->get_type_name() != type_name)
       throw std::logic_error("component " + name_ + ": topic " + name + " is of type " + it->second->get_type_name() +
-                             ", not " + type.get_type_name());
+                             ", not " + type_name);
     return it->second;
   }
-  if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK &&
-      participant_->find_type(type.get_type_name()).empty())
-    throw std::runtime_error("component " + name_ + ": cannot register type " + type.get_type_name());
-  Topic* t = participant_->create_topic(name, type.get_type_name(), TOPIC_QOS_DEFAULT);
+  Topic* t = participant_->create_topic(name, type_name, TOPIC_QOS_DEFAULT);
   if (!t) throw std::runtime_error("component " + name_ + ": cannot create topic " + name);
   topics_[name] = t;
   return t;
@@ -375,9 +372,12 @@ void Node::publish_alarms(TimeNs now, bool flush) {
   for (auto& u : undecodable_) {
     const long n = u.refused->load();
     if (n == u.alarmed) continue;
-    alarms_.raise(alarm_kind::kMalformedSample, u.topic, static_cast<double>(n - u.alarmed), 0, now,
-                  "refused: " + std::to_string(n - u.alarmed) +
-                      " sample(s) that do not decode as the topic's type (the deserializer threw or ran out)",
+    std::string topics;
+    for (const auto& t : u.topics) topics += (topics.empty() ? "" : ", ") + t;
+    alarms_.raise(alarm_kind::kMalformedSample, u.topics.size() == 1 ? u.topics.front() : u.type,
+                  static_cast<double>(n - u.alarmed), 0, now,
+                  "refused: " + std::to_string(n - u.alarmed) + " sample(s) that do not decode as " + u.type +
+                      " (on " + topics + "; the deserializer threw or ran out)",
                   static_cast<std::uint32_t>(n - u.alarmed));
     u.alarmed = n;
   }

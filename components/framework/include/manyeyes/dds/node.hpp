@@ -261,24 +261,40 @@ class Node {
  private:
   template <class PubSub>
   eprosima::fastdds::dds::Topic* topic_for(const std::string& name) {
+    if (auto it = topics_.find(name); it != topics_.end()) return topic_named(name, it->second->get_type_name());
     auto* type = new SafePubSubType<PubSub>();  // never throws from a listener thread
+    eprosima::fastdds::dds::TypeSupport support(type);  // owns it from here
+    const std::string type_name = support.get_type_name();
+    if (participant_->find_type(type_name).empty()) {
+      // No TypeObject in discovery: Fast DDS 2.9.1 segfaults building a dynamic type from a
+      // remote endpoint's TypeObject (PDP::check_and_notify_type_discovery) when components
+      // run in separate processes. Endpoints still match by type name.
+      type->auto_fill_type_object(false);
+      type->auto_fill_type_information(false);
+      if (support.register_type(participant_) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+        throw std::runtime_error("component " + name_ + ": cannot register type " + type_name);
+      // The participant keeps the registered instance for its life; a second topic of the same
+      // type reuses it (and its refusal counter), and this function's copy would be freed.
+      std::lock_guard<std::mutex> lock(undecodable_mutex_);
+      undecodable_.push_back({type_name, {}, &type->refused(), 0});
+    }
     {
       std::lock_guard<std::mutex> lock(undecodable_mutex_);
-      undecodable_.push_back({name, &type->refused(), 0});
+      for (auto& u : undecodable_)
+        if (u.type == type_name) u.topics.push_back(name);
     }
-    // No TypeObject in discovery: Fast DDS 2.9.1 segfaults building a dynamic type from a
-    // remote endpoint's TypeObject (PDP::check_and_notify_type_discovery) when components run
-    // in separate processes. Endpoints still match by type name.
-    type->auto_fill_type_object(false);
-    type->auto_fill_type_information(false);
-    return topic_named(name, eprosima::fastdds::dds::TypeSupport(type));
+    return topic_named(name, type_name);
   }
-  eprosima::fastdds::dds::Topic* topic_named(const std::string& name, eprosima::fastdds::dds::TypeSupport type);
+  // the topic of that name, created with a registered type
+  eprosima::fastdds::dds::Topic* topic_named(const std::string& name, const std::string& type_name);
   void require_new_topic(const std::string& name) const;
   eprosima::fastdds::dds::Topic* raw_topic(const std::string& name, const TypeInfo& type) {
     require_new_topic(name);
-    return topic_named(name, eprosima::fastdds::dds::TypeSupport(
-                                 new RawPubSubType(type.name, type.max_serialized_size, type.bounded)));
+    eprosima::fastdds::dds::TypeSupport support(new RawPubSubType(type.name, type.max_serialized_size, type.bounded));
+    if (participant_->find_type(type.name).empty() &&
+        support.register_type(participant_) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      throw std::runtime_error("component " + name_ + ": cannot register type " + type.name);
+    return topic_named(name, type.name);
   }
   void attach_writer(WriterBase& w, eprosima::fastdds::dds::Topic* topic, const std::string& role);
   void attach_reader(ReaderBase& r, eprosima::fastdds::dds::Topic* topic, const std::string& role);
@@ -293,10 +309,11 @@ class Node {
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
-  // samples a topic's deserializer refused (SafePubSubType), and how many were alarmed; the
-  // types live as long as the participant that registered them
+  // samples a type's deserializer refused (SafePubSubType), and how many were alarmed; one per
+  // registered type, which lives as long as the participant
   struct Undecodable {
-    std::string topic;
+    std::string type;
+    std::vector<std::string> topics;
     const std::atomic<long>* refused;
     long alarmed;
   };
