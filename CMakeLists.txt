@@ -94,7 +94,8 @@ add_library(manyeyes_core STATIC
   components/core/src/platform.cpp
   components/core/src/timing_model.cpp
   components/core/src/trajectory.cpp
-  components/core/src/supervisor.cpp)
+  components/core/src/supervisor.cpp
+  components/core/src/separation.cpp)
 target_include_directories(manyeyes_core PUBLIC components/core/include)
 target_link_libraries(manyeyes_core
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs

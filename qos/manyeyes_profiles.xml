@@ -173,6 +173,41 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
+    <!-- protective_field: The protective field (docs/safety.md): the regions of a coarse visual hull of the whole cell, carved from the same frame set as object_detections and published with them, capture-stamped. The robot's supervisor measures the separation of anything that is neither the arm nor a part from it; its reaction time (S_p's T_r) counts Δs, this budget, the supervisor's Δc tick and Δf. Its deadline is the supervisor's lease on it: a field older than that, and the robot holds. -->
+    <data_writer profile_name="protective_field.writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>70000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>30000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>200000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <propertiesPolicy>
+        <properties>
+          <property><name>manyeyes.period_ms</name><value>33.333</value></property>
+          <property><name>manyeyes.stamp</name><value>capture</value></property>
+        </properties>
+      </propertiesPolicy>
+    </data_writer>
+    <data_reader profile_name="protective_field.reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>70000000</nanosec></period></deadline>
+        <latencyBudget><duration><sec>0</sec><nanosec>30000000</nanosec></duration></latencyBudget>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>200000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
     <!-- occupancy_map: The OctoMap of the cell at a lower rate for viewers and recorders. -->
     <data_writer profile_name="occupancy_map.writer">
       <topic>

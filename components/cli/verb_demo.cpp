@@ -15,6 +15,8 @@
 #include <iomanip>
 #include <iostream>
 #include <optional>
+#include <random>
+#include <sstream>
 #include <thread>
 #include <tuple>
 
@@ -26,6 +28,7 @@
 #include "common.hpp"
 #include "evaluator.hpp"
 #include "live_trial.hpp"
+#include "controller_system.hpp"
 #include "manyeyes/assembly/cell.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/conversions.hpp"
@@ -236,7 +239,8 @@ struct Watched {
 // Samples the cell every 20 ms until `duration` (and the catch) is over or Ctrl-C, injecting
 // the fault once its target has been seen live.
 Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contracts, double duration,
-                   const KillPlan& kill, const ComponentKill& ckill, std::vector<Child>& children) {
+                   const KillPlan& kill, const ComponentKill& ckill, std::vector<Child>& children,
+                   bool wait_for_catch = true) {
   Watched w;
   w.t0 = clock.now();
   bool announced_wait = false;
@@ -288,6 +292,7 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
     // processes started late (--processes) or a slow machine gets up to another `duration`
     // for the touchdown, then up to 3 Δf (the contract's motion lag) for the arm to come to
     // rest so that Δf is measured. Both are reported.
+    if (!wait_for_catch) break;
     const bool down = eval.touched_down();
     if (!down && t < 2 * duration && !w.component_killed_at) {
       if (!w.extended_for) std::cout << "  waiting for the touchdown (up to " << duration << " s more)\n";
@@ -376,22 +381,14 @@ int end_children(std::vector<Child>& children, const KillPlan& kill, const Watch
   return failed;
 }
 
-int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera,
-             const std::string& kill_component) {
-  install_signals();
+// One run of the cell (in one process or one per component); returns its report, written to
+// <run dir>/report.json. `intrusion`: the run has an intruder, and the report's
+// safety.intrusion measures the stop against S_p with these figures.
+nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds::RunContext run,
+                        dds::RunContext pipeline_run, double duration, bool processes, const KillPlan& kill,
+                        const ComponentKill& ckill, const std::optional<FieldWatch>& intrusion) {
   SteadyClock clock;
-  const auto contracts = dds::ContractSet::load(c.qos);
-  dds::RunContext run{
-      load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out, {}, 0, "", c.calibration, c.collage};
-  // the pipeline (occupancy, tracker, commander) may get a config without the simulator's
-  // camera placements: it needs only what the cameras measured
-  dds::RunContext pipeline_run = run;
-  if (!c.pipeline_config.empty()) pipeline_run.cell = load_cell_config(c.pipeline_config);
-  if (duration <= 0) duration = run.cell.demo_duration_s;
   fs::create_directories(run.run_dir);
-  const nlohmann::json setup = ensure_cell_state(c, contracts);
-  const KillPlan kill = parse_kill(kill_camera, processes);
-  const ComponentKill ckill = parse_component_kill(kill_component, processes);
   // in one process the belt starts once the components are built (InProcessCell); component
   // processes build theirs after the world's t = 0 they are given
   InProcessCell local;
@@ -409,7 +406,7 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   else
     local.start();
   std::cout << "running the catch scenario for " << duration << " s (run directory " << run.run_dir << ")\n";
-  const Watched w = watch_demo(eval, clock, contracts, duration, kill, ckill, children);
+  const Watched w = watch_demo(eval, clock, contracts, duration, kill, ckill, children, !intrusion);
   eval.close();
   nlohmann::json report = eval.report_at(w.until);
   report["run_extended"] =
@@ -418,6 +415,7 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   report_fault(report, eval, contracts, run, kill, w);
   report["safety"]["supervisor"] = eval.supervisor_report();
   report_stale_stop(report, eval, contracts, run, ckill, w);
+  if (intrusion) report["safety"]["intrusion"] = eval.intrusion_report(intrusion->timing, intrusion->geometry);
   if (processes) {
     report["component_process_failures"] = end_children(children, kill, w);
   } else {
@@ -433,17 +431,134 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   report["calibration_dir"] = c.calibration;
   report["collage_dir"] = c.collage;
   if (!c.pipeline_config.empty()) report["pipeline_config"] = c.pipeline_config;
+  write_json(report_path, report);
+  return report;
+}
+
+// The seeded entry path of intruder run `seed`: from beyond one side of the protective field
+// (the -y or +y side, or the +x side in front of the belt) towards the belt, entering while the
+// robot follows the object.
+IntruderSpec intruder_path(const CellConfig& cell, unsigned seed) {
+  std::mt19937 rng(seed * 7919u + 3u);
+  std::uniform_real_distribution<double> u(0, 1);
+  IntruderSpec i = cell.intruder;  // speed, size, dwell: the config's (or the defaults)
+  i.set = true;
+  const double margin = 0.35;  // it starts this far outside the field
+  const auto& lo = cell.field.bounds_min;
+  const auto& hi = cell.field.bounds_max;
+  const int side = static_cast<int>(seed % 3);
+  if (side == 2) {  // +x, in front of the belt
+    const double y0 = -0.6 + 1.2 * u(rng), y1 = -0.4 + 0.8 * u(rng);
+    i.from = Vec3(hi.x() + margin, y0, 0);
+    i.to = Vec3(cell.occupancy.bounds_max.x() + 0.1, y1, 0);
+  } else {
+    const double sign = side == 0 ? -1 : 1;
+    const double x0 = 0.4 + 1.0 * u(rng), x1 = 0.5 + 0.8 * u(rng);
+    i.from = Vec3(x0, sign * (std::max(-lo.y(), hi.y()) + margin), 0);
+    i.to = Vec3(x1, sign * (std::max(-cell.occupancy.bounds_min.y(), cell.occupancy.bounds_max.y()) + 0.05), 0);
+  }
+  i.bottom_z_m = 0.2 + 0.2 * u(rng);
+  i.enter_s = 2.0 + 1.0 * u(rng);
+  return i;
+}
+
+int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera,
+             const std::string& kill_component, bool intruder, int runs, unsigned seed) {
+  install_signals();
+  const auto contracts = dds::ContractSet::load(c.qos);
+  dds::RunContext run{
+      load_cell_config(c.config), c.out.empty() ? default_run_dir() : c.out, {}, 0, "", c.calibration, c.collage};
+  // the pipeline (occupancy, tracker, commander) may get a config without the simulator's
+  // camera placements: it needs only what the cameras measured
+  dds::RunContext pipeline_run = run;
+  if (!c.pipeline_config.empty()) pipeline_run.cell = load_cell_config(c.pipeline_config);
+  if (duration <= 0) duration = run.cell.demo_duration_s;
+  if (intruder && processes)
+    throw InputError("--intruder", "value", "with --processes", "runs in one process (leave out --processes)");
+  if (intruder && !run.cell.field.enabled)
+    throw InputError(c.config, "protective_field.enabled", "false", "true: the intruder demo measures the field's stop");
+  if (!intruder && runs != 1) throw InputError("--runs", "value", std::to_string(runs), "1 without --intruder");
+  fs::create_directories(run.run_dir);
+  const nlohmann::json setup = ensure_cell_state(c, contracts);
+  const KillPlan kill = parse_kill(kill_camera, processes);
+  const ComponentKill ckill = parse_component_kill(kill_component, processes);
+  if (!intruder) {
+    nlohmann::json report = run_demo(c, contracts, run, pipeline_run, duration, processes, kill, ckill, std::nullopt);
+    if (!setup.empty()) report["setup"] = setup;
+    write_json(report["report_file"].get<std::string>(), report);
+    write_json(c.json, report);
+    print_summary(report, std::cout);
+    std::cout << "run report: " << report["report_file"].get<std::string>() << "\n";
+    std::cout << "final map:  " << (report["map_file"].is_null() ? "(no map received)" : report["map_file"].get<std::string>())
+              << "\n";
+    if (!report["caught"].get<bool>()) {
+      std::cout << "the object was NOT caught\n";
+      return 3;
+    }
+    return 0;
+  }
+  // --intruder: `runs` seeded runs, each with its own entry path, each its own run directory
+  const FieldWatch field = field_watch(contracts, run.cell, c.calibration);
+  nlohmann::json summary;
+  summary["runs"] = nlohmann::json::array();
+  int in_time = 0, done = 0;
+  for (int k = 0; k < runs && !g_stop; ++k) {
+    dds::RunContext r = run;
+    r.cell.intruder = intruder_path(run.cell, seed + static_cast<unsigned>(k));
+    r.run_dir = run.run_dir + "/intruder_" + std::to_string(k);
+    dds::RunContext p = pipeline_run;
+    p.cell.intruder = r.cell.intruder;
+    const IntruderPath path{r.cell.intruder};
+    // on until the intruder has gone, the protective stop's clear time has run and the cell
+    // has had a lease to resume in
+    const double d = std::max(duration, path.leaves_s() + run.cell.robot.protective_clear_s + 2.0);
+    std::cout << "intruder run " << k + 1 << " of " << runs << " (seed " << seed + k << "): from ("
+              << r.cell.intruder.from.x() << ", " << r.cell.intruder.from.y() << ") to (" << r.cell.intruder.to.x()
+              << ", " << r.cell.intruder.to.y() << ") m at " << r.cell.intruder.speed_m_s << " m/s, entering at "
+              << r.cell.intruder.enter_s << " s\n";
+    nlohmann::json report = run_demo(c, contracts, r, p, d, false, kill, ckill, field);
+    const auto& in = report["safety"]["intrusion"];
+    nlohmann::json row = in;
+    row["seed"] = seed + k;
+    row["from_m"] = {r.cell.intruder.from.x(), r.cell.intruder.from.y(), r.cell.intruder.bottom_z_m};
+    row["to_m"] = {r.cell.intruder.to.x(), r.cell.intruder.to.y(), r.cell.intruder.bottom_z_m};
+    row["speed_m_s"] = r.cell.intruder.speed_m_s;
+    row["report_file"] = report["report_file"];
+    row["caught"] = report["caught"];
+    const bool ok = in.value("stopped_in_time", false);
+    in_time += ok;
+    ++done;
+    auto m = [](const nlohmann::json& v) {  // metres to the millimetre
+      if (v.is_null()) return std::string("n/a");
+      std::ostringstream o;
+      o << std::fixed << std::setprecision(3) << v.get<double>() << " m";
+      return o.str();
+    };
+    std::cout << "  " << (ok ? "stopped in time" : "NOT stopped in time") << ": within S_p = "
+              << m(in.contains("required_separation_m") ? in["required_separation_m"]["total_m"] : nlohmann::json())
+              << " at " << fmt1(in.value("within_required_at_s", nlohmann::json()), " s") << "; protective stop "
+              << fmt1(in.value("stop_reaction_ms", nlohmann::json()), " ms") << " after that, at rest "
+              << fmt1(in.value("at_rest_after_ms", nlohmann::json()), " ms") << " after (bound T_r + T_s "
+              << fmt1(in.value("bound_ms", nlohmann::json()), " ms") << "); nearest approach "
+              << m(in.value("min_separation_m", nlohmann::json())) << "; resumed "
+              << fmt1(in.value("resumed_after_clear_s", nlohmann::json()), " s") << " after it was clear of S_p\n";
+    summary["runs"].push_back(row);
+  }
+  summary["runs_done"] = done;
+  summary["stopped_in_time"] = in_time;
+  summary["all_stopped_in_time"] = done == runs && in_time == runs;
+  nlohmann::json report;
+  report["safety"]["intrusion"] = summary;
+  report["run_dir"] = run.run_dir;
   if (!setup.empty()) report["setup"] = setup;
+  const std::string report_path = run.run_dir + "/report.json";
+  report["report_file"] = report_path;
   write_json(report_path, report);
   write_json(c.json, report);
-  print_summary(report, std::cout);
-  std::cout << "run report: " << report_path << "\n";
-  std::cout << "final map:  " << (report["map_file"].is_null() ? "(no map received)" : map_path) << "\n";
-  if (!report["caught"].get<bool>()) {
-    std::cout << "the object was NOT caught\n";
-    return 3;
-  }
-  return 0;
+  std::cout << "\n== manyeyes intruder demo ==\nstopped in time: " << in_time << " of " << runs
+            << " runs (at rest within T_r + T_s of the intruder coming within S_p)\nrun report: " << report_path
+            << "\n";
+  return summary["all_stopped_in_time"].get<bool>() ? 0 : 4;
 }
 
 }  // namespace
@@ -453,11 +568,19 @@ Verb add_demo(CLI::App& app, Common& common) {
     double duration = 0;
     bool processes = false;
     std::string kill_camera, kill;
+    bool intruder = false;
+    int runs = 0;  // 0: 10 with --intruder, else 1
+    unsigned seed = 1;
   };
   auto o = std::make_shared<Options>();
   auto* demo = app.add_subcommand("demo", "run the simulated catch scenario end to end and report it");
   add_common(demo, common);
-  demo->add_option("--duration", o->duration, "seconds to run (default: the config's o->duration_s)");
+  demo->add_option("--duration", o->duration, "seconds to run (default: the config's demo_duration_s)");
+  demo->add_flag("--intruder", o->intruder,
+                 "seeded runs, each with a simulated intruder on its own entry path: the report's "
+                 "safety.intrusion says whether the robot stopped within what S_p allows (exit 4 if not)");
+  demo->add_option("--runs", o->runs, "with --intruder: how many runs (default 10)")->check(CLI::Range(1, 1000));
+  demo->add_option("--seed", o->seed, "with --intruder: the first run's seed (default 1)");
   demo->add_flag("--processes", o->processes, "run every component (and each camera) as its own process");
   demo->add_option("--kill-camera", o->kill_camera,
                    "fault injection with --processes: ID@SECONDS kills that camera's process");
@@ -470,7 +593,10 @@ Verb add_demo(CLI::App& app, Common& common) {
                    "cell configuration for the occupancy builder, tracker and commander (default --config); "
                    "it needs no camera placements, as the pipeline uses only the calibration files");
   demo->add_option("--json", common.json, "also write the run report here");
-  return {demo, [o](const Common& c) { return cmd_demo(c, o->duration, o->processes, o->kill_camera, o->kill); }};
+  return {demo, [o](const Common& c) {
+            const int runs = o->runs > 0 ? o->runs : (o->intruder ? 10 : 1);
+            return cmd_demo(c, o->duration, o->processes, o->kill_camera, o->kill, o->intruder, runs, o->seed);
+          }};
 }
 
 }  // namespace manyeyes::cli

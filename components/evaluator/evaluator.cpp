@@ -1,6 +1,7 @@
 #include "evaluator.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -10,6 +11,7 @@
 #include <unistd.h>
 
 #include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/world_model.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/platform.hpp"
 #include "manyeyes/statistics.hpp"
@@ -56,6 +58,12 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup,
       &node.reader<SimTruthPubSubType>(t::sim_truth(), "sim_truth", [this](SimTruth& s, const dds::SampleMeta&) {
         std::lock_guard<std::mutex> lock(mutex_);
         truth_ = s;
+        for (const auto& o : s.objects())
+          if (!closed_ && static_cast<int>(o.id()) == kIntruderId && intruder_log_.size() < kMaxLog) {
+            const Vec3 base = to_vec3(o.position_m());
+            intruder_log_.push_back(
+                {static_cast<TimeNs>(s.stamp_ns()), {base, base + Vec3(0, 0, o.height_m()), o.radius_m()}});
+          }
         if (!closed_ && !s.objects().empty() && truth_history_.size() < kHistory) {
           const auto& obj = s.objects()[0];
           truth_history_.push_back(
@@ -121,6 +129,8 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup,
         if ((!supervisor_last_ || supervisor_last_->state() != st.state()) && supervisor_changes_.size() < 1024)
           supervisor_changes_.push_back(st);
         supervisor_last_ = st;
+        if (st.required_separation_m() > 0 && required_log_.size() < kMaxLog)
+          required_log_.push_back({static_cast<TimeNs>(st.stamp_ns()), st.required_separation_m()});
       }));
   for (const auto& c : run.cell.cameras) {
     readers_.push_back(&node.reader<CameraFramePubSubType>(t::camera_frame(c.id), "camera_frame",
@@ -158,7 +168,7 @@ void Evaluator::on_joint_state(const JointState& js) {
   last_js_ = js;
   const Vec3 tool = to_vec3(js.tool_position_m()), goal = to_vec3(js.goal_position_m());
   if (tool_log_.size() < kMaxLog)
-    tool_log_.push_back({static_cast<TimeNs>(js.stamp_ns()), tool, goal});
+    tool_log_.push_back({static_cast<TimeNs>(js.stamp_ns()), tool, goal, js.position_rad()});
   else
     ++tool_log_dropped_;
   // Δf measured: first sample at the goal after the goal last changed
@@ -647,6 +657,116 @@ nlohmann::json Evaluator::stale_stop(TimeNs killed_at) const {
   j["goal_moved_after_stop_m"] =
       at_stop && !tool_log_.empty() ? nlohmann::json((tool_log_.back().goal - at_stop->goal).norm()) : nlohmann::json(nullptr);
   j["alters_refused"] = supervisor_last_ ? supervisor_last_->alters_refused() : 0;
+  return j;
+}
+
+nlohmann::json Evaluator::intrusion_report(const SeparationTiming& timing, const SeparationGeometry& geometry) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  nlohmann::json j;
+  const auto rel = [this](TimeNs t) { return ns_to_s(t - run_.run_start); };
+  j["intruder_seen"] = !intruder_log_.empty();
+  if (intruder_log_.empty() || tool_log_.size() < 2) return j;
+  const Rx130Kinematics kin(run_.cell.robot.geometry);
+  j["intruder_entered_s"] = rel(intruder_log_.front().stamp);
+  j["intruder_left_s"] = rel(intruder_log_.back().stamp);
+  // the arm at each truth sample: the newest joint state at or before it, and its speed
+  constexpr double kStill = 1e-5;  // m per joint-state cycle: at rest (as safety.stale_stop)
+  std::size_t k = 0;
+  std::optional<TimeNs> t_in, t_clear;
+  ProtectiveSeparation at_in;
+  double min_sep = std::numeric_limits<double>::infinity(), min_sep_moving = min_sep;
+  int nearest_link = 0;
+  for (const auto& s : intruder_log_) {
+    while (k + 1 < tool_log_.size() && tool_log_[k + 1].stamp <= s.stamp) ++k;
+    if (k == 0) continue;
+    const auto& a = tool_log_[k];
+    const double v_r = (a.tool - tool_log_[k - 1].tool).norm() / ns_to_s(a.stamp - tool_log_[k - 1].stamp);
+    const bool moving = (a.tool - tool_log_[k - 1].tool).norm() > kStill;
+    const ArmSeparation sep = arm_separation(kin.links(a.q), s.body);
+    const ProtectiveSeparation sp = protective_separation(timing, geometry, v_r);
+    if (sep.distance_m < min_sep) {
+      min_sep = sep.distance_m;
+      nearest_link = sep.link;
+    }
+    if (moving) min_sep_moving = std::min(min_sep_moving, sep.distance_m);
+    if (sep.distance_m < sp.total_m) {
+      if (!t_in) {
+        t_in = s.stamp;
+        at_in = sp;
+      }
+      t_clear = s.stamp;
+    }
+  }
+  j["min_separation_m"] = min_sep;
+  j["min_separation_link"] = nearest_link + 1;
+  j["min_separation_while_moving_m"] = std::isinf(min_sep_moving) ? nlohmann::json(nullptr) : nlohmann::json(min_sep_moving);
+  j["came_within_required"] = t_in.has_value();
+  if (!t_in) return j;
+  j["within_required_at_s"] = rel(*t_in);
+  j["required_separation_m"] = {{"total_m", at_in.total_m},
+                                {"s_h_m", at_in.s_h},
+                                {"s_r_m", at_in.s_r},
+                                {"s_s_m", at_in.s_s},
+                                {"c_m", at_in.c},
+                                {"z_d_m", at_in.z_d},
+                                {"z_r_m", at_in.z_r},
+                                {"human_speed_m_s", at_in.human_speed_m_s},
+                                {"robot_speed_m_s", at_in.robot_speed_m_s},
+                                {"reaction_ms", at_in.reaction_ms},
+                                {"stop_ms", at_in.stop_ms}};
+  // the supervisor's protective stops from the intruder's entry on
+  const SupervisorStatus* stop = nullptr;
+  const SupervisorStatus* resumed = nullptr;
+  long stops = 0;
+  for (const auto& c : supervisor_changes_) {
+    const TimeNs since = static_cast<TimeNs>(c.since_ns());
+    if (since < intruder_log_.front().stamp) continue;
+    if (c.state() == "protective_stop") {
+      ++stops;
+      if (!stop) stop = &c;
+    }
+    if (stop && !resumed && c.state() == "running" && since > static_cast<TimeNs>(stop->since_ns())) resumed = &c;
+  }
+  j["protective_stops"] = stops;
+  j["stop_cause"] = stop ? nlohmann::json(stop->cause()) : nlohmann::json(nullptr);
+  const double bound_ms = at_in.reaction_ms + at_in.stop_ms;
+  j["bound_ms"] = bound_ms;  // T_r + T_s: what S_p was computed for
+  if (!stop) {
+    j["stopped_in_time"] = false;
+    return j;
+  }
+  const TimeNs stopped = static_cast<TimeNs>(stop->since_ns());
+  j["stop_reaction_ms"] = ns_to_ms(stopped - *t_in);  // < 0: the stop came before the truth was within S_p
+  // the robot's own S_p when it stopped
+  double robot_required = 0;
+  for (const auto& [t, r] : required_log_)
+    if (t <= stopped + 200 * kNsPerMs) robot_required = r;
+  j["robot_required_separation_m"] = robot_required;
+  // at rest: the last motion after the stop, before it resumed
+  const TimeNs until = resumed ? static_cast<TimeNs>(resumed->since_ns()) : tool_log_.back().stamp;
+  TimeNs moving_last = stopped;
+  for (std::size_t i = 1; i < tool_log_.size(); ++i)
+    if (tool_log_[i].stamp > stopped && tool_log_[i].stamp <= until &&
+        (tool_log_[i].tool - tool_log_[i - 1].tool).norm() > kStill)
+      moving_last = tool_log_[i].stamp;
+  const double at_rest_ms = ns_to_ms(moving_last - *t_in);
+  j["at_rest_after_ms"] = at_rest_ms;  // from the truth coming within S_p
+  j["at_rest_separation_m"] = nullptr;
+  for (const auto& s : intruder_log_)
+    if (s.stamp >= moving_last) {
+      std::size_t i = 0;
+      while (i + 1 < tool_log_.size() && tool_log_[i + 1].stamp <= s.stamp) ++i;
+      j["at_rest_separation_m"] = arm_separation(kin.links(tool_log_[i].q), s.body).distance_m;
+      break;
+    }
+  j["cleared_at_s"] = t_clear ? nlohmann::json(rel(*t_clear)) : nlohmann::json(nullptr);
+  j["resumed_at_s"] = resumed ? nlohmann::json(rel(static_cast<TimeNs>(resumed->since_ns()))) : nlohmann::json(nullptr);
+  j["resumed_after_clear_s"] = resumed && t_clear
+                                   ? nlohmann::json(ns_to_s(static_cast<TimeNs>(resumed->since_ns()) - *t_clear))
+                                   : nlohmann::json(nullptr);
+  // the stop met what S_p assumes: at rest within T_r + T_s of the intruder coming within S_p,
+  // and the arm never touched it while moving
+  j["stopped_in_time"] = at_rest_ms <= bound_ms && !(min_sep_moving <= 0);
   return j;
 }
 

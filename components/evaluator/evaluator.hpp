@@ -15,6 +15,8 @@
 #include "manyeyes/dds/component.hpp"
 #include "manyeyes/geometry.hpp"
 #include "manyeyes/host_stalls.hpp"
+#include "manyeyes/rx130.hpp"
+#include "manyeyes/separation.hpp"
 
 namespace manyeyes {
 
@@ -81,6 +83,11 @@ class Evaluator final : public dds::Component {
   nlohmann::json stale_stop(TimeNs killed_at) const;
   // The robot's supervisor as heard (safety.supervisor).
   nlohmann::json supervisor_report() const;
+  // How the cell met a simulated intruder (docs/run-report.md, safety.intrusion), from the
+  // truth: the true separation of the intruder from the arm's links over time, against S_p
+  // computed here from `timing` and `geometry` with the arm's measured speed; when it first
+  // came within S_p, when the supervisor stopped, when the arm was at rest, when it resumed.
+  nlohmann::json intrusion_report(const SeparationTiming& timing, const SeparationGeometry& geometry) const;
   // Δl and Δk of every fresh estimate (ms), in arrival order.
   std::vector<double> processing_lags_ms() const;
   std::vector<double> pickup_waits_ms() const;
@@ -110,7 +117,14 @@ class Evaluator final : public dds::Component {
   struct ToolSample {
     TimeNs stamp;
     Vec3 tool, goal;
+    Joints q;
   };
+  struct IntruderSample {
+    TimeNs stamp;
+    Cylinder body;
+  };
+  std::vector<IntruderSample> intruder_log_;              // the intruder's truth (bounded: kMaxLog)
+  std::vector<std::pair<TimeNs, double>> required_log_;  // the robot's S_p as it published it
   std::vector<ToolSample> tool_log_;                    // every joint state (bounded: kMaxLog)
   std::vector<std::pair<TimeNs, double>> alter_steps_;  // stamp, largest axis step (bounded: kMaxLog)
   std::vector<SupervisorStatus> supervisor_changes_;    // each change of state (bounded)

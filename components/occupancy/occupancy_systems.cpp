@@ -179,7 +179,10 @@ void FrameSetAssembler::release(std::uint64_t index, Pending& set, bool complete
 // ---- the table builder ---------------------------------------------------------------------
 
 TableBuilder::TableBuilder(const CellConfig& cell)
-    : System("occupancy_tables"), grid_(cell.occupancy), out_(declare_output(ports::kCameraTable)) {
+    : System("occupancy_tables"),
+      grid_(cell.occupancy),
+      field_(cell.field.enabled ? std::optional<OccupancyGrid>(OccupancyGrid(cell.field_grid())) : std::nullopt),
+      out_(declare_output(ports::kCameraTable)) {
   for (std::size_t s = 0; s < cell.cameras.size(); ++s)
     // the table takes a while (a projection per voxel): queued, so no listener waits for it;
     // a newer calibration of the same camera replaces one still waiting
@@ -196,6 +199,7 @@ TableBuilder::TableBuilder(const CellConfig& cell)
           t.slot = s;
           t.model = dds::to_camera_model(ci);
           t.table = std::make_shared<CameraTable>(grid_.build_table(t.model));
+          if (field_) t.field_table = std::make_shared<CameraTable>(field_->build_table(t.model));
           t.source = ci.source();
           t.build_ms = ms_since(t0);
           ++built_;
@@ -246,14 +250,18 @@ nlohmann::json CarverReport::to_json() const {
           {"maps_published", maps_published},
           {"map_nodes_updated", map_nodes_updated},
           {"carve_ms_mean", carve_ms_mean},
-          {"carve_ms_max", carve_ms_max}};
+          {"carve_ms_max", carve_ms_max},
+          {"protective_field", field_voxel_m > 0 ? nlohmann::json{{"grid", field_grid},
+                                                                   {"voxel_m", field_voxel_m},
+                                                                   {"carve_ms_max", field_ms_max}}
+                                                 : nlohmann::json(nullptr)}};
 }
 
 Carver::Carver(const CellConfig& cell, const CarverTiming& timing, std::string collage_dir)
     : System("occupancy_carve"),
       collage_dir_(std::move(collage_dir)),
       kinematics_(cell.robot.geometry),
-      builder_(cell.occupancy),
+      builder_(cell.occupancy, cell.field.enabled ? std::optional<OccupancyConfig>(cell.field_grid()) : std::nullopt),
       budget_ms_(timing.budget_ms),
       detections_(declare_output(manyeyes::ports::kObjectDetections)),
       map_(declare_output(manyeyes::ports::kOccupancyMap)),
@@ -275,10 +283,16 @@ Carver::Carver(const CellConfig& cell, const CarverTiming& timing, std::string c
   report_.grid = {builder_.grid().size_x(), builder_.grid().size_y(), builder_.grid().size_z()};
   report_.voxel_m = builder_.grid().voxel_size();
   report_.threads = builder_.threads();
+  if (const auto* f = builder_.field()) {
+    field_.emplace(declare_output(manyeyes::ports::kProtectiveField));
+    report_.field_grid = {f->size_x(), f->size_y(), f->size_z()};
+    report_.field_voxel_m = f->voxel_size();
+  }
 }
 
 void Carver::install(const CameraTableBuilt& t) {
-  builder_.install_camera(t.slot, t.model, std::move(*t.table));  // a move
+  builder_.install_camera(t.slot, t.model, std::move(*t.table),
+                         t.field_table ? std::move(*t.field_table) : CameraTable{});  // moves
   CameraReady r{t.slot, t.source};
   ready_.publish(r);
 }
@@ -339,6 +353,22 @@ void Carver::carve(const AssembledFrameSet& set) {
     raise(dds::alarm_kind::kProcessingOverBudget, detections_.topic(), ns_to_ms(done - set.capture), budget_ms_,
           "frame set " + std::to_string(set.index) + " took longer from capture to detections than the budget");
     ++report_.frame_sets_over_budget;
+  }
+  if (field_) {  // after the detections: the field never delays them
+    const auto f0 = std::chrono::steady_clock::now();
+    CarveResult field;
+    builder_.carve_field(&robot, field);
+    std::size_t field_truncated = 0;
+    ObjectDetections f = dds::to_object_detections({set.index, set.capture, now(),
+                                                    static_cast<std::size_t>(field.cameras_used), field.occupied.size()},
+                                                   field.regions, field_truncated);
+    if (field_truncated)  // the largest are kept: the smallest regions are the furthest from a body
+      raise(dds::alarm_kind::kDetectionsTruncated, field_->topic(), static_cast<double>(field.regions.size()),
+            static_cast<double>(dds::kDetectionsBound),
+            "protective field, frame set " + std::to_string(set.index) + ": " + std::to_string(field_truncated) +
+                " of its smallest regions left out");
+    field_->publish(f, set.capture);
+    report_.field_ms_max = std::max(report_.field_ms_max, ms_since(f0));
   }
   last_occupied_ = std::move(result.occupied);
   last_capture_ = set.capture;

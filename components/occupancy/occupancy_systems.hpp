@@ -18,7 +18,9 @@
 // The table builder turns each camera info into its voxel -> pixel table off the carve's path.
 // The carver differences every frame against its camera's background (the collage: pixels it
 // never revealed abstain), marks where the arm may be seen as unknown, carves the visual hull,
-// removes the robot and publishes the connected regions stamped with the capture time.
+// removes the robot and publishes the connected regions stamped with the capture time; then
+// it carves the protective field (a coarse hull of the whole cell) from the same masks and
+// publishes its regions the same way (protective_field).
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -56,6 +58,7 @@ struct CameraTableBuilt {
   std::size_t slot = 0;
   CameraModel model;
   std::shared_ptr<CameraTable> table;
+  std::shared_ptr<CameraTable> field_table;  // the protective field's (none when it is off)
   std::string source;  // the camera info's source (its calibration file)
   double build_ms = 0;
 };
@@ -134,6 +137,7 @@ class TableBuilder final : public systems::System {
 
  private:
   OccupancyGrid grid_;
+  std::optional<OccupancyGrid> field_;
   systems::Output<CameraTableBuilt> out_;
   long built_ = 0, refused_ = 0;
   double build_ms_max_ = 0;
@@ -148,6 +152,8 @@ struct CarverReport {
   std::array<int, 3> grid{};
   double voxel_m = 0;
   long frame_sets_processed = 0, frame_sets_over_budget = 0, regions_truncated = 0;
+  std::array<int, 3> field_grid{};  // the protective field's (0: off)
+  double field_voxel_m = 0, field_ms_max = 0;
   int threads = 1;
   long maps_published = 0, map_nodes_updated = 0;
   double carve_ms_mean = 0, carve_ms_max = 0;
@@ -181,6 +187,7 @@ class Carver final : public systems::System {
   std::vector<bool> background_alarmed_;
   double budget_ms_;  // object_detections' latency budget: capture to detections written
   systems::Output<ObjectDetections> detections_;
+  std::optional<systems::Output<ObjectDetections>> field_;  // the protective field, when on
   systems::Output<OccupancyMap> map_;
   systems::Output<CameraReady> ready_;
   std::vector<std::int32_t> last_occupied_;  // voxel indices, ascending

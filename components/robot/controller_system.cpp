@@ -1,7 +1,9 @@
 #include "controller_system.hpp"
 
+#include <limits>
 #include <sstream>
 
+#include "manyeyes/calibration_file.hpp"
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/errors.hpp"
 #include "manyeyes/sample_check.hpp"
@@ -31,7 +33,37 @@ nlohmann::json ControllerReport::to_json() const {
             {"stop_steps", stop_steps},
             {"max_stop_step_m", max_stop_step_m},
             {"transitions", tr},
-            {"reactions", reactions}}}};
+            {"reactions", reactions}}},
+          {"protective_field",
+           field_watched ? nlohmann::json{{"fields_seen", fields_seen},
+                                          {"fields_invalid", fields_invalid},
+                                          {"fields_intruded", fields_intruded},
+                                          {"min_separation_m", min_separation_m < 0 ? nlohmann::json(nullptr)
+                                                                                    : nlohmann::json(min_separation_m)},
+                                          {"required_separation_m", required_separation_m}}
+                         : nlohmann::json(nullptr)}};
+}
+
+FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell, const std::string& calibration_dir) {
+  FieldWatch w;
+  w.timing = dds::separation_timing(contracts, cell.robot, cell.source_file);
+  w.geometry.voxel_m = cell.field.voxel_m;
+  w.geometry.min_region_voxels = cell.field.min_region_voxels;
+  w.geometry.human_speed_m_s = cell.field.human_speed_m_s;
+  // the calibration's ray error at the field's far corner from each camera, the worst camera
+  for (const auto& c : cell.cameras) {
+    const CameraCalibration cal = read_calibration_file(calibration_path(calibration_dir, c.id));
+    double far = 0;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Vec3 p((corner & 1) ? cell.field.bounds_max.x() : cell.field.bounds_min.x(),
+                   (corner & 2) ? cell.field.bounds_max.y() : cell.field.bounds_min.y(),
+                   (corner & 4) ? cell.field.bounds_max.z() : cell.field.bounds_min.z());
+      far = std::max(far, (p - cal.model.centre()).norm());
+    }
+    w.geometry.ray_error_m =
+        std::max(w.geometry.ray_error_m, ray_error_m(cal.reprojection_rms_px, cal.model.intrinsics().fx, far));
+  }
+  return w;
 }
 
 // The model's pipeline delay D = Δf - 1.5 T - J/2 must stay >= 0 (alter_controller.hpp).
@@ -72,11 +104,14 @@ MotionEnvelope motion_envelope(const CellConfig& cell, TimeNs alter_period) {
 
 ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTiming& timing,
                                    const SupervisorTiming& supervision, bool watch_track, TimeNs start, unsigned seed,
-                                   std::map<std::string, dds::Reaction> reactions, TimeNs status_period)
+                                   std::map<std::string, dds::Reaction> reactions, TimeNs status_period,
+                                   std::optional<FieldWatch> field)
     : System("robot"),
       controller_(Rx130Kinematics(cell.robot.geometry), cell.robot.home, cell.robot.alter_max_step_m, timing.cycle,
                   timing.motion_lag, (start / timing.cycle) * timing.cycle, timing.spread, seed),
-      supervisor_(supervision, cell.robot.alter_max_step_m, watch_track),
+      supervisor_(supervision, cell.robot.alter_max_step_m, watch_track, field.has_value()),
+      cell_(&cell),
+      field_(std::move(field)),
       timing_(supervision),
       d_m_(cell.robot.alter_max_step_m),
       reactions_(std::move(reactions)),
@@ -105,6 +140,9 @@ ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTimin
       supervisor_.on_track(t.valid(), t.fresh(), r.reception);
     });
   }
+  if (field_)
+    declare_input(ports::kProtectiveField, 0,
+                  [this](const ObjectDetections& f, const systems::Receipt& r) { on_field(f, r.reception); });
   if (!reactions_.empty())
     declare_input(ports::kAlarm, 0, [this](const Alarm& a, const systems::Receipt& r) { on_alarm(a, r.reception); });
   declare_periodic(
@@ -114,8 +152,74 @@ ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTimin
   declare_periodic("supervisor_status", status_period, [this](TimeNs t) { publish_status(t); });
   for (const auto k : {dds::alarm_kind::kAlterLost, dds::alarm_kind::kAlterRejected, dds::alarm_kind::kMalformedSample,
                        dds::alarm_kind::kInputStale, dds::alarm_kind::kProtectiveStop, dds::alarm_kind::kRobotFault,
-                       dds::alarm_kind::kResumed})
+                       dds::alarm_kind::kResumed, dds::alarm_kind::kIntrusion})
     declare_alarm(k);
+}
+
+void ControllerSystem::on_field(const ObjectDetections& f, TimeNs reception) {
+  const auto& field = cell_->field;
+  SampleCheck c("ObjectDetections (protective field)");
+  const TimeNs capture = static_cast<TimeNs>(f.capture_ns());
+  c.stamp("capture_ns", capture, reception, timing_.dc, timing_.field_deadline);
+  c.that(capture > last_field_capture_, "capture_ns",
+         "capture_ns = " + std::to_string(capture) + " repeats or goes back (the last was " +
+             std::to_string(last_field_capture_) + ")");
+  const Vec3 lo = field.bounds_min - Vec3::Constant(field.voxel_m), hi = field.bounds_max + Vec3::Constant(field.voxel_m);
+  for (std::size_t i = 0; i < f.detections().size() && c.ok(); ++i) {
+    const auto& d = f.detections()[i];
+    const std::string at = "detections[" + std::to_string(i) + "].";
+    c.finite(at + "bbox_min_m", d.bbox_min_m().data(), 3).finite(at + "bbox_max_m", d.bbox_max_m().data(), 3);
+    for (int k = 0; k < 3 && c.ok(); ++k) {
+      c.range(at + "bbox_min_m[" + std::to_string(k) + "]", d.bbox_min_m()[k], lo[k], hi[k], " m");
+      c.range(at + "bbox_max_m[" + std::to_string(k) + "]", d.bbox_max_m()[k], d.bbox_min_m()[k], hi[k], " m");
+    }
+  }
+  if (!c.ok()) {  // not a field the robot may move on: the lease runs on without it
+    ++fields_invalid_;
+    raise(dds::alarm_kind::kMalformedSample, ports::kProtectiveField.topic(), 0, 0, "refused: " + c.message());
+    return;
+  }
+  const TimeNs gap = last_field_capture_ ? capture - last_field_capture_ : 0;
+  last_field_capture_ = capture;
+  ++fields_seen_;
+  supervisor_.on_field(reception);
+  // v_r: the goal's speed (the arm follows it Δf later) or the arm's own, whichever is higher
+  const auto& kin = controller_.kinematics();
+  const TimeNs cycle = field_->timing.joint_period;
+  const Vec3 tool_now = kin.forward(controller_.joints_at(reception)).position;
+  const Vec3 tool_before = kin.forward(controller_.joints_at(reception - cycle)).position;
+  const double v_r = std::max(supervisor_.goal_speed(), (tool_now - tool_before).norm() / ns_to_s(cycle));
+  const ProtectiveSeparation sp =
+      protective_separation(field_->timing, field_->geometry, v_r, reception - capture, gap);
+  const LinkCylinders arm = kin.links(controller_.joints_at(reception));
+  ArmSeparation nearest{std::numeric_limits<double>::infinity(), 0};
+  const Detection* region = nullptr;
+  for (const auto& d : f.detections()) {
+    const Vec3 bmin = dds::to_vec3(d.bbox_min_m()), bmax = dds::to_vec3(d.bbox_max_m());
+    if (classify_field_region(bmin, bmax, *cell_) == FieldRegion::kPart) continue;
+    const ArmSeparation a = arm_separation(arm, bmin, bmax);
+    if (a.distance_m < nearest.distance_m) {
+      nearest = a;
+      region = &d;
+    }
+  }
+  required_ = sp.total_m;
+  separation_ = region ? nearest.distance_m : -1;
+  if (region && (min_separation_ < 0 || nearest.distance_m < min_separation_)) {
+    min_separation_ = nearest.distance_m;
+    min_required_ = sp.total_m;
+  }
+  if (!region || nearest.distance_m >= sp.total_m) return;
+  ++fields_intruded_;
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(3);
+  const Vec3 centre = dds::to_vec3(region->centroid_m());
+  s << "intrusion: a region of " << region->voxels() << " voxels at (" << centre.x() << ", " << centre.y() << ", "
+    << centre.z() << ") m, " << nearest.distance_m << " m from link " << nearest.link + 1
+    << " of the arm, within S_p = " << sp.total_m << " m (v_r " << v_r << " m/s, T_r " << sp.reaction_ms << " ms)";
+  supervisor_.protective_stop(s.str(), reception);
+  raise(dds::alarm_kind::kIntrusion, ports::kProtectiveField.topic(), nearest.distance_m, sp.total_m, s.str());
 }
 
 void ControllerSystem::on_alter(const AlterCommand& cmd, TimeNs reception) {
@@ -245,8 +349,8 @@ void ControllerSystem::publish_status(TimeNs now) {
   s.alters_refused(static_cast<unsigned long long>(supervisor_.alters_refused()));
   s.alters_invalid(static_cast<unsigned long long>(invalid_));
   s.protective_stops(static_cast<std::uint32_t>(protective_stops_));
-  s.separation_m(-1);
-  s.required_separation_m(0);
+  s.separation_m(separation_);
+  s.required_separation_m(required_);
   status_.publish(s, now);
 }
 
@@ -283,6 +387,12 @@ ControllerReport ControllerSystem::typed_report() const {
   r.max_stop_step_m = supervisor_.max_stop_step_m();
   r.transitions = transitions_;
   r.reactions = reactions_taken_;
+  r.field_watched = field_.has_value();
+  r.fields_seen = fields_seen_;
+  r.fields_invalid = fields_invalid_;
+  r.fields_intruded = fields_intruded_;
+  r.min_separation_m = min_separation_;
+  r.required_separation_m = min_required_;
   return r;
 }
 

@@ -1,11 +1,13 @@
 #pragma once
 #include <map>
+#include <optional>
 #include <vector>
 
 #include "manyeyes/alter_controller.hpp"
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/robot_limits.hpp"
+#include "manyeyes/separation.hpp"
 #include "manyeyes/supervisor.hpp"
 #include "manyeyes/systems/ports.hpp"
 #include "manyeyes/systems/system.hpp"
@@ -22,6 +24,11 @@ struct ControllerReport {
   double max_stop_step_m = 0;
   std::vector<SupervisorTransition> transitions;
   std::map<std::string, long> reactions;  // "<reaction> <kind>" -> alarms acted on
+  // the protective field (when watched)
+  bool field_watched = false;
+  long fields_seen = 0, fields_invalid = 0, fields_intruded = 0;
+  double min_separation_m = -1;  // the nearest intruder region to the arm over the run (-1: none)
+  double required_separation_m = 0;  // S_p at that moment
   nlohmann::json to_json() const;
 };
 
@@ -33,6 +40,15 @@ struct ControllerTiming {
 };
 ControllerTiming controller_timing(const dds::ContractSet& contracts, const CellConfig& cell);
 
+// What the robot needs to watch the protective field (separation.hpp).
+struct FieldWatch {
+  SeparationTiming timing;
+  SeparationGeometry geometry;
+};
+// From the contracts, the config and the calibration files in `calibration_dir` (the ray
+// error); throws InputError for an unreadable calibration.
+FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell, const std::string& calibration_dir);
+
 // The envelope of the config for Alters every `alter_period`.
 MotionEnvelope motion_envelope(const CellConfig& cell, TimeNs alter_period);
 
@@ -40,7 +56,8 @@ MotionEnvelope motion_envelope(const CellConfig& cell, TimeNs alter_period);
 // (supervisor.hpp), the last line before motion.
 //   in:  alter_command (relative, cumulative Alters; validated, then applied only while the
 //        supervisor runs), tracked_object (watched: the robot follows it), alarm (each kind's
-//        declared reaction)
+//        declared reaction), protective_field (watched: anything but the arm and a part nearer
+//        to the arm than S_p is a protective stop)
 //   out: joint_state every trajectory cycle, supervisor_status at every change and period
 class ControllerSystem final : public systems::System {
  public:
@@ -48,8 +65,8 @@ class ControllerSystem final : public systems::System {
   // draws the per-cycle spread of Δf (alter_controller.hpp). `reactions`: the contracts'
   // alarm reactions (empty: alarms are not watched).
   ControllerSystem(const CellConfig& cell, const ControllerTiming& timing, const SupervisorTiming& supervision,
-                   bool watch_track, TimeNs start, unsigned seed, std::map<std::string, dds::Reaction> reactions = {},
-                   TimeNs status_period = 100 * kNsPerMs);
+                   bool watch_track, TimeNs start, unsigned seed, std::map<std::string, dds::Reaction> reactions,
+                   TimeNs status_period, std::optional<FieldWatch> field = std::nullopt);
   ControllerReport typed_report() const;
   nlohmann::json report() const override { return typed_report().to_json(); }
   const AlterController& controller() const { return controller_; }
@@ -59,11 +76,18 @@ class ControllerSystem final : public systems::System {
  private:
   void on_alter(const AlterCommand& cmd, TimeNs reception);
   void on_alarm(const Alarm& a, TimeNs reception);
+  void on_field(const ObjectDetections& f, TimeNs reception);
   void cycle(TimeNs now);
   void supervise(TimeNs now);  // Δc
   void publish_status(TimeNs now);
   AlterController controller_;
   Supervisor supervisor_;
+  const CellConfig* cell_;
+  std::optional<FieldWatch> field_;
+  TimeNs last_field_capture_ = 0;
+  double separation_ = -1, required_ = 0;  // the last field's
+  long fields_seen_ = 0, fields_invalid_ = 0, fields_intruded_ = 0;
+  double min_separation_ = -1, min_required_ = 0;
   SupervisorTiming timing_;
   double d_m_;
   std::map<std::string, dds::Reaction> reactions_;

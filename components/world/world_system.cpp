@@ -4,8 +4,9 @@
 
 namespace manyeyes {
 
-WorldSystem::WorldSystem(const std::vector<ObjectSpec>& objects, TimeNs start, TimeNs period)
-    : System("world"), world_(objects, start), truth_(declare_output(ports::kSimTruth)) {
+WorldSystem::WorldSystem(const std::vector<ObjectSpec>& objects, TimeNs start, TimeNs period,
+                         const IntruderSpec& intruder)
+    : System("world"), world_(objects, start, intruder), truth_(declare_output(ports::kSimTruth)) {
   declare_periodic("truth", period, [this](TimeNs now) {
     SimTruth msg;
     msg.stamp_ns(static_cast<unsigned long long>(now));

@@ -10,8 +10,9 @@ namespace manyeyes {
 //   out: sim_truth
 class WorldSystem final : public systems::System {
  public:
-  // `start`: the world's t = 0 (the belt starts then); `period`: the sim_truth contract's.
-  WorldSystem(const std::vector<ObjectSpec>& objects, TimeNs start, TimeNs period);
+  // `start`: the world's t = 0 (the belt starts then); `period`: the sim_truth contract's;
+  // `intruder`: one comes in (its id is kIntruderId) when set.
+  WorldSystem(const std::vector<ObjectSpec>& objects, TimeNs start, TimeNs period, const IntruderSpec& intruder = {});
   const WorldModel& world() const { return world_; }
 
  private:

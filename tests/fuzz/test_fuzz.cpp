@@ -185,7 +185,7 @@ TEST(Fuzz, HostileSamplesThroughValidationAndTheLogicCrashNothingAndAreCounted) 
   // the systems that read each type, on one simulated clock
   ControllerSystem robot(cell, controller_timing(contracts(), cell),
                          dds::supervisor_timing(contracts(), cell.robot, cell.source_file, true), true, kStart, 1,
-                         contracts().reactions());
+                         contracts().reactions(), contracts().role(ports::kSupervisorStatus.role).period());
   CommanderSystem commander(cell.commander, lunge_timing(contracts(), cell), cell.table_height_m,
                             track_acceptance(contracts(), cell));
   TrackerSystem tracker(cell.tracker, cell.table_height_m, TrackerTiming::from(contracts()));

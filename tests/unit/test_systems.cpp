@@ -87,7 +87,7 @@ TEST(DiscreteEventExecutor, RefusesAMessageInThePastAnUndeclaredAlarmAndATopicOf
 ControllerSystem robot_of(const CellConfig& c, bool watch_track = false) {
   return ControllerSystem(c, controller_timing(contracts(), c),
                           dds::supervisor_timing(contracts(), c.robot, c.source_file, watch_track), watch_track, kStart,
-                          1);
+                          1, {}, contracts().role(ports::kSupervisorStatus.role).period());
 }
 
 TEST(DiscreteEventExecutor, ATransportModelDelaysOrLosesMessagesAndCountsTheLost) {

@@ -97,6 +97,9 @@ CatchScenario catch_scenario(const CellConfig& cell, const CatchTrialSpec& spec)
 
 CatchCell::CatchCell(const CellConfig& cell, const std::string& calibration_dir, const std::string& collage_dir)
     : cell_(cell), collage_dir_(collage_dir) {
+  // The stepped trials measure the catch, alone in the cell: no protective field is carved or
+  // watched (the live cell's supervisor watches it; docs/safety.md)
+  cell_.field.enabled = false;
   const OccupancyGrid grid(cell.occupancy);
   for (const auto& placement : cell.cameras) {
     if (!placement.placed) continue;  // a real camera: nothing to render in a simulated run
@@ -217,7 +220,7 @@ class TrialCell {
         world_({scenario.object}, kStart, spec.timing.truth_period),
         cameras_(cell_, spec.timing.frame_period, trial_cameras(catch_cell, n_cameras_, spec.seed)),
         robot_(cell_, trial_controller(cell_, spec.timing), trial_supervisor(cell_, spec.timing), true, kStart,
-               spec.seed),
+               spec.seed, {}, spec.timing.supervisor_status_period),
         assembler_(cell_, {spec.timing.frame_period, ns_to_ms(spec.timing.joint_state_deadline)}),
         carver_(cell_, {dds::kInfinite, s_to_ns(3600)}, catch_cell.collage_dir()),  // no budget, no map
         tracker_(scenario.tracker, cell_.table_height_m, trial_tracker(spec.timing)),
@@ -263,7 +266,7 @@ class TrialCell {
           std::find_if(cell_.cameras.begin(), cell_.cameras.end(), [&](const auto& p) { return p.id == c.id; }) -
           cell_.cameras.begin());
       ex_.inject(ports::kCameraTable, 0,
-                 CameraTableBuilt{slot, c.measured, std::make_shared<CameraTable>(c.table), "calibration", 0}, kStart,
+                 CameraTableBuilt{slot, c.measured, std::make_shared<CameraTable>(c.table), nullptr, "calibration", 0}, kStart,
                  kStart);
     }
   }

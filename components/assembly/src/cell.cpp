@@ -22,12 +22,17 @@ std::vector<std::unique_ptr<systems::System>> make_systems(const std::string& na
                                                            const dds::RunContext& run, TimeNs start) {
   std::vector<std::unique_ptr<systems::System>> s;
   const CellConfig& cell = run.cell;
-  if (name == "robot")
+  if (name == "robot") {
+    // the protective field is watched while the robot follows a track (the catch): the
+    // procedures move an arm alone in a cell with no calibration or collage yet to see it by
+    const bool watch_field = run.robot_follows_track && cell.field.enabled;
     s.push_back(std::make_unique<ControllerSystem>(
         cell, controller_timing(contracts, cell),
-        dds::supervisor_timing(contracts, cell.robot, cell.source_file, run.robot_follows_track),
+        dds::supervisor_timing(contracts, cell.robot, cell.source_file, run.robot_follows_track, watch_field),
         run.robot_follows_track, start, cell.render.seed, contracts.reactions(),
-        contracts.role(ports::kSupervisorStatus.role).period()));
+        contracts.role(ports::kSupervisorStatus.role).period(),
+        watch_field ? std::optional<FieldWatch>(field_watch(contracts, cell, run.calibration_dir)) : std::nullopt));
+  }
   if (name == "tracker")
     s.push_back(std::make_unique<TrackerSystem>(cell.tracker, cell.table_height_m, TrackerTiming::from(contracts)));
   if (name == "commander")
@@ -36,7 +41,8 @@ std::vector<std::unique_ptr<systems::System>> make_systems(const std::string& na
                                           track_acceptance(contracts, cell)));
   if (name == "world")
     s.push_back(
-        std::make_unique<WorldSystem>(cell.objects, run.run_start, contracts.role(ports::kSimTruth.role).period()));
+        std::make_unique<WorldSystem>(cell.objects, run.run_start, contracts.role(ports::kSimTruth.role).period(),
+                                      cell.intruder));
   if (name == "cameras") {
     CameraArraySystem::Options o;
     o.camera_ids = run.camera_ids;

@@ -69,6 +69,17 @@ class Reader {
 
 }  // namespace
 
+OccupancyConfig CellConfig::field_grid() const {
+  OccupancyConfig g = occupancy;
+  g.voxel_m = field.voxel_m;
+  g.bounds_min = field.bounds_min;
+  g.bounds_max = field.bounds_max;
+  g.min_cameras = field.min_cameras;
+  g.robot_margin_m = field.robot_margin_m;
+  g.min_detection_voxels = field.min_region_voxels;
+  return g;
+}
+
 const CameraPlacement* CellConfig::camera(int camera_id) const {
   for (const auto& c : cameras)
     if (c.id == camera_id) return &c;
@@ -213,6 +224,61 @@ void read_render_and_robot(const Reader& r, const YAML::Node& root, CellConfig& 
   }
 }
 
+void read_safety(const Reader& r, const YAML::Node& root, CellConfig& c) {
+  c.field.min_cameras = c.occupancy.min_cameras;  // unless given
+  if (const auto n = root["protective_field"]) {
+    r.keys(n, "protective_field",
+           {"enabled", "voxel_m", "bounds_min_m", "bounds_max_m", "min_cameras", "min_region_voxels", "robot_margin_m",
+            "human_speed_m_s"});
+    auto& f = c.field;
+    if (n["enabled"]) {
+      try {
+        f.enabled = n["enabled"].as<bool>();
+      } catch (const YAML::Exception&) {
+        r.fail("protective_field.enabled", YAML::Dump(n["enabled"]), "true or false");
+      }
+    }
+    if (n["voxel_m"]) f.voxel_m = r.num(n["voxel_m"], "protective_field.voxel_m", 0.01, 0.25);
+    if (n["bounds_min_m"]) f.bounds_min = r.vec3(n["bounds_min_m"], "protective_field.bounds_min_m", -10, 10);
+    if (n["bounds_max_m"]) f.bounds_max = r.vec3(n["bounds_max_m"], "protective_field.bounds_max_m", -10, 10);
+    for (int k = 0; k < 3; ++k)
+      if (f.bounds_max[k] <= f.bounds_min[k] + f.voxel_m)
+        r.fail("protective_field.bounds_max_m[" + std::to_string(k) + "]", std::to_string(f.bounds_max[k]),
+               "must exceed bounds_min_m by at least one voxel");
+    const double voxels = ((f.bounds_max - f.bounds_min) / f.voxel_m).prod();
+    if (voxels > 1.0e6)
+      r.fail("protective_field.voxel_m", std::to_string(f.voxel_m),
+             "the field would hold " + std::to_string(static_cast<long>(voxels)) + " voxels; at most 1000000");
+    if (n["min_cameras"]) f.min_cameras = r.integer(n["min_cameras"], "protective_field.min_cameras", 1, 64);
+    if (f.min_cameras > static_cast<int>(c.cameras.size()))
+      r.fail("protective_field.min_cameras", std::to_string(f.min_cameras),
+             "must be at most the number of cameras (" + std::to_string(c.cameras.size()) + ")");
+    if (n["min_region_voxels"])
+      f.min_region_voxels = r.integer(n["min_region_voxels"], "protective_field.min_region_voxels", 1, 1000);
+    if (n["robot_margin_m"]) f.robot_margin_m = r.num(n["robot_margin_m"], "protective_field.robot_margin_m", 0, 0.5);
+    if (f.robot_margin_m < 0.5 * std::sqrt(3.0) * f.voxel_m)
+      r.fail("protective_field.robot_margin_m", std::to_string(f.robot_margin_m),
+             "must be at least half a voxel's diagonal (" + std::to_string(0.5 * std::sqrt(3.0) * f.voxel_m) +
+                 " m): a voxel whose centre is further from the arm may still hold part of it");
+    if (n["human_speed_m_s"]) f.human_speed_m_s = r.num(n["human_speed_m_s"], "protective_field.human_speed_m_s", 0.1, 5);
+  }
+  if (const auto n = root["intruder"]) {
+    r.keys(n, "intruder", {"enter_s", "speed_m_s", "from_m", "to_m", "dwell_s", "radius_m", "length_m", "bottom_z_m"});
+    auto& i = c.intruder;
+    i.set = true;
+    if (n["enter_s"]) i.enter_s = r.num(n["enter_s"], "intruder.enter_s", 0, 3600);
+    if (n["speed_m_s"]) i.speed_m_s = r.num(n["speed_m_s"], "intruder.speed_m_s", 0.01, 5, true);
+    if (n["from_m"]) i.from = r.vec3(n["from_m"], "intruder.from_m", -10, 10);
+    if (n["to_m"]) i.to = r.vec3(n["to_m"], "intruder.to_m", -10, 10);
+    if (n["dwell_s"]) i.dwell_s = r.num(n["dwell_s"], "intruder.dwell_s", 0, 3600);
+    if (n["radius_m"]) i.radius_m = r.num(n["radius_m"], "intruder.radius_m", 0.01, 0.5);
+    if (n["length_m"]) i.length_m = r.num(n["length_m"], "intruder.length_m", 0.05, 2.5);
+    if (n["bottom_z_m"]) i.bottom_z_m = r.num(n["bottom_z_m"], "intruder.bottom_z_m", 0, 2.5);
+    if ((i.to - i.from).head<2>().norm() < 1e-3)
+      r.fail("intruder.to_m", YAML::Dump(n["to_m"]), "must differ from from_m in x or y (it walks in horizontally)");
+  }
+}
+
 void read_pipeline(const Reader& r, const YAML::Node& root, CellConfig& c) {
   if (const auto n = root["occupancy"]) {
     r.keys(n, "occupancy",
@@ -346,12 +412,13 @@ CellConfig load_cell_config(const std::string& path) {
   c.source_file = path;
   r.keys(root, "",
          {"cameras", "objects", "render", "robot", "occupancy", "tracker", "commander", "calibration", "collage",
-          "demo_duration_s", "table_height_m"});
+          "demo_duration_s", "table_height_m", "protective_field", "intruder"});
   read_cameras(r, root, c);
   read_objects(r, root, c);
   read_render_and_robot(r, root, c);
   read_pipeline(r, root, c);
   read_setup(r, root, c);
+  read_safety(r, root, c);
   // the target's size gate from the objects the cell is for (cell_config.hpp)
   double width = 0, height = 0;
   for (const auto& o : c.objects) {

@@ -6,9 +6,10 @@
 
 namespace manyeyes {
 
-OccupancyBuilder::OccupancyBuilder(const OccupancyConfig& config)
+OccupancyBuilder::OccupancyBuilder(const OccupancyConfig& config, std::optional<OccupancyConfig> field)
     : config_(config),
       grid_(config),
+      field_(field ? std::optional<OccupancyGrid>(OccupancyGrid(*field)) : std::nullopt),
       pool_(config.threads > 1 ? std::make_unique<WorkerPool>(config.threads) : nullptr) {}
 
 OccupancyBuilder::~OccupancyBuilder() = default;
@@ -16,16 +17,24 @@ OccupancyBuilder::~OccupancyBuilder() = default;
 int OccupancyBuilder::threads() const { return pool_ ? pool_->threads() : 1; }
 
 void OccupancyBuilder::set_camera(std::size_t slot, const CameraModel& model) {
-  install_camera(slot, model, grid_.build_table(model));
+  install_camera(slot, model, grid_.build_table(model), build_field_table(model));
 }
 
-void OccupancyBuilder::install_camera(std::size_t slot, const CameraModel& model, CameraTable table) {
+void OccupancyBuilder::install_camera(std::size_t slot, const CameraModel& model, CameraTable table,
+                                      CameraTable field_table) {
   if (slot >= models_.size()) models_.resize(slot + 1);
   models_[slot] = model;
   grid_.install(slot, std::move(table));
+  if (field_) {
+    if (field_table.pixel.empty()) field_table = field_->build_table(model);
+    field_->install(slot, std::move(field_table));
+  }
 }
 
-void OccupancyBuilder::remove_camera(std::size_t slot) { grid_.remove_camera(slot); }
+void OccupancyBuilder::remove_camera(std::size_t slot) {
+  grid_.remove_camera(slot);
+  if (field_) field_->remove_camera(slot);
+}
 
 void OccupancyBuilder::set_background(std::size_t slot, cv::Mat background, cv::Mat revealed) {
   if (slot >= backgrounds_.size()) {
@@ -71,7 +80,13 @@ std::vector<std::size_t> OccupancyBuilder::process(const std::vector<const cv::M
     for (std::size_t k = 0; k < todo.size(); ++k) difference(k);
   for (const auto s : todo) masks[s] = &masks_[s];
   grid_.carve(masks, robot, out, pool_.get());
+  used_ = std::move(masks);
   return mismatched;
+}
+
+void OccupancyBuilder::carve_field(const LinkCylinders* robot, CarveResult& out) {
+  if (!field_) throw std::logic_error("OccupancyBuilder::carve_field: the builder has no protective field");
+  field_->carve(used_, robot, out, pool_.get());
 }
 
 }  // namespace manyeyes

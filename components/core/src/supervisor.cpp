@@ -31,6 +31,8 @@ const char* to_string(WatchedInput w) {
       return "joint_state";
     case WatchedInput::kTrack:
       return "tracked_object";
+    case WatchedInput::kField:
+      return "protective_field";
   }
   return "?";
 }
@@ -43,6 +45,8 @@ TimeNs lease_of(const SupervisorTiming& t, WatchedInput input) {
       return t.joint_deadline;
     case WatchedInput::kTrack:
       return t.track_lease;
+    case WatchedInput::kField:
+      return t.field_deadline;
   }
   return 0;
 }
@@ -63,10 +67,11 @@ StopBound stop_bound(const SupervisorTiming& t, double d_m, WatchedInput input, 
   return b;
 }
 
-Supervisor::Supervisor(const SupervisorTiming& timing, double d_m, bool watch_track)
-    : timing_(timing), d_m_(d_m), watch_track_(watch_track) {
+Supervisor::Supervisor(const SupervisorTiming& timing, double d_m, bool watch_track, bool watch_field)
+    : timing_(timing), d_m_(d_m), watch_track_(watch_track), watch_field_(watch_field) {
   if (timing.dc <= 0 || timing.alter_deadline <= 0 || timing.joint_deadline <= 0 || timing.stop_t_acc <= 0 ||
-      (watch_track && (timing.track_deadline <= 0 || timing.track_lease <= 0)))
+      (watch_track && (timing.track_deadline <= 0 || timing.track_lease <= 0)) ||
+      (watch_field && timing.field_deadline <= 0))
     throw std::invalid_argument("Supervisor: Δc, the deadlines, the leases and t_acc must be > 0");
   if (!(d_m > 0)) throw std::invalid_argument("Supervisor: d must be > 0");
 }
@@ -127,6 +132,8 @@ std::optional<Supervisor::Stale> Supervisor::stale_input(TimeNs now) const {
     return Stale{WatchedInput::kJointState, age(last_joint_), timing_.joint_deadline, "lease"};
   if (!last_alter_ || age(last_alter_) > timing_.alter_deadline)
     return Stale{WatchedInput::kAlterStream, age(last_alter_), timing_.alter_deadline, "lease"};
+  if (watch_field_ && (!last_field_ || age(last_field_) > timing_.field_deadline))
+    return Stale{WatchedInput::kField, age(last_field_), timing_.field_deadline, "lease"};
   // a committed lunge may run its last stretch, at most max_blind, without the track: the bowl
   // hides the object (the commitment must end within max_blind of the last fresh measurement)
   const bool blind_ok = committed_until_ >= now && last_fresh_track_ &&

@@ -39,8 +39,39 @@ double SpeedVariation::distance(double t) const {
   return s;
 }
 
-WorldModel::WorldModel(std::vector<ObjectSpec> objects, TimeNs start) : objects_(std::move(objects)), start_(start) {
+double IntruderPath::walk_s() const {
+  return (spec.to - spec.from).head<2>().norm() / spec.speed_m_s;
+}
+
+std::optional<ObjectState> IntruderPath::at(double t) const {
+  const double walk = walk_s();
+  const double in = t - spec.enter_s;
+  if (in < 0 || t > leaves_s()) return std::nullopt;
+  Vec3 from = spec.from, to = spec.to;
+  from.z() = to.z() = spec.bottom_z_m;
+  const Vec3 dir = (to - from) / (to - from).norm();
+  ObjectState s;
+  s.id = kIntruderId;
+  s.radius_m = spec.radius_m;
+  s.height_m = spec.length_m;
+  s.brightness = 185;  // a sleeve, lighter than the floor
+  if (in < walk) {
+    s.position = from + dir * (spec.speed_m_s * in);
+    s.velocity = dir * spec.speed_m_s;
+  } else if (in < walk + spec.dwell_s) {
+    s.position = to;
+  } else {
+    const double back = in - walk - spec.dwell_s;
+    s.position = to - dir * (spec.speed_m_s * back);
+    s.velocity = -dir * spec.speed_m_s;
+  }
+  return s;
+}
+
+WorldModel::WorldModel(std::vector<ObjectSpec> objects, TimeNs start, IntruderSpec intruder)
+    : objects_(std::move(objects)), start_(start) {
   for (const auto& o : objects_) variation_.emplace_back(o.speed_stdev_m_s, o.speed_seed);
+  if (intruder.set) intruder_ = IntruderPath{intruder};
 }
 
 std::vector<ObjectState> WorldModel::at(TimeNs t) const {
@@ -54,6 +85,8 @@ std::vector<ObjectState> WorldModel::at(TimeNs t) const {
     const Vec3 velocity = o.velocity + along * variation_[i].speed(dt);
     out.push_back({static_cast<int>(i), position, velocity, o.radius_m, o.height_m, o.brightness});
   }
+  if (intruder_)
+    if (auto s = intruder_->at(dt)) out.push_back(*s);
   return out;
 }
 

@@ -32,7 +32,7 @@ TimeNs motion_lag_max(const ContractSet& contracts, const RobotConfig& robot) {
 }
 
 SupervisorTiming supervisor_timing(const ContractSet& contracts, const RobotConfig& robot, const std::string& cell_file,
-                                   bool watch_track) {
+                                   bool watch_track, bool watch_field) {
   SupervisorTiming t;
   const auto& alter = contracts.role(ports::kAlterCommand.role);
   const auto& joint = contracts.role(ports::kJointState.role);
@@ -52,15 +52,34 @@ SupervisorTiming supervisor_timing(const ContractSet& contracts, const RobotConf
     throw InputError(cell_file, "robot.stop_t_acc_ms", std::to_string(robot.stop_t_acc_ms),
                      "at least one Alter period Δc (" + std::to_string(ns_to_ms(t.dc)) + " ms)");
   // resuming takes every watched input fresh for its longest lease: one whole lease of good data
-  t.resume_after = std::max({t.alter_deadline, t.joint_deadline, watch_track ? t.track_lease : TimeNs(0)});
+  const auto& field = contracts.role(ports::kProtectiveField.role);
+  t.field_deadline = ms_to_ns(field.reader.lease_ms);
+  t.resume_after = std::max({t.alter_deadline, t.joint_deadline, watch_track ? t.track_lease : TimeNs(0),
+                             watch_field ? t.field_deadline : TimeNs(0)});
   t.protective_clear = s_to_ns(robot.protective_clear_s);
   t.max_blind = s_to_ns(robot.max_blind_s);
-  for (const auto* c : {&alter, &joint, &track})
+  for (const auto* c : {&alter, &joint, &track, &field})
     if (!(c->reader.deadline_ms < kInfinite) || !(c->reader.lease_ms < kInfinite))
       throw InputError(contracts.file(), c->reader.profile,
                        "deadline " + std::to_string(c->reader.deadline_ms) + " ms, lease " +
                            std::to_string(c->reader.lease_ms) + " ms",
                        "the robot's supervisor watches this input: both must be finite");
+  return t;
+}
+
+SeparationTiming separation_timing(const ContractSet& contracts, const RobotConfig& robot, const std::string& cell_file) {
+  const SupervisorTiming sup = supervisor_timing(contracts, robot, cell_file, false);
+  SeparationTiming t;
+  t.frame_period = contracts.role(ports::kCameraFrame.role).period();
+  const double budget = contracts.role(ports::kProtectiveField.role).reader.latency_budget_ms;
+  if (!(budget < kInfinite))
+    throw InputError(contracts.file(), contracts.role(ports::kProtectiveField.role).reader.profile, "latency budget infinite",
+                     "the separation distance counts capture to the field at the robot: it must be finite");
+  t.field_budget = ms_to_ns(budget);
+  t.dc = sup.dc;
+  t.motion_lag_max = sup.motion_lag_max;
+  t.stop_t_acc = sup.stop_t_acc;
+  t.joint_period = contracts.role(ports::kJointState.role).period();
   return t;
 }
 

@@ -130,6 +130,35 @@ struct CommanderConfig {
   double max_impact_sigma_m = 0.05;
 };
 
+// A simulated intruder (world_model.hpp): an arm-sized body, upright, that comes in from
+// `from` towards `to` at `speed`, stays `dwell_s`, and goes back out the same way. The
+// occupancy builder sees it like anything else; nothing in the pipeline is told of it.
+struct IntruderSpec {
+  bool set = false;
+  double enter_s = 2.5;            // seconds after the world's start it leaves `from`
+  double speed_m_s = 1.6;          // ISO/TS 15066's approach speed of a person
+  Vec3 from = Vec3(0.9, -1.6, 0);  // base centre, outside the protective field (x, y; z below)
+  Vec3 to = Vec3(0.9, -0.7, 0);    // where it stops (x, y)
+  double dwell_s = 1.0;
+  double radius_m = 0.05;   // a forearm and hand
+  double length_m = 0.45;
+  double bottom_z_m = 0.25;  // its lowest point above the table plane
+};
+
+// The protective field (separation.hpp, docs/safety.md): a coarse visual hull of the whole
+// cell, carved from the same difference images as the occupancy grid, in which the robot's
+// supervisor measures how close anything that is neither the arm nor a part comes to the arm.
+struct ProtectiveFieldConfig {
+  bool enabled = true;
+  double voxel_m = 0.05;
+  Vec3 bounds_min = Vec3(-0.8, -1.4, 0.0);
+  Vec3 bounds_max = Vec3(2.0, 1.4, 1.0);
+  int min_cameras = 3;
+  int min_region_voxels = 2;
+  double robot_margin_m = 0.09;  // field voxels this close to a link are the arm (>= half a voxel diagonal)
+  double human_speed_m_s = 1.6;  // ISO/TS 15066 speed and separation monitoring, v_h
+};
+
 struct CellConfig {
   std::string source_file;
   std::vector<CameraPlacement> cameras;
@@ -141,9 +170,13 @@ struct CellConfig {
   CommanderConfig commander;
   CalibrationConfig calibration;
   CollageConfig collage;
+  ProtectiveFieldConfig field;
+  IntruderSpec intruder;
   double demo_duration_s = 7.0;
   double table_height_m = 0.0;
 
+  // The protective field as a grid: its voxels and bounds, the occupancy's other settings.
+  OccupancyConfig field_grid() const;
   // The true models (simulation); throws InputError for a camera without a placement.
   std::vector<CameraModel> camera_models() const;
   CameraModel true_model(int camera_id) const;

@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 
 #include <memory>
+#include <optional>
 
 #include "manyeyes/occupancy_grid.hpp"
 #include "manyeyes/worker_pool.hpp"
@@ -16,7 +17,9 @@ namespace manyeyes {
 
 class OccupancyBuilder {
  public:
-  explicit OccupancyBuilder(const OccupancyConfig& config);
+  // `field`: a second, coarser grid carved from the same masks (the protective field,
+  // CellConfig::field_grid); none when not given.
+  explicit OccupancyBuilder(const OccupancyConfig& config, std::optional<OccupancyConfig> field = std::nullopt);
   ~OccupancyBuilder();
 
   // Once per calibration: the camera's model and its voxel -> pixel look-up table.
@@ -24,7 +27,11 @@ class OccupancyBuilder {
   // The same in two steps, so a live builder builds the table on another thread (const,
   // thread-safe) and only the cheap install waits for the frame-set work.
   CameraTable build_table(const CameraModel& model) const { return grid_.build_table(model); }
-  void install_camera(std::size_t slot, const CameraModel& model, CameraTable table);
+  // the field's table (empty without a field)
+  CameraTable build_field_table(const CameraModel& model) const {
+    return field_ ? field_->build_table(model) : CameraTable{};
+  }
+  void install_camera(std::size_t slot, const CameraModel& model, CameraTable table, CameraTable field_table = {});
   void remove_camera(std::size_t slot);
   // The collage's background and where it was revealed (255); unrevealed pixels abstain.
   // An empty `revealed` means every pixel is known.
@@ -37,17 +44,23 @@ class OccupancyBuilder {
   // skipped and returned.
   std::vector<std::size_t> process(const std::vector<const cv::Mat*>& frames, const LinkCylinders* robot,
                                    CarveResult& out);
+  // The field's carve of the last process()'s masks (after the detections are out: the field
+  // never delays them). Throws std::logic_error without a field.
+  void carve_field(const LinkCylinders* robot, CarveResult& out);
 
   const OccupancyGrid& grid() const { return grid_; }
+  const OccupancyGrid* field() const { return field_ ? &*field_ : nullptr; }
   int threads() const;
 
  private:
   OccupancyConfig config_;
   OccupancyGrid grid_;
+  std::optional<OccupancyGrid> field_;
   std::vector<CameraModel> models_;
   std::vector<cv::Mat> backgrounds_;
   std::vector<cv::Mat> unrevealed_;   // 255 where the collage never saw the background
   std::vector<cv::Mat> masks_;        // reused between frame sets
+  std::vector<const cv::Mat*> used_;  // the last set's masks (nullptr: abstained)
   std::unique_ptr<WorkerPool> pool_;  // occupancy.threads > 1
 };
 

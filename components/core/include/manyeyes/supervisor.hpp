@@ -25,7 +25,7 @@ namespace manyeyes {
 enum class SupervisorState { kRunning, kHolding, kProtectiveStop, kFault };
 const char* to_string(SupervisorState s);
 
-enum class WatchedInput { kAlterStream, kJointState, kTrack };
+enum class WatchedInput { kAlterStream, kJointState, kTrack, kField };
 const char* to_string(WatchedInput w);
 
 // Every figure from the contracts (robot/supervisor_timing in the robot component).
@@ -42,6 +42,7 @@ struct SupervisorTiming {
   TimeNs protective_clear = 0;  // a protective stop's cause clear this long before resuming
   // the longest a committed lunge may run on after its last fresh measurement (robot.max_blind_s)
   TimeNs max_blind = 0;
+  TimeNs field_deadline = 0;  // protective_field lease: without a field this recent, nobody watches the cell
 };
 
 // What an Alter rests on (AlterCommand.basis_ns, committed_until_ns).
@@ -85,7 +86,8 @@ class Supervisor {
  public:
   // watch_track: the robot follows the track (the catch); a procedure that plans its own
   // moves from the joint state (calibration, collage) does not watch it.
-  Supervisor(const SupervisorTiming& timing, double d_m, bool watch_track);
+  // watch_field: the robot moves only while the protective field is fresh (separation.hpp).
+  Supervisor(const SupervisorTiming& timing, double d_m, bool watch_track, bool watch_field = false);
 
   // A commander Alter that passed validation, received at `now`. In running it is applied;
   // otherwise a moving Alter is refused and a zero one held. While the last applied Alter's
@@ -96,6 +98,8 @@ class Supervisor {
   void on_joint_state(TimeNs now);
   // A validated track sample: valid (the tracker holds a track), fresh (a measurement was fused).
   void on_track(bool valid, bool fresh, TimeNs now);
+  // A validated protective field sample (its separation is checked by the robot component).
+  void on_field(TimeNs now) { last_field_ = now; }
   // An intrusion, or an alarm whose reaction is a protective stop; seen again while it lasts.
   void protective_stop(const std::string& cause, TimeNs now);
   // An alarm whose reaction is hold: holds until `until` (the episode's lease).
@@ -125,6 +129,9 @@ class Supervisor {
   long alters_held() const { return held_; }
   double max_stop_step_m() const { return max_stop_step_m_; }
   const SupervisorTiming& timing() const { return timing_; }
+  // The goal's speed over its last step (m/s): the arm's v_r for the separation distance.
+  double goal_speed() const { return last_step_.norm() / ns_to_s(timing_.dc); }
+  bool watches_field() const { return watch_field_; }
 
  private:
   void enter(SupervisorState s, const std::string& cause, TimeNs now);
@@ -132,9 +139,10 @@ class Supervisor {
   SupervisorTiming timing_;
   double d_m_;
   bool watch_track_;
+  bool watch_field_;
   SupervisorState state_ = SupervisorState::kHolding;
   std::string cause_ = "starting: no input seen yet";
-  std::optional<TimeNs> last_alter_, last_joint_, last_track_, last_fresh_track_;
+  std::optional<TimeNs> last_alter_, last_joint_, last_track_, last_fresh_track_, last_field_;
   bool track_valid_ = false;
   std::optional<TimeNs> fresh_since_;  // every input fresh since
   TimeNs protective_last_ = 0, hold_until_ = 0;

@@ -3,6 +3,7 @@
 // cylinder), at a constant speed or one varying smoothly about its mean. Pure: state is a
 // function of time since the run started.
 #include <array>
+#include <optional>
 #include <vector>
 
 #include "manyeyes/cell_config.hpp"
@@ -48,14 +49,29 @@ class SpeedVariation {
   std::array<Term, kTerms> terms_{};
 };
 
+// The intruder's id in SimTruth (after the cell's objects, which count from 0).
+constexpr int kIntruderId = 900;
+
+// Where an intruder (IntruderSpec) is: it appears at `from` at enter_s, walks to `to`, stays
+// dwell_s, walks back and is gone once it is at `from` again. An upright cylinder, as the
+// objects are (position: its lowest point's centre).
+struct IntruderPath {
+  IntruderSpec spec;
+  double walk_s() const;               // from -> to at its speed
+  double leaves_s() const { return spec.enter_s + 2 * walk_s() + spec.dwell_s; }  // gone at `from`
+  std::optional<ObjectState> at(double t_s) const;  // nothing before it enters or after it left
+};
+
 class WorldModel {
  public:
-  WorldModel(std::vector<ObjectSpec> objects, TimeNs start);
+  WorldModel(std::vector<ObjectSpec> objects, TimeNs start, IntruderSpec intruder = {});
   std::vector<ObjectState> at(TimeNs t) const;
   TimeNs start() const { return start_; }
+  const std::optional<IntruderPath>& intruder() const { return intruder_; }
 
  private:
   std::vector<ObjectSpec> objects_;
+  std::optional<IntruderPath> intruder_;
   std::vector<SpeedVariation> variation_;
   TimeNs start_;
 };

@@ -51,6 +51,7 @@ struct TrialTiming {
   // with its Δf (trial_supervisor in catch_trial.cpp)
   SupervisorTiming supervisor;
   TimeNs supervisor_tracking_period = 0;  // the Δq `supervisor` was read at
+  TimeNs supervisor_status_period = 0;    // supervisor_status period
 };
 
 // What every run of an experiment shares: the simulator's cameras (truth, for rendering) and

@@ -86,7 +86,7 @@ inline constexpr AlarmKind kInputStale{"input_stale"};  // robot: a watched inpu
 inline constexpr AlarmKind kProtectiveStop{"protective_stop"};  // robot: the supervisor stopped the arm (intrusion, alarm)
 inline constexpr AlarmKind kRobotFault{"robot_fault"};  // robot: the robot component failed; stopped until restarted
 inline constexpr AlarmKind kResumed{"supervisor_resumed"};  // robot: back to running after an interruption
-inline constexpr AlarmKind kIntrusion{"intrusion"};  // occupancy: a foreign body within the separation distance
+inline constexpr AlarmKind kIntrusion{"intrusion"};  // robot: a foreign body within the separation distance S_p
 inline constexpr AlarmKind kTrackLost{"track_lost"};  // tracker: no measurement for the track's lease
 inline constexpr AlarmKind kRegionRejected{"region_rejected"};  // tracker: a region fails the target's size gate
 inline constexpr AlarmKind kPlanRefused{"plan_refused"};  // commander: a plan longer than its bound

@@ -4,6 +4,7 @@
 // the contract of the input it watches.
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/separation.hpp"
 #include "manyeyes/supervisor.hpp"
 
 namespace manyeyes::dds {
@@ -20,6 +21,10 @@ TimeNs motion_lag_max(const ContractSet& contracts, const RobotConfig& robot);
 // watch_track: whether the supervisor needs the track (the catch) or not (a procedure).
 // `cell_file` is named in errors.
 SupervisorTiming supervisor_timing(const ContractSet& contracts, const RobotConfig& robot, const std::string& cell_file,
-                                   bool watch_track);
+                                   bool watch_track, bool watch_field = false);
+
+// The separation distance's timing (separation.hpp): Δs, the protective field's budget, Δc,
+// Δf_max, t_acc and the joint_state period, from the contracts and the robot's config.
+SeparationTiming separation_timing(const ContractSet& contracts, const RobotConfig& robot, const std::string& cell_file);
 
 }  // namespace manyeyes::dds

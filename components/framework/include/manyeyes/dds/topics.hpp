@@ -22,6 +22,7 @@ inline std::string alarms() { return ports::kAlarm.topic(); }
 inline std::string sim_truth() { return ports::kSimTruth.topic(); }
 inline std::string lamp() { return ports::kLamp.topic(); }
 inline std::string supervisor_status() { return ports::kSupervisorStatus.topic(); }
+inline std::string protective_field() { return ports::kProtectiveField.topic(); }
 
 // Every topic of a cell with this config: what `manyeyes record` records by default.
 inline std::vector<TopicSpec> workcell(const CellConfig& cell) {
@@ -33,7 +34,8 @@ inline std::vector<TopicSpec> workcell(const CellConfig& cell) {
   }
   for (const TopicSpec& s : {spec(ports::kJointState), spec(ports::kAlterCommand), spec(ports::kObjectDetections),
                              spec(ports::kOccupancyMap), spec(ports::kTrackedObject), spec(ports::kAlarm),
-                             spec(ports::kSimTruth), spec(ports::kLamp), spec(ports::kSupervisorStatus)})
+                             spec(ports::kSimTruth), spec(ports::kLamp), spec(ports::kSupervisorStatus),
+                             spec(ports::kProtectiveField)})
     t.push_back(s);
   return t;
 }
