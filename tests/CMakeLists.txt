@@ -17,6 +17,7 @@ add_executable(manyeyes_unit_tests
   unit/test_commander.cpp
   unit/test_tracker.cpp
   unit/test_supervisor.cpp
+  unit/test_separation.cpp
   unit/test_occupancy.cpp
   unit/test_config.cpp
   unit/test_mcap.cpp

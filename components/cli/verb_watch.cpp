@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+
+#include "controller_system.hpp"
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -217,7 +219,8 @@ int cmd_contracts(const Common& c) {
               << "tick" << std::setw(8) << "blend" << std::setw(8) << "Δf_max" << std::setw(10) << "time"
               << std::setw(12) << "distance" << std::setw(10) << "max step\n";
     j["stop_bounds"] = nlohmann::json::array();
-    for (const auto in : {WatchedInput::kAlterStream, WatchedInput::kJointState, WatchedInput::kTrack}) {
+    for (const auto in :
+         {WatchedInput::kAlterStream, WatchedInput::kJointState, WatchedInput::kTrack, WatchedInput::kField}) {
       const StopBound b = stop_bound(st, d, in);
       std::cout << "  " << std::left << std::setw(16) << b.input << std::right << std::setw(7) << ms(b.lease_ms)
                 << " ms" << std::setw(8) << ms(b.tick_ms) << std::setw(8) << ms(b.blend_ms) << std::setw(8)
@@ -232,6 +235,31 @@ int cmd_contracts(const Common& c) {
                                   {"distance_m", b.distance_m},
                                   {"max_step_m", b.max_step_m}});
     }
+    // the protective separation distance at the arm's fastest (ISO/TS 15066; separation.hpp)
+    FieldWatch fw;
+    std::string ray_from = "the calibration in " + c.calibration;
+    try {
+      fw = field_watch(set, cell, c.calibration);
+    } catch (const InputError&) {
+      fw.timing = manyeyes::dds::separation_timing(set, cell.robot, cell.source_file);
+      fw.geometry = {cell.field.voxel_m, cell.field.min_region_voxels, 0, cell.field.human_speed_m_s};
+      ray_from = "no calibration in " + c.calibration + ": e_ray taken as 0";
+    }
+    const double v_max = std::sqrt(3.0) * d / ns_to_s(st.dc);
+    const ProtectiveSeparation sp = protective_separation(fw.timing, fw.geometry, v_max);
+    std::cout << "\nprotective separation distance S_p at the arm's fastest (v_r = " << fixed1(v_max * 1e3)
+              << " mm/s, v_h = " << fixed1(sp.human_speed_m_s * 1e3) << " mm/s; " << ray_from << "):\n"
+              << "  T_r = Δs + field budget + Δc + Δf_max = " << ms(sp.reaction_ms) << " ms, T_s = 2 t_acc = "
+              << ms(sp.stop_ms) << " ms\n"
+              << "  S_h " << fixed1(sp.s_h * 1e3) << " + S_r " << fixed1(sp.s_r * 1e3) << " + S_s " << fixed1(sp.s_s * 1e3)
+              << " + C " << fixed1(sp.c * 1e3) << " + Z_d " << fixed1(sp.z_d * 1e3) << " + Z_r " << fixed1(sp.z_r * 1e3)
+              << " = " << fixed1(sp.total_m * 1e3) << " mm (the supervisor uses the arm's speed at the time)\n";
+    j["protective_separation"] = {{"robot_speed_m_s", sp.robot_speed_m_s}, {"human_speed_m_s", sp.human_speed_m_s},
+                                  {"reaction_ms", sp.reaction_ms},         {"stop_ms", sp.stop_ms},
+                                  {"s_h_m", sp.s_h},                       {"s_r_m", sp.s_r},
+                                  {"s_s_m", sp.s_s},                       {"c_m", sp.c},
+                                  {"z_d_m", sp.z_d},                       {"z_r_m", sp.z_r},
+                                  {"total_m", sp.total_m},                 {"ray_error_m", fw.geometry.ray_error_m}};
     std::cout << "contracts hold (" << c.qos << ")\n";
   } else {
     std::cerr << "contracts refused (" << violations.size() << " violation(s)):\n";
@@ -268,7 +296,9 @@ Verb add_snapshot(CLI::App& app, Common& common) {
 Verb add_contracts(CLI::App& app, Common& common) {
   auto* contracts = app.add_subcommand("contracts", "check the timing contracts and print them as a table");
   add_common(contracts, common, true);
-  contracts->add_option("--json", common.json, "write the contract table, the alarm reactions and the stop bounds here");
+  add_cell_state(contracts, common);  // the calibration: its ray error is part of S_p
+  contracts->add_option("--json", common.json,
+                        "write the contract table, the alarm reactions, the stop bounds and S_p here");
   return {contracts, [](const Common& c) { return cmd_contracts(c); }};
 }
 

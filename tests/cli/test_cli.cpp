@@ -150,13 +150,23 @@ TEST(Cli, ContractsTableAsJson) {
   // every alarm kind's reaction, and the supervisor's stop bound for each input it watches
   EXPECT_EQ(j["reactions"].size(), std::size(manyeyes::dds::alarm_kind::kAll));
   EXPECT_EQ(j["reactions"]["intrusion"], "protective_stop");
-  ASSERT_EQ(j["stop_bounds"].size(), 3u);
+  ASSERT_EQ(j["stop_bounds"].size(), 4u);  // alter_command, joint_state, tracked_object, protective_field
   for (const auto& b : j["stop_bounds"]) {
     EXPECT_DOUBLE_EQ(b["bound_ms"].get<double>(), b["lease_ms"].get<double>() + b["tick_ms"].get<double>() +
                                                        b["blend_ms"].get<double>() + b["motion_lag_max_ms"].get<double>())
         << b.dump();
     EXPECT_DOUBLE_EQ(b["max_step_m"].get<double>(), 0.002);
   }
+  // S_p at the arm's fastest, its terms from the contract chain: T_r = Δs + the field's budget
+  // + Δc + Δf_max, T_s = 2 t_acc, v_h = 1.6 m/s
+  const auto& sp = j["protective_separation"];
+  const double tr = 100.0 / 3 + j["roles"]["protective_field"]["latency_budget_ms"].get<double>() + 4 + 138;
+  EXPECT_NEAR(sp["reaction_ms"].get<double>(), tr, 1e-3) << sp.dump();
+  EXPECT_NEAR(sp["s_h_m"].get<double>(), 1.6 * (tr + sp["stop_ms"].get<double>()) / 1e3, 1e-9) << sp.dump();
+  EXPECT_NEAR(sp["total_m"].get<double>(),
+              sp["s_h_m"].get<double>() + sp["s_r_m"].get<double>() + sp["s_s_m"].get<double>() +
+                  sp["c_m"].get<double>() + sp["z_d_m"].get<double>() + sp["z_r_m"].get<double>(),
+              1e-9);
 }
 
 // A reaction that is not one, or a kind without one, is refused when the contracts load.
@@ -410,6 +420,39 @@ TEST_P(KillComponent, TheSupervisorBringsTheToolToRestWithinTheBound) {
   EXPECT_TRUE(s["within_bound"].get<bool>()) << s.dump(1);
 }
 
+// A simulated intruder walks in at the ISO approach speed on seeded paths: the protective field
+// sees it, the robot's supervisor stops within what S_p was computed for (T_r + T_s from the
+// moment the truth came within S_p), and the cell resumes once it has gone.
+TEST(Cli, TheIntruderDemoStopsTheRobotWithinWhatTheSeparationDistanceAllows) {
+  const auto out = tmp("intruder");
+  fs::remove_all(out);
+  const int runs = 2;  // the acceptance's 10 are in the closing note; two paths here (+y and +x)
+  const auto r = run_cli("demo --intruder --runs " + std::to_string(runs) + common(157) + " --out " + out +
+                             " --json " + out + "/r.json",
+                         "intruder");
+  const auto j = load_json(out + "/r.json");
+  ASSERT_TRUE(j.contains("safety") && j["safety"].contains("intrusion")) << r.out << r.err;
+  const auto& in = j["safety"]["intrusion"];
+  ASSERT_EQ(in["runs"].size(), static_cast<std::size_t>(runs)) << r.out;
+  for (const auto& run : in["runs"]) {
+    ASSERT_TRUE(run["came_within_required"].get<bool>()) << "the intruder never came within S_p\n" << run.dump(1);
+    ASSERT_GE(run["protective_stops"].get<long>(), 1) << run.dump(1) << "\n" << r.out;
+    const auto& sp = run["required_separation_m"];
+    EXPECT_NEAR(sp["total_m"].get<double>(),
+                sp["s_h_m"].get<double>() + sp["s_r_m"].get<double>() + sp["s_s_m"].get<double>() +
+                    sp["c_m"].get<double>() + sp["z_d_m"].get<double>() + sp["z_r_m"].get<double>(),
+                1e-9);
+    EXPECT_DOUBLE_EQ(sp["human_speed_m_s"].get<double>(), 1.6);
+    EXPECT_LE(run["at_rest_after_ms"].get<double>(), run["bound_ms"].get<double>()) << run.dump(1);
+    EXPECT_GT(run["min_separation_m"].get<double>(), 0) << run.dump(1);
+    EXPECT_TRUE(run["stopped_in_time"].get<bool>()) << run.dump(1);
+    ASSERT_FALSE(run["resumed_at_s"].is_null()) << "the cell never resumed after the intruder left\n" << run.dump(1);
+    EXPECT_GE(run["resumed_after_clear_s"].get<double>(), 0) << run.dump(1);
+  }
+  EXPECT_EQ(in["stopped_in_time"].get<int>(), runs);
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+}
+
 INSTANTIATE_TEST_SUITE_P(Cli, KillComponent,
                          ::testing::Values(std::make_pair("occupancy", 154), std::make_pair("tracker", 155),
                                            std::make_pair("commander", 156)),
@@ -422,6 +465,12 @@ TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("caught:            YES"), std::string::npos) << r.out;
   const auto j = load_json(out + "/r.json");
+  // the protective field was watched and nothing in it was taken for an intruder
+  const auto& field = j["components"]["robot"]["component"]["protective_field"];
+  ASSERT_TRUE(field.is_object()) << j["components"]["robot"]["component"].dump(1);
+  EXPECT_GT(field["fields_seen"].get<long>(), 0);
+  EXPECT_EQ(field["fields_intruded"].get<long>(), 0) << field.dump(1);
+  EXPECT_FALSE(j["alarms"].contains("intrusion")) << j["alarms"].dump();
   for (const char* key :
        {"caught", "lunge_error_mm", "lags_ms", "topics", "alarms", "alarms_steady_state", "alarms_by_topic",
         "alarm_episodes", "per_minute", "rss_mb", "components", "map_file", "report_file",

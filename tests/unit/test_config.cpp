@@ -112,3 +112,27 @@ TEST(CellConfig, BeltVariationAndLungeStepsAreChecked) {
   expect_error("lungesteps", std::string(kCamera) + "commander: {lunge_steps: fewest}\n", "commander.lunge_steps",
                "'eq_3_5' or 'smallest'");
 }
+
+TEST(CellConfig, TheProtectiveFieldAndTheIntruderAreChecked) {
+  const std::string field = std::string(kCamera) + "protective_field: {min_cameras: 1, ";
+  expect_error("field_voxel", field + "voxel_m: 0.001}\n", "protective_field.voxel_m", "must be in [0.01, 0.25]");
+  expect_error("field_bounds", field + "bounds_min_m: [0, 0, 0], bounds_max_m: [1, 0.02, 1]}\n",
+               "protective_field.bounds_max_m[1]", "at least one voxel");
+  expect_error("field_margin", field + "robot_margin_m: 0.01}\n", "protective_field.robot_margin_m",
+               "half a voxel's diagonal");
+  expect_error("field_cameras", std::string(kCamera) + "protective_field: {min_cameras: 2}\n",
+               "protective_field.min_cameras", "at most the number of cameras");
+  expect_error("field_enabled", field + "enabled: maybe}\n", "protective_field.enabled", "true or false");
+  expect_error("intruder_speed", std::string(kCamera) + "intruder: {speed_m_s: 0}\n", "intruder.speed_m_s",
+               "must be in (0.01, 5]");
+  expect_error("intruder_path", std::string(kCamera) + "intruder: {from_m: [1, 1, 0], to_m: [1, 1, 0.5]}\n",
+               "intruder.to_m", "must differ from from_m in x or y");
+  expect_error("intruder_key", std::string(kCamera) + "intruder: {entry_s: 2}\n", "intruder.entry_s", "allowed keys");
+  const CellConfig ok = load_cell_config(
+      write_config("field_ok", std::string(kCamera) + "protective_field: {min_cameras: 1, voxel_m: 0.1}\n"
+                                                      "intruder: {enter_s: 1.5, speed_m_s: 1.0}\n"));
+  EXPECT_DOUBLE_EQ(ok.field_grid().voxel_m, 0.1);
+  EXPECT_EQ(ok.field_grid().min_cameras, 1);
+  EXPECT_TRUE(ok.intruder.set);
+  EXPECT_DOUBLE_EQ(ok.intruder.enter_s, 1.5);
+}

@@ -682,3 +682,90 @@ TEST(TableBuilder, RefusesACameraInfoInconsistentWithItsTopicOrNotACamera) {
     EXPECT_NE(why->find("CameraInfo." + field), std::string::npos) << *why;
   }
 }
+
+// The protective field at the robot: an intruder region within S_p of the arm is a protective
+// stop (alarmed as intrusion, measured against S_p), a part on the table is not, the stop
+// resumes once the field has been clear for protective_clear, and a field that stops coming
+// holds the robot at its lease.
+TEST(ControllerSystem, AnIntruderWithinTheSeparationDistanceIsAProtectiveStopAndAPartIsNot) {
+  const CellConfig c = cell();
+  FieldWatch fw;
+  fw.timing = dds::separation_timing(contracts(), c.robot, c.source_file);
+  fw.geometry = {c.field.voxel_m, c.field.min_region_voxels, 0, c.field.human_speed_m_s};
+  ControllerSystem robot(c, controller_timing(contracts(), c),
+                         dds::supervisor_timing(contracts(), c.robot, c.source_file, false, true), false, kStart, 1, {},
+                         contracts().role(ports::kSupervisorStatus.role).period(), fw);
+  DiscreteEventExecutor ex(kStart);
+  ex.add(robot);
+  const TimeNs dc = contracts().role("alter_command").period();
+  const TimeNs frame = contracts().role("camera_frame").period();
+  const Vec3 tool = robot.controller().kinematics().forward(c.robot.home).position;
+  std::uint64_t seq = 0, frame_index = 0;
+  // zero Alters every Δc, and a field every frame period with the regions `regions()` gives
+  std::vector<std::pair<Vec3, Vec3>> regions;
+  TimeNs t = kStart + dc, next_field = kStart + frame;
+  auto run_for = [&](TimeNs span) {
+    const TimeNs end = t + span;
+    for (; t < end; t += dc) {
+      AlterCommand a;
+      a.sequence_number(++seq);
+      a.stamp_ns(static_cast<unsigned long long>(t));
+      ex.inject(ports::kAlterCommand, 0, a, t, t);
+      if (t >= next_field && next_field > 0) {
+        ObjectDetections f;
+        f.frame_index(++frame_index);
+        f.capture_ns(static_cast<unsigned long long>(t - 5 * kNsPerMs));
+        for (const auto& [lo, hi] : regions) {
+          Detection d;
+          d.bbox_min_m(dds::to_array(lo));
+          d.bbox_max_m(dds::to_array(hi));
+          d.centroid_m(dds::to_array(Vec3(0.5 * (lo + hi))));
+          d.voxels(8);
+          f.detections().push_back(d);
+        }
+        ex.inject(ports::kProtectiveField, 0, f, t - 5 * kNsPerMs, t);
+        next_field += frame;
+      }
+    }
+    ex.run_until(t);
+  };
+  run_for(500 * kNsPerMs);
+  ASSERT_EQ(robot.supervisor().state(), SupervisorState::kRunning) << robot.supervisor().cause();
+  // a part on the table right under the tool
+  regions = {{Vec3(tool.x() - 0.06, tool.y() - 0.06, 0), Vec3(tool.x() + 0.06, tool.y() + 0.06, 0.1)}};
+  run_for(300 * kNsPerMs);
+  EXPECT_EQ(robot.supervisor().state(), SupervisorState::kRunning) << robot.supervisor().cause();
+  EXPECT_EQ(robot.typed_report().fields_intruded, 0);
+  // an arm-sized body 0.3 m beside the tool (S_p at rest is above 0.7 m)
+  const ProtectiveSeparation sp = protective_separation(fw.timing, fw.geometry, 0);
+  ASSERT_GT(sp.total_m, 0.35);
+  regions = {{Vec3(tool.x() - 0.05, tool.y() - 0.40, 0.2), Vec3(tool.x() + 0.05, tool.y() - 0.30, 0.7)}};
+  run_for(100 * kNsPerMs);
+  ASSERT_EQ(robot.supervisor().state(), SupervisorState::kProtectiveStop);
+  EXPECT_NE(robot.supervisor().cause().find("intrusion"), std::string::npos) << robot.supervisor().cause();
+  bool alarmed = false;
+  for (const auto& a : ex.alarm_log())
+    if (a.kind == dds::alarm_kind::kIntrusion.name) {
+      alarmed = true;
+      EXPECT_LT(a.measured, a.contract);
+      EXPECT_NEAR(a.contract, sp.total_m, 0.01);  // the arm at rest: S_p at v_r = 0 (+ the field's 5 ms age)
+    }
+  EXPECT_TRUE(alarmed) << "no intrusion alarm";
+  // it stays for 0.5 s, then leaves: the stop holds for protective_clear after the last sight
+  run_for(500 * kNsPerMs);
+  EXPECT_EQ(robot.supervisor().state(), SupervisorState::kProtectiveStop);
+  regions.clear();
+  run_for(s_to_ns(c.robot.protective_clear_s) - 100 * kNsPerMs);
+  EXPECT_EQ(robot.supervisor().state(), SupervisorState::kProtectiveStop) << "resumed before the cause was clear";
+  run_for(500 * kNsPerMs);
+  EXPECT_EQ(robot.supervisor().state(), SupervisorState::kRunning) << robot.supervisor().cause();
+  const ControllerReport r = robot.typed_report();
+  EXPECT_TRUE(r.field_watched);
+  EXPECT_GT(r.fields_intruded, 0);
+  EXPECT_NEAR(r.min_separation_m, 0.30 - c.robot.geometry.tool_radius_m, 0.05);
+  // the field stops coming: held at its lease
+  next_field = 0;
+  run_for(ms_to_ns(contracts().role("protective_field").reader.lease_ms) + 100 * kNsPerMs);
+  EXPECT_EQ(robot.supervisor().state(), SupervisorState::kHolding);
+  EXPECT_NE(robot.supervisor().cause().find("protective_field"), std::string::npos) << robot.supervisor().cause();
+}

@@ -66,3 +66,31 @@ TEST(Statistics, MeanAndPopulationStdev) {
   EXPECT_EQ(none.mean, 0.0);
   EXPECT_EQ(none.stdev, 0.0);
 }
+
+// The intruder walks in at its speed, stays, walks back out and is gone; before it enters it
+// is nowhere (it is not rendered).
+TEST(WorldModel, TheIntruderComesInStaysAndLeavesTheWayItCame) {
+  IntruderSpec i;
+  i.set = true;
+  i.enter_s = 1.0;
+  i.speed_m_s = 1.6;
+  i.from = Vec3(0.9, -1.7, 0);
+  i.to = Vec3(0.9, -0.9, 0);
+  i.dwell_s = 0.5;
+  i.bottom_z_m = 0.25;
+  const WorldModel w({belt(0, 0)}, 0, i);
+  ASSERT_TRUE(w.intruder().has_value());
+  EXPECT_EQ(w.at(s_to_ns(0.9)).size(), 1u);
+  const auto in = w.at(s_to_ns(1.25));
+  ASSERT_EQ(in.size(), 2u);
+  EXPECT_EQ(in[1].id, kIntruderId);
+  EXPECT_NEAR(in[1].position.y(), -1.7 + 1.6 * 0.25, 1e-9);
+  EXPECT_DOUBLE_EQ(in[1].position.z(), 0.25);
+  EXPECT_NEAR(in[1].velocity.y(), 1.6, 1e-12);
+  const double walk = 0.8 / 1.6;
+  EXPECT_NEAR(w.at(s_to_ns(1.0 + walk + 0.2))[1].position.y(), -0.9, 1e-9);  // staying
+  EXPECT_DOUBLE_EQ(w.at(s_to_ns(1.0 + walk + 0.2))[1].velocity.norm(), 0);
+  EXPECT_NEAR(w.at(s_to_ns(1.0 + walk + 0.5 + 0.25))[1].velocity.y(), -1.6, 1e-12);  // going back
+  EXPECT_NEAR(w.intruder()->leaves_s(), 1.0 + 2 * walk + 0.5, 1e-12);
+  EXPECT_EQ(w.at(s_to_ns(w.intruder()->leaves_s() + 0.01)).size(), 1u);
+}
