@@ -160,7 +160,7 @@ TEST(Cli, ContractsTableAsJson) {
   // S_p at the arm's fastest, its terms from the contract chain: T_r = Δs + the field's budget
   // + Δc + Δf_max, T_s = 2 t_acc, v_h = 1.6 m/s
   const auto& sp = j["protective_separation"];
-  const double tr = 100.0 / 3 + j["roles"]["protective_field"]["latency_budget_ms"].get<double>() + 4 + 138;
+  const double tr = j["roles"]["camera_frame"]["period_ms"].get<double>() + j["roles"]["protective_field"]["latency_budget_ms"].get<double>() + 4 + 138;
   EXPECT_NEAR(sp["reaction_ms"].get<double>(), tr, 1e-3) << sp.dump();
   EXPECT_NEAR(sp["s_h_m"].get<double>(), 1.6 * (tr + sp["stop_ms"].get<double>()) / 1e3, 1e-9) << sp.dump();
   EXPECT_NEAR(sp["total_m"].get<double>(),
