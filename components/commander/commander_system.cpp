@@ -95,8 +95,9 @@ void CommanderSystem::on_track(const TrackedObject& t, TimeNs reception) {
           .range("extent_m" + k, t.extent_m()[i], 0, accept_.max_extent_m, " m");
     }
     for (int i = 0; i < 6; ++i) c.range("covariance[" + std::to_string(7 * i) + "]", t.covariance()[7 * i], 0, 1e6);
-    c.that(t.capture_ns() > 0 && t.capture_ns() <= t.stamp_ns(), "capture_ns",
-           "capture_ns = " + std::to_string(t.capture_ns()) + " is not before stamp_ns = " + std::to_string(t.stamp_ns()));
+    c.that(t.capture_ns() > 0 && t.capture_ns() <= t.stamp_ns(), "capture_ns", [&] {
+      return "capture_ns = " + std::to_string(t.capture_ns()) + " is not before stamp_ns = " + std::to_string(t.stamp_ns());
+    });
   }
   if (!c.ok()) {
     ++tracks_refused_;

@@ -1,5 +1,6 @@
 #include "controller_system.hpp"
 
+#include <filesystem>
 #include <limits>
 #include <sstream>
 
@@ -50,9 +51,13 @@ FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell
   w.geometry.voxel_m = cell.field.voxel_m;
   w.geometry.min_region_voxels = cell.field.min_region_voxels;
   w.geometry.human_speed_m_s = cell.field.human_speed_m_s;
-  // the calibration's ray error at the field's far corner from each camera, the worst camera
+  // the calibration's ray error at the field's far corner from each camera, the worst camera;
+  // a camera without a calibration file is not in the field (the occupancy builder has no
+  // voxel table for it), one whose file is unreadable is an error
   for (const auto& c : cell.cameras) {
-    const CameraCalibration cal = read_calibration_file(calibration_path(calibration_dir, c.id));
+    const std::string path = calibration_path(calibration_dir, c.id);
+    if (!std::filesystem::exists(path)) continue;
+    const CameraCalibration cal = read_calibration_file(path);
     double far = 0;
     for (int corner = 0; corner < 8; ++corner) {
       const Vec3 p((corner & 1) ? cell.field.bounds_max.x() : cell.field.bounds_min.x(),
@@ -161,9 +166,10 @@ void ControllerSystem::on_field(const ObjectDetections& f, TimeNs reception) {
   SampleCheck c("ObjectDetections (protective field)");
   const TimeNs capture = static_cast<TimeNs>(f.capture_ns());
   c.stamp("capture_ns", capture, reception, timing_.dc, timing_.field_deadline);
-  c.that(capture > last_field_capture_, "capture_ns",
-         "capture_ns = " + std::to_string(capture) + " repeats or goes back (the last was " +
-             std::to_string(last_field_capture_) + ")");
+  c.that(capture > last_field_capture_, "capture_ns", [&] {
+    return "capture_ns = " + std::to_string(capture) + " repeats or goes back (the last was " +
+           std::to_string(last_field_capture_) + ")";
+  });
   const Vec3 lo = field.bounds_min - Vec3::Constant(field.voxel_m), hi = field.bounds_max + Vec3::Constant(field.voxel_m);
   for (std::size_t i = 0; i < f.detections().size() && c.ok(); ++i) {
     const auto& d = f.detections()[i];
@@ -227,15 +233,18 @@ void ControllerSystem::on_alter(const AlterCommand& cmd, TimeNs reception) {
   const double d[3] = {cmd.dx_m(), cmd.dy_m(), cmd.dz_m()};
   const double rot[3] = {cmd.rx_rad(), cmd.ry_rad(), cmd.rz_rad()};
   c.finite("d", d, 3).finite("r", rot, 3);
-  c.that(cmd.sequence_number() > last_valid_sequence_, "sequence_number",
-         "sequence_number = " + std::to_string(cmd.sequence_number()) + " repeats or goes back (the last was " +
-             std::to_string(last_valid_sequence_) + ")");
+  c.that(cmd.sequence_number() > last_valid_sequence_, "sequence_number", [&] {
+    return "sequence_number = " + std::to_string(cmd.sequence_number()) + " repeats or goes back (the last was " +
+           std::to_string(last_valid_sequence_) + ")";
+  });
   c.stamp("stamp_ns", static_cast<TimeNs>(cmd.stamp_ns()), reception, timing_.alter_deadline, timing_.alter_max_age);
-  c.that(cmd.basis_ns() <= cmd.stamp_ns(), "basis_ns",
-         "basis_ns = " + std::to_string(cmd.basis_ns()) + " is after the Alter's own stamp " +
-             std::to_string(cmd.stamp_ns()));
-  c.that(cmd.committed_until_ns() == 0 || cmd.committed_until_ns() >= cmd.stamp_ns(), "committed_until_ns",
-         "committed_until_ns = " + std::to_string(cmd.committed_until_ns()) + " is before the Alter's own stamp");
+  c.that(cmd.basis_ns() <= cmd.stamp_ns(), "basis_ns", [&] {
+    return "basis_ns = " + std::to_string(cmd.basis_ns()) + " is after the Alter's own stamp " +
+           std::to_string(cmd.stamp_ns());
+  });
+  c.that(cmd.committed_until_ns() == 0 || cmd.committed_until_ns() >= cmd.stamp_ns(), "committed_until_ns", [&] {
+    return "committed_until_ns = " + std::to_string(cmd.committed_until_ns()) + " is before the Alter's own stamp";
+  });
   if (!c.ok()) {  // the robot never moves on it; the stream is not refreshed by it either
     ++invalid_;
     raise(dds::alarm_kind::kMalformedSample, ports::kAlterCommand.topic(), 0, 0, "refused: " + c.message());

@@ -46,7 +46,7 @@ struct FieldWatch {
   SeparationGeometry geometry;
 };
 // From the contracts, the config and the calibration files in `calibration_dir` (the ray
-// error); throws InputError for an unreadable calibration.
+// error; a camera without one is not in the field); throws InputError for an unreadable one.
 FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell, const std::string& calibration_dir);
 
 // The envelope of the config for Alters every `alter_period`.

@@ -59,7 +59,7 @@ TrackerSystem::TrackerSystem(const TrackerConfig& config, double table_height_m,
           .range(k + "volume_m3", x.volume_m3(), 0, 1e3);
       for (int a = 0; a < 3; ++a)
         c.that(x.bbox_min_m()[a] <= x.bbox_max_m()[a], k + "bbox_max_m",
-               "bbox_max_m[" + std::to_string(a) + "] is below bbox_min_m");
+               [a] { return "bbox_max_m[" + std::to_string(a) + "] is below bbox_min_m"; });
     }
     if (!c.ok()) {
       ++refused_;

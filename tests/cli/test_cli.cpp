@@ -561,7 +561,7 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   const auto c = load_json(out + "/check.json");
   EXPECT_EQ(c["messages"].get<long>(), r["messages"].get<long>());
   EXPECT_EQ(c["statistics_messages"].get<long>(), c["messages"].get<long>());
-  EXPECT_EQ(c["topics"].size(), 21u);  // 6 x (frame, info) + 9 cell topics, the lamp and the supervisor among them
+  EXPECT_EQ(c["topics"].size(), 22u);  // 6 x (frame, info) + 10 cell topics: the lamp, the supervisor, the field among them
   long frames0 = c["topics"]["manyeyes/camera/0/frame"]["messages"].get<long>();
   // against what the camera array says it published: all of them but those written before the
   // recorder matched the camera's writer (at most a liveliness lease's worth of frames)

@@ -183,9 +183,13 @@ TEST(Fuzz, HostileSamplesThroughValidationAndTheLogicCrashNothingAndAreCounted) 
   Hostile h(20261217);
   Tally tally;
   // the systems that read each type, on one simulated clock
+  // the robot watches the protective field too: the hostile detection sets go to it as well
+  FieldWatch field;
+  field.timing = dds::separation_timing(contracts(), cell.robot, cell.source_file);
+  field.geometry = {cell.field.voxel_m, cell.field.min_region_voxels, 0, cell.field.human_speed_m_s};
   ControllerSystem robot(cell, controller_timing(contracts(), cell),
-                         dds::supervisor_timing(contracts(), cell.robot, cell.source_file, true), true, kStart, 1,
-                         contracts().reactions(), contracts().role(ports::kSupervisorStatus.role).period());
+                         dds::supervisor_timing(contracts(), cell.robot, cell.source_file, true, true), true, kStart, 1,
+                         contracts().reactions(), contracts().role(ports::kSupervisorStatus.role).period(), field);
   CommanderSystem commander(cell.commander, lunge_timing(contracts(), cell), cell.table_height_m,
                             track_acceptance(contracts(), cell));
   TrackerSystem tracker(cell.tracker, cell.table_height_m, TrackerTiming::from(contracts()));
@@ -246,7 +250,10 @@ TEST(Fuzz, HostileSamplesThroughValidationAndTheLogicCrashNothingAndAreCounted) 
         d.voxels(static_cast<std::uint32_t>(h.rng() % 1000));
         a.detections().push_back(d);
       }
-      if (roundtrip<ObjectDetectionsPubSubType>(a, b)) ex.inject(ports::kObjectDetections, 0, b, now, now);
+      if (roundtrip<ObjectDetectionsPubSubType>(a, b)) {
+        ex.inject(ports::kObjectDetections, 0, b, now, now);
+        ex.inject(ports::kProtectiveField, 0, b, now, now);
+      }
       ++tally.sent["ObjectDetections"];
     }
     {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 #include <string>
+#include <string_view>
+#include <type_traits>
 
 #include "manyeyes/time.hpp"
 
@@ -13,37 +15,42 @@ class SampleCheck {
  public:
   explicit SampleCheck(std::string type) : type_(std::move(type)) {}
 
-  SampleCheck& range(const std::string& field, double v, double lo, double hi, const char* unit = "") {
+  // Every check costs only its comparison when it passes (it runs on every Alter, at 250 Hz):
+  // the field name is a view and the message is built on failure.
+  SampleCheck& range(std::string_view field, double v, double lo, double hi, const char* unit = "") {
     if (failed_ || (std::isfinite(v) && v >= lo && v <= hi)) return *this;
     std::ostringstream s;
     s << field << " = " << v << unit << ", allowed [" << lo << ", " << hi << "]" << unit;
     return fail(field, s.str());
   }
-  SampleCheck& finite(const std::string& field, const double* v, int n) {
+  SampleCheck& finite(std::string_view field, const double* v, int n) {
     for (int i = 0; i < n && !failed_; ++i)
-      if (!std::isfinite(v[i])) fail(field + "[" + std::to_string(i) + "]", field + "[" + std::to_string(i) + "] is " + std::to_string(v[i]));
+      if (!std::isfinite(v[i])) {
+        const std::string f = std::string(field) + "[" + std::to_string(i) + "]";
+        fail(f, f + " is " + std::to_string(v[i]));
+      }
     return *this;
   }
   // A stamp on the shared clock: at most `max_future` ahead of `now`, at most `max_age` behind.
-  SampleCheck& stamp(const std::string& field, TimeNs stamp, TimeNs now, TimeNs max_future, TimeNs max_age) {
-    if (failed_) return *this;
+  SampleCheck& stamp(std::string_view field, TimeNs stamp, TimeNs now, TimeNs max_future, TimeNs max_age) {
+    if (failed_ || (stamp > 0 && stamp <= now + max_future && now - stamp <= max_age)) return *this;
     std::ostringstream s;
-    if (stamp <= 0) {
+    if (stamp <= 0)
       s << field << " = " << stamp << ": no stamp";
-      return fail(field, s.str());
-    }
-    if (stamp > now + max_future) {
+    else if (stamp > now + max_future)
       s << field << " is " << ns_to_ms(stamp - now) << " ms in the future (at most " << ns_to_ms(max_future) << " ms)";
-      return fail(field, s.str());
-    }
-    if (now - stamp > max_age) {
+    else
       s << field << " is " << ns_to_ms(now - stamp) << " ms old (at most " << ns_to_ms(max_age) << " ms)";
-      return fail(field, s.str());
-    }
+    return fail(field, s.str());
+  }
+  SampleCheck& that(bool ok, std::string_view field, const std::string& what) {
+    if (!failed_ && !ok) fail(field, what);
     return *this;
   }
-  SampleCheck& that(bool ok, const std::string& field, const std::string& what) {
-    if (!failed_ && !ok) fail(field, what);
+  // The same with the message built only when the check fails: `what()` returns it.
+  template <class What, class = std::enable_if_t<std::is_invocable_r_v<std::string, What>>>
+  SampleCheck& that(bool ok, std::string_view field, What&& what) {
+    if (!failed_ && !ok) fail(field, what());
     return *this;
   }
 
@@ -53,9 +60,9 @@ class SampleCheck {
   std::string message() const { return type_ + "." + field_ + ": " + what_; }
 
  private:
-  SampleCheck& fail(const std::string& field, const std::string& what) {
+  SampleCheck& fail(std::string_view field, const std::string& what) {
     failed_ = true;
-    field_ = field;
+    field_ = std::string(field);
     what_ = what;
     return *this;
   }
