@@ -61,8 +61,8 @@ CommanderSystem::CommanderSystem(const CommanderConfig& config, const LungeTimin
                                  const TrackAcceptance& acceptance)
     : System("commander"),
       logic_(config, timing, table_height_m),
-      out_(declare_output(ports::kAlterCommand)),
-      accept_(acceptance) {
+      accept_(acceptance),
+      out_(declare_output(ports::kAlterCommand)) {
   declare_input(ports::kTrackedObject, 0,
                 [this](const TrackedObject& t, const systems::Receipt& r) { on_track(t, r.reception); });
   declare_input(ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) { on_joint_state(js); });
