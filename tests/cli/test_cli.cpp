@@ -516,8 +516,14 @@ TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
   // ms in about one 7 s run in ten (every task late at once, cause outside the pipeline: seen
   // with the clock's sleeps lock-free too), which misses on every endpoint at once (26-66
   // alarms, one short episode): reported in the alarms, not hidden, and not a broken contract.
+  // How many such episodes a run has depends on the machine's load (with one of the two cores
+  // kept busy, 3 of 1-3 ms each in a 7 s run): what a broken contract shows is their time, so
+  // the episodes together may cover at most 5 % of the steady state, none longer than 400 ms.
   const auto& episodes = j["deadline_miss_episodes"];
-  EXPECT_LE(episodes["episodes"].get<long>(), 2) << episodes.dump() << j["alarm_log"].dump(1);
+  const double steady_ms = 1e3 * (j["measured_s"].get<double>() - j["warmup_s"].get<double>());
+  EXPECT_LE(episodes["total_ms"].get<double>(), 0.05 * steady_ms)
+      << "deadline misses covered more than 5 % of the " << steady_ms << " ms of steady state\n"
+      << episodes.dump() << j["alarm_log"].dump(1);
   EXPECT_LE(episodes["longest_ms"].get<double>(), 400.0) << episodes.dump() << j["alarm_log"].dump(1);
   for (const auto& [kind, n] : j["alarms_steady_state"].items())
     EXPECT_LE(n.get<long>(), j["alarms"].value(kind, 0L)) << kind;

@@ -59,6 +59,27 @@ class Reader {
     return Vec3(num(n[0], field + "[0]", lo, hi), num(n[1], field + "[1]", lo, hi), num(n[2], field + "[2]", lo, hi));
   }
 
+  // A grid's voxel size, bounds and camera quorum (the occupancy grid, the protective field).
+  void grid(const YAML::Node& n, const std::string& section, double voxel_lo, double voxel_hi, double max_voxels,
+            std::size_t cameras, double& voxel, Vec3& lo, Vec3& hi, int& min_cameras) const {
+    if (n["voxel_m"]) voxel = num(n["voxel_m"], section + ".voxel_m", voxel_lo, voxel_hi);
+    if (n["bounds_min_m"]) lo = vec3(n["bounds_min_m"], section + ".bounds_min_m", -10, 10);
+    if (n["bounds_max_m"]) hi = vec3(n["bounds_max_m"], section + ".bounds_max_m", -10, 10);
+    for (int k = 0; k < 3; ++k)
+      if (hi[k] <= lo[k] + voxel)
+        fail(section + ".bounds_max_m[" + std::to_string(k) + "]", std::to_string(hi[k]),
+             "must exceed bounds_min_m by at least one voxel");
+    const double voxels = ((hi - lo) / voxel).prod();
+    if (voxels > max_voxels)
+      fail(section + ".voxel_m", std::to_string(voxel),
+           "the grid would hold " + std::to_string(static_cast<long>(voxels)) + " voxels; at most " +
+               std::to_string(static_cast<long>(max_voxels)));
+    if (n["min_cameras"]) min_cameras = integer(n["min_cameras"], section + ".min_cameras", 1, 64);
+    if (min_cameras > static_cast<int>(cameras))
+      fail(section + ".min_cameras", std::to_string(min_cameras),
+           "must be at most the number of cameras (" + std::to_string(cameras) + ")");
+  }
+
   [[noreturn]] void fail(const std::string& field, const std::string& value, const std::string& allowed) const {
     throw InputError(file_, field, value, allowed);
   }
@@ -238,21 +259,8 @@ void read_safety(const Reader& r, const YAML::Node& root, CellConfig& c) {
         r.fail("protective_field.enabled", YAML::Dump(n["enabled"]), "true or false");
       }
     }
-    if (n["voxel_m"]) f.voxel_m = r.num(n["voxel_m"], "protective_field.voxel_m", 0.01, 0.25);
-    if (n["bounds_min_m"]) f.bounds_min = r.vec3(n["bounds_min_m"], "protective_field.bounds_min_m", -10, 10);
-    if (n["bounds_max_m"]) f.bounds_max = r.vec3(n["bounds_max_m"], "protective_field.bounds_max_m", -10, 10);
-    for (int k = 0; k < 3; ++k)
-      if (f.bounds_max[k] <= f.bounds_min[k] + f.voxel_m)
-        r.fail("protective_field.bounds_max_m[" + std::to_string(k) + "]", std::to_string(f.bounds_max[k]),
-               "must exceed bounds_min_m by at least one voxel");
-    const double voxels = ((f.bounds_max - f.bounds_min) / f.voxel_m).prod();
-    if (voxels > 1.0e6)
-      r.fail("protective_field.voxel_m", std::to_string(f.voxel_m),
-             "the field would hold " + std::to_string(static_cast<long>(voxels)) + " voxels; at most 1000000");
-    if (n["min_cameras"]) f.min_cameras = r.integer(n["min_cameras"], "protective_field.min_cameras", 1, 64);
-    if (f.min_cameras > static_cast<int>(c.cameras.size()))
-      r.fail("protective_field.min_cameras", std::to_string(f.min_cameras),
-             "must be at most the number of cameras (" + std::to_string(c.cameras.size()) + ")");
+    r.grid(n, "protective_field", 0.01, 0.25, 1.0e6, c.cameras.size(), f.voxel_m, f.bounds_min, f.bounds_max,
+           f.min_cameras);
     if (n["min_region_voxels"])
       f.min_region_voxels = r.integer(n["min_region_voxels"], "protective_field.min_region_voxels", 1, 1000);
     if (n["robot_margin_m"]) f.robot_margin_m = r.num(n["robot_margin_m"], "protective_field.robot_margin_m", 0, 0.5);
@@ -285,21 +293,7 @@ void read_pipeline(const Reader& r, const YAML::Node& root, CellConfig& c) {
            {"voxel_m", "bounds_min_m", "bounds_max_m", "min_cameras", "diff_threshold", "robot_margin_m",
             "robot_mask_margin_m", "min_detection_voxels", "threads"});
     auto& o = c.occupancy;
-    if (n["voxel_m"]) o.voxel_m = r.num(n["voxel_m"], "occupancy.voxel_m", 0.002, 0.5);
-    if (n["bounds_min_m"]) o.bounds_min = r.vec3(n["bounds_min_m"], "occupancy.bounds_min_m", -10, 10);
-    if (n["bounds_max_m"]) o.bounds_max = r.vec3(n["bounds_max_m"], "occupancy.bounds_max_m", -10, 10);
-    for (int k = 0; k < 3; ++k)
-      if (o.bounds_max[k] <= o.bounds_min[k] + o.voxel_m)
-        r.fail("occupancy.bounds_max_m[" + std::to_string(k) + "]", std::to_string(o.bounds_max[k]),
-               "must exceed bounds_min_m by at least one voxel");
-    const double voxels = ((o.bounds_max - o.bounds_min) / o.voxel_m).prod();
-    if (voxels > 2.0e7)
-      r.fail("occupancy.voxel_m", std::to_string(o.voxel_m),
-             "the grid would hold " + std::to_string(static_cast<long>(voxels)) + " voxels; at most 20000000");
-    if (n["min_cameras"]) o.min_cameras = r.integer(n["min_cameras"], "occupancy.min_cameras", 1, 64);
-    if (o.min_cameras > static_cast<int>(c.cameras.size()))
-      r.fail("occupancy.min_cameras", std::to_string(o.min_cameras),
-             "must be at most the number of cameras (" + std::to_string(c.cameras.size()) + ")");
+    r.grid(n, "occupancy", 0.002, 0.5, 2.0e7, c.cameras.size(), o.voxel_m, o.bounds_min, o.bounds_max, o.min_cameras);
     if (n["diff_threshold"]) o.diff_threshold = r.integer(n["diff_threshold"], "occupancy.diff_threshold", 1, 254);
     if (n["robot_margin_m"]) o.robot_margin_m = r.num(n["robot_margin_m"], "occupancy.robot_margin_m", 0, 0.5);
     if (n["robot_mask_margin_m"])
