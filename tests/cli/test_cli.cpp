@@ -456,7 +456,7 @@ TEST(Cli, TheIntruderDemoStopsTheRobotWithinWhatTheSeparationDistanceAllows) {
 INSTANTIATE_TEST_SUITE_P(Cli, KillComponent,
                          ::testing::Values(std::make_pair("occupancy", 154), std::make_pair("tracker", 155),
                                            std::make_pair("commander", 156)),
-                         [](const auto& info) { return std::string(info.param.first); });
+                         [](const auto& p) { return std::string(p.param.first); });
 
 TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
   const auto out = tmp("inprocess");
@@ -466,10 +466,10 @@ TEST(Cli, InProcessDemoWritesTheDocumentedReport) {
   EXPECT_NE(r.out.find("caught:            YES"), std::string::npos) << r.out;
   const auto j = load_json(out + "/r.json");
   // the protective field was watched and nothing in it was taken for an intruder
-  const auto& field = j["components"]["robot"]["component"]["protective_field"];
-  ASSERT_TRUE(field.is_object()) << j["components"]["robot"]["component"].dump(1);
-  EXPECT_GT(field["fields_seen"].get<long>(), 0);
-  EXPECT_EQ(field["fields_intruded"].get<long>(), 0) << field.dump(1);
+  const auto& watched = j["components"]["robot"]["component"]["protective_field"];
+  ASSERT_TRUE(watched.is_object()) << j["components"]["robot"]["component"].dump(1);
+  EXPECT_GT(watched["fields_seen"].get<long>(), 0);
+  EXPECT_EQ(watched["fields_intruded"].get<long>(), 0) << watched.dump(1);
   EXPECT_FALSE(j["alarms"].contains("intrusion")) << j["alarms"].dump();
   for (const char* key :
        {"caught", "lunge_error_mm", "lags_ms", "topics", "alarms", "alarms_steady_state", "alarms_by_topic",
