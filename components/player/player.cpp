@@ -41,6 +41,12 @@ Player::Player(dds::Node& node, ReplayOptions options) : node_(node), opt_(std::
       notes_.push_back("not republishing " + ch.topic + ": recorded alarms would read as live ones");
       continue;
     }
+    // Alters move a robot: a replay sends them only when asked for by name
+    if (role == "alter_command" && opt_.topics.empty()) {
+      notes_.push_back("not republishing " + ch.topic +
+                       ": recorded Alters would move a live robot (name alter_command or the topic in --topics to)");
+      continue;
+    }
     const dds::TypeInfo* type = nullptr;
     try {
       type = &dds::type_info(schema_names[ch.schema_id]);

@@ -687,6 +687,24 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
             << goal[1] << ") m\n";
   EXPECT_LT(std::hypot(ex, ey), 0.010);
   for (int j = 0; j < 3; ++j) EXPECT_NEAR(s["lunge_target_m"][j].get<double>(), goal[j], 1e-3) << "axis " << j;
+  // Replayed without --topics, the recording's Alters are not sent (they would move a live
+  // robot); named, they are, every one of them
+  const auto plain = run_cli("replay " + out + "/run.mcap --rate 20 --qos " + kQos + " --domain 137 --json " + out +
+                                 "/replay.json",
+                             "record_replay");
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  const auto pj = load_json(out + "/replay.json");
+  EXPECT_FALSE(pj["topics"].contains("manyeyes/robot/alter")) << pj["topics"].dump();
+  EXPECT_TRUE(pj["topics"].contains("manyeyes/robot/joint_state")) << pj["topics"].dump();
+  EXPECT_NE(pj["notes"].dump().find("manyeyes/robot/alter"), std::string::npos) << pj["notes"].dump();
+  const auto named = run_cli("replay " + out + "/run.mcap --rate 20 --topics alter_command --qos " + kQos +
+                                 " --domain 137 --json " + out + "/replay_alter.json",
+                             "record_replay_alter");
+  ASSERT_EQ(named.code, 0) << named.err;
+  const auto nj = load_json(out + "/replay_alter.json");
+  ASSERT_TRUE(nj["topics"].contains("manyeyes/robot/alter")) << nj["topics"].dump();
+  EXPECT_EQ(nj["topics"]["manyeyes/robot/alter"]["sent"].get<long>(),
+            c["topics"]["manyeyes/robot/alter"]["messages"].get<long>());
 }
 
 TEST(Cli, AKilledRecordersFileIsRecovered) {
