@@ -26,9 +26,9 @@
 #include "bench.hpp"
 #include "catch_experiment.hpp"
 #include "common.hpp"
+#include "controller_system.hpp"
 #include "evaluator.hpp"
 #include "live_trial.hpp"
-#include "controller_system.hpp"
 #include "manyeyes/assembly/cell.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/conversions.hpp"
@@ -349,8 +349,8 @@ void report_stale_stop(nlohmann::json& report, const Evaluator& eval, const dds:
   // what may still be in flight when the process dies: the watched input's transport (its
   // latency budget), and for the occupancy builder a detection set the tracker fuses at its
   // next tick (Δq)
-  const std::string role = ckill.feeds == WatchedInput::kAlterStream ? ports::kAlterCommand.role
-                                                                     : ports::kTrackedObject.role;
+  const std::string role =
+      ckill.feeds == WatchedInput::kAlterStream ? ports::kAlterCommand.role : ports::kTrackedObject.role;
   TimeNs upstream = ms_to_ns(contracts.role(role).reader.latency_budget_ms);
   if (ckill.name == "occupancy") upstream += contracts.role(ports::kTrackedObject.role).period();
   const StopBound b = stop_bound(dds::supervisor_timing(contracts, run.cell.robot, run.cell.source_file, true),
@@ -360,7 +360,8 @@ void report_stale_stop(nlohmann::json& report, const Evaluator& eval, const dds:
   s["bound_ms"] = b.time_ms;
   s["bound_distance_m"] = b.distance_m;
   s["d_m"] = b.max_step_m;
-  s["within_bound"] = s["at_rest_after_ms"].get<double>() <= b.time_ms && s["max_step_m"].get<double>() <= b.max_step_m * (1 + 1e-9);
+  s["within_bound"] =
+      s["at_rest_after_ms"].get<double>() <= b.time_ms && s["max_step_m"].get<double>() <= b.max_step_m * (1 + 1e-9);
   report["safety"]["stale_stop"] = s;
 }
 
@@ -476,7 +477,8 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   if (intruder && processes)
     throw InputError("--intruder", "value", "with --processes", "runs in one process (leave out --processes)");
   if (intruder && !run.cell.field.enabled)
-    throw InputError(c.config, "protective_field.enabled", "false", "true: the intruder demo measures the field's stop");
+    throw InputError(c.config, "protective_field.enabled", "false",
+                     "true: the intruder demo measures the field's stop");
   if (!intruder && runs != 1) throw InputError("--runs", "value", std::to_string(runs), "1 without --intruder");
   fs::create_directories(run.run_dir);
   const nlohmann::json setup = ensure_cell_state(c, contracts);
@@ -489,8 +491,8 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
     write_json(c.json, report);
     print_summary(report, std::cout);
     std::cout << "run report: " << report["report_file"].get<std::string>() << "\n";
-    std::cout << "final map:  " << (report["map_file"].is_null() ? "(no map received)" : report["map_file"].get<std::string>())
-              << "\n";
+    std::cout << "final map:  "
+              << (report["map_file"].is_null() ? "(no map received)" : report["map_file"].get<std::string>()) << "\n";
     if (!report["caught"].get<bool>()) {
       std::cout << "the object was NOT caught\n";
       return 3;

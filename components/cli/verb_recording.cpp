@@ -82,9 +82,10 @@ Verb add_replay(CLI::App& app, Common&) {
   replay->add_flag("--loop", rep.loop, "start again at the end, until Ctrl-C");
   replay->add_flag("--as-recorded", rep.as_recorded,
                    "send payloads byte for byte, without moving their stamps to the replay's present");
-  replay->add_option("--topics", rep.topics,
-                     "topics or roles to replay (default: all recorded but the alarms and alter_command, which "
-                     "would move a live robot: name it to replay it)")
+  replay
+      ->add_option("--topics", rep.topics,
+                   "topics or roles to replay (default: all recorded but the alarms and alter_command, which "
+                   "would move a live robot: name it to replay it)")
       ->delimiter(',');
   replay->add_flag("--stepped", rep.stepped,
                    "no DDS: drive the pipeline's logic from the recording on a simulated clock (deterministic)");

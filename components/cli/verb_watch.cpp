@@ -5,7 +5,6 @@
 
 #include <CLI/CLI.hpp>
 
-#include "controller_system.hpp"
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -18,20 +17,21 @@
 #include <iostream>
 #include <optional>
 #include <thread>
+#include "controller_system.hpp"
 
 #include <fastdds/dds/log/Log.hpp>
 
 #include "OccupancyMapPubSubTypes.h"
+#include "SupervisorStatusPubSubTypes.h"
 #include "bench.hpp"
 #include "catch_experiment.hpp"
 #include "common.hpp"
 #include "evaluator.hpp"
 #include "live_trial.hpp"
 #include "manyeyes/assembly/cell.hpp"
-#include "SupervisorStatusPubSubTypes.h"
 #include "manyeyes/dds/contracts.hpp"
-#include "manyeyes/dds/robot_limits.hpp"
 #include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/dds/robot_limits.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/json_out.hpp"
 #include "manyeyes/storage/mcap.hpp"
@@ -212,9 +212,9 @@ int cmd_contracts(const Common& c) {
     const CellConfig cell = load_cell_config(c.config);
     const double d = manyeyes::dds::alter_step(set, cell);
     const SupervisorTiming st = manyeyes::dds::supervisor_timing(set, cell.robot, cell.source_file, true);
-    std::cout << "\nstop bounds (a stale input to the tool at rest; d = " << fixed1(d * 1e3) << " mm, Δc = "
-              << ms(ns_to_ms(st.dc)) << " ms, Δf_max = " << ms(ns_to_ms(st.motion_lag_max)) << " ms, stop blend 2 t_acc = "
-              << ms(ns_to_ms(2 * st.stop_t_acc)) << " ms):\n";
+    std::cout << "\nstop bounds (a stale input to the tool at rest; d = " << fixed1(d * 1e3)
+              << " mm, Δc = " << ms(ns_to_ms(st.dc)) << " ms, Δf_max = " << ms(ns_to_ms(st.motion_lag_max))
+              << " ms, stop blend 2 t_acc = " << ms(ns_to_ms(2 * st.stop_t_acc)) << " ms):\n";
     std::cout << "  " << std::left << std::setw(16) << "input" << std::right << std::setw(10) << "lease" << std::setw(8)
               << "tick" << std::setw(8) << "blend" << std::setw(8) << "Δf_max" << std::setw(10) << "time"
               << std::setw(12) << "distance" << std::setw(10) << "max step\n";
@@ -249,17 +249,14 @@ int cmd_contracts(const Common& c) {
     const ProtectiveSeparation sp = protective_separation(fw.timing, fw.geometry, v_max);
     std::cout << "\nprotective separation distance S_p at the arm's fastest (v_r = " << fixed1(v_max * 1e3)
               << " mm/s, v_h = " << fixed1(sp.human_speed_m_s * 1e3) << " mm/s; " << ray_from << "):\n"
-              << "  T_r = Δs + field budget + Δc + Δf_max = " << ms(sp.reaction_ms) << " ms, T_s = 2 t_acc = "
-              << ms(sp.stop_ms) << " ms\n"
-              << "  S_h " << fixed1(sp.s_h * 1e3) << " + S_r " << fixed1(sp.s_r * 1e3) << " + S_s " << fixed1(sp.s_s * 1e3)
-              << " + C " << fixed1(sp.c * 1e3) << " + Z_d " << fixed1(sp.z_d * 1e3) << " + Z_r " << fixed1(sp.z_r * 1e3)
-              << " = " << fixed1(sp.total_m * 1e3) << " mm (the supervisor uses the arm's speed at the time)\n";
-    j["protective_separation"] = {{"robot_speed_m_s", sp.robot_speed_m_s}, {"human_speed_m_s", sp.human_speed_m_s},
-                                  {"reaction_ms", sp.reaction_ms},         {"stop_ms", sp.stop_ms},
-                                  {"s_h_m", sp.s_h},                       {"s_r_m", sp.s_r},
-                                  {"s_s_m", sp.s_s},                       {"c_m", sp.c},
-                                  {"z_d_m", sp.z_d},                       {"z_r_m", sp.z_r},
-                                  {"total_m", sp.total_m},                 {"ray_error_m", fw.geometry.ray_error_m}};
+              << "  T_r = Δs + field budget + Δc + Δf_max = " << ms(sp.reaction_ms)
+              << " ms, T_s = 2 t_acc = " << ms(sp.stop_ms) << " ms\n"
+              << "  S_h " << fixed1(sp.s_h * 1e3) << " + S_r " << fixed1(sp.s_r * 1e3) << " + S_s "
+              << fixed1(sp.s_s * 1e3) << " + C " << fixed1(sp.c * 1e3) << " + Z_d " << fixed1(sp.z_d * 1e3) << " + Z_r "
+              << fixed1(sp.z_r * 1e3) << " = " << fixed1(sp.total_m * 1e3)
+              << " mm (the supervisor uses the arm's speed at the time)\n";
+    j["protective_separation"] = manyeyes::dds::separation_json(sp);
+    j["protective_separation"]["ray_error_m"] = fw.geometry.ray_error_m;
     std::cout << "contracts hold (" << c.qos << ")\n";
   } else {
     std::cerr << "contracts refused (" << violations.size() << " violation(s)):\n";

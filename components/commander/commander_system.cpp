@@ -89,14 +89,14 @@ void CommanderSystem::on_track(const TrackedObject& t, TimeNs reception) {
     const double margin = 0.1;  // a track may run a little past the grid's edge as the object leaves
     for (int i = 0; i < 3; ++i) {
       const std::string k = "[" + std::to_string(i) + "]";
-      c.range("position_m" + k, t.position_m()[i], accept_.bounds_min[i] - margin, accept_.bounds_max[i] + margin,
-              " m")
+      c.range("position_m" + k, t.position_m()[i], accept_.bounds_min[i] - margin, accept_.bounds_max[i] + margin, " m")
           .range("velocity_m_s" + k, t.velocity_m_s()[i], -accept_.max_speed_m_s, accept_.max_speed_m_s, " m/s")
           .range("extent_m" + k, t.extent_m()[i], 0, accept_.max_extent_m, " m");
     }
     for (int i = 0; i < 6; ++i) c.range("covariance[" + std::to_string(7 * i) + "]", t.covariance()[7 * i], 0, 1e6);
     c.that(t.capture_ns() > 0 && t.capture_ns() <= t.stamp_ns(), "capture_ns", [&] {
-      return "capture_ns = " + std::to_string(t.capture_ns()) + " is not before stamp_ns = " + std::to_string(t.stamp_ns());
+      return "capture_ns = " + std::to_string(t.capture_ns()) +
+             " is not before stamp_ns = " + std::to_string(t.stamp_ns());
     });
   }
   if (!c.ok()) {

@@ -1,21 +1,22 @@
 #include "evaluator.hpp"
 
 #include <algorithm>
-#include <limits>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <sys/resource.h>
 #include <unistd.h>
 
 #include "manyeyes/dds/conversions.hpp"
-#include "manyeyes/world_model.hpp"
+#include "manyeyes/dds/robot_limits.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/platform.hpp"
 #include "manyeyes/statistics.hpp"
 #include "manyeyes/timing_model.hpp"
+#include "manyeyes/world_model.hpp"
 
 namespace manyeyes {
 
@@ -601,10 +602,11 @@ nlohmann::json Evaluator::supervisor_report() const {
   j["stop_max_step_m"] = s.stop_max_step_m();
   j["changes"] = nlohmann::json::array();
   for (const auto& c : supervisor_changes_)
-    j["changes"].push_back({{"at_s", c.since_ns() ? nlohmann::json(ns_to_s(static_cast<TimeNs>(c.since_ns()) - run_.run_start))
-                                                  : nlohmann::json(nullptr)},
-                            {"state", c.state()},
-                            {"cause", c.cause()}});
+    j["changes"].push_back(
+        {{"at_s", c.since_ns() ? nlohmann::json(ns_to_s(static_cast<TimeNs>(c.since_ns()) - run_.run_start))
+                               : nlohmann::json(nullptr)},
+         {"state", c.state()},
+         {"cause", c.cause()}});
   return j;
 }
 
@@ -654,8 +656,9 @@ nlohmann::json Evaluator::stale_stop(TimeNs killed_at) const {
     if (t >= killed_at) longest = std::max(longest, step);
   j["max_step_m"] = longest;
   // after the stop began, the goal moved only by the stop itself
-  j["goal_moved_after_stop_m"] =
-      at_stop && !tool_log_.empty() ? nlohmann::json((tool_log_.back().goal - at_stop->goal).norm()) : nlohmann::json(nullptr);
+  j["goal_moved_after_stop_m"] = at_stop && !tool_log_.empty()
+                                     ? nlohmann::json((tool_log_.back().goal - at_stop->goal).norm())
+                                     : nlohmann::json(nullptr);
   j["alters_refused"] = supervisor_last_ ? supervisor_last_->alters_refused() : 0;
   return j;
 }
@@ -699,21 +702,12 @@ nlohmann::json Evaluator::intrusion_report(const SeparationTiming& timing, const
   }
   j["min_separation_m"] = min_sep;
   j["min_separation_link"] = nearest_link + 1;
-  j["min_separation_while_moving_m"] = std::isinf(min_sep_moving) ? nlohmann::json(nullptr) : nlohmann::json(min_sep_moving);
+  j["min_separation_while_moving_m"] =
+      std::isinf(min_sep_moving) ? nlohmann::json(nullptr) : nlohmann::json(min_sep_moving);
   j["came_within_required"] = t_in.has_value();
   if (!t_in) return j;
   j["within_required_at_s"] = rel(*t_in);
-  j["required_separation_m"] = {{"total_m", at_in.total_m},
-                                {"s_h_m", at_in.s_h},
-                                {"s_r_m", at_in.s_r},
-                                {"s_s_m", at_in.s_s},
-                                {"c_m", at_in.c},
-                                {"z_d_m", at_in.z_d},
-                                {"z_r_m", at_in.z_r},
-                                {"human_speed_m_s", at_in.human_speed_m_s},
-                                {"robot_speed_m_s", at_in.robot_speed_m_s},
-                                {"reaction_ms", at_in.reaction_ms},
-                                {"stop_ms", at_in.stop_ms}};
+  j["required_separation_m"] = dds::separation_json(at_in);
   // the supervisor's protective stops from the intruder's entry on
   const SupervisorStatus* stop = nullptr;
   const SupervisorStatus* resumed = nullptr;

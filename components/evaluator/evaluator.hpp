@@ -123,11 +123,11 @@ class Evaluator final : public dds::Component {
     TimeNs stamp;
     Cylinder body;
   };
-  std::vector<IntruderSample> intruder_log_;              // the intruder's truth (bounded: kMaxLog)
+  std::vector<IntruderSample> intruder_log_;             // the intruder's truth (bounded: kMaxLog)
   std::vector<std::pair<TimeNs, double>> required_log_;  // the robot's S_p as it published it
-  std::vector<ToolSample> tool_log_;                    // every joint state (bounded: kMaxLog)
-  std::vector<std::pair<TimeNs, double>> alter_steps_;  // stamp, largest axis step (bounded: kMaxLog)
-  std::vector<SupervisorStatus> supervisor_changes_;    // each change of state (bounded)
+  std::vector<ToolSample> tool_log_;                     // every joint state (bounded: kMaxLog)
+  std::vector<std::pair<TimeNs, double>> alter_steps_;   // stamp, largest axis step (bounded: kMaxLog)
+  std::vector<SupervisorStatus> supervisor_changes_;     // each change of state (bounded)
   std::optional<SupervisorStatus> supervisor_last_;
   long tool_log_dropped_ = 0;
   static constexpr std::size_t kMaxLog = 200000;

@@ -305,7 +305,7 @@ TrialTiming nominal_timing(const dds::ContractSet& contracts, const CellConfig& 
   t.control_period = contracts.role("alter_command").period();    // Δc
   t.controller_cycle = contracts.role("joint_state").period();    // the 16 ms trajectory cycle
   t.truth_period = contracts.role("sim_truth").period();
-  t.motion_lag = dds::motion_lag(contracts, robot);               // Δf
+  t.motion_lag = dds::motion_lag(contracts, robot);  // Δf
   t.supervisor = dds::supervisor_timing(contracts, robot, cell.source_file, true);
   t.supervisor_tracking_period = t.tracking_period;
   t.supervisor_status_period = contracts.role("supervisor_status").period();

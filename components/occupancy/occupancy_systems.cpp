@@ -221,7 +221,8 @@ std::optional<std::string> camera_info_refusal(const CameraInfo& ci, int camera_
   c.finite("distortion", ci.distortion().data(), 5)
       .finite("rotation_world_to_camera", ci.rotation_world_to_camera().data(), 9)
       .finite("translation_world_to_camera", ci.translation_world_to_camera().data(), 3);
-  for (int i = 0; i < 3; ++i) c.range("translation_world_to_camera", ci.translation_world_to_camera()[i], -100, 100, " m");
+  for (int i = 0; i < 3; ++i)
+    c.range("translation_world_to_camera", ci.translation_world_to_camera()[i], -100, 100, " m");
   if (c.ok()) {
     Mat3 r;
     for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = ci.rotation_world_to_camera()[i];
@@ -251,10 +252,10 @@ nlohmann::json CarverReport::to_json() const {
           {"map_nodes_updated", map_nodes_updated},
           {"carve_ms_mean", carve_ms_mean},
           {"carve_ms_max", carve_ms_max},
-          {"protective_field", field_voxel_m > 0 ? nlohmann::json{{"grid", field_grid},
-                                                                   {"voxel_m", field_voxel_m},
-                                                                   {"carve_ms_max", field_ms_max}}
-                                                 : nlohmann::json(nullptr)}};
+          {"protective_field",
+           field_voxel_m > 0
+               ? nlohmann::json{{"grid", field_grid}, {"voxel_m", field_voxel_m}, {"carve_ms_max", field_ms_max}}
+               : nlohmann::json(nullptr)}};
 }
 
 Carver::Carver(const CellConfig& cell, const CarverTiming& timing, std::string collage_dir)
@@ -292,7 +293,7 @@ Carver::Carver(const CellConfig& cell, const CarverTiming& timing, std::string c
 
 void Carver::install(const CameraTableBuilt& t) {
   builder_.install_camera(t.slot, t.model, std::move(*t.table),
-                         t.field_table ? std::move(*t.field_table) : CameraTable{});  // moves
+                          t.field_table ? std::move(*t.field_table) : CameraTable{});  // moves
   CameraReady r{t.slot, t.source};
   ready_.publish(r);
 }
@@ -359,9 +360,9 @@ void Carver::carve(const AssembledFrameSet& set) {
     CarveResult field;
     builder_.carve_field(&robot, field);
     std::size_t field_truncated = 0;
-    ObjectDetections f = dds::to_object_detections({set.index, set.capture, now(),
-                                                    static_cast<std::size_t>(field.cameras_used), field.occupied.size()},
-                                                   field.regions, field_truncated);
+    ObjectDetections f = dds::to_object_detections(
+        {set.index, set.capture, now(), static_cast<std::size_t>(field.cameras_used), field.occupied.size()},
+        field.regions, field_truncated);
     if (field_truncated)  // the largest are kept: the smallest regions are the furthest from a body
       raise(dds::alarm_kind::kDetectionsTruncated, field_->topic(), static_cast<double>(field.regions.size()),
             static_cast<double>(dds::kDetectionsBound),

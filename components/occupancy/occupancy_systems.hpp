@@ -59,7 +59,7 @@ struct CameraTableBuilt {
   CameraModel model;
   std::shared_ptr<CameraTable> table;
   std::shared_ptr<CameraTable> field_table;  // the protective field's (none when it is off)
-  std::string source;  // the camera info's source (its calibration file)
+  std::string source;                        // the camera info's source (its calibration file)
   double build_ms = 0;
 };
 // The carver has installed a camera's table: its frames count from now on.

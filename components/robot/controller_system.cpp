@@ -170,7 +170,8 @@ void ControllerSystem::on_field(const ObjectDetections& f, TimeNs reception) {
     return "capture_ns = " + std::to_string(capture) + " repeats or goes back (the last was " +
            std::to_string(last_field_capture_) + ")";
   });
-  const Vec3 lo = field.bounds_min - Vec3::Constant(field.voxel_m), hi = field.bounds_max + Vec3::Constant(field.voxel_m);
+  const Vec3 lo = field.bounds_min - Vec3::Constant(field.voxel_m),
+             hi = field.bounds_max + Vec3::Constant(field.voxel_m);
   for (std::size_t i = 0; i < f.detections().size() && c.ok(); ++i) {
     const auto& d = f.detections()[i];
     const std::string at = "detections[" + std::to_string(i) + "].";
@@ -316,8 +317,8 @@ void ControllerSystem::supervise(TimeNs now) {
   for (const auto& tr : changes) {
     if (transitions_.size() < kMaxTransitions) transitions_.push_back(tr);
     const bool from_running = tr.from == SupervisorState::kRunning;
-    const bool stops = tr.interrupted_motion || tr.to == SupervisorState::kProtectiveStop ||
-                       tr.to == SupervisorState::kFault;
+    const bool stops =
+        tr.interrupted_motion || tr.to == SupervisorState::kProtectiveStop || tr.to == SupervisorState::kFault;
     if (from_running && tr.to != SupervisorState::kRunning && stops) {
       stop_started_ = tr.at;
       resume_alarm_due_ = true;
@@ -327,7 +328,8 @@ void ControllerSystem::supervise(TimeNs now) {
       case SupervisorState::kHolding:
         // a hold that stops nothing (the tool at rest) is no alarm: the cell is only waiting
         if (from_running && tr.interrupted_motion)
-          raise(dds::alarm_kind::kInputStale, ports::kAlterCommand.topic(), 0, 0, detail + ": bringing the tool to rest");
+          raise(dds::alarm_kind::kInputStale, ports::kAlterCommand.topic(), 0, 0,
+                detail + ": bringing the tool to rest");
         break;
       case SupervisorState::kProtectiveStop:
         ++protective_stops_;

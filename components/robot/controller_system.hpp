@@ -27,7 +27,7 @@ struct ControllerReport {
   // the protective field (when watched)
   bool field_watched = false;
   long fields_seen = 0, fields_invalid = 0, fields_intruded = 0;
-  double min_separation_m = -1;  // the nearest intruder region to the arm over the run (-1: none)
+  double min_separation_m = -1;      // the nearest intruder region to the arm over the run (-1: none)
   double required_separation_m = 0;  // S_p at that moment
   nlohmann::json to_json() const;
 };

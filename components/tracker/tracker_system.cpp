@@ -7,11 +7,16 @@
 namespace manyeyes {
 
 nlohmann::json TrackerReport::to_json() const {
-  return {{"measurements", counters.measurements},   {"gated_out", counters.gated_out},
-          {"size_rejected", counters.size_rejected}, {"out_of_order", counters.out_of_order},
-          {"reacquired", counters.reacquired},       {"model", model},
-          {"valid_estimates", valid_estimates},     {"shape_rejected", counters.shape_rejected},
-          {"tracks_lost", counters.lost},           {"detections_refused", detections_refused},
+  return {{"measurements", counters.measurements},
+          {"gated_out", counters.gated_out},
+          {"size_rejected", counters.size_rejected},
+          {"out_of_order", counters.out_of_order},
+          {"reacquired", counters.reacquired},
+          {"model", model},
+          {"valid_estimates", valid_estimates},
+          {"shape_rejected", counters.shape_rejected},
+          {"tracks_lost", counters.lost},
+          {"detections_refused", detections_refused},
           {"last_region_refusals", last_region_refusals}};
 }
 

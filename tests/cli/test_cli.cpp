@@ -18,8 +18,8 @@
 #include "ObjectDetectionsPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
-#include "manyeyes/dds/alarm_book.hpp"
 #include "manyeyes/cell_config.hpp"
+#include "manyeyes/dds/alarm_book.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/storage/mcap.hpp"
 #include "support/recordings.hpp"
@@ -153,14 +153,16 @@ TEST(Cli, ContractsTableAsJson) {
   ASSERT_EQ(j["stop_bounds"].size(), 4u);  // alter_command, joint_state, tracked_object, protective_field
   for (const auto& b : j["stop_bounds"]) {
     EXPECT_DOUBLE_EQ(b["bound_ms"].get<double>(), b["lease_ms"].get<double>() + b["tick_ms"].get<double>() +
-                                                       b["blend_ms"].get<double>() + b["motion_lag_max_ms"].get<double>())
+                                                      b["blend_ms"].get<double>() +
+                                                      b["motion_lag_max_ms"].get<double>())
         << b.dump();
     EXPECT_DOUBLE_EQ(b["max_step_m"].get<double>(), 0.002);
   }
   // S_p at the arm's fastest, its terms from the contract chain: T_r = Δs + the field's budget
   // + Δc + Δf_max, T_s = 2 t_acc, v_h = 1.6 m/s
   const auto& sp = j["protective_separation"];
-  const double tr = j["roles"]["camera_frame"]["period_ms"].get<double>() + j["roles"]["protective_field"]["latency_budget_ms"].get<double>() + 4 + 138;
+  const double tr = j["roles"]["camera_frame"]["period_ms"].get<double>() +
+                    j["roles"]["protective_field"]["latency_budget_ms"].get<double>() + 4 + 138;
   EXPECT_NEAR(sp["reaction_ms"].get<double>(), tr, 1e-3) << sp.dump();
   EXPECT_NEAR(sp["s_h_m"].get<double>(), 1.6 * (tr + sp["stop_ms"].get<double>()) / 1e3, 1e-9) << sp.dump();
   EXPECT_NEAR(sp["total_m"].get<double>(),
@@ -408,13 +410,15 @@ TEST_P(KillComponent, TheSupervisorBringsTheToolToRestWithinTheBound) {
   ASSERT_TRUE(s["moving_at_kill"].get<bool>()) << "the tool was already at rest when " << name << " was killed\n"
                                                << s.dump(1);
   ASSERT_TRUE(s["supervisor_stopped"].get<bool>()) << "the supervisor never left running after the kill\n"
-                                                   << s.dump(1) << "\n" << r.out;
+                                                   << s.dump(1) << "\n"
+                                                   << r.out;
   EXPECT_LE(s["at_rest_after_ms"].get<double>(), s["bound_ms"].get<double>()) << s.dump(1);
   EXPECT_LE(s["max_step_m"].get<double>(), s["d_m"].get<double>() * (1 + 1e-9)) << s.dump(1);
   // after the stop began the goal moved only by the stop: at most t_acc v_max (Paul's case 3)
   const auto contracts = manyeyes::dds::ContractSet::load(kQos);
   const auto cell = manyeyes::load_cell_config(kConfig);
-  const double v_max = std::sqrt(3.0) * s["d_m"].get<double>() / manyeyes::ns_to_s(contracts.role("alter_command").period());
+  const double v_max =
+      std::sqrt(3.0) * s["d_m"].get<double>() / manyeyes::ns_to_s(contracts.role("alter_command").period());
   ASSERT_FALSE(s["goal_moved_after_stop_m"].is_null()) << s.dump(1);
   EXPECT_LE(s["goal_moved_after_stop_m"].get<double>(), v_max * cell.robot.stop_t_acc_ms / 1e3 + 1e-6) << s.dump(1);
   EXPECT_TRUE(s["within_bound"].get<bool>()) << s.dump(1);
@@ -427,9 +431,9 @@ TEST(Cli, TheIntruderDemoStopsTheRobotWithinWhatTheSeparationDistanceAllows) {
   const auto out = tmp("intruder");
   fs::remove_all(out);
   const int runs = 2;  // the acceptance's 10 are in the closing note; two paths here (+y and +x)
-  const auto r = run_cli("demo --intruder --runs " + std::to_string(runs) + common(157) + " --out " + out +
-                             " --json " + out + "/r.json",
-                         "intruder");
+  const auto r = run_cli(
+      "demo --intruder --runs " + std::to_string(runs) + common(157) + " --out " + out + " --json " + out + "/r.json",
+      "intruder");
   const auto j = load_json(out + "/r.json");
   ASSERT_TRUE(j.contains("safety") && j["safety"].contains("intrusion")) << r.out << r.err;
   const auto& in = j["safety"]["intrusion"];
@@ -567,7 +571,8 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   const auto c = load_json(out + "/check.json");
   EXPECT_EQ(c["messages"].get<long>(), r["messages"].get<long>());
   EXPECT_EQ(c["statistics_messages"].get<long>(), c["messages"].get<long>());
-  EXPECT_EQ(c["topics"].size(), 22u);  // 6 x (frame, info) + 10 cell topics: the lamp, the supervisor, the field among them
+  EXPECT_EQ(c["topics"].size(),
+            22u);  // 6 x (frame, info) + 10 cell topics: the lamp, the supervisor, the field among them
   long frames0 = c["topics"]["manyeyes/camera/0/frame"]["messages"].get<long>();
   // against what the camera array says it published: all of them but those written before the
   // recorder matched the camera's writer (at most a liveliness lease's worth of frames)
@@ -689,9 +694,9 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   for (int j = 0; j < 3; ++j) EXPECT_NEAR(s["lunge_target_m"][j].get<double>(), goal[j], 1e-3) << "axis " << j;
   // Replayed without --topics, the recording's Alters are not sent (they would move a live
   // robot); named, they are, every one of them
-  const auto plain = run_cli("replay " + out + "/run.mcap --rate 20 --qos " + kQos + " --domain 137 --json " + out +
-                                 "/replay.json",
-                             "record_replay");
+  const auto plain =
+      run_cli("replay " + out + "/run.mcap --rate 20 --qos " + kQos + " --domain 137 --json " + out + "/replay.json",
+              "record_replay");
   ASSERT_EQ(plain.code, 0) << plain.err;
   const auto pj = load_json(out + "/replay.json");
   EXPECT_FALSE(pj["topics"].contains("manyeyes/robot/alter")) << pj["topics"].dump();
@@ -865,8 +870,8 @@ TEST(Cli, ReplayHonoursRateStartTopicsAndLoop) {
         first = std::min(first, m.log_time);
         if (c.topic == "manyeyes/robot/joint_state") joint_times.push_back(m.log_time);
       });
-  const long after_first_second = static_cast<long>(
-      std::count_if(joint_times.begin(), joint_times.end(), [&](std::uint64_t t) { return t >= first + 1'000'000'000; }));
+  const long after_first_second = static_cast<long>(std::count_if(
+      joint_times.begin(), joint_times.end(), [&](std::uint64_t t) { return t >= first + 1'000'000'000; }));
   EXPECT_EQ(sent, after_first_second);
   // (recorded - 1) / 4 s of playback plus a second for discovery, with slack for a busy machine
   EXPECT_LT(wall, (recorded - 1.0) / 4 + 1.0 + 1.5);

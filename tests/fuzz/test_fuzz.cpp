@@ -9,10 +9,10 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
-#include <sstream>
 #include <limits>
 #include <map>
 #include <random>
+#include <sstream>
 
 #include <fastdds/rtps/common/SerializedPayload.h>
 
@@ -63,8 +63,8 @@ ByteCounts random_bytes(std::mt19937_64& rng) {
   std::uniform_int_distribution<int> byte(0, 255);
   for (int i = 0; i < kSamples; ++i) {
     // mostly short (every field's boundary), some long enough for a whole sample
-    const std::uint32_t len = i % 10 == 0 ? 64 + static_cast<std::uint32_t>(rng() % 4096)
-                                          : 4 + static_cast<std::uint32_t>(rng() % 256);
+    const std::uint32_t len =
+        i % 10 == 0 ? 64 + static_cast<std::uint32_t>(rng() % 4096) : 4 + static_cast<std::uint32_t>(rng() % 256);
     SerializedPayload_t payload(len);
     for (std::uint32_t k = 0; k < len; ++k) payload.data[k] = static_cast<unsigned char>(byte(rng));
     if (i % 2) {  // half with a valid CDR little-endian encapsulation, so the body is read
@@ -195,7 +195,8 @@ TEST(Fuzz, HostileSamplesThroughValidationAndTheLogicCrashNothingAndAreCounted) 
   TrackerSystem tracker(cell.tracker, cell.table_height_m, TrackerTiming::from(contracts()));
   FrameSetAssembler assembler(cell, AssemblerTiming::from(contracts()));
   systems::DiscreteEventExecutor ex(kStart);
-  for (systems::System* s : std::initializer_list<systems::System*>{&robot, &commander, &tracker, &assembler}) ex.add(*s);
+  for (systems::System* s : std::initializer_list<systems::System*>{&robot, &commander, &tracker, &assembler})
+    ex.add(*s);
   TimeNs now = kStart;
   std::uint64_t seq = 0;
   const int camera = cell.cameras.front().id;

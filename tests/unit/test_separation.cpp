@@ -44,8 +44,8 @@ TEST(Separation, TheDistanceIsTheSumOfItsIsoTermsFromTheContractChain) {
   EXPECT_NEAR(protective_separation(timing(), g, 0, 50 * kNsPerMs).reaction_ms, p.reaction_ms + 20, 1e-6);
   EXPECT_NEAR(protective_separation(timing(), g, 0, 0, 100 * kNsPerMs).reaction_ms, p.reaction_ms + 100 - 100.0 / 3,
               1e-6);
-  EXPECT_DOUBLE_EQ(protective_separation(timing(), {0.05, 8, 0, 1.6}, 0).c, 0.10);   // cbrt 8 = 2
-  EXPECT_DOUBLE_EQ(protective_separation(timing(), {0.05, 9, 0, 1.6}, 0).c, 0.15);   // 3
+  EXPECT_DOUBLE_EQ(protective_separation(timing(), {0.05, 8, 0, 1.6}, 0).c, 0.10);  // cbrt 8 = 2
+  EXPECT_DOUBLE_EQ(protective_separation(timing(), {0.05, 9, 0, 1.6}, 0).c, 0.15);  // 3
   EXPECT_NEAR(ray_error_m(0.5, 500, 3.0), 0.003, 1e-12);
 }
 

@@ -517,7 +517,8 @@ TEST(CommanderSystem, ATrackLostForLongerThanItsLeaseStopsTheFollowingAndTheLung
     ASSERT_GT(moving.norm(), 0) << "the tool must be moving when the track goes";
     const TimeNs lost_from = t + dq;
     // coasting estimates, every Δq, with no new measurement
-    for (t = lost_from; t < lost_from + 2 * lease; t += dq) rig.ex.inject(ports::kTrackedObject, 0, rig.track(t, false), t, t + 1);
+    for (t = lost_from; t < lost_from + 2 * lease; t += dq)
+      rig.ex.inject(ports::kTrackedObject, 0, rig.track(t, false), t, t + 1);
     rig.ex.run_until(lost_from + 2 * lease);
     const CommanderReport r = rig.commander->typed_report();
     EXPECT_EQ(r.tracks_lost, 1) << (in_lunge ? "lunge" : "following");
@@ -525,14 +526,16 @@ TEST(CommanderSystem, ATrackLostForLongerThanItsLeaseStopsTheFollowingAndTheLung
     EXPECT_EQ(r.phase, CommandPhase::kWaiting);
     // after the stop, nothing moves; the stop itself never steps the velocity by more than d
     std::size_t lost_at = 0;
-    while (lost_at < rig.alters.size() && static_cast<TimeNs>(rig.alters[lost_at].stamp_ns()) < lost_from + lease) ++lost_at;
+    while (lost_at < rig.alters.size() && static_cast<TimeNs>(rig.alters[lost_at].stamp_ns()) < lost_from + lease)
+      ++lost_at;
     const CellConfig& c = rig.c;
     Vec3 prev = moving;
     double moved_after = 0;
     for (std::size_t i = lost_at; i < rig.alters.size(); ++i) {
       const Vec3 s(rig.alters[i].dx_m(), rig.alters[i].dy_m(), rig.alters[i].dz_m());
       EXPECT_LE((s - prev).cwiseAbs().maxCoeff(), c.robot.alter_max_step_m);
-      if (static_cast<TimeNs>(rig.alters[i].stamp_ns()) > lost_from + lease + s_to_ns(2 * c.robot.stop_t_acc_ms / 1e3) + rig.dc)
+      if (static_cast<TimeNs>(rig.alters[i].stamp_ns()) >
+          lost_from + lease + s_to_ns(2 * c.robot.stop_t_acc_ms / 1e3) + rig.dc)
         moved_after += s.norm();
       prev = s;
     }
@@ -578,7 +581,8 @@ TEST(CommanderSystem, RefusesMalformedTracksAndKeepsItsStateFinite) {
   EXPECT_LT((r.commanded - before).norm(), 0.1) << "no plan was made from a refused sample";
   for (const auto& a : rig.alters) {
     EXPECT_TRUE(std::isfinite(a.dx_m()) && std::isfinite(a.dy_m()) && std::isfinite(a.dz_m()));
-    EXPECT_LE(std::max({std::abs(a.dx_m()), std::abs(a.dy_m()), std::abs(a.dz_m())}), rig.c.robot.alter_max_step_m + 1e-12);
+    EXPECT_LE(std::max({std::abs(a.dx_m()), std::abs(a.dy_m()), std::abs(a.dz_m())}),
+              rig.c.robot.alter_max_step_m + 1e-12);
   }
 }
 
@@ -613,7 +617,8 @@ TEST(ControllerSystem, RefusesBadAltersAndAStoppedStreamEndsInTheSupervisorsSmoo
   DiscreteEventExecutor ex(kStart);
   ex.add(robot);
   std::vector<JointState> states;
-  ex.tap(ports::kJointState.topic(), [&](const void* m, TimeNs) { states.push_back(*static_cast<const JointState*>(m)); });
+  ex.tap(ports::kJointState.topic(),
+         [&](const void* m, TimeNs) { states.push_back(*static_cast<const JointState*>(m)); });
   const TimeNs dc = contracts().role("alter_command").period();
   std::uint64_t seq = 0;
   auto alter = [&](std::uint64_t s, const Vec3& d, TimeNs at, TimeNs stamp) {
@@ -632,11 +637,11 @@ TEST(ControllerSystem, RefusesBadAltersAndAStoppedStreamEndsInTheSupervisorsSmoo
   const Vec3 v(0.001, 0, 0);
   for (int i = 0; i < 20; ++i, t += dc) alter(++seq, v, t, t);
   const double nan = std::nan("");
-  alter(seq, v, t, t);                                // repeated sequence
-  alter(seq - 5, v, t + 1, t);                        // backwards
-  alter(seq + 1, v, t + 2, t - kNsPerSec);            // stale
-  alter(seq + 2, v, t + 3, t + kNsPerSec);            // from the future
-  alter(seq + 3, Vec3(nan, 0, 0), t + 4, t);          // not finite
+  alter(seq, v, t, t);                        // repeated sequence
+  alter(seq - 5, v, t + 1, t);                // backwards
+  alter(seq + 1, v, t + 2, t - kNsPerSec);    // stale
+  alter(seq + 2, v, t + 3, t + kNsPerSec);    // from the future
+  alter(seq + 3, Vec3(nan, 0, 0), t + 4, t);  // not finite
   seq += 3;
   ex.run_until(t + dc);
   const auto log = ex.alarm_log();

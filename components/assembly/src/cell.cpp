@@ -36,13 +36,11 @@ std::vector<std::unique_ptr<systems::System>> make_systems(const std::string& na
   if (name == "tracker")
     s.push_back(std::make_unique<TrackerSystem>(cell.tracker, cell.table_height_m, TrackerTiming::from(contracts)));
   if (name == "commander")
-    s.push_back(
-        std::make_unique<CommanderSystem>(cell.commander, lunge_timing(contracts, cell), cell.table_height_m,
-                                          track_acceptance(contracts, cell)));
+    s.push_back(std::make_unique<CommanderSystem>(cell.commander, lunge_timing(contracts, cell), cell.table_height_m,
+                                                  track_acceptance(contracts, cell)));
   if (name == "world")
-    s.push_back(
-        std::make_unique<WorldSystem>(cell.objects, run.run_start, contracts.role(ports::kSimTruth.role).period(),
-                                      cell.intruder));
+    s.push_back(std::make_unique<WorldSystem>(cell.objects, run.run_start,
+                                              contracts.role(ports::kSimTruth.role).period(), cell.intruder));
   if (name == "cameras") {
     CameraArraySystem::Options o;
     o.camera_ids = run.camera_ids;

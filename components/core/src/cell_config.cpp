@@ -187,7 +187,6 @@ void read_objects(const Reader& r, const YAML::Node& root, CellConfig& c) {
     }
   }
   if (c.objects.size() > 16) r.fail("objects", std::to_string(c.objects.size()), "at most 16 objects");
-
 }
 
 void read_render_and_robot(const Reader& r, const YAML::Node& root, CellConfig& c) {
@@ -201,7 +200,8 @@ void read_render_and_robot(const Reader& r, const YAML::Node& root, CellConfig& 
   if (const auto n = root["robot"]) {
     r.keys(n, "robot",
            {"home_joints_deg", "alter_max_step_mm", "motion_lag_ms", "motion_lag_spread_ms", "tool_length_m",
-            "lamp_offset_m", "lamp_radius_m", "max_tool_speed_m_s", "stop_t_acc_ms", "protective_clear_s", "envelope", "max_blind_s"});
+            "lamp_offset_m", "lamp_radius_m", "max_tool_speed_m_s", "stop_t_acc_ms", "protective_clear_s", "envelope",
+            "max_blind_s"});
     if (n["max_blind_s"]) c.robot.max_blind_s = r.num(n["max_blind_s"], "robot.max_blind_s", 0, 5);
     if (n["max_tool_speed_m_s"])
       c.robot.max_tool_speed_m_s = r.num(n["max_tool_speed_m_s"], "robot.max_tool_speed_m_s", 0.01, 10);
@@ -268,7 +268,8 @@ void read_safety(const Reader& r, const YAML::Node& root, CellConfig& c) {
       r.fail("protective_field.robot_margin_m", std::to_string(f.robot_margin_m),
              "must be at least half a voxel's diagonal (" + std::to_string(0.5 * std::sqrt(3.0) * f.voxel_m) +
                  " m): a voxel whose centre is further from the arm may still hold part of it");
-    if (n["human_speed_m_s"]) f.human_speed_m_s = r.num(n["human_speed_m_s"], "protective_field.human_speed_m_s", 0.1, 5);
+    if (n["human_speed_m_s"])
+      f.human_speed_m_s = r.num(n["human_speed_m_s"], "protective_field.human_speed_m_s", 0.1, 5);
   }
   if (const auto n = root["intruder"]) {
     r.keys(n, "intruder", {"enter_s", "speed_m_s", "from_m", "to_m", "dwell_s", "radius_m", "length_m", "bottom_z_m"});

@@ -136,8 +136,8 @@ std::optional<Supervisor::Stale> Supervisor::stale_input(TimeNs now) const {
     return Stale{WatchedInput::kField, age(last_field_), timing_.field_deadline, "lease"};
   // a committed lunge may run its last stretch, at most max_blind, without the track: the bowl
   // hides the object (the commitment must end within max_blind of the last fresh measurement)
-  const bool blind_ok = committed_until_ >= now && last_fresh_track_ &&
-                        committed_until_ - *last_fresh_track_ <= timing_.max_blind;
+  const bool blind_ok =
+      committed_until_ >= now && last_fresh_track_ && committed_until_ - *last_fresh_track_ <= timing_.max_blind;
   if (watch_track_ && !blind_ok) {
     if (!last_track_ || age(last_track_) > timing_.track_deadline)
       return Stale{WatchedInput::kTrack, age(last_track_), timing_.track_deadline, "lease"};
@@ -183,7 +183,8 @@ std::optional<Vec3> Supervisor::tick(TimeNs now) {
       if (stale) {
         std::ostringstream s;
         s << to_string(stale->input) << " stale: "
-          << (stale->input == WatchedInput::kTrack && stale->fresh_check ? "no fresh measurement for " : "no sample for ")
+          << (stale->input == WatchedInput::kTrack && stale->fresh_check ? "no fresh measurement for "
+                                                                         : "no sample for ")
           << ns_to_ms(stale->age) << " ms (" << stale->what << " " << ns_to_ms(stale->limit) << " ms)";
         enter(SupervisorState::kHolding, s.str(), now);
       } else if (hold_until_ > now) {
@@ -196,8 +197,9 @@ std::optional<Vec3> Supervisor::tick(TimeNs now) {
       // resume: every input fresh for resume_after, no hold asked for, the stop ended, and a
       // protective stop's cause clear for protective_clear
       if (clear && fresh_since_ && now - *fresh_since_ >= timing_.resume_after && hold_until_ <= now && !stopping())
-        enter(SupervisorState::kRunning, "every input fresh for " + std::to_string(ns_to_ms(now - *fresh_since_)) +
-                                             " ms" + (state_ == SupervisorState::kProtectiveStop ? ", the cause clear" : ""),
+        enter(SupervisorState::kRunning,
+              "every input fresh for " + std::to_string(ns_to_ms(now - *fresh_since_)) + " ms" +
+                  (state_ == SupervisorState::kProtectiveStop ? ", the cause clear" : ""),
               now);
       break;
     }

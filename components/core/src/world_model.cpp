@@ -39,9 +39,7 @@ double SpeedVariation::distance(double t) const {
   return s;
 }
 
-double IntruderPath::walk_s() const {
-  return (spec.to - spec.from).head<2>().norm() / spec.speed_m_s;
-}
+double IntruderPath::walk_s() const { return (spec.to - spec.from).head<2>().norm() / spec.speed_m_s; }
 
 std::optional<ObjectState> IntruderPath::at(double t) const {
   const double walk = walk_s();

@@ -19,9 +19,9 @@ using namespace eprosima::fastdds::dds;
 namespace xml = eprosima::fastrtps::xmlparser;
 
 const std::vector<std::string> kTopicRoles = {
-    "camera_frame",   "camera_info",   "joint_state", "object_detections", "occupancy_map",
-    "tracked_object", "alter_command", "alarm",       "sim_truth",         "lamp",
-    "supervisor_status", "protective_field"};
+    "camera_frame",  "camera_info",    "joint_state",       "object_detections",
+    "occupancy_map", "tracked_object", "alter_command",     "alarm",
+    "sim_truth",     "lamp",           "supervisor_status", "protective_field"};
 
 namespace {
 

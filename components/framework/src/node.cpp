@@ -88,13 +88,13 @@ bool may_lock_without_limit() {
 namespace {
 // Fast DDS's deadline timer fired on an endpoint: a miss only if the gap since its last sample
 // exceeds the deadline (EndpointStats::deadline_missed_at_timer), for writers and readers alike.
-void raise_deadline_fire(Node& node, EndpointStats& stats, AlarmKind kind, const std::string& topic,
-                         double deadline_ms, int fires, const char* verb) {
+void raise_deadline_fire(Node& node, EndpointStats& stats, AlarmKind kind, const std::string& topic, double deadline_ms,
+                         int fires, const char* verb) {
   const TimeNs now = node.clock().now();
   if (const auto gap = stats.deadline_missed_at_timer(now, deadline_ms))
-    node.alarms().raise(kind, topic, *gap, deadline_ms, now,
-                        std::string("no sample ") + verb + " within the deadline (" + std::to_string(fires) +
-                            " timer fires so far)");
+    node.alarms().raise(
+        kind, topic, *gap, deadline_ms, now,
+        std::string("no sample ") + verb + " within the deadline (" + std::to_string(fires) + " timer fires so far)");
 }
 }  // namespace
 
@@ -376,8 +376,8 @@ void Node::publish_alarms(TimeNs now, bool flush) {
     for (const auto& t : u.topics) topics += (topics.empty() ? "" : ", ") + t;
     alarms_.raise(alarm_kind::kMalformedSample, u.topics.size() == 1 ? u.topics.front() : u.type,
                   static_cast<double>(n - u.alarmed), 0, now,
-                  "refused: " + std::to_string(n - u.alarmed) + " sample(s) that do not decode as " + u.type +
-                      " (on " + topics + "; the deserializer threw or ran out)",
+                  "refused: " + std::to_string(n - u.alarmed) + " sample(s) that do not decode as " + u.type + " (on " +
+                      topics + "; the deserializer threw or ran out)",
                   static_cast<std::uint32_t>(n - u.alarmed));
     u.alarmed = n;
   }
@@ -421,7 +421,8 @@ void Node::start() {
         } catch (const std::exception& e) {
           raise(alarm_kind::kHandlerFailed, t->stats.name, 1, 0, name_ + " (task " + t->stats.name + "): " + e.what());
         } catch (...) {
-          raise(alarm_kind::kHandlerFailed, t->stats.name, 1, 0, name_ + " (task " + t->stats.name + "): unknown exception");
+          raise(alarm_kind::kHandlerFailed, t->stats.name, 1, 0,
+                name_ + " (task " + t->stats.name + "): unknown exception");
         }
         const TimeNs end = clock_.now();
         t->busy_since = 0;

@@ -12,8 +12,9 @@ double alter_step(const ContractSet& contracts, const CellConfig& cell) {
   const double limit = cell.robot.max_tool_speed_m_s * dc_s;
   if (cell.robot.alter_max_step_m > limit * (1 + 1e-9)) {
     std::ostringstream s;
-    s << "at most " << limit * 1e3 << " mm: the controller model moves the tool at most robot.max_tool_speed_m_s = "
-      << cell.robot.max_tool_speed_m_s << " m/s over one Alter period Δc = " << dc_s * 1e3 << " ms";
+    s << "at most " << limit * 1e3
+      << " mm: the controller model moves the tool at most robot.max_tool_speed_m_s = " << cell.robot.max_tool_speed_m_s
+      << " m/s over one Alter period Δc = " << dc_s * 1e3 << " ms";
     throw InputError(cell.source_file, "robot.alter_max_step_mm", std::to_string(cell.robot.alter_max_step_m * 1e3),
                      s.str());
   }
@@ -67,13 +68,15 @@ SupervisorTiming supervisor_timing(const ContractSet& contracts, const RobotConf
   return t;
 }
 
-SeparationTiming separation_timing(const ContractSet& contracts, const RobotConfig& robot, const std::string& cell_file) {
+SeparationTiming separation_timing(const ContractSet& contracts, const RobotConfig& robot,
+                                   const std::string& cell_file) {
   const SupervisorTiming sup = supervisor_timing(contracts, robot, cell_file, false);
   SeparationTiming t;
   t.frame_period = contracts.role(ports::kCameraFrame.role).period();
   const double budget = contracts.role(ports::kProtectiveField.role).reader.latency_budget_ms;
   if (!(budget < kInfinite))
-    throw InputError(contracts.file(), contracts.role(ports::kProtectiveField.role).reader.profile, "latency budget infinite",
+    throw InputError(contracts.file(), contracts.role(ports::kProtectiveField.role).reader.profile,
+                     "latency budget infinite",
                      "the separation distance counts capture to the field at the robot: it must be finite");
   t.field_budget = ms_to_ns(budget);
   t.dc = sup.dc;
@@ -81,6 +84,20 @@ SeparationTiming separation_timing(const ContractSet& contracts, const RobotConf
   t.stop_t_acc = sup.stop_t_acc;
   t.joint_period = contracts.role(ports::kJointState.role).period();
   return t;
+}
+
+nlohmann::json separation_json(const ProtectiveSeparation& p) {
+  return {{"total_m", p.total_m},
+          {"s_h_m", p.s_h},
+          {"s_r_m", p.s_r},
+          {"s_s_m", p.s_s},
+          {"c_m", p.c},
+          {"z_d_m", p.z_d},
+          {"z_r_m", p.z_r},
+          {"human_speed_m_s", p.human_speed_m_s},
+          {"robot_speed_m_s", p.robot_speed_m_s},
+          {"reaction_ms", p.reaction_ms},
+          {"stop_ms", p.stop_ms}};
 }
 
 }  // namespace manyeyes::dds

@@ -140,7 +140,7 @@ struct IntruderSpec {
   Vec3 from = Vec3(0.9, -1.6, 0);  // base centre, outside the protective field (x, y; z below)
   Vec3 to = Vec3(0.9, -0.7, 0);    // where it stops (x, y)
   double dwell_s = 1.0;
-  double radius_m = 0.05;   // a forearm and hand
+  double radius_m = 0.05;  // a forearm and hand
   double length_m = 0.45;
   double bottom_z_m = 0.25;  // its lowest point above the table plane
 };

@@ -40,9 +40,9 @@ struct SeparationTiming {
 };
 
 struct SeparationGeometry {
-  double voxel_m = 0.05;       // protective_field.voxel_m
-  int min_region_voxels = 2;   // protective_field.min_region_voxels
-  double ray_error_m = 0;      // the calibration's reprojection error, as a distance at the far side
+  double voxel_m = 0.05;      // protective_field.voxel_m
+  int min_region_voxels = 2;  // protective_field.min_region_voxels
+  double ray_error_m = 0;     // the calibration's reprojection error, as a distance at the far side
   double human_speed_m_s = 1.6;
 };
 

@@ -30,15 +30,15 @@ const char* to_string(WatchedInput w);
 
 // Every figure from the contracts (robot/supervisor_timing in the robot component).
 struct SupervisorTiming {
-  TimeNs dc = 0;              // Δc: the Alter period, and the supervisor's tick
-  TimeNs alter_deadline = 0;  // alter_command lease: the commander's stream may pause this long
-  TimeNs alter_max_age = 0;   // alter_command lease: an Alter older than this is not acted on
-  TimeNs joint_deadline = 0;  // joint_state lease
-  TimeNs track_deadline = 0;  // tracked_object lease: a sample at least this often
-  TimeNs track_lease = 0;     // tracked_object lease: a measurement fused (`fresh`) at least this often
-  TimeNs motion_lag_max = 0;  // the upper end of Δf: the arm ends the goal's motion this long after
-  TimeNs stop_t_acc = 0;      // half of the stopping blend (Paul's case 3)
-  TimeNs resume_after = 0;    // every input fresh this long before Alters move the arm again
+  TimeNs dc = 0;                // Δc: the Alter period, and the supervisor's tick
+  TimeNs alter_deadline = 0;    // alter_command lease: the commander's stream may pause this long
+  TimeNs alter_max_age = 0;     // alter_command lease: an Alter older than this is not acted on
+  TimeNs joint_deadline = 0;    // joint_state lease
+  TimeNs track_deadline = 0;    // tracked_object lease: a sample at least this often
+  TimeNs track_lease = 0;       // tracked_object lease: a measurement fused (`fresh`) at least this often
+  TimeNs motion_lag_max = 0;    // the upper end of Δf: the arm ends the goal's motion this long after
+  TimeNs stop_t_acc = 0;        // half of the stopping blend (Paul's case 3)
+  TimeNs resume_after = 0;      // every input fresh this long before Alters move the arm again
   TimeNs protective_clear = 0;  // a protective stop's cause clear this long before resuming
   // the longest a committed lunge may run on after its last fresh measurement (robot.max_blind_s)
   TimeNs max_blind = 0;
@@ -70,8 +70,8 @@ TimeNs lease_of(const SupervisorTiming& t, WatchedInput input);
 
 // What the supervisor made of one Alter from the commander.
 struct AlterVerdict {
-  bool apply = false;  // hand it to the controller
-  bool moves = false;  // a non-zero Alter
+  bool apply = false;   // hand it to the controller
+  bool moves = false;   // a non-zero Alter
   std::string refusal;  // why not (empty when applied, or a zero Alter held)
 };
 
@@ -122,7 +122,7 @@ class Supervisor {
     WatchedInput input;
     TimeNs age = 0, limit = 0;
     const char* what = "lease";  // the limit it broke (the contracts' leases)
-    bool fresh_check = false;     // the track: a sample came, but no fresh measurement
+    bool fresh_check = false;    // the track: a sample came, but no fresh measurement
   };
   std::optional<Stale> stale_input(TimeNs now) const;
   long alters_refused() const { return refused_; }

@@ -57,7 +57,7 @@ constexpr int kIntruderId = 900;
 // objects are (position: its lowest point's centre).
 struct IntruderPath {
   IntruderSpec spec;
-  double walk_s() const;               // from -> to at its speed
+  double walk_s() const;                                                          // from -> to at its speed
   double leaves_s() const { return spec.enter_s + 2 * walk_s() + spec.dwell_s; }  // gone at `from`
   std::optional<ObjectState> at(double t_s) const;  // nothing before it enters or after it left
 };

@@ -24,9 +24,9 @@
 
 #include "manyeyes/camera_model.hpp"
 #include "manyeyes/cell_config.hpp"
-#include "manyeyes/supervisor.hpp"
 #include "manyeyes/occupancy_grid.hpp"
 #include "manyeyes/scene_renderer.hpp"
+#include "manyeyes/supervisor.hpp"
 #include "manyeyes/time.hpp"
 
 namespace manyeyes {
@@ -131,9 +131,9 @@ struct CatchTrialResult {
   long supervisor_stops = 0;     // the robot's supervisor stopped a moving tool (docs/safety.md)
   long tracks_lost = 0;          // the commander lost its track (no measurement for the lease)
   nlohmann::json supervisor_transitions = nlohmann::json::array();  // at_s, to, cause, interrupted_motion
-  double wall_s = 0;             // the run's own compute time
-  bool error_parts = true;       // the three parts above were measured (live: only after a touchdown)
-  std::string report_file;       // live runs: the run's report (docs/run-report.md)
+  double wall_s = 0;                                                // the run's own compute time
+  bool error_parts = true;  // the three parts above were measured (live: only after a touchdown)
+  std::string report_file;  // live runs: the run's report (docs/run-report.md)
   // One run's figures (docs/experiments.md, runs_detail); `with_wall` adds its compute time,
   // the one figure that differs between two runs of the same spec.
   nlohmann::json to_json(bool with_wall = true) const;

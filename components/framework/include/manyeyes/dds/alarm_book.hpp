@@ -40,7 +40,7 @@ struct AlarmKind {
   const char* name;
   // a kind reads as its name wherever a name is wanted; no name converts to a kind
   constexpr operator const char*() const { return name; }  // NOLINT(google-explicit-constructor)
-  operator std::string() const { return name; }             // NOLINT(google-explicit-constructor)
+  operator std::string() const { return name; }            // NOLINT(google-explicit-constructor)
 };
 
 inline bool operator==(const std::string& s, AlarmKind k) { return s == k.name; }
@@ -49,9 +49,11 @@ inline bool operator!=(const std::string& s, AlarmKind k) { return !(s == k); }
 inline bool operator!=(AlarmKind k, const std::string& s) { return !(s == k); }
 
 namespace alarm_kind {
-inline constexpr AlarmKind kDeadlineOffered{"deadline_missed_offered"};  // a writer: no sample within the offered deadline
-inline constexpr AlarmKind kDeadlineRequested{"deadline_missed_requested"};  // a reader: no sample within the requested deadline
-inline constexpr AlarmKind kLivelinessLost{"liveliness_lost"};  // our writer failed to assert liveliness
+inline constexpr AlarmKind kDeadlineOffered{
+    "deadline_missed_offered"};  // a writer: no sample within the offered deadline
+inline constexpr AlarmKind kDeadlineRequested{
+    "deadline_missed_requested"};                                   // a reader: no sample within the requested deadline
+inline constexpr AlarmKind kLivelinessLost{"liveliness_lost"};      // our writer failed to assert liveliness
 inline constexpr AlarmKind kLivelinessChanged{"writer_not_alive"};  // a remote writer died
 inline constexpr AlarmKind kIncompatibleQos{"incompatible_qos"};
 inline constexpr AlarmKind kLatencyBudget{"latency_budget"};
@@ -59,39 +61,81 @@ inline constexpr AlarmKind kSampleLost{"sample_lost"};
 inline constexpr AlarmKind kSampleRejected{"sample_rejected"};
 inline constexpr AlarmKind kPeriodOverrun{"period_overrun"};
 inline constexpr AlarmKind kWriteFailed{"write_failed"};
-inline constexpr AlarmKind kFrameSetDropped{"frame_set_dropped"};  // occupancy
-inline constexpr AlarmKind kRobotPoseUnknown{"robot_pose_unknown"};  // occupancy
-inline constexpr AlarmKind kProcessingOverBudget{"processing_over_budget"};  // occupancy
-inline constexpr AlarmKind kCameraDropped{"camera_dropped"};  // occupancy
-inline constexpr AlarmKind kCameraUncalibrated{"camera_uncalibrated"};  // occupancy
-inline constexpr AlarmKind kDetectionsTruncated{"detections_truncated"};  // occupancy
-inline constexpr AlarmKind kMalformedSample{"malformed_sample"};  // occupancy, tracker, commander
-inline constexpr AlarmKind kBackgroundMissing{"background_missing"};  // occupancy
-inline constexpr AlarmKind kBackgroundUnreadable{"background_unreadable"};  // occupancy
-inline constexpr AlarmKind kBackgroundMismatch{"background_mismatch"};  // occupancy
+inline constexpr AlarmKind kFrameSetDropped{"frame_set_dropped"};             // occupancy
+inline constexpr AlarmKind kRobotPoseUnknown{"robot_pose_unknown"};           // occupancy
+inline constexpr AlarmKind kProcessingOverBudget{"processing_over_budget"};   // occupancy
+inline constexpr AlarmKind kCameraDropped{"camera_dropped"};                  // occupancy
+inline constexpr AlarmKind kCameraUncalibrated{"camera_uncalibrated"};        // occupancy
+inline constexpr AlarmKind kDetectionsTruncated{"detections_truncated"};      // occupancy
+inline constexpr AlarmKind kMalformedSample{"malformed_sample"};              // occupancy, tracker, commander
+inline constexpr AlarmKind kBackgroundMissing{"background_missing"};          // occupancy
+inline constexpr AlarmKind kBackgroundUnreadable{"background_unreadable"};    // occupancy
+inline constexpr AlarmKind kBackgroundMismatch{"background_mismatch"};        // occupancy
 inline constexpr AlarmKind kCalibrationUnreadable{"calibration_unreadable"};  // camera drivers
-inline constexpr AlarmKind kGrabFailed{"grab_failed"};  // capture
-inline constexpr AlarmKind kSourceEnded{"source_ended"};  // capture
-inline constexpr AlarmKind kNoReader{"no_reader"};  // capture
-inline constexpr AlarmKind kTrackReacquired{"track_reacquired"};  // tracker
-inline constexpr AlarmKind kAlterRejected{"alter_rejected"};  // robot
-inline constexpr AlarmKind kAlterLost{"alter_lost"};  // robot
-inline constexpr AlarmKind kInterceptConstraint{"intercept_constraint"};  // commander
-inline constexpr AlarmKind kRecordDropped{"record_dropped"};  // recorder
-inline constexpr AlarmKind kRecordPriority{"record_priority"};  // recorder
-inline constexpr AlarmKind kReplayUndecodable{"replay_undecodable"};  // replay
-inline constexpr AlarmKind kHandlerFailed{"handler_failed"};  // any system: a handler threw
-inline constexpr AlarmKind kInputDropped{"input_dropped"};  // any system: a queued input was full
+inline constexpr AlarmKind kGrabFailed{"grab_failed"};                        // capture
+inline constexpr AlarmKind kSourceEnded{"source_ended"};                      // capture
+inline constexpr AlarmKind kNoReader{"no_reader"};                            // capture
+inline constexpr AlarmKind kTrackReacquired{"track_reacquired"};              // tracker
+inline constexpr AlarmKind kAlterRejected{"alter_rejected"};                  // robot
+inline constexpr AlarmKind kAlterLost{"alter_lost"};                          // robot
+inline constexpr AlarmKind kInterceptConstraint{"intercept_constraint"};      // commander
+inline constexpr AlarmKind kRecordDropped{"record_dropped"};                  // recorder
+inline constexpr AlarmKind kRecordPriority{"record_priority"};                // recorder
+inline constexpr AlarmKind kReplayUndecodable{"replay_undecodable"};          // replay
+inline constexpr AlarmKind kHandlerFailed{"handler_failed"};                  // any system: a handler threw
+inline constexpr AlarmKind kInputDropped{"input_dropped"};                    // any system: a queued input was full
 inline constexpr AlarmKind kInputStale{"input_stale"};  // robot: a watched input went stale, the supervisor holds
-inline constexpr AlarmKind kProtectiveStop{"protective_stop"};  // robot: the supervisor stopped the arm (intrusion, alarm)
+inline constexpr AlarmKind kProtectiveStop{
+    "protective_stop"};                                 // robot: the supervisor stopped the arm (intrusion, alarm)
 inline constexpr AlarmKind kRobotFault{"robot_fault"};  // robot: the robot component failed; stopped until restarted
 inline constexpr AlarmKind kResumed{"supervisor_resumed"};  // robot: back to running after an interruption
-inline constexpr AlarmKind kIntrusion{"intrusion"};  // robot: a foreign body within the separation distance S_p
-inline constexpr AlarmKind kTrackLost{"track_lost"};  // tracker: no measurement for the track's lease
+inline constexpr AlarmKind kIntrusion{"intrusion"};         // robot: a foreign body within the separation distance S_p
+inline constexpr AlarmKind kTrackLost{"track_lost"};        // tracker: no measurement for the track's lease
 inline constexpr AlarmKind kRegionRejected{"region_rejected"};  // tracker: a region fails the target's size gate
-inline constexpr AlarmKind kPlanRefused{"plan_refused"};  // commander: a plan longer than its bound
-inline constexpr AlarmKind kGoalResync{"goal_resync"};  // commander: replanned from the robot's goal
-inline constexpr AlarmKind kAll[] = {kDeadlineOffered, kDeadlineRequested, kLivelinessLost, kLivelinessChanged, kIncompatibleQos, kLatencyBudget, kSampleLost, kSampleRejected, kPeriodOverrun, kWriteFailed, kFrameSetDropped, kRobotPoseUnknown, kProcessingOverBudget, kCameraDropped, kCameraUncalibrated, kDetectionsTruncated, kMalformedSample, kBackgroundMissing, kBackgroundUnreadable, kBackgroundMismatch, kCalibrationUnreadable, kGrabFailed, kSourceEnded, kNoReader, kTrackReacquired, kAlterRejected, kAlterLost, kInterceptConstraint, kRecordDropped, kRecordPriority, kReplayUndecodable, kHandlerFailed, kInputDropped, kInputStale, kProtectiveStop, kRobotFault, kResumed, kIntrusion, kTrackLost, kRegionRejected, kPlanRefused, kGoalResync};
+inline constexpr AlarmKind kPlanRefused{"plan_refused"};        // commander: a plan longer than its bound
+inline constexpr AlarmKind kGoalResync{"goal_resync"};          // commander: replanned from the robot's goal
+inline constexpr AlarmKind kAll[] = {kDeadlineOffered,
+                                     kDeadlineRequested,
+                                     kLivelinessLost,
+                                     kLivelinessChanged,
+                                     kIncompatibleQos,
+                                     kLatencyBudget,
+                                     kSampleLost,
+                                     kSampleRejected,
+                                     kPeriodOverrun,
+                                     kWriteFailed,
+                                     kFrameSetDropped,
+                                     kRobotPoseUnknown,
+                                     kProcessingOverBudget,
+                                     kCameraDropped,
+                                     kCameraUncalibrated,
+                                     kDetectionsTruncated,
+                                     kMalformedSample,
+                                     kBackgroundMissing,
+                                     kBackgroundUnreadable,
+                                     kBackgroundMismatch,
+                                     kCalibrationUnreadable,
+                                     kGrabFailed,
+                                     kSourceEnded,
+                                     kNoReader,
+                                     kTrackReacquired,
+                                     kAlterRejected,
+                                     kAlterLost,
+                                     kInterceptConstraint,
+                                     kRecordDropped,
+                                     kRecordPriority,
+                                     kReplayUndecodable,
+                                     kHandlerFailed,
+                                     kInputDropped,
+                                     kInputStale,
+                                     kProtectiveStop,
+                                     kRobotFault,
+                                     kResumed,
+                                     kIntrusion,
+                                     kTrackLost,
+                                     kRegionRejected,
+                                     kPlanRefused,
+                                     kGoalResync};
 }  // namespace alarm_kind
 
 class AlarmBook {

@@ -51,7 +51,7 @@ struct EndpointStats {
   // deadline timer in whole milliseconds, truncated, so it fires up to 1 ms before the
   // deadline (../shared/docs/fastdds-2.9-notes.md): its timer says when to look, the gap
   // decides. A sample that ends a gap longer than the deadline no timer reported is a miss too.
-  std::atomic<bool> miss_reported{false};   // a miss was reported since the last sample
+  std::atomic<bool> miss_reported{false};     // a miss was reported since the last sample
   std::atomic<long> early_deadline_fires{0};  // timer fires within the deadline: not misses
   // At a deadline timer fire at `now`: the gap (ms) if the deadline was missed.
   std::optional<double> deadline_missed_at_timer(TimeNs now, double deadline_ms);
@@ -262,7 +262,7 @@ class Node {
   template <class PubSub>
   eprosima::fastdds::dds::Topic* topic_for(const std::string& name) {
     if (auto it = topics_.find(name); it != topics_.end()) return topic_named(name, it->second->get_type_name());
-    auto* type = new SafePubSubType<PubSub>();  // never throws from a listener thread
+    auto* type = new SafePubSubType<PubSub>();          // never throws from a listener thread
     eprosima::fastdds::dds::TypeSupport support(type);  // owns it from here
     const std::string type_name = support.get_type_name();
     if (participant_->find_type(type_name).empty()) {

@@ -2,6 +2,8 @@
 // The robot's limits that join the cell config to the contracts: d against the controller
 // model's tool speed at Δc, and the supervisor's timing (supervisor.hpp), every figure from
 // the contract of the input it watches.
+#include <nlohmann/json.hpp>
+
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/separation.hpp"
@@ -25,6 +27,10 @@ SupervisorTiming supervisor_timing(const ContractSet& contracts, const RobotConf
 
 // The separation distance's timing (separation.hpp): Δs, the protective field's budget, Δc,
 // Δf_max, t_acc and the joint_state period, from the contracts and the robot's config.
-SeparationTiming separation_timing(const ContractSet& contracts, const RobotConfig& robot, const std::string& cell_file);
+SeparationTiming separation_timing(const ContractSet& contracts, const RobotConfig& robot,
+                                   const std::string& cell_file);
+// S_p and its terms as the reports write them (docs/run-report.md, safety.intrusion): total_m,
+// s_h_m .. z_r_m, human_speed_m_s, robot_speed_m_s, reaction_ms, stop_ms.
+nlohmann::json separation_json(const ProtectiveSeparation& p);
 
 }  // namespace manyeyes::dds

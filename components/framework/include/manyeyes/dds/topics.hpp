@@ -32,10 +32,10 @@ inline std::vector<TopicSpec> workcell(const CellConfig& cell) {
     t.push_back(spec(ports::kCameraFrame, c.id));
     t.push_back(spec(ports::kCameraInfo, c.id));
   }
-  for (const TopicSpec& s : {spec(ports::kJointState), spec(ports::kAlterCommand), spec(ports::kObjectDetections),
-                             spec(ports::kOccupancyMap), spec(ports::kTrackedObject), spec(ports::kAlarm),
-                             spec(ports::kSimTruth), spec(ports::kLamp), spec(ports::kSupervisorStatus),
-                             spec(ports::kProtectiveField)})
+  for (const TopicSpec& s :
+       {spec(ports::kJointState), spec(ports::kAlterCommand), spec(ports::kObjectDetections),
+        spec(ports::kOccupancyMap), spec(ports::kTrackedObject), spec(ports::kAlarm), spec(ports::kSimTruth),
+        spec(ports::kLamp), spec(ports::kSupervisorStatus), spec(ports::kProtectiveField)})
     t.push_back(s);
   return t;
 }
