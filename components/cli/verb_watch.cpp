@@ -238,12 +238,12 @@ int cmd_contracts(const Common& c) {
     // the protective separation distance at the arm's fastest (ISO/TS 15066; separation.hpp)
     FieldWatch fw;
     std::string ray_from = "the calibration in " + c.calibration;
+    if (!calibration_exists(c.calibration)) ray_from = "no calibration in " + c.calibration + ": e_ray taken as 0";
     try {
       fw = field_watch(set, cell, c.calibration);
-    } catch (const InputError&) {
-      fw.timing = manyeyes::dds::separation_timing(set, cell.robot, cell.source_file);
-      fw.geometry = {cell.field.voxel_m, cell.field.min_region_voxels, 0, cell.field.human_speed_m_s};
-      ray_from = "no calibration in " + c.calibration + ": e_ray taken as 0";
+    } catch (const InputError& e) {
+      fw = field_watch(set, cell, 0.0);
+      ray_from = std::string("a calibration file unreadable (") + e.what() + "): e_ray taken as 0";
     }
     const double v_max = std::sqrt(3.0) * d / ns_to_s(st.dc);
     const ProtectiveSeparation sp = protective_separation(fw.timing, fw.geometry, v_max);

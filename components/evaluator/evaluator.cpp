@@ -47,6 +47,9 @@ constexpr std::size_t kHistory = 4000;
 // deadline misses closer than this are one episode (a stall misses on every endpoint within
 // it): the alarm book's episode gap, one rule for both
 constexpr TimeNs kMissEpisodeGap = dds::AlarmBook::kEpisodeGap;
+// a tool that moved no more than this in a joint-state cycle is at rest (safety.stale_stop,
+// safety.intrusion)
+constexpr double kStillM = 1e-5;
 // episodes listed in the report (all are counted)
 constexpr std::size_t kEpisodesReported = 500;
 
@@ -625,7 +628,6 @@ nlohmann::json Evaluator::stale_stop(TimeNs killed_at) const {
       stop ? nlohmann::json(ns_to_ms(static_cast<TimeNs>(stop->since_ns()) - killed_at)) : nlohmann::json(nullptr);
   j["stop_cause"] = stop ? nlohmann::json(stop->cause()) : nlohmann::json(nullptr);
   // at rest: from the first joint state after which the tool never moved more than 0.01 mm a cycle
-  constexpr double kStill = 1e-5;
   std::optional<TimeNs> moving_last;
   nlohmann::json late = nlohmann::json::array();
   const ToolSample* prev = nullptr;
@@ -636,7 +638,7 @@ nlohmann::json Evaluator::stale_stop(TimeNs killed_at) const {
       continue;
     }
     if (stop && !at_stop && s.stamp >= static_cast<TimeNs>(stop->since_ns())) at_stop = &s;
-    if (prev && (s.tool - prev->tool).norm() > kStill) {
+    if (prev && (s.tool - prev->tool).norm() > kStillM) {
       moving_last = s.stamp;
       // the motion the stop's own should have ended: what still moved late, for the diagnosis
       if (at_stop && late.size() < 20 && s.stamp > static_cast<TimeNs>(stop->since_ns()) + 400 * kNsPerMs)
@@ -673,7 +675,6 @@ nlohmann::json Evaluator::intrusion_report(const SeparationTiming& timing, const
   j["intruder_entered_s"] = rel(intruder_log_.front().stamp);
   j["intruder_left_s"] = rel(intruder_log_.back().stamp);
   // the arm at each truth sample: the newest joint state at or before it, and its speed
-  constexpr double kStill = 1e-5;  // m per joint-state cycle: at rest (as safety.stale_stop)
   std::size_t k = 0;
   std::optional<TimeNs> t_in, t_clear;
   ProtectiveSeparation at_in;
@@ -684,7 +685,7 @@ nlohmann::json Evaluator::intrusion_report(const SeparationTiming& timing, const
     if (k == 0) continue;
     const auto& a = tool_log_[k];
     const double v_r = (a.tool - tool_log_[k - 1].tool).norm() / ns_to_s(a.stamp - tool_log_[k - 1].stamp);
-    const bool moving = (a.tool - tool_log_[k - 1].tool).norm() > kStill;
+    const bool moving = (a.tool - tool_log_[k - 1].tool).norm() > kStillM;
     const ArmSeparation sep = arm_separation(kin.links(a.q), s.body);
     const ProtectiveSeparation sp = protective_separation(timing, geometry, v_r);
     if (sep.distance_m < min_sep) {
@@ -731,17 +732,19 @@ nlohmann::json Evaluator::intrusion_report(const SeparationTiming& timing, const
   }
   const TimeNs stopped = static_cast<TimeNs>(stop->since_ns());
   j["stop_reaction_ms"] = ns_to_ms(stopped - *t_in);  // < 0: the stop came before the truth was within S_p
-  // the robot's own S_p when it stopped
+  // the robot's own S_p when it stopped: its status at the stop, published at the supervisor's
+  // next tick, at the latest with the status period's
   double robot_required = 0;
+  const TimeNs status_period = node_.contracts().role(ports::kSupervisorStatus.role).period();
   for (const auto& [t, r] : required_log_)
-    if (t <= stopped + 200 * kNsPerMs) robot_required = r;
+    if (t <= stopped + status_period) robot_required = r;
   j["robot_required_separation_m"] = robot_required;
   // at rest: the last motion after the stop, before it resumed
   const TimeNs until = resumed ? static_cast<TimeNs>(resumed->since_ns()) : tool_log_.back().stamp;
   TimeNs moving_last = stopped;
   for (std::size_t i = 1; i < tool_log_.size(); ++i)
     if (tool_log_[i].stamp > stopped && tool_log_[i].stamp <= until &&
-        (tool_log_[i].tool - tool_log_[i - 1].tool).norm() > kStill)
+        (tool_log_[i].tool - tool_log_[i - 1].tool).norm() > kStillM)
       moving_last = tool_log_[i].stamp;
   const double at_rest_ms = ns_to_ms(moving_last - *t_in);
   j["at_rest_after_ms"] = at_rest_ms;  // from the truth coming within S_p

@@ -45,15 +45,21 @@ nlohmann::json ControllerReport::to_json() const {
                          : nlohmann::json(nullptr)}};
 }
 
-FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell, const std::string& calibration_dir) {
+FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell, double ray_error_m) {
   FieldWatch w;
   w.timing = dds::separation_timing(contracts, cell.robot, cell.source_file);
-  w.geometry.voxel_m = cell.field.voxel_m;
-  w.geometry.min_region_voxels = cell.field.min_region_voxels;
-  w.geometry.human_speed_m_s = cell.field.human_speed_m_s;
+  w.geometry = {cell.field.voxel_m, cell.field.min_region_voxels, ray_error_m, cell.field.human_speed_m_s};
+  w.parts = PartGate::of(cell);
+  w.bounds_min = cell.field.bounds_min;
+  w.bounds_max = cell.field.bounds_max;
+  return w;
+}
+
+FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell, const std::string& calibration_dir) {
   // the calibration's ray error at the field's far corner from each camera, the worst camera;
   // a camera without a calibration file is not in the field (the occupancy builder has no
   // voxel table for it), one whose file is unreadable is an error
+  double ray_error = 0;
   for (const auto& c : cell.cameras) {
     const std::string path = calibration_path(calibration_dir, c.id);
     if (!std::filesystem::exists(path)) continue;
@@ -65,10 +71,9 @@ FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell
                    (corner & 4) ? cell.field.bounds_max.z() : cell.field.bounds_min.z());
       far = std::max(far, (p - cal.model.centre()).norm());
     }
-    w.geometry.ray_error_m =
-        std::max(w.geometry.ray_error_m, ray_error_m(cal.reprojection_rms_px, cal.model.intrinsics().fx, far));
+    ray_error = std::max(ray_error, ray_error_m(cal.reprojection_rms_px, cal.model.intrinsics().fx, far));
   }
-  return w;
+  return field_watch(contracts, cell, ray_error);
 }
 
 // The model's pipeline delay D = Δf - 1.5 T - J/2 must stay >= 0 (alter_controller.hpp).
@@ -115,7 +120,6 @@ ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTimin
       controller_(Rx130Kinematics(cell.robot.geometry), cell.robot.home, cell.robot.alter_max_step_m, timing.cycle,
                   timing.motion_lag, (start / timing.cycle) * timing.cycle, timing.spread, seed),
       supervisor_(supervision, cell.robot.alter_max_step_m, watch_track, field.has_value()),
-      cell_(&cell),
       field_(std::move(field)),
       timing_(supervision),
       d_m_(cell.robot.alter_max_step_m),
@@ -162,7 +166,7 @@ ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTimin
 }
 
 void ControllerSystem::on_field(const ObjectDetections& f, TimeNs reception) {
-  const auto& field = cell_->field;
+  const FieldWatch& field = *field_;
   SampleCheck c("ObjectDetections (protective field)");
   const TimeNs capture = static_cast<TimeNs>(f.capture_ns());
   c.stamp("capture_ns", capture, reception, timing_.dc, timing_.field_deadline);
@@ -170,8 +174,8 @@ void ControllerSystem::on_field(const ObjectDetections& f, TimeNs reception) {
     return "capture_ns = " + std::to_string(capture) + " repeats or goes back (the last was " +
            std::to_string(last_field_capture_) + ")";
   });
-  const Vec3 lo = field.bounds_min - Vec3::Constant(field.voxel_m),
-             hi = field.bounds_max + Vec3::Constant(field.voxel_m);
+  const Vec3 lo = field.bounds_min - Vec3::Constant(field.geometry.voxel_m),
+             hi = field.bounds_max + Vec3::Constant(field.geometry.voxel_m);
   for (std::size_t i = 0; i < f.detections().size() && c.ok(); ++i) {
     const auto& d = f.detections()[i];
     const std::string at = "detections[" + std::to_string(i) + "].";
@@ -192,18 +196,18 @@ void ControllerSystem::on_field(const ObjectDetections& f, TimeNs reception) {
   supervisor_.on_field(reception);
   // v_r: the goal's speed (the arm follows it Δf later) or the arm's own, whichever is higher
   const auto& kin = controller_.kinematics();
-  const TimeNs cycle = field_->timing.joint_period;
-  const Vec3 tool_now = kin.forward(controller_.joints_at(reception)).position;
+  const TimeNs cycle = field.timing.joint_period;
+  const Joints q = controller_.joints_at(reception);
+  const Vec3 tool_now = kin.forward(q).position;
   const Vec3 tool_before = kin.forward(controller_.joints_at(reception - cycle)).position;
   const double v_r = std::max(supervisor_.goal_speed(), (tool_now - tool_before).norm() / ns_to_s(cycle));
-  const ProtectiveSeparation sp =
-      protective_separation(field_->timing, field_->geometry, v_r, reception - capture, gap);
-  const LinkCylinders arm = kin.links(controller_.joints_at(reception));
+  const ProtectiveSeparation sp = protective_separation(field.timing, field.geometry, v_r, reception - capture, gap);
+  const LinkCylinders arm = kin.links(q);
   ArmSeparation nearest{std::numeric_limits<double>::infinity(), 0};
   const Detection* region = nullptr;
   for (const auto& d : f.detections()) {
     const Vec3 bmin = dds::to_vec3(d.bbox_min_m()), bmax = dds::to_vec3(d.bbox_max_m());
-    if (classify_field_region(bmin, bmax, *cell_) == FieldRegion::kPart) continue;
+    if (classify_field_region(bmin, bmax, field.parts) == FieldRegion::kPart) continue;
     const ArmSeparation a = arm_separation(arm, bmin, bmax);
     if (a.distance_m < nearest.distance_m) {
       nearest = a;

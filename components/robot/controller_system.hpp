@@ -44,9 +44,13 @@ ControllerTiming controller_timing(const dds::ContractSet& contracts, const Cell
 struct FieldWatch {
   SeparationTiming timing;
   SeparationGeometry geometry;
+  PartGate parts;               // what in the field is a part, not an intruder
+  Vec3 bounds_min, bounds_max;  // the field's (a region outside them by a voxel is malformed)
 };
-// From the contracts, the config and the calibration files in `calibration_dir` (the ray
-// error; a camera without one is not in the field); throws InputError for an unreadable one.
+// From the contracts and the config, with the calibration's ray error `ray_error_m`.
+FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell, double ray_error_m);
+// The same with the ray error from the calibration files in `calibration_dir` (a camera without
+// one is not in the field); throws InputError for an unreadable one.
 FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell, const std::string& calibration_dir);
 
 // The envelope of the config for Alters every `alter_period`.
@@ -82,7 +86,6 @@ class ControllerSystem final : public systems::System {
   void publish_status(TimeNs now);
   AlterController controller_;
   Supervisor supervisor_;
-  const CellConfig* cell_;
   std::optional<FieldWatch> field_;
   TimeNs last_field_capture_ = 0;
   double separation_ = -1, required_ = 0;  // the last field's

@@ -184,9 +184,7 @@ TEST(Fuzz, HostileSamplesThroughValidationAndTheLogicCrashNothingAndAreCounted) 
   Tally tally;
   // the systems that read each type, on one simulated clock
   // the robot watches the protective field too: the hostile detection sets go to it as well
-  FieldWatch field;
-  field.timing = dds::separation_timing(contracts(), cell.robot, cell.source_file);
-  field.geometry = {cell.field.voxel_m, cell.field.min_region_voxels, 0, cell.field.human_speed_m_s};
+  const FieldWatch field = field_watch(contracts(), cell, 0.0);
   ControllerSystem robot(cell, controller_timing(contracts(), cell),
                          dds::supervisor_timing(contracts(), cell.robot, cell.source_file, true, true), true, kStart, 1,
                          contracts().reactions(), contracts().role(ports::kSupervisorStatus.role).period(), field);

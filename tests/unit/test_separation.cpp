@@ -84,10 +84,10 @@ TEST(Separation, APartOnTheTableIsNoIntruderButAnArmOrALargerBodyIs) {
   c.tracker.target_max_width_m = 0.115;
   c.tracker.target_max_height_m = 0.125;
   // the belt's cylinder as the field sees it: three voxels wide, two high
-  EXPECT_EQ(classify_field_region({0.80, -0.35, 0}, {0.95, -0.20, 0.10}, c), FieldRegion::kPart);
+  EXPECT_EQ(classify_field_region({0.80, -0.35, 0}, {0.95, -0.20, 0.10}, PartGate::of(c)), FieldRegion::kPart);
   // the same size, held above the table: a hand
-  EXPECT_EQ(classify_field_region({0.80, -0.35, 0.3}, {0.95, -0.20, 0.40}, c), FieldRegion::kIntruder);
+  EXPECT_EQ(classify_field_region({0.80, -0.35, 0.3}, {0.95, -0.20, 0.40}, PartGate::of(c)), FieldRegion::kIntruder);
   // on the table but too large: an arm resting on it, or a box nobody ordered
-  EXPECT_EQ(classify_field_region({0.80, -0.35, 0}, {1.10, -0.20, 0.10}, c), FieldRegion::kIntruder);
-  EXPECT_EQ(classify_field_region({0.80, -0.35, 0}, {0.95, -0.20, 0.45}, c), FieldRegion::kIntruder);
+  EXPECT_EQ(classify_field_region({0.80, -0.35, 0}, {1.10, -0.20, 0.10}, PartGate::of(c)), FieldRegion::kIntruder);
+  EXPECT_EQ(classify_field_region({0.80, -0.35, 0}, {0.95, -0.20, 0.45}, PartGate::of(c)), FieldRegion::kIntruder);
 }

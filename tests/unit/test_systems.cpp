@@ -694,9 +694,7 @@ TEST(TableBuilder, RefusesACameraInfoInconsistentWithItsTopicOrNotACamera) {
 // holds the robot at its lease.
 TEST(ControllerSystem, AnIntruderWithinTheSeparationDistanceIsAProtectiveStopAndAPartIsNot) {
   const CellConfig c = cell();
-  FieldWatch fw;
-  fw.timing = dds::separation_timing(contracts(), c.robot, c.source_file);
-  fw.geometry = {c.field.voxel_m, c.field.min_region_voxels, 0, c.field.human_speed_m_s};
+  const FieldWatch fw = field_watch(contracts(), c, 0.0);
   ControllerSystem robot(c, controller_timing(contracts(), c),
                          dds::supervisor_timing(contracts(), c.robot, c.source_file, false, true), false, kStart, 1, {},
                          contracts().role(ports::kSupervisorStatus.role).period(), fw);

@@ -90,12 +90,11 @@ double segment_box_distance(const Vec3& a, const Vec3& b, const Vec3& lo, const 
   return std::min({f(0), f(1), f1, f2});
 }
 
-FieldRegion classify_field_region(const Vec3& lo, const Vec3& hi, const CellConfig& cell) {
-  const double v = cell.field.voxel_m;
+FieldRegion classify_field_region(const Vec3& lo, const Vec3& hi, const PartGate& gate) {
+  const double v = gate.voxel_m;
   const Vec3 size = hi - lo;
-  const bool on_table = lo.z() <= cell.table_height_m + v;
-  const bool part_sized = std::max(size.x(), size.y()) <= cell.tracker.target_max_width_m + 2 * v &&
-                          size.z() <= cell.tracker.target_max_height_m + v;
+  const bool on_table = lo.z() <= gate.table_z_m + v;
+  const bool part_sized = std::max(size.x(), size.y()) <= gate.max_width_m + 2 * v && size.z() <= gate.max_height_m + v;
   return on_table && part_sized ? FieldRegion::kPart : FieldRegion::kIntruder;
 }
 

@@ -129,20 +129,20 @@ void Supervisor::fault(const std::string& cause, TimeNs now) {
 std::optional<Supervisor::Stale> Supervisor::stale_input(TimeNs now) const {
   auto age = [now](const std::optional<TimeNs>& t) { return t ? now - *t : now; };
   if (!last_joint_ || age(last_joint_) > timing_.joint_deadline)
-    return Stale{WatchedInput::kJointState, age(last_joint_), timing_.joint_deadline, "lease"};
+    return Stale{WatchedInput::kJointState, age(last_joint_), timing_.joint_deadline};
   if (!last_alter_ || age(last_alter_) > timing_.alter_deadline)
-    return Stale{WatchedInput::kAlterStream, age(last_alter_), timing_.alter_deadline, "lease"};
+    return Stale{WatchedInput::kAlterStream, age(last_alter_), timing_.alter_deadline};
   if (watch_field_ && (!last_field_ || age(last_field_) > timing_.field_deadline))
-    return Stale{WatchedInput::kField, age(last_field_), timing_.field_deadline, "lease"};
+    return Stale{WatchedInput::kField, age(last_field_), timing_.field_deadline};
   // a committed lunge may run its last stretch, at most max_blind, without the track: the bowl
   // hides the object (the commitment must end within max_blind of the last fresh measurement)
   const bool blind_ok =
       committed_until_ >= now && last_fresh_track_ && committed_until_ - *last_fresh_track_ <= timing_.max_blind;
   if (watch_track_ && !blind_ok) {
     if (!last_track_ || age(last_track_) > timing_.track_deadline)
-      return Stale{WatchedInput::kTrack, age(last_track_), timing_.track_deadline, "lease"};
+      return Stale{WatchedInput::kTrack, age(last_track_), timing_.track_deadline};
     if (!track_valid_ || !last_fresh_track_ || age(last_fresh_track_) > timing_.track_lease)
-      return Stale{WatchedInput::kTrack, age(last_fresh_track_), timing_.track_lease, "lease", true};
+      return Stale{WatchedInput::kTrack, age(last_fresh_track_), timing_.track_lease, true};
   }
   return std::nullopt;
 }
@@ -182,10 +182,9 @@ std::optional<Vec3> Supervisor::tick(TimeNs now) {
     case SupervisorState::kRunning:
       if (stale) {
         std::ostringstream s;
-        s << to_string(stale->input) << " stale: "
-          << (stale->input == WatchedInput::kTrack && stale->fresh_check ? "no fresh measurement for "
-                                                                         : "no sample for ")
-          << ns_to_ms(stale->age) << " ms (" << stale->what << " " << ns_to_ms(stale->limit) << " ms)";
+        s << to_string(stale->input)
+          << " stale: " << (stale->fresh_check ? "no fresh measurement for " : "no sample for ") << ns_to_ms(stale->age)
+          << " ms (lease " << ns_to_ms(stale->limit) << " ms)";
         enter(SupervisorState::kHolding, s.str(), now);
       } else if (hold_until_ > now) {
         enter(SupervisorState::kHolding, hold_cause_, now);

@@ -72,7 +72,13 @@ enum class FieldRegion { kPart, kIntruder };
 // A part: resting on the table and no larger than the target's size gate (tracker config) with
 // a field voxel of slack on each side; such a thing is what the cell handles, not a person.
 // Anything else that is not the arm (the field removes the arm's voxels) is an intruder.
-FieldRegion classify_field_region(const Vec3& bbox_min, const Vec3& bbox_max, const CellConfig& cell);
+struct PartGate {
+  double table_z_m = 0, max_width_m = 0, max_height_m = 0, voxel_m = 0;
+  static PartGate of(const CellConfig& cell) {
+    return {cell.table_height_m, cell.tracker.target_max_width_m, cell.tracker.target_max_height_m, cell.field.voxel_m};
+  }
+};
+FieldRegion classify_field_region(const Vec3& bbox_min, const Vec3& bbox_max, const PartGate& gate);
 
 struct ArmSeparation {
   double distance_m = 0;  // from the region's box to the nearest link's surface (>= 0)

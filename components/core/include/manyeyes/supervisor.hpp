@@ -120,9 +120,8 @@ class Supervisor {
   // The input that is stale at `now`: which, how old, the limit it broke and which limit.
   struct Stale {
     WatchedInput input;
-    TimeNs age = 0, limit = 0;
-    const char* what = "lease";  // the limit it broke (the contracts' leases)
-    bool fresh_check = false;    // the track: a sample came, but no fresh measurement
+    TimeNs age = 0, limit = 0;  // limit: the input's lease in the contracts
+    bool fresh_check = false;   // the track: a sample came, but no fresh measurement
   };
   std::optional<Stale> stale_input(TimeNs now) const;
   long alters_refused() const { return refused_; }
@@ -131,7 +130,6 @@ class Supervisor {
   const SupervisorTiming& timing() const { return timing_; }
   // The goal's speed over its last step (m/s): the arm's v_r for the separation distance.
   double goal_speed() const { return last_step_.norm() / ns_to_s(timing_.dc); }
-  bool watches_field() const { return watch_field_; }
 
  private:
   void enter(SupervisorState s, const std::string& cause, TimeNs now);
