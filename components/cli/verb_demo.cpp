@@ -1,5 +1,6 @@
 // `manyeyes demo`: the simulated catch end to end, in one process or one per component.
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -55,6 +56,10 @@ pid_t spawn(const std::string& self, const std::vector<std::string>& args) {
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("fork failed");
   if (pid == 0) {
+    // a component process dies with the demo, even when the demo itself crashes (a Fast DDS
+    // assertion once aborted it and left eleven components running on its domain)
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() == 1) _exit(1);  // the demo already died before the line above
     std::vector<char*> argv;
     argv.push_back(const_cast<char*>(self.c_str()));
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
