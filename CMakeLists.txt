@@ -201,6 +201,7 @@ add_library(manyeyes_cli STATIC
   components/cli/recording_commands.cpp
   components/cli/common.cpp
   components/cli/verb_demo.cpp
+  components/cli/hosts.cpp
   components/cli/verb_run.cpp
   components/cli/verb_setup.cpp
   components/cli/verb_experiment.cpp

@@ -44,6 +44,24 @@
         </builtin>
       </rtps>
     </participant>
+    <!-- One host of several (manyeyes run/demo --transport udp, demo --hosts): UDPv4 only.
+         Shared memory and data-sharing do not cross a PC (and network namespaces on one PC
+         share /dev/shm, so they would silently bypass the network); writers and readers then
+         have data-sharing off too. -->
+    <participant profile_name="manyeyes.participant.udp">
+      <rtps>
+        <userTransports>
+          <transport_id>manyeyes.udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>2</sec><nanosec>0</nanosec></leaseDuration>
+            <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
     <!-- camera_frame: One unkeyed topic per camera. Δs = 33.3 ms frame period (30 Hz, shared vertical sync). Best effort: a late frame is worthless. Keep last 2: the seed's double buffer. Budget: capture stamp to delivery (Δs itself is spent before the stamp). -->
     <data_writer profile_name="camera_frame.writer">
       <topic>

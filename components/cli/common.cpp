@@ -63,6 +63,15 @@ void add_common(CLI::App* app, Common& c, bool with_config) {
   if (with_config) app->add_option("--config", c.config, "cell configuration (YAML)")->capture_default_str();
   app->add_option("--qos", c.qos, "timing contracts (Fast DDS XML profiles)")->capture_default_str();
   app->add_option("--domain", c.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  add_transport(app, c.transport);
+}
+
+void add_transport(CLI::App* app, std::string& transport) {
+  app->add_option("--transport", transport,
+                  "local: shared memory and data-sharing with components on this host, UDP to others; udp: UDPv4 "
+                  "only, for one host of several (docs/deployment.md)")
+      ->check(CLI::IsMember({"local", "udp"}))
+      ->capture_default_str();
 }
 
 std::string default_run_dir() {

@@ -24,7 +24,11 @@ struct Common {
   std::string calibration = "var/calibration";
   std::string collage = "var/collage";
   std::string pipeline_config;  // demo: the config the pipeline components get ("" = --config)
+  std::string transport = "local";  // local (shared memory where it can) or udp (a host of several)
 };
+
+// --transport local|udp, on every command that joins a cell.
+void add_transport(CLI::App* app, std::string& transport);
 
 // A subcommand: its parsed app and what runs it (the exit status).
 struct Verb {

@@ -7,6 +7,7 @@
 #include <fastdds/dds/log/Log.hpp>
 
 #include "common.hpp"
+#include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/errors.hpp"
 #include "manyeyes/storage/mcap.hpp"
 
@@ -26,6 +27,9 @@ int main(int argc, char** argv) {
                         add_replay(app, common)};
   CLI11_PARSE(app, argc, argv);
   try {
+    // before the verb's first participant
+    manyeyes::dds::set_transport(common.transport == "udp" ? manyeyes::dds::Transport::kUdp
+                                                            : manyeyes::dds::Transport::kLocal);
     for (const auto& v : verbs)
       if (v.app->parsed()) return v.run(common);
   } catch (const manyeyes::storage::McapError& e) {

@@ -1,4 +1,6 @@
 // `manyeyes demo`: the simulated catch end to end, in one process or one per component.
+#include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -29,6 +31,7 @@
 #include "common.hpp"
 #include "controller_system.hpp"
 #include "evaluator.hpp"
+#include "hosts.hpp"
 #include "live_trial.hpp"
 #include "manyeyes/assembly/cell.hpp"
 #include "manyeyes/dds/contracts.hpp"
@@ -50,9 +53,32 @@ namespace {
 struct Child {
   std::string label;
   pid_t pid;
+  std::string host;    // its host with --hosts ("" on this one)
+  std::string report;  // the component report it writes at exit (`manyeyes run`'s JSON)
 };
 
-pid_t spawn(const std::string& self, const std::vector<std::string>& args) {
+// --hosts: the cell of hosts the demo runs on, and the network faults it injects.
+struct HostCell {
+  std::unique_ptr<HostNet> net;
+  std::vector<HostPlan> plan;
+  bool discovery_server = false, firewall = false;
+  double loss_percent = 0;                     // on the camera hosts' links
+  double partition_s = 0, partition_at_s = 0;  // control cut from vision, once the robot follows
+  std::string baseline;                        // a single-host run report to set the hops beside
+};
+
+// `netns`: the network namespace (a path under /run/netns) the process joins, "" for this
+// one's; `env`: NAME=VALUE pairs added to its environment.
+pid_t spawn(const std::string& self, const std::vector<std::string>& args, const std::string& netns = "",
+            const std::vector<std::string>& env = {}) {
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(self.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  std::vector<char*> envp;
+  for (char** e = environ; *e; ++e) envp.push_back(*e);
+  for (const auto& e : env) envp.push_back(const_cast<char*>(e.c_str()));
+  envp.push_back(nullptr);
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("fork failed");
   if (pid == 0) {
@@ -60,12 +86,15 @@ pid_t spawn(const std::string& self, const std::vector<std::string>& args) {
     // assertion once aborted it and left eleven components running on its domain)
     prctl(PR_SET_PDEATHSIG, SIGTERM);
     if (getppid() == 1) _exit(1);  // the demo already died before the line above
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(self.c_str()));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(self.c_str(), argv.data());
-    std::perror("execv");
+    if (!netns.empty()) {
+      const int fd = open(netns.c_str(), O_RDONLY | O_CLOEXEC);
+      if (fd < 0 || setns(fd, CLONE_NEWNET) != 0) {
+        std::perror(netns.c_str());
+        _exit(126);
+      }
+    }
+    execve(self.c_str(), argv.data(), envp.data());
+    std::perror("execve");
     _exit(127);
   }
   return pid;
@@ -97,6 +126,42 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
       o << "  (contract " << fmt1(1000.0 / t["contract_period_ms"].get<double>(), " Hz") << ")";
     if (t.contains("latency_ms")) o << "  latency median " << fmt1(t["latency_ms"]["median"], " ms");
     o << "\n";
+  }
+  if (r.contains("hops") && !r["hops"].empty()) {
+    const bool base = r.contains("baseline");
+    o << "hops (" << r.value("hosts", 1) << " host(s), " << r.value("transport", std::string("local"))
+      << "; source stamp to the reader, median / p95" << (base ? "; the single-host run's median" : "") << "):\n";
+    for (const auto& [key, h] : r["hops"].items()) {
+      if (h["latency_median_ms"].is_null()) continue;
+      o << "  " << std::left << std::setw(30) << key << std::setw(24)
+        << (h["writer_hosts"].get<std::string>() + " > " + h["reader_hosts"].get<std::string>()).substr(0, 23)
+        << std::right << std::setw(9) << fmt1(h["latency_median_ms"], " ms") << " / " << std::setw(8)
+        << fmt1(h["latency_p95_ms"], " ms");
+      if (base) {
+        const auto& b = r["baseline"]["hops"];
+        o << "   " << (b.contains(key) ? fmt1(b[key]["latency_median_ms"], " ms") : std::string("n/a"));
+      }
+      o << "\n";
+    }
+  }
+  if (const auto& f = r.value("network_faults", nlohmann::json::object()); !f.empty()) {
+    if (f.contains("loss")) {
+      const auto& ls = f["loss"];
+      o << "network loss:      " << fmt1(ls["percent"], " %") << " of the camera hosts' datagrams dropped ("
+        << ls["datagrams_dropped"].get<long>() << "); frames sent " << ls["frames_sent"].get<long>()
+        << ", received by the occupancy builder " << ls["frames_received_by_occupancy"].get<long>() << " ("
+        << fmt1(ls["frames_lost_percent"], " %") << " lost), sample_lost alarms "
+        << ls["sample_lost_alarms"].get<long>() << "\n";
+    }
+    if (f.contains("partition") && f["partition"].value("injected", false)) {
+      const auto& p = f["partition"];
+      o << "partition:         control cut from vision for " << fmt1(p["length_s"], " s") << " at "
+        << fmt1(p["cut_at_s"], " s") << ": supervisor "
+        << (p["supervisor_stopped"].get<bool>() ? "stopped" : "did NOT stop") << " "
+        << fmt1(p["stop_started_after_ms"], " ms") << " after (" << p["stop_cause"].dump() << "), arm at rest "
+        << fmt1(p["at_rest_after_ms"], " ms") << " after (bound " << fmt1(p["bound_ms"], " ms") << "); resumed "
+        << fmt1(p["resumed_after_restore_s"], " s") << " after the link returned\n";
+    }
   }
   o << "alarms (whole run / after warm-up / of those, explained by a pause of the machine):\n";
   if (r["alarms"].empty()) o << "  none\n";
@@ -207,8 +272,17 @@ KillPlan parse_kill(const std::string& kill_camera, bool processes) {
   return k;
 }
 
-// Every component as its own process (each camera its own), started from this executable.
-std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run) {
+// The report file `manyeyes run ARGS --out DIR` writes at exit.
+std::string component_report_file(const std::string& run_dir, const std::vector<std::string>& run_args) {
+  // run_args: {"run", NAME} or {"run", "cameras", "--cameras", ID}
+  std::string f = run_dir + "/component_" + run_args[1];
+  if (run_args.size() > 3 && run_args[2] == "--cameras") f += "_" + run_args[3];
+  return f + ".json";
+}
+
+// Every component as its own process (each camera its own), started from this executable;
+// with `hosts`, each in its host's network namespace on UDP only.
+std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run, const HostCell* hosts) {
   const std::string self = self_path();
   const std::vector<std::string> base = {"--qos",         c.qos,         "--domain",    std::to_string(c.domain),
                                          "--out",         run.run_dir,   "--run-start", std::to_string(run.run_start),
@@ -219,33 +293,127 @@ std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run)
     a.insert(a.end(), base.begin(), base.end());
     return a;
   };
+  auto label = [](const std::vector<std::string>& a) { return a[1] == "cameras" ? "camera " + a[3] : a[1]; };
   std::vector<Child> children;
+  if (hosts) {
+    std::vector<std::string> env;
+    if (const std::string ds = hosts->net->discovery_server(); !ds.empty()) env.push_back("ROS_DISCOVERY_SERVER=" + ds);
+    for (const auto& h : hosts->plan)
+      for (const auto& p : h.processes) {
+        auto a = args(p);
+        a.insert(a.end(), {"--transport", "udp"});
+        children.push_back({label(p), spawn(self, a, "/run/netns/" + hosts->net->netns(h.name), env), h.name,
+                            component_report_file(run.run_dir, p)});
+      }
+    std::cout << "spawned " << children.size() << " component processes on " << hosts->plan.size() << " hosts\n";
+    return children;
+  }
   for (const auto& name : component_names()) {
     if (name == "cameras") {
-      for (const auto& cam : run.cell.cameras)
-        children.push_back({"camera " + std::to_string(cam.id),
-                            spawn(self, args({"run", "cameras", "--cameras", std::to_string(cam.id)}))});
+      for (const auto& cam : run.cell.cameras) {
+        const std::vector<std::string> p = {"run", "cameras", "--cameras", std::to_string(cam.id)};
+        children.push_back({label(p), spawn(self, args(p)), "", component_report_file(run.run_dir, p)});
+      }
     } else {
-      children.push_back({name, spawn(self, args({"run", name}))});
+      const std::vector<std::string> p = {"run", name};
+      children.push_back({name, spawn(self, args(p)), "", component_report_file(run.run_dir, p)});
     }
   }
   std::cout << "spawned " << children.size() << " component processes\n";
   return children;
 }
 
+// Per hop, from the component reports the processes wrote at exit: each topic role as its
+// readers received it (latency from the writer's source stamp to the reader's reception, so
+// a hop between hosts includes the network). Cameras are one hop ("camera_frame@occupancy"):
+// the median of the per-camera medians, the largest p95, the samples sent and received.
+nlohmann::json collect_hops(const std::vector<Child>& children) {
+  struct Side {
+    std::string host;
+    std::vector<double> medians;
+    double p95 = 0;
+    long samples = 0;
+    int topics = 0;
+  };
+  std::map<std::string, Side> in;              // role@reader
+  std::map<std::string, std::string> writers;  // role -> writer host(s)
+  std::map<std::string, long> sent;            // role -> samples written
+  for (const auto& ch : children) {
+    std::ifstream f(ch.report);
+    if (!f) continue;  // a process that was killed writes none
+    nlohmann::json r;
+    try {
+      f >> r;
+    } catch (const std::exception&) {
+      continue;
+    }
+    for (const auto& [unit, u] : r.items()) {
+      if (!u.contains("endpoints")) continue;
+      for (const auto& e : u["endpoints"]) {
+        const std::string role = e.value("role", ""), dir = e.value("direction", "");
+        if (role.empty() || role == "alarm") continue;
+        if (dir == "out") {
+          auto& w = writers[role];
+          if (w.find(ch.host.empty() ? "local" : ch.host) == std::string::npos)
+            w += (w.empty() ? "" : ",") + (ch.host.empty() ? std::string("local") : ch.host);
+          sent[role] += e.value("samples", 0L);
+          continue;
+        }
+        const std::string reader = ch.label.rfind("camera ", 0) == 0 ? "camera" : ch.label;
+        auto& s = in[role + "@" + reader];
+        const std::string host = ch.host.empty() ? "local" : ch.host;
+        if (s.host.find(host) == std::string::npos) s.host += (s.host.empty() ? "" : ",") + host;
+        s.samples += e.value("samples", 0L);
+        ++s.topics;
+        if (e.contains("latency_ms")) {
+          s.medians.push_back(e["latency_ms"]["median"].get<double>());
+          s.p95 = std::max(s.p95, e["latency_ms"]["p95"].get<double>());
+        }
+      }
+    }
+  }
+  nlohmann::json hops = nlohmann::json::object();
+  for (auto& [key, s] : in) {
+    const std::string role = key.substr(0, key.find('@'));
+    nlohmann::json h;
+    h["role"] = role;
+    h["reader"] = key.substr(key.find('@') + 1);
+    h["reader_hosts"] = s.host;
+    h["writer_hosts"] = writers.count(role) ? writers[role] : "";
+    h["topics"] = s.topics;
+    h["samples_received"] = s.samples;
+    h["samples_sent"] = sent.count(role) ? sent[role] : 0;
+    if (!s.medians.empty()) {
+      std::sort(s.medians.begin(), s.medians.end());
+      h["latency_median_ms"] = s.medians[s.medians.size() / 2];
+      h["latency_p95_ms"] = s.p95;
+    } else {
+      h["latency_median_ms"] = nullptr;
+      h["latency_p95_ms"] = nullptr;
+    }
+    hops[key] = h;
+  }
+  return hops;
+}
+
 // The run as it went: when it ended, whether (and when) the fault was injected, what it was
 // extended for.
 struct Watched {
   TimeNs t0 = 0, until = 0, killed_at = 0, component_killed_at = 0;
+  TimeNs partition_at = 0, partition_end = 0;  // --partition: when control was cut from vision, and rejoined
   std::string component_killed;
   const char* extended_for = nullptr;
 };
+
+// How long the run goes on after a partition ends: participant leases (2 s) and the
+// supervisor's resume need no more than this.
+constexpr TimeNs kPartitionSettle = 5 * kNsPerSec;
 
 // Samples the cell every 20 ms until `duration` (and the catch) is over or Ctrl-C, injecting
 // the fault once its target has been seen live.
 Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contracts, double duration,
                    const KillPlan& kill, const ComponentKill& ckill, std::vector<Child>& children,
-                   bool wait_for_catch = true) {
+                   const HostCell* hosts, bool wait_for_catch = true) {
   Watched w;
   w.t0 = clock.now();
   bool announced_wait = false;
@@ -284,6 +452,19 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
                     << eval.samples_received(ckill.live_topic) << " samples on " << ckill.live_topic << "\n";
         }
     }
+    // a partition is cut once the robot follows (its supervisor runs and the tool moves), and
+    // restored after its length; the run then goes on long enough to resume
+    if (hosts && hosts->partition_s > 0) {
+      if (!w.partition_at && t >= hosts->partition_at_s && eval.robot_following(100 * kNsPerMs)) {
+        hosts->net->set_partition("control", "vision", true);
+        w.partition_at = clock.now();
+        std::cout << "  cut control from vision at " << t << " s for " << hosts->partition_s << " s\n";
+      } else if (w.partition_at && !w.partition_end && clock.now() - w.partition_at >= s_to_ns(hosts->partition_s)) {
+        hosts->net->set_partition("control", "vision", false);
+        w.partition_end = clock.now();
+        std::cout << "  control and vision joined again at " << t << " s\n";
+      }
+    }
     if (t >= next_progress) {
       std::cout << "  [" << std::fixed << std::setprecision(1) << t << " s] " << eval.progress() << "\n" << std::flush;
       next_progress += 1.0;
@@ -293,6 +474,12 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
     // then lasts until the arm has had twice the time to come to rest that the contracts allow
     if (!ckill.name.empty() && !w.component_killed_at && t < 2 * duration) continue;
     if (w.component_killed_at && clock.now() - w.component_killed_at < ckill.settle) continue;
+    // a partition waits (up to another `duration`) for the robot to follow, then for the link
+    // to return and the cell to have had kPartitionSettle to rediscover and resume
+    if (hosts && hosts->partition_s > 0) {
+      if (!w.partition_at && t < 2 * duration) continue;
+      if (w.partition_at && (!w.partition_end || clock.now() - w.partition_end < kPartitionSettle)) continue;
+    }
     // The run ends after `duration`, but not in the middle of the catch: a cell whose
     // processes started late (--processes) or a slow machine gets up to another `duration`
     // for the touchdown, then up to 3 Δf (the contract's motion lag) for the arm to come to
@@ -387,14 +574,125 @@ int end_children(std::vector<Child>& children, const KillPlan& kill, const Watch
   return failed;
 }
 
+// The count an nftables table's counter rule shows ("counter packets N bytes M"), 0 if none.
+long nft_counter(const std::string& netns, const std::string& table) {
+  FILE* p = popen(("ip netns exec " + netns + " nft list table ip " + table + " 2>/dev/null").c_str(), "r");
+  if (!p) return 0;
+  std::string text;
+  char buf[256];
+  while (fgets(buf, sizeof buf, p)) text += buf;
+  pclose(p);
+  long n = 0;
+  for (std::size_t at = text.find("packets "); at != std::string::npos; at = text.find("packets ", at + 1))
+    n += std::atol(text.c_str() + at + 8);
+  return n;
+}
+
+// The report's cell of hosts (docs/run-report.md, "hosts"): the layout, the hops beside a
+// single-host run's, and what the network faults did.
+void report_hosts(nlohmann::json& report, const HostCell& hosts, const Evaluator& eval,
+                  const dds::ContractSet& contracts, const dds::RunContext& run, const Watched& w) {
+  report["discovery"] = hosts.discovery_server ? "server" : "multicast";
+  if (hosts.discovery_server) report["discovery_server"] = hosts.net->discovery_server();
+  report["firewall"] = hosts.firewall;
+  nlohmann::json layout = nlohmann::json::array();
+  for (const auto& h : hosts.plan) {
+    nlohmann::json procs = nlohmann::json::array();
+    for (const auto& p : h.processes) procs.push_back(p[1] == "cameras" ? "camera " + p[3] : p[1]);
+    layout.push_back({{"host", h.name}, {"address", hosts.net->address(h.name)}, {"processes", procs}});
+  }
+  layout.push_back({{"host", HostNet::kMonitor},
+                    {"address", hosts.net->address(HostNet::kMonitor)},
+                    {"processes", hosts.discovery_server ? nlohmann::json{"evaluator", "discovery server"}
+                                                         : nlohmann::json{"evaluator"}}});
+  report["host_layout"] = layout;
+  if (!hosts.baseline.empty()) {
+    std::ifstream f(hosts.baseline);
+    nlohmann::json b;
+    if (!f)
+      throw InputError(hosts.baseline, "(file)", "(unreadable)", "a run report of a single-host demo --processes");
+    try {
+      f >> b;
+    } catch (const std::exception&) {
+      throw InputError(hosts.baseline, "(json)", "(does not parse)", "a run report (report.json)");
+    }
+    if (!b.contains("hops") || b.value("hosts", 0) != 1)
+      throw InputError(hosts.baseline, "hops", "(missing, or not a single-host run)",
+                       "the report of `manyeyes demo --processes` (it has hops and hosts: 1)");
+    report["baseline"] = {{"report_file", hosts.baseline}, {"hops", b["hops"]}};
+  }
+  if (hosts.loss_percent > 0) {
+    nlohmann::json loss;
+    loss["percent"] = hosts.loss_percent;
+    long dropped = 0;
+    for (const auto& h : hosts.plan)
+      if (h.name.rfind("cameras", 0) == 0) dropped += nft_counter(hosts.net->netns(h.name), "manyeyes_loss");
+    loss["datagrams_dropped"] = dropped;
+    const auto& hop = report["hops"].value("camera_frame@occupancy", nlohmann::json::object());
+    const long sent = hop.value("samples_sent", 0L), received = hop.value("samples_received", 0L);
+    loss["frames_sent"] = sent;
+    loss["frames_received_by_occupancy"] = received;
+    loss["frames_lost"] = sent - received;
+    loss["frames_lost_percent"] = sent > 0 ? 100.0 * static_cast<double>(sent - received) / sent : 0.0;
+    loss["sample_lost_alarms"] = report["alarms"].value(dds::alarm_kind::kSampleLost.name, 0L);
+    report["network_faults"]["loss"] = loss;
+  }
+  if (hosts.partition_s > 0) {
+    nlohmann::json p;
+    p["between"] = {"control", "vision"};
+    p["length_s"] = hosts.partition_s;
+    p["injected"] = w.partition_at != 0;
+    if (w.partition_at) {
+      p["cut_at_s"] = ns_to_s(w.partition_at - run.run_start);
+      p["restored_at_s"] = w.partition_end ? nlohmann::json(ns_to_s(w.partition_end - run.run_start)) : nullptr;
+      // the arm while the link was down (it moves again once the cell resumes)
+      const nlohmann::json stop = eval.stale_stop(w.partition_at, w.partition_end ? w.partition_end : w.until);
+      for (const char* k :
+           {"supervisor_stopped", "stop_started_after_ms", "stop_cause", "at_rest_after_ms", "max_step_m"})
+        p[k] = stop[k];
+      p["moving_at_cut"] = stop["moving_at_kill"];
+      // the bound of a stale track (the tracker's output stops reaching control): its lease,
+      // Δc, Paul's stop, plus the transport of what was in flight
+      const StopBound b = stop_bound(dds::supervisor_timing(contracts, run.cell.robot, run.cell.source_file, true),
+                                     dds::alter_step(contracts, run.cell), WatchedInput::kTrack,
+                                     ms_to_ns(contracts.role(ports::kTrackedObject.role).reader.latency_budget_ms));
+      p["bound_ms"] = b.time_ms;
+      p["at_rest_within_bound"] = stop["at_rest_after_ms"].get<double>() <= b.time_ms;
+      // the supervisor's first return to running after the link came back
+      p["resumed_after_restore_s"] = nullptr;
+      if (w.partition_end) {
+        const double restored = ns_to_s(w.partition_end - run.run_start);
+        for (const auto& c : eval.supervisor_report().value("changes", nlohmann::json::array()))
+          if (c["at_s"].is_number() && c["at_s"].get<double>() >= restored && c["state"] == "running") {
+            p["resumed_after_restore_s"] = c["at_s"].get<double>() - restored;
+            break;
+          }
+      }
+    }
+    report["network_faults"]["partition"] = p;
+  }
+}
+
 // One run of the cell (in one process or one per component); returns its report, written to
 // <run dir>/report.json. `intrusion`: the run has an intruder, and the report's
 // safety.intrusion measures the stop against S_p with these figures.
 nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds::RunContext run,
                         dds::RunContext pipeline_run, double duration, bool processes, const KillPlan& kill,
-                        const ComponentKill& ckill, const std::optional<FieldWatch>& intrusion) {
+                        const ComponentKill& ckill, const std::optional<FieldWatch>& intrusion,
+                        HostCell* hosts = nullptr) {
   SteadyClock clock;
   fs::create_directories(run.run_dir);
+  if (hosts) {
+    // the evaluator watches from a host of its own, over UDP like every other
+    hosts->net->enter(HostNet::kMonitor);
+    dds::set_transport(dds::Transport::kUdp);
+    if (const std::string ds = hosts->net->discovery_server(); !ds.empty())
+      setenv("ROS_DISCOVERY_SERVER", ds.c_str(), 1);
+    if (hosts->loss_percent > 0)
+      for (const auto& h : hosts->plan)
+        if (h.name.rfind("cameras", 0) == 0) hosts->net->set_loss(h.name, hosts->loss_percent);
+    processes = true;
+  }
   // in one process the belt starts once the components are built (InProcessCell); component
   // processes build theirs after the world's t = 0 they are given
   InProcessCell local;
@@ -408,11 +706,11 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   eval_node.start();
   std::vector<Child> children;
   if (processes)
-    children = spawn_components(c, run);
+    children = spawn_components(c, run, hosts);
   else
     local.start();
   std::cout << "running the catch scenario for " << duration << " s (run directory " << run.run_dir << ")\n";
-  const Watched w = watch_demo(eval, clock, contracts, duration, kill, ckill, children, !intrusion);
+  const Watched w = watch_demo(eval, clock, contracts, duration, kill, ckill, children, hosts, !intrusion);
   eval.close();
   nlohmann::json report = eval.report_at(w.until);
   report["run_extended"] =
@@ -424,6 +722,10 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   if (intrusion) report["safety"]["intrusion"] = eval.intrusion_report(intrusion->timing, intrusion->geometry);
   if (processes) {
     report["component_process_failures"] = end_children(children, kill, w);
+    report["hops"] = collect_hops(children);
+    report["hosts"] = hosts ? static_cast<int>(hosts->plan.size()) : 1;
+    report["transport"] = dds::transport_name(dds::transport());
+    if (hosts) report_hosts(report, *hosts, eval, contracts, run, w);
   } else {
     local.halt();  // nothing is published after this: the counts are final
     report["components"] = local.report();
@@ -468,8 +770,63 @@ IntruderSpec intruder_path(const CellConfig& cell, unsigned seed) {
   return i;
 }
 
+// --hosts and the network options that need it.
+struct HostOptions {
+  int hosts = 0;  // 0: this host only
+  bool discovery_server = false, firewall = false;
+  int mtu = 9000;
+  double loss_percent = 0;
+  std::string partition, baseline;
+};
+
+std::unique_ptr<HostCell> make_host_cell(const HostOptions& o, const Common& c, const dds::RunContext& run) {
+  auto needs_hosts = [&](const char* option, bool given) {
+    if (given && o.hosts == 0) throw InputError(option, "value", "(given)", "needs --hosts N");
+  };
+  needs_hosts("--discovery-server", o.discovery_server);
+  needs_hosts("--firewall", o.firewall);
+  needs_hosts("--loss", o.loss_percent > 0);
+  needs_hosts("--partition", !o.partition.empty());
+  needs_hosts("--baseline", !o.baseline.empty());
+  if (o.hosts == 0) return nullptr;
+  auto cell = std::make_unique<HostCell>();
+  std::vector<int> ids;
+  for (const auto& cam : run.cell.cameras) ids.push_back(cam.id);
+  cell->plan = host_layout(o.hosts, ids);
+  cell->discovery_server = o.discovery_server;
+  cell->firewall = o.firewall;
+  cell->loss_percent = o.loss_percent;
+  cell->baseline = o.baseline;
+  if (!o.partition.empty()) {
+    const auto [len, at] = parse_target_at(o.partition, "--partition", "SECONDS@AT, e.g. 1.0@3.0");
+    try {
+      std::size_t used = 0;
+      cell->partition_s = std::stod(len, &used);
+      if (used != len.size() || !(cell->partition_s > 0 && cell->partition_s <= 60)) throw std::invalid_argument(len);
+    } catch (const std::exception&) {
+      throw InputError("--partition", "seconds", len, "a length of 0 to 60 s");
+    }
+    cell->partition_at_s = at;
+    if (o.hosts < 3)
+      throw InputError("--partition", "--hosts", std::to_string(o.hosts), "3 or more (control and vision apart)");
+  }
+  std::vector<std::string> names;
+  for (const auto& h : cell->plan) names.push_back(h.name);
+  HostNetOptions net;
+  net.mtu = o.mtu;
+  net.firewall = o.firewall;
+  net.discovery_server = o.discovery_server;
+  net.rules_dir = run.run_dir;
+  cell->net = std::make_unique<HostNet>(c.domain, names, net);
+  std::cout << "a cell of " << o.hosts << " hosts (network namespaces on a bridge, MTU " << o.mtu << ", "
+            << (o.discovery_server ? "a discovery server" : "multicast discovery")
+            << (o.firewall ? ", nftables with docs/deployment.md's ports" : "") << "):\n"
+            << cell->net->describe();
+  return cell;
+}
+
 int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera,
-             const std::string& kill_component, bool intruder, int runs, unsigned seed) {
+             const std::string& kill_component, bool intruder, int runs, unsigned seed, const HostOptions& ho) {
   install_signals();
   const auto contracts = dds::ContractSet::load(c.qos);
   dds::RunContext run{
@@ -489,8 +846,13 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   const nlohmann::json setup = ensure_cell_state(c, contracts);
   const KillPlan kill = parse_kill(kill_camera, processes);
   const ComponentKill ckill = parse_component_kill(kill_component, processes);
+  if (ho.hosts && intruder) throw InputError("--intruder", "value", "with --hosts", "runs on one host");
+  if (ho.hosts && (kill.id >= 0 || !ckill.name.empty()))
+    throw InputError("--hosts", "value", std::to_string(ho.hosts), "without --kill and --kill-camera");
+  const std::unique_ptr<HostCell> hosts = make_host_cell(ho, c, run);
   if (!intruder) {
-    nlohmann::json report = run_demo(c, contracts, run, pipeline_run, duration, processes, kill, ckill, std::nullopt);
+    nlohmann::json report =
+        run_demo(c, contracts, run, pipeline_run, duration, processes, kill, ckill, std::nullopt, hosts.get());
     if (!setup.empty()) report["setup"] = setup;
     write_json(report["report_file"].get<std::string>(), report);
     write_json(c.json, report);
@@ -578,6 +940,7 @@ Verb add_demo(CLI::App& app, Common& common) {
     bool intruder = false;
     int runs = 0;  // 0: 10 with --intruder, else 1
     unsigned seed = 1;
+    HostOptions hosts;
   };
   auto o = std::make_shared<Options>();
   auto* demo = app.add_subcommand("demo", "run the simulated catch scenario end to end and report it");
@@ -594,6 +957,22 @@ Verb add_demo(CLI::App& app, Common& common) {
   demo->add_option("--kill", o->kill,
                    "fault injection with --processes: COMPONENT@SECONDS kills occupancy, tracker or commander once "
                    "its output has been seen live; the report's safety.stale_stop says how the robot came to rest");
+  demo->add_option("--hosts", o->hosts.hosts,
+                   "run the cell on N hosts (2-5; root only): network namespaces on a bridge, UDP only, placed as "
+                   "docs/deployment.md does; the report gives the per-hop latencies")
+      ->check(CLI::Range(2, 5));
+  demo->add_flag("--discovery-server", o->hosts.discovery_server,
+                 "with --hosts: a discovery server (fastdds discovery) instead of multicast discovery");
+  demo->add_flag("--firewall", o->hosts.firewall,
+                 "with --hosts: each host behind nftables that pass only docs/deployment.md's ports");
+  demo->add_option("--mtu", o->hosts.mtu, "with --hosts: the links' MTU (bytes)")->capture_default_str();
+  demo->add_option("--loss", o->hosts.loss_percent,
+                   "with --hosts: drop this percentage of the camera hosts' UDP datagrams at random (nftables)")
+      ->check(CLI::Range(0.0, 100.0));
+  demo->add_option("--partition", o->hosts.partition,
+                   "with --hosts: SECONDS@AT cuts control from vision for SECONDS once the robot follows, after AT");
+  demo->add_option("--baseline", o->hosts.baseline,
+                   "with --hosts: a single-host `demo --processes` report whose hops the report sets beside");
   demo->add_option("--out", common.out, "run directory (default runs/<date-time>)");
   add_cell_state(demo, common);
   demo->add_option("--pipeline-config", common.pipeline_config,
@@ -602,7 +981,8 @@ Verb add_demo(CLI::App& app, Common& common) {
   demo->add_option("--json", common.json, "also write the run report here");
   return {demo, [o](const Common& c) {
             const int runs = o->runs > 0 ? o->runs : (o->intruder ? 10 : 1);
-            return cmd_demo(c, o->duration, o->processes, o->kill_camera, o->kill, o->intruder, runs, o->seed);
+            return cmd_demo(c, o->duration, o->processes, o->kill_camera, o->kill, o->intruder, runs, o->seed,
+                            o->hosts);
           }};
 }
 

@@ -39,7 +39,7 @@ namespace fs = std::filesystem;
 
 namespace manyeyes::cli {
 
-Verb add_record(CLI::App& app, Common&) {
+Verb add_record(CLI::App& app, Common& common) {
   auto rec_ptr = std::make_shared<RecordCommand>();
   auto& rec = *rec_ptr;
   auto* record = app.add_subcommand("record", "record workcell topics to an MCAP file (or --recover one)");
@@ -47,6 +47,7 @@ Verb add_record(CLI::App& app, Common&) {
       ->default_val("config/cell.yaml");
   record->add_option("--qos", rec.qos, "timing contracts")->default_val("qos/manyeyes_profiles.xml");
   record->add_option("--domain", rec.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  add_transport(record, common.transport);
   record->add_option("--out", rec.out, "the MCAP file to write (default runs/<date-time>.mcap)");
   record->add_option("--topics", rec.topics, "topics or roles to record (default: every workcell topic)")
       ->delimiter(',');
@@ -69,7 +70,7 @@ Verb add_info(CLI::App& app, Common& common) {
   return {info, [info_file](const Common& c) { return cmd_info(*info_file, c.json); }};
 }
 
-Verb add_replay(CLI::App& app, Common&) {
+Verb add_replay(CLI::App& app, Common& common) {
   auto rep_ptr = std::make_shared<ReplayCommand>();
   auto& rep = *rep_ptr;
   auto* replay =
@@ -77,6 +78,7 @@ Verb add_replay(CLI::App& app, Common&) {
   replay->add_option("file", rep.file, "the MCAP file")->required();
   replay->add_option("--qos", rep.qos, "timing contracts")->default_val("qos/manyeyes_profiles.xml");
   replay->add_option("--domain", rep.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  add_transport(replay, common.transport);
   replay->add_option("--rate", rep.rate, "playback speed factor (2 = twice as fast)")->default_val(1.0);
   replay->add_option("--start", rep.start, "skip this many seconds of the recording")->default_val(0.0);
   replay->add_flag("--loop", rep.loop, "start again at the end, until Ctrl-C");

@@ -613,7 +613,7 @@ nlohmann::json Evaluator::supervisor_report() const {
   return j;
 }
 
-nlohmann::json Evaluator::stale_stop(TimeNs killed_at) const {
+nlohmann::json Evaluator::stale_stop(TimeNs killed_at, TimeNs until) const {
   std::lock_guard<std::mutex> lock(mutex_);
   nlohmann::json j;
   // the supervisor's first stop after the kill
@@ -637,6 +637,7 @@ nlohmann::json Evaluator::stale_stop(TimeNs killed_at) const {
       prev = &s;
       continue;
     }
+    if (s.stamp > until) break;
     if (stop && !at_stop && s.stamp >= static_cast<TimeNs>(stop->since_ns())) at_stop = &s;
     if (prev && (s.tool - prev->tool).norm() > kStillM) {
       moving_last = s.stamp;

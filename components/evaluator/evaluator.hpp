@@ -1,4 +1,5 @@
 #pragma once
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <tuple>
@@ -80,7 +81,8 @@ class Evaluator final : public dds::Component {
   // What the robot did after a component was killed at `killed_at` (docs/run-report.md,
   // safety.stale_stop): when its supervisor stopped and why, when the arm was at rest, the
   // longest step, and whether the goal moved on after the stop beyond the stop itself.
-  nlohmann::json stale_stop(TimeNs killed_at) const;
+  // `until`: the end of the window (a partition's end, after which the arm resumes).
+  nlohmann::json stale_stop(TimeNs killed_at, TimeNs until = std::numeric_limits<TimeNs>::max()) const;
   // The robot's supervisor as heard (safety.supervisor).
   nlohmann::json supervisor_report() const;
   // How the cell met a simulated intruder (docs/run-report.md, safety.intrusion), from the

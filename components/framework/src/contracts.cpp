@@ -253,6 +253,9 @@ ContractSet ContractSet::read(const std::string& path) {
   if (xml::XMLProfileManager::fillParticipantAttributes(kParticipantProfile, part, false) != xml::XMLP_ret::XML_OK)
     throw InputError(path, std::string("participant profile ") + kParticipantProfile, "(missing)",
                      "the contract file must define it");
+  if (xml::XMLProfileManager::fillParticipantAttributes(kParticipantProfileUdp, part, false) != xml::XMLP_ret::XML_OK)
+    throw InputError(path, std::string("participant profile ") + kParticipantProfileUdp, "(missing)",
+                     "the contract file must define it (the UDP-only participant of a host of several)");
   for (const auto& role : kTopicRoles) {
     eprosima::fastrtps::PublisherAttributes pa;
     eprosima::fastrtps::SubscriberAttributes sa;

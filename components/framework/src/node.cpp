@@ -279,13 +279,22 @@ void ReaderBase::on_sample_rejected(DataReader*, const SampleRejectedStatus& s) 
 
 // ---- node --------------------------------------------------------------------------------
 
+namespace {
+std::atomic<Transport> g_transport{Transport::kLocal};
+}  // namespace
+
+void set_transport(Transport t) { g_transport = t; }
+Transport transport() { return g_transport; }
+const char* transport_name(Transport t) { return t == Transport::kUdp ? "udp" : "local"; }
+
 Node::Node(std::string component, const ContractSet& contracts, int domain_id, Clock& clock)
     : name_(std::move(component)), contracts_(contracts), clock_(clock), alarms_(name_) {
   memory_locked_ = lock_process_memory();
   auto* factory = DomainParticipantFactory::get_instance();
   DomainParticipantQos pqos;
-  if (factory->get_participant_qos_from_profile(kParticipantProfile, pqos) != ReturnCode_t::RETCODE_OK)
-    throw std::runtime_error(contracts.file() + ": participant profile " + kParticipantProfile + " is not loaded");
+  const char* profile = transport() == Transport::kUdp ? kParticipantProfileUdp : kParticipantProfile;
+  if (factory->get_participant_qos_from_profile(profile, pqos) != ReturnCode_t::RETCODE_OK)
+    throw std::runtime_error(contracts.file() + ": participant profile " + profile + " is not loaded");
   pqos.name(name_);
   participant_ = factory->create_participant(domain_id, pqos);
   if (!participant_)
@@ -332,7 +341,11 @@ void Node::attach_writer(WriterBase& w, Topic* topic, const std::string& role) {
   // Every writer gets its own listener with the deadline mask: Fast DDS 2.9.1 crashes when a
   // writer's deadline miss falls through to the publisher/participant listener.
   w.deadline_ms_ = c.writer.deadline_ms;
-  w.writer_ = publisher_->create_datawriter_with_profile(topic, c.writer.profile, &w, StatusMask::all());
+  DataWriterQos qos;
+  if (publisher_->get_datawriter_qos_from_profile(c.writer.profile, qos) != ReturnCode_t::RETCODE_OK)
+    throw std::runtime_error(contracts_.file() + ": writer profile " + c.writer.profile + " is not loaded");
+  if (transport() == Transport::kUdp) qos.data_sharing().off();  // the network, not a shared segment
+  w.writer_ = publisher_->create_datawriter(topic, qos, &w, StatusMask::all());
   if (!w.writer_)
     throw std::runtime_error("component " + name_ + ": cannot create writer on " + w.topic_ + " with profile " +
                              c.writer.profile + " of " + contracts_.file());
@@ -344,7 +357,11 @@ void Node::attach_reader(ReaderBase& r, Topic* topic, const std::string& role) {
   r.stats_.role = role;
   r.stats_.direction = "in";
   r.deadline_ms_ = c.reader.deadline_ms;
-  r.reader_ = subscriber_->create_datareader_with_profile(topic, c.reader.profile, &r, StatusMask::all());
+  DataReaderQos qos;
+  if (subscriber_->get_datareader_qos_from_profile(c.reader.profile, qos) != ReturnCode_t::RETCODE_OK)
+    throw std::runtime_error(contracts_.file() + ": reader profile " + c.reader.profile + " is not loaded");
+  if (transport() == Transport::kUdp) qos.data_sharing().off();
+  r.reader_ = subscriber_->create_datareader(topic, qos, &r, StatusMask::all());
   if (!r.reader_)
     throw std::runtime_error("component " + name_ + ": cannot create reader on " + r.topic_ + " with profile " +
                              c.reader.profile + " of " + contracts_.file());

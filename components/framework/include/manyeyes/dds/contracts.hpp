@@ -17,6 +17,16 @@ namespace manyeyes::dds {
 // The topic roles of the workcell; every one must have a contract.
 extern const std::vector<std::string> kTopicRoles;
 constexpr const char* kParticipantProfile = "manyeyes.participant";
+// The profile of a participant on one host of several: UDPv4 only, no data-sharing.
+constexpr const char* kParticipantProfileUdp = "manyeyes.participant.udp";
+
+// How this process's participants reach the others: on one host, shared memory and
+// data-sharing where they can (kLocal); one host of several, UDP only (kUdp).
+enum class Transport { kLocal, kUdp };
+// Set once per process, before its first Node (the CLI's --transport).
+void set_transport(Transport t);
+Transport transport();
+const char* transport_name(Transport t);
 constexpr double kInfinite = std::numeric_limits<double>::infinity();
 
 // What the robot's supervisor does about an alarm of a kind (docs/safety.md), declared once per
