@@ -392,6 +392,11 @@
           <property><name>manyeyes.reaction.region_rejected</name><value>log</value></property>
           <property><name>manyeyes.reaction.plan_refused</name><value>log</value></property>
           <property><name>manyeyes.reaction.goal_resync</name><value>log</value></property>
+          <!-- a host whose clock is off makes every lease and age wrong: hold while it lasts -->
+          <property><name>manyeyes.reaction.clock_offset</name><value>hold</value></property>
+          <!-- how far ahead of a reader's clock a sample's source stamp may be before clock_offset:
+               chrony on a LAN keeps hosts within a few hundred microseconds (docs/deployment.md) -->
+          <property><name>manyeyes.clock_tolerance_ms</name><value>2</value></property>
         </properties>
       </propertiesPolicy>
     </data_writer>

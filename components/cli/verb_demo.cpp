@@ -19,6 +19,7 @@
 #include <iostream>
 #include <optional>
 #include <random>
+#include <set>
 #include <sstream>
 #include <thread>
 #include <tuple>
@@ -65,6 +66,8 @@ struct HostCell {
   double loss_percent = 0;                     // on the camera hosts' links
   double partition_s = 0, partition_at_s = 0;  // control cut from vision, once the robot follows
   std::string baseline;                        // a single-host run report to set the hops beside
+  std::string offset_host;                     // --clock-offset: the host whose stamps are off
+  double offset_ms = 0;
 };
 
 // `netns`: the network namespace (a path under /run/netns) the process joins, "" for this
@@ -152,6 +155,13 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
         << ", received by the occupancy builder " << ls["frames_received_by_occupancy"].get<long>() << " ("
         << fmt1(ls["frames_lost_percent"], " %") << " lost), sample_lost alarms "
         << ls["sample_lost_alarms"].get<long>() << "\n";
+    }
+    if (f.contains("clock_offset")) {
+      const auto& k = f["clock_offset"];
+      o << "clock offset:      " << k["host"].get<std::string>() << " (" << k["address"].get<std::string>()
+        << ") stamped " << fmt1(k["offset_ms"], " ms") << " ahead: " << k["alarms_naming_the_host"].get<long>()
+        << " clock_offset alarms named it (first at " << fmt1(k["first_at_s"], " s") << "), the supervisor held "
+        << k["supervisor_holds"].get<long>() << " time(s)\n";
     }
     if (f.contains("partition") && f["partition"].value("injected", false)) {
       const auto& p = f["partition"];
@@ -302,6 +312,7 @@ std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run,
       for (const auto& p : h.processes) {
         auto a = args(p);
         a.insert(a.end(), {"--transport", "udp"});
+        if (h.name == hosts->offset_host) a.insert(a.end(), {"--clock-offset-ms", std::to_string(hosts->offset_ms)});
         children.push_back({label(p), spawn(self, a, "/run/netns/" + hosts->net->netns(h.name), env), h.name,
                             component_report_file(run.run_dir, p)});
       }
@@ -588,6 +599,38 @@ long nft_counter(const std::string& netns, const std::string& table) {
   return n;
 }
 
+// network_faults.clock_offset: the clock_offset alarms the cell raised, and which of them
+// named the offset host by its address.
+nlohmann::json clock_offset_report(const HostCell& hosts, const Evaluator& eval) {
+  nlohmann::json j;
+  j["host"] = hosts.offset_host;
+  j["offset_ms"] = hosts.offset_ms;
+  const std::string address = hosts.net->address(hosts.offset_host);
+  j["address"] = address;
+  const auto alarms = eval.alarms_of_kind(dds::alarm_kind::kClockOffset.name);
+  long naming = 0;
+  std::set<std::string> sources;
+  std::optional<double> first_s;
+  for (const auto& a : alarms) {
+    if (a.detail.find(" at " + address + " ") == std::string::npos) continue;
+    ++naming;
+    sources.insert(a.source);
+    if (!first_s || a.at_s < *first_s) first_s = a.at_s;
+  }
+  j["alarms"] = static_cast<long>(alarms.size());
+  j["alarms_naming_the_host"] = naming;
+  j["raised_by"] = sources;
+  j["first_at_s"] = first_s ? nlohmann::json(*first_s) : nlohmann::json(nullptr);
+  j["example"] = alarms.empty() ? nlohmann::json(nullptr) : nlohmann::json(alarms.front().detail);
+  j["detected"] = naming > 0;
+  // the declared reaction (hold): the supervisor's changes it caused
+  long holds = 0;
+  for (const auto& c : eval.supervisor_report().value("changes", nlohmann::json::array()))
+    if (c.value("cause", std::string()).find(dds::alarm_kind::kClockOffset.name) != std::string::npos) ++holds;
+  j["supervisor_holds"] = holds;
+  return j;
+}
+
 // The report's cell of hosts (docs/run-report.md, "hosts"): the layout, the hops beside a
 // single-host run's, and what the network faults did.
 void report_hosts(nlohmann::json& report, const HostCell& hosts, const Evaluator& eval,
@@ -637,6 +680,7 @@ void report_hosts(nlohmann::json& report, const HostCell& hosts, const Evaluator
     loss["sample_lost_alarms"] = report["alarms"].value(dds::alarm_kind::kSampleLost.name, 0L);
     report["network_faults"]["loss"] = loss;
   }
+  if (!hosts.offset_host.empty()) report["network_faults"]["clock_offset"] = clock_offset_report(hosts, eval);
   if (hosts.partition_s > 0) {
     nlohmann::json p;
     p["between"] = {"control", "vision"};
@@ -776,7 +820,7 @@ struct HostOptions {
   bool discovery_server = false, firewall = false;
   int mtu = 9000;
   double loss_percent = 0;
-  std::string partition, baseline;
+  std::string partition, baseline, clock_offset;
 };
 
 std::unique_ptr<HostCell> make_host_cell(const HostOptions& o, const Common& c, const dds::RunContext& run) {
@@ -788,6 +832,7 @@ std::unique_ptr<HostCell> make_host_cell(const HostOptions& o, const Common& c, 
   needs_hosts("--loss", o.loss_percent > 0);
   needs_hosts("--partition", !o.partition.empty());
   needs_hosts("--baseline", !o.baseline.empty());
+  needs_hosts("--clock-offset", !o.clock_offset.empty());
   if (o.hosts == 0) return nullptr;
   auto cell = std::make_unique<HostCell>();
   std::vector<int> ids;
@@ -812,6 +857,22 @@ std::unique_ptr<HostCell> make_host_cell(const HostOptions& o, const Common& c, 
   }
   std::vector<std::string> names;
   for (const auto& h : cell->plan) names.push_back(h.name);
+  if (!o.clock_offset.empty()) {
+    const auto eq = o.clock_offset.find('=');
+    std::string known;
+    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+    if (eq == std::string::npos || std::find(names.begin(), names.end(), o.clock_offset.substr(0, eq)) == names.end())
+      throw InputError("--clock-offset", "host", o.clock_offset.substr(0, eq), "HOST=MS with HOST one of " + known);
+    cell->offset_host = o.clock_offset.substr(0, eq);
+    try {
+      std::size_t used = 0;
+      const std::string ms = o.clock_offset.substr(eq + 1);
+      cell->offset_ms = std::stod(ms, &used);
+      if (used != ms.size() || !(std::abs(cell->offset_ms) <= 10000)) throw std::invalid_argument(ms);
+    } catch (const std::exception&) {
+      throw InputError("--clock-offset", "milliseconds", o.clock_offset.substr(eq + 1), "-10000 to 10000");
+    }
+  }
   HostNetOptions net;
   net.mtu = o.mtu;
   net.firewall = o.firewall;
@@ -971,6 +1032,9 @@ Verb add_demo(CLI::App& app, Common& common) {
       ->check(CLI::Range(0.0, 100.0));
   demo->add_option("--partition", o->hosts.partition,
                    "with --hosts: SECONDS@AT cuts control from vision for SECONDS once the robot follows, after AT");
+  demo->add_option("--clock-offset", o->hosts.clock_offset,
+                   "with --hosts: HOST=MS stamps everything on that host MS ahead of the others' clocks (fault "
+                   "injection; namespaces share one clock); the report's network_faults.clock_offset says who saw it");
   demo->add_option("--baseline", o->hosts.baseline,
                    "with --hosts: a single-host `demo --processes` report whose hops the report sets beside");
   demo->add_option("--out", common.out, "run directory (default runs/<date-time>)");

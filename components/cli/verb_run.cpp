@@ -42,9 +42,9 @@ namespace manyeyes::cli {
 namespace {
 
 int cmd_run(const Common& c, const std::vector<std::string>& names, const std::string& cameras, double duration,
-            long long run_start, const std::string& capture_source, bool until_ended) {
+            long long run_start, const std::string& capture_source, bool until_ended, double clock_offset_ms) {
   install_signals();
-  SteadyClock clock;
+  SteadyClock clock(ms_to_ns(clock_offset_ms));
   const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
   manyeyes::dds::RunContext run{load_cell_config(c.config),
                                 c.out.empty() ? default_run_dir() : c.out,
@@ -86,6 +86,7 @@ Verb add_run(CLI::App& app, Common& common) {
     double duration = 0;
     long long run_start = 0;
     bool until_ended = false;
+    double clock_offset_ms = 0;
   };
   auto o = std::make_shared<Options>();
   auto* run = app.add_subcommand("run", "run components in this process until Ctrl-C (or --duration)");
@@ -100,6 +101,10 @@ Verb add_run(CLI::App& app, Common& common) {
   run->add_option("--out", common.out, "run directory shared by the cell's components");
   run->add_option("--run-start", o->run_start, "the world's t = 0 (ns since epoch), to share it between processes");
   run->add_option("--json", common.json, "write the components' report here");
+  run->add_option("--clock-offset-ms", o->clock_offset_ms,
+                  "fault injection: stamp everything this far ahead (negative: behind) of the host's clock, as a host "
+                  "whose clock is off would (the readers on other hosts raise clock_offset)")
+      ->check(CLI::Range(-10000.0, 10000.0));
   add_cell_state(run, common);
   return {run, [o](const Common& c) {
             for (const auto& n : o->names)
@@ -109,7 +114,8 @@ Verb add_run(CLI::App& app, Common& common) {
                           << "' (known: world, robot, cameras, occupancy, tracker, commander, capture)\n";
                 return 2;
               }
-            return cmd_run(c, o->names, o->cameras, o->duration, o->run_start, o->capture_source, o->until_ended);
+            return cmd_run(c, o->names, o->cameras, o->duration, o->run_start, o->capture_source, o->until_ended,
+                           o->clock_offset_ms);
           }};
 }
 

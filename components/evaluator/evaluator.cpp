@@ -163,7 +163,18 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup,
     alarm_samples_.push_back({a.topic(), a.kind(), static_cast<TimeNs>(a.stamp_ns()), start,
                               std::max(a.measured(), a.episode_worst()), a.contract(), a.count(), it->second});
     if (alarm_log_.size() < 200) alarm_log_.push_back(dds::to_json(a));
+    if (alarm_notes_.size() < kMaxNotes)
+      alarm_notes_.push_back(
+          {a.kind(), {a.source(), a.detail(), ns_to_s(static_cast<TimeNs>(a.stamp_ns()) - run_.run_start)}});
   });
+}
+
+std::vector<Evaluator::SeenAlarm> Evaluator::alarms_of_kind(const std::string& kind) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<SeenAlarm> v;
+  for (const auto& [k, a] : alarm_notes_)
+    if (k == kind) v.push_back(a);
+  return v;
 }
 
 void Evaluator::on_joint_state(const JointState& js) {

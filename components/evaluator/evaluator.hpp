@@ -92,6 +92,12 @@ class Evaluator final : public dds::Component {
   nlohmann::json intrusion_report(const SeparationTiming& timing, const SeparationGeometry& geometry) const;
   // Δl and Δk of every fresh estimate (ms), in arrival order.
   std::vector<double> processing_lags_ms() const;
+  // The alarms of one kind as received, with their details (the first kMaxNotes of the run).
+  struct SeenAlarm {
+    std::string source, detail;
+    double at_s = 0;  // since the run's t = 0
+  };
+  std::vector<SeenAlarm> alarms_of_kind(const std::string& kind) const;
   std::vector<double> pickup_waits_ms() const;
 
  private:
@@ -165,6 +171,8 @@ class Evaluator final : public dds::Component {
   std::vector<AlarmEpisode> alarm_episodes_;
   std::map<std::tuple<std::string, std::string, std::string, TimeNs>, std::size_t> episode_index_;
   std::vector<nlohmann::json> alarm_log_;
+  std::vector<std::pair<std::string, SeenAlarm>> alarm_notes_;  // kind, what was said (bounded)
+  static constexpr std::size_t kMaxNotes = 5000;
   std::vector<std::uint8_t> map_;
   std::vector<TimeNs> detection_times_;
   std::optional<TimeNs> last_full_set_;

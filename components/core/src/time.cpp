@@ -14,7 +14,7 @@ TimeNs system_ns() {
 }
 }  // namespace
 
-SteadyClock::SteadyClock() : last_(system_ns()) {}
+SteadyClock::SteadyClock(TimeNs offset) : last_(system_ns()), offset_(offset) {}
 
 TimeNs SteadyClock::now() const {
   // the system clock, held where it was if it ever steps back
@@ -22,7 +22,7 @@ TimeNs SteadyClock::now() const {
   TimeNs last = last_.load();
   while (sys > last && !last_.compare_exchange_weak(last, sys)) {
   }
-  return std::max(sys, last);
+  return std::max(sys, last) + offset_;
 }
 
 bool SteadyClock::sleep_until(TimeNs t) {
@@ -36,7 +36,8 @@ bool SteadyClock::sleep_until(TimeNs t) {
     const TimeNs left = t - now();
     if (left <= 0) return true;
     if (left <= kShortSleep) {
-      const timespec at{static_cast<time_t>(t / kNsPerSec), static_cast<long>(t % kNsPerSec)};
+      const TimeNs sys = t - offset_;  // on the system clock
+      const timespec at{static_cast<time_t>(sys / kNsPerSec), static_cast<long>(sys % kNsPerSec)};
       clock_nanosleep(CLOCK_REALTIME, TIMER_ABSTIME, &at, nullptr);  // EINTR: the loop goes on
       continue;
     }

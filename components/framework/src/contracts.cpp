@@ -225,6 +225,19 @@ void ContractSet::read_reactions() {
     if (!reactions_.count(a.name))
       throw InputError(file_, alarm.writer.profile + " property " + std::string(kReactionPrefix) + a.name, "(missing)",
                        "every alarm kind declares its reaction: log, hold or protective_stop");
+  const auto tol = alarm.properties.find("manyeyes.clock_tolerance_ms");
+  const std::string where = alarm.writer.profile + " property manyeyes.clock_tolerance_ms";
+  if (tol == alarm.properties.end())
+    throw InputError(file_, where, "(missing)", "how far ahead of a reader's clock a stamp may be, 0 < ms <= 1000");
+  try {
+    std::size_t used = 0;
+    clock_tolerance_ms_ = std::stod(tol->second, &used);
+    if (used != tol->second.size()) throw std::invalid_argument(tol->second);
+  } catch (const std::exception&) {
+    clock_tolerance_ms_ = -1;
+  }
+  if (!(clock_tolerance_ms_ > 0 && clock_tolerance_ms_ <= 1000))
+    throw InputError(file_, where, tol->second, "a number of milliseconds, 0 < ms <= 1000");
 }
 
 Reaction ContractSet::reaction(const std::string& kind) const {
@@ -292,11 +305,12 @@ ContractSet ContractSet::read(const std::string& path) {
     if (const auto it = c.properties.find("manyeyes.chain"); it != c.properties.end())
       c.chain = split_words(it->second);
     for (const auto& [k, v] : c.properties) {
-      if (name == "alarm" && k.rfind(kReactionPrefix, 0) == 0) continue;
+      if (name == "alarm" && (k.rfind(kReactionPrefix, 0) == 0 || k == "manyeyes.clock_tolerance_ms")) continue;
       if (k != "manyeyes.period_ms" && k != "manyeyes.stamp" && k != "manyeyes.chain" && k != "manyeyes.motion_lag_ms")
         throw InputError(path, c.writer.profile + " property " + k, v,
                          "known properties: manyeyes.period_ms, manyeyes.stamp, manyeyes.chain, "
-                         "manyeyes.motion_lag_ms, and on alarm.writer manyeyes.reaction.<alarm kind>");
+                         "manyeyes.motion_lag_ms, and on alarm.writer manyeyes.reaction.<alarm kind> and "
+                         "manyeyes.clock_tolerance_ms");
     }
   }
   set.read_reactions();

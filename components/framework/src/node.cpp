@@ -17,6 +17,9 @@
 #include <sstream>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/rtps/common/Locator.h>
+#include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
+#include <fastrtps/utils/IPLocator.h>
 
 #include "AlarmPubSubTypes.h"
 #include "manyeyes/dds/topics.hpp"
@@ -236,6 +239,13 @@ SampleMeta ReaderBase::accept(const SampleInfo& info) {
                          "the gap before this sample exceeded the requested deadline");
   const double lat = m.latency_ms();
   stats_.latency(lat);
+  // Stamped ahead of this host's clock: the writer's host runs ahead (or this one behind), and
+  // every age and lease measured from its stamps is wrong by as much.
+  if (-lat > node_.contracts().clock_tolerance_ms())
+    node_.raise(alarm_kind::kClockOffset, topic_, -lat, node_.contracts().clock_tolerance_ms(),
+                "a sample from " + node_.peer(info.sample_identity.writer_guid().guidPrefix) + " is stamped " +
+                    std::to_string(-lat) + " ms ahead of this host's clock: that host's clock is ahead, or this one's "
+                    "behind");
   // Fast DDS carries latency_budget but never enforces it: this is the check.
   if (lat > budget_ms_)
     node_.raise(alarm_kind::kLatencyBudget, topic_, lat, budget_ms_,
@@ -296,13 +306,41 @@ Node::Node(std::string component, const ContractSet& contracts, int domain_id, C
   if (factory->get_participant_qos_from_profile(profile, pqos) != ReturnCode_t::RETCODE_OK)
     throw std::runtime_error(contracts.file() + ": participant profile " + profile + " is not loaded");
   pqos.name(name_);
-  participant_ = factory->create_participant(domain_id, pqos);
+  participant_ = factory->create_participant(domain_id, pqos, &peers_, StatusMask::none());
   if (!participant_)
     throw std::runtime_error("component " + name_ + ": cannot create a DDS participant on domain " +
                              std::to_string(domain_id) + " (valid domains 0-232)");
   publisher_ = participant_->create_publisher(PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
   alarm_writer_ = &writer<AlarmPubSubType>(topics::alarms(), "alarm");
+}
+
+void Node::PeerBook::on_participant_discovery(DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+  try {
+    std::string where;
+    for (const auto& l : info.info.default_locators.unicast)
+      if (l.kind == LOCATOR_KIND_UDPv4) {
+        where = eprosima::fastrtps::rtps::IPLocator::toIPv4string(l);
+        break;
+      }
+    std::string d = "participant '" + std::string(info.info.m_participantName.c_str()) + "'";
+    d += where.empty() ? " on this host (shared memory)" : " at " + where;
+    std::lock_guard<std::mutex> lock(mutex);
+    if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT)
+      return;  // kept: a late sample of a participant that left still names it
+    peers[info.info.m_guid.guidPrefix] = d;
+  } catch (...) {  // nothing leaves a Fast DDS listener
+  }
+}
+
+std::string Node::PeerBook::describe(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const {
+  std::lock_guard<std::mutex> lock(mutex);
+  const auto it = peers.find(prefix);
+  if (it != peers.end()) return it->second;
+  std::ostringstream o;
+  o << "an undiscovered participant (GUID prefix " << prefix << ")";
+  return o.str();
 }
 
 Node::~Node() {

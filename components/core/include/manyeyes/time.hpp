@@ -36,7 +36,9 @@ class Clock {
 // a minute every stamp was 300 ms off Fast DDS's reception stamps and another process's.)
 class SteadyClock final : public Clock {
  public:
-  SteadyClock();
+  // `offset`: added to every reading, as a host whose clock is that far ahead would read (a
+  // fault injected for the clock-offset test; 0 in every real use).
+  explicit SteadyClock(TimeNs offset = 0);
   TimeNs now() const override;
   bool sleep_until(TimeNs t) override;
   void stop() override;
@@ -44,6 +46,7 @@ class SteadyClock final : public Clock {
  private:
   static constexpr TimeNs kShortSleep = 20'000'000;  // the lock-free last stretch of a sleep
   mutable std::atomic<TimeNs> last_;
+  TimeNs offset_;
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::atomic<bool> stopped_{false};

@@ -91,6 +91,8 @@ class ContractSet {
   const std::map<std::string, TopicContract>& roles() const { return roles_; }
   // A numeric property of a role's writer profile; InputError when missing or malformed.
   double number(const std::string& role, const std::string& property) const;
+  // How far ahead of a reader's clock a sample's source stamp may be (clock_offset beyond).
+  double clock_tolerance_ms() const { return clock_tolerance_ms_; }
   // The declared reaction to an alarm kind (std::logic_error for a kind not in the registry).
   Reaction reaction(const std::string& kind) const;
   const std::map<std::string, Reaction>& reactions() const { return reactions_; }
@@ -101,6 +103,7 @@ class ContractSet {
   void read_reactions();
   std::string file_;
   std::map<std::string, Reaction> reactions_;
+  double clock_tolerance_ms_ = 2;
   std::map<std::string, TopicContract> roles_;
 };
 

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -198,6 +199,8 @@ class Node {
   const TopicContract& contract(const std::string& role) const { return contracts_.role(role); }
   Clock& clock() const { return clock_; }
   AlarmBook& alarms() { return alarms_; }
+  // "participant 'NAME' at ADDRESS" of a discovered participant (the writer of a sample).
+  std::string peer(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const { return peers_.describe(prefix); }
   void raise(AlarmKind kind, const std::string& topic, double measured, double contract,
              const std::string& detail = "") {
     alarms_.raise(kind, topic, measured, contract, clock_.now(), detail);
@@ -305,6 +308,15 @@ class Node {
   const ContractSet& contracts_;
   Clock& clock_;
   AlarmBook alarms_;
+  // The participants this one has discovered: who wrote a sample, and from which host.
+  struct PeerBook final : eprosima::fastdds::dds::DomainParticipantListener {
+    void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                  eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+    std::string describe(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const;
+    mutable std::mutex mutex;
+    std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> peers;
+  };
+  PeerBook peers_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
