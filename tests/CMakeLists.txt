@@ -80,6 +80,14 @@ add_dependencies(manyeyes_cli_tests manyeyes)
 # whole runs measure timing: keep them off the cores the other tests use
 gtest_discover_tests(manyeyes_cli_tests PROPERTIES LABELS cli TIMEOUT 300 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
 
+# The cell on several hosts (network namespaces, root only) and the network's faults.
+add_executable(manyeyes_hosts_tests cli/test_hosts.cpp)
+target_link_libraries(manyeyes_hosts_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json manyeyes_warnings)
+target_compile_definitions(manyeyes_hosts_tests PRIVATE ${MANYEYES_TEST_DEFS})
+target_include_directories(manyeyes_hosts_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_dependencies(manyeyes_hosts_tests manyeyes)
+gtest_discover_tests(manyeyes_hosts_tests PROPERTIES LABELS "cli;hosts" TIMEOUT 300 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
+
 # Recorded samples (tests/data) through the pipeline's logic in stepped mode.
 add_executable(manyeyes_recorded_tests recorded/test_recorded.cpp)
 target_link_libraries(manyeyes_recorded_tests PRIVATE manyeyes::components GTest::gtest_main manyeyes_warnings)

@@ -23,7 +23,7 @@ struct Common {
   std::string json;
   std::string calibration = "var/calibration";
   std::string collage = "var/collage";
-  std::string pipeline_config;  // demo: the config the pipeline components get ("" = --config)
+  std::string pipeline_config;      // demo: the config the pipeline components get ("" = --config)
   std::string transport = "local";  // local (shared memory where it can) or udp (a host of several)
 };
 

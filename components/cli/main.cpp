@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   try {
     // before the verb's first participant
     manyeyes::dds::set_transport(common.transport == "udp" ? manyeyes::dds::Transport::kUdp
-                                                            : manyeyes::dds::Transport::kLocal);
+                                                           : manyeyes::dds::Transport::kLocal);
     for (const auto& v : verbs)
       if (v.app->parsed()) return v.run(common);
   } catch (const manyeyes::storage::McapError& e) {

@@ -160,8 +160,8 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
       const auto& k = f["clock_offset"];
       o << "clock offset:      " << k["host"].get<std::string>() << " (" << k["address"].get<std::string>()
         << ") stamped " << fmt1(k["offset_ms"], " ms") << " ahead: " << k["alarms_naming_the_host"].get<long>()
-        << " clock_offset alarms named it (first at " << fmt1(k["first_at_s"], " s") << "), the supervisor held "
-        << k["supervisor_holds"].get<long>() << " time(s)\n";
+        << " clock_offset alarms named it (first at " << fmt1(k["first_at_s"], " s")
+        << "); the robot's supervisor took " << k["supervisor_holds"].get<long>() << " hold(s) for them\n";
     }
     if (f.contains("partition") && f["partition"].value("injected", false)) {
       const auto& p = f["partition"];
@@ -601,7 +601,7 @@ long nft_counter(const std::string& netns, const std::string& table) {
 
 // network_faults.clock_offset: the clock_offset alarms the cell raised, and which of them
 // named the offset host by its address.
-nlohmann::json clock_offset_report(const HostCell& hosts, const Evaluator& eval) {
+nlohmann::json clock_offset_report(const HostCell& hosts, const Evaluator& eval, const std::vector<Child>& children) {
   nlohmann::json j;
   j["host"] = hosts.offset_host;
   j["offset_ms"] = hosts.offset_ms;
@@ -623,10 +623,20 @@ nlohmann::json clock_offset_report(const HostCell& hosts, const Evaluator& eval)
   j["first_at_s"] = first_s ? nlohmann::json(*first_s) : nlohmann::json(nullptr);
   j["example"] = alarms.empty() ? nlohmann::json(nullptr) : nlohmann::json(alarms.front().detail);
   j["detected"] = naming > 0;
-  // the declared reaction (hold): the supervisor's changes it caused
+  // the declared reaction (hold), as the robot's supervisor counted it (its component report)
   long holds = 0;
-  for (const auto& c : eval.supervisor_report().value("changes", nlohmann::json::array()))
-    if (c.value("cause", std::string()).find(dds::alarm_kind::kClockOffset.name) != std::string::npos) ++holds;
+  for (const auto& ch : children) {
+    if (ch.label != "robot") continue;
+    std::ifstream f(ch.report);
+    nlohmann::json r;
+    try {
+      if (f) f >> r;
+    } catch (const std::exception&) {
+    }
+    const auto key = std::string("hold ") + dds::alarm_kind::kClockOffset.name;
+    if (r.contains("robot") && r["robot"].contains("component") && r["robot"]["component"].contains("supervisor"))
+      holds = r["robot"]["component"]["supervisor"].value("reactions", nlohmann::json::object()).value(key, 0L);
+  }
   j["supervisor_holds"] = holds;
   return j;
 }
@@ -634,7 +644,8 @@ nlohmann::json clock_offset_report(const HostCell& hosts, const Evaluator& eval)
 // The report's cell of hosts (docs/run-report.md, "hosts"): the layout, the hops beside a
 // single-host run's, and what the network faults did.
 void report_hosts(nlohmann::json& report, const HostCell& hosts, const Evaluator& eval,
-                  const dds::ContractSet& contracts, const dds::RunContext& run, const Watched& w) {
+                  const dds::ContractSet& contracts, const dds::RunContext& run, const Watched& w,
+                  const std::vector<Child>& children) {
   report["discovery"] = hosts.discovery_server ? "server" : "multicast";
   if (hosts.discovery_server) report["discovery_server"] = hosts.net->discovery_server();
   report["firewall"] = hosts.firewall;
@@ -680,7 +691,7 @@ void report_hosts(nlohmann::json& report, const HostCell& hosts, const Evaluator
     loss["sample_lost_alarms"] = report["alarms"].value(dds::alarm_kind::kSampleLost.name, 0L);
     report["network_faults"]["loss"] = loss;
   }
-  if (!hosts.offset_host.empty()) report["network_faults"]["clock_offset"] = clock_offset_report(hosts, eval);
+  if (!hosts.offset_host.empty()) report["network_faults"]["clock_offset"] = clock_offset_report(hosts, eval, children);
   if (hosts.partition_s > 0) {
     nlohmann::json p;
     p["between"] = {"control", "vision"};
@@ -769,7 +780,7 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
     report["hops"] = collect_hops(children);
     report["hosts"] = hosts ? static_cast<int>(hosts->plan.size()) : 1;
     report["transport"] = dds::transport_name(dds::transport());
-    if (hosts) report_hosts(report, *hosts, eval, contracts, run, w);
+    if (hosts) report_hosts(report, *hosts, eval, contracts, run, w, children);
   } else {
     local.halt();  // nothing is published after this: the counts are final
     report["components"] = local.report();
@@ -903,14 +914,15 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
     throw InputError(c.config, "protective_field.enabled", "false",
                      "true: the intruder demo measures the field's stop");
   if (!intruder && runs != 1) throw InputError("--runs", "value", std::to_string(runs), "1 without --intruder");
-  fs::create_directories(run.run_dir);
-  const nlohmann::json setup = ensure_cell_state(c, contracts);
   const KillPlan kill = parse_kill(kill_camera, processes);
   const ComponentKill ckill = parse_component_kill(kill_component, processes);
   if (ho.hosts && intruder) throw InputError("--intruder", "value", "with --hosts", "runs on one host");
   if (ho.hosts && (kill.id >= 0 || !ckill.name.empty()))
     throw InputError("--hosts", "value", std::to_string(ho.hosts), "without --kill and --kill-camera");
+  // the hosts first: whoever may not build them is told before anything else is done
   const std::unique_ptr<HostCell> hosts = make_host_cell(ho, c, run);
+  fs::create_directories(run.run_dir);
+  const nlohmann::json setup = ensure_cell_state(c, contracts);
   if (!intruder) {
     nlohmann::json report =
         run_demo(c, contracts, run, pipeline_run, duration, processes, kill, ckill, std::nullopt, hosts.get());

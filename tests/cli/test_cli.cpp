@@ -22,76 +22,13 @@
 #include "manyeyes/dds/alarm_book.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/storage/mcap.hpp"
+#include "support/cli.hpp"
 #include "support/recordings.hpp"
 
 namespace fs = std::filesystem;
+using namespace manyeyes_test;
 
 namespace {
-
-const std::string kSrc = MANYEYES_SOURCE_DIR;
-const std::string kBin = MANYEYES_BINARY;
-const std::string kConfig = kSrc + "/config/cell.yaml";
-const std::string kQos = kSrc + "/qos/manyeyes_profiles.xml";
-
-std::string tmp(const std::string& name) {
-  const auto dir = fs::temp_directory_path() / "manyeyes_cli_tests";
-  fs::create_directories(dir);
-  return (dir / name).string();
-}
-
-std::string read(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-struct Result {
-  int code;
-  std::string out, err;
-};
-
-// Runs `manyeyes ARGS`, capturing stdout and stderr.
-Result run_cli(const std::string& args, const std::string& tag) {
-  const std::string out = tmp(tag + ".out"), err = tmp(tag + ".err");
-  const int status = std::system((kBin + " " + args + " > " + out + " 2> " + err).c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(out), read(err)};
-}
-
-nlohmann::json load_json(const std::string& path) {
-  std::ifstream f(path);
-  EXPECT_TRUE(f) << path;
-  return nlohmann::json::parse(f);
-}
-
-// Shared-memory files of killed processes (tools/manyeyes shm-clean: `fastdds shm clean`, then
-// the data-sharing pools and ports no live process has open or mapped).
-void clean_shm() { EXPECT_EQ(std::system((kSrc + "/tools/manyeyes shm-clean").c_str()), 0); }
-
-std::string write(const std::string& name, const std::string& text) {
-  const auto path = tmp(name);
-  std::ofstream(path) << text;
-  return path;
-}
-
-// The cell's measured state, made once by tests/setup (the cell_state fixture): every run
-// here uses that calibration and collage, as a real cell would after `manyeyes calibrate`
-// and `manyeyes collage`.
-const std::string kCellState = (fs::temp_directory_path() / "manyeyes_cell_state").string();
-const std::string kCalibration = kCellState + "/calibration";
-const std::string kCollage = kCellState + "/collage";
-
-std::string cell_state() {
-  EXPECT_TRUE(fs::exists(kCalibration + "/calibration_report.json") && fs::exists(kCollage + "/collage_report.json"))
-      << "run the setup test first (ctest runs it as the cell_state fixture)";
-  return " --calibration " + kCalibration + " --collage " + kCollage;
-}
-
-std::string without_cell_state(int domain) {
-  return " --config " + kConfig + " --qos " + kQos + " --domain " + std::to_string(domain);
-}
-
-std::string common(int domain) { return without_cell_state(domain) + cell_state(); }
 
 void expect_rate(const nlohmann::json& report, const std::string& topic, double hz) {
   ASSERT_TRUE(report["topics"].contains(topic)) << topic;

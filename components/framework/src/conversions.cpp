@@ -9,7 +9,7 @@
 namespace manyeyes::dds {
 
 ObjectDetections to_object_detections(const FrameSetResult& set, const std::vector<DetectedRegion>& regions,
-                                       std::size_t& truncated) {
+                                      std::size_t& truncated) {
   ObjectDetections out;
   out.frame_index(set.frame_index);
   out.capture_ns(static_cast<unsigned long long>(set.capture));

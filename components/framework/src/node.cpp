@@ -16,10 +16,10 @@
 #include <mutex>
 #include <sstream>
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/rtps/common/Locator.h>
 #include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 #include "AlarmPubSubTypes.h"
 #include "manyeyes/dds/topics.hpp"
@@ -244,7 +244,8 @@ SampleMeta ReaderBase::accept(const SampleInfo& info) {
   if (-lat > node_.contracts().clock_tolerance_ms())
     node_.raise(alarm_kind::kClockOffset, topic_, -lat, node_.contracts().clock_tolerance_ms(),
                 "a sample from " + node_.peer(info.sample_identity.writer_guid().guidPrefix) + " is stamped " +
-                    std::to_string(-lat) + " ms ahead of this host's clock: that host's clock is ahead, or this one's "
+                    std::to_string(-lat) +
+                    " ms ahead of this host's clock: that host's clock is ahead, or this one's "
                     "behind");
   // Fast DDS carries latency_budget but never enforces it: this is the check.
   if (lat > budget_ms_)
@@ -315,7 +316,8 @@ Node::Node(std::string component, const ContractSet& contracts, int domain_id, C
   alarm_writer_ = &writer<AlarmPubSubType>(topics::alarms(), "alarm");
 }
 
-void Node::PeerBook::on_participant_discovery(DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+void Node::PeerBook::on_participant_discovery(DomainParticipant*,
+                                              eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
   using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
   try {
     std::string where;

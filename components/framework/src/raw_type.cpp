@@ -61,10 +61,10 @@ TypeInfo info() {
 
 const std::vector<TypeInfo>& all_types() {
   static const std::vector<TypeInfo> types = {
-      info<AlarmPubSubType>(),        info<AlterCommandPubSubType>(), info<CameraFramePubSubType>(),
-      info<CameraInfoPubSubType>(),   info<JointStatePubSubType>(),   info<ObjectDetectionsPubSubType>(),
-      info<OccupancyMapPubSubType>(), info<SimTruthPubSubType>(),     info<TrackedObjectPubSubType>(),
-      info<LampCommandPubSubType>(), info<SupervisorStatusPubSubType>()};
+      info<AlarmPubSubType>(),        info<AlterCommandPubSubType>(),    info<CameraFramePubSubType>(),
+      info<CameraInfoPubSubType>(),   info<JointStatePubSubType>(),      info<ObjectDetectionsPubSubType>(),
+      info<OccupancyMapPubSubType>(), info<SimTruthPubSubType>(),        info<TrackedObjectPubSubType>(),
+      info<LampCommandPubSubType>(),  info<SupervisorStatusPubSubType>()};
   return types;
 }
 

@@ -94,7 +94,7 @@ inline constexpr AlarmKind kTrackLost{"track_lost"};        // tracker: no measu
 inline constexpr AlarmKind kRegionRejected{"region_rejected"};  // tracker: a region fails the target's size gate
 inline constexpr AlarmKind kPlanRefused{"plan_refused"};        // commander: a plan longer than its bound
 inline constexpr AlarmKind kGoalResync{"goal_resync"};          // commander: replanned from the robot's goal
-inline constexpr AlarmKind kClockOffset{"clock_offset"};  // a reader: a sample stamped ahead of this host's clock
+inline constexpr AlarmKind kClockOffset{"clock_offset"};        // a reader: a sample stamped ahead of this host's clock
 inline constexpr AlarmKind kAll[] = {kClockOffset,
                                      kDeadlineOffered,
                                      kDeadlineRequested,

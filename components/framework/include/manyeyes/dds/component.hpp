@@ -15,10 +15,10 @@ namespace manyeyes::dds {
 
 struct RunContext {
   CellConfig cell;
-  std::string run_dir;          // where maps and reports go
-  std::vector<int> camera_ids;  // cameras this process simulates (empty: all)
-  TimeNs run_start = 0;         // the world's t = 0
-  std::string capture_source;   // the capture component's device or video file
+  std::string run_dir;                              // where maps and reports go
+  std::vector<int> camera_ids;                      // cameras this process simulates (empty: all)
+  TimeNs run_start = 0;                             // the world's t = 0
+  std::string capture_source;                       // the capture component's device or video file
   std::string calibration_dir = "var/calibration";  // camera_<id>.yaml (manyeyes calibrate)
   std::string collage_dir = "var/collage";          // background_<id>.png, revealed_<id>.png (manyeyes collage)
   // The robot follows the track (the catch): its supervisor watches tracked_object. A procedure

@@ -15,8 +15,8 @@
 #include "TrackedObject.h"
 #include "manyeyes/camera_model.hpp"
 #include "manyeyes/occupancy_grid.hpp"
-#include "manyeyes/tracker_logic.hpp"
 #include "manyeyes/time.hpp"
+#include "manyeyes/tracker_logic.hpp"
 
 namespace manyeyes::dds {
 
@@ -34,7 +34,7 @@ struct FrameSetResult {
   std::size_t cameras_used = 0, occupied_voxels = 0;
 };
 ObjectDetections to_object_detections(const FrameSetResult& set, const std::vector<DetectedRegion>& regions,
-                                       std::size_t& truncated);
+                                      std::size_t& truncated);
 // The tracker's input: the regions and stamps of a received ObjectDetections.
 DetectionSet to_detection_set(const ObjectDetections& d, TimeNs received);
 

@@ -1,0 +1,180 @@
+// The cell on several hosts: network namespaces joined by a bridge, UDP only (demo --hosts),
+// with the network faults a cell of PCs meets. Root only, as CI runs; each test its own domain.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "support/cli.hpp"
+
+using namespace manyeyes_test;
+
+namespace {
+
+// The namespaces a demo of this process's tests may have left (none may be left).
+std::string manyeyes_namespaces() {
+  std::string names;
+  if (FILE* p = popen("ip netns list 2>/dev/null | grep '^manyeyes-' || true", "r")) {
+    char buf[256];
+    while (fgets(buf, sizeof buf, p)) names += buf;
+    pclose(p);
+  }
+  return names;
+}
+
+class Hosts : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root (CI runs as root)";
+  }
+  void TearDown() override { EXPECT_EQ(manyeyes_namespaces(), "") << "namespaces left behind"; }
+
+  // demo --hosts N ARGS; its report
+  nlohmann::json demo(const std::string& tag, int domain, const std::string& args, Result* result = nullptr) {
+    const auto out = tmp("hosts_" + tag);
+    fs::remove_all(out);
+    const auto r = run_cli("demo" + common(domain) + " --out " + out + " --json " + out + "/r.json " + args, tag);
+    if (result) *result = r;
+    EXPECT_TRUE(fs::exists(out + "/r.json")) << r.out << r.err;
+    if (!fs::exists(out + "/r.json")) return {};
+    return load_json(out + "/r.json");
+  }
+};
+
+void print_hops(const std::string& what, const nlohmann::json& j) {
+  std::cout << what << " (" << j.value("hosts", 0) << " hosts, " << j.value("transport", std::string()) << ", "
+            << j.value("discovery", std::string("multicast")) << "): caught " << j.value("caught", false) << "\n";
+  for (const auto& [key, h] : j["hops"].items())
+    if (!h["latency_median_ms"].is_null())
+      std::cout << "  " << key << " " << h["writer_hosts"].get<std::string>() << " > "
+                << h["reader_hosts"].get<std::string>() << ": median " << h["latency_median_ms"].get<double>()
+                << " ms, p95 " << h["latency_p95_ms"].get<double>() << " ms\n";
+}
+
+}  // namespace
+
+// docs/deployment.md's five hosts: the demo catches over UDP and gives every hop's latency,
+// the camera hop crossing from both camera hosts to vision.
+TEST_F(Hosts, FiveHostsOverUdpCatchAndReportEveryHop) {
+  Result r;
+  const auto j = demo("five", 170, "--hosts 5", &r);
+  ASSERT_FALSE(j.empty());
+  print_hops("five hosts", j);
+  EXPECT_EQ(j["hosts"], 5);
+  EXPECT_EQ(j["transport"], "udp");
+  EXPECT_EQ(j["discovery"], "multicast");
+  ASSERT_EQ(j["host_layout"].size(), 6u);  // and the monitor
+  const auto& cam = j["hops"]["camera_frame@occupancy"];
+  EXPECT_EQ(cam["writer_hosts"], "cameras-a,cameras-b");
+  EXPECT_EQ(cam["reader_hosts"], "vision");
+  EXPECT_EQ(cam["topics"], 6);
+  ASSERT_TRUE(cam["latency_median_ms"].is_number()) << cam.dump(1);
+  EXPECT_GT(cam["latency_median_ms"].get<double>(), 0);
+  const auto& track = j["hops"]["tracked_object@robot"];
+  EXPECT_EQ(track["writer_hosts"], "vision");
+  EXPECT_EQ(track["reader_hosts"], "control");
+  EXPECT_GT(track["samples_received"].get<long>(), 0);
+  EXPECT_TRUE(j["caught"].get<bool>()) << r.out;
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+}
+
+// A discovery server instead of multicast, and every host behind nftables that pass only the
+// ports docs/deployment.md lists (with a server, its port and no multicast): the cell still
+// finds itself and catches, so the list is complete.
+TEST_F(Hosts, ADiscoveryServerBehindTheDocumentedFirewallCatches) {
+  Result r;
+  const auto j = demo("server_firewall", 171, "--hosts 5 --discovery-server --firewall", &r);
+  ASSERT_FALSE(j.empty());
+  print_hops("discovery server, firewall", j);
+  EXPECT_EQ(j["discovery"], "server");
+  EXPECT_TRUE(j["firewall"].get<bool>());
+  const std::string rules = read(tmp("hosts_server_firewall") + "/firewall_vision.nft");
+  EXPECT_NE(rules.find("policy drop"), std::string::npos) << rules;
+  EXPECT_NE(rules.find("udp dport 11811"), std::string::npos) << rules;
+  EXPECT_EQ(rules.find("# discovery, multicast"), std::string::npos) << "multicast is not needed with a server\n"
+                                                                     << rules;
+  EXPECT_TRUE(j["caught"].get<bool>()) << r.out;
+  EXPECT_GT(j["hops"]["camera_frame@occupancy"]["samples_received"].get<long>(), 0);
+}
+
+// Random loss on the camera hosts' links: every lost frame is counted against what the camera
+// drivers sent and alarmed; at 1 % the catch holds.
+TEST_F(Hosts, OnePercentLossIsCountedAndAlarmedAndTheCatchHolds) {
+  Result r;
+  const auto j = demo("loss1", 172, "--hosts 5 --loss 1", &r);
+  ASSERT_FALSE(j.empty());
+  const auto& l = j["network_faults"]["loss"];
+  std::cout << "1 % loss: " << l.dump() << "\n";
+  EXPECT_GT(l["datagrams_dropped"].get<long>(), 0) << l.dump(1);
+  EXPECT_GT(l["frames_lost"].get<long>(), 0) << l.dump(1);
+  EXPECT_GT(l["sample_lost_alarms"].get<long>(), 0) << "lost frames were not alarmed\n" << l.dump(1);
+  EXPECT_EQ(l["frames_sent"].get<long>(), j["hops"]["camera_frame@occupancy"]["samples_sent"].get<long>());
+  EXPECT_TRUE(j["caught"].get<bool>()) << r.out;
+}
+
+// At 20 % a 300 KB frame of five datagrams is mostly lost: counted and alarmed, whatever the
+// catch does (docs/deployment.md states what happens).
+TEST_F(Hosts, TwentyPercentLossLosesMostFramesAndSaysSo) {
+  const auto j = demo("loss20", 173, "--hosts 5 --loss 20 --duration 6");
+  ASSERT_FALSE(j.empty());
+  const auto& l = j["network_faults"]["loss"];
+  std::cout << "20 % loss: " << l.dump() << "; caught " << j["caught"] << "\n";
+  EXPECT_GT(l["frames_lost_percent"].get<double>(), 20) << l.dump(1);
+  EXPECT_GT(l["sample_lost_alarms"].get<long>(), 0) << l.dump(1);
+}
+
+// Control cut from vision for 1 s once the robot follows: the supervisor holds on the stale
+// track and the arm is at rest within the contracts' bound; when the link returns discovery
+// recovers, the supervisor resumes and the object is still caught.
+TEST_F(Hosts, APartitionBringsTheRobotToRestAndTheCellResumes) {
+  Result r;
+  const auto j = demo("partition", 174, "--hosts 5 --partition 1@2", &r);
+  ASSERT_FALSE(j.empty());
+  const auto& p = j["network_faults"]["partition"];
+  std::cout << "partition: " << p.dump() << "\n";
+  ASSERT_TRUE(p["injected"].get<bool>()) << "the robot never followed, so no partition was cut\n" << r.out;
+  ASSERT_TRUE(p["moving_at_cut"].get<bool>()) << p.dump(1);
+  ASSERT_TRUE(p["supervisor_stopped"].get<bool>()) << p.dump(1);
+  EXPECT_LE(p["at_rest_after_ms"].get<double>(), p["bound_ms"].get<double>()) << p.dump(1);
+  ASSERT_FALSE(p["resumed_after_restore_s"].is_null()) << "the supervisor never resumed\n" << p.dump(1);
+  EXPECT_TRUE(j["caught"].get<bool>()) << r.out;
+}
+
+// One host's stamps 50 ms ahead: the readers on the other hosts raise clock_offset naming
+// that host's address, and the supervisor holds (the declared reaction).
+TEST_F(Hosts, AClockOffsetIsAlarmedNamingTheHost) {
+  const auto j = demo("clock", 175, "--hosts 5 --clock-offset cameras-a=50 --duration 5");
+  ASSERT_FALSE(j.empty());
+  const auto& k = j["network_faults"]["clock_offset"];
+  std::cout << "clock offset: " << k.dump() << "\n";
+  EXPECT_EQ(k["address"], "10.77.0.10");
+  EXPECT_TRUE(k["detected"].get<bool>()) << k.dump(1);
+  EXPECT_GT(k["alarms_naming_the_host"].get<long>(), 0) << k.dump(1);
+  EXPECT_NE(k["example"].get<std::string>().find("at 10.77.0.10"), std::string::npos) << k.dump(1);
+  EXPECT_GE(k["supervisor_holds"].get<long>(), 1) << k.dump(1);
+}
+
+// What --hosts refuses, before it builds anything.
+TEST(HostsOptions, AreCheckedWithClearErrors) {
+  const std::string base = " --config " + kConfig + " --qos " + kQos + " --domain 176";
+  auto r = run_cli("demo --loss 5" + base, "hosts_loss_alone");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--loss"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("needs --hosts N"), std::string::npos) << r.err;
+  r = run_cli("demo --hosts 2 --partition 1@2" + base, "hosts_partition_two");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("3 or more"), std::string::npos) << r.err;
+  r = run_cli("demo --hosts 5 --clock-offset nowhere=5" + base, "hosts_clock_bad");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("cameras-a, cameras-b, vision, control, sim"), std::string::npos) << r.err;
+  if (geteuid() == 0 && std::system("command -v runuser >/dev/null") == 0) {
+    // anyone but root gets a clear refusal
+    const auto out = tmp("hosts_nobody.err");
+    const int status =
+        std::system(("runuser -u nobody -- " + kBin + " demo --hosts 5" + base + " >/dev/null 2>" + out).c_str());
+    EXPECT_EQ(WEXITSTATUS(status), 2);
+    EXPECT_NE(read(out).find("root"), std::string::npos) << read(out);
+  }
+  EXPECT_EQ(manyeyes_namespaces(), "");
+}
