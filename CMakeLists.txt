@@ -121,7 +121,8 @@ add_library(manyeyes_framework STATIC
   components/framework/src/node.cpp
   components/framework/src/conversions.cpp
   components/framework/src/raw_type.cpp
-  components/framework/src/robot_limits.cpp)
+  components/framework/src/robot_limits.cpp
+  components/framework/src/security.cpp)
 target_include_directories(manyeyes_framework PUBLIC components/framework/include)
 target_link_libraries(manyeyes_framework
   PUBLIC manyeyes::core manyeyes::idl fastrtps nlohmann_json::nlohmann_json
@@ -202,6 +203,7 @@ add_library(manyeyes_cli STATIC
   components/cli/common.cpp
   components/cli/verb_demo.cpp
   components/cli/hosts.cpp
+  components/cli/verb_security.cpp
   components/cli/verb_run.cpp
   components/cli/verb_setup.cpp
   components/cli/verb_experiment.cpp

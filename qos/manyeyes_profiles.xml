@@ -308,12 +308,16 @@
         <latencyBudget><duration><sec>0</sec><nanosec>3000000</nanosec></duration></latencyBudget>
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>50000000</nanosec></lease_duration></liveliness>
         <data_sharing><kind>OFF</kind></data_sharing>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
       <propertiesPolicy>
         <properties>
           <property><name>manyeyes.period_ms</name><value>4</value></property>
           <property><name>manyeyes.motion_lag_ms</name><value>130</value></property>
+          <!-- one commander at a time: the robot obeys the writer started first (its strength
+               falls with its start time) until its liveliness lease ends -->
+          <property><name>manyeyes.ownership</name><value>first_writer</value></property>
         </properties>
       </propertiesPolicy>
     </data_writer>
@@ -328,6 +332,7 @@
         <latencyBudget><duration><sec>0</sec><nanosec>3000000</nanosec></duration></latencyBudget>
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>50000000</nanosec></lease_duration></liveliness>
         <data_sharing><kind>OFF</kind></data_sharing>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
@@ -394,6 +399,10 @@
           <property><name>manyeyes.reaction.goal_resync</name><value>log</value></property>
           <!-- a host whose clock is off makes every lease and age wrong: hold while it lasts -->
           <property><name>manyeyes.reaction.clock_offset</name><value>hold</value></property>
+          <!-- refused by DDS Security before it could publish anything: logged -->
+          <property><name>manyeyes.reaction.unauthorized_participant</name><value>log</value></property>
+          <!-- a second commander is ignored by ownership while the first lives: logged -->
+          <property><name>manyeyes.reaction.second_writer</name><value>log</value></property>
           <!-- how far ahead of a reader's clock a sample's source stamp may be before clock_offset:
                chrony on a LAN keeps hosts within a few hundred microseconds (docs/deployment.md) -->
           <property><name>manyeyes.clock_tolerance_ms</name><value>2</value></property>

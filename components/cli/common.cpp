@@ -23,6 +23,8 @@
 #include "bench.hpp"
 #include "catch_experiment.hpp"
 #include "common.hpp"
+
+#include "manyeyes/dds/security.hpp"
 #include "evaluator.hpp"
 #include "live_trial.hpp"
 #include "manyeyes/assembly/cell.hpp"
@@ -64,6 +66,19 @@ void add_common(CLI::App* app, Common& c, bool with_config) {
   app->add_option("--qos", c.qos, "timing contracts (Fast DDS XML profiles)")->capture_default_str();
   app->add_option("--domain", c.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   add_transport(app, c.transport);
+}
+
+void add_secure(CLI::App* app, std::string& dir) {
+  app->add_option("--secure", dir,
+                  "DDS Security: authenticate, check permissions and sign with the files `manyeyes security init DIR` "
+                  "made (docs/deployment.md)");
+}
+
+void apply_secure(const std::string& dir) {
+  if (dir.empty()) return;
+  if (!fs::is_directory(dir))
+    throw InputError(dir, "--secure", "(not a directory)", "a directory made by `manyeyes security init DIR`");
+  dds::set_security_dir(dir);
 }
 
 void add_transport(CLI::App* app, std::string& transport) {

@@ -25,7 +25,13 @@ struct Common {
   std::string collage = "var/collage";
   std::string pipeline_config;      // demo: the config the pipeline components get ("" = --config)
   std::string transport = "local";  // local (shared memory where it can) or udp (a host of several)
+  std::string secure;               // --secure DIR: DDS Security from `manyeyes security init DIR` ("" = off)
 };
+
+// --secure DIR, on the commands that join a locked-down cell (run, demo, record, alarms).
+void add_secure(CLI::App* app, std::string& dir);
+// Applies --secure (before the command's first participant); checks the directory exists.
+void apply_secure(const std::string& dir);
 
 // --transport local|udp, on every command that joins a cell.
 void add_transport(CLI::App* app, std::string& transport);
@@ -49,6 +55,7 @@ Verb add_bench(CLI::App& app, Common& c);
 Verb add_record(CLI::App& app, Common& c);
 Verb add_info(CLI::App& app, Common& c);
 Verb add_replay(CLI::App& app, Common& c);
+Verb add_security(CLI::App& app, Common& c);
 
 extern std::atomic<bool> g_stop;  // Ctrl-C or SIGTERM (install_signals)
 extern volatile bool g_stop_flag;

@@ -301,6 +301,7 @@ std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run,
     const bool pipeline = a.size() > 1 && is_pipeline_component(a[1]);
     a.insert(a.end(), {"--config", pipeline && !c.pipeline_config.empty() ? c.pipeline_config : c.config});
     a.insert(a.end(), base.begin(), base.end());
+    if (!c.secure.empty()) a.insert(a.end(), {"--secure", c.secure});
     return a;
   };
   auto label = [](const std::vector<std::string>& a) { return a[1] == "cameras" ? "camera " + a[3] : a[1]; };
@@ -415,6 +416,9 @@ struct Watched {
   std::string component_killed;
   const char* extended_for = nullptr;
 };
+
+// The start-up a secured cell of processes gets before the belt's t = 0 (run_demo).
+constexpr double kSecureStartupS = 15;
 
 // How long the run goes on after a partition ends: participant leases (2 s) and the
 // supervisor's resume need no more than this.
@@ -751,8 +755,13 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   // in one process the belt starts once the components are built (InProcessCell); component
   // processes build theirs after the world's t = 0 they are given
   InProcessCell local;
+  // Under DDS Security every pair of participants authenticates (PKI-DH) and exchanges keys
+  // before data flows: 8-10 s for the cell's 14 participants on 2 cores (measured here), so the
+  // belt's t = 0 is that much later (the object is upstream until then) and the run as long.
+  const double secure_startup_s = processes && !c.secure.empty() ? kSecureStartupS : 0;
+  duration += secure_startup_s;
   if (processes)
-    run.run_start = clock.now();
+    run.run_start = clock.now() + s_to_ns(secure_startup_s);
   else
     local.build(contracts, c.domain, clock, run, &pipeline_run);
   dds::Node eval_node("evaluator", contracts, c.domain, clock);
@@ -791,6 +800,9 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   eval_node.stop();
   const std::string report_path = run.run_dir + "/report.json";
   report["report_file"] = report_path;
+  report["secure"] = !c.secure.empty();
+  if (secure_startup_s > 0) report["secure_startup_s"] = secure_startup_s;
+  if (!c.secure.empty()) report["security_dir"] = c.secure;
   report["calibration_dir"] = c.calibration;
   report["collage_dir"] = c.collage;
   if (!c.pipeline_config.empty()) report["pipeline_config"] = c.pipeline_config;
@@ -922,7 +934,8 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   // the hosts first: whoever may not build them is told before anything else is done
   const std::unique_ptr<HostCell> hosts = make_host_cell(ho, c, run);
   fs::create_directories(run.run_dir);
-  const nlohmann::json setup = ensure_cell_state(c, contracts);
+  const nlohmann::json setup = ensure_cell_state(c, contracts);  // calibrate and collage, unsecured
+  apply_secure(c.secure);
   if (!intruder) {
     nlohmann::json report =
         run_demo(c, contracts, run, pipeline_run, duration, processes, kill, ckill, std::nullopt, hosts.get());
@@ -1055,6 +1068,7 @@ Verb add_demo(CLI::App& app, Common& common) {
                    "cell configuration for the occupancy builder, tracker and commander (default --config); "
                    "it needs no camera placements, as the pipeline uses only the calibration files");
   demo->add_option("--json", common.json, "also write the run report here");
+  add_secure(demo, common.secure);
   return {demo, [o](const Common& c) {
             const int runs = o->runs > 0 ? o->runs : (o->intruder ? 10 : 1);
             return cmd_demo(c, o->duration, o->processes, o->kill_camera, o->kill, o->intruder, runs, o->seed,

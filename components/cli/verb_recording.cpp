@@ -56,7 +56,9 @@ Verb add_record(CLI::App& app, Common& common) {
       ->check(CLI::Range(1, 19));
   record->add_option("--recover", rec.recover, "rebuild the summary of a file whose recorder was killed, into --out");
   record->add_option("--json", rec.json, "write the figures here");
-  return {record, [rec_ptr](const Common&) {
+  add_secure(record, common.secure);
+  return {record, [rec_ptr](const Common& c) {
+            apply_secure(c.secure);
             install_signals();
             return cmd_record(*rec_ptr, g_stop_flag);
           }};

@@ -106,7 +106,9 @@ Verb add_run(CLI::App& app, Common& common) {
                   "whose clock is off would (the readers on other hosts raise clock_offset)")
       ->check(CLI::Range(-10000.0, 10000.0));
   add_cell_state(run, common);
+  add_secure(run, common.secure);
   return {run, [o](const Common& c) {
+            apply_secure(c.secure);
             for (const auto& n : o->names)
               if (n != "capture" &&
                   std::find(component_names().begin(), component_names().end(), n) == component_names().end()) {

@@ -274,7 +274,11 @@ Verb add_alarms(CLI::App& app, Common& common) {
   add_common(alarms, common, false);
   alarms->add_option("--duration", *duration, "stop after this many seconds");
   alarms->add_option("--json", common.json, "write the alarms seen here");
-  return {alarms, [duration](const Common& c) { return cmd_alarms(c, *duration); }};
+  add_secure(alarms, common.secure);
+  return {alarms, [duration](const Common& c) {
+            apply_secure(c.secure);
+            return cmd_alarms(c, *duration);
+          }};
 }
 
 Verb add_snapshot(CLI::App& app, Common& common) {

@@ -304,12 +304,19 @@ ContractSet ContractSet::read(const std::string& path) {
     }
     if (const auto it = c.properties.find("manyeyes.chain"); it != c.properties.end())
       c.chain = split_words(it->second);
+    if (const auto it = c.properties.find("manyeyes.ownership"); it != c.properties.end()) {
+      if (it->second != "first_writer")
+        throw InputError(path, c.writer.profile + " property manyeyes.ownership", it->second,
+                         "the only value is 'first_writer' (with EXCLUSIVE ownership on writer and reader)");
+      c.first_writer_owns = true;
+    }
     for (const auto& [k, v] : c.properties) {
       if (name == "alarm" && (k.rfind(kReactionPrefix, 0) == 0 || k == "manyeyes.clock_tolerance_ms")) continue;
-      if (k != "manyeyes.period_ms" && k != "manyeyes.stamp" && k != "manyeyes.chain" && k != "manyeyes.motion_lag_ms")
+      if (k != "manyeyes.period_ms" && k != "manyeyes.stamp" && k != "manyeyes.chain" &&
+          k != "manyeyes.motion_lag_ms" && k != "manyeyes.ownership")
         throw InputError(path, c.writer.profile + " property " + k, v,
                          "known properties: manyeyes.period_ms, manyeyes.stamp, manyeyes.chain, "
-                         "manyeyes.motion_lag_ms, and on alarm.writer manyeyes.reaction.<alarm kind> and "
+                         "manyeyes.motion_lag_ms, manyeyes.ownership, and on alarm.writer manyeyes.reaction.<alarm kind> and "
                          "manyeyes.clock_tolerance_ms");
     }
   }

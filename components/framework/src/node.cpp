@@ -22,6 +22,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 #include "AlarmPubSubTypes.h"
+#include "manyeyes/dds/security.hpp"
 #include "manyeyes/dds/topics.hpp"
 
 namespace manyeyes::dds {
@@ -254,8 +255,15 @@ SampleMeta ReaderBase::accept(const SampleInfo& info) {
   return m;
 }
 
-void ReaderBase::on_subscription_matched(DataReader*, const SubscriptionMatchedStatus& s) {
+void ReaderBase::on_subscription_matched(DataReader* r, const SubscriptionMatchedStatus& s) {
   stats_.matched = s.current_count;
+  // an exclusively owned stream (the Alters) with a second writer: the first is obeyed, and
+  // the second is no accident
+  if (s.current_count > 1 && s.current_count_change > 0 && r &&
+      r->get_qos().ownership().kind == EXCLUSIVE_OWNERSHIP_QOS)
+    node_.raise(alarm_kind::kSecondWriter, topic_, s.current_count, 1,
+                std::to_string(s.current_count) + " writers on an exclusively owned topic: only the strongest (the "
+                "first started) is taken, the others are ignored while it is alive");
 }
 
 void ReaderBase::on_requested_deadline_missed(DataReader*, const RequestedDeadlineMissedStatus& s) {
@@ -307,13 +315,20 @@ Node::Node(std::string component, const ContractSet& contracts, int domain_id, C
   if (factory->get_participant_qos_from_profile(profile, pqos) != ReturnCode_t::RETCODE_OK)
     throw std::runtime_error(contracts.file() + ": participant profile " + profile + " is not loaded");
   pqos.name(name_);
+  apply_security(pqos, name_);  // --secure DIR: this component's identity and permissions
+  peers_.node = this;
   participant_ = factory->create_participant(domain_id, pqos, &peers_, StatusMask::none());
   if (!participant_)
     throw std::runtime_error("component " + name_ + ": cannot create a DDS participant on domain " +
-                             std::to_string(domain_id) + " (valid domains 0-232)");
+                             std::to_string(domain_id) + " (valid domains 0-232)" +
+                             (security_dir().empty() ? std::string()
+                                                     : "; or DDS Security refused the files in " + security_dir() +
+                                                           " (the SECURITY error above says which)"));
   publisher_ = participant_->create_publisher(PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
-  alarm_writer_ = &writer<AlarmPubSubType>(topics::alarms(), "alarm");
+  // an identity that may publish nothing (the recorder) keeps its alarms in its report
+  const SecurityIdentity* id = security_dir().empty() ? nullptr : identity_for(name_);
+  if (!id || !id->publish.empty()) alarm_writer_ = &writer<AlarmPubSubType>(topics::alarms(), "alarm");
 }
 
 void Node::PeerBook::on_participant_discovery(DomainParticipant*,
@@ -332,6 +347,19 @@ void Node::PeerBook::on_participant_discovery(DomainParticipant*,
     if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT)
       return;  // kept: a late sample of a participant that left still names it
     peers[info.info.m_guid.guidPrefix] = d;
+  } catch (...) {  // nothing leaves a Fast DDS listener
+  }
+}
+
+void Node::PeerBook::onParticipantAuthentication(DomainParticipant*,
+                                                 eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHENTICATION_STATUS;
+  if (info.status != Status::UNAUTHORIZED_PARTICIPANT || !node) return;
+  try {
+    std::ostringstream o;
+    o << "a participant failed authentication and was refused (GUID prefix " << info.guid.guidPrefix
+      << "): no certificate of this cell's CA, or permissions it does not sign";
+    node->raise(alarm_kind::kUnauthorizedParticipant, "", 1, 0, o.str());
   } catch (...) {  // nothing leaves a Fast DDS listener
   }
 }
@@ -384,7 +412,18 @@ void Node::attach_writer(WriterBase& w, Topic* topic, const std::string& role) {
   DataWriterQos qos;
   if (publisher_->get_datawriter_qos_from_profile(c.writer.profile, qos) != ReturnCode_t::RETCODE_OK)
     throw std::runtime_error(contracts_.file() + ": writer profile " + c.writer.profile + " is not loaded");
-  if (transport() == Transport::kUdp) qos.data_sharing().off();  // the network, not a shared segment
+  // the network, not a shared segment; and data-sharing would bypass the security plugins
+  if (transport() == Transport::kUdp || !security_dir().empty()) qos.data_sharing().off();
+  if (c.first_writer_owns) {
+    if (qos.ownership().kind != EXCLUSIVE_OWNERSHIP_QOS)
+      throw std::runtime_error(contracts_.file() + ": " + c.writer.profile +
+                               " has manyeyes.ownership = first_writer but not EXCLUSIVE ownership");
+    // the earlier a writer starts, the stronger it is: 2^31 - 1 less the deciseconds since
+    // 2026-01-01 (ties within 100 ms go to the larger GUID, as DDS says)
+    constexpr TimeNs kEpoch2026 = 1767225600LL * kNsPerSec;
+    const long long ds = std::max<long long>(0, (clock_.now() - kEpoch2026) / (100 * kNsPerMs));
+    qos.ownership_strength().value = static_cast<uint32_t>(std::max<long long>(1, 2147483647LL - ds));
+  }
   w.writer_ = publisher_->create_datawriter(topic, qos, &w, StatusMask::all());
   if (!w.writer_)
     throw std::runtime_error("component " + name_ + ": cannot create writer on " + w.topic_ + " with profile " +
@@ -400,7 +439,7 @@ void Node::attach_reader(ReaderBase& r, Topic* topic, const std::string& role) {
   DataReaderQos qos;
   if (subscriber_->get_datareader_qos_from_profile(c.reader.profile, qos) != ReturnCode_t::RETCODE_OK)
     throw std::runtime_error(contracts_.file() + ": reader profile " + c.reader.profile + " is not loaded");
-  if (transport() == Transport::kUdp) qos.data_sharing().off();
+  if (transport() == Transport::kUdp || !security_dir().empty()) qos.data_sharing().off();
   r.reader_ = subscriber_->create_datareader(topic, qos, &r, StatusMask::all());
   if (!r.reader_)
     throw std::runtime_error("component " + name_ + ": cannot create reader on " + r.topic_ + " with profile " +
@@ -453,7 +492,7 @@ void Node::publish_alarms(TimeNs now, bool flush) {
     s.episode_events(a.episode_events);
     s.episode_worst(a.episode_worst);
     s.episode_ended(a.episode_closed);
-    alarm_writer_->raw()->write(&s);
+    if (alarm_writer_) alarm_writer_->raw()->write(&s);
   }
 }
 

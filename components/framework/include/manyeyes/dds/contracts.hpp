@@ -56,6 +56,7 @@ struct TopicContract {
   std::optional<double> period_ms;                // manyeyes.period_ms
   bool capture_stamped = false;                   // manyeyes.stamp = capture
   std::vector<std::string> chain;                 // manyeyes.chain
+  bool first_writer_owns = false;                 // manyeyes.ownership = first_writer (exclusive)
   std::map<std::string, std::string> properties;  // of the writer profile
 
   // The nominal period; throws std::logic_error when the role is not periodic.

@@ -312,7 +312,11 @@ class Node {
   struct PeerBook final : eprosima::fastdds::dds::DomainParticipantListener {
     void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
                                   eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+    // a remote participant refused by authentication or access control: alarmed
+    void onParticipantAuthentication(eprosima::fastdds::dds::DomainParticipant*,
+                                     eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override;
     std::string describe(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const;
+    Node* node = nullptr;
     mutable std::mutex mutex;
     std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> peers;
   };
