@@ -24,12 +24,12 @@
 #include "catch_experiment.hpp"
 #include "common.hpp"
 
-#include "manyeyes/dds/security.hpp"
 #include "evaluator.hpp"
 #include "live_trial.hpp"
 #include "manyeyes/assembly/cell.hpp"
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/dds/security.hpp"
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/json_out.hpp"
 #include "manyeyes/storage/mcap.hpp"

@@ -84,9 +84,11 @@ std::string permissions_xml(const dds::SecurityIdentity& id, int domain_min, int
     << "      <validity><not_before>" << utc(now - std::chrono::hours(24)) << "</not_before><not_after>"
     << utc(now + std::chrono::hours(24 * days)) << "</not_after></validity>\n"
     << "      <allow_rule>\n"
-    << "        <domains><id_range><min>" << domain_min << "</min><max>" << domain_max << "</max></id_range></domains>\n";
+    << "        <domains><id_range><min>" << domain_min << "</min><max>" << domain_max
+    << "</max></id_range></domains>\n";
   if (!id.publish.empty())
-    p << "        <publish>\n          <topics>\n" << topics_xml(id.publish, "            ") << "          </topics>\n"
+    p << "        <publish>\n          <topics>\n"
+      << topics_xml(id.publish, "            ") << "          </topics>\n"
       << "        </publish>\n";
   if (!id.subscribe.empty())
     p << "        <subscribe>\n          <topics>\n"
@@ -104,8 +106,8 @@ int cmd_security_init(const std::string& dir, int days, const std::string& json)
   const std::string ca_key = dir + "/ca_key.pem", ca = dds::ca_cert(dir);
   const std::string d = std::to_string(days);
   std::cout << "making the cell's CA in " << dir << " (openssl, ECDSA P-256)\n";
-  run_checked({"openssl", "req", "-x509", "-new", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1",
-               "-nodes", "-keyout", ca_key, "-out", ca, "-days", std::to_string(days * 10), "-sha256", "-subj",
+  run_checked({"openssl", "req", "-x509", "-new", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes",
+               "-keyout", ca_key, "-out", ca, "-days", std::to_string(days * 10), "-sha256", "-subj",
                subject("manyeyes CA")});
   fs::permissions(ca_key, fs::perms::owner_read | fs::perms::owner_write, fs::perm_options::replace);
   auto sign = [&](const std::string& xml_path, const std::string& p7s) {
@@ -132,8 +134,10 @@ int cmd_security_init(const std::string& dir, int days, const std::string& json)
     const std::string xml = dir + "/permissions_" + id.name + ".xml";
     std::ofstream(xml) << permissions_xml(id, dmin, dmax, days);
     sign(xml, dds::permissions_file(dir, id.name));
-    report["identities"][id.name] = {{"certificate", cert},   {"permissions", dds::permissions_file(dir, id.name)},
-                                     {"components", id.nodes}, {"publish", id.publish},
+    report["identities"][id.name] = {{"certificate", cert},
+                                     {"permissions", dds::permissions_file(dir, id.name)},
+                                     {"components", id.nodes},
+                                     {"publish", id.publish},
                                      {"subscribe", id.subscribe}};
     std::cout << "  " << id.name << ": publishes " << (id.publish.empty() ? "nothing" : "");
     for (std::size_t i = 0; i < id.publish.size(); ++i) std::cout << (i ? ", " : "") << id.publish[i];

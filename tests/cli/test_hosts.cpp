@@ -6,53 +6,9 @@
 #include <cstdio>
 #include <iostream>
 
-#include "support/cli.hpp"
+#include "hosts_fixture.hpp"
 
 using namespace manyeyes_test;
-
-namespace {
-
-// The namespaces a demo of this process's tests may have left (none may be left).
-std::string manyeyes_namespaces() {
-  std::string names;
-  if (FILE* p = popen("ip netns list 2>/dev/null | grep '^manyeyes-' || true", "r")) {
-    char buf[256];
-    while (fgets(buf, sizeof buf, p)) names += buf;
-    pclose(p);
-  }
-  return names;
-}
-
-class Hosts : public ::testing::Test {
- protected:
-  void SetUp() override {
-    if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root (CI runs as root)";
-  }
-  void TearDown() override { EXPECT_EQ(manyeyes_namespaces(), "") << "namespaces left behind"; }
-
-  // demo --hosts N ARGS; its report
-  nlohmann::json demo(const std::string& tag, int domain, const std::string& args, Result* result = nullptr) {
-    const auto out = tmp("hosts_" + tag);
-    fs::remove_all(out);
-    const auto r = run_cli("demo" + common(domain) + " --out " + out + " --json " + out + "/r.json " + args, tag);
-    if (result) *result = r;
-    EXPECT_TRUE(fs::exists(out + "/r.json")) << r.out << r.err;
-    if (!fs::exists(out + "/r.json")) return {};
-    return load_json(out + "/r.json");
-  }
-};
-
-void print_hops(const std::string& what, const nlohmann::json& j) {
-  std::cout << what << " (" << j.value("hosts", 0) << " hosts, " << j.value("transport", std::string()) << ", "
-            << j.value("discovery", std::string("multicast")) << "): caught " << j.value("caught", false) << "\n";
-  for (const auto& [key, h] : j["hops"].items())
-    if (!h["latency_median_ms"].is_null())
-      std::cout << "  " << key << " " << h["writer_hosts"].get<std::string>() << " > "
-                << h["reader_hosts"].get<std::string>() << ": median " << h["latency_median_ms"].get<double>()
-                << " ms, p95 " << h["latency_p95_ms"].get<double>() << " ms\n";
-}
-
-}  // namespace
 
 // docs/deployment.md's five hosts: the demo catches over UDP and gives every hop's latency,
 // the camera hop crossing from both camera hosts to vision.
@@ -177,27 +133,4 @@ TEST(HostsOptions, AreCheckedWithClearErrors) {
     EXPECT_NE(read(out).find("root"), std::string::npos) << read(out);
   }
   EXPECT_EQ(manyeyes_namespaces(), "");
-}
-
-// The locked-down cell: `security init` makes the CA, identities, governance and permissions;
-// the five hosts run secured (authentication, access control, the Alters and joint state
-// signed) and catch. A second init into the same directory never overwrites the CA.
-TEST_F(Hosts, TheSecuredCellOfFiveHostsCatches) {
-  const auto dir = tmp("hosts_security");
-  fs::remove_all(dir);
-  auto r = run_cli("security init " + dir + " --json " + dir + ".json", "security_init");
-  ASSERT_EQ(r.code, 0) << r.out << r.err;
-  const auto made = load_json(dir + ".json");
-  EXPECT_EQ(made["identities"]["commander"]["publish"], nlohmann::json({"manyeyes/robot/alter", "manyeyes/alarms"}));
-  EXPECT_TRUE(made["identities"]["recorder"]["publish"].empty());
-  EXPECT_NE(read(dir + "/governance.xml").find("<data_protection_kind>SIGN</data_protection_kind>"), std::string::npos);
-  r = run_cli("security init " + dir, "security_init_again");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("never overwrites a CA"), std::string::npos) << r.err;
-  const auto j = demo("secure", 177, "--hosts 5 --secure " + dir, &r);
-  ASSERT_FALSE(j.empty());
-  print_hops("secured five hosts", j);
-  EXPECT_TRUE(j["secure"].get<bool>());
-  EXPECT_EQ(j["hosts"], 5);
-  EXPECT_TRUE(j["caught"].get<bool>()) << r.out;
 }

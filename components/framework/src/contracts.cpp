@@ -314,10 +314,11 @@ ContractSet ContractSet::read(const std::string& path) {
       if (name == "alarm" && (k.rfind(kReactionPrefix, 0) == 0 || k == "manyeyes.clock_tolerance_ms")) continue;
       if (k != "manyeyes.period_ms" && k != "manyeyes.stamp" && k != "manyeyes.chain" &&
           k != "manyeyes.motion_lag_ms" && k != "manyeyes.ownership")
-        throw InputError(path, c.writer.profile + " property " + k, v,
-                         "known properties: manyeyes.period_ms, manyeyes.stamp, manyeyes.chain, "
-                         "manyeyes.motion_lag_ms, manyeyes.ownership, and on alarm.writer manyeyes.reaction.<alarm kind> and "
-                         "manyeyes.clock_tolerance_ms");
+        throw InputError(
+            path, c.writer.profile + " property " + k, v,
+            "known properties: manyeyes.period_ms, manyeyes.stamp, manyeyes.chain, "
+            "manyeyes.motion_lag_ms, manyeyes.ownership, and on alarm.writer manyeyes.reaction.<alarm kind> and "
+            "manyeyes.clock_tolerance_ms");
     }
   }
   set.read_reactions();

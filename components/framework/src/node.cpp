@@ -262,8 +262,9 @@ void ReaderBase::on_subscription_matched(DataReader* r, const SubscriptionMatche
   if (s.current_count > 1 && s.current_count_change > 0 && r &&
       r->get_qos().ownership().kind == EXCLUSIVE_OWNERSHIP_QOS)
     node_.raise(alarm_kind::kSecondWriter, topic_, s.current_count, 1,
-                std::to_string(s.current_count) + " writers on an exclusively owned topic: only the strongest (the "
-                "first started) is taken, the others are ignored while it is alive");
+                std::to_string(s.current_count) +
+                    " writers on an exclusively owned topic: only the strongest (the "
+                    "first started) is taken, the others are ignored while it is alive");
 }
 
 void ReaderBase::on_requested_deadline_missed(DataReader*, const RequestedDeadlineMissedStatus& s) {

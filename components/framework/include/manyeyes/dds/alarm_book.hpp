@@ -96,7 +96,7 @@ inline constexpr AlarmKind kPlanRefused{"plan_refused"};        // commander: a 
 inline constexpr AlarmKind kGoalResync{"goal_resync"};          // commander: replanned from the robot's goal
 inline constexpr AlarmKind kClockOffset{"clock_offset"};        // a reader: a sample stamped ahead of this host's clock
 inline constexpr AlarmKind kUnauthorizedParticipant{
-    "unauthorized_participant"};  // a secured node: a participant failed authentication
+    "unauthorized_participant"};                            // a secured node: a participant failed authentication
 inline constexpr AlarmKind kSecondWriter{"second_writer"};  // a reader: 2+ writers on an exclusively owned topic
 inline constexpr AlarmKind kAll[] = {kClockOffset,
                                      kSecondWriter,
