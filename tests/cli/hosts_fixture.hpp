@@ -6,6 +6,8 @@
 
 #include <cstdio>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "support/cli.hpp"
 
@@ -27,7 +29,12 @@ class Hosts : public ::testing::Test {
   void SetUp() override {
     if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root (CI runs as root)";
   }
-  void TearDown() override { EXPECT_EQ(manyeyes_namespaces(), "") << "namespaces left behind"; }
+  // none of the namespaces this test's demos made may be left (their names carry the demo's pid)
+  void TearDown() override {
+    const std::string left = manyeyes_namespaces();
+    for (const auto& prefix : prefixes_) EXPECT_EQ(left.find(prefix), std::string::npos) << "left behind:\n" << left;
+  }
+  std::vector<std::string> prefixes_;
 
   // demo --hosts N ARGS; its report
   nlohmann::json demo(const std::string& tag, int domain, const std::string& args, Result* result = nullptr) {
@@ -35,6 +42,10 @@ class Hosts : public ::testing::Test {
     fs::remove_all(out);
     const auto r = run_cli("demo" + common(domain) + " --out " + out + " --json " + out + "/r.json " + args, tag);
     if (result) *result = r;
+    if (const auto at = r.out.find("(netns manyeyes-"); at != std::string::npos) {
+      const auto from = at + 7, dash = r.out.find('-', from + 9);
+      if (dash != std::string::npos) prefixes_.push_back(r.out.substr(from, dash - from + 1));  // manyeyes-PID-
+    }
     EXPECT_TRUE(fs::exists(out + "/r.json")) << r.out << r.err;
     if (!fs::exists(out + "/r.json")) return {};
     return load_json(out + "/r.json");
