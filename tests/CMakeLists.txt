@@ -82,19 +82,18 @@ add_dependencies(manyeyes_cli_tests manyeyes)
 gtest_discover_tests(manyeyes_cli_tests PROPERTIES LABELS cli TIMEOUT 300 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
 
 # The cell on several hosts (network namespaces, root only) and the network's faults.
-add_executable(manyeyes_hosts_tests cli/test_hosts.cpp)
-target_link_libraries(manyeyes_hosts_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json manyeyes_warnings)
-target_compile_definitions(manyeyes_hosts_tests PRIVATE ${MANYEYES_TEST_DEFS})
-target_include_directories(manyeyes_hosts_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-add_dependencies(manyeyes_hosts_tests manyeyes)
-gtest_discover_tests(manyeyes_hosts_tests PROPERTIES LABELS hosts TIMEOUT 300 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
+# Whole cells on network namespaces (demo --hosts; root only), one executable per label.
+function(manyeyes_hosts_test target source label)
+  add_executable(${target} ${source})
+  target_link_libraries(${target} PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json manyeyes_warnings)
+  target_compile_definitions(${target} PRIVATE ${MANYEYES_TEST_DEFS})
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(${target} manyeyes)
+  gtest_discover_tests(${target} PROPERTIES LABELS ${label} TIMEOUT 300 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
+endfunction()
+manyeyes_hosts_test(manyeyes_hosts_tests cli/test_hosts.cpp hosts)
 # The secured five-host cell: apart, as Fast DDS 2.9.1's handshakes sometimes stall (docs/testing.md).
-add_executable(manyeyes_hosts_secure_tests cli/test_hosts_secure.cpp)
-target_link_libraries(manyeyes_hosts_secure_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json manyeyes_warnings)
-target_compile_definitions(manyeyes_hosts_secure_tests PRIVATE ${MANYEYES_TEST_DEFS})
-target_include_directories(manyeyes_hosts_secure_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-add_dependencies(manyeyes_hosts_secure_tests manyeyes)
-gtest_discover_tests(manyeyes_hosts_secure_tests PROPERTIES LABELS upstream_flaky TIMEOUT 300 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
+manyeyes_hosts_test(manyeyes_hosts_secure_tests cli/test_hosts_secure.cpp upstream_flaky)
 
 # Recorded samples (tests/data) through the pipeline's logic in stepped mode.
 add_executable(manyeyes_recorded_tests recorded/test_recorded.cpp)

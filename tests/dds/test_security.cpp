@@ -55,6 +55,14 @@ struct AlterSink {
     std::lock_guard<std::mutex> l(m);
     return static_cast<long>(from.count(source));
   }
+  // the robot node's Alter reader, before it starts
+  void listen(Node& robot) {
+    robot.reader<AlterCommandPubSubType>(topics::alter_command(), "alter_command",
+                                         [this](AlterCommand& a, const SampleMeta&) {
+                                           std::lock_guard<std::mutex> l(m);
+                                           from.insert(static_cast<int>(a.sequence_number() / 1000));
+                                         });
+  }
 };
 
 // One Alter per contract period from `source` (sequence source*1000 + i) while `run`.
@@ -93,11 +101,7 @@ TEST(Ownership, ASecondCommanderDoesNotTakeOverWhileTheFirstIsAlive) {
   SteadyClock clock;
   Node robot("robot", contracts(), 106, clock);
   AlterSink sink;
-  robot.reader<AlterCommandPubSubType>(topics::alter_command(), "alter_command",
-                                       [&](AlterCommand& a, const SampleMeta&) {
-                                         std::lock_guard<std::mutex> l(sink.m);
-                                         sink.from.insert(static_cast<int>(a.sequence_number() / 1000));
-                                       });
+  sink.listen(robot);
   robot.start();
   auto first = std::make_unique<Node>("commander", contracts(), 106, clock);
   auto& w1 = first->writer<AlterCommandPubSubType>(topics::alter_command(), "alter_command");
@@ -140,11 +144,7 @@ TEST(Security, OnlyTheCommandersIdentityMovesTheRobot) {
   set_security_dir(cell);
   Node robot("robot", contracts(), 107, clock);
   AlterSink sink;
-  robot.reader<AlterCommandPubSubType>(topics::alter_command(), "alter_command",
-                                       [&](AlterCommand& a, const SampleMeta&) {
-                                         std::lock_guard<std::mutex> l(sink.m);
-                                         sink.from.insert(static_cast<int>(a.sequence_number() / 1000));
-                                       });
+  sink.listen(robot);
   robot.start();
   // no certificate at all (started first: were it heard, ownership would even prefer it)
   set_security_dir("");
