@@ -54,8 +54,9 @@ void run_checked(const std::vector<std::string>& argv, const std::string& stdin_
   }
   close(in[0]);
   close(out[1]);
-  if (!stdin_text.empty() && write(in[1], stdin_text.data(), stdin_text.size()) < 0) {
-  }
+  // a short text (nftables rules) into a pipe buffer; a failure shows as the command's own error
+  if (!stdin_text.empty() && write(in[1], stdin_text.data(), stdin_text.size()) < 0)
+    std::perror(("manyeyes: writing to `" + joined(argv) + "`").c_str());
   close(in[1]);
   std::string text;
   char buf[512];
