@@ -204,6 +204,7 @@ add_library(manyeyes_cli STATIC
   components/cli/verb_demo.cpp
   components/cli/hosts.cpp
   components/cli/verb_security.cpp
+  components/cli/bench_security.cpp
   components/cli/verb_run.cpp
   components/cli/verb_setup.cpp
   components/cli/verb_experiment.cpp

@@ -56,6 +56,9 @@ Verb add_record(CLI::App& app, Common& c);
 Verb add_info(CLI::App& app, Common& c);
 Verb add_replay(CLI::App& app, Common& c);
 Verb add_security(CLI::App& app, Common& c);
+// `bench security`: the cell of processes unsecured, then secured, `seconds` each; hop
+// latencies and component CPU side by side (docs/performance.md).
+int bench_security_verb(const Common& c, double seconds);
 
 extern std::atomic<bool> g_stop;  // Ctrl-C or SIGTERM (install_signals)
 extern volatile bool g_stop_flag;

@@ -142,9 +142,10 @@ Verb add_bench(CLI::App& app, Common& common) {
       ->add_option("name", o->name,
                    "occupancy: the occupancy builder for 3-24 cameras at 4-1 cm against per-frame projection; "
                    "carve: the default cell's carve alone; record: the recorder on a live cell; "
-                   "render: the camera array's incremental renderer against the full one")
+                   "render: the camera array's incremental renderer against the full one; security: the cell of "
+                   "processes unsecured and under DDS Security, hop latencies and CPU side by side")
       ->required()
-      ->check(CLI::IsMember({"occupancy", "carve", "record", "render"}));
+      ->check(CLI::IsMember({"occupancy", "carve", "record", "render", "security"}));
   bench->add_option("--threads", o->threads, "render: threads of the camera array's pool")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
@@ -158,12 +159,15 @@ Verb add_bench(CLI::App& app, Common& common) {
       ->capture_default_str();
   bench->add_option("--qos", common.qos, "timing contracts (record)")->capture_default_str();
   bench->add_option("--domain", common.domain, "DDS domain id (record)")->check(CLI::Range(0, 232));
-  bench->add_option("--seconds", o->seconds, "how long to record (record)")->check(CLI::Range(4.0, 600.0));
+  bench->add_option("--seconds", o->seconds, "how long to record (record), or to run each cell (security)")
+      ->check(CLI::Range(4.0, 600.0));
   bench->add_option("--out", common.out, "where the bench recording goes (record; default runs/bench-record)");
   bench->add_option("--config", common.config, "cell configuration (YAML)")->capture_default_str();
   bench->add_option("--frame-sets", o->sets, "frame sets to time")->check(CLI::Range(1, 10000))->capture_default_str();
   bench->add_option("--json", common.json, "write the figures here");
+  add_cell_state(bench, common);
   return {bench, [o](const Common& c) {
+            if (o->name == "security") return bench_security_verb(c, o->seconds);
             if (o->name == "record") return bench_record_verb(*o, c);
             if (o->name == "render") return bench_render_verb(*o, c);
             if (o->name == "occupancy") return bench_occupancy_verb(*o, c);

@@ -408,11 +408,31 @@ nlohmann::json collect_hops(const std::vector<Child>& children) {
   return hops;
 }
 
+// A process's CPU time so far (user and system, /proc/PID/stat), seconds; -1 if it is gone.
+double process_cpu_s(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
+  std::string text;
+  if (!f || !std::getline(f, text)) return -1;
+  const auto close = text.rfind(')');  // the command name may hold spaces
+  if (close == std::string::npos) return -1;
+  std::istringstream in(text.substr(close + 2));
+  std::string field;
+  unsigned long long utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && in >> field; ++i) {  // fields 14 and 15: utime, stime (clock ticks)
+    if (i == 14) utime = std::stoull(field);
+    if (i == 15) stime = std::stoull(field);
+  }
+  return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
 // The run as it went: when it ended, whether (and when) the fault was injected, what it was
 // extended for.
 struct Watched {
   TimeNs t0 = 0, until = 0, killed_at = 0, component_killed_at = 0;
   TimeNs partition_at = 0, partition_end = 0;  // --partition: when control was cut from vision, and rejoined
+  // each component process's CPU seconds at the belt's t = 0 and at the end (steady state)
+  TimeNs cpu_from = 0, cpu_to = 0;
+  std::map<std::string, std::pair<double, double>> cpu;
   std::string component_killed;
   const char* extended_for = nullptr;
 };
@@ -428,15 +448,25 @@ constexpr TimeNs kPartitionSettle = 5 * kNsPerSec;
 // the fault once its target has been seen live.
 Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contracts, double duration,
                    const KillPlan& kill, const ComponentKill& ckill, std::vector<Child>& children,
-                   const HostCell* hosts, bool wait_for_catch = true) {
+                   const HostCell* hosts, TimeNs eval_run_start, bool wait_for_catch = true) {
   Watched w;
   w.t0 = clock.now();
+  auto cpu_snapshot = [&](bool first) {
+    for (const auto& ch : children) {
+      const double c = process_cpu_s(ch.pid);
+      if (c < 0) continue;
+      auto& [from, to] = w.cpu[ch.label];
+      (first ? from : to) = c;
+    }
+    (first ? w.cpu_from : w.cpu_to) = clock.now();
+  };
   bool announced_wait = false;
   std::optional<TimeNs> settle_deadline;
   double next_progress = 1.0;
   while (!g_stop) {
     sleep_s(0.02);
     eval.sample(clock.now());
+    if (!children.empty() && !w.cpu_from && clock.now() >= eval_run_start) cpu_snapshot(true);
     const double t = ns_to_s(clock.now() - w.t0);
     // A fault is injected only into a camera seen live: its frames here, and a frame set the
     // occupancy builder fused from every camera, so a lease exists that can expire.
@@ -516,6 +546,7 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
     }
     break;
   }
+  if (w.cpu_from) cpu_snapshot(false);
   w.until = clock.now();
   return w;
 }
@@ -756,8 +787,9 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   // processes build theirs after the world's t = 0 they are given
   InProcessCell local;
   // Under DDS Security every pair of participants authenticates (PKI-DH) and exchanges keys
-  // before data flows: 8-10 s for the cell's 14 participants on 2 cores (measured here), so the
-  // belt's t = 0 is that much later (the object is upstream until then) and the run as long.
+  // before data flows: 8-11 s for the cell's 14 participants on 2 cores (measured here), so the
+  // belt's t = 0 is that much later (the object waits at its start until then) and the run as
+  // long.
   const double secure_startup_s = processes && !c.secure.empty() ? kSecureStartupS : 0;
   duration += secure_startup_s;
   if (processes)
@@ -774,7 +806,8 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   else
     local.start();
   std::cout << "running the catch scenario for " << duration << " s (run directory " << run.run_dir << ")\n";
-  const Watched w = watch_demo(eval, clock, contracts, duration, kill, ckill, children, hosts, !intrusion);
+  const Watched w =
+      watch_demo(eval, clock, contracts, duration, kill, ckill, children, hosts, run.run_start, !intrusion);
   eval.close();
   nlohmann::json report = eval.report_at(w.until);
   report["run_extended"] =
@@ -787,6 +820,16 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   if (processes) {
     report["component_process_failures"] = end_children(children, kill, w);
     report["hops"] = collect_hops(children);
+    // CPU per component process from the belt's t = 0 to the end (the camera processes summed)
+    nlohmann::json cpu = nlohmann::json::object();
+    const double window = ns_to_s(w.cpu_to - w.cpu_from);
+    for (const auto& [label, use] : w.cpu) {
+      if (window <= 0 || use.second < use.first) continue;
+      const std::string key = label.rfind("camera ", 0) == 0 ? "cameras" : label;
+      cpu[key] = cpu.value(key, 0.0) + (use.second - use.first) / window;
+    }
+    report["process_cpu_per_s"] = cpu;
+    report["process_cpu_window_s"] = window;
     report["hosts"] = hosts ? static_cast<int>(hosts->plan.size()) : 1;
     report["transport"] = dds::transport_name(dds::transport());
     if (hosts) report_hosts(report, *hosts, eval, contracts, run, w, children);
