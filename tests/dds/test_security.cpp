@@ -110,8 +110,10 @@ TEST(Ownership, ASecondCommanderDoesNotTakeOverWhileTheFirstIsAlive) {
   std::thread t1 = commander_loop(w1, 1, run1, clock);
   ASSERT_TRUE(eventually([&] { return sink.of(1) >= 50; }, discovery_limit(robot, 2)))
       << "the first commander's Alters never reached the robot";
-  // strengths fall by start time in steps of 100 ms: the second starts later than that
-  clock.sleep_until(clock.now() + 150 * kNsPerMs);
+  // the second commander starts once its strength is below the first's (a step later)
+  const std::uint32_t first_strength = w1.raw()->get_qos().ownership_strength().value;
+  ASSERT_TRUE(eventually([&] { return first_writer_strength(clock.now()) < first_strength; }, 2 * kOwnershipStep))
+      << "the ownership strength did not fall within two of its steps";
   Node second("commander", contracts(), 106, clock);
   auto& w2 = second.writer<AlterCommandPubSubType>(topics::alter_command(), "alter_command");
   second.start();

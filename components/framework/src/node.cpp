@@ -303,6 +303,13 @@ namespace {
 std::atomic<Transport> g_transport{Transport::kLocal};
 }  // namespace
 
+std::uint32_t first_writer_strength(TimeNs start) {
+  // 2^31 - 1 less the steps since 2026-01-01 (ties within a step go to the larger GUID, as DDS says)
+  constexpr TimeNs kEpoch2026 = 1767225600LL * kNsPerSec;
+  const long long steps = std::max<long long>(0, (start - kEpoch2026) / kOwnershipStep);
+  return static_cast<std::uint32_t>(std::max<long long>(1, 2147483647LL - steps));
+}
+
 void set_transport(Transport t) { g_transport = t; }
 Transport transport() { return g_transport; }
 const char* transport_name(Transport t) { return t == Transport::kUdp ? "udp" : "local"; }
@@ -419,11 +426,7 @@ void Node::attach_writer(WriterBase& w, Topic* topic, const std::string& role) {
     if (qos.ownership().kind != EXCLUSIVE_OWNERSHIP_QOS)
       throw std::runtime_error(contracts_.file() + ": " + c.writer.profile +
                                " has manyeyes.ownership = first_writer but not EXCLUSIVE ownership");
-    // the earlier a writer starts, the stronger it is: 2^31 - 1 less the deciseconds since
-    // 2026-01-01 (ties within 100 ms go to the larger GUID, as DDS says)
-    constexpr TimeNs kEpoch2026 = 1767225600LL * kNsPerSec;
-    const long long ds = std::max<long long>(0, (clock_.now() - kEpoch2026) / (100 * kNsPerMs));
-    qos.ownership_strength().value = static_cast<uint32_t>(std::max<long long>(1, 2147483647LL - ds));
+    qos.ownership_strength().value = first_writer_strength(clock_.now());
   }
   w.writer_ = publisher_->create_datawriter(topic, qos, &w, StatusMask::all());
   if (!w.writer_)

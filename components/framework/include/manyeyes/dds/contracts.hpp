@@ -23,6 +23,11 @@ constexpr const char* kParticipantProfileUdp = "manyeyes.participant.udp";
 // How this process's participants reach the others: on one host, shared memory and
 // data-sharing where they can (kLocal); one host of several, UDP only (kUdp).
 enum class Transport { kLocal, kUdp };
+// manyeyes.ownership = first_writer: the earlier a writer starts, the stronger it is, in
+// steps of kOwnershipStep.
+constexpr TimeNs kOwnershipStep = 100'000'000;
+std::uint32_t first_writer_strength(TimeNs start);
+
 // Set once per process, before its first Node (the CLI's --transport).
 void set_transport(Transport t);
 Transport transport();
