@@ -370,6 +370,11 @@
           <property><name>manyeyes.reaction.processing_over_budget</name><value>log</value></property>
           <property><name>manyeyes.reaction.camera_dropped</name><value>log</value></property>
           <property><name>manyeyes.reaction.camera_uncalibrated</name><value>log</value></property>
+          <!-- cameras that plug in: one beyond occupancy.max_cameras is not fused; a second
+               publisher of a camera id is refused while the first delivers: both logged, the
+               fusion goes on with the cameras it has -->
+          <property><name>manyeyes.reaction.camera_refused</name><value>log</value></property>
+          <property><name>manyeyes.reaction.duplicate_camera</name><value>log</value></property>
           <property><name>manyeyes.reaction.detections_truncated</name><value>log</value></property>
           <property><name>manyeyes.reaction.malformed_sample</name><value>log</value></property>
           <property><name>manyeyes.reaction.background_missing</name><value>log</value></property>

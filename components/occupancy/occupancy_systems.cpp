@@ -23,15 +23,21 @@ nlohmann::json AssemblerReport::to_json() const {
   nlohmann::json cams = nlohmann::json::array();
   for (const auto& c : cameras)
     cams.push_back({{"id", c.id},
+                    {"configured", c.configured},
                     {"camera_info", c.camera_info.empty() ? nlohmann::json(nullptr) : nlohmann::json(c.camera_info)},
-                    {"frames_uncalibrated", c.frames_uncalibrated}});
+                    {"frames_uncalibrated", c.frames_uncalibrated},
+                    {"frames_refused_duplicate", c.frames_refused_duplicate},
+                    {"owner_changes", c.owner_changes},
+                    {"join_ms", c.first_fused ? nlohmann::json(c.join_ms()) : nlohmann::json(nullptr)}});
   return {{"cameras", cams},
+          {"max_cameras", max_cameras},
           {"frame_sets_released", frame_sets_released},
           {"frame_sets_incomplete", frame_sets_incomplete},
           {"frame_sets_dropped", frame_sets_dropped},
           {"frames_malformed", frames_malformed},
           {"cameras_joined", cameras_joined},
           {"cameras_dropped", cameras_dropped},
+          {"cameras_refused", cameras_refused},
           {"robot_pose_unknown", robot_pose_unknown}};
 }
 
@@ -49,38 +55,75 @@ CarverTiming CarverTiming::from(const dds::ContractSet& contracts) {
 
 FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTiming& timing)
     : System("occupancy"),
+      max_cameras_(cell.occupancy.max_cameras),
       min_cameras_(cell.occupancy.min_cameras),
       frame_period_(timing.frame_period),
       joint_state_deadline_ms_(timing.joint_state_deadline_ms),
       out_(declare_output(ports::kFrameSet)) {
-  slots_.resize(cell.cameras.size());
-  report_.cameras.resize(cell.cameras.size());
-  for (std::size_t s = 0; s < slots_.size(); ++s) {
-    slots_[s].camera_id = report_.cameras[s].id = cell.cameras[s].id;
-    declare_input(manyeyes::ports::kCameraFrame, slots_[s].camera_id,
-                  [this, s](const CameraFrame& f, const systems::Receipt&) { on_frame(s, f); });
+  report_.max_cameras = max_cameras_;
+  std::vector<int> known;
+  for (const auto& c : cell.cameras) {
+    known.push_back(c.id);
+    camera(c.id);
   }
+  declare_input_family(
+      manyeyes::ports::kCameraFrame, known, [this](int id) { return admit(id); },
+      [this](int id, const CameraFrame& f, const systems::Receipt& r) { on_frame(id, f, r); });
   declare_input(manyeyes::ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) {
     joints_.push_back(js);
     while (joints_.size() > 32) joints_.pop_front();
   });
   declare_input(ports::kCameraReady, 0, [this](const CameraReady& r, const systems::Receipt&) {
-    slots_[r.slot].calibrated = true;
-    report_.cameras[r.slot].camera_info = r.source;
+    Camera& c = camera(r.camera_id);
+    if (c.slot && *c.slot != r.slot) slot_camera_[*c.slot] = -1;
+    c.slot = r.slot;
+    if (slot_camera_.size() <= r.slot) slot_camera_.resize(r.slot + 1, -1);
+    slot_camera_[r.slot] = r.camera_id;
+    c.calibrated = true;
+    report_.cameras[c.report].camera_info = r.source;
   });
-  for (auto k :
-       {dds::alarm_kind::kMalformedSample, dds::alarm_kind::kCameraUncalibrated, dds::alarm_kind::kCameraDropped,
-        dds::alarm_kind::kFrameSetDropped, dds::alarm_kind::kRobotPoseUnknown})
+  for (auto k : {dds::alarm_kind::kMalformedSample, dds::alarm_kind::kCameraUncalibrated,
+                 dds::alarm_kind::kCameraDropped, dds::alarm_kind::kFrameSetDropped, dds::alarm_kind::kRobotPoseUnknown,
+                 dds::alarm_kind::kCameraRefused, dds::alarm_kind::kDuplicateCamera})
     declare_alarm(k);
 }
 
-void FrameSetAssembler::on_frame(std::size_t slot, const CameraFrame& f) {
+FrameSetAssembler::Camera& FrameSetAssembler::camera(int camera_id) {
+  auto [it, added] = cameras_.try_emplace(camera_id);
+  if (added) {
+    it->second.id = camera_id;
+    it->second.report = report_.cameras.size();
+    AssemblerReport::Camera rc;
+    rc.id = camera_id;
+    rc.configured = !attached();  // the config's are made in the constructor
+    report_.cameras.push_back(rc);
+  }
+  return it->second;
+}
+
+bool FrameSetAssembler::admit(int camera_id) {
+  if (cameras_.count(camera_id)) return true;
+  if (static_cast<int>(cameras_.size()) >= max_cameras_) {
+    ++report_.cameras_refused;
+    raise(dds::alarm_kind::kCameraRefused, manyeyes::ports::kCameraFrame.topic(camera_id),
+          static_cast<double>(cameras_.size()) + 1, max_cameras_,
+          "camera " + std::to_string(camera_id) +
+              " refused: the fusion already has occupancy.max_cameras = " + std::to_string(max_cameras_) + " cameras");
+    return false;
+  }
+  camera(camera_id);
+  return true;
+}
+
+void FrameSetAssembler::on_frame(int camera_id, const CameraFrame& f, const systems::Receipt& r) {
   const auto w = static_cast<int>(f.width()), h = static_cast<int>(f.height());
-  const std::string topic = manyeyes::ports::kCameraFrame.topic(slots_[slot].camera_id);
-  if (static_cast<int>(f.camera_id()) != slots_[slot].camera_id) {
-    raise(dds::alarm_kind::kMalformedSample, topic, f.camera_id(), slots_[slot].camera_id,
+  const std::string topic = manyeyes::ports::kCameraFrame.topic(camera_id);
+  Camera& c = camera(camera_id);
+  auto& rc = report_.cameras[c.report];
+  if (static_cast<int>(f.camera_id()) != camera_id) {
+    raise(dds::alarm_kind::kMalformedSample, topic, f.camera_id(), camera_id,
           "refused: CameraFrame.camera_id = " + std::to_string(f.camera_id()) + " on the topic of camera " +
-              std::to_string(slots_[slot].camera_id));
+              std::to_string(camera_id));
     ++report_.frames_malformed;
     return;
   }
@@ -90,23 +133,38 @@ void FrameSetAssembler::on_frame(std::size_t slot, const CameraFrame& f) {
     ++report_.frames_malformed;
     return;
   }
-  Slot& s = slots_[slot];
+  // one owner per camera id: a second writer while the owner still delivers is another camera
+  // publishing under this id (refused, both named); after three silent periods it took over
+  if (c.owner == 0) c.owner = r.writer;
+  if (r.writer != c.owner) {
+    if (r.reception - c.owner_last <= 3 * frame_period_) {
+      ++rc.frames_refused_duplicate;
+      if (c.duplicates_alarmed.insert(r.writer).second)
+        raise(dds::alarm_kind::kDuplicateCamera, topic, static_cast<double>(c.duplicates_alarmed.size()) + 1, 1,
+              "two publishers of camera " + std::to_string(camera_id) + ": " + describe_writer(c.owner) +
+                  " (in use) and " + describe_writer(r.writer) + " (refused while the first delivers)");
+      return;
+    }
+    c.owner = r.writer;
+    ++rc.owner_changes;
+  }
+  c.owner_last = r.reception;
+  if (rc.first_frame == 0) rc.first_frame = r.reception;
   // delivering, calibrated or not: a camera is live from the moment its table is ready if it
   // has been delivering all along, and a set then waits for its frame
-  s.last_frame = std::max(s.last_frame, static_cast<TimeNs>(f.capture_ns()));
-  if (!s.calibrated) {
-    if (report_.cameras[slot].frames_uncalibrated++ == 0)
+  c.last_frame = std::max(c.last_frame, static_cast<TimeNs>(f.capture_ns()));
+  if (!c.calibrated) {
+    if (rc.frames_uncalibrated++ == 0)
       raise(dds::alarm_kind::kCameraUncalibrated, topic, 0, 0,
-            "frames from camera " + std::to_string(s.camera_id) +
+            "frames from camera " + std::to_string(camera_id) +
                 " before its voxel table was ready (camera info not received, or its table still being built)"
                 ": not fused until the camera is calibrated");
     return;
   }
+  const std::size_t slot = *c.slot;
   auto& set = pending_[f.frame_index()];
-  if (set.frames.empty()) {
-    set.frames.resize(slots_.size());
-    set.capture = static_cast<TimeNs>(f.capture_ns());
-  }
+  if (set.frames.empty()) set.capture = static_cast<TimeNs>(f.capture_ns());
+  if (set.frames.size() < slot_camera_.size()) set.frames.resize(slot_camera_.size());
   if (!set.frames[slot].empty()) return;  // duplicate
   set.frames[slot] = cv::Mat(h, w, CV_8UC1, const_cast<unsigned char*>(f.pixels().data())).clone();
   ++set.count;
@@ -117,17 +175,16 @@ void FrameSetAssembler::release_ready(std::uint64_t newest) {
   // live cameras: calibrated and delivered within the last three frame periods
   int live = 0;
   const TimeNs now_capture = pending_.rbegin()->second.capture;
-  for (auto& s : slots_) {
-    const bool now_live = s.calibrated && s.last_frame >= now_capture - 3 * frame_period_;
-    if (now_live && !s.live) ++report_.cameras_joined;
-    if (!now_live && s.live) {
+  for (auto& [id, c] : cameras_) {
+    const bool now_live = c.calibrated && c.last_frame >= now_capture - 3 * frame_period_;
+    if (now_live && !c.live) ++report_.cameras_joined;
+    if (!now_live && c.live) {
       ++report_.cameras_dropped;
-      raise(dds::alarm_kind::kCameraDropped, manyeyes::ports::kCameraFrame.topic(s.camera_id),
-            ns_to_ms(now_capture - s.last_frame), ns_to_ms(3 * frame_period_),
-            "camera " + std::to_string(s.camera_id) +
-                " delivered nothing for three frame periods: fusion goes on without it");
+      raise(dds::alarm_kind::kCameraDropped, manyeyes::ports::kCameraFrame.topic(id),
+            ns_to_ms(now_capture - c.last_frame), ns_to_ms(3 * frame_period_),
+            "camera " + std::to_string(id) + " delivered nothing for three frame periods: fusion goes on without it");
     }
-    s.live = now_live;
+    c.live = now_live;
     live += now_live;
   }
   for (auto it = pending_.begin(); it != pending_.end();) {
@@ -165,6 +222,11 @@ void FrameSetAssembler::release(std::uint64_t index, Pending& set, bool complete
   }
   if (!complete) ++report_.frame_sets_incomplete;
   ++report_.frame_sets_released;
+  for (std::size_t slot = 0; slot < set.frames.size(); ++slot)
+    if (!set.frames[slot].empty() && slot < slot_camera_.size() && slot_camera_[slot] >= 0) {
+      auto& rc = report_.cameras[cameras_.at(slot_camera_[slot]).report];
+      if (rc.first_fused == 0) rc.first_fused = now();
+    }
   AssembledFrameSet out;
   out.index = index;
   out.capture = set.capture;
@@ -178,37 +240,112 @@ void FrameSetAssembler::release(std::uint64_t index, Pending& set, bool complete
 
 // ---- the table builder ---------------------------------------------------------------------
 
-TableBuilder::TableBuilder(const CellConfig& cell)
+TableBuilder::TableBuilder(const CellConfig& cell, TimeNs recheck)
     : System("occupancy_tables"),
       grid_(cell.occupancy),
       field_(cell.field.enabled ? std::optional<OccupancyGrid>(OccupancyGrid(cell.field_grid())) : std::nullopt),
-      out_(declare_output(ports::kCameraTable)) {
-  for (std::size_t s = 0; s < cell.cameras.size(); ++s)
-    // the table takes a while (a projection per voxel): queued, so no listener waits for it;
-    // a newer calibration of the same camera replaces one still waiting
-    declare_input(
-        manyeyes::ports::kCameraInfo, cell.cameras[s].id,
-        [this, s, id = cell.cameras[s].id](const CameraInfo& ci, const systems::Receipt&) {
-          if (const auto why = camera_info_refusal(ci, id)) {
-            ++refused_;
-            raise(dds::alarm_kind::kMalformedSample, manyeyes::ports::kCameraInfo.topic(id), 0, 0, "refused: " + *why);
-            return;
-          }
-          const auto t0 = std::chrono::steady_clock::now();
-          CameraTableBuilt t;
-          t.slot = s;
-          t.model = dds::to_camera_model(ci);
-          t.table = std::make_shared<CameraTable>(grid_.build_table(t.model));
-          if (field_) t.field_table = std::make_shared<CameraTable>(field_->build_table(t.model));
-          t.source = ci.source();
-          t.build_ms = ms_since(t0);
-          ++built_;
-          build_ms_max_ = std::max(build_ms_max_, t.build_ms);
-          out_.publish(t);
-        },
-        systems::Delivery::queued(1, dds::alarm_kind::kInputDropped));
-  declare_alarm(dds::alarm_kind::kInputDropped);
-  declare_alarm(dds::alarm_kind::kMalformedSample);
+      out_(declare_output(ports::kCameraTable)),
+      max_cameras_(cell.occupancy.max_cameras) {
+  std::vector<int> known;
+  for (std::size_t s = 0; s < cell.cameras.size(); ++s) {
+    known.push_back(cell.cameras[s].id);
+    cameras_[cell.cameras[s].id].slot = s;  // the config's cameras: slots in config order
+  }
+  // the table takes a while (a projection per voxel): queued, so no listener waits for it;
+  // a newer calibration of the same camera replaces one still waiting
+  declare_input_family(
+      manyeyes::ports::kCameraInfo, known, [this](int id) { return admit(id); },
+      [this](int id, const CameraInfo& ci, const systems::Receipt& r) { on_info(id, ci, r); },
+      systems::Delivery::queued(1, dds::alarm_kind::kInputDropped));
+  declare_periodic("held_camera_infos", recheck, [this](TimeNs) { recheck_held(); });
+  for (auto k : {dds::alarm_kind::kInputDropped, dds::alarm_kind::kMalformedSample, dds::alarm_kind::kCameraRefused,
+                 dds::alarm_kind::kDuplicateCamera})
+    declare_alarm(k);
+}
+
+nlohmann::json TableBuilder::report() const {
+  return {{"tables_built", built_},           {"table_build_ms_max", build_ms_max_},
+          {"camera_infos_refused", refused_}, {"camera_infos_unchanged", unchanged_},
+          {"camera_infos_held", held_},       {"cameras_refused", cameras_refused_}};
+}
+
+bool TableBuilder::admit(int camera_id) {
+  if (cameras_.count(camera_id)) return true;
+  if (static_cast<int>(cameras_.size()) >= max_cameras_) {
+    ++cameras_refused_;
+    raise(dds::alarm_kind::kCameraRefused, manyeyes::ports::kCameraInfo.topic(camera_id),
+          static_cast<double>(cameras_.size()) + 1, max_cameras_,
+          "camera " + std::to_string(camera_id) +
+              " refused: already occupancy.max_cameras = " + std::to_string(max_cameras_) + " cameras");
+    return false;
+  }
+  const std::size_t slot = cameras_.size();  // slots are never given back: a camera that returns keeps its own
+  cameras_[camera_id].slot = slot;
+  return true;
+}
+
+namespace {
+bool same_calibration(const CameraInfo& a, const CameraInfo& b) {
+  return a.width() == b.width() && a.height() == b.height() && a.fx() == b.fx() && a.fy() == b.fy() &&
+         a.cx() == b.cx() && a.cy() == b.cy() && a.distortion() == b.distortion() &&
+         a.rotation_world_to_camera() == b.rotation_world_to_camera() &&
+         a.translation_world_to_camera() == b.translation_world_to_camera();
+}
+}  // namespace
+
+void TableBuilder::on_info(int camera_id, const CameraInfo& ci, const systems::Receipt& r) {
+  const std::string topic = manyeyes::ports::kCameraInfo.topic(camera_id);
+  if (const auto why = camera_info_refusal(ci, camera_id)) {
+    ++refused_;
+    raise(dds::alarm_kind::kMalformedSample, topic, 0, 0, "refused: " + *why);
+    return;
+  }
+  Camera& cam = cameras_.at(camera_id);
+  if (cam.owner != 0 && r.writer != cam.owner && writer_matched(topic, cam.owner)) {
+    // the owner is still there: the same calibration is a restart or a twin (its frames tell),
+    // another one is a second camera under this id; held until the owner goes
+    cam.held.emplace(ci, r.writer);
+    ++held_;
+    if (!same_calibration(ci, *cam.in_use))
+      raise(dds::alarm_kind::kDuplicateCamera, topic, 2, 1,
+            "two publishers of camera " + std::to_string(camera_id) +
+                " with different calibrations: " + describe_writer(cam.owner) + " (in use) and " +
+                describe_writer(r.writer) + " (held back while the first is matched)");
+    return;
+  }
+  cam.owner = r.writer;
+  cam.held.reset();
+  build(camera_id, cam, ci);
+}
+
+void TableBuilder::build(int camera_id, Camera& cam, const CameraInfo& ci) {
+  if (cam.in_use && same_calibration(ci, *cam.in_use)) {
+    ++unchanged_;
+    return;  // a restarted camera with its calibration: the table stands
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  CameraTableBuilt t;
+  t.slot = cam.slot;
+  t.camera_id = camera_id;
+  t.model = dds::to_camera_model(ci);
+  t.table = std::make_shared<CameraTable>(grid_.build_table(t.model));
+  if (field_) t.field_table = std::make_shared<CameraTable>(field_->build_table(t.model));
+  t.source = ci.source();
+  t.build_ms = ms_since(t0);
+  ++built_;
+  build_ms_max_ = std::max(build_ms_max_, t.build_ms);
+  cam.in_use = ci;
+  out_.publish(t);
+}
+
+void TableBuilder::recheck_held() {
+  for (auto& [id, cam] : cameras_) {
+    if (!cam.held || writer_matched(manyeyes::ports::kCameraInfo.topic(id), cam.owner)) continue;
+    const auto [ci, writer] = *cam.held;  // the owner has gone: the held one is the camera now
+    cam.held.reset();
+    cam.owner = writer;
+    build(id, cam, ci);
+  }
 }
 
 std::optional<std::string> camera_info_refusal(const CameraInfo& ci, int camera_id) {
@@ -269,8 +406,7 @@ Carver::Carver(const CellConfig& cell, const CarverTiming& timing, std::string c
       ready_(declare_output(ports::kCameraReady)),
       tree_(std::make_unique<octomap::OcTree>(cell.occupancy.voxel_m)) {
   for (const auto& c : cell.cameras) camera_ids_.push_back(c.id);
-  background_file_.resize(camera_ids_.size());
-  background_alarmed_.resize(camera_ids_.size(), false);
+  grow(camera_ids_.size());
   declare_input(ports::kCameraTable, 0, [this](const CameraTableBuilt& t, const systems::Receipt&) { install(t); });
   // a carver that falls behind drops the oldest set rather than let them pile up unseen
   declare_input(
@@ -291,15 +427,31 @@ Carver::Carver(const CellConfig& cell, const CarverTiming& timing, std::string c
   }
 }
 
+void Carver::grow(std::size_t slots) {
+  if (camera_ids_.size() < slots) camera_ids_.resize(slots, -1);
+  background_file_.resize(std::max(background_file_.size(), slots));
+  background_alarmed_.resize(std::max(background_alarmed_.size(), slots), false);
+  image_size_.resize(std::max(image_size_.size(), slots));
+}
+
 void Carver::install(const CameraTableBuilt& t) {
+  grow(t.slot + 1);
+  const cv::Size size(t.model.intrinsics().width, t.model.intrinsics().height);
+  if (camera_ids_[t.slot] != t.camera_id || image_size_[t.slot] != size) {
+    // a new camera, or a new resolution: its collage is looked for again (one of that size)
+    camera_ids_[t.slot] = t.camera_id;
+    image_size_[t.slot] = size;
+    background_file_[t.slot].clear();
+    background_alarmed_[t.slot] = false;
+  }
   builder_.install_camera(t.slot, t.model, std::move(*t.table),
                           t.field_table ? std::move(*t.field_table) : CameraTable{});  // moves
-  CameraReady r{t.slot, t.source};
+  CameraReady r{t.slot, t.camera_id, t.source};
   ready_.publish(r);
 }
 
 void Carver::load_backgrounds(const AssembledFrameSet& set) {
-  for (std::size_t s = 0; s < camera_ids_.size(); ++s) {
+  for (std::size_t s = 0; s < camera_ids_.size() && s < set.frames.size(); ++s) {
     if (set.frames[s].empty() || !background_file_[s].empty()) continue;
     // looked for at every set until found (a collage made while the cell runs is taken up),
     // alarmed once
@@ -416,7 +568,8 @@ void Carver::publish_map(TimeNs) {
 CarverReport Carver::typed_report() const {
   CarverReport r = report_;
   r.cameras.clear();
-  for (std::size_t s = 0; s < camera_ids_.size(); ++s) r.cameras.push_back({camera_ids_[s], background_file_[s]});
+  for (std::size_t s = 0; s < camera_ids_.size(); ++s)
+    if (camera_ids_[s] >= 0) r.cameras.push_back({camera_ids_[s], background_file_[s]});
   r.carve_ms_mean = r.frame_sets_processed ? carve_ms_sum_ / r.frame_sets_processed : 0.0;
   return r;
 }

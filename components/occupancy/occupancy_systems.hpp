@@ -15,6 +15,14 @@
 // the only live one.) A released set carries the
 // joint state nearest its capture among those received by then (the robot as it stood): with
 // none within the joint_state deadline the arm cannot be masked, and the set is dropped.
+// Cameras plug in: besides the config's, any camera id whose writers show up on the bus joins,
+// up to occupancy.max_cameras (beyond: camera_refused). Its camera info gives it a slot (the
+// config's cameras hold slots 0..n-1 in config order), and its frames are fused once the
+// carver has its table. Each camera id has one owner at a time, the writer whose frames (and
+// camera info) are in use: a second writer delivering while the owner still delivers (its
+// frames within three frame periods; its camera info while the owner is matched) is refused,
+// and alarmed naming both (duplicate_camera). A writer that took over from a silent owner (a
+// camera killed and restarted) is its new owner.
 // The table builder turns each camera info into its voxel -> pixel table off the carve's path.
 // The carver differences every frame against its camera's background (the collage: pixels it
 // never revealed abstain), marks where the arm may be seen as unknown, carves the visual hull,
@@ -26,6 +34,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -56,6 +65,7 @@ struct AssembledFrameSet {
 // A camera's voxel table, built (shared: the carver moves the table out of it).
 struct CameraTableBuilt {
   std::size_t slot = 0;
+  int camera_id = 0;
   CameraModel model;
   std::shared_ptr<CameraTable> table;
   std::shared_ptr<CameraTable> field_table;  // the protective field's (none when it is off)
@@ -65,6 +75,7 @@ struct CameraTableBuilt {
 // The carver has installed a camera's table: its frames count from now on.
 struct CameraReady {
   std::size_t slot = 0;
+  int camera_id = 0;
   std::string source;
 };
 
@@ -77,12 +88,19 @@ inline constexpr systems::Port<CameraReady> kCameraReady{"occupancy.camera_ready
 struct AssemblerReport {
   struct Camera {
     int id = 0;
+    bool configured = true;  // listed in the config (false: it plugged in)
     std::string camera_info;
     long frames_uncalibrated = 0;
+    long frames_refused_duplicate = 0;  // from a second writer of this camera id
+    long owner_changes = 0;             // a new writer took over from a silent one (a restart)
+    TimeNs first_frame = 0;             // its first frame received (this host's clock)
+    TimeNs first_fused = 0;             // when the first frame set with its frame was released
+    double join_ms() const { return first_fused ? ns_to_ms(first_fused - first_frame) : -1.0; }
   };
-  std::vector<Camera> cameras;
+  std::vector<Camera> cameras;  // the config's, then the others in the order they came
   long frame_sets_released = 0, frame_sets_incomplete = 0, frame_sets_dropped = 0, frames_malformed = 0;
-  long cameras_joined = 0, cameras_dropped = 0, robot_pose_unknown = 0;
+  long cameras_joined = 0, cameras_dropped = 0, robot_pose_unknown = 0, cameras_refused = 0;
+  int max_cameras = 0;
   nlohmann::json to_json() const;
 };
 
@@ -100,21 +118,30 @@ class FrameSetAssembler final : public systems::System {
   nlohmann::json report() const override { return report_.to_json(); }
 
  private:
-  struct Slot {
-    int camera_id = 0;
-    bool calibrated = false;  // the carver has its table
+  struct Camera {
+    int id = 0;
+    std::optional<std::size_t> slot;  // from the carver's camera_ready
+    bool calibrated = false;          // the carver has its table
     TimeNs last_frame = 0;
     bool live = false;
+    std::uint64_t owner = 0;  // the writer whose frames are taken
+    TimeNs owner_last = 0;    // its latest frame's reception
+    std::set<std::uint64_t> duplicates_alarmed;
+    std::size_t report = 0;  // its entry in report_.cameras
   };
   struct Pending {
     TimeNs capture = 0;
-    std::vector<cv::Mat> frames;
+    std::vector<cv::Mat> frames;  // by slot
     int count = 0;
   };
-  void on_frame(std::size_t slot, const CameraFrame& f);
+  bool admit(int camera_id);
+  Camera& camera(int camera_id);
+  void on_frame(int camera_id, const CameraFrame& f, const systems::Receipt& r);
   void release_ready(std::uint64_t newest);
   void release(std::uint64_t index, Pending& set, bool complete);
-  std::vector<Slot> slots_;
+  std::map<int, Camera> cameras_;  // by camera id: admitted
+  std::vector<int> slot_camera_;   // slot -> camera id (-1: none yet)
+  int max_cameras_;
   std::map<std::uint64_t, Pending> pending_;
   std::deque<JointState> joints_;  // the latest, for the arm at each capture
   int min_cameras_;
@@ -130,16 +157,27 @@ std::optional<std::string> camera_info_refusal(const CameraInfo& ci, int camera_
 
 class TableBuilder final : public systems::System {
  public:
-  TableBuilder(const CellConfig& cell);
-  nlohmann::json report() const override {
-    return {{"tables_built", built_}, {"table_build_ms_max", build_ms_max_}, {"camera_infos_refused", refused_}};
-  }
+  // recheck: how often a camera info held back from a second writer is looked at again (Δs)
+  TableBuilder(const CellConfig& cell, TimeNs recheck);
+  nlohmann::json report() const override;
 
  private:
+  struct Camera {
+    std::size_t slot = 0;
+    std::uint64_t owner = 0;  // the writer of the camera info in use
+    std::optional<CameraInfo> in_use;
+    std::optional<std::pair<CameraInfo, std::uint64_t>> held;  // from another writer while the owner is matched
+  };
+  bool admit(int camera_id);
+  void on_info(int camera_id, const CameraInfo& ci, const systems::Receipt& r);
+  void build(int camera_id, Camera& cam, const CameraInfo& ci);
+  void recheck_held();
   OccupancyGrid grid_;
   std::optional<OccupancyGrid> field_;
   systems::Output<CameraTableBuilt> out_;
-  long built_ = 0, refused_ = 0;
+  std::map<int, Camera> cameras_;
+  int max_cameras_;
+  long built_ = 0, refused_ = 0, unchanged_ = 0, held_ = 0, cameras_refused_ = 0;
   double build_ms_max_ = 0;
 };
 
@@ -176,10 +214,12 @@ class Carver final : public systems::System {
 
  private:
   void install(const CameraTableBuilt& t);
+  void grow(std::size_t slots);
   void carve(const AssembledFrameSet& set);
   void load_backgrounds(const AssembledFrameSet& set);
   void publish_map(TimeNs now);
-  std::vector<int> camera_ids_;
+  std::vector<int> camera_ids_;       // by slot (-1: none yet)
+  std::vector<cv::Size> image_size_;  // by slot: its calibration's
   std::string collage_dir_;
   Rx130Kinematics kinematics_;
   OccupancyBuilder builder_;

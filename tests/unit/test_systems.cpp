@@ -138,7 +138,9 @@ struct AssemblerRig {
     ex.tap(ports::kFrameSet.topic(),
            [this](const void* m, TimeNs) { released.push_back(*static_cast<const AssembledFrameSet*>(m)); });
   }
-  void ready(std::size_t slot, TimeNs at) { ex.inject(ports::kCameraReady, 0, CameraReady{slot, "test"}, at, at); }
+  void ready(std::size_t slot, TimeNs at) {
+    ex.inject(ports::kCameraReady, 0, CameraReady{slot, c.cameras[slot].id, "test"}, at, at);
+  }
   TimeNs capture(std::uint64_t index) const { return kStart + static_cast<TimeNs>(index) * period; }
   void frames(std::uint64_t index, const std::vector<int>& cameras, TimeNs delay = kNsPerMs) {
     for (int id : cameras)
@@ -263,6 +265,144 @@ TEST(FrameSetAssembler, WithoutAJointStateNearTheCaptureTheSetIsDropped) {
   r.ex.run_until(r.capture(4));
   EXPECT_EQ(r.alarms(dds::alarm_kind::kMalformedSample), 1);
   EXPECT_EQ(r.assembler.typed_report().frames_malformed, 1);
+}
+
+// A camera no config lists joins the fusion once the carver has its table, up to
+// occupancy.max_cameras; one beyond it is refused and alarmed, and its frames are never fused.
+TEST(FrameSetAssembler, ACameraNoConfigListsJoinsOnceReadyAndOneBeyondTheMaximumIsRefused) {
+  AssemblerRig r;
+  ASSERT_EQ(r.c.occupancy.max_cameras, 12);
+  for (std::size_t s = 0; s < 6; ++s) r.ready(s, kStart);
+  for (int k = 0; k < 40; ++k)
+    r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs), 0, kStart + k * 16 * kNsPerMs);
+  r.warm_up();
+  r.frames(3, {0, 1, 2, 3, 4, 5, 9});  // camera 9: delivering, not yet calibrated
+  r.ex.run_until(r.capture(4));
+  EXPECT_EQ(r.alarms(dds::alarm_kind::kCameraUncalibrated), 1);
+  r.ex.inject(ports::kCameraReady, 0, CameraReady{6, 9, "camera_9.yaml"}, r.capture(4), r.capture(4));
+  for (std::uint64_t i = 4; i < 8; ++i) r.frames(i, {0, 1, 2, 3, 4, 5, 9});
+  r.ex.run_until(r.capture(8));
+  ASSERT_FALSE(r.released.empty());
+  EXPECT_EQ(r.released.back().count, 7);
+  ASSERT_EQ(r.released.back().frames.size(), 7u);
+  EXPECT_FALSE(r.released.back().frames[6].empty()) << "camera 9's frame in its slot";
+  const auto rep = r.assembler.typed_report();
+  ASSERT_EQ(rep.cameras.size(), 7u);
+  EXPECT_EQ(rep.cameras[6].id, 9);
+  EXPECT_FALSE(rep.cameras[6].configured);
+  EXPECT_TRUE(rep.cameras[0].configured);
+  EXPECT_EQ(rep.cameras[6].camera_info, "camera_9.yaml");
+  EXPECT_GT(rep.cameras[6].first_fused, rep.cameras[6].first_frame);
+  // five more fill the twelve; the thirteenth is refused and never becomes a camera of the fusion
+  for (int id = 10; id < 16; ++id) r.frames(8, {id});
+  r.ex.run_until(r.capture(9));
+  const auto full = r.assembler.typed_report();
+  EXPECT_EQ(full.cameras.size(), 12u);
+  EXPECT_EQ(full.cameras_refused, 1);
+  EXPECT_EQ(r.alarms(dds::alarm_kind::kCameraRefused), 1);
+  const auto& log = r.ex.alarm_log();
+  const auto refused = std::find_if(log.begin(), log.end(), [](const auto& a) { return a.kind == "camera_refused"; });
+  ASSERT_NE(refused, log.end());
+  EXPECT_EQ(refused->topic, ports::kCameraFrame.topic(15));
+  EXPECT_NE(refused->detail.find("occupancy.max_cameras = 12"), std::string::npos) << refused->detail;
+}
+
+// Two writers of one camera id: while the first delivers the second is refused (counted, and
+// alarmed once naming both); once the first has been silent three frame periods (a camera
+// killed and restarted) the second is the camera.
+TEST(FrameSetAssembler, ASecondWriterOfACameraIdIsRefusedWhileTheFirstDeliversAndTakesOverWhenItStops) {
+  AssemblerRig r;
+  for (std::size_t s = 0; s < 6; ++s) r.ready(s, kStart);
+  for (int k = 0; k < 60; ++k)
+    r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs), 0, kStart + k * 16 * kNsPerMs);
+  auto frames_by = [&](std::uint64_t index, std::uint64_t writer) {
+    r.ex.inject(ports::kCameraFrame, 0, frame(0, index, r.capture(index)), r.capture(index),
+                r.capture(index) + 2 * kNsPerMs, writer);
+    for (int id = 1; id < 6; ++id)
+      r.ex.inject(ports::kCameraFrame, id, frame(id, index, r.capture(index)), r.capture(index),
+                  r.capture(index) + kNsPerMs, 100 + id);
+  };
+  for (std::uint64_t i = 0; i < 6; ++i) {
+    frames_by(i, 1);
+    if (i >= 3) frames_by(i, 2);  // a second camera 0 from set 3 on
+  }
+  r.ex.run_until(r.capture(6));
+  auto rep = r.assembler.typed_report();
+  EXPECT_EQ(rep.cameras[0].frames_refused_duplicate, 3);
+  EXPECT_EQ(r.alarms(dds::alarm_kind::kDuplicateCamera), 1);
+  const auto& log = r.ex.alarm_log();
+  const auto dup = std::find_if(log.begin(), log.end(), [](const auto& a) { return a.kind == "duplicate_camera"; });
+  ASSERT_NE(dup, log.end());
+  EXPECT_NE(dup->detail.find("writer 1 of this assembly (in use)"), std::string::npos) << dup->detail;
+  EXPECT_NE(dup->detail.find("writer 2 of this assembly (refused"), std::string::npos) << dup->detail;
+  // the first stops: within three periods the second is still refused, then it is camera 0
+  for (std::uint64_t i = 6; i < 12; ++i) frames_by(i, 2);
+  r.ex.run_until(r.capture(12));
+  rep = r.assembler.typed_report();
+  EXPECT_EQ(rep.cameras[0].owner_changes, 1);
+  EXPECT_EQ(rep.cameras[0].frames_refused_duplicate, 3 + 3);  // sets 6-8: up to three periods after the first's last
+  ASSERT_FALSE(r.released.empty());
+  EXPECT_EQ(r.released.back().index, 11u);
+  EXPECT_EQ(r.released.back().count, 6);
+  EXPECT_EQ(r.alarms(dds::alarm_kind::kDuplicateCamera), 1) << "alarmed once per pair";
+}
+
+// The table builder: a camera info of an id no config lists gets the next slot; an owner's new
+// resolution rebuilds the table; a second writer's different calibration is held back and
+// alarmed naming both while the owner is matched, and built once the owner has gone.
+TEST(TableBuilder, APluggedInCameraGetsASlotANewResolutionRebuildsAndASecondWriterWaitsForTheOwnerToGo) {
+  CellConfig c = cell();
+  const TimeNs period = contracts().role("camera_frame").period();
+  TableBuilder tables(c, period);
+  DiscreteEventExecutor ex{kStart};
+  ex.add(tables);
+  std::vector<CameraTableBuilt> built;
+  ex.tap(ports::kCameraTable.topic(),
+         [&](const void* m, TimeNs) { built.push_back(*static_cast<const CameraTableBuilt*>(m)); });
+  const int id0 = c.cameras[0].id;
+  const CameraModel model = c.true_model(id0);
+  auto info = [&](int id, const CameraModel& m) {
+    return dds::to_camera_info(id, m, "camera_" + std::to_string(id), kStart);
+  };
+  ex.inject(ports::kCameraInfo, id0, info(id0, model), kStart, kStart + kNsPerMs, 1);
+  ex.inject(ports::kCameraInfo, 9, info(9, model), kStart, kStart + kNsPerMs, 9);
+  ex.run_until(kStart + 10 * kNsPerMs);
+  ASSERT_EQ(built.size(), 2u);
+  EXPECT_EQ(built[0].slot, 0u);
+  EXPECT_EQ(built[1].camera_id, 9);
+  EXPECT_EQ(built[1].slot, c.cameras.size()) << "the first slot after the config's";
+  // the same calibration again from a restarted writer while the old one is matched: held, no rebuild
+  ex.inject(ports::kCameraInfo, id0, info(id0, model), kStart, kStart + 20 * kNsPerMs, 2);
+  // a different calibration from a third writer: held and alarmed naming both
+  CameraIntrinsics k = model.intrinsics();
+  k.fx *= 1.01;
+  const CameraModel other(k, model.rotation(), model.translation());
+  ex.inject(ports::kCameraInfo, id0, info(id0, other), kStart, kStart + 30 * kNsPerMs, 3);
+  ex.run_until(kStart + 40 * kNsPerMs + 3 * period);
+  EXPECT_EQ(built.size(), 2u);
+  EXPECT_EQ(ex.alarm_counts(tables).at("duplicate_camera"), 1);
+  EXPECT_EQ(tables.report()["camera_infos_held"], 2);
+  // the owner goes (its lease ran out): the held calibration is built
+  ex.writer_gone(1);
+  ex.run_until(ex.now() + 2 * period);
+  ASSERT_EQ(built.size(), 3u) << tables.report().dump() << ex.alarm_log().back().detail;
+  EXPECT_EQ(built[2].slot, 0u);
+  EXPECT_DOUBLE_EQ(built[2].model.intrinsics().fx, k.fx);
+  // the new owner (writer 3) at half the resolution: the table is rebuilt for it
+  CameraIntrinsics half = k;
+  half.width /= 2;
+  half.height /= 2;
+  half.fx /= 2;
+  half.fy /= 2;
+  half.cx /= 2;
+  half.cy /= 2;
+  ex.inject(ports::kCameraInfo, id0, info(id0, CameraModel(half, model.rotation(), model.translation())), kStart,
+            ex.now() + kNsPerMs, 3);
+  ex.run_until(ex.now() + 10 * kNsPerMs);
+  ASSERT_EQ(built.size(), 4u);
+  EXPECT_EQ(built[3].model.intrinsics().width, half.width);
+  EXPECT_EQ(built[3].table->image, cv::Size(half.width, half.height));
+  EXPECT_EQ(tables.report()["tables_built"], 4);
 }
 
 // ---- the tracker -------------------------------------------------------------------------------

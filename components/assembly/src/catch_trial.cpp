@@ -266,7 +266,7 @@ class TrialCell {
           std::find_if(cell_.cameras.begin(), cell_.cameras.end(), [&](const auto& p) { return p.id == c.id; }) -
           cell_.cameras.begin());
       ex_.inject(ports::kCameraTable, 0,
-                 CameraTableBuilt{slot, c.measured, std::make_shared<CameraTable>(c.table), nullptr, "calibration", 0},
+                 CameraTableBuilt{slot, c.id, c.measured, std::make_shared<CameraTable>(c.table), nullptr, "calibration", 0},
                  kStart, kStart);
     }
   }

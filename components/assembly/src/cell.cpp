@@ -49,7 +49,7 @@ std::vector<std::unique_ptr<systems::System>> make_systems(const std::string& na
   }
   if (name == "occupancy") {
     s.push_back(std::make_unique<FrameSetAssembler>(cell, AssemblerTiming::from(contracts)));
-    s.push_back(std::make_unique<TableBuilder>(cell));
+    s.push_back(std::make_unique<TableBuilder>(cell, contracts.role(ports::kCameraFrame.role).period()));
     s.push_back(std::make_unique<Carver>(cell, CarverTiming::from(contracts), run.collage_dir));
   }
   return s;

@@ -291,10 +291,15 @@ void read_safety(const Reader& r, const YAML::Node& root, CellConfig& c) {
 void read_pipeline(const Reader& r, const YAML::Node& root, CellConfig& c) {
   if (const auto n = root["occupancy"]) {
     r.keys(n, "occupancy",
-           {"voxel_m", "bounds_min_m", "bounds_max_m", "min_cameras", "diff_threshold", "robot_margin_m",
+           {"voxel_m", "bounds_min_m", "bounds_max_m", "min_cameras", "max_cameras", "diff_threshold", "robot_margin_m",
             "robot_mask_margin_m", "min_detection_voxels", "threads"});
     auto& o = c.occupancy;
     r.grid(n, "occupancy", 0.002, 0.5, 2.0e7, c.cameras.size(), o.voxel_m, o.bounds_min, o.bounds_max, o.min_cameras);
+    if (n["max_cameras"])
+      o.max_cameras =
+          r.integer(n["max_cameras"], "occupancy.max_cameras", std::max(1, static_cast<int>(c.cameras.size())), 32);
+    else
+      o.max_cameras = std::max(o.max_cameras, static_cast<int>(c.cameras.size()));
     if (n["diff_threshold"]) o.diff_threshold = r.integer(n["diff_threshold"], "occupancy.diff_threshold", 1, 254);
     if (n["robot_margin_m"]) o.robot_margin_m = r.num(n["robot_margin_m"], "occupancy.robot_margin_m", 0, 0.5);
     if (n["robot_mask_margin_m"])

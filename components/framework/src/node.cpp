@@ -16,8 +16,10 @@
 #include <mutex>
 #include <sstream>
 
+#include <fastdds/rtps/builtin/data/WriterProxyData.h>
 #include <fastdds/rtps/common/Locator.h>
 #include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
+#include <fastdds/rtps/writer/WriterDiscoveryInfo.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
@@ -230,10 +232,17 @@ void WriterBase::on_liveliness_lost(DataWriter*, const LivelinessLostStatus& s) 
 
 // ---- reader side -------------------------------------------------------------------------
 
+std::uint64_t writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
+  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a over the GUID's 16 bytes
+  for (int i = 0; i < 16; ++i) h = (h ^ handle.value[i]) * 1099511628211ULL;
+  return h ? h : 1;
+}
+
 SampleMeta ReaderBase::accept(const SampleInfo& info) {
   SampleMeta m;
   m.source = info.source_timestamp.to_ns();
   m.reception = info.reception_timestamp.to_ns();
+  m.writer = writer_id(info.publication_handle);
   const TimeNs previous = stats_.count(m.reception);
   if (const auto gap = stats_.deadline_missed_at_sample(previous, m.reception, deadline_ms_))
     node_.alarms().raise(alarm_kind::kDeadlineRequested, topic_, *gap, deadline_ms_, m.reception,
@@ -255,8 +264,22 @@ SampleMeta ReaderBase::accept(const SampleInfo& info) {
   return m;
 }
 
+bool ReaderBase::writer_matched(std::uint64_t writer) const {
+  std::lock_guard<std::mutex> lock(matched_mutex_);
+  return matched_writers_.count(writer) > 0;
+}
+
 void ReaderBase::on_subscription_matched(DataReader* r, const SubscriptionMatchedStatus& s) {
   stats_.matched = s.current_count;
+  try {
+    const std::uint64_t w = writer_id(s.last_publication_handle);
+    std::lock_guard<std::mutex> lock(matched_mutex_);
+    if (s.current_count_change > 0)
+      matched_writers_.insert(w);
+    else if (s.current_count_change < 0)
+      matched_writers_.erase(w);
+  } catch (...) {  // nothing leaves a Fast DDS listener
+  }
   // an exclusively owned stream (the Alters) with a second writer: the first is obeyed, and
   // the second is no accident
   if (s.current_count > 1 && s.current_count_change > 0 && r &&
@@ -368,6 +391,24 @@ void Node::PeerBook::onParticipantAuthentication(DomainParticipant*,
     o << "a participant failed authentication and was refused (GUID prefix " << info.guid.guidPrefix
       << "): no certificate of this cell's CA, or permissions it does not sign";
     node->raise(alarm_kind::kUnauthorizedParticipant, "", 1, 0, o.str());
+  } catch (...) {  // nothing leaves a Fast DDS listener
+  }
+}
+
+void Node::PeerBook::on_publisher_discovery(DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
+  try {
+    const std::string topic = info.info.topicName().to_string();
+    std::function<void(const std::string&)> fn;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      const eprosima::fastrtps::rtps::GUID_t& guid = info.info.guid();
+      writers[writer_id(eprosima::fastrtps::rtps::InstanceHandle_t(guid))] =
+          guid;  // kept after it goes: a late alarm still names it
+      if (info.status != Status::DISCOVERED_WRITER || !writer_topics.insert(topic).second) return;
+      fn = watcher;
+    }
+    if (fn) fn(topic);
   } catch (...) {  // nothing leaves a Fast DDS listener
   }
 }
@@ -584,13 +625,45 @@ void Node::stop() {
     if (t->thread.joinable()) t->thread.join();
   // Deleting a reader waits for its listener to return, so after this no callback can reach
   // a component that is about to be destroyed.
+  std::unique_lock<std::mutex> readers_lock(readers_mutex_);
   for (auto& r : readers_)
     if (r->reader_) {
       r->reader_->set_listener(nullptr);
       subscriber_->delete_datareader(r->reader_);
       r->reader_ = nullptr;
     }
+  readers_lock.unlock();
   if (was_running) publish_alarms(clock_.now(), true);
+}
+
+void Node::watch_writers(std::function<void(const std::string& topic)> fn) {
+  std::set<std::string> known;
+  {
+    std::lock_guard<std::mutex> lock(peers_.mutex);
+    peers_.watcher = fn;
+    known = peers_.writer_topics;
+  }
+  for (const auto& t : known) fn(t);
+}
+
+std::string Node::describe_writer(std::uint64_t writer) const {
+  eprosima::fastrtps::rtps::GUID_t guid;
+  {
+    std::lock_guard<std::mutex> lock(peers_.mutex);
+    const auto it = peers_.writers.find(writer);
+    if (it == peers_.writers.end()) return "an undiscovered writer (" + std::to_string(writer) + ")";
+    guid = it->second;
+  }
+  std::ostringstream o;
+  o << peer(guid.guidPrefix) << ", writer " << guid;
+  return o.str();
+}
+
+bool Node::writer_matched(const std::string& topic, std::uint64_t writer) const {
+  std::lock_guard<std::mutex> lock(readers_mutex_);
+  for (const auto& r : readers_)
+    if (r->topic() == topic && r->writer_matched(writer)) return true;
+  return false;
 }
 
 TimeNs Node::participant_lease() const {
@@ -603,7 +676,10 @@ nlohmann::json Node::report() const {
   j["component"] = name_;
   j["memory_locked"] = memory_locked_;
   for (const auto& w : writers_) j["endpoints"].push_back(w->stats_.report());
-  for (const auto& r : readers_) j["endpoints"].push_back(r->stats_.report());
+  {
+    std::lock_guard<std::mutex> lock(readers_mutex_);
+    for (const auto& r : readers_) j["endpoints"].push_back(r->stats_.report());
+  }
   {
     std::lock_guard<std::mutex> lock(report_mutex_);
     for (const auto& t : tasks_) j["tasks"].push_back(t->stats.report());

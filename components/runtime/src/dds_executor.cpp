@@ -86,6 +86,10 @@ class SystemNode::Context final : public systems::SystemContext {
              const std::string& detail) override {
     node_.raise(kind, topic, measured, contract, detail);
   }
+  std::string describe_writer(std::uint64_t writer) const override { return node_.describe_writer(writer); }
+  bool writer_matched(const std::string& topic, std::uint64_t writer) const override {
+    return node_.writer_matched(topic, writer);
+  }
 
  private:
   dds::Node& node_;
@@ -100,14 +104,13 @@ SystemNode::SystemNode(systems::System& system, const dds::ContractSet& contract
     if (in.delivery.mode == systems::Delivery::kQueued) has_queue_ = true;
     if (in.internal) continue;  // connect() links it
     contracts.role(in.role);    // throws, naming the role, when the contract has none
-    const systems::InputPort* port = &in;
-    binding_of(in.type, in.topic).reader(*node_, in.topic, in.role, [this, port](void* msg, const dds::SampleMeta& m) {
-      const systems::Receipt r{m.source, m.reception};
-      if (port->delivery.mode == systems::Delivery::kQueued)
-        enqueue(*port, port->copy(msg), r);
-      else
-        run(port->topic, [&] { port->deliver(msg, r); });
-    });
+    bind_reader(in);
+  }
+  const auto& families = system_.input_families();
+  for (std::size_t f = 0; f < families.size(); ++f) {
+    contracts.role(families[f].role);
+    if (families[f].delivery.mode == systems::Delivery::kQueued) has_queue_ = true;
+    for (const int id : families[f].known) join(f, id);
   }
   for (auto& out : system_.outputs()) {
     if (out->internal) continue;
@@ -120,6 +123,63 @@ SystemNode::SystemNode(systems::System& system, const dds::ContractSet& contract
         e.name, e.period, [this, ev](TimeNs t) { run(ev->name, [&] { ev->handler(t); }); },
         e.priority == systems::EventPriority::kRealtime ? dds::TaskPriority::kRealtime : dds::TaskPriority::kNormal);
   }
+}
+
+void SystemNode::bind_reader(const systems::InputPort& in) {
+  const systems::InputPort* port = &in;
+  binding_of(in.type, in.topic).reader(*node_, in.topic, in.role, [this, port](void* msg, const dds::SampleMeta& m) {
+    const systems::Receipt r{m.source, m.reception, m.writer};
+    if (port->delivery.mode == systems::Delivery::kQueued)
+      enqueue(*port, port->copy(msg), r);
+    else
+      run(port->topic, [&] { port->deliver(msg, r); });
+  });
+}
+
+void SystemNode::join(std::size_t family, int instance) {
+  if (system_.joined(family, instance) || !refused_.insert({family, instance}).second) return;
+  bool admitted = false;
+  run(system_.input_families()[family].topic(instance),
+      [&] { admitted = system_.input_families()[family].admit(instance); });
+  if (!admitted) return;  // the system said why (and is not asked again)
+  refused_.erase({family, instance});
+  const systems::InputPort& in = system_.join_family(family, instance);
+  bind_reader(in);  // with no lock held: the new reader's first samples wait for the system's lock
+}
+
+void SystemNode::watch_families() {
+  if (system_.input_families().empty()) return;
+  node_->watch_writers([this](const std::string& topic) {
+    {
+      std::lock_guard<std::mutex> lock(join_mutex_);
+      joins_.push_back(topic);
+    }
+    join_cv_.notify_one();
+  });
+  joiner_ = std::thread([this] {
+    dds::name_thread(system_.name() + "/join");
+    for (;;) {
+      std::string topic;
+      {
+        std::unique_lock<std::mutex> lock(join_mutex_);
+        join_cv_.wait(lock, [this] { return joins_stopping_ || !joins_.empty(); });
+        if (joins_stopping_) return;
+        topic = std::move(joins_.front());
+        joins_.pop_front();
+      }
+      const auto& families = system_.input_families();
+      for (std::size_t f = 0; f < families.size(); ++f)
+        if (const auto id = families[f].instance_of(topic)) {
+          // nothing thrown here leaves the thread: alarmed, and the next topic is joined
+          try {
+            join(f, *id);
+          } catch (const std::exception& e) {
+            node_->raise(dds::alarm_kind::kHandlerFailed, topic, 1, 0,
+                         system_.name() + " (joining " + topic + "): " + e.what());
+          }
+        }
+    }
+  });
 }
 
 SystemNode::~SystemNode() {
@@ -218,10 +278,17 @@ void SystemNode::deliver_internal(const systems::InputPort& input, void* msg, Ti
 
 void SystemNode::start() {
   if (has_queue_ && !worker_.joinable()) worker_ = std::thread([this] { drain(); });
+  if (!joiner_.joinable()) watch_families();
   node_->start();
 }
 
 void SystemNode::stop() {
+  {
+    std::lock_guard<std::mutex> lock(join_mutex_);
+    joins_stopping_ = true;
+  }
+  join_cv_.notify_all();
+  if (joiner_.joinable()) joiner_.join();  // no reader is added after this
   node_->stop();
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);

@@ -1,5 +1,6 @@
 #include "manyeyes/systems/discrete_event_executor.hpp"
 
+#include <cstdint>
 #include <stdexcept>
 
 namespace manyeyes::systems {
@@ -13,6 +14,10 @@ class DiscreteEventExecutor::Context final : public SystemContext {
     ++counts_[kind.name];
     ex_.alarm_log_.push_back({system_.name(), kind.name, topic, detail, measured, contract, ex_.now_});
   }
+  std::string describe_writer(std::uint64_t writer) const override {
+    return writer ? "writer " + std::to_string(writer) + " of this assembly" : "a message from outside the assembly";
+  }
+  bool writer_matched(const std::string&, std::uint64_t writer) const override { return !ex_.gone_.count(writer); }
   const System& system() const { return system_; }
   std::map<std::string, long> counts_;
 
@@ -49,6 +54,13 @@ void DiscreteEventExecutor::add(System& system) {
     check_type(in.topic, in.type, system.name());
     readers_[in.topic].push_back(&in);
   }
+  for (std::size_t f = 0; f < system.input_families().size(); ++f)
+    for (const int id : system.input_families()[f].known)
+      if (!system.joined(f, id) && system.input_families()[f].admit(id)) {
+        const InputPort& in = system.join_family(f, id);
+        check_type(in.topic, in.type, system.name());
+        readers_[in.topic].push_back(&in);
+      }
   for (auto& out : system.outputs()) {
     check_type(out->topic, out->type, system.name());
     const OutputPort* port = out.get();
@@ -71,8 +83,7 @@ void DiscreteEventExecutor::publish(const OutputPort& port, void* msg, TimeNs so
   const TimeNs stamp = source ? source : now_;
   if (const auto it = taps_.find(port.topic); it != taps_.end())
     for (const auto& tap : it->second) tap(msg, now_);
-  const auto readers = readers_.find(port.topic);
-  if (readers == readers_.end()) return;  // nobody in this assembly reads it
+  if (!readers_of(port.topic)) return;  // nobody in this assembly reads it
   std::optional<TimeNs> at = now_;
   if (transport_) at = transport_(port.topic, msg, now_);
   if (!at) {
@@ -82,24 +93,43 @@ void DiscreteEventExecutor::publish(const OutputPort& port, void* msg, TimeNs so
   if (*at < now_)
     throw std::logic_error("transport model delivers " + port.topic + " at " + std::to_string(*at) +
                            " ns, before its publication at " + std::to_string(now_) + " ns");
-  deliver(port.topic, port.copy(msg), stamp, *at);
+  deliver(port.topic, port.copy(msg), stamp, *at, static_cast<std::uint64_t>(reinterpret_cast<std::uintptr_t>(&port)));
+}
+
+const std::vector<const InputPort*>* DiscreteEventExecutor::readers_of(const std::string& topic) {
+  for (auto* s : systems_) {
+    if (!asked_.insert({s, topic}).second) continue;
+    const auto& families = s->input_families();
+    for (std::size_t f = 0; f < families.size(); ++f) {
+      const auto id = families[f].instance_of(topic);
+      if (!id || s->joined(f, *id) || !families[f].admit(*id)) continue;
+      const InputPort& in = s->join_family(f, *id);
+      check_type(in.topic, in.type, s->name());
+      readers_[in.topic].push_back(&in);
+    }
+  }
+  const auto it = readers_.find(topic);
+  return it == readers_.end() ? nullptr : &it->second;
 }
 
 void DiscreteEventExecutor::inject_copy(const std::string& topic, const std::string& type,
-                                        std::shared_ptr<const void> msg, TimeNs source, TimeNs at) {
+                                        std::shared_ptr<const void> msg, TimeNs source, TimeNs at,
+                                        std::uint64_t writer) {
   check_type(topic, type, "an injected message");
   if (at < now_)
     throw std::invalid_argument("message on " + topic + " injected for " + std::to_string(at) +
                                 " ns, before the executor's time " + std::to_string(now_) + " ns");
-  deliver(topic, std::move(msg), source, at);
+  deliver(topic, std::move(msg), source, at, writer);
 }
 
-void DiscreteEventExecutor::deliver(const std::string& topic, std::shared_ptr<const void> msg, TimeNs source,
-                                    TimeNs at) {
-  const auto readers = readers_.find(topic);
-  if (readers == readers_.end()) return;
-  for (const InputPort* in : readers->second)
-    queue_.push({at, 0, 0, seq_++, [in, msg, source, at] { in->deliver(msg.get(), Receipt{source, at}); }});
+void DiscreteEventExecutor::deliver(const std::string& topic, std::shared_ptr<const void> msg, TimeNs source, TimeNs at,
+                                    std::uint64_t writer) {
+  const auto* readers = readers_of(topic);
+  if (!readers) return;
+  for (const InputPort* in : *readers)
+    queue_.push({at, 0, 0, seq_++, [in, msg, source, at, writer] {
+                   in->deliver(msg.get(), Receipt{source, at, writer});
+                 }});
 }
 
 void DiscreteEventExecutor::run_until(TimeNs t) {

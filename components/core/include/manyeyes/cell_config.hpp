@@ -92,6 +92,7 @@ struct OccupancyConfig {
   Vec3 bounds_min = Vec3(0.3, -0.7, 0.0);
   Vec3 bounds_max = Vec3(1.3, 0.7, 0.5);
   int min_cameras = 3;                 // cameras that must see a voxel and agree it is foreground
+  int max_cameras = 12;                // cameras fused at most, the config's and those that plug in
   int diff_threshold = 25;             // |frame - background| grey levels
   double robot_margin_m = 0.04;        // voxels this close to a link cylinder are the robot
   double robot_mask_margin_m = 0.015;  // image pixels this close to a link's silhouette abstain

@@ -96,9 +96,13 @@ inline constexpr AlarmKind kPlanRefused{"plan_refused"};        // commander: a 
 inline constexpr AlarmKind kGoalResync{"goal_resync"};          // commander: replanned from the robot's goal
 inline constexpr AlarmKind kClockOffset{"clock_offset"};        // a reader: a sample stamped ahead of this host's clock
 inline constexpr AlarmKind kUnauthorizedParticipant{
-    "unauthorized_participant"};                            // a secured node: a participant failed authentication
-inline constexpr AlarmKind kSecondWriter{"second_writer"};  // a reader: 2+ writers on an exclusively owned topic
+    "unauthorized_participant"};                                  // a secured node: a participant failed authentication
+inline constexpr AlarmKind kSecondWriter{"second_writer"};        // a reader: 2+ writers on an exclusively owned topic
+inline constexpr AlarmKind kCameraRefused{"camera_refused"};      // occupancy: a camera beyond occupancy.max_cameras
+inline constexpr AlarmKind kDuplicateCamera{"duplicate_camera"};  // occupancy: two publishers of one camera id
 inline constexpr AlarmKind kAll[] = {kClockOffset,
+                                     kCameraRefused,
+                                     kDuplicateCamera,
                                      kSecondWriter,
                                      kUnauthorizedParticipant,
                                      kDeadlineOffered,

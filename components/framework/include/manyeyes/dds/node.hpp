@@ -4,11 +4,13 @@
 // latency-budget check on every received sample, periodic tasks driven by the node's Clock.
 // Components own their logic; the node owns threads and DDS entities.
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -35,8 +37,9 @@
 namespace manyeyes::dds {
 
 struct SampleMeta {
-  TimeNs source = 0;     // the writer's source timestamp (capture time on capture-stamped roles)
-  TimeNs reception = 0;  // when this reader received it
+  TimeNs source = 0;         // the writer's source timestamp (capture time on capture-stamped roles)
+  TimeNs reception = 0;      // when this reader received it
+  std::uint64_t writer = 0;  // the writer (writer_id of its GUID)
   double latency_ms() const { return ns_to_ms(reception - source); }
 };
 
@@ -65,6 +68,9 @@ struct EndpointStats {
 };
 
 class Node;
+
+// A writer's GUID (an instance handle of a publication) folded into 64 bits: who wrote a sample.
+std::uint64_t writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle);
 
 // Names the calling thread (its last 15 characters), for profilers and debuggers.
 void name_thread(const std::string& name);
@@ -134,7 +140,10 @@ class ReaderBase : public eprosima::fastdds::dds::DataReaderListener {
  protected:
   // Counts the sample, checks the latency budget; returns its meta.
   SampleMeta accept(const eprosima::fastdds::dds::SampleInfo& info);
+  bool writer_matched(std::uint64_t writer) const;
   friend class Node;
+  mutable std::mutex matched_mutex_;
+  std::set<std::uint64_t> matched_writers_;
   Node& node_;
   std::string topic_, role_;
   double budget_ms_;
@@ -221,6 +230,7 @@ class Node {
         std::make_unique<Reader<PubSub>>(*this, topic, role, contract(role).reader.latency_budget_ms, std::move(cb));
     auto& ref = *r;
     attach_reader(ref, topic_for<PubSub>(topic), role);
+    std::lock_guard<std::mutex> lock(readers_mutex_);
     readers_.push_back(std::move(r));
     return ref;
   }
@@ -234,6 +244,7 @@ class Node {
                                                      std::move(cb));
     auto& ref = *r;
     attach_reader(ref, raw_topic(topic, type), role);
+    std::lock_guard<std::mutex> lock(readers_mutex_);
     readers_.push_back(std::move(r));
     return ref;
   }
@@ -260,6 +271,14 @@ class Node {
   // The participant profile's lease: a remote participant that is there is discovered, or one
   // that has gone is noticed, within it.
   TimeNs participant_lease() const;
+
+  // Calls `fn` with the topic of every remote writer discovered, those already known first;
+  // from Fast DDS's discovery thread, so `fn` only notes it and returns.
+  void watch_writers(std::function<void(const std::string& topic)> fn);
+  // A writer this node matched (SampleMeta::writer): "participant 'NAME' at ADDRESS, writer GUID".
+  std::string describe_writer(std::uint64_t writer) const;
+  // Whether that writer is still matched with this node's reader of `topic`.
+  bool writer_matched(const std::string& topic, std::uint64_t writer) const;
 
  private:
   template <class PubSub>
@@ -315,10 +334,15 @@ class Node {
     // a remote participant refused by authentication or access control: alarmed
     void onParticipantAuthentication(eprosima::fastdds::dds::DomainParticipant*,
                                      eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override;
+    void on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
     std::string describe(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const;
     Node* node = nullptr;
     mutable std::mutex mutex;
     std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> peers;
+    std::map<std::uint64_t, eprosima::fastrtps::rtps::GUID_t> writers;  // writer_id -> GUID
+    std::set<std::string> writer_topics;
+    std::function<void(const std::string&)> watcher;
   };
   PeerBook peers_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
@@ -336,6 +360,7 @@ class Node {
   std::vector<Undecodable> undecodable_;
   std::mutex undecodable_mutex_;
   std::vector<std::unique_ptr<WriterBase>> writers_;
+  mutable std::mutex readers_mutex_;  // a family's reader may be added while the node runs
   std::vector<std::unique_ptr<ReaderBase>> readers_;
   WriterBase* alarm_writer_ = nullptr;
   struct Task {

@@ -7,6 +7,11 @@
 // A system's handlers never run concurrently (one lock per system). A handler that throws is
 // caught, alarmed (handler_failed) and the system goes on.
 //
+// Input families (cameras that plug in): the known instances get their readers at once; the
+// node then watches discovery, and a writer of a topic of the family's pattern gets a reader
+// for its instance, once the system admits it, on a joiner thread (never in a Fast DDS
+// listener, where creating an entity could wait on the discovery that called it).
+//
 // Internal ports link the systems of one unit (one component of the cell) in-process: an
 // immediate internal input runs in the publisher's thread under the reader's lock, a queued
 // one goes through the reader's queue. Two systems linked both ways with immediate inputs
@@ -15,6 +20,7 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -52,6 +58,11 @@ class SystemNode {
     systems::Receipt receipt;
   };
   void run(const std::string& what, const std::function<void()>& fn);  // under the lock, exceptions alarmed
+  void bind_reader(const systems::InputPort& input);
+  // an input family's instance: admitted by the system, then its reader made (once)
+  void join(std::size_t family, int instance);
+  // the families' instances that writers on the bus show up for, joined on a thread of their own
+  void watch_families();
   void enqueue(const systems::InputPort& input, std::shared_ptr<const void> msg, const systems::Receipt& r);
   void drain();
 
@@ -64,8 +75,14 @@ class SystemNode {
   std::deque<Queued> queue_;
   bool stopping_ = false, has_queue_ = false;
   std::thread worker_;
-  long handler_failures_ = 0;            // under mutex_
-  std::map<std::string, long> dropped_;  // topic -> queued messages dropped
+  std::mutex join_mutex_;
+  std::condition_variable join_cv_;
+  std::deque<std::string> joins_;  // topics of writers discovered, to join
+  bool joins_stopping_ = false;
+  std::thread joiner_;
+  std::set<std::pair<std::size_t, int>> refused_;  // (family, instance) the system refused (joiner only)
+  long handler_failures_ = 0;                      // under mutex_
+  std::map<std::string, long> dropped_;            // topic -> queued messages dropped
 };
 
 // Links the internal outputs of `unit` to the internal inputs on the same link. Throws

@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <queue>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -39,10 +40,13 @@ class DiscreteEventExecutor {
   void tap(const std::string& topic, Tap tap) { taps_[topic].push_back(std::move(tap)); }
 
   // A message from outside the assembly (a recording, a test) on `port`, delivered at `at`.
+  // `writer` names who wrote it (Receipt::writer; 0: the executor's "outside").
   template <class T>
-  void inject(const Port<T>& port, int instance, const T& msg, TimeNs source, TimeNs at) {
-    inject_copy(port.topic(instance), port.type, std::make_shared<const T>(msg), source, at);
+  void inject(const Port<T>& port, int instance, const T& msg, TimeNs source, TimeNs at, std::uint64_t writer = 0) {
+    inject_copy(port.topic(instance), port.type, std::make_shared<const T>(msg), source, at, writer);
   }
+  // From now on that writer is no longer matched (a process that ended, its lease run out).
+  void writer_gone(std::uint64_t writer) { gone_.insert(writer); }
 
   // Runs every event due at or before t, then sets the clock to t.
   void run_until(TimeNs t);
@@ -74,9 +78,12 @@ class DiscreteEventExecutor {
   };
   class Context;
   void inject_copy(const std::string& topic, const std::string& type, std::shared_ptr<const void> msg, TimeNs source,
-                   TimeNs at);
+                   TimeNs at, std::uint64_t writer);
+  // the readers of a topic, joining the families of the pattern that admit its instance
+  const std::vector<const InputPort*>* readers_of(const std::string& topic);
   void publish(const OutputPort& port, void* msg, TimeNs source);
-  void deliver(const std::string& topic, std::shared_ptr<const void> msg, TimeNs source, TimeNs at);
+  void deliver(const std::string& topic, std::shared_ptr<const void> msg, TimeNs source, TimeNs at,
+               std::uint64_t writer);
   void schedule_periodic(System& s, const PeriodicEvent& e, std::size_t order, TimeNs t);
   void check_type(const std::string& topic, const std::string& type, const std::string& who);
 
@@ -91,6 +98,8 @@ class DiscreteEventExecutor {
   std::map<std::string, std::string> types_;                      // topic -> type
   std::map<std::string, std::vector<Tap>> taps_;
   std::map<std::string, long> lost_;
+  std::set<std::pair<System*, std::string>> asked_;  // (system, topic) families were asked about
+  std::set<std::uint64_t> gone_;
   std::vector<RaisedAlarm> alarm_log_;
   Transport transport_;
 };

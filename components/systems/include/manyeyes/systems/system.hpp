@@ -6,8 +6,11 @@
 // discrete-event executor (discrete_event_executor.hpp) on a simulated clock. Both call a
 // system's handlers one at a time, never concurrently, so a system needs no lock of its own.
 #include <atomic>
+#include <cstdint>
+#include <deque>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -25,6 +28,7 @@ namespace manyeyes::systems {
 struct Receipt {
   TimeNs source = 0;
   TimeNs reception = 0;
+  std::uint64_t writer = 0;  // who wrote it, stable for that writer's life (0: unknown)
   double latency_ms() const { return ns_to_ms(reception - source); }
 };
 
@@ -35,6 +39,11 @@ class SystemContext {
   virtual TimeNs now() const = 0;
   virtual void raise(dds::AlarmKind kind, const std::string& topic, double measured, double contract,
                      const std::string& detail) = 0;
+  // A writer (Receipt::writer) in words, for an alarm: its participant, host and GUID live.
+  virtual std::string describe_writer(std::uint64_t writer) const = 0;
+  // Whether that writer is still matched with this system's reader of `topic` (live: until its
+  // liveliness lease runs out after it stops).
+  virtual bool writer_matched(const std::string& topic, std::uint64_t writer) const = 0;
 };
 
 // How an input's messages reach its handler. kImmediate: as they arrive (live: on the DDS
@@ -56,6 +65,22 @@ struct InputPort {
   std::function<void(const void*, const Receipt&)> deliver;  // type-erased handler
   // a heap copy of a message of the port's type (for a queued delivery)
   std::function<std::shared_ptr<const void>(const void*)> copy;
+};
+
+// Inputs of one port's pattern whose instances are not all known in advance (cameras that plug
+// in): the executor binds the known instances at once and, live, every instance a writer of
+// the pattern shows up for on the bus, once the system admits it. admit runs under the
+// system's lock; a refused instance is not asked about again.
+struct InputFamily {
+  std::string role, type, pattern;  // pattern: the port's topic pattern ("{}": the instance)
+  Delivery delivery;
+  std::vector<int> known;
+  std::function<bool(int instance)> admit;
+  std::function<void(int instance, const void*, const Receipt&)> deliver;
+  std::function<std::shared_ptr<const void>(const void*)> copy;
+  // The instance a topic of this pattern names (digits only, at most 6), or nothing.
+  std::optional<int> instance_of(const std::string& topic) const;
+  std::string topic(int instance) const;
 };
 
 struct OutputPort {
@@ -103,6 +128,11 @@ class System {
 
   const std::string& name() const { return name_; }
   const std::vector<InputPort>& inputs() const { return inputs_; }
+  const std::vector<InputFamily>& input_families() const { return families_; }
+  // An executor binds instance `instance` of family `family`: the input port it reads it
+  // through (stable for the system's life). Throws std::logic_error when already joined.
+  const InputPort& join_family(std::size_t family, int instance);
+  bool joined(std::size_t family, int instance) const;
   std::vector<std::unique_ptr<OutputPort>>& outputs() { return outputs_; }
   const std::vector<std::unique_ptr<OutputPort>>& outputs() const { return outputs_; }
   const std::vector<PeriodicEvent>& periodic_events() const { return events_; }
@@ -134,6 +164,28 @@ class System {
     };
     inputs_.push_back(std::move(in));
   }
+  // A family of inputs on a per-instance port (handler(instance, msg, receipt)): the known
+  // instances, and any other one the executor finds that admit(instance) accepts.
+  template <class T, class Handler>
+  void declare_input_family(const Port<T>& port, std::vector<int> known, std::function<bool(int)> admit,
+                            Handler handler, Delivery delivery = Delivery::immediate()) {
+    if (!port.per_instance())
+      throw std::logic_error(name_ + ": input family on " + port.role + " needs a per-instance port");
+    InputFamily f;
+    f.role = port.role;
+    f.type = port.type;
+    f.pattern = port.topic_pattern;
+    f.delivery = delivery;
+    f.known = std::move(known);
+    f.admit = std::move(admit);
+    f.deliver = [h = std::move(handler)](int instance, const void* m, const Receipt& r) {
+      h(instance, *static_cast<const T*>(m), r);
+    };
+    f.copy = [](const void* m) -> std::shared_ptr<const void> {
+      return std::make_shared<const T>(*static_cast<const T*>(m));
+    };
+    families_.push_back(std::move(f));
+  }
   template <class T>
   Output<T> declare_output(const Port<T>& port, int instance = 0) {
     auto out = std::make_unique<OutputPort>();
@@ -155,10 +207,15 @@ class System {
   void raise(dds::AlarmKind kind, const std::string& topic, double measured, double contract,
              const std::string& detail = "");
   TimeNs now() const;
+  std::string describe_writer(std::uint64_t writer) const;
+  bool writer_matched(const std::string& topic, std::uint64_t writer) const;
 
  private:
   std::string name_;
   std::vector<InputPort> inputs_;
+  std::vector<InputFamily> families_;
+  std::deque<InputPort> joined_;                        // the families' bound instances (stable addresses)
+  std::set<std::pair<std::size_t, int>> joined_index_;  // (family, instance)
   std::vector<std::unique_ptr<OutputPort>> outputs_;
   std::vector<PeriodicEvent> events_;
   std::set<std::string> alarms_;
