@@ -69,6 +69,7 @@ gtest_discover_tests(manyeyes_dds_tests PROPERTIES LABELS dds)
 add_executable(manyeyes_setup_tests setup/test_setup.cpp)
 target_link_libraries(manyeyes_setup_tests PRIVATE manyeyes::core GTest::gtest_main manyeyes_warnings)
 target_compile_definitions(manyeyes_setup_tests PRIVATE ${MANYEYES_TEST_DEFS})
+target_include_directories(manyeyes_setup_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(manyeyes_setup_tests manyeyes)
 gtest_discover_tests(manyeyes_setup_tests PROPERTIES LABELS cli TIMEOUT 400 RUN_SERIAL TRUE FIXTURES_SETUP cell_state)
 
@@ -80,6 +81,14 @@ target_include_directories(manyeyes_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR
 add_dependencies(manyeyes_cli_tests manyeyes)
 # whole runs measure timing: keep them off the cores the other tests use
 gtest_discover_tests(manyeyes_cli_tests PROPERTIES LABELS cli TIMEOUT 300 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
+
+# Cameras that plug in to a running cell: processes, and a probe on the domain.
+add_executable(manyeyes_plug_in_tests cli/test_plug_in.cpp)
+target_link_libraries(manyeyes_plug_in_tests PRIVATE manyeyes::framework GTest::gtest_main manyeyes_warnings)
+target_compile_definitions(manyeyes_plug_in_tests PRIVATE ${MANYEYES_TEST_DEFS})
+target_include_directories(manyeyes_plug_in_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_dependencies(manyeyes_plug_in_tests manyeyes)
+gtest_discover_tests(manyeyes_plug_in_tests PROPERTIES LABELS cli TIMEOUT 300 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
 
 # The cell on several hosts (network namespaces, root only) and the network's faults.
 # Whole cells on network namespaces (demo --hosts; root only), one executable per label.

@@ -11,6 +11,7 @@
 
 #include "manyeyes/calibration_file.hpp"
 #include "manyeyes/collage.hpp"
+#include "support/camera_hosts.hpp"
 
 namespace fs = std::filesystem;
 
@@ -76,5 +77,36 @@ TEST(Setup, CalibrateThenCollageTheDefaultCellMeetTheTargets) {
     ASSERT_TRUE(images);
     EXPECT_NEAR(cv::countNonZero(images->revealed) / static_cast<double>(images->revealed.total()) * 100,
                 c["revealed_pct"].get<double>(), 1e-9);
+  }
+}
+
+// The six cameras that plug in (tests/support/camera_hosts.hpp), calibrated and collaged on a
+// camera host's config, as a camera added to a running cell is before it starts: the state the
+// plug-in tests use.
+TEST(Setup, CalibrateThenCollageTheCamerasThatPlugIn) {
+  namespace t = manyeyes_test;
+  fs::remove_all(t::kPlugInState);
+  fs::create_directories(t::kPlugInState);
+  const std::string config = t::camera_host_config("plug_in_cameras.yaml", {6, 7, 8, 9, 10, 11});
+  const std::string common = " --config " + config + " --qos " + kSrc + "/qos/manyeyes_profiles.xml --domain 145" +
+                             " --calibration " + t::kPlugInCalibration + " --collage " + t::kPlugInCollage;
+  const std::string st = t::kPlugInState;
+  ASSERT_EQ(run("calibrate" + common + " --json " + st + "/calibrate.json", st + "/calibrate.log"), 0)
+      << read(st + "/calibrate.log");
+  const auto cal = nlohmann::json::parse(read(st + "/calibrate.json"));
+  ASSERT_EQ(cal["cameras"].size(), 6u);
+  for (const auto& c : cal["cameras"]) {
+    SCOPED_TRACE(c.dump());
+    ASSERT_TRUE(c["ok"].get<bool>());
+    EXPECT_LT(c["ray_error_mm"].get<double>(), 3.0);
+  }
+  ASSERT_EQ(run("collage" + common + " --json " + st + "/collage.json", st + "/collage.log"), 0)
+      << read(st + "/collage.log");
+  const auto col = nlohmann::json::parse(read(st + "/collage.json"));
+  ASSERT_EQ(col["cameras"].size(), 6u);
+  for (const auto& c : col["cameras"]) {
+    SCOPED_TRACE(c.dump());
+    ASSERT_TRUE(c["ok"].get<bool>());
+    EXPECT_EQ(c["robot_pixels_left"].get<long>(), 0);
   }
 }
