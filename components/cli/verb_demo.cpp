@@ -58,6 +58,21 @@ struct Child {
   std::string report;  // the component report it writes at exit (`manyeyes run`'s JSON)
 };
 
+// --join-cameras: the cameras of --config that --pipeline-config does not list, started one by
+// one while the cell runs (cameras that plug in), and what became of them.
+struct CameraJoins {
+  double every_s = 0;  // 0: none
+  std::set<int> ids;
+  struct Pending {
+    int id = 0;
+    std::vector<std::string> args;
+    std::string netns, host, report;
+    std::vector<std::string> env;
+  };
+  std::vector<Pending> pending;                 // in the order they start
+  std::vector<std::pair<int, TimeNs>> started;  // camera id, when its process was started
+};
+
 // --hosts: the cell of hosts the demo runs on, and the network faults it injects.
 struct HostCell {
   std::unique_ptr<HostNet> net;
@@ -292,7 +307,8 @@ std::string component_report_file(const std::string& run_dir, const std::vector<
 
 // Every component as its own process (each camera its own), started from this executable;
 // with `hosts`, each in its host's network namespace on UDP only.
-std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run, const HostCell* hosts) {
+std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run, const HostCell* hosts,
+                                    CameraJoins* joins = nullptr) {
   const std::string self = self_path();
   const std::vector<std::string> base = {"--qos",         c.qos,         "--domain",    std::to_string(c.domain),
                                          "--out",         run.run_dir,   "--run-start", std::to_string(run.run_start),
@@ -305,6 +321,13 @@ std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run,
     return a;
   };
   auto label = [](const std::vector<std::string>& a) { return a[1] == "cameras" ? "camera " + a[3] : a[1]; };
+  // a camera that plugs in later is kept for watch_demo to start
+  auto deferred = [&](const std::vector<std::string>& p, const std::vector<std::string>& a, const std::string& netns,
+                      const std::string& host, const std::vector<std::string>& env) {
+    if (!joins || p[1] != "cameras" || !joins->ids.count(std::stoi(p[3]))) return false;
+    joins->pending.push_back({std::stoi(p[3]), a, netns, host, component_report_file(run.run_dir, p), env});
+    return true;
+  };
   std::vector<Child> children;
   if (hosts) {
     std::vector<std::string> env;
@@ -314,16 +337,21 @@ std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run,
         auto a = args(p);
         a.insert(a.end(), {"--transport", "udp"});
         if (h.name == hosts->offset_host) a.insert(a.end(), {"--clock-offset-ms", std::to_string(hosts->offset_ms)});
+        if (deferred(p, a, "/run/netns/" + hosts->net->netns(h.name), h.name, env)) continue;
         children.push_back({label(p), spawn(self, a, "/run/netns/" + hosts->net->netns(h.name), env), h.name,
                             component_report_file(run.run_dir, p)});
       }
-    std::cout << "spawned " << children.size() << " component processes on " << hosts->plan.size() << " hosts\n";
+    std::cout << "spawned " << children.size() << " component processes on " << hosts->plan.size() << " hosts"
+              << (joins && !joins->pending.empty() ? ", " + std::to_string(joins->pending.size()) + " cameras to join"
+                                                   : std::string())
+              << "\n";
     return children;
   }
   for (const auto& name : component_names()) {
     if (name == "cameras") {
       for (const auto& cam : run.cell.cameras) {
         const std::vector<std::string> p = {"run", "cameras", "--cameras", std::to_string(cam.id)};
+        if (deferred(p, args(p), "", "", {})) continue;
         children.push_back({label(p), spawn(self, args(p)), "", component_report_file(run.run_dir, p)});
       }
     } else {
@@ -408,6 +436,39 @@ nlohmann::json collect_hops(const std::vector<Child>& children) {
   return hops;
 }
 
+// --join-cameras: per camera started while the cell ran, when (from the run's start) and on
+// which host, and how long the occupancy builder took from its first frame to fusing it
+// (join_ms, from its report; null: never fused).
+nlohmann::json camera_joins_report(const CameraJoins& joins, const std::vector<Child>& children, TimeNs t0) {
+  std::map<int, nlohmann::json> builder;  // camera id -> the occupancy builder's entry
+  for (const auto& ch : children) {
+    if (ch.label != "occupancy") continue;
+    std::ifstream f(ch.report);
+    nlohmann::json r;
+    try {
+      if (!f || !(f >> r)) continue;
+    } catch (const std::exception&) {
+      continue;  // a process killed while writing: no entry
+    }
+    for (const auto& [unit, u] : r.items())
+      if (u.contains("component") && u["component"].contains("max_cameras"))
+        for (const auto& cam : u["component"]["cameras"]) builder[cam["id"].get<int>()] = cam;
+  }
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& [id, at] : joins.started) {
+    std::string host;
+    for (const auto& p : joins.pending)
+      if (p.id == id) host = p.host;
+    const auto b = builder.find(id);
+    out.push_back({{"id", id},
+                   {"host", host.empty() ? "local" : host},
+                   {"started_s", ns_to_s(at - t0)},
+                   {"join_ms", b != builder.end() ? b->second.value("join_ms", nlohmann::json()) : nlohmann::json()},
+                   {"frames_uncalibrated", b != builder.end() ? b->second.value("frames_uncalibrated", 0L) : 0L}});
+  }
+  return out;
+}
+
 // A process's CPU time so far (user and system, /proc/PID/stat), seconds; -1 if it is gone.
 double process_cpu_s(pid_t pid) {
   std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
@@ -448,8 +509,11 @@ constexpr TimeNs kPartitionSettle = 5 * kNsPerSec;
 // the fault once its target has been seen live.
 Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contracts, double duration,
                    const KillPlan& kill, const ComponentKill& ckill, std::vector<Child>& children,
-                   const HostCell* hosts, TimeNs eval_run_start, bool wait_for_catch = true) {
+                   const HostCell* hosts, TimeNs eval_run_start, bool wait_for_catch = true,
+                   CameraJoins* joins = nullptr) {
   Watched w;
+  std::size_t joined = 0;  // cameras of `joins` started
+  TimeNs last_join = 0;
   w.t0 = clock.now();
   auto cpu_snapshot = [&](bool first) {
     for (const auto& ch : children) {
@@ -510,11 +574,26 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
         std::cout << "  control and vision joined again at " << t << " s\n";
       }
     }
+    // cameras that plug in: the first once the fusion's detections come, one every `every_s`
+    if (joins && joined < joins->pending.size() && eval.samples_received(dds::topics::object_detections()) > 0 &&
+        clock.now() - std::max(last_join, w.t0) >= s_to_ns(joins->every_s)) {
+      const auto& j = joins->pending[joined++];
+      const pid_t pid = spawn(self_path(), j.args, j.netns, j.env);
+      children.push_back({"camera " + std::to_string(j.id), pid, j.host, j.report});
+      last_join = clock.now();
+      joins->started.emplace_back(j.id, last_join);
+      std::cout << "  started camera " << j.id << (j.host.empty() ? "" : " on " + j.host) << " at " << t
+                << " s (no config of the pipeline lists it)\n";
+    }
     if (t >= next_progress) {
       std::cout << "  [" << std::fixed << std::setprecision(1) << t << " s] " << eval.progress() << "\n" << std::flush;
       next_progress += 1.0;
     }
     if (t < duration) continue;
+    // every camera to join is started (up to another two `duration`s) and has had `every_s`
+    if (joins && (joined < joins->pending.size() || clock.now() - last_join < s_to_ns(joins->every_s)) &&
+        t < 3 * duration)
+      continue;
     // a component kill waits (up to another `duration`) for the robot to follow, and the run
     // then lasts until the arm has had twice the time to come to rest that the contracts allow
     if (!ckill.name.empty() && !w.component_killed_at && t < 2 * duration) continue;
@@ -769,7 +848,7 @@ void report_hosts(nlohmann::json& report, const HostCell& hosts, const Evaluator
 nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds::RunContext run,
                         dds::RunContext pipeline_run, double duration, bool processes, const KillPlan& kill,
                         const ComponentKill& ckill, const std::optional<FieldWatch>& intrusion,
-                        HostCell* hosts = nullptr) {
+                        HostCell* hosts = nullptr, CameraJoins* joins = nullptr) {
   SteadyClock clock;
   fs::create_directories(run.run_dir);
   if (hosts) {
@@ -802,12 +881,12 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   eval_node.start();
   std::vector<Child> children;
   if (processes)
-    children = spawn_components(c, run, hosts);
+    children = spawn_components(c, run, hosts, joins);
   else
     local.start();
   std::cout << "running the catch scenario for " << duration << " s (run directory " << run.run_dir << ")\n";
   const Watched w =
-      watch_demo(eval, clock, contracts, duration, kill, ckill, children, hosts, run.run_start, !intrusion);
+      watch_demo(eval, clock, contracts, duration, kill, ckill, children, hosts, run.run_start, !intrusion, joins);
   eval.close();
   nlohmann::json report = eval.report_at(w.until);
   report["run_extended"] =
@@ -820,6 +899,8 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   if (processes) {
     report["component_process_failures"] = end_children(children, kill, w);
     report["hops"] = collect_hops(children);
+    if (joins && joins->every_s > 0) report["camera_joins"] = camera_joins_report(*joins, children, w.t0);
+    report["participant_lease_ms"] = ns_to_ms(eval_node.participant_lease());
     // CPU per component process from the belt's t = 0 to the end (the camera processes summed)
     nlohmann::json cpu = nlohmann::json::object();
     const double window = ns_to_s(w.cpu_to - w.cpu_from);
@@ -953,7 +1034,8 @@ std::unique_ptr<HostCell> make_host_cell(const HostOptions& o, const Common& c, 
 }
 
 int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera,
-             const std::string& kill_component, bool intruder, int runs, unsigned seed, const HostOptions& ho) {
+             const std::string& kill_component, bool intruder, int runs, unsigned seed, const HostOptions& ho,
+             double join_every_s) {
   install_signals();
   const auto contracts = dds::ContractSet::load(c.qos);
   dds::RunContext run{
@@ -969,6 +1051,24 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
     throw InputError(c.config, "protective_field.enabled", "false",
                      "true: the intruder demo measures the field's stop");
   if (!intruder && runs != 1) throw InputError("--runs", "value", std::to_string(runs), "1 without --intruder");
+  CameraJoins joins;
+  joins.every_s = join_every_s;
+  if (join_every_s > 0) {
+    if (!processes && ho.hosts == 0)
+      throw InputError("--join-cameras", "value", std::to_string(join_every_s),
+                       "needs --processes or --hosts (a process per camera to start)");
+    std::set<int> listed;
+    for (const auto& cam : pipeline_run.cell.cameras) listed.insert(cam.id);
+    for (const auto& cam : run.cell.cameras)
+      if (!listed.count(cam.id)) joins.ids.insert(cam.id);
+    if (joins.ids.empty())
+      throw InputError("--join-cameras", "--pipeline-config", c.pipeline_config.empty() ? "(none)" : c.pipeline_config,
+                       "a pipeline config listing fewer cameras than --config (the others are the ones that join)");
+    if (static_cast<int>(run.cell.cameras.size()) > pipeline_run.cell.occupancy.max_cameras)
+      throw InputError(c.pipeline_config, "occupancy.max_cameras",
+                       std::to_string(pipeline_run.cell.occupancy.max_cameras),
+                       "at least the " + std::to_string(run.cell.cameras.size()) + " cameras of " + c.config);
+  }
   const KillPlan kill = parse_kill(kill_camera, processes);
   const ComponentKill ckill = parse_component_kill(kill_component, processes);
   if (ho.hosts && intruder) throw InputError("--intruder", "value", "with --hosts", "runs on one host");
@@ -981,7 +1081,7 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   apply_secure(c.secure);
   if (!intruder) {
     nlohmann::json report =
-        run_demo(c, contracts, run, pipeline_run, duration, processes, kill, ckill, std::nullopt, hosts.get());
+        run_demo(c, contracts, run, pipeline_run, duration, processes, kill, ckill, std::nullopt, hosts.get(), &joins);
     if (!setup.empty()) report["setup"] = setup;
     write_json(report["report_file"].get<std::string>(), report);
     write_json(c.json, report);
@@ -1070,6 +1170,7 @@ Verb add_demo(CLI::App& app, Common& common) {
     int runs = 0;  // 0: 10 with --intruder, else 1
     unsigned seed = 1;
     HostOptions hosts;
+    double join_cameras_s = 0;
   };
   auto o = std::make_shared<Options>();
   auto* demo = app.add_subcommand("demo", "run the simulated catch scenario end to end and report it");
@@ -1110,12 +1211,17 @@ Verb add_demo(CLI::App& app, Common& common) {
   demo->add_option("--pipeline-config", common.pipeline_config,
                    "cell configuration for the occupancy builder, tracker and commander (default --config); "
                    "it needs no camera placements, as the pipeline uses only the calibration files");
+  demo->add_option("--join-cameras", o->join_cameras_s,
+                   "with --processes or --hosts: the cameras of --config that --pipeline-config does not list plug "
+                   "in while the cell runs, one every SECONDS once detections come; the report's camera_joins says "
+                   "when each joined")
+      ->check(CLI::Range(0.1, 60.0));
   demo->add_option("--json", common.json, "also write the run report here");
   add_secure(demo, common.secure);
   return {demo, [o](const Common& c) {
             const int runs = o->runs > 0 ? o->runs : (o->intruder ? 10 : 1);
-            return cmd_demo(c, o->duration, o->processes, o->kill_camera, o->kill, o->intruder, runs, o->seed,
-                            o->hosts);
+            return cmd_demo(c, o->duration, o->processes, o->kill_camera, o->kill, o->intruder, runs, o->seed, o->hosts,
+                            o->join_cameras_s);
           }};
 }
 

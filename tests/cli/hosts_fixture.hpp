@@ -37,10 +37,13 @@ class Hosts : public ::testing::Test {
   std::vector<std::string> prefixes_;
 
   // demo --hosts N ARGS; its report
-  nlohmann::json demo(const std::string& tag, int domain, const std::string& args, Result* result = nullptr) {
+  // (cell: the config and cell state options; default the default cell's)
+  nlohmann::json demo(const std::string& tag, int domain, const std::string& args, Result* result = nullptr,
+                      const std::string& cell = "") {
     const auto out = tmp("hosts_" + tag);
     fs::remove_all(out);
-    const auto r = run_cli("demo" + common(domain) + " --out " + out + " --json " + out + "/r.json " + args, tag);
+    const auto r = run_cli(
+        "demo" + (cell.empty() ? common(domain) : cell) + " --out " + out + " --json " + out + "/r.json " + args, tag);
     if (result) *result = r;
     if (const auto at = r.out.find("(netns manyeyes-"); at != std::string::npos) {
       const auto from = at + 7, dash = r.out.find('-', from + 9);

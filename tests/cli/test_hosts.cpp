@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "hosts_fixture.hpp"
+#include "support/camera_hosts.hpp"
 
 using namespace manyeyes_test;
 
@@ -112,6 +113,52 @@ TEST_F(Hosts, AClockOffsetIsAlarmedNamingTheHost) {
 }
 
 // What --hosts refuses, before it builds anything.
+// Cameras that plug in across hosts: twelve cameras, the config's six from the start on cameras-a
+// and six no pipeline config lists joining one by one on cameras-b while the cell runs. Each is
+// fused within the participant lease of its first frame (the builder's join_ms), and the catch
+// holds. The deadlines of the other topics are reported, not asserted: on a 2-core machine the
+// simulator rendering twelve cameras takes most of a core (docs/deployment.md gives the figures).
+TEST_F(Hosts, TwelveCamerasOverTwoCameraHostsJoinOneByOne) {
+  const std::string twelve = camera_host_config("twelve_cameras.yaml", {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11});
+  const std::string collage = merged_collage("twelve_collage");
+  const std::string calibration = tmp("twelve_calibration");
+  fs::remove_all(calibration);
+  fs::create_directories(calibration);
+  for (const auto& from : {kCalibration, kPlugInCalibration})
+    for (const auto& e : fs::directory_iterator(from))
+      if (e.path().extension() == ".yaml") fs::create_symlink(e.path(), fs::path(calibration) / e.path().filename());
+  fs::copy_file(kCalibration + "/calibration_report.json", calibration + "/calibration_report.json");
+  fs::copy_file(kCollage + "/collage_report.json", collage + "/collage_report.json");
+  const std::string cell = " --config " + twelve + " --pipeline-config " + kConfig + " --qos " + kQos +
+                           " --domain 179 --calibration " + calibration + " --collage " + collage;
+  Result r;
+  const auto j = demo("twelve", 179, "--hosts 5 --join-cameras 1 --duration 14", &r, cell);
+  ASSERT_FALSE(j.empty());
+  ASSERT_TRUE(j["participant_lease_ms"].is_number());
+  const double lease_ms = j["participant_lease_ms"].get<double>();
+  ASSERT_EQ(j["camera_joins"].size(), 6u) << r.out;
+  for (const auto& c : j["camera_joins"]) {
+    SCOPED_TRACE(c.dump());
+    EXPECT_EQ(c["host"], "cameras-b");
+    ASSERT_TRUE(c["join_ms"].is_number()) << "never fused";
+    EXPECT_LE(c["join_ms"].get<double>(), lease_ms);
+  }
+  const auto& cam = j["hops"]["camera_frame@occupancy"];
+  EXPECT_EQ(cam["topics"], 12);
+  EXPECT_EQ(cam["writer_hosts"], "cameras-a,cameras-b");
+  EXPECT_TRUE(j["caught"].get<bool>()) << r.out;
+  long misses = 0;
+  for (const auto& [topic, kinds] : j["alarms_by_topic"].items())
+    if (topic.find("/camera/") == std::string::npos)
+      for (const auto& [kind, n] : kinds.items())
+        if (kind.rfind("deadline_missed", 0) == 0) misses += n.get<long>();
+  std::cout << "twelve cameras on two hosts: joins";
+  for (const auto& c : j["camera_joins"])
+    std::cout << " " << c["id"] << "@" << c["started_s"] << "s:" << c["join_ms"] << "ms";
+  std::cout << "; deadline misses on the other topics over the run " << misses << "; camera processes' CPU "
+            << j["process_cpu_per_s"].value("cameras", 0.0) << " cores\n";
+}
+
 TEST(HostsOptions, AreCheckedWithClearErrors) {
   const std::string base = " --config " + kConfig + " --qos " + kQos + " --domain 176";
   auto r = run_cli("demo --loss 5" + base, "hosts_loss_alone");

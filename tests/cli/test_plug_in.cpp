@@ -153,9 +153,9 @@ TEST(PlugIn, ACameraNoConfigListsJoinsRejoinsAfterARestartAndADuplicateIsRefused
                                 " --domain " + std::to_string(kDomain) + " --calibration " + kCalibration +
                                 " --collage " + collage + " --out " + out + " --json " + out + "/cell.json";
   Process cell(cell_args, out + "/cell.log");
-  ASSERT_TRUE(within(kStartupLeases * lease, "detections from the config's six cameras",
-                     [&] { return probe.used() == 6; }))
-      << read(out + "/cell.log");
+  ASSERT_TRUE(within(kStartupLeases * lease, "detections from the config's six cameras", [&] {
+    return probe.used() == 6;
+  })) << read(out + "/cell.log");
 
   const std::string camera_config = camera_host_config("plug_in_camera6.yaml", {6});
   const std::string camera_args = "run cameras --cameras 6 --config " + camera_config + " --qos " + kQos +
@@ -174,8 +174,8 @@ TEST(PlugIn, ACameraNoConfigListsJoinsRejoinsAfterARestartAndADuplicateIsRefused
       // a second camera 6 while the first delivers: refused, and alarmed naming both publishers
       const std::size_t alarms_before = probe.alarm_count();
       Process duplicate(camera_args, out + "/camera6_duplicate.log");
-      ASSERT_TRUE(within(kStartupLeases * lease, "the duplicate camera 6's first frame",
-                         [&] { return probe.writers() == 3; }));
+      ASSERT_TRUE(
+          within(kStartupLeases * lease, "the duplicate camera 6's first frame", [&] { return probe.writers() == 3; }));
       std::optional<std::string> detail;
       ASSERT_TRUE(within(lease, "a duplicate_camera alarm on camera 6's frames", [&] {
         return (detail = probe.alarm("duplicate_camera " + manyeyes::dds::topics::camera_frame(6), alarms_before))

@@ -17,12 +17,24 @@ namespace manyeyes_test {
 // The placements of the cameras no default config lists, aimed at the work area like the six.
 inline const std::map<int, std::string>& extra_camera_lines() {
   static const std::map<int, std::string> lines = {
-      {6, "  - {id: 6, position_m: [-1.2, -1.5, 1.25], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [320.5, 239.0], distortion: [-0.090, 0.012, 0, 0, 0]}"},
-      {7, "  - {id: 7, position_m: [-1.2, 1.5, 1.25], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [318.9, 240.6], distortion: [-0.086, 0.010, 0, 0, 0]}"},
-      {8, "  - {id: 8, position_m: [0.4, -1.5, 1.25], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [321.8, 237.9], distortion: [-0.092, 0.013, 0, 0, 0]}"},
-      {9, "  - {id: 9, position_m: [0.4, 1.5, 1.25], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [317.2, 241.9], distortion: [-0.083, 0.009, 0, 0, 0]}"},
-      {10, "  - {id: 10, position_m: [2.0, -0.75, 2.5], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [322.4, 238.8], distortion: [-0.097, 0.014, 0, 0, 0]}"},
-      {11, "  - {id: 11, position_m: [2.0, 0.75, 2.5], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [319.6, 240.2], distortion: [-0.089, 0.011, 0, 0, 0]}"},
+      {6,
+       "  - {id: 6, position_m: [-1.2, -1.5, 1.25], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: "
+       "[320.5, 239.0], distortion: [-0.090, 0.012, 0, 0, 0]}"},
+      {7,
+       "  - {id: 7, position_m: [-1.2, 1.5, 1.25], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: "
+       "[318.9, 240.6], distortion: [-0.086, 0.010, 0, 0, 0]}"},
+      {8,
+       "  - {id: 8, position_m: [0.4, -1.5, 1.25], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: "
+       "[321.8, 237.9], distortion: [-0.092, 0.013, 0, 0, 0]}"},
+      {9,
+       "  - {id: 9, position_m: [0.4, 1.5, 1.25], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: "
+       "[317.2, 241.9], distortion: [-0.083, 0.009, 0, 0, 0]}"},
+      {10,
+       "  - {id: 10, position_m: [2.0, -0.75, 2.5], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: "
+       "[322.4, 238.8], distortion: [-0.097, 0.014, 0, 0, 0]}"},
+      {11,
+       "  - {id: 11, position_m: [2.0, 0.75, 2.5], look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: "
+       "[319.6, 240.2], distortion: [-0.089, 0.011, 0, 0, 0]}"},
   };
   return lines;
 }
