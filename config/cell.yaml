@@ -51,6 +51,7 @@ occupancy:
   bounds_min_m: [0.3, -0.7, 0.0]
   bounds_max_m: [1.3, 0.7, 0.5]
   min_cameras: 3
+  max_cameras: 12            # the config's cameras and any that plug in (docs/adding-a-camera.md); at most 32
   diff_threshold: 25
   robot_margin_m: 0.04       # voxels within this of a link cylinder are the robot
   robot_mask_margin_m: 0.015 # pixels within this of a link's silhouette abstain (joint-state age, calibration)

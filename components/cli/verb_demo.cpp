@@ -80,8 +80,11 @@ struct HostCell {
   bool discovery_server = false, firewall = false;
   double loss_percent = 0;                     // on the camera hosts' links
   double partition_s = 0, partition_at_s = 0;  // control cut from vision, once the robot follows
-  std::string baseline;                        // a single-host run report to set the hops beside
-  std::string offset_host;                     // --clock-offset: the host whose stamps are off
+  // how long the run goes on after a partition ends: two participant leases (a participant
+  // dropped in the cut is rediscovered within them) and the supervisor's protective clear time
+  TimeNs partition_settle = 0;
+  std::string baseline;     // a single-host run report to set the hops beside
+  std::string offset_host;  // --clock-offset: the host whose stamps are off
   double offset_ms = 0;
 };
 
@@ -501,10 +504,6 @@ struct Watched {
 // The start-up a secured cell of processes gets before the belt's t = 0 (run_demo).
 constexpr double kSecureStartupS = 15;
 
-// How long the run goes on after a partition ends: participant leases (2 s) and the
-// supervisor's resume need no more than this.
-constexpr TimeNs kPartitionSettle = 5 * kNsPerSec;
-
 // Samples the cell every 20 ms until `duration` (and the catch) is over or Ctrl-C, injecting
 // the fault once its target has been seen live.
 Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contracts, double duration,
@@ -599,10 +598,10 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
     if (!ckill.name.empty() && !w.component_killed_at && t < 2 * duration) continue;
     if (w.component_killed_at && clock.now() - w.component_killed_at < ckill.settle) continue;
     // a partition waits (up to another `duration`) for the robot to follow, then for the link
-    // to return and the cell to have had kPartitionSettle to rediscover and resume
+    // to return and the cell to have had partition_settle to rediscover and resume
     if (hosts && hosts->partition_s > 0) {
       if (!w.partition_at && t < 2 * duration) continue;
-      if (w.partition_at && (!w.partition_end || clock.now() - w.partition_end < kPartitionSettle)) continue;
+      if (w.partition_at && (!w.partition_end || clock.now() - w.partition_end < hosts->partition_settle)) continue;
     }
     // The run ends after `duration`, but not in the middle of the catch: a cell whose
     // processes started late (--processes) or a slow machine gets up to another `duration`
@@ -876,6 +875,7 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   else
     local.build(contracts, c.domain, clock, run, &pipeline_run);
   dds::Node eval_node("evaluator", contracts, c.domain, clock);
+  if (hosts) hosts->partition_settle = 2 * eval_node.participant_lease() + s_to_ns(run.cell.robot.protective_clear_s);
   const HostStallMonitor host_stalls;  // pauses of the machine, told apart from the cell's misses
   Evaluator eval(eval_node, run, Evaluator::kDefaultWarmup, &host_stalls);
   eval_node.start();

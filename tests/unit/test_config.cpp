@@ -59,6 +59,16 @@ TEST(CellConfig, OutOfRangeValuesNameTheRange) {
             3);
 }
 
+// occupancy.max_cameras: the cameras fused at most, the config's and those that plug in.
+TEST(CellConfig, TheMaximumOfCamerasHoldsTheConfigsAndAtMost32) {
+  expect_error("maxcams", std::string(kCamera) + "occupancy: {max_cameras: 40, min_cameras: 1}\n",
+               "occupancy.max_cameras", "must be in [1, 32]");
+  EXPECT_EQ(load_cell_config(write_config("maxcams_default", std::string(kCamera) + "occupancy: {min_cameras: 1}\n"))
+                .occupancy.max_cameras,
+            12);
+  EXPECT_EQ(load_cell_config(std::string(MANYEYES_SOURCE_DIR) + "/config/cell.yaml").occupancy.max_cameras, 12);
+}
+
 TEST(CellConfig, StructuralErrors) {
   expect_error("nocams", "objects: []\n", "cameras", "at least one camera");
   expect_error("dupids",

@@ -298,8 +298,6 @@ void read_pipeline(const Reader& r, const YAML::Node& root, CellConfig& c) {
     if (n["max_cameras"])
       o.max_cameras =
           r.integer(n["max_cameras"], "occupancy.max_cameras", std::max(1, static_cast<int>(c.cameras.size())), 32);
-    else
-      o.max_cameras = std::max(o.max_cameras, static_cast<int>(c.cameras.size()));
     if (n["diff_threshold"]) o.diff_threshold = r.integer(n["diff_threshold"], "occupancy.diff_threshold", 1, 254);
     if (n["robot_margin_m"]) o.robot_margin_m = r.num(n["robot_margin_m"], "occupancy.robot_margin_m", 0, 0.5);
     if (n["robot_mask_margin_m"])
@@ -308,6 +306,9 @@ void read_pipeline(const Reader& r, const YAML::Node& root, CellConfig& c) {
     if (n["min_detection_voxels"])
       o.min_detection_voxels = r.integer(n["min_detection_voxels"], "occupancy.min_detection_voxels", 1, 100000);
   }
+  // unless given, room for every camera the config lists
+  if (!root["occupancy"] || !root["occupancy"]["max_cameras"])
+    c.occupancy.max_cameras = std::max(c.occupancy.max_cameras, static_cast<int>(c.cameras.size()));
   if (const auto n = root["tracker"]) {
     r.keys(n, "tracker",
            {"model", "measurement_sigma_m", "accel_sigma_m_s2", "jerk_sigma_m_s3", "min_updates", "gate_m",
