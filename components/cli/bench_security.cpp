@@ -35,7 +35,8 @@ nlohmann::json run_cell(const Common& c, const std::string& dir, const std::stri
   const int status = std::system(cmd.c_str());
   nlohmann::json r = read_json(dir + "/bench.json");
   r["exit_status"] = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  // CPU per component process from the belt's t = 0 to the end of the run (the demo reads it)
+  // CPU per component process from the belt's t = 0 or the first track, whichever is later, to the end of the run (the
+  // demo reads it)
   const nlohmann::json cpu = r.value("process_cpu_per_s", nlohmann::json::object());
   r["cpu_s"] = cpu;
   return r;
@@ -78,7 +79,8 @@ int bench_security_verb(const Common& c, double seconds) {
     std::cout << "  " << std::left << std::setw(30) << key << std::right << std::fixed << std::setprecision(2)
               << std::setw(8) << a << std::setw(9) << b << std::setw(8) << (a > 0 ? b / a : 0.0) << "\n";
   }
-  std::cout << "CPU per component (the camera processes summed), s per s from the belt's t = 0: unsecured / secured / "
+  std::cout << "CPU per component (the camera processes summed), s per s from t = 0 and the first track: unsecured / "
+               "secured / "
                "ratio\n";
   double total_a = 0, total_b = 0;
   for (const auto& [comp, v] : plain["cpu_s"].items()) {

@@ -529,7 +529,11 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
   while (!g_stop) {
     sleep_s(0.02);
     eval.sample(clock.now());
-    if (!children.empty() && !w.cpu_from && clock.now() >= eval_run_start) cpu_snapshot(true);
+    // the CPU window opens once every process is past its start-up: the belt's t = 0 and the
+    // first track (cameras, occupancy and tracker all working), whichever is later
+    if (!children.empty() && !w.cpu_from && clock.now() >= eval_run_start &&
+        eval.samples_received(dds::topics::tracked_object()) > 0)
+      cpu_snapshot(true);
     const double t = ns_to_s(clock.now() - w.t0);
     // A fault is injected only into a camera seen live: its frames here, and a frame set the
     // occupancy builder fused from every camera, so a lease exists that can expire.

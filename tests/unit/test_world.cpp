@@ -20,6 +20,8 @@ ObjectSpec belt(double stdev, unsigned seed) {
 
 TEST(WorldModel, ConstantSpeedWithoutVariation) {
   const WorldModel w({belt(0, 1)}, s_to_ns(1));
+  EXPECT_TRUE(w.at(s_to_ns(1) - 1).empty()) << "the belt brings its objects at t = 0";
+  ASSERT_EQ(w.at(s_to_ns(1)).size(), 1u);
   const auto o = w.at(s_to_ns(3));
   EXPECT_NEAR(o[0].position.y(), -0.3 + 0.135 * 2, 1e-12);
   EXPECT_NEAR(o[0].velocity.y(), 0.135, 1e-15);

@@ -255,7 +255,12 @@ class TrialCell {
   }
 
  private:
-  ObjectState truth_at(TimeNs t) const { return world_.world().at(t).front(); }
+  ObjectState truth_at(TimeNs t) const {
+    const auto objects = world_.world().at(t);
+    if (objects.empty())
+      throw std::logic_error("catch trial: no object at " + std::to_string(t) + " ns (before t = 0)");
+    return objects.front();
+  }
 
   // the measured calibration's tables, built once per experiment (CatchCell), as the table
   // builder would hand them over
@@ -265,9 +270,10 @@ class TrialCell {
       const auto slot = static_cast<std::size_t>(
           std::find_if(cell_.cameras.begin(), cell_.cameras.end(), [&](const auto& p) { return p.id == c.id; }) -
           cell_.cameras.begin());
-      ex_.inject(ports::kCameraTable, 0,
-                 CameraTableBuilt{slot, c.id, c.measured, std::make_shared<CameraTable>(c.table), nullptr, "calibration", 0},
-                 kStart, kStart);
+      ex_.inject(
+          ports::kCameraTable, 0,
+          CameraTableBuilt{slot, c.id, c.measured, std::make_shared<CameraTable>(c.table), nullptr, "calibration", 0},
+          kStart, kStart);
     }
   }
 

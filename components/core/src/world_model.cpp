@@ -74,15 +74,16 @@ WorldModel::WorldModel(std::vector<ObjectSpec> objects, TimeNs start, IntruderSp
 
 std::vector<ObjectState> WorldModel::at(TimeNs t) const {
   std::vector<ObjectState> out;
-  // the belt starts at t = 0: before it the objects wait at their start (a secured cell of
-  // processes gets its t = 0 after its handshakes, and is already watching)
+  // the belt brings its objects at t = 0 (a secured cell of processes gets its t = 0 after its
+  // handshakes and is already watching: before it there is nothing to track or catch, so every
+  // cell does the same work from t = 0)
   const double dt = std::max(0.0, ns_to_s(t - start_));
-  for (std::size_t i = 0; i < objects_.size(); ++i) {
+  for (std::size_t i = 0; i < objects_.size() && t >= start_; ++i) {
     const auto& o = objects_[i];
     const double mean_speed = o.velocity.norm();
     const Vec3 along = mean_speed > 0 ? Vec3(o.velocity / mean_speed) : Vec3::Zero();
     const Vec3 position = o.start + o.velocity * dt + along * variation_[i].distance(dt);
-    const Vec3 velocity = t < start_ ? Vec3::Zero() : Vec3(o.velocity + along * variation_[i].speed(dt));
+    const Vec3 velocity = o.velocity + along * variation_[i].speed(dt);
     out.push_back({static_cast<int>(i), position, velocity, o.radius_m, o.height_m, o.brightness});
   }
   if (intruder_)
