@@ -71,7 +71,7 @@ commander:
   hover_height_m: 0.30
   follow_s: 1.5
   rim_clearance_m: 0.004
-  strategy: predicted        # or measured: hold over the last measured position (section 3.3)
+  strategy: predicted        # or measured: hold over the last measured position x(t-Δl-Δk); both lunge to the predicted x(t+Δi) (section 3.3)
   lunge_steps: eq_3_5        # N of the lunge from (3.5), or smallest (docs/experiments.md)
   max_impact_sigma_m: 0.05   # no lunge on a track coasting blind: its covariance carried to the
                              # impact (about 10-13 mm converged, 17-26 mm after five updates)

@@ -11,6 +11,7 @@ struct Scenario {
   double speed_m_s = 0.09;
   std::string strategy = "predicted";
   double velocity_sigma_m_s = 1e-4;  // the estimates' velocity uncertainty (position: 1 mm)
+  TimeNs age = 0;                    // how old each estimate is when it arrives (Δl + Δk)
 };
 
 struct Outcome {
@@ -18,6 +19,7 @@ struct Outcome {
   double error_mm = -1;  // horizontal tool-to-object distance when the bowl reaches the table
   long violations = 0;
   long deferred = 0;
+  double hover_trail_mm = 0;  // along the belt: the object's true position less the commanded one, as the lunge began
 };
 
 // The commander against the simulated controller, in exact simulated time: a perfect
@@ -37,15 +39,18 @@ Outcome run(const Scenario& s) {
   for (TimeNs t = 0; t < 6 * kNsPerSec; t += dc) {
     if (t % dq == 0) {
       TrackEstimate e;
-      e.stamp = t;
-      e.state.head<3>() = start + v * ns_to_s(t) + Vec3(0, 0, 0.03);
+      e.stamp = t - s.age;  // the measurement's time: the estimate as it stood then
+      e.state.head<3>() = start + v * ns_to_s(e.stamp) + Vec3(0, 0, 0.03);
       e.state.tail<3>() = v;
       e.extent = Vec3(0.07, 0.07, 0.06);
       e.covariance = Mat6::Zero();
       e.covariance.topLeftCorner<3, 3>().diagonal().setConstant(1e-6);
       e.covariance.bottomRightCorner<3, 3>().diagonal().setConstant(s.velocity_sigma_m_s * s.velocity_sigma_m_s);
       e.valid = true;
+      const CommandPhase before = commander.phase();
       if (commander.on_track(e, t).constraint_violated) ++out.violations;
+      if (before == CommandPhase::kFollowing && commander.phase() == CommandPhase::kLunging)
+        out.hover_trail_mm = 1e3 * ((start + v * ns_to_s(t)).y() - commander.commanded().y());
     }
     robot.apply({++seq, commander.next_step()}, t);
     if (out.phases.empty() || out.phases.back() != commander.phase()) out.phases.push_back(commander.phase());
@@ -77,17 +82,26 @@ TEST(CommanderLogic, CatchesAtTheSeedsFastestSpeed) {
   EXPECT_LT(o.error_mm, 5.0);
 }
 
-// Holding over the last measured position trails the object by v Δf at the touchdown.
-TEST(CommanderLogic, MeasuredStrategyLagsBehindAMovingObject) {
+// The seed's two strategies (section 3.3): "measured" holds over the last measured position
+// x(t−Δl−Δk), so while following it trails the object by what it moved since (v (Δl + Δk) and
+// the hover's own lag), "predicted" over the prediction; both lunge to the predicted
+// x(t+Δi), so both catch, the measured one with the longer lunge.
+TEST(CommanderLogic, MeasuredStrategyHoldsWhereTheObjectWasAndLungesToThePrediction) {
   Scenario s;
-  s.strategy = "measured";
   s.speed_m_s = 0.15;
+  s.age = 60 * kNsPerMs;  // Δl + Δk
+  s.strategy = "measured";
   const Outcome measured = run(s);
   s.strategy = "predicted";
   const Outcome predicted = run(s);
-  ASSERT_GE(measured.error_mm, 0);
-  EXPECT_GT(measured.error_mm, 10.0);
-  EXPECT_LT(predicted.error_mm, measured.error_mm);
+  ASSERT_GE(measured.error_mm, 0) << "the measured strategy never reached the table";
+  ASSERT_GE(predicted.error_mm, 0);
+  EXPECT_LT(measured.error_mm, 10.0) << "its lunge goes to the prediction";
+  EXPECT_LT(predicted.error_mm, 10.0);
+  // hovering over where the object was: behind it by at least v (Δl + Δk) = 9 mm
+  EXPECT_GE(measured.hover_trail_mm, 1e3 * s.speed_m_s * ns_to_s(s.age) - 0.5) << measured.hover_trail_mm;
+  EXPECT_GT(measured.hover_trail_mm, predicted.hover_trail_mm + 5.0)
+      << "measured " << measured.hover_trail_mm << " mm, predicted " << predicted.hover_trail_mm << " mm";
 }
 
 TEST(CommanderLogic, ReportsTheInterceptConstraint) {

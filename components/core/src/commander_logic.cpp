@@ -40,16 +40,24 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
   const Vec3 v(track.state[3], track.state[4], 0.0);  // the object rides on the table
   Vec3 x_t = present_position(track.state.head<3>(), v, ns_to_s(now - track.stamp));
   const double top = table_z_ + track.extent.z();
-  auto plan_to = [&](double z) {
+  // The lunge goes to the predicted x(t+Δi) (3.2-3.7) with either strategy. While following,
+  // "predicted" holds over the same prediction, "measured" over the last measured position
+  // x(t−Δl−Δk), the estimate at its stamp: it only moves where the object has been, and its
+  // lunge is the longer for it (the seed's two strategies, section 3.3).
+  auto plan_to = [&](double z, bool lunge) {
+    if (config_.strategy == "measured" && !lunge) {
+      Vec3 measured = track.state.head<3>();
+      measured.z() = z;
+      return plan_to_measured(measured, commanded_, timing_);
+    }
     Vec3 goal = x_t;
     goal.z() = z;
-    return config_.strategy == "measured"      ? plan_to_measured(goal, commanded_, timing_)
-           : config_.lunge_steps == "smallest" ? plan_intercept_smallest(goal, v, commanded_, timing_)
-                                               : plan_intercept(goal, v, commanded_, timing_);
+    return config_.lunge_steps == "smallest" ? plan_intercept_smallest(goal, v, commanded_, timing_)
+                                             : plan_intercept(goal, v, commanded_, timing_);
   };
   if (phase_ == CommandPhase::kFollowing && ns_to_s(now - follow_start_) >= config_.follow_s) {
     // lunge only on an estimate whose uncertainty at the impact fits the bowl
-    const LungePlan lunge = plan_to(table_z_ + config_.rim_clearance_m);
+    const LungePlan lunge = plan_to(table_z_ + config_.rim_clearance_m, true);
     const double sigma = impact_sigma(track, ns_to_s(now - track.stamp) + lunge.impact_in_s);
     if (sigma <= config_.max_impact_sigma_m) {
       phase_ = CommandPhase::kLunging;
@@ -58,7 +66,8 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
       ++deferred_;
     }
   }
-  plan_ = plan_to(phase_ == CommandPhase::kLunging ? table_z_ + config_.rim_clearance_m : top + config_.hover_height_m);
+  const bool lunging = phase_ == CommandPhase::kLunging;
+  plan_ = plan_to(lunging ? table_z_ + config_.rim_clearance_m : top + config_.hover_height_m, lunging);
   impact_sigma_m_ = impact_sigma(track, ns_to_s(now - track.stamp) + plan_.impact_in_s);
   queue_.clear();
   if (!plan_.feasible) {
