@@ -64,7 +64,7 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
   std::vector<int> known;
   for (const auto& c : cell.cameras) {
     known.push_back(c.id);
-    camera(c.id);
+    camera(c.id, true);
   }
   declare_input_family(
       manyeyes::ports::kCameraFrame, known, [this](int id) { return admit(id); },
@@ -88,14 +88,14 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
     declare_alarm(k);
 }
 
-FrameSetAssembler::Camera& FrameSetAssembler::camera(int camera_id) {
+FrameSetAssembler::Camera& FrameSetAssembler::camera(int camera_id, bool configured) {
   auto [it, added] = cameras_.try_emplace(camera_id);
   if (added) {
     it->second.id = camera_id;
     it->second.report = report_.cameras.size();
     AssemblerReport::Camera rc;
     rc.id = camera_id;
-    rc.configured = !attached();  // the config's are made in the constructor
+    rc.configured = configured;
     report_.cameras.push_back(rc);
   }
   return it->second;

@@ -135,7 +135,7 @@ class FrameSetAssembler final : public systems::System {
     int count = 0;
   };
   bool admit(int camera_id);
-  Camera& camera(int camera_id);
+  Camera& camera(int camera_id, bool configured = false);  // its state, made on first use
   void on_frame(int camera_id, const CameraFrame& f, const systems::Receipt& r);
   void release_ready(std::uint64_t newest);
   void release(std::uint64_t index, Pending& set, bool complete);

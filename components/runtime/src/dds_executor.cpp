@@ -137,12 +137,11 @@ void SystemNode::bind_reader(const systems::InputPort& in) {
 }
 
 void SystemNode::join(std::size_t family, int instance) {
-  if (system_.joined(family, instance) || !refused_.insert({family, instance}).second) return;
+  if (!asked_.insert({family, instance}).second) return;  // each instance is asked about once
   bool admitted = false;
   run(system_.input_families()[family].topic(instance),
       [&] { admitted = system_.input_families()[family].admit(instance); });
-  if (!admitted) return;  // the system said why (and is not asked again)
-  refused_.erase({family, instance});
+  if (!admitted) return;  // the system said why
   const systems::InputPort& in = system_.join_family(family, instance);
   bind_reader(in);  // with no lock held: the new reader's first samples wait for the system's lock
 }

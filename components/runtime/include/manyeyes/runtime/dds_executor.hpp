@@ -80,7 +80,7 @@ class SystemNode {
   std::deque<std::string> joins_;  // topics of writers discovered, to join
   bool joins_stopping_ = false;
   std::thread joiner_;
-  std::set<std::pair<std::size_t, int>> refused_;  // (family, instance) the system refused (joiner only)
+  std::set<std::pair<std::size_t, int>> asked_;  // (family, instance) the system was asked to admit
   long handler_failures_ = 0;                      // under mutex_
   std::map<std::string, long> dropped_;            // topic -> queued messages dropped
 };
