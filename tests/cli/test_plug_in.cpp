@@ -72,6 +72,7 @@ struct Probe {
   std::mutex mutex;
   unsigned long cameras_used = 0;  // of the latest detections
   long detections = 0;
+  long sets_from_seven = 0;  // detections fused from 7 cameras
   std::vector<std::pair<std::string, std::string>> alarms;  // (kind + " " + topic, detail)
   std::vector<std::uint64_t> camera6_writers;               // in the order their first frames came
   std::map<std::uint64_t, TimeNs> camera6_first;
@@ -83,6 +84,7 @@ struct Probe {
                                               std::lock_guard<std::mutex> lock(mutex);
                                               cameras_used = d.cameras_used();
                                               ++detections;
+                                              if (cameras_used == 7) ++sets_from_seven;
                                             });
     node.reader<AlarmPubSubType>(topics::alarms(), "alarm", [this](Alarm& a, const manyeyes::dds::SampleMeta&) {
       std::lock_guard<std::mutex> lock(mutex);
@@ -99,6 +101,10 @@ struct Probe {
   unsigned long used() {
     std::lock_guard<std::mutex> lock(mutex);
     return cameras_used;
+  }
+  long seven() {
+    std::lock_guard<std::mutex> lock(mutex);
+    return sets_from_seven;
   }
   std::size_t writers() {
     std::lock_guard<std::mutex> lock(mutex);
@@ -185,7 +191,11 @@ TEST(PlugIn, ACameraNoConfigListsJoinsRejoinsAfterARestartAndADuplicateIsRefused
       const auto in_use = detail->find("(in use) and ");
       ASSERT_NE(in_use, std::string::npos) << *detail;
       EXPECT_NE(detail->find(", writer ", in_use), std::string::npos) << "the second publisher named: " << *detail;
-      EXPECT_EQ(probe.used(), 7u) << "the fusion went on with the first camera 6";
+      // the fusion goes on with the first camera 6 (a single set may miss a late camera under
+      // load, so the condition is a fresh set from all seven, not the latest set's count)
+      const long seven_before = probe.seven();
+      EXPECT_TRUE(within(lease, "detections fused from 7 cameras while the duplicate publishes",
+                         [&] { return probe.seven() > seven_before; }));
       duplicate.kill(SIGKILL);
       duplicate.wait();
     }
