@@ -76,6 +76,8 @@ add_library(manyeyes_core STATIC
   components/core/src/camera_model.cpp
   components/core/src/cell_config.cpp
   components/core/src/world_model.cpp
+  components/core/src/flexible_tool.cpp
+  components/core/src/capability.cpp
   components/core/src/scene_renderer.cpp
   components/core/src/sensor_response.cpp
   components/core/src/alter_controller.cpp
@@ -187,6 +189,7 @@ add_library(manyeyes_procedures STATIC
   components/calibration/cell_session.cpp
   components/calibration/procedures.cpp
   components/experiment/catch_experiment.cpp
+  components/experiment/capability_experiment.cpp
   components/experiment/live_trial.cpp
   components/experiment/plot.cpp)
 target_include_directories(manyeyes_procedures PUBLIC components/calibration components/experiment)

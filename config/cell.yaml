@@ -19,6 +19,8 @@ cameras:
   - {id: 5, position_m: [2.0, 1.5, 1.25],  look_at_m: [0.85, 0.0, 0.1], focal_px: 520, principal_point_px: [316.4, 238.3], distortion: [-0.088, 0.011, 0, 0, 0]}
 
 # The seed's catch experiment: a 70 mm cylinder dragged in a straight line by a belt.
+# motion: belt by default; accelerating (acceleration_m_s2) or fan (fan_sigma_m_s, fan_tau_s:
+# blown about, an Ornstein-Uhlenbeck velocity), docs/capability.md.
 objects:
   - {radius_m: 0.035, height_m: 0.06, start_m: [0.85, -0.30, 0.0], velocity_m_s: [0.0, 0.09, 0.0], brightness: 30}
 
@@ -75,6 +77,18 @@ commander:
   lunge_steps: eq_3_5        # N of the lunge from (3.5), or smallest (docs/experiments.md)
   max_impact_sigma_m: 0.05   # no lunge on a track coasting blind: its covariance carried to the
                              # impact (about 10-13 mm converged, 17-26 mm after five updates)
+
+# The dynamic tasks (docs/capability.md): the success region of the tool's centre about the
+# object's at the touchdown, and the approach. The catch's disc is the bowl's radius
+# (robot geometry, 45 mm) less the object's.
+tasks:
+  catch: {hover_height_m: 0.30}
+  scoop: {width_m: 0.11, length_m: 0.10, hover_height_m: 0.08, approach_offset_m: [-0.10, 0.0, 0.0]}  # from the robot's side, low
+  trap:  {radius_m: 0.055, hover_height_m: 0.12, exit_y_m: 0.30}  # pinned before the object's centre passes y = 0.30 m
+
+# The spring-mounted (flexible) end effector: its tip sways about the flange as a damped
+# oscillator, and its compliant rim recentres an object up to max_deflection_m past the edge.
+flexible_effector: {natural_hz: 5.0, damping_ratio: 0.2, max_deflection_m: 0.008}
 
 # `manyeyes calibrate` (docs/calibration.md): the lamp visits a grid of tool positions and blinks.
 calibration:

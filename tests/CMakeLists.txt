@@ -25,6 +25,7 @@ add_executable(manyeyes_unit_tests
   unit/test_timing_model.cpp
   unit/test_trajectory.cpp
   unit/test_world.cpp
+  unit/test_capability.cpp
   unit/test_worker_pool.cpp
   unit/test_renderer.cpp
   unit/test_host_stalls.cpp
@@ -81,6 +82,14 @@ target_include_directories(manyeyes_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR
 add_dependencies(manyeyes_cli_tests manyeyes)
 # whole runs measure timing: keep them off the cores the other tests use
 gtest_discover_tests(manyeyes_cli_tests PROPERTIES LABELS cli TIMEOUT 300 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
+
+# The capability experiment, whole (about 4.5 minutes here: a timeout of its own).
+add_executable(manyeyes_capability_tests cli/test_capability_experiment.cpp)
+target_link_libraries(manyeyes_capability_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json manyeyes_warnings)
+target_compile_definitions(manyeyes_capability_tests PRIVATE ${MANYEYES_TEST_DEFS})
+target_include_directories(manyeyes_capability_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_dependencies(manyeyes_capability_tests manyeyes)
+gtest_discover_tests(manyeyes_capability_tests PROPERTIES LABELS cli TIMEOUT 1800 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
 
 # Cameras that plug in to a running cell: processes, and a probe on the domain.
 add_executable(manyeyes_plug_in_tests cli/test_plug_in.cpp)

@@ -21,6 +21,7 @@
 
 #include "OccupancyMapPubSubTypes.h"
 #include "bench.hpp"
+#include "capability_experiment.hpp"
 #include "catch_experiment.hpp"
 #include "common.hpp"
 #include "evaluator.hpp"
@@ -90,6 +91,28 @@ int cmd_experiment_catch(const Common& c, CatchExperimentOptions o, const std::s
   return 0;
 }
 
+int cmd_experiment_capability(const Common& c, CapabilityExperimentOptions o) {
+  const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
+  const CellConfig cell = load_cell_config(c.config);
+  const std::string out = c.out.empty() ? default_run_dir() : c.out;
+  fs::create_directories(out);
+  o.plot_dir = out;
+  const nlohmann::json setup = ensure_cell_state(c, contracts);
+  std::cout << "capability experiment: the capability model (docs/capability.md) against the pipeline's classes on a "
+               "simulated clock, calibration "
+            << c.calibration << ", collage " << c.collage << ", " << o.jobs << " runs at a time\n";
+  const CatchCell catch_cell(cell, c.calibration, c.collage);
+  const CatchTrialRunner trial = [&catch_cell](const CatchTrialSpec& spec, const std::string&) {
+    return run_catch_trial(catch_cell, spec);
+  };
+  nlohmann::json j = run_capability_experiment(cell, contracts, o, trial, std::cerr);
+  if (!setup.empty()) j["setup"] = setup;
+  print_capability_experiment(j, std::cout);
+  write_json(c.json.empty() ? out + "/capability_experiment.json" : c.json, j);
+  if (c.json.empty()) std::cout << "figures: " << out << "/capability_experiment.json\n";
+  return 0;
+}
+
 }  // namespace
 
 Verb add_experiment(CLI::App& app, Common& common) {
@@ -139,7 +162,29 @@ Verb add_experiment(CLI::App& app, Common& common) {
   catch_exp->add_option("--out", common.out, "directory for the plots and the figures (default runs/<date-time>)");
   catch_exp->add_option("--json", common.json, "write the figures here (default <out>/catch_experiment.json)");
 
-  return {catch_exp, [o](const Common& c) {
+  auto capability_opt = std::make_shared<CapabilityExperimentOptions>();
+  auto* cap = experiment->add_subcommand(
+      "capability",
+      "the capability model against the cell: catch, scoop and trap over belt, accelerating and fan-blown objects, "
+      "rigid and flexible tools, Δq and Δf choices (docs/capability.md)");
+  add_common(cap, common);
+  add_cell_state(cap, common);
+  cap->add_option("--runs", capability_opt->runs, "runs per validation set")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  cap->add_option("--calibration-runs", capability_opt->calibration_runs, "runs per task's calibration set")
+      ->check(CLI::Range(5, 10000))
+      ->capture_default_str();
+  cap->add_option("--seed", capability_opt->seed, "the first run's seed")->capture_default_str();
+  cap->add_option("--jobs", capability_opt->jobs, "runs computed at once")->check(CLI::Range(1, 64))->capture_default_str();
+  cap->add_option("--sets", capability_opt->only, "run only these validation sets (default: all)")
+      ->delimiter(',')
+      ->check(CLI::IsMember(capability_set_names()));
+  cap->add_option("--out", common.out, "directory for the maps and the figures (default runs/<date-time>)");
+  cap->add_option("--json", common.json, "write the figures here (default <out>/capability_experiment.json)");
+
+  return {experiment, [o, cap, capability_opt](const Common& c) {
+            if (cap->parsed()) return cmd_experiment_capability(c, *capability_opt);
             const auto& opt = o->catch_opt;
             if (!opt.sweeps && o->sweep_runs->count() > 0)
               throw InputError("--sweep-runs", "value", std::to_string(opt.sweep_runs),

@@ -198,56 +198,79 @@ std::vector<Job> experiment_jobs(std::vector<Point>& points, const CatchExperime
 }
 
 // Runs the jobs `o.jobs` at a time (one at a time live) into their points; the simulated
-// seconds they covered. The first run's error stops the others and is rethrown.
+// seconds they covered.
 double run_jobs(std::vector<Point>& points, const std::vector<Job>& jobs, const CatchExperimentOptions& o,
                 const CatchTrialRunner& trial, std::ostream& progress) {
+  std::vector<CatchTrialSpec> specs;
+  std::vector<std::string> names;
+  for (const Job& job : jobs) {
+    std::ostringstream name;
+    name << (points[job.point].sweep == "table" ? "table" : points[job.point].sweep) << "_" << job.point << "_dq"
+         << ns_to_ms(job.spec.timing.tracking_period) << "_v" << std::lround(1e3 * points[job.point].spec.speed_m_s)
+         << "_run" << job.run + 1;
+    specs.push_back(job.spec);
+    names.push_back(name.str());
+  }
+  double simulated_s = 0;
+  auto results = run_trials(specs, names, o.realtime ? 1 : o.jobs, trial,
+                            [&](std::size_t j, const CatchTrialResult& r, std::size_t finished) {
+                              const Job& job = jobs[j];
+                              const Point& p = points[job.point];
+                              simulated_s += r.touchdown_s >= 0 ? r.touchdown_s : job.spec.max_s;
+                              std::ostringstream line;
+                              line << "[" << finished << "/" << jobs.size() << "] "
+                                   << (p.sweep == "table" ? "Table 3.2" : p.sweep) << ", "
+                                   << to_string(job.spec.timing.lags) << " lags, Δq "
+                                   << ns_to_ms(job.spec.timing.tracking_period) << " ms, Δf "
+                                   << ns_to_ms(job.spec.timing.motion_lag) << " ms, " << job.spec.cameras
+                                   << " cameras, " << std::fixed << std::setprecision(0) << r.speed_mean_mm_s
+                                   << " mm/s, run " << job.run + 1 << ": " << r.outcome << std::setprecision(1);
+                              if (r.error_mm >= 0) line << ", error " << r.error_mm << " mm";
+                              line << " (" << std::setprecision(2) << r.wall_s << " s)\n";
+                              progress << line.str() << std::flush;
+                            });
+  for (std::size_t j = 0; j < jobs.size(); ++j) points[jobs[j].point].results[jobs[j].run] = std::move(results[j]);
+  return simulated_s;
+}
+
+}  // namespace
+
+std::vector<CatchTrialResult> run_trials(const std::vector<CatchTrialSpec>& specs,
+                                         const std::vector<std::string>& names, int jobs,
+                                         const CatchTrialRunner& trial, const TrialDone& done) {
+  std::vector<CatchTrialResult> results(specs.size());
   std::atomic<std::size_t> next{0};
   std::mutex out_mutex;
   std::size_t finished = 0;
-  double simulated_s = 0;
   std::exception_ptr failure;  // the first run's error: the others stop, and it is rethrown here
   auto worker = [&] {
-    for (std::size_t j = next++; j < jobs.size(); j = next++) {
+    for (std::size_t j = next++; j < specs.size(); j = next++) {
       {
         std::lock_guard<std::mutex> lock(out_mutex);
         if (failure) return;
       }
-      const Job& job = jobs[j];
-      std::ostringstream name;
-      name << (points[job.point].sweep == "table" ? "table" : points[job.point].sweep) << "_" << job.point << "_dq"
-           << ns_to_ms(job.spec.timing.tracking_period) << "_v" << std::lround(1e3 * points[job.point].spec.speed_m_s)
-           << "_run" << job.run + 1;
       CatchTrialResult r;
       try {
-        r = trial(job.spec, name.str());
+        r = trial(specs[j], names[j]);
       } catch (...) {
         std::lock_guard<std::mutex> lock(out_mutex);
         if (!failure) failure = std::current_exception();
         return;
       }
       std::lock_guard<std::mutex> lock(out_mutex);
-      const Point& p = points[job.point];
-      simulated_s += r.touchdown_s >= 0 ? r.touchdown_s : job.spec.max_s;
       ++finished;
-      std::ostringstream line;
-      line << "[" << finished << "/" << jobs.size() << "] " << (p.sweep == "table" ? "Table 3.2" : p.sweep) << ", "
-           << to_string(job.spec.timing.lags) << " lags, Δq " << ns_to_ms(job.spec.timing.tracking_period) << " ms, Δf "
-           << ns_to_ms(job.spec.timing.motion_lag) << " ms, " << job.spec.cameras << " cameras, " << std::fixed
-           << std::setprecision(0) << r.speed_mean_mm_s << " mm/s, run " << job.run + 1 << ": " << r.outcome
-           << std::setprecision(1);
-      if (r.error_mm >= 0) line << ", error " << r.error_mm << " mm";
-      line << " (" << std::setprecision(2) << r.wall_s << " s)\n";
-      progress << line.str() << std::flush;
-      points[job.point].results[job.run] = std::move(r);
+      if (done) done(j, r, finished);
+      results[j] = std::move(r);
     }
   };
   std::vector<std::thread> threads;
-  for (int t = 0; t < (o.realtime ? 1 : std::max(1, o.jobs)); ++t) threads.emplace_back(worker);
+  for (int t = 0; t < std::max(1, jobs); ++t) threads.emplace_back(worker);
   for (auto& t : threads) t.join();
   if (failure) std::rethrow_exception(failure);
-
-  return simulated_s;
+  return results;
 }
+
+namespace {
 
 void write_plots(nlohmann::json& result, const nlohmann::json& sweeps, const CatchExperimentOptions& o) {
   if (o.plot_dir.empty()) return;

@@ -7,6 +7,7 @@
 #include <functional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -31,6 +32,14 @@ struct CatchExperimentOptions {
 // Runs one trial: the simulated clock's run_catch_trial or a live cell's run_live_catch_trial.
 // `name` is unique within the experiment (a live run's directory).
 using CatchTrialRunner = std::function<CatchTrialResult(const CatchTrialSpec& spec, const std::string& name)>;
+
+// Runs `specs` `jobs` at a time (names[i] is run i's name, a live run's directory); `done` is
+// called under a lock as each run finishes: its index, its result and how many have finished.
+// The first run's error stops the others and is rethrown.
+using TrialDone = std::function<void(std::size_t index, const CatchTrialResult& result, std::size_t finished)>;
+std::vector<CatchTrialResult> run_trials(const std::vector<CatchTrialSpec>& specs,
+                                         const std::vector<std::string>& names, int jobs,
+                                         const CatchTrialRunner& trial, const TrialDone& done);
 
 // The nominal timing terms from the contracts (Δs, Δq, Δc, the 16 ms cycle, Δf, the
 // joint-state deadline and, for our lags, the object_detections latency budget).

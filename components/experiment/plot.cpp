@@ -120,4 +120,56 @@ void write_bar_plot(const std::string& path, const BarPlot& p) {
   save(path, s.str());
 }
 
+void write_heat_map(const std::string& path, const HeatMap& m) {
+  if (m.xs.empty() || m.ys.empty()) throw std::runtime_error("heat map " + path + ": an empty grid");
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kWidth << "\" height=\"" << kHeight
+    << "\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  s << "<text x=\"" << kLeft << "\" y=\"22\" font-size=\"14\">" << escape(m.title) << "</text>\n";
+  const double w = kWidth - kLeft - kRight, h = kHeight - kTop - kBottom;
+  const double cw = w / m.xs.size(), ch = h / m.ys.size();
+  auto shade = [](double pct) {
+    const double f = std::clamp(pct / 100.0, 0.0, 1.0);
+    std::ostringstream c;
+    c << "rgb(" << std::lround(255 - 224 * f) << "," << std::lround(255 - 136 * f) << "," << std::lround(255 - 75 * f)
+      << ")";
+    return c.str();
+  };
+  for (std::size_t r = 0; r < m.ys.size(); ++r)
+    for (std::size_t c = 0; c < m.xs.size(); ++c) {
+      const double x = kLeft + c * cw, y = kTop + h - (r + 1) * ch, v = m.value.at(r).at(c);
+      s << "<rect x=\"" << x << "\" y=\"" << y << "\" width=\"" << cw << "\" height=\"" << ch << "\" fill=\""
+        << shade(v) << "\" stroke=\"#fff\"/>\n<text x=\"" << x + cw / 2 << "\" y=\"" << y + ch / 2 + 4
+        << "\" text-anchor=\"middle\" fill=\"" << (v > 60 ? "#fff" : "#333") << "\">" << std::lround(v) << "</text>\n";
+    }
+  for (std::size_t c = 0; c < m.xs.size(); ++c)
+    s << "<text x=\"" << kLeft + (c + 0.5) * cw << "\" y=\"" << kTop + h + 16 << "\" text-anchor=\"middle\">"
+      << m.xs[c] << "</text>\n";
+  for (std::size_t r = 0; r < m.ys.size(); ++r)
+    s << "<text x=\"" << kLeft - 6 << "\" y=\"" << kTop + h - (r + 0.5) * ch + 4 << "\" text-anchor=\"end\">" << m.ys[r]
+      << "</text>\n";
+  s << "<text x=\"" << kLeft + w / 2 << "\" y=\"" << kHeight - 18 << "\" text-anchor=\"middle\">" << escape(m.x_label)
+    << "</text>\n<text transform=\"translate(16," << kTop + h / 2 << ") rotate(-90)\" text-anchor=\"middle\">"
+    << escape(m.y_label) << "</text>\n";
+  // observed points at their place in the grid's coordinates (cells are evenly spaced: interpolate)
+  auto place = [](const std::vector<double>& axis, double v, double cell) {
+    if (axis.size() == 1) return 0.5 * cell;
+    std::size_t k = 0;
+    while (k + 2 < axis.size() && v > axis[k + 1]) ++k;
+    const double f = (v - axis[k]) / (axis[k + 1] - axis[k]);
+    return (k + 0.5 + f) * cell;
+  };
+  for (const auto& o : m.observed) {
+    const double x = kLeft + place(m.xs, o.x, cw), y = kTop + h - place(m.ys, o.y, ch);
+    s << "<circle cx=\"" << x << "\" cy=\"" << y << "\" r=\"9\" fill=\"" << shade(o.value)
+      << "\" stroke=\"#d62728\" stroke-width=\"2\"><title>" << escape(o.label) << "</title></circle>\n";
+  }
+  const int lx = kWidth - kRight + 14;
+  s << "<text x=\"" << lx << "\" y=\"" << kTop + 10 << "\">predicted success %</text>\n<circle cx=\"" << lx + 6
+    << "\" cy=\"" << kTop + 30 << "\" r=\"6\" fill=\"white\" stroke=\"#d62728\" stroke-width=\"2\"/><text x=\"" << lx + 18
+    << "\" y=\"" << kTop + 34 << "\">observed set</text>\n";
+  s << "</svg>\n";
+  save(path, s.str());
+}
+
 }  // namespace manyeyes

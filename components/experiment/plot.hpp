@@ -32,3 +32,22 @@ struct BarPlot {
 void write_bar_plot(const std::string& path, const BarPlot& plot);
 
 }  // namespace manyeyes
+
+namespace manyeyes {
+
+// A predicted surface over a grid (value in %, drawn as shaded cells from white at 0 to blue at
+// 100, with the value printed), and observed points on it (a circle filled by their own value).
+struct HeatMap {
+  std::string title, x_label, y_label;
+  std::vector<double> xs, ys;              // the grid's columns and rows
+  std::vector<std::vector<double>> value;  // value[row][column], %
+  struct Observed {
+    double x = 0, y = 0, value = 0;
+    std::string label;
+  };
+  std::vector<Observed> observed;
+};
+
+void write_heat_map(const std::string& path, const HeatMap& map);
+
+}  // namespace manyeyes

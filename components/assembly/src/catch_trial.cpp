@@ -15,6 +15,7 @@
 #include "manyeyes/collage.hpp"
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/errors.hpp"
+#include "manyeyes/flexible_tool.hpp"
 #include "manyeyes/statistics.hpp"
 #include "manyeyes/systems/discrete_event_executor.hpp"
 #include "manyeyes/timing_model.hpp"
@@ -46,6 +47,11 @@ nlohmann::json CatchTrialResult::to_json(bool with_wall) const {
                       {"speed_stdev_mm_s", speed_stdev_mm_s},
                       {"touchdown_s", or_null(touchdown_s)},
                       {"impact_in_ms", impact_in_ms},
+                      {"plan_age_ms", plan_age_ms},
+                      {"error_x_mm", error_x_mm},
+                      {"error_y_mm", error_y_mm},
+                      {"deflection_mm", deflection_mm},
+                      {"task", task},
                       {"impact_sigma_mm", impact_sigma_mm},
                       {"lunges_deferred", lunges_deferred},
                       {"frame_sets", frame_sets},
@@ -80,19 +86,45 @@ CatchScenario catch_scenario(const CellConfig& cell, const CatchTrialSpec& spec)
   if (!spec.lunge_steps.empty()) sc.commander.lunge_steps = spec.lunge_steps;
   sc.tracker = cell.tracker;
   if (!spec.tracker_model.empty()) sc.tracker.model = spec.tracker_model;
+  sc.task = cell.task(spec.task);
+  sc.commander.hover_height_m = sc.task.hover_height_m;
+  sc.commander.approach_offset = sc.task.approach_offset;
+  if (spec.flexible) sc.effector = cell.flexible_effector;
   const double upstream = cell.occupancy.bounds_min.y() + sc.object.radius_m + 0.06;
-  const double lunge_y = 0.1;  // where the bowl should come down
+  // where the tool should come down (the trap's before its exit)
+  const double lunge_y = std::min(0.1, sc.task.exit_y_m - 0.15);
+  sc.lunge_y_m = lunge_y;
   const double travel = lunge_y - upstream;
   const double approach_s = 0.8 + spec.startup_s;  // start-up of the track plus the lunge itself, roughly
   if (spec.speed_m_s * (sc.commander.follow_s + approach_s) > travel)
     sc.commander.follow_s = std::max(0.3, travel / spec.speed_m_s - approach_s);
-  const double start_y = std::max(upstream, lunge_y - spec.speed_m_s * (sc.commander.follow_s + approach_s));
+  // the object reaches lunge_y after the following and the lunge (an accelerating one over its own path)
+  const double before_lunge = sc.commander.follow_s + approach_s;
+  const double start_y = std::max(
+      upstream, lunge_y - spec.speed_m_s * before_lunge -
+                    (spec.motion == "accelerating" ? 0.5 * spec.acceleration_m_s2 * before_lunge * before_lunge : 0.0));
   sc.object.start = Vec3(sc.object.start.x(), start_y, cell.table_height_m);
   sc.object.velocity = Vec3(0, spec.speed_m_s, 0);
   sc.object.speed_stdev_m_s = spec.speed_stdev_m_s;
   sc.object.speed_seed = spec.seed;
-  sc.tolerance_mm = 1e3 * (cell.robot.geometry.tool_radius_m - sc.object.radius_m);
+  sc.object.motion = spec.motion;
+  sc.object.acceleration_m_s2 = spec.acceleration_m_s2;
+  sc.object.fan_sigma_m_s = spec.fan_sigma_m_s;
+  sc.object.fan_tau_s = spec.fan_tau_s;
+  const double widen = sc.effector.kind == "flexible" ? sc.effector.max_deflection_m : 0.0;
+  if (sc.task.shape == "box") {
+    sc.half_x_m = 0.5 * sc.task.width_m - sc.object.radius_m + widen;
+    sc.half_y_m = 0.5 * sc.task.length_m - sc.object.radius_m + widen;
+    sc.tolerance_mm = 1e3 * std::min(sc.half_x_m, sc.half_y_m);
+  } else {
+    sc.tolerance_mm = 1e3 * (sc.task.radius_m - sc.object.radius_m + widen);
+  }
   return sc;
+}
+
+bool task_succeeds(const CatchScenario& sc, const Vec3& e) {
+  if (sc.task.shape == "box") return std::abs(e.x()) <= sc.half_x_m && std::abs(e.y()) <= sc.half_y_m;
+  return 1e3 * std::hypot(e.x(), e.y()) <= sc.tolerance_mm;
 }
 
 CatchCell::CatchCell(const CellConfig& cell, const std::string& calibration_dir, const std::string& collage_dir)
@@ -163,7 +195,7 @@ TimeNs trial_supervisor_track_lease(const TrialTiming& tm) {
 LungeTiming trial_lunge(const CellConfig& cell, const TrialTiming& tm) {
   LungeTiming lunge;
   lunge.dc_s = ns_to_s(tm.control_period);  // Δc
-  lunge.df_s = ns_to_s(tm.motion_lag);      // Δf
+  lunge.df_s = ns_to_s(tm.planned_motion_lag >= 0 ? tm.planned_motion_lag : tm.motion_lag);  // Δf as planned
   lunge.d_max_m = cell.robot.alter_max_step_m;
   lunge.stop_t_acc_s = cell.robot.stop_t_acc_ms / 1e3;
   return lunge;
@@ -228,6 +260,8 @@ class TrialCell {
                    trial_acceptance(cell_, spec.timing)),
         ex_(kStart),
         first_capture_((kStart / spec.timing.frame_period + 1) * spec.timing.frame_period) {
+    if (scenario.effector.kind == "flexible")
+      flexible_.emplace(scenario.effector.natural_hz, scenario.effector.damping_ratio);
     for (systems::System* s : std::initializer_list<systems::System*>{&world_, &robot_, &cameras_, &assembler_,
                                                                       &carver_, &tracker_, &commander_})
       ex_.add(*s);
@@ -312,14 +346,22 @@ class TrialCell {
     ex_.tap(ports::kAlterCommand.topic(), [this](const void*, TimeNs t) { on_alter(t); });
   }
 
-  // the touchdown: the bowl's rim at the table
+  // the touchdown: the tool's rim at the table; a flexible tool's tip sways about the flange
   void on_joint_state(const JointState& js, TimeNs t) {
-    if (done_ || js.tool_position_m()[2] > cell_.table_height_m + scenario_.commander.rim_clearance_m + 0.002) return;
+    if (done_) return;
+    Vec3 tool(js.tool_position_m()[0], js.tool_position_m()[1], js.tool_position_m()[2]);
+    if (flexible_) tool = flexible_->tip(tool, ns_to_s(t));
+    if (tool.z() > cell_.table_height_m + scenario_.commander.rim_clearance_m + 0.002) return;
     const Vec3 p = truth_at(t).position;
-    out_->error_mm = 1e3 * std::hypot(js.tool_position_m()[0] - p.x(), js.tool_position_m()[1] - p.y());
+    const Vec3 e(tool.x() - p.x(), tool.y() - p.y(), 0);
+    out_->error_mm = 1e3 * e.norm();
+    out_->error_x_mm = 1e3 * e.x();
+    out_->error_y_mm = 1e3 * e.y();
+    if (flexible_) out_->deflection_mm = 1e3 * flexible_->deflection().norm();
     out_->touchdown_s = ns_to_s(t - kStart);
-    out_->caught = out_->error_mm <= out_->tolerance_mm;
-    out_->outcome = out_->caught ? "caught" : "missed";
+    const bool before_exit = p.y() <= scenario_.task.exit_y_m;
+    out_->caught = before_exit && task_succeeds(scenario_, e);
+    out_->outcome = out_->caught ? "caught" : before_exit ? "missed" : "escaped";
     done_ = true;
   }
 
@@ -355,6 +397,7 @@ class TrialCell {
       out_->velocity_error_mm = 1e3 * horizontal((v_est - now.velocity) * di).norm();
       out_->belt_variation_mm = 1e3 * horizontal(actual - straight).norm();
       out_->impact_in_ms = 1e3 * di;
+      out_->plan_age_ms = ns_to_ms(t - e.capture);
       out_->impact_sigma_mm = c.impact_sigma_mm;
     }
     replans_seen_ = c.replans;
@@ -416,6 +459,7 @@ class TrialCell {
   long replans_seen_ = 0;
   CommandPhase phase_seen_ = CommandPhase::kWaiting;
   bool done_ = false;
+  std::optional<FlexibleTool> flexible_;
 };
 
 }  // namespace
@@ -427,6 +471,7 @@ CatchTrialResult run_catch_trial(const CatchCell& catch_cell, const CatchTrialSp
   const CatchScenario scenario = catch_scenario(catch_cell.cell(), spec);
   CatchTrialResult out;
   out.tolerance_mm = scenario.tolerance_mm;
+  out.task = spec.task;
   TrialCell(catch_cell, spec, scenario).run(out);
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;

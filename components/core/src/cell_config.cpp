@@ -101,6 +101,15 @@ OccupancyConfig CellConfig::field_grid() const {
   return g;
 }
 
+const TaskConfig& CellConfig::task(const std::string& name) const {
+  std::string names;
+  for (const auto& t : tasks) {
+    if (t.name == name) return t;
+    names += (names.empty() ? "" : ", ") + t.name;
+  }
+  throw InputError(source_file, "tasks", name, "one of the cell's tasks: " + names);
+}
+
 const CameraPlacement* CellConfig::camera(int camera_id) const {
   for (const auto& c : cameras)
     if (c.id == camera_id) return &c;
@@ -173,7 +182,9 @@ void read_objects(const Reader& r, const YAML::Node& root, CellConfig& c) {
     for (std::size_t i = 0; i < root["objects"].size(); ++i) {
       const auto n = root["objects"][i];
       const std::string f = "objects[" + std::to_string(i) + "]";
-      r.keys(n, f, {"radius_m", "height_m", "start_m", "velocity_m_s", "brightness", "speed_stdev_m_s", "speed_seed"});
+      r.keys(n, f,
+             {"radius_m", "height_m", "start_m", "velocity_m_s", "brightness", "speed_stdev_m_s", "speed_seed", "motion",
+              "acceleration_m_s2", "fan_sigma_m_s", "fan_tau_s"});
       ObjectSpec o;
       if (n["radius_m"]) o.radius_m = r.num(n["radius_m"], f + ".radius_m", 0.005, 0.5);
       if (n["height_m"]) o.height_m = r.num(n["height_m"], f + ".height_m", 0.005, 1.0);
@@ -183,6 +194,14 @@ void read_objects(const Reader& r, const YAML::Node& root, CellConfig& c) {
       if (n["speed_stdev_m_s"]) o.speed_stdev_m_s = r.num(n["speed_stdev_m_s"], f + ".speed_stdev_m_s", 0, 0.1);
       if (n["speed_seed"])
         o.speed_seed = static_cast<unsigned>(r.integer(n["speed_seed"], f + ".speed_seed", 0, 1 << 30));
+      if (n["motion"]) {
+        o.motion = n["motion"].as<std::string>();
+        if (o.motion != "belt" && o.motion != "accelerating" && o.motion != "fan")
+          r.fail(f + ".motion", o.motion, "must be 'belt', 'accelerating' or 'fan'");
+      }
+      if (n["acceleration_m_s2"]) o.acceleration_m_s2 = r.num(n["acceleration_m_s2"], f + ".acceleration_m_s2", -5, 5);
+      if (n["fan_sigma_m_s"]) o.fan_sigma_m_s = r.num(n["fan_sigma_m_s"], f + ".fan_sigma_m_s", 0, 1);
+      if (n["fan_tau_s"]) o.fan_tau_s = r.num(n["fan_tau_s"], f + ".fan_tau_s", 0.01, 60);
       c.objects.push_back(o);
     }
   }
@@ -354,6 +373,66 @@ void read_pipeline(const Reader& r, const YAML::Node& root, CellConfig& c) {
   }
 }
 
+// The tasks: the defaults (the catch from the robot's bowl), then what `tasks:` changes.
+void read_tasks(const Reader& r, const YAML::Node& root, CellConfig& c) {
+  TaskConfig catch_task;
+  catch_task.name = "catch";
+  catch_task.radius_m = c.robot.geometry.tool_radius_m;
+  catch_task.hover_height_m = c.commander.hover_height_m;
+  TaskConfig scoop;
+  scoop.name = "scoop";
+  scoop.shape = "box";
+  scoop.width_m = 0.11;
+  scoop.length_m = 0.10;
+  scoop.hover_height_m = 0.08;
+  scoop.approach_offset = Vec3(-0.10, 0, 0);  // from the robot's side of the belt
+  TaskConfig trap;
+  trap.name = "trap";
+  trap.radius_m = 0.055;
+  trap.hover_height_m = 0.12;
+  trap.exit_y_m = 0.30;
+  c.tasks = {catch_task, scoop, trap};
+  if (const auto n = root["tasks"]) {
+    r.keys(n, "tasks", {"catch", "scoop", "trap"});
+    for (auto& t : c.tasks) {
+      const auto m = n[t.name];
+      if (!m) continue;
+      const std::string f = "tasks." + t.name;
+      r.keys(m, f,
+             t.shape == "box" ? std::set<std::string>{"width_m", "length_m", "hover_height_m", "approach_offset_m"}
+                              : std::set<std::string>{"radius_m", "hover_height_m", "approach_offset_m", "exit_y_m"});
+      if (m["radius_m"]) t.radius_m = r.num(m["radius_m"], f + ".radius_m", 0.005, 0.5);
+      if (m["width_m"]) t.width_m = r.num(m["width_m"], f + ".width_m", 0.01, 1.0);
+      if (m["length_m"]) t.length_m = r.num(m["length_m"], f + ".length_m", 0.01, 1.0);
+      if (m["hover_height_m"]) t.hover_height_m = r.num(m["hover_height_m"], f + ".hover_height_m", 0.02, 1.0);
+      if (m["approach_offset_m"]) {
+        t.approach_offset = r.vec3(m["approach_offset_m"], f + ".approach_offset_m", -0.5, 0.5);
+        if (t.approach_offset.z() != 0)
+          r.fail(f + ".approach_offset_m[2]", std::to_string(t.approach_offset.z()),
+                 "must be 0 (the offset is horizontal; the height is hover_height_m)");
+      }
+      if (m["exit_y_m"]) t.exit_y_m = r.num(m["exit_y_m"], f + ".exit_y_m", -5, 5);
+    }
+  }
+  const double object_r = c.objects.empty() ? 0 : c.objects.front().radius_m;
+  for (const auto& t : c.tasks) {
+    const double inner = t.shape == "box" ? 0.5 * std::min(t.width_m, t.length_m) : t.radius_m;
+    if (inner <= object_r)
+      r.fail("tasks." + t.name + (t.shape == "box" ? ".width_m" : ".radius_m"),
+             std::to_string(t.shape == "box" ? std::min(t.width_m, t.length_m) : t.radius_m),
+             "must leave room for the object (radius " + std::to_string(object_r) + " m)");
+  }
+  if (const auto n = root["flexible_effector"]) {
+    r.keys(n, "flexible_effector", {"natural_hz", "damping_ratio", "max_deflection_m"});
+    auto& e = c.flexible_effector;
+    if (n["natural_hz"]) e.natural_hz = r.num(n["natural_hz"], "flexible_effector.natural_hz", 0.5, 100);
+    if (n["damping_ratio"]) e.damping_ratio = r.num(n["damping_ratio"], "flexible_effector.damping_ratio", 0.01, 0.99);
+    if (n["max_deflection_m"])
+      e.max_deflection_m = r.num(n["max_deflection_m"], "flexible_effector.max_deflection_m", 0, 0.1);
+  }
+  c.flexible_effector.kind = "flexible";
+}
+
 void read_setup(const Reader& r, const YAML::Node& root, CellConfig& c) {
   if (const auto n = root["calibration"]) {
     r.keys(n, "calibration",
@@ -413,13 +492,14 @@ CellConfig load_cell_config(const std::string& path) {
   c.source_file = path;
   r.keys(root, "",
          {"cameras", "objects", "render", "robot", "occupancy", "tracker", "commander", "calibration", "collage",
-          "demo_duration_s", "table_height_m", "protective_field", "intruder"});
+          "demo_duration_s", "table_height_m", "protective_field", "intruder", "tasks", "flexible_effector"});
   read_cameras(r, root, c);
   read_objects(r, root, c);
   read_render_and_robot(r, root, c);
   read_pipeline(r, root, c);
   read_setup(r, root, c);
   read_safety(r, root, c);
+  read_tasks(r, root, c);
   // the target's size gate from the objects the cell is for (cell_config.hpp)
   double width = 0, height = 0;
   for (const auto& o : c.objects) {

@@ -45,12 +45,13 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
   // x(t−Δl−Δk), the estimate at its stamp: it only moves where the object has been, and its
   // lunge is the longer for it (the seed's two strategies, section 3.3).
   auto plan_to = [&](double z, bool lunge) {
+    const Vec3 offset = lunge ? Vec3::Zero() : config_.approach_offset;
     if (config_.strategy == "measured" && !lunge) {
-      Vec3 measured = track.state.head<3>();
+      Vec3 measured = track.state.head<3>() + offset;
       measured.z() = z;
       return plan_to_measured(measured, commanded_, timing_);
     }
-    Vec3 goal = x_t;
+    Vec3 goal = x_t + offset;
     goal.z() = z;
     return config_.lunge_steps == "smallest" ? plan_intercept_smallest(goal, v, commanded_, timing_)
                                              : plan_intercept(goal, v, commanded_, timing_);

@@ -39,6 +39,49 @@ double SpeedVariation::distance(double t) const {
   return s;
 }
 
+// Over a step h, with φ = e^(-h/τ): u' = φ u + w_u, and the integral of u over the step is
+// τ (1 - φ) u + w_p, where (w_p, w_u) is Gaussian with
+//   Var w_u = σ² (1 - φ²),  Var w_p = σ² τ² (2h/τ - 3 + 4φ - φ²),  Cov = σ² τ (1 - φ)².
+FanDrift::FanDrift(double sigma, double tau, unsigned seed, double horizon_s) {
+  const auto n = static_cast<std::size_t>(horizon_s / kStep) + 1;
+  offset_.assign(n, Vec3::Zero());
+  velocity_.assign(n, Vec3::Zero());
+  if (sigma <= 0) return;
+  std::mt19937 rng(seed * 2246822519u + 7u);
+  std::normal_distribution<double> normal;
+  const double h = kStep, phi = std::exp(-h / tau);
+  const double vu = sigma * sigma * (1 - phi * phi);
+  const double vp = sigma * sigma * tau * tau * (2 * h / tau - 3 + 4 * phi - phi * phi);
+  const double cpu = sigma * sigma * tau * (1 - phi) * (1 - phi);
+  // Cholesky of [[vu, cpu], [cpu, vp]]
+  const double l11 = std::sqrt(vu), l21 = cpu / l11, l22 = std::sqrt(std::max(vp - l21 * l21, 0.0));
+  for (int axis = 0; axis < 2; ++axis) {
+    double u = sigma * normal(rng), p = 0;  // stationary from the start
+    velocity_[0][axis] = u;
+    for (std::size_t k = 1; k < n; ++k) {
+      const double z1 = normal(rng), z2 = normal(rng);
+      p += tau * (1 - phi) * u + l21 * z1 + l22 * z2;
+      u = phi * u + l11 * z1;
+      offset_[k][axis] = p;
+      velocity_[k][axis] = u;
+    }
+  }
+}
+
+namespace {
+Vec3 sample(const std::vector<Vec3>& v, double t) {
+  if (t <= 0) return v.front();
+  const double k = t / FanDrift::kStep;
+  const auto i = static_cast<std::size_t>(k);
+  if (i + 1 >= v.size()) return v.back();
+  const double f = k - static_cast<double>(i);
+  return v[i] * (1 - f) + v[i + 1] * f;
+}
+}  // namespace
+
+Vec3 FanDrift::offset(double t) const { return sample(offset_, t); }
+Vec3 FanDrift::velocity(double t) const { return sample(velocity_, t); }
+
 double IntruderPath::walk_s() const { return (spec.to - spec.from).head<2>().norm() / spec.speed_m_s; }
 
 std::optional<ObjectState> IntruderPath::at(double t) const {
@@ -68,7 +111,11 @@ std::optional<ObjectState> IntruderPath::at(double t) const {
 
 WorldModel::WorldModel(std::vector<ObjectSpec> objects, TimeNs start, IntruderSpec intruder)
     : objects_(std::move(objects)), start_(start) {
-  for (const auto& o : objects_) variation_.emplace_back(o.speed_stdev_m_s, o.speed_seed);
+  for (const auto& o : objects_) {
+    variation_.emplace_back(o.speed_stdev_m_s, o.speed_seed);
+    fan_.push_back(o.motion == "fan" ? std::optional<FanDrift>(FanDrift(o.fan_sigma_m_s, o.fan_tau_s, o.speed_seed))
+                                     : std::nullopt);
+  }
   if (intruder.set) intruder_ = IntruderPath{intruder};
 }
 
@@ -82,8 +129,15 @@ std::vector<ObjectState> WorldModel::at(TimeNs t) const {
     const auto& o = objects_[i];
     const double mean_speed = o.velocity.norm();
     const Vec3 along = mean_speed > 0 ? Vec3(o.velocity / mean_speed) : Vec3::Zero();
-    const Vec3 position = o.start + o.velocity * dt + along * variation_[i].distance(dt);
-    const Vec3 velocity = o.velocity + along * variation_[i].speed(dt);
+    Vec3 position = o.start + o.velocity * dt + along * variation_[i].distance(dt);
+    Vec3 velocity = o.velocity + along * variation_[i].speed(dt);
+    if (o.motion == "accelerating") {
+      position += along * (0.5 * o.acceleration_m_s2 * dt * dt);
+      velocity += along * (o.acceleration_m_s2 * dt);
+    } else if (fan_[i]) {
+      position += fan_[i]->offset(dt);
+      velocity += fan_[i]->velocity(dt);
+    }
     out.push_back({static_cast<int>(i), position, velocity, o.radius_m, o.height_m, o.brightness});
   }
   if (intruder_)

@@ -31,6 +31,14 @@ struct ObjectSpec {
   // seed's runs: 0.5-3.8 mm/s); speed_seed picks the variation (see WorldModel).
   double speed_stdev_m_s = 0;
   unsigned speed_seed = 0;
+  // How it moves (world_model.hpp): "belt" (the line above), "accelerating" (from `velocity`,
+  // speeding up along it at acceleration_m_s2; negative slows it), or "fan" (blown about by
+  // air: its velocity an Ornstein-Uhlenbeck process about `velocity` in x and y, standard
+  // deviation fan_sigma_m_s, correlation time fan_tau_s, seeded by speed_seed).
+  std::string motion = "belt";
+  double acceleration_m_s2 = 0;
+  double fan_sigma_m_s = 0;
+  double fan_tau_s = 0.5;
 };
 
 struct RenderConfig {
@@ -129,6 +137,9 @@ struct CommanderConfig {
   // updates; the last plans of Table 3.2 runs carried 11-52 mm (measured). One coasting without
   // measurements grows past this limit.
   double max_impact_sigma_m = 0.05;
+  // While following, the tool waits this far (horizontally) from the object: a task's approach
+  // (the scoop comes in from the side; TaskConfig). The lunge goes to the object itself.
+  Vec3 approach_offset = Vec3::Zero();
 };
 
 // A simulated intruder (world_model.hpp): an arm-sized body, upright, that comes in from
@@ -160,6 +171,33 @@ struct ProtectiveFieldConfig {
   double human_speed_m_s = 1.6;  // ISO/TS 15066 speed and separation monitoring, v_h
 };
 
+// A dynamic task (docs/capability.md): where the tool waits while it follows, and the region
+// of the tool centre about the object's centre at touchdown that succeeds.
+//   catch: the bowl comes down over the object: a disc, tool_radius - object radius;
+//   scoop: approaches low from the side and comes down with its mouth around the object, then
+//          lifts it: a box, width/2 - r across the belt (x), length/2 - r along it (y);
+//   trap:  a cover comes down and pins the object before its centre crosses exit_y_m: a disc,
+//          cover_radius - r, and the touchdown before the exit.
+struct TaskConfig {
+  std::string name;
+  std::string shape = "disc";         // disc or box
+  double radius_m = 0;                // disc: the tool's inner radius (catch: robot.geometry.tool_radius_m)
+  double width_m = 0, length_m = 0;   // box: the mouth across (x) and along (y) the belt
+  double hover_height_m = 0.30;       // the tool above the object's top while following
+  Vec3 approach_offset = Vec3::Zero();  // the hover point's horizontal offset from the object
+  double exit_y_m = 1e9;              // trap: the touchdown must come before the object's centre passes this y
+};
+
+// The end effector's mount (flexible_tool.hpp): rigid, or a spring-mounted tool whose tip sways
+// horizontally about the flange (natural frequency, damping ratio) and whose compliant rim
+// rides over the object's edge and recentres it by up to max_deflection_m (the tolerance widens).
+struct EffectorConfig {
+  std::string kind = "rigid";  // or flexible
+  double natural_hz = 5.0;
+  double damping_ratio = 0.2;
+  double max_deflection_m = 0.008;
+};
+
 struct CellConfig {
   std::string source_file;
   std::vector<CameraPlacement> cameras;
@@ -173,6 +211,8 @@ struct CellConfig {
   CollageConfig collage;
   ProtectiveFieldConfig field;
   IntruderSpec intruder;
+  std::vector<TaskConfig> tasks;  // catch, scoop, trap (defaults from the robot's bowl)
+  EffectorConfig flexible_effector;  // the flexible mount's parameters (the rigid one has none)
   double demo_duration_s = 7.0;
   double table_height_m = 0.0;
 
@@ -182,6 +222,8 @@ struct CellConfig {
   std::vector<CameraModel> camera_models() const;
   CameraModel true_model(int camera_id) const;
   const CameraPlacement* camera(int camera_id) const;
+  // The task of that name; throws InputError listing the tasks when there is none.
+  const TaskConfig& task(const std::string& name) const;
 };
 
 // Parses and validates; throws InputError naming the file, field, value and allowed range.

@@ -1,7 +1,7 @@
 #pragma once
-// The simulated world: objects moving in straight lines on the table (the seed's belt-dragged
-// cylinder), at a constant speed or one varying smoothly about its mean. Pure: state is a
-// function of time since the run started.
+// The simulated world: objects moving on the table: in straight lines (the seed's belt-dragged
+// cylinder) at a constant speed or one varying smoothly about its mean, speeding up or slowing
+// down, or blown about by a fan. Pure: state is a function of time since the run started.
 #include <array>
 #include <optional>
 #include <vector>
@@ -49,6 +49,22 @@ class SpeedVariation {
   std::array<Term, kTerms> terms_{};
 };
 
+// A fan's drift (ObjectSpec motion "fan"): the object's velocity deviation u(t) in x and y is an
+// Ornstein-Uhlenbeck process, du = -u/τ dt + σ sqrt(2/τ) dW, stationary with standard deviation
+// σ; its integral is the position's deviation. Sampled exactly (the joint Gaussian of u and its
+// integral over each step, docs/capability.md) every kStep over `horizon_s`, seeded; linear in
+// between, and held at the last sample beyond the horizon.
+class FanDrift {
+ public:
+  FanDrift(double sigma_m_s, double tau_s, unsigned seed, double horizon_s = 40.0);
+  Vec3 offset(double t) const;    // the position's deviation (z = 0)
+  Vec3 velocity(double t) const;  // u(t)
+  static constexpr double kStep = 0.001;
+
+ private:
+  std::vector<Vec3> offset_, velocity_;
+};
+
 // The intruder's id in SimTruth (after the cell's objects, which count from 0).
 constexpr int kIntruderId = 900;
 
@@ -73,6 +89,7 @@ class WorldModel {
   std::vector<ObjectSpec> objects_;
   std::optional<IntruderPath> intruder_;
   std::vector<SpeedVariation> variation_;
+  std::vector<std::optional<FanDrift>> fan_;
   TimeNs start_;
 };
 

@@ -43,6 +43,7 @@ struct TrialTiming {
   TimeNs controller_cycle = 0;  // the trajectory cycle, joint_state period (16 ms)
   TimeNs truth_period = 0;      // the world's, sim_truth period
   TimeNs motion_lag = 0;        // Δf of the simulated controller (and the lunge's assumption)
+  TimeNs planned_motion_lag = -1;  // the Δf the commander plans with (< 0: motion_lag; an ablation sets another)
   TimeNs joint_state_deadline = 0;
   LagModel lags = LagModel::kSeed;
   TimeNs our_processing_lag = 0;  // ours: Δl of every frame set
@@ -91,6 +92,11 @@ struct CatchTrialSpec {
   double max_s = 12.0;        // simulated time before the run is given up
   double startup_s = 0;       // time the pipeline takes to start (a live cell's discovery), added
                               // to the object's approach so the lunge still comes down in the cell
+  std::string task = "catch";  // the cell's task (TaskConfig): catch, scoop or trap
+  std::string motion = "belt";  // the object's motion (ObjectSpec): belt, accelerating or fan
+  double acceleration_m_s2 = 0;
+  double fan_sigma_m_s = 0, fan_tau_s = 0.5;
+  bool flexible = false;  // the cell's flexible_effector instead of the rigid mount
 };
 
 // A run's scene: the config's first object on a belt along +y at the run's speed, starting
@@ -101,8 +107,15 @@ struct CatchScenario {
   ObjectSpec object;
   CommanderConfig commander;
   TrackerConfig tracker;
-  double tolerance_mm = 0;  // bowl radius minus object radius
+  TaskConfig task;
+  EffectorConfig effector;  // kind rigid unless the spec asks for the flexible one
+  double tolerance_mm = 0;  // disc: the tool's radius minus the object's (plus a flexible rim's
+                            // deflection); box: the smaller half-side
+  double half_x_m = 0, half_y_m = 0;  // box: the tool centre's room across and along the belt
+  double lunge_y_m = 0.1;   // where the touchdown should come
 };
+// Whether a touchdown error (tool centre minus object centre, horizontal) succeeds for the task.
+bool task_succeeds(const CatchScenario& scenario, const Vec3& error);
 CatchScenario catch_scenario(const CellConfig& cell, const CatchTrialSpec& spec);
 
 struct CatchTrialResult {
@@ -121,6 +134,10 @@ struct CatchTrialResult {
   // and how far the belt's speed variation moved the object away from the straight prediction
   double estimate_error_mm = 0, velocity_error_mm = 0, belt_variation_mm = 0;
   double impact_in_ms = 0;                                // Δi of the last plan
+  double plan_age_ms = 0;  // the last plan's time since the capture of the newest measurement it had
+  double error_x_mm = 0, error_y_mm = 0;  // the touchdown error's parts: across and along the belt
+  double deflection_mm = 0;               // a flexible tool's sway at the touchdown
+  std::string task;
   double impact_sigma_mm = 0;                             // the track's horizontal uncertainty carried to that impact
   long lunges_deferred = 0;                               // estimates too uncertain to lunge on
   std::vector<double> processing_lag_ms, pickup_wait_ms;  // Δl, Δk of fused measurements

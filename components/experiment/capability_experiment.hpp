@@ -1,0 +1,39 @@
+#pragma once
+// `manyeyes experiment capability`: the capability model (capability.hpp, docs/capability.md)
+// against the simulated cell. Per task (catch, scoop, trap) a calibration set on the nominal belt
+// measures what the model does not derive (the detections' error with the arm away, the pickup
+// wait, the stretch the tool hides the object, the residual error); then validation sets over
+// the three motion kinds, both end effectors, Δq and Δf choices each compare the model's predicted
+// success rate with the observed one and its 95 % interval. Fields: docs/capability.md.
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "catch_experiment.hpp"
+
+namespace manyeyes {
+
+struct CapabilityExperimentOptions {
+  int runs = 60;              // per validation set
+  int calibration_runs = 30;  // per task's calibration set
+  unsigned seed = 1;
+  int jobs = 2;
+  std::string plot_dir;           // the capability maps (SVG); empty: none
+  std::vector<std::string> only;  // run only these validation sets (empty: all)
+};
+
+// The validation sets' names, in order (the `--sets` choices).
+std::vector<std::string> capability_set_names();
+
+nlohmann::json run_capability_experiment(const CellConfig& cell, const dds::ContractSet& contracts,
+                                         const CapabilityExperimentOptions& options, const CatchTrialRunner& trial,
+                                         std::ostream& progress);
+
+void print_capability_experiment(const nlohmann::json& result, std::ostream& out);
+
+// Wilson's 95 % interval of a success rate, in %.
+std::pair<double, double> wilson_interval_pct(int successes, int runs);
+
+}  // namespace manyeyes
