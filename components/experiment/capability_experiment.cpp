@@ -401,13 +401,20 @@ void calibrate(const std::vector<SetRun>& runs, const CellConfig& cell, const Tr
   }
 }
 
-// The capability map of a task: the predicted success over belt speed and the controller's Δf
-// (the commander planning with the same Δf), rigid tool, with the task's belt sets on it.
+// The capability map of a task: the predicted success over the mean speed and the controller's
+// Δf (the commander planning with the same Δf) for a fan-blown object of the task's map
+// strength, rigid tool, nominal Δq, with the sets of those conditions on it (a belt alone is
+// predicted at 100 % wherever the lunge comes down at all: the map would show only its edge).
+double map_fan_sigma_mm_s(const std::string& task) { return task == "catch" ? 20 : 40; }
+
 void write_map(const std::string& path, const std::string& task, const CellConfig& cell, const TrialTiming& nominal,
                const Calibration& cal, const nlohmann::json& sets) {
+  const double fan = map_fan_sigma_mm_s(task);
   HeatMap map;
-  map.title = task + ": predicted success (belt, rigid tool) over speed and Δf";
-  map.x_label = "belt speed (mm/s)";
+  std::ostringstream title;
+  title << task << ": predicted success, fan-blown object (σ " << fan << " mm/s, τ 0.5 s), rigid tool";
+  map.title = title.str();
+  map.x_label = "mean speed along the belt (mm/s)";
   map.y_label = "motion lag Δf (ms)";
   map.xs = {60, 100, 140, 180, 220, 260, 300};
   map.ys = {80, 130, 180, 230, 280, 330};
@@ -416,6 +423,8 @@ void write_map(const std::string& path, const std::string& task, const CellConfi
     for (double v : map.xs) {
       SetSpec s;
       s.task = task;
+      s.motion = "fan";
+      s.fan_sigma_mm_s = fan;
       s.speed_mm_s = v;
       s.df_ms = df;
       row.push_back(100.0 * model_for(s, cell, nominal, cal, true).prediction.probability);
@@ -423,14 +432,15 @@ void write_map(const std::string& path, const std::string& task, const CellConfi
     map.value.push_back(row);
   }
   for (const auto& s : sets) {
-    if (s["task"] != task || s["motion"] != "belt" || s["effector"] != "rigid" || s["plan_df_ms"] != s["df_ms"] ||
+    if (s["task"] != task || s["motion"] != "fan" || s["fan_sigma_mm_s"].get<double>() != fan ||
+        s["fan_tau_s"].get<double>() != 0.5 || s["effector"] != "rigid" || s["plan_df_ms"] != s["df_ms"] ||
         s["dq_ms"].get<double>() != ns_to_ms(nominal.tracking_period))
       continue;
-    const double df = s["df_ms"].get<double>();
     std::ostringstream label;
     label << s["name"].get<std::string>() << ": observed " << std::fixed << std::setprecision(0)
           << s["observed_pct"].get<double>() << " %, predicted " << s["predicted_pct"].get<double>() << " %";
-    map.observed.push_back({s["speed_mm_s"].get<double>(), df, s["observed_pct"].get<double>(), label.str()});
+    map.observed.push_back(
+        {s["speed_mm_s"].get<double>(), s["df_ms"].get<double>(), s["observed_pct"].get<double>(), label.str()});
   }
   write_heat_map(path, map);
 }

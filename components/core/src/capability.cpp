@@ -283,9 +283,18 @@ CapabilityPrediction predict_capability(const CapabilityInputs& in) {
   }
   const AxisError across = prediction_error(in.across, in.prediction);
   const AxisError along = prediction_error(in.along, in.prediction);
+  // The goal is for h1 + h2 after the measurement, the touchdown H after it: the object's mean
+  // motion over the difference is the lunge's own (the geometry term, with the tool's offset from
+  // the goal); what the estimate adds is the prediction term's mean, its error at the goal's time.
+  PredictionSetup at_goal = in.prediction;
+  at_goal.truth_ahead_s = at_goal.filter_ahead_s + at_goal.linear_ahead_s;
+  const double across_bias = prediction_error(in.across, at_goal).mean_m;
+  const double along_bias = prediction_error(in.along, at_goal).mean_m;
   out.terms.push_back(
-      {"prediction", {across.mean_m, along.mean_m}, {std::sqrt(across.variance_m2), std::sqrt(along.variance_m2)}});
-  out.terms.push_back({"touchdown geometry", {in.nominal.error.x(), in.nominal.error.y()}, {0, 0}});
+      {"prediction", {across_bias, along_bias}, {std::sqrt(across.variance_m2), std::sqrt(along.variance_m2)}});
+  out.terms.push_back({"touchdown geometry",
+                       {in.nominal.error.x() + across.mean_m - across_bias, in.nominal.error.y() + along.mean_m - along_bias},
+                       {0, 0}});
   // Δf uniform over S: the object moves v δ while the tool is early or late
   const double s12 = in.df_spread_s / std::sqrt(12.0);
   double across_rand = 0;
