@@ -119,7 +119,7 @@ Verb add_experiment(CLI::App& app, Common& common) {
   struct Options {
     CatchExperimentOptions catch_opt;
     std::string lags = "seed";
-    CLI::Option *jobs = nullptr, *lags_opt = nullptr, *sweep_runs = nullptr;
+    CLI::Option *jobs = nullptr, *lags_opt = nullptr, *sweep_runs = nullptr, *ablation_runs = nullptr;
   };
   auto o = std::make_shared<Options>();
   auto& catch_opt = o->catch_opt;
@@ -156,6 +156,12 @@ Verb add_experiment(CLI::App& app, Common& common) {
       ->check(CLI::IsMember({"constant_velocity", "constant_acceleration"}));
   catch_exp->add_flag("--sweeps", catch_opt.sweeps,
                       "also sweep object speed (to the 3.6 limit), Δq, Δf and camera count, seed's lags and ours");
+  catch_exp->add_flag("--ablations", catch_opt.ablations,
+                      "also the ablations (plan with Δf = 0, Δl = 0, Δf 30 ms off; seed-like belts) beside the "
+                      "capability model's predictions (docs/capability.md)");
+  o->ablation_runs = catch_exp->add_option("--ablation-runs", catch_opt.ablation_runs, "runs per ablation point")
+                         ->check(CLI::Range(5, 1000))
+                         ->capture_default_str();
   o->sweep_runs = catch_exp->add_option("--sweep-runs", catch_opt.sweep_runs, "runs per sweep point (with --sweeps)")
                       ->check(CLI::Range(1, 1000))
                       ->capture_default_str();
@@ -193,6 +199,12 @@ Verb add_experiment(CLI::App& app, Common& common) {
               throw InputError(
                   "--lags", "value", o->lags,
                   "not with --realtime: a live cell's lags are the pipeline's own, measured from the stamps");
+            if (!opt.ablations && o->ablation_runs->count() > 0)
+              throw InputError("--ablation-runs", "value", std::to_string(opt.ablation_runs),
+                               "only with --ablations: without them there is no ablation to run");
+            if (opt.realtime && opt.ablations)
+              throw InputError("--ablations", "flag", "set",
+                               "not with --realtime: the ablations and their model run on the simulated clock");
             if (opt.realtime && opt.sweeps)
               throw InputError("--sweeps", "flag", "set",
                                "not with --realtime: the sweeps run on the simulated clock (260 live runs would take "

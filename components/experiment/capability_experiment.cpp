@@ -30,6 +30,9 @@ struct SetSpec {
   double plan_df_ms = -1;  // the commander's (< 0: the controller's)
   double dq_ms = -1;       // Δq (< 0: the contract's)
   std::string tracker_model;  // empty: the config's
+  bool plan_without_sensing_lag = false;  // ablation: no (3.1) over Δl + Δk
+  double speed_lo_mm_s = 0, speed_hi_mm_s = 0;  // > 0: each run's mean speed drawn from this range
+  double stdev_lo_mm_s = 1, stdev_hi_mm_s = 4;  // each run's belt speed variation drawn from this range
 };
 
 // The validation sets: each task over the motion kinds, both end effectors, and Δq and Δf choices;
@@ -115,6 +118,7 @@ CatchTrialSpec trial_spec(const SetSpec& s, const TrialTiming& nominal, const Ce
   CatchTrialSpec t;
   t.timing = set_timing(s, nominal);
   t.speed_m_s = s.speed_mm_s / 1e3;
+  t.plan_without_sensing_lag = s.plan_without_sensing_lag;
   t.seed = seed;
   t.task = s.task;
   t.motion = s.motion;
@@ -125,7 +129,9 @@ CatchTrialSpec trial_spec(const SetSpec& s, const TrialTiming& nominal, const Ce
   t.tracker_model = s.tracker_model.empty() ? cell.tracker.model : s.tracker_model;
   // the seed's belt: its speed varies by 1-4 mm/s (standard deviation) from run to run
   std::mt19937 belt(seed * 7919u + static_cast<unsigned>(set_index) * 104729u + 3u);
-  t.speed_stdev_m_s = std::uniform_real_distribution<double>(0.001, 0.004)(belt);
+  t.speed_stdev_m_s = std::uniform_real_distribution<double>(s.stdev_lo_mm_s / 1e3, s.stdev_hi_mm_s / 1e3)(belt);
+  if (s.speed_lo_mm_s > 0)
+    t.speed_m_s = std::uniform_real_distribution<double>(s.speed_lo_mm_s / 1e3, s.speed_hi_mm_s / 1e3)(belt);
   return t;
 }
 
@@ -214,6 +220,7 @@ Model model_for(const SetSpec& s, const CellConfig& cell, const TrialTiming& nom
   p.filter_ahead_s = ns_to_s(tm.our_processing_lag) + cal.pickup_wait_s + (blind != cal.blind_s.end() ? blind->second : 0);
   p.linear_ahead_s = in.nominal.impact_in_s;
   p.truth_ahead_s = p.filter_ahead_s + (in.nominal.touchdown_s - in.nominal.plan_s);
+  if (s.plan_without_sensing_lag) p.filter_ahead_s = 0;  // the estimate taken as the present
   in.df_spread_s = cell.robot.motion_lag_spread_ms < 0 ? ns_to_s(tm.controller_cycle) : cell.robot.motion_lag_spread_ms / 1e3;
   in.dc_s = ns_to_s(tm.control_period);
   in.d_max_m = cell.robot.alter_max_step_m;
@@ -446,6 +453,77 @@ void write_map(const std::string& path, const std::string& task, const CellConfi
 }
 
 }  // namespace
+
+nlohmann::json run_catch_ablations(const CellConfig& cell, const dds::ContractSet& contracts, int runs, unsigned seed,
+                                   int jobs, const CatchTrialRunner& trial, std::ostream& progress) {
+  const TrialTiming nominal = nominal_timing(contracts, cell, LagModel::kOurs);
+  const double df = ns_to_ms(nominal.motion_lag);
+  std::vector<SetRun> sets;
+  for (double speed : kCalibrationSpeeds) sets.push_back({calibration_set("catch", speed), true, {}});
+  auto ablation = [&](const char* name) -> SetSpec& {
+    SetSpec s;
+    s.name = name;
+    s.task = "catch";
+    sets.push_back({s, false, {}});
+    return sets.back().set;
+  };
+  ablation("nominal");
+  ablation("plan_df_0").plan_df_ms = 0;
+  ablation("plan_dl_0").plan_without_sensing_lag = true;
+  ablation("plan_df_30_long").plan_df_ms = df + 30;
+  ablation("plan_df_30_short").plan_df_ms = df - 30;
+  {
+    // the seed's Table 3.2 row at 135 mm/s: run means 129.8-146.7 mm/s, stdevs 1.7-3.2 mm/s
+    SetSpec& s = ablation("seed_belt");
+    s.speed_mm_s = 0.5 * (129.8 + 146.7);
+    s.speed_lo_mm_s = 129.8;
+    s.speed_hi_mm_s = 146.7;
+    s.stdev_lo_mm_s = 1.7;
+    s.stdev_hi_mm_s = 3.2;
+  }
+  std::vector<CatchTrialSpec> specs;
+  std::vector<std::string> names;
+  std::vector<std::size_t> owner;
+  for (std::size_t i = 0; i < sets.size(); ++i) {
+    const int n = sets[i].calibration ? 30 : runs;
+    for (int k = 0; k < n; ++k) {
+      specs.push_back(trial_spec(sets[i].set, nominal, cell, seed + static_cast<unsigned>(k) + 1000u * i, i));
+      names.push_back("ablation_" + sets[i].set.name + "_run" + std::to_string(k + 1));
+      owner.push_back(i);
+    }
+  }
+  auto results = run_trials(specs, names, jobs, trial, [&](std::size_t j, const CatchTrialResult& r, std::size_t done) {
+    if (done % 20 == 0 || done == specs.size())
+      progress << "[ablations " << done << "/" << specs.size() << "] " << names[j] << ": " << r.outcome << "\n"
+               << std::flush;
+  });
+  for (std::size_t j = 0; j < results.size(); ++j) sets[owner[j]].results.push_back(std::move(results[j]));
+  nlohmann::json out;
+  Calibration cal;
+  calibrate(sets, cell, nominal, cal, out["calibration"]);
+  out["points"] = nlohmann::json::array();
+  for (const auto& r : sets) {
+    if (r.calibration) continue;
+    nlohmann::json j = set_json(r, model_for(r.set, cell, nominal, cal, true), nominal);
+    j["plan_without_sensing_lag"] = r.set.plan_without_sensing_lag;
+    out["points"].push_back(j);
+  }
+  return out;
+}
+
+void print_catch_ablations(const nlohmann::json& a, std::ostream& out) {
+  out << std::fixed << std::setprecision(1)
+      << "\nAblations (catch, our lags, 135 mm/s; the capability model's prediction beside each, docs/capability.md)\n"
+      << "  point              runs  predicted  observed (95 % interval)   error along, predicted / observed (mm)\n";
+  for (const auto& p : a["points"])
+    out << "  " << std::left << std::setw(18) << p["name"].get<std::string>() << std::right << std::setw(5)
+        << p["runs"].get<int>() << std::setw(9) << p["predicted_pct"].get<double>() << " %" << std::setw(8)
+        << p["observed_pct"].get<double>() << " % (" << std::setw(5) << p["observed_ci95_pct"][0].get<double>() << "-"
+        << std::setw(5) << p["observed_ci95_pct"][1].get<double>() << ")     " << std::setw(6)
+        << p["predicted_error_mm"]["mean"][1].get<double>() << " / " << p["observed_error_mm"]["mean"][1].get<double>()
+        << "  (" << p["dominant"].get<std::string>() << ")\n";
+  out << std::defaultfloat;
+}
 
 std::pair<double, double> wilson_interval_pct(int k, int n) {
   if (n <= 0) return {0, 100};

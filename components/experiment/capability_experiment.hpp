@@ -33,6 +33,14 @@ nlohmann::json run_capability_experiment(const CellConfig& cell, const dds::Cont
 
 void print_capability_experiment(const nlohmann::json& result, std::ostream& out);
 
+// The ablations of `experiment catch --ablations` (docs/experiments.md): the catch at 135 mm/s
+// planned with Δf = 0, with Δl = 0 (no eq. 3.1), with a Δf 30 ms long and short of the
+// controller's, and on belts drawn like the seed's; `runs` each, beside the model's predictions
+// (its catch calibration runs with them).
+nlohmann::json run_catch_ablations(const CellConfig& cell, const dds::ContractSet& contracts, int runs, unsigned seed,
+                                   int jobs, const CatchTrialRunner& trial, std::ostream& progress);
+void print_catch_ablations(const nlohmann::json& ablations, std::ostream& out);
+
 // Wilson's 95 % interval of a success rate, in %.
 std::pair<double, double> wilson_interval_pct(int successes, int runs);
 

@@ -1,5 +1,7 @@
 #include "catch_experiment.hpp"
 
+#include "capability_experiment.hpp"
+
 #include "manyeyes/dds/robot_limits.hpp"
 
 #include <algorithm>
@@ -188,7 +190,7 @@ std::vector<Job> experiment_jobs(std::vector<Point>& points, const CatchExperime
       // the belt of run k of point i: the same with any --runs, so a shorter experiment repeats
       // the first runs of a longer one exactly
       std::mt19937 belt(s.seed * 7919u + static_cast<unsigned>(i) * 104729u);
-      s.speed_stdev_m_s = std::uniform_real_distribution<double>(0.001, 0.004)(belt);  // the seed's 1-4 mm/s
+      s.speed_stdev_m_s = std::uniform_real_distribution<double>(0.0005, 0.0038)(belt);  // the seed's 0.5-3.8 mm/s
       if (points[i].sweep == "table")  // "about 90 mm/s": its runs' means spread ±5 %
         s.speed_m_s *= 1.0 + std::uniform_real_distribution<double>(-0.05, 0.05)(belt);
       jobs.push_back({i, k, s});
@@ -386,6 +388,8 @@ nlohmann::json run_catch_experiment(const CellConfig& cell, int all_cameras, con
   result["wall_s"] = wall;
   result["simulated_s"] = simulated_s;
   result["faster_than_real_time"] = simulated_s / wall;
+  if (o.ablations)  // after the table's figures: its speed is the table's and the sweeps' alone
+    result["ablations"] = run_catch_ablations(cell, contracts, o.ablation_runs, o.seed, o.jobs, trial, progress);
 
   write_plots(result, sweeps, o);
   return result;
@@ -431,6 +435,7 @@ void print_catch_experiment(const nlohmann::json& r, std::ostream& out) {
       << (r["clock"] == "simulated" ? "simulated" : "of live cell") << " in " << r["wall_s"].get<double>() << " s ("
       << std::setprecision(2) << r["faster_than_real_time"].get<double>() << "x real time)\n"
       << std::defaultfloat;
+  if (r.contains("ablations")) print_catch_ablations(r["ablations"], out);
   if (r.contains("plots"))
     for (const auto& [k, v] : r["plots"].items()) out << "plot: " << v.get<std::string>() << "\n";
 }

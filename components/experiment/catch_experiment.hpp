@@ -27,6 +27,8 @@ struct CatchExperimentOptions {
   std::string tracker_model;  // constant_velocity or constant_acceleration (empty: the config's)
   std::string plot_dir;       // where the SVG plots go (empty: none)
   bool realtime = false;      // the runs are live cells over DDS (live_trial.hpp), one at a time
+  bool ablations = false;     // also the ablations with the capability model's predictions
+  int ablation_runs = 30;     // per ablation point
 };
 
 // Runs one trial: the simulated clock's run_catch_trial or a live cell's run_live_catch_trial.

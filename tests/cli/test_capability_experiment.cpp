@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <set>
 
 #include "support/cli.hpp"
@@ -48,4 +49,39 @@ TEST(Cli, TheCapabilityExperimentHoldsTheModelToItsSets) {
   for (const char* task : {"catch", "scoop", "trap"})
     EXPECT_EQ(read(j["maps"][task].get<std::string>()).rfind("<svg", 0), 0u) << task;
   EXPECT_NE(r.out.find("sets agree with the model"), std::string::npos) << r.out;
+}
+
+// The ablations of the catch: planning with Δf = 0 or Δl = 0 loses every catch, a Δf 30 ms off
+// costs a few millimetres, and the model predicts each beside the observation.
+TEST(Cli, TheCatchAblationsStandBesideTheirPredictions) {
+  const auto out = tmp("experiment_ablations");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const auto r = run_cli("experiment catch --runs 1 --ablations --ablation-runs 20" + common(151) + " --out " + out +
+                             " --json " + out + "/c.json",
+                         "experiment_ablations");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("Ablations"), std::string::npos) << r.out;
+  const auto j = load_json(out + "/c.json");
+  ASSERT_TRUE(j.contains("ablations")) << j.dump().substr(0, 500);
+  std::map<std::string, nlohmann::json> points;
+  for (const auto& p : j["ablations"]["points"]) points[p["name"].get<std::string>()] = p;
+  for (const char* name :
+       {"nominal", "plan_df_0", "plan_dl_0", "plan_df_30_long", "plan_df_30_short", "seed_belt"}) {
+    SCOPED_TRACE(name);
+    ASSERT_TRUE(points.count(name));
+    const auto& p = points[name];
+    EXPECT_EQ(p["runs"].get<int>(), 20);
+    EXPECT_TRUE(p["agrees"].get<bool>()) << "predicted " << p["predicted_pct"] << ", observed " << p["observed_pct"];
+  }
+  EXPECT_DOUBLE_EQ(points["nominal"]["observed_pct"].get<double>(), 100.0);
+  EXPECT_DOUBLE_EQ(points["plan_df_0"]["observed_pct"].get<double>(), 0.0) << "the bowl lands v Δf behind";
+  EXPECT_DOUBLE_EQ(points["plan_dl_0"]["observed_pct"].get<double>(), 0.0) << "the bowl lands v (Δl + Δk) behind";
+  // the bias along the belt is v times the timing error, in sign and size
+  EXPECT_LT(points["plan_df_0"]["observed_error_mm"]["mean"][1].get<double>(), -10.0);
+  EXPECT_GT(points["plan_df_30_long"]["observed_error_mm"]["mean"][1].get<double>(),
+            points["nominal"]["observed_error_mm"]["mean"][1].get<double>() + 2.0);
+  for (const auto& d : points["seed_belt"]["runs_detail"]) {
+    EXPECT_LE(d["speed_stdev_mm_s"].get<double>(), 5.0) << "the seed's belts vary by 1.7-3.2 mm/s";
+  }
 }

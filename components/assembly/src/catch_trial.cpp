@@ -86,6 +86,7 @@ CatchScenario catch_scenario(const CellConfig& cell, const CatchTrialSpec& spec)
   if (!spec.lunge_steps.empty()) sc.commander.lunge_steps = spec.lunge_steps;
   sc.tracker = cell.tracker;
   if (!spec.tracker_model.empty()) sc.tracker.model = spec.tracker_model;
+  sc.tracker.predict_to_present = !spec.plan_without_sensing_lag;
   sc.task = cell.task(spec.task);
   sc.commander.hover_height_m = sc.task.hover_height_m;
   sc.commander.approach_offset = sc.task.approach_offset;

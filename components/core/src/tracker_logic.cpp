@@ -134,7 +134,7 @@ std::optional<TrackEstimate> TrackerLogic::tick(TimeNs now) {
   e.capture = last_capture_;
   e.received = last_received_;
   // eq. 3.1: predict over Δl + Δk (= now - capture of the state) to the present
-  kf_->predicted(ns_to_s(now - filter_time_), e.state, e.covariance);
+  kf_->predicted(config_.predict_to_present ? ns_to_s(now - filter_time_) : 0.0, e.state, e.covariance);
   e.extent = extent_;
   e.updates = updates_;
   e.valid = updates_ >= config_.min_updates;

@@ -122,6 +122,9 @@ struct TrackerConfig {
   // (here: the seed's 70 x 80 mm cylinder with 15 mm voxels).
   double target_max_width_m = 0.115;
   double target_max_height_m = 0.125;
+  // eq. 3.1: carry the estimate from its newest capture to the present (Δl + Δk). Not in the
+  // file: only the catch experiment's ablation turns it off (docs/experiments.md).
+  bool predict_to_present = true;
 };
 
 struct CommanderConfig {

@@ -97,6 +97,7 @@ struct CatchTrialSpec {
   double acceleration_m_s2 = 0;
   double fan_sigma_m_s = 0, fan_tau_s = 0.5;
   bool flexible = false;  // the cell's flexible_effector instead of the rigid mount
+  bool plan_without_sensing_lag = false;  // ablation: the tracker does not carry its estimate over Δl + Δk (3.1)
 };
 
 // A run's scene: the config's first object on a belt along +y at the run's speed, starting
