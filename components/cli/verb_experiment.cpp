@@ -182,7 +182,9 @@ Verb add_experiment(CLI::App& app, Common& common) {
       ->check(CLI::Range(5, 10000))
       ->capture_default_str();
   cap->add_option("--seed", capability_opt->seed, "the first run's seed")->capture_default_str();
-  cap->add_option("--jobs", capability_opt->jobs, "runs computed at once")->check(CLI::Range(1, 64))->capture_default_str();
+  cap->add_option("--jobs", capability_opt->jobs, "runs computed at once")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   cap->add_option("--sets", capability_opt->only, "run only these validation sets (default: all)")
       ->delimiter(',')
       ->check(CLI::IsMember(capability_set_names()));

@@ -26,11 +26,11 @@ struct SetSpec {
   double acceleration_m_s2 = 0;
   double fan_sigma_mm_s = 0, fan_tau_s = 0.5;
   bool flexible = false;
-  double df_ms = -1;       // the controller's Δf (< 0: the contract's)
-  double plan_df_ms = -1;  // the commander's (< 0: the controller's)
-  double dq_ms = -1;       // Δq (< 0: the contract's)
-  std::string tracker_model;  // empty: the config's
-  bool plan_without_sensing_lag = false;  // ablation: no (3.1) over Δl + Δk
+  double df_ms = -1;                            // the controller's Δf (< 0: the contract's)
+  double plan_df_ms = -1;                       // the commander's (< 0: the controller's)
+  double dq_ms = -1;                            // Δq (< 0: the contract's)
+  std::string tracker_model;                    // empty: the config's
+  bool plan_without_sensing_lag = false;        // ablation: no (3.1) over Δl + Δk
   double speed_lo_mm_s = 0, speed_hi_mm_s = 0;  // > 0: each run's mean speed drawn from this range
   double stdev_lo_mm_s = 1, stdev_hi_mm_s = 4;  // each run's belt speed variation drawn from this range
 };
@@ -213,15 +213,17 @@ Model model_for(const SetSpec& s, const CellConfig& cell, const TrialTiming& nom
   p.filter = sc.tracker;
   p.measurement_sigma_m = cal.measurement_sigma_m;
   p.measurement_period_s = ns_to_s(tm.frame_period);
-  p.updates = std::max(1, static_cast<int>(std::lround((in.nominal.plan_s - n.follow_from_s) /
-                                                       p.measurement_period_s)) +
-                              cell.tracker.min_updates);
+  p.updates =
+      std::max(1, static_cast<int>(std::lround((in.nominal.plan_s - n.follow_from_s) / p.measurement_period_s)) +
+                      cell.tracker.min_updates);
   const auto blind = cal.blind_s.find(s.task);
-  p.filter_ahead_s = ns_to_s(tm.our_processing_lag) + cal.pickup_wait_s + (blind != cal.blind_s.end() ? blind->second : 0);
+  p.filter_ahead_s =
+      ns_to_s(tm.our_processing_lag) + cal.pickup_wait_s + (blind != cal.blind_s.end() ? blind->second : 0);
   p.linear_ahead_s = in.nominal.impact_in_s;
   p.truth_ahead_s = p.filter_ahead_s + (in.nominal.touchdown_s - in.nominal.plan_s);
   if (s.plan_without_sensing_lag) p.filter_ahead_s = 0;  // the estimate taken as the present
-  in.df_spread_s = cell.robot.motion_lag_spread_ms < 0 ? ns_to_s(tm.controller_cycle) : cell.robot.motion_lag_spread_ms / 1e3;
+  in.df_spread_s =
+      cell.robot.motion_lag_spread_ms < 0 ? ns_to_s(tm.controller_cycle) : cell.robot.motion_lag_spread_ms / 1e3;
   in.dc_s = ns_to_s(tm.control_period);
   in.d_max_m = cell.robot.alter_max_step_m;
   in.max_impact_sigma_m = sc.commander.max_impact_sigma_m;
@@ -283,38 +285,39 @@ nlohmann::json set_json(const SetRun& r, const Model& m, const TrialTiming& nomi
                       {"supervisor_stops", res.supervisor_stops},
                       {"phase_at_end", res.phase_at_end}});
   }
-  nlohmann::json j = {
-      {"name", s.name},
-      {"task", s.task},
-      {"motion", s.motion},
-      {"speed_mm_s", s.speed_mm_s},
-      {"acceleration_m_s2", s.acceleration_m_s2},
-      {"fan_sigma_mm_s", s.fan_sigma_mm_s},
-      {"fan_tau_s", s.fan_tau_s},
-      {"effector", s.flexible ? "flexible" : "rigid"},
-      {"df_ms", s.df_ms >= 0 ? s.df_ms : ns_to_ms(nominal.motion_lag)},
-      {"plan_df_ms", s.plan_df_ms >= 0 ? s.plan_df_ms : s.df_ms >= 0 ? s.df_ms : ns_to_ms(nominal.motion_lag)},
-      {"dq_ms", s.dq_ms > 0 ? s.dq_ms : ns_to_ms(nominal.tracking_period)},
-      {"tracker_model", s.tracker_model.empty() ? m.inputs.prediction.filter.model : s.tracker_model},
-      {"runs", n},
-      {"successes", ok},
-      {"outcomes", outcomes},
-      {"observed_pct", observed},
-      {"observed_ci95_pct", {lo, hi}},
-      {"predicted_pct", predicted},
-      {"agrees", (predicted >= lo && predicted <= hi) || std::abs(predicted - observed) <= 5},
-      {"dominant", m.prediction.dominant},
-      {"terms", terms_json(m.prediction)},
-      {"predicted_error_mm",
-       {{"mean", {1e3 * m.prediction.mean_m[0], 1e3 * m.prediction.mean_m[1]}},
-        {"sigma", {1e3 * m.prediction.sigma_m[0], 1e3 * m.prediction.sigma_m[1]}}}},
-      {"observed_error_mm", {{"mean", {mx.mean, my.mean}}, {"sigma", {mx.stdev, my.stdev}}}},
-      {"region_mm", {1e3 * m.prediction.region_m[0], 1e3 * m.prediction.region_m[1]}},
-      {"horizon_ms", 1e3 * m.prediction.horizon_s},
-      {"impact_in_ms", 1e3 * m.inputs.nominal.impact_in_s},
-      {"speed_limit_mm_s", 1e3 * m.prediction.speed_limit_m_s},
-      {"peak_speed_mm_s", 1e3 * m.prediction.peak_speed_m_s},
-      {"runs_detail", detail}};
+  nlohmann::json j = {{"name", s.name},
+                      {"task", s.task},
+                      {"motion", s.motion},
+                      {"speed_mm_s", s.speed_mm_s},
+                      {"acceleration_m_s2", s.acceleration_m_s2},
+                      {"fan_sigma_mm_s", s.fan_sigma_mm_s},
+                      {"fan_tau_s", s.fan_tau_s},
+                      {"effector", s.flexible ? "flexible" : "rigid"},
+                      {"df_ms", s.df_ms >= 0 ? s.df_ms : ns_to_ms(nominal.motion_lag)},
+                      {"plan_df_ms", s.plan_df_ms >= 0 ? s.plan_df_ms
+                                     : s.df_ms >= 0    ? s.df_ms
+                                                       : ns_to_ms(nominal.motion_lag)},
+                      {"dq_ms", s.dq_ms > 0 ? s.dq_ms : ns_to_ms(nominal.tracking_period)},
+                      {"tracker_model", s.tracker_model.empty() ? m.inputs.prediction.filter.model : s.tracker_model},
+                      {"runs", n},
+                      {"successes", ok},
+                      {"outcomes", outcomes},
+                      {"observed_pct", observed},
+                      {"observed_ci95_pct", {lo, hi}},
+                      {"predicted_pct", predicted},
+                      {"agrees", (predicted >= lo && predicted <= hi) || std::abs(predicted - observed) <= 5},
+                      {"dominant", m.prediction.dominant},
+                      {"terms", terms_json(m.prediction)},
+                      {"predicted_error_mm",
+                       {{"mean", {1e3 * m.prediction.mean_m[0], 1e3 * m.prediction.mean_m[1]}},
+                        {"sigma", {1e3 * m.prediction.sigma_m[0], 1e3 * m.prediction.sigma_m[1]}}}},
+                      {"observed_error_mm", {{"mean", {mx.mean, my.mean}}, {"sigma", {mx.stdev, my.stdev}}}},
+                      {"region_mm", {1e3 * m.prediction.region_m[0], 1e3 * m.prediction.region_m[1]}},
+                      {"horizon_ms", 1e3 * m.prediction.horizon_s},
+                      {"impact_in_ms", 1e3 * m.inputs.nominal.impact_in_s},
+                      {"speed_limit_mm_s", 1e3 * m.prediction.speed_limit_m_s},
+                      {"peak_speed_mm_s", 1e3 * m.prediction.peak_speed_m_s},
+                      {"runs_detail", detail}};
   return j;
 }
 
@@ -387,24 +390,25 @@ void calibrate(const std::vector<SetRun>& runs, const CellConfig& cell, const Tr
     res.speed_mm_s = r.set.speed_mm_s;
     for (int i = 0; i < 2; ++i) {
       res.mean_m[i] = obs_mean[i] - m.prediction.mean_m[i];
-      res.sigma_m[i] = std::sqrt(
-          std::max(0.0, obs_sigma[i] * obs_sigma[i] - m.prediction.sigma_m[i] * m.prediction.sigma_m[i]));
+      res.sigma_m[i] =
+          std::sqrt(std::max(0.0, obs_sigma[i] * obs_sigma[i] - m.prediction.sigma_m[i] * m.prediction.sigma_m[i]));
     }
     cal.residual[r.set.task].push_back(res);
     int ok = 0;
     for (const auto& t : r.results) ok += t.caught;
-    out["sets"].push_back({{"task", r.set.task},
-                           {"speed_mm_s", r.set.speed_mm_s},
-                           {"runs", r.results.size()},
-                           {"successes", ok},
-                           {"blind_ms", 1e3 * cal.blind_s[r.set.task]},
-                           {"observed_error_mm", {{"mean", {1e3 * mx.mean, 1e3 * my.mean}},
-                                                  {"sigma", {1e3 * mx.stdev, 1e3 * my.stdev}}}},
-                           {"derived_error_mm",
-                            {{"mean", {1e3 * m.prediction.mean_m[0], 1e3 * m.prediction.mean_m[1]}},
-                             {"sigma", {1e3 * m.prediction.sigma_m[0], 1e3 * m.prediction.sigma_m[1]}}}},
-                           {"residual_mm", {{"mean", {1e3 * res.mean_m[0], 1e3 * res.mean_m[1]}},
-                                            {"sigma", {1e3 * res.sigma_m[0], 1e3 * res.sigma_m[1]}}}}});
+    out["sets"].push_back(
+        {{"task", r.set.task},
+         {"speed_mm_s", r.set.speed_mm_s},
+         {"runs", r.results.size()},
+         {"successes", ok},
+         {"blind_ms", 1e3 * cal.blind_s[r.set.task]},
+         {"observed_error_mm", {{"mean", {1e3 * mx.mean, 1e3 * my.mean}}, {"sigma", {1e3 * mx.stdev, 1e3 * my.stdev}}}},
+         {"derived_error_mm",
+          {{"mean", {1e3 * m.prediction.mean_m[0], 1e3 * m.prediction.mean_m[1]}},
+           {"sigma", {1e3 * m.prediction.sigma_m[0], 1e3 * m.prediction.sigma_m[1]}}}},
+         {"residual_mm",
+          {{"mean", {1e3 * res.mean_m[0], 1e3 * res.mean_m[1]}},
+           {"sigma", {1e3 * res.sigma_m[0], 1e3 * res.sigma_m[1]}}}}});
   }
 }
 
@@ -623,10 +627,11 @@ void print_capability_experiment(const nlohmann::json& r, std::ostream& out) {
     out << "  " << std::left << std::setw(30) << s["name"].get<std::string>() << std::right << std::setw(5)
         << s["runs"].get<int>() << std::setw(9) << s["predicted_pct"].get<double>() << " %" << std::setw(8)
         << s["observed_pct"].get<double>() << " % (" << std::setw(5) << s["observed_ci95_pct"][0].get<double>() << "-"
-        << std::setw(5) << s["observed_ci95_pct"][1].get<double>() << ")     " << (s["agrees"].get<bool>() ? "yes" : "NO ")
-        << "     " << s["dominant"].get<std::string>() << "\n";
+        << std::setw(5) << s["observed_ci95_pct"][1].get<double>() << ")     "
+        << (s["agrees"].get<bool>() ? "yes" : "NO ") << "     " << s["dominant"].get<std::string>() << "\n";
   }
-  out << "\n" << r["total_runs"].get<int>() << " runs in " << r["sets"].size() << " sets (and "
+  out << "\n"
+      << r["total_runs"].get<int>() << " runs in " << r["sets"].size() << " sets (and "
       << r["calibration_runs"].get<int>() << " calibration runs); " << r["sets_agreeing"].get<int>()
       << " sets agree with the model, " << r["sets_predicted_20_80"].get<int>()
       << " are predicted between 20 and 80 %; " << r["wall_s"].get<double>() << " s\n"

@@ -238,8 +238,8 @@ double run_jobs(std::vector<Point>& points, const std::vector<Job>& jobs, const 
 }  // namespace
 
 std::vector<CatchTrialResult> run_trials(const std::vector<CatchTrialSpec>& specs,
-                                         const std::vector<std::string>& names, int jobs,
-                                         const CatchTrialRunner& trial, const TrialDone& done) {
+                                         const std::vector<std::string>& names, int jobs, const CatchTrialRunner& trial,
+                                         const TrialDone& done) {
   std::vector<CatchTrialResult> results(specs.size());
   std::atomic<std::size_t> next{0};
   std::mutex out_mutex;

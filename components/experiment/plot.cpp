@@ -143,8 +143,8 @@ void write_heat_map(const std::string& path, const HeatMap& m) {
         << "\" text-anchor=\"middle\" fill=\"" << (v > 60 ? "#fff" : "#333") << "\">" << std::lround(v) << "</text>\n";
     }
   for (std::size_t c = 0; c < m.xs.size(); ++c)
-    s << "<text x=\"" << kLeft + (c + 0.5) * cw << "\" y=\"" << kTop + h + 16 << "\" text-anchor=\"middle\">"
-      << m.xs[c] << "</text>\n";
+    s << "<text x=\"" << kLeft + (c + 0.5) * cw << "\" y=\"" << kTop + h + 16 << "\" text-anchor=\"middle\">" << m.xs[c]
+      << "</text>\n";
   for (std::size_t r = 0; r < m.ys.size(); ++r)
     s << "<text x=\"" << kLeft - 6 << "\" y=\"" << kTop + h - (r + 0.5) * ch + 4 << "\" text-anchor=\"end\">" << m.ys[r]
       << "</text>\n";
@@ -166,8 +166,8 @@ void write_heat_map(const std::string& path, const HeatMap& m) {
   }
   const int lx = kWidth - kRight + 14;
   s << "<text x=\"" << lx << "\" y=\"" << kTop + 10 << "\">predicted success %</text>\n<circle cx=\"" << lx + 6
-    << "\" cy=\"" << kTop + 30 << "\" r=\"6\" fill=\"white\" stroke=\"#d62728\" stroke-width=\"2\"/><text x=\"" << lx + 18
-    << "\" y=\"" << kTop + 34 << "\">observed set</text>\n";
+    << "\" cy=\"" << kTop + 30 << "\" r=\"6\" fill=\"white\" stroke=\"#d62728\" stroke-width=\"2\"/><text x=\""
+    << lx + 18 << "\" y=\"" << kTop + 34 << "\">observed set</text>\n";
   s << "</svg>\n";
   save(path, s.str());
 }

@@ -66,8 +66,7 @@ TEST(Cli, TheCatchAblationsStandBesideTheirPredictions) {
   ASSERT_TRUE(j.contains("ablations")) << j.dump().substr(0, 500);
   std::map<std::string, nlohmann::json> points;
   for (const auto& p : j["ablations"]["points"]) points[p["name"].get<std::string>()] = p;
-  for (const char* name :
-       {"nominal", "plan_df_0", "plan_dl_0", "plan_df_30_long", "plan_df_30_short", "seed_belt"}) {
+  for (const char* name : {"nominal", "plan_df_0", "plan_dl_0", "plan_df_30_long", "plan_df_30_short", "seed_belt"}) {
     SCOPED_TRACE(name);
     ASSERT_TRUE(points.count(name));
     const auto& p = points[name];

@@ -195,7 +195,7 @@ TimeNs trial_supervisor_track_lease(const TrialTiming& tm) {
 
 LungeTiming trial_lunge(const CellConfig& cell, const TrialTiming& tm) {
   LungeTiming lunge;
-  lunge.dc_s = ns_to_s(tm.control_period);  // Δc
+  lunge.dc_s = ns_to_s(tm.control_period);                                                   // Δc
   lunge.df_s = ns_to_s(tm.planned_motion_lag >= 0 ? tm.planned_motion_lag : tm.motion_lag);  // Δf as planned
   lunge.d_max_m = cell.robot.alter_max_step_m;
   lunge.stop_t_acc_s = cell.robot.stop_t_acc_ms / 1e3;

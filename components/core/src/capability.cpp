@@ -292,9 +292,10 @@ CapabilityPrediction predict_capability(const CapabilityInputs& in) {
   const double along_bias = prediction_error(in.along, at_goal).mean_m;
   out.terms.push_back(
       {"prediction", {across_bias, along_bias}, {std::sqrt(across.variance_m2), std::sqrt(along.variance_m2)}});
-  out.terms.push_back({"touchdown geometry",
-                       {in.nominal.error.x() + across.mean_m - across_bias, in.nominal.error.y() + along.mean_m - along_bias},
-                       {0, 0}});
+  out.terms.push_back(
+      {"touchdown geometry",
+       {in.nominal.error.x() + across.mean_m - across_bias, in.nominal.error.y() + along.mean_m - along_bias},
+       {0, 0}});
   // Δf uniform over S: the object moves v δ while the tool is early or late
   const double s12 = in.df_spread_s / std::sqrt(12.0);
   double across_rand = 0;

@@ -183,8 +183,8 @@ void read_objects(const Reader& r, const YAML::Node& root, CellConfig& c) {
       const auto n = root["objects"][i];
       const std::string f = "objects[" + std::to_string(i) + "]";
       r.keys(n, f,
-             {"radius_m", "height_m", "start_m", "velocity_m_s", "brightness", "speed_stdev_m_s", "speed_seed", "motion",
-              "acceleration_m_s2", "fan_sigma_m_s", "fan_tau_s"});
+             {"radius_m", "height_m", "start_m", "velocity_m_s", "brightness", "speed_stdev_m_s", "speed_seed",
+              "motion", "acceleration_m_s2", "fan_sigma_m_s", "fan_tau_s"});
       ObjectSpec o;
       if (n["radius_m"]) o.radius_m = r.num(n["radius_m"], f + ".radius_m", 0.005, 0.5);
       if (n["height_m"]) o.height_m = r.num(n["height_m"], f + ".height_m", 0.005, 1.0);

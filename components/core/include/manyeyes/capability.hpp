@@ -88,17 +88,17 @@ struct NominalLungeSetup {
   LungeTiming lunge;          // as the commander plans (its Δf)
   TimeNs controller_cycle = 0, motion_lag = 0, tracking_period = 0;
   double table_z_m = 0;
-  ObjectSpec object;     // start, velocity, acceleration (its random parts are left out)
+  ObjectSpec object;           // start, velocity, acceleration (its random parts are left out)
   double follow_from_s = 0.3;  // when the track becomes valid after the belt starts
-  EffectorConfig effector;  // flexible: the tip's sway is replayed too
+  EffectorConfig effector;     // flexible: the tip's sway is replayed too
   double max_s = 12;
   double leave_y_m = 1e9;  // the object has left the cell once its far side passes this y
 };
 struct NominalLunge {
   bool touched_down = false;
-  std::string failure;       // why not: (3.6) broken, no touchdown within max_s
-  double plan_s = 0;         // the committing plan's time (from the belt's start)
-  double impact_in_s = 0;    // its Δi
+  std::string failure;     // why not: (3.6) broken, no touchdown within max_s
+  double plan_s = 0;       // the committing plan's time (from the belt's start)
+  double impact_in_s = 0;  // its Δi
   double touchdown_s = 0;
   Vec3 touchdown_object = Vec3::Zero();  // where the object is at the touchdown
   Vec3 error = Vec3::Zero();             // the tool's (tip's) centre minus the object's, horizontal
@@ -112,8 +112,8 @@ struct CapabilityInputs {
   double object_radius_m = 0.035;
   EffectorConfig effector;  // rigid or flexible
   AxisMotion across, along;
-  PredictionSetup prediction;   // filter_ahead / linear_ahead / truth_ahead from the nominal lunge
-  double df_spread_s = 0;       // S: the controller's Δf range
+  PredictionSetup prediction;  // filter_ahead / linear_ahead / truth_ahead from the nominal lunge
+  double df_spread_s = 0;      // S: the controller's Δf range
   NominalLunge nominal;
   std::array<double, 2> residual_mean_m{{0, 0}}, residual_sigma_m{{0, 0}};
   double dc_s = 0.004, d_max_m = 0.002;  // (3.6)
@@ -129,11 +129,11 @@ struct CapabilityPrediction {
   double probability = 0;
   std::array<double, 2> mean_m{{0, 0}}, sigma_m{{0, 0}};  // the total, per axis
   std::vector<CapabilityTerm> terms;
-  std::string dominant;           // the term that costs the most probability (or why none)
-  double speed_limit_m_s = 0;     // (3.6): d / Δc
-  double peak_speed_m_s = 0;      // the object's speed the lunge must match (mean + 3σ)
+  std::string dominant;                    // the term that costs the most probability (or why none)
+  double speed_limit_m_s = 0;              // (3.6): d / Δc
+  double peak_speed_m_s = 0;               // the object's speed the lunge must match (mean + 3σ)
   std::array<double, 2> region_m{{0, 0}};  // disc: radius, radius; box: half-sides (flexible rim included)
-  double horizon_s = 0;           // last capture to touchdown
+  double horizon_s = 0;                    // last capture to touchdown
   double filter_impact_sigma_m = 0;  // what the tracker claims for the impact (the lunge waits while above the limit)
 };
 

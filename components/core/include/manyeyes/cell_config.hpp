@@ -183,12 +183,12 @@ struct ProtectiveFieldConfig {
 //          cover_radius - r, and the touchdown before the exit.
 struct TaskConfig {
   std::string name;
-  std::string shape = "disc";         // disc or box
-  double radius_m = 0;                // disc: the tool's inner radius (catch: robot.geometry.tool_radius_m)
-  double width_m = 0, length_m = 0;   // box: the mouth across (x) and along (y) the belt
-  double hover_height_m = 0.30;       // the tool above the object's top while following
+  std::string shape = "disc";           // disc or box
+  double radius_m = 0;                  // disc: the tool's inner radius (catch: robot.geometry.tool_radius_m)
+  double width_m = 0, length_m = 0;     // box: the mouth across (x) and along (y) the belt
+  double hover_height_m = 0.30;         // the tool above the object's top while following
   Vec3 approach_offset = Vec3::Zero();  // the hover point's horizontal offset from the object
-  double exit_y_m = 1e9;              // trap: the touchdown must come before the object's centre passes this y
+  double exit_y_m = 1e9;                // trap: the touchdown must come before the object's centre passes this y
 };
 
 // The end effector's mount (flexible_tool.hpp): rigid, or a spring-mounted tool whose tip sways
@@ -214,7 +214,7 @@ struct CellConfig {
   CollageConfig collage;
   ProtectiveFieldConfig field;
   IntruderSpec intruder;
-  std::vector<TaskConfig> tasks;  // catch, scoop, trap (defaults from the robot's bowl)
+  std::vector<TaskConfig> tasks;     // catch, scoop, trap (defaults from the robot's bowl)
   EffectorConfig flexible_effector;  // the flexible mount's parameters (the rigid one has none)
   double demo_duration_s = 7.0;
   double table_height_m = 0.0;
