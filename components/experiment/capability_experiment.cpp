@@ -184,10 +184,7 @@ Model model_for(const SetSpec& s, const CellConfig& cell, const TrialTiming& nom
   NominalLungeSetup n;
   n.robot = cell.robot;
   n.commander = sc.commander;
-  n.lunge.dc_s = ns_to_s(tm.control_period);
-  n.lunge.df_s = ns_to_s(tm.planned_motion_lag >= 0 ? tm.planned_motion_lag : tm.motion_lag);
-  n.lunge.d_max_m = cell.robot.alter_max_step_m;
-  n.lunge.stop_t_acc_s = cell.robot.stop_t_acc_ms / 1e3;
+  n.lunge = trial_lunge(cell, tm);
   n.controller_cycle = tm.controller_cycle;
   n.motion_lag = tm.motion_lag;
   n.tracking_period = tm.tracking_period;
@@ -534,7 +531,8 @@ std::pair<double, double> wilson_interval_pct(int k, int n) {
   const double z = 1.959963984540054, p = static_cast<double>(k) / n, z2n = z * z / n;
   const double centre = (p + z2n / 2) / (1 + z2n);
   const double half = z * std::sqrt(p * (1 - p) / n + z2n / (4.0 * n)) / (1 + z2n);
-  return {100.0 * std::max(0.0, centre - half), 100.0 * std::min(1.0, centre + half)};
+  // exact at the ends (the formula's rounding would put the bound a hair inside the observed rate)
+  return {k == 0 ? 0.0 : 100.0 * std::max(0.0, centre - half), k == n ? 100.0 : 100.0 * std::min(1.0, centre + half)};
 }
 
 std::vector<std::string> capability_set_names() {

@@ -193,6 +193,8 @@ TimeNs trial_supervisor_track_lease(const TrialTiming& tm) {
                              static_cast<double>(tm.supervisor_tracking_period));
 }
 
+}  // namespace
+
 LungeTiming trial_lunge(const CellConfig& cell, const TrialTiming& tm) {
   LungeTiming lunge;
   lunge.dc_s = ns_to_s(tm.control_period);                                                   // Δc
@@ -201,6 +203,8 @@ LungeTiming trial_lunge(const CellConfig& cell, const TrialTiming& tm) {
   lunge.stop_t_acc_s = cell.robot.stop_t_acc_ms / 1e3;
   return lunge;
 }
+
+namespace {
 
 TrackerTiming trial_tracker(const TrialTiming& tm) {
   TrackerTiming t;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <memory>
 
 #include <Eigen/Dense>
@@ -26,31 +27,34 @@ double ou_integral_variance(const OuProcess& o, double h) {
 
 }  // namespace
 
-std::vector<std::vector<double>> filter_gains(const TrackerConfig& f, double period_s, int updates) {
+namespace {
+
+// The filter's state change per unit innovation on one axis at each update: its gain. `axis`
+// lists the state's entries of the first axis (position, velocity[, acceleration]).
+template <class Filter>
+std::vector<std::vector<double>> gains_of(Filter kf, const TrackerConfig& f, double period_s, int updates,
+                                          std::initializer_list<int> axis) {
   std::vector<std::vector<double>> gains;
-  // as the tracker starts a track: its first detection's position, velocity 0 (tracker_logic.cpp)
-  if (f.model == "constant_acceleration") {
-    ConstantAccelerationKalman kf(f.measurement_sigma_m, f.accel_sigma_m_s2, f.jerk_sigma_m_s3);
-    kf.initialise(Vec3::Zero(), f.measurement_sigma_m, 0.5);
-    for (int k = 0; k < updates; ++k) {
-      kf.predict(period_s);
-      const Vec9 before = kf.state();
-      kf.update(Vec3(before[0] + 1.0, before[1], before[2]));
-      const Vec9 after = kf.state();
-      gains.push_back({after[0] - before[0], after[3] - before[3], after[6] - before[6]});
-    }
-  } else {
-    ConstantVelocityKalman kf(f.measurement_sigma_m, f.accel_sigma_m_s2);
-    kf.initialise(Vec3::Zero(), f.measurement_sigma_m, 0.5);
-    for (int k = 0; k < updates; ++k) {
-      kf.predict(period_s);
-      const Vec6 before = kf.state();
-      kf.update(Vec3(before[0] + 1.0, before[1], before[2]));
-      const Vec6 after = kf.state();
-      gains.push_back({after[0] - before[0], after[3] - before[3]});
-    }
+  kf.initialise(Vec3::Zero(), f.measurement_sigma_m, 0.5);  // as the tracker starts a track
+  for (int k = 0; k < updates; ++k) {
+    kf.predict(period_s);
+    const auto before = kf.state();
+    kf.update(Vec3(before[0] + 1.0, before[1], before[2]));
+    const auto after = kf.state();
+    std::vector<double> g;
+    for (int i : axis) g.push_back(after[i] - before[i]);
+    gains.push_back(g);
   }
   return gains;
+}
+
+}  // namespace
+
+std::vector<std::vector<double>> filter_gains(const TrackerConfig& f, double period_s, int updates) {
+  if (f.model == "constant_acceleration")
+    return gains_of(ConstantAccelerationKalman(f.measurement_sigma_m, f.accel_sigma_m_s2, f.jerk_sigma_m_s3), f,
+                    period_s, updates, {0, 3, 6});
+  return gains_of(ConstantVelocityKalman(f.measurement_sigma_m, f.accel_sigma_m_s2), f, period_s, updates, {0, 3});
 }
 
 double filter_impact_sigma(const TrackerConfig& f, double period_s, int updates, double ahead_filter_s,

@@ -24,6 +24,7 @@
 
 #include "manyeyes/camera_model.hpp"
 #include "manyeyes/cell_config.hpp"
+#include "manyeyes/lunge.hpp"
 #include "manyeyes/occupancy_grid.hpp"
 #include "manyeyes/scene_renderer.hpp"
 #include "manyeyes/supervisor.hpp"
@@ -37,12 +38,12 @@ const char* to_string(LagModel m);
 
 // The timing terms of one run (nominal values come from the contracts; see catch_experiment).
 struct TrialTiming {
-  TimeNs frame_period = 0;      // Δs, camera_frame period
-  TimeNs tracking_period = 0;   // Δq, tracked_object period
-  TimeNs control_period = 0;    // Δc, alter_command period
-  TimeNs controller_cycle = 0;  // the trajectory cycle, joint_state period (16 ms)
-  TimeNs truth_period = 0;      // the world's, sim_truth period
-  TimeNs motion_lag = 0;        // Δf of the simulated controller (and the lunge's assumption)
+  TimeNs frame_period = 0;         // Δs, camera_frame period
+  TimeNs tracking_period = 0;      // Δq, tracked_object period
+  TimeNs control_period = 0;       // Δc, alter_command period
+  TimeNs controller_cycle = 0;     // the trajectory cycle, joint_state period (16 ms)
+  TimeNs truth_period = 0;         // the world's, sim_truth period
+  TimeNs motion_lag = 0;           // Δf of the simulated controller (and the lunge's assumption)
   TimeNs planned_motion_lag = -1;  // the Δf the commander plans with (< 0: motion_lag; an ablation sets another)
   TimeNs joint_state_deadline = 0;
   LagModel lags = LagModel::kSeed;
@@ -86,17 +87,17 @@ struct CatchTrialSpec {
   unsigned seed = 1;               // speed variation and sensor noise
   int cameras = 0;                 // the first this many cameras (0: all)
   TrialTiming timing;
-  std::string tracker_model;  // "constant_velocity" or "constant_acceleration" (empty: the config's)
-  std::string strategy;       // "predicted" or "measured" (empty: the config's)
-  std::string lunge_steps;    // "eq_3_5" or "smallest" (empty: the config's)
-  double max_s = 12.0;        // simulated time before the run is given up
-  double startup_s = 0;       // time the pipeline takes to start (a live cell's discovery), added
-                              // to the object's approach so the lunge still comes down in the cell
-  std::string task = "catch";  // the cell's task (TaskConfig): catch, scoop or trap
+  std::string tracker_model;    // "constant_velocity" or "constant_acceleration" (empty: the config's)
+  std::string strategy;         // "predicted" or "measured" (empty: the config's)
+  std::string lunge_steps;      // "eq_3_5" or "smallest" (empty: the config's)
+  double max_s = 12.0;          // simulated time before the run is given up
+  double startup_s = 0;         // time the pipeline takes to start (a live cell's discovery), added
+                                // to the object's approach so the lunge still comes down in the cell
+  std::string task = "catch";   // the cell's task (TaskConfig): catch, scoop or trap
   std::string motion = "belt";  // the object's motion (ObjectSpec): belt, accelerating or fan
   double acceleration_m_s2 = 0;
   double fan_sigma_m_s = 0, fan_tau_s = 0.5;
-  bool flexible = false;  // the cell's flexible_effector instead of the rigid mount
+  bool flexible = false;                  // the cell's flexible_effector instead of the rigid mount
   bool plan_without_sensing_lag = false;  // ablation: the tracker does not carry its estimate over Δl + Δk (3.1)
 };
 
@@ -109,12 +110,15 @@ struct CatchScenario {
   CommanderConfig commander;
   TrackerConfig tracker;
   TaskConfig task;
-  EffectorConfig effector;  // kind rigid unless the spec asks for the flexible one
-  double tolerance_mm = 0;  // disc: the tool's radius minus the object's (plus a flexible rim's
-                            // deflection); box: the smaller half-side
+  EffectorConfig effector;            // kind rigid unless the spec asks for the flexible one
+  double tolerance_mm = 0;            // disc: the tool's radius minus the object's (plus a flexible rim's
+                                      // deflection); box: the smaller half-side
   double half_x_m = 0, half_y_m = 0;  // box: the tool centre's room across and along the belt
-  double lunge_y_m = 0.1;   // where the touchdown should come
+  double lunge_y_m = 0.1;             // where the touchdown should come
 };
+// What a trial's commander plans its lunge with: Δc, the planned Δf, d, the stop blend.
+LungeTiming trial_lunge(const CellConfig& cell, const TrialTiming& timing);
+
 // Whether a touchdown error (tool centre minus object centre, horizontal) succeeds for the task.
 bool task_succeeds(const CatchScenario& scenario, const Vec3& error);
 CatchScenario catch_scenario(const CellConfig& cell, const CatchTrialSpec& spec);
@@ -134,8 +138,8 @@ struct CatchTrialResult {
   // object's present position, the error its velocity estimate makes over the impact time Δi,
   // and how far the belt's speed variation moved the object away from the straight prediction
   double estimate_error_mm = 0, velocity_error_mm = 0, belt_variation_mm = 0;
-  double impact_in_ms = 0;                                // Δi of the last plan
-  double plan_age_ms = 0;  // the last plan's time since the capture of the newest measurement it had
+  double impact_in_ms = 0;                // Δi of the last plan
+  double plan_age_ms = 0;                 // the last plan's time since the capture of the newest measurement it had
   double error_x_mm = 0, error_y_mm = 0;  // the touchdown error's parts: across and along the belt
   double deflection_mm = 0;               // a flexible tool's sway at the touchdown
   std::string task;
