@@ -178,7 +178,8 @@ Verb add_experiment(CLI::App& app, Common& common) {
   cap->add_option("--runs", capability_opt->runs, "runs per validation set")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
-  cap->add_option("--calibration-runs", capability_opt->calibration_runs, "runs per task's calibration set")
+  cap->add_option("--calibration-runs", capability_opt->calibration_runs,
+                  "runs per task and belt speed (135, 185 mm/s) in the calibration sets")
       ->check(CLI::Range(5, 10000))
       ->capture_default_str();
   cap->add_option("--seed", capability_opt->seed, "the first run's seed")->capture_default_str();

@@ -17,7 +17,7 @@ namespace manyeyes {
 
 struct CapabilityExperimentOptions {
   int runs = 60;              // per validation set
-  int calibration_runs = 30;  // per task's calibration set
+  int calibration_runs = 30;  // per task and calibration speed
   unsigned seed = 1;
   int jobs = 2;
   std::string plot_dir;           // the capability maps (SVG); empty: none
