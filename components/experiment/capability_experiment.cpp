@@ -453,6 +453,32 @@ void write_map(const std::string& path, const std::string& task, const CellConfi
   write_heat_map(path, map);
 }
 
+// Runs every set's runs (`calibration_runs` for a calibration set, `runs` for the others; run k
+// of set i seeded seed + k + 1000 i), `jobs` at a time, into the sets; the number of runs.
+std::size_t run_sets(std::vector<SetRun>& sets, int runs, int calibration_runs, unsigned seed, int jobs,
+                     const TrialTiming& nominal, const CellConfig& cell, const CatchTrialRunner& trial,
+                     const std::string& label, std::ostream& progress) {
+  std::vector<CatchTrialSpec> specs;
+  std::vector<std::string> names;
+  std::vector<std::size_t> owner;
+  for (std::size_t i = 0; i < sets.size(); ++i) {
+    const int n = sets[i].calibration ? calibration_runs : runs;
+    for (int k = 0; k < n; ++k) {
+      specs.push_back(trial_spec(sets[i].set, nominal, cell, seed + static_cast<unsigned>(k) + 1000u * i, i));
+      names.push_back(label + sets[i].set.name + "_run" + std::to_string(k + 1));
+      owner.push_back(i);
+    }
+  }
+  std::vector<CatchTrialResult> results =
+      run_trials(specs, names, jobs, trial, [&](std::size_t j, const CatchTrialResult& r, std::size_t finished) {
+        if (finished % 20 == 0 || finished == specs.size())
+          progress << "[" << label << finished << "/" << specs.size() << "] " << names[j] << ": " << r.outcome << "\n"
+                   << std::flush;
+      });
+  for (std::size_t j = 0; j < results.size(); ++j) sets[owner[j]].results.push_back(std::move(results[j]));
+  return specs.size();
+}
+
 }  // namespace
 
 nlohmann::json run_catch_ablations(const CellConfig& cell, const dds::ContractSet& contracts, int runs, unsigned seed,
@@ -482,23 +508,7 @@ nlohmann::json run_catch_ablations(const CellConfig& cell, const dds::ContractSe
     s.stdev_lo_mm_s = 1.7;
     s.stdev_hi_mm_s = 3.2;
   }
-  std::vector<CatchTrialSpec> specs;
-  std::vector<std::string> names;
-  std::vector<std::size_t> owner;
-  for (std::size_t i = 0; i < sets.size(); ++i) {
-    const int n = sets[i].calibration ? 30 : runs;
-    for (int k = 0; k < n; ++k) {
-      specs.push_back(trial_spec(sets[i].set, nominal, cell, seed + static_cast<unsigned>(k) + 1000u * i, i));
-      names.push_back("ablation_" + sets[i].set.name + "_run" + std::to_string(k + 1));
-      owner.push_back(i);
-    }
-  }
-  auto results = run_trials(specs, names, jobs, trial, [&](std::size_t j, const CatchTrialResult& r, std::size_t done) {
-    if (done % 20 == 0 || done == specs.size())
-      progress << "[ablations " << done << "/" << specs.size() << "] " << names[j] << ": " << r.outcome << "\n"
-               << std::flush;
-  });
-  for (std::size_t j = 0; j < results.size(); ++j) sets[owner[j]].results.push_back(std::move(results[j]));
+  run_sets(sets, runs, 30, seed, jobs, nominal, cell, trial, "ablation_", progress);
   nlohmann::json out;
   Calibration cal;
   calibrate(sets, cell, nominal, cal, out["calibration"]);
@@ -553,24 +563,8 @@ nlohmann::json run_capability_experiment(const CellConfig& cell, const dds::Cont
     if (!o.only.empty() && std::find(o.only.begin(), o.only.end(), s.name) == o.only.end()) continue;
     runs.push_back({s, false, {}});
   }
-  std::vector<CatchTrialSpec> specs;
-  std::vector<std::string> names;
-  std::vector<std::size_t> owner;
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    const int n = runs[i].calibration ? o.calibration_runs : o.runs;
-    for (int k = 0; k < n; ++k) {
-      specs.push_back(trial_spec(runs[i].set, nominal, cell, o.seed + static_cast<unsigned>(k) + 1000u * i, i));
-      names.push_back(runs[i].set.name + "_run" + std::to_string(k + 1));
-      owner.push_back(i);
-    }
-  }
-  std::vector<CatchTrialResult> results =
-      run_trials(specs, names, o.jobs, trial, [&](std::size_t j, const CatchTrialResult& r, std::size_t finished) {
-        if (finished % 20 == 0 || finished == specs.size())
-          progress << "[" << finished << "/" << specs.size() << "] " << names[j] << ": " << r.outcome << "\n"
-                   << std::flush;
-      });
-  for (std::size_t j = 0; j < results.size(); ++j) runs[owner[j]].results.push_back(std::move(results[j]));
+  const std::size_t all_runs =
+      run_sets(runs, o.runs, o.calibration_runs, o.seed, o.jobs, nominal, cell, trial, "", progress);
 
   nlohmann::json out;
   Calibration cal;
@@ -588,7 +582,7 @@ nlohmann::json run_capability_experiment(const CellConfig& cell, const dds::Cont
     out["sets"].push_back(j);
   }
   out["total_runs"] = total;
-  out["calibration_runs"] = static_cast<int>(specs.size()) - total;
+  out["calibration_runs"] = static_cast<int>(all_runs) - total;
   out["sets_agreeing"] = agreeing;
   out["sets_predicted_20_80"] = mid;
   out["timing"] = {{"frame_period_ms", ns_to_ms(nominal.frame_period)},

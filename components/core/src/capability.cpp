@@ -25,9 +25,12 @@ double ou_integral_variance(const OuProcess& o, double h) {
   return o.sigma_m_s * o.sigma_m_s * o.tau_s * o.tau_s * (2 * h / o.tau_s - 3 + 4 * phi - phi * phi);
 }
 
-}  // namespace
-
-namespace {
+// The variance of an axis's random velocity: the sum of its processes'.
+double random_variance(const AxisMotion& m) {
+  double v = 0;
+  for (const auto& o : m.random) v += o.sigma_m_s * o.sigma_m_s;
+  return v;
+}
 
 // The filter's state change per unit innovation on one axis at each update: its gain. `axis`
 // lists the state's entries of the first axis (position, velocity[, acceleration]).
@@ -120,25 +123,27 @@ AxisError prediction_error(const AxisMotion& m, const PredictionSetup& s) {
     mu = u * mu;
     p = u * p * u.transpose() + r2 * kv * kv.transpose();
   }
-  // the goal: the tracker's prediction to the plan (its own model), then the lunge's line (3.2)
-  const double h1 = s.filter_ahead_s, h2 = s.linear_ahead_s, big_h = s.truth_ahead_s;
-  Vec d = Vec::Zero(n);
-  d[ns] = 1;
-  d[ns + 1] = h1 + h2;
-  if (nf == 3) d[ns + 2] = 0.5 * h1 * h1 + h1 * h2;
-  // minus the object at the touchdown
-  d[0] -= 1;
-  d[1] -= big_h;
-  d[2] -= 0.5 * big_h * big_h;
+  // the goal: the tracker's prediction to the plan (its own model), then the lunge's line (3.2),
+  // minus the object `when` after the last measurement
+  const double h1 = s.filter_ahead_s, h2 = s.linear_ahead_s;
+  auto goal_minus_object = [&](double when) {
+    Vec d = Vec::Zero(n);
+    d[ns] = 1;
+    d[ns + 1] = h1 + h2;
+    if (nf == 3) d[ns + 2] = 0.5 * h1 * h1 + h1 * h2;
+    d[0] -= 1;
+    d[1] -= when;
+    d[2] -= 0.5 * when * when;
+    for (int i = 0; i < no; ++i) d[3 + i] -= m.random[i].tau_s * (1 - std::exp(-when / m.random[i].tau_s));
+    return d;
+  };
+  const Vec d = goal_minus_object(s.truth_ahead_s);  // at the touchdown
   double future = 0;
-  for (int i = 0; i < no; ++i) {
-    const auto& o = m.random[i];
-    d[3 + i] -= o.tau_s * (1 - std::exp(-big_h / o.tau_s));
-    future += ou_integral_variance(o, big_h);
-  }
+  for (const auto& o : m.random) future += ou_integral_variance(o, s.truth_ahead_s);
   AxisError e;
   e.mean_m = d.dot(mu);
   e.variance_m2 = std::max(0.0, d.dot(p * d)) + future;
+  e.goal_mean_m = goal_minus_object(h1 + h2).dot(mu);
   return e;
 }
 
@@ -255,9 +260,7 @@ NominalLunge replay_nominal_lunge(const NominalLungeSetup& s) {
 CapabilityPrediction predict_capability(const CapabilityInputs& in) {
   CapabilityPrediction out;
   out.speed_limit_m_s = in.d_max_m / in.dc_s;  // (3.6)
-  double random_var = 0;
-  for (const auto* axis : {&in.across, &in.along})
-    for (const auto& o : axis->random) random_var += o.sigma_m_s * o.sigma_m_s;
+  const double random_var = random_variance(in.across) + random_variance(in.along);
   const double v_td = in.nominal.touched_down ? in.nominal.object_speed_m_s : in.along.velocity_m_s;
   out.peak_speed_m_s = v_td + 3 * std::sqrt(random_var);
   const double widen = in.effector.kind == "flexible" ? in.effector.max_deflection_m : 0.0;
@@ -290,10 +293,7 @@ CapabilityPrediction predict_capability(const CapabilityInputs& in) {
   // The goal is for h1 + h2 after the measurement, the touchdown H after it: the object's mean
   // motion over the difference is the lunge's own (the geometry term, with the tool's offset from
   // the goal); what the estimate adds is the prediction term's mean, its error at the goal's time.
-  PredictionSetup at_goal = in.prediction;
-  at_goal.truth_ahead_s = at_goal.filter_ahead_s + at_goal.linear_ahead_s;
-  const double across_bias = prediction_error(in.across, at_goal).mean_m;
-  const double along_bias = prediction_error(in.along, at_goal).mean_m;
+  const double across_bias = across.goal_mean_m, along_bias = along.goal_mean_m;
   out.terms.push_back(
       {"prediction", {across_bias, along_bias}, {std::sqrt(across.variance_m2), std::sqrt(along.variance_m2)}});
   out.terms.push_back(
@@ -302,12 +302,10 @@ CapabilityPrediction predict_capability(const CapabilityInputs& in) {
        {0, 0}});
   // Δf uniform over S: the object moves v δ while the tool is early or late
   const double s12 = in.df_spread_s / std::sqrt(12.0);
-  double across_rand = 0;
-  for (const auto& o : in.across.random) across_rand += o.sigma_m_s * o.sigma_m_s;
-  double along_rand = 0;
-  for (const auto& o : in.along.random) along_rand += o.sigma_m_s * o.sigma_m_s;
   out.terms.push_back(
-      {"motion lag spread", {0, 0}, {std::sqrt(across_rand) * s12, std::sqrt(v_td * v_td + along_rand) * s12}});
+      {"motion lag spread",
+       {0, 0},
+       {std::sqrt(random_variance(in.across)) * s12, std::sqrt(v_td * v_td + random_variance(in.along)) * s12}});
   if (in.effector.kind == "flexible")
     out.terms.push_back({"flexible tip", {in.nominal.deflection.x(), in.nominal.deflection.y()}, {0, 0}});
   out.terms.push_back({"residual", in.residual_mean_m, in.residual_sigma_m});

@@ -55,8 +55,9 @@ struct PredictionSetup {
 };
 
 struct AxisError {
-  double mean_m = 0;
-  double variance_m2 = 0;
+  double mean_m = 0;       // at the touchdown (truth_ahead_s)
+  double variance_m2 = 0;  // at the touchdown
+  double goal_mean_m = 0;  // against the object's mean at the goal's own time (filter_ahead_s + linear_ahead_s)
 };
 
 // The error of the lunge's goal against the object at the touchdown (goal minus object) on one

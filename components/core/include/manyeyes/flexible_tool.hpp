@@ -18,11 +18,11 @@ class FlexibleTool {
   // tip's (the flange's plus the horizontal deflection).
   Vec3 tip(const Vec3& flange, double t_s);
   Vec3 deflection() const { return Vec3(x_[0], x_[1], 0); }
-  Vec3 deflection_rate() const { return Vec3(v_[0], v_[1], 0); }
+
+ private:
   // The free response over dt from (x, v): the damped oscillator's exact solution.
   void free(double dt, double& x, double& v) const;
 
- private:
   double omega_, zeta_;
   bool started_ = false;
   double t_prev_ = 0;
