@@ -235,15 +235,16 @@ NominalLunge replay_nominal_lunge(const NominalLungeSetup& s) {
       }
     }
     if (t % s.controller_cycle == 0) {
-      Vec3 tool = kin.forward(robot.joints_at(now)).position;
-      if (flexible) tool = flexible->tip(tool, ts);
+      const Vec3 flange = kin.forward(robot.joints_at(now)).position;
+      const Vec3 tool = flexible ? flexible->tip(flange, ts) : flange;
       if (tool.z() <= s.table_z_m + s.commander.rim_clearance_m + 0.002) {
         out.touched_down = true;
         out.touchdown_s = ts;
         out.touchdown_object = position(ts);
         out.object_speed_m_s = velocity(ts).norm();
         const Vec3 goal = commander.last_plan().impact;
-        out.error = Vec3(tool.x() - goal.x(), tool.y() - goal.y(), 0);  // the tool against its goal
+        // the flange against its goal: a flexible tip's sway is its own term (deflection)
+        out.error = Vec3(flange.x() - goal.x(), flange.y() - goal.y(), 0);
         if (flexible) out.deflection = flexible->deflection();
         if (!committed) {  // came down on a plan that had not reached the table yet
           out.plan_s = last_plan_s;

@@ -102,7 +102,7 @@ struct NominalLunge {
   double impact_in_s = 0;  // its Δi
   double touchdown_s = 0;
   Vec3 touchdown_object = Vec3::Zero();  // where the object is at the touchdown
-  Vec3 error = Vec3::Zero();             // the tool's (tip's) centre minus the object's, horizontal
+  Vec3 error = Vec3::Zero();             // the flange's centre minus the plan's goal, horizontal
   Vec3 deflection = Vec3::Zero();        // a flexible tip's sway at the touchdown
   double object_speed_m_s = 0;           // at the touchdown
 };
