@@ -71,6 +71,10 @@ struct CameraJoins {
   };
   std::vector<Pending> pending;                 // in the order they start
   std::vector<std::pair<int, TimeNs>> started;  // camera id, when its process was started
+  int base_cameras = 0;                         // the cameras the pipeline config lists
+  // when the evaluator first saw detections fused from base_cameras + k + 1 cameras, the k-th
+  // joined camera counted: the next camera starts only after that (one join at a time)
+  std::vector<TimeNs> seen_fused;
 };
 
 // --hosts: the cell of hosts the demo runs on, and the network faults it injects.
@@ -463,11 +467,15 @@ nlohmann::json camera_joins_report(const CameraJoins& joins, const std::vector<C
     for (const auto& p : joins.pending)
       if (p.id == id) host = p.host;
     const auto b = builder.find(id);
+    const std::size_t k = out.size();
     out.push_back({{"id", id},
                    {"host", host.empty() ? "local" : host},
                    {"started_s", ns_to_s(at - t0)},
+                   {"seen_fused_s", k < joins.seen_fused.size() ? nlohmann::json(ns_to_s(joins.seen_fused[k] - t0))
+                                                                : nlohmann::json(nullptr)},
                    {"join_ms", b != builder.end() ? b->second.value("join_ms", nlohmann::json()) : nlohmann::json()},
-                   {"frames_uncalibrated", b != builder.end() ? b->second.value("frames_uncalibrated", 0L) : 0L}});
+                   {"frames_uncalibrated", b != builder.end() ? b->second.value("frames_uncalibrated", 0L) : 0L},
+                   {"seen_by_builder", b != builder.end()}});
   }
   return out;
 }
@@ -577,8 +585,16 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
         std::cout << "  control and vision joined again at " << t << " s\n";
       }
     }
-    // cameras that plug in: the first once the fusion's detections come, one every `every_s`
-    if (joins && joined < joins->pending.size() && eval.samples_received(dds::topics::object_detections()) > 0 &&
+    // cameras that plug in: the first once the fusion's detections come, each next one once
+    // the previous is counted in the detections and `every_s` has passed
+    if (joins && joins->seen_fused.size() < joined &&
+        eval.cameras_in_newest_set() >= joins->base_cameras + static_cast<int>(joined)) {
+      joins->seen_fused.push_back(clock.now());
+      std::cout << "  camera " << joins->pending[joined - 1].id << " fused (detections from "
+                << eval.cameras_in_newest_set() << " cameras) at " << t << " s\n";
+    }
+    if (joins && joined < joins->pending.size() && joins->seen_fused.size() == joined &&
+        eval.samples_received(dds::topics::object_detections()) > 0 &&
         clock.now() - std::max(last_join, w.t0) >= s_to_ns(joins->every_s)) {
       const auto& j = joins->pending[joined++];
       const pid_t pid = spawn(self_path(), j.args, j.netns, j.env);
@@ -593,10 +609,13 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
       next_progress += 1.0;
     }
     if (t < duration) continue;
-    // every camera to join is started (up to another two `duration`s) and has had `every_s`
-    if (joins && (joined < joins->pending.size() || clock.now() - last_join < s_to_ns(joins->every_s)) &&
-        t < 3 * duration)
-      continue;
+    // every camera to join is started and counted in the detections (up to another two
+    // `duration`s; one not fused by then is reported with join_ms null)
+    if (joins && joins->seen_fused.size() < joins->pending.size()) {
+      if (t < 3 * duration) continue;
+      std::cout << "  " << joins->pending.size() - joins->seen_fused.size()
+                << " of the cameras to join were not counted in the detections by " << 3 * duration << " s\n";
+    }
     // a component kill waits (up to another `duration`) for the robot to follow, and the run
     // then lasts until the arm has had twice the time to come to rest that the contracts allow
     if (!ckill.name.empty() && !w.component_killed_at && t < 2 * duration) continue;
@@ -1063,6 +1082,7 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
                        "needs --processes or --hosts (a process per camera to start)");
     std::set<int> listed;
     for (const auto& cam : pipeline_run.cell.cameras) listed.insert(cam.id);
+    joins.base_cameras = static_cast<int>(listed.size());
     for (const auto& cam : run.cell.cameras)
       if (!listed.count(cam.id)) joins.ids.insert(cam.id);
     if (joins.ids.empty())

@@ -104,6 +104,7 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup,
         std::lock_guard<std::mutex> lock(mutex_);
         detection_times_.push_back(m.reception);
         if (d.cameras_used() >= run_.cell.cameras.size()) last_full_set_ = m.reception;
+        newest_set_cameras_ = static_cast<int>(d.cameras_used());
         // Δu here: capture to detections written
         detection_lag_ms_.push_back(
             ns_to_ms(static_cast<TimeNs>(d.processed_ns()) - static_cast<TimeNs>(d.capture_ns())));
@@ -246,6 +247,11 @@ long Evaluator::samples_received(const std::string& topic) const {
 std::optional<TimeNs> Evaluator::last_set_from_every_camera() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return last_full_set_;
+}
+
+int Evaluator::cameras_in_newest_set() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return newest_set_cameras_;
 }
 
 bool Evaluator::touched_down() const {

@@ -63,6 +63,8 @@ class Evaluator final : public dds::Component {
   // When the occupancy builder last published detections fused from every camera of the cell
   // (it has frames from all of them): empty before the first such set.
   std::optional<TimeNs> last_set_from_every_camera() const;
+  // how many cameras the newest detections were fused from (0: none yet)
+  int cameras_in_newest_set() const;
 
   // For a run driven from outside (the real-time catch experiment).
   bool touched_down() const;
@@ -176,6 +178,7 @@ class Evaluator final : public dds::Component {
   std::vector<std::uint8_t> map_;
   std::vector<TimeNs> detection_times_;
   std::optional<TimeNs> last_full_set_;
+  int newest_set_cameras_ = 0;
   std::map<int, dds::ReaderBase*> camera_readers_;
   std::vector<dds::ReaderBase*> readers_;
   struct Minute {

@@ -116,8 +116,10 @@ TEST_F(Hosts, AClockOffsetIsAlarmedNamingTheHost) {
 // Cameras that plug in across hosts: twelve cameras, the config's six from the start on cameras-a
 // and six no pipeline config lists joining one by one on cameras-b while the cell runs. Each is
 // fused within the participant lease of its first frame (the builder's join_ms), and the catch
-// holds. The deadlines of the other topics are reported, not asserted: on a 2-core machine the
-// simulator rendering twelve cameras takes most of a core (docs/deployment.md gives the figures).
+// holds. The demo starts each camera once the one before is counted in the detections, and ends
+// once the last is (the condition, not a guessed time). The deadlines of the other topics are reported, not asserted:
+// on a 2-core machine the simulator rendering twelve cameras takes most of a core (docs/deployment.md gives the
+// figures).
 TEST_F(Hosts, TwelveCamerasOverTwoCameraHostsJoinOneByOne) {
   const std::string twelve = camera_host_config("twelve_cameras.yaml", {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11});
   const std::string collage = merged_collage("twelve_collage");
@@ -140,7 +142,10 @@ TEST_F(Hosts, TwelveCamerasOverTwoCameraHostsJoinOneByOne) {
   for (const auto& c : j["camera_joins"]) {
     SCOPED_TRACE(c.dump());
     EXPECT_EQ(c["host"], "cameras-b");
-    ASSERT_TRUE(c["join_ms"].is_number()) << "never fused";
+    ASSERT_TRUE(c["join_ms"].is_number())
+        << "never fused" << (c["seen_by_builder"].get<bool>() ? "" : " (the builder never saw its writer)")
+        << "; component process failures " << j["component_process_failures"].dump() << "\n"
+        << r.out;
     EXPECT_LE(c["join_ms"].get<double>(), lease_ms);
   }
   const auto& cam = j["hops"]["camera_frame@occupancy"];
@@ -154,7 +159,8 @@ TEST_F(Hosts, TwelveCamerasOverTwoCameraHostsJoinOneByOne) {
         if (kind.rfind("deadline_missed", 0) == 0) misses += n.get<long>();
   std::cout << "twelve cameras on two hosts: joins";
   for (const auto& c : j["camera_joins"])
-    std::cout << " " << c["id"] << "@" << c["started_s"] << "s:" << c["join_ms"] << "ms";
+    std::cout << " " << c["id"] << "@" << c["started_s"] << "s:" << c["join_ms"] << "ms (seen fused at "
+              << c["seen_fused_s"] << " s)";
   std::cout << "; deadline misses on the other topics over the run " << misses << "; camera processes' CPU "
             << j["process_cpu_per_s"].value("cameras", 0.0) << " cores\n";
 }
