@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include "manyeyes/alter_controller.hpp"
 #include "manyeyes/commander_logic.hpp"
 
@@ -10,8 +12,9 @@ namespace {
 struct Scenario {
   double speed_m_s = 0.09;
   std::string strategy = "predicted";
-  double velocity_sigma_m_s = 1e-4;  // the estimates' velocity uncertainty (position: 1 mm)
-  TimeNs age = 0;                    // how old each estimate is when it arrives (Δl + Δk)
+  double velocity_sigma_m_s = 1e-4;                        // the estimates' velocity uncertainty (position: 1 mm)
+  TimeNs age = 0;                                          // how old each estimate is when it arrives (Δl + Δk)
+  double blend_t_acc_s = CommanderConfig{}.blend_t_acc_s;  // Paul's blends (0: constant steps)
 };
 
 struct Outcome {
@@ -19,7 +22,10 @@ struct Outcome {
   double error_mm = -1;  // horizontal tool-to-object distance when the bowl reaches the table
   long violations = 0;
   long deferred = 0;
-  double hover_trail_mm = 0;  // along the belt: the object's true position less the commanded one, as the lunge began
+  double hover_trail_mm = 0;    // along the belt: the object's true position less the commanded one, as the lunge began
+  double largest_change_m = 0;  // between consecutive Alters, on any axis (and to rest after the last)
+  double lowest_goal_z_m = 1e9;
+  long lengthened = 0;
 };
 
 // The commander against the simulated controller, in exact simulated time: a perfect
@@ -30,12 +36,14 @@ Outcome run(const Scenario& s) {
   AlterController robot(Rx130Kinematics(), home, 0.002, 16 * kNsPerMs, 130 * kNsPerMs, 0);
   CommanderConfig cfg;
   cfg.strategy = s.strategy;
+  cfg.blend_t_acc_s = s.blend_t_acc_s;
   CommanderLogic commander(cfg, LungeTiming{0.004, 0.130, 0.002}, 0.0);
   commander.set_start(robot.goal().position);
   const Vec3 start(0.85, -0.30, 0.0), v(0.0, s.speed_m_s, 0.0);
   Rx130Kinematics kin;
   Outcome out;
   std::uint64_t seq = 0;
+  Vec3 last_step = Vec3::Zero();
   for (TimeNs t = 0; t < 6 * kNsPerSec; t += dc) {
     if (t % dq == 0) {
       TrackEstimate e;
@@ -52,7 +60,11 @@ Outcome run(const Scenario& s) {
       if (before == CommandPhase::kFollowing && commander.phase() == CommandPhase::kLunging)
         out.hover_trail_mm = 1e3 * ((start + v * ns_to_s(t)).y() - commander.commanded().y());
     }
-    robot.apply({++seq, commander.next_step()}, t);
+    const Vec3 step = commander.next_step();
+    out.largest_change_m = std::max(out.largest_change_m, (step - last_step).cwiseAbs().maxCoeff());
+    last_step = step;
+    out.lowest_goal_z_m = std::min(out.lowest_goal_z_m, commander.commanded().z());
+    robot.apply({++seq, step}, t);
     if (out.phases.empty() || out.phases.back() != commander.phase()) out.phases.push_back(commander.phase());
     const Vec3 tool = kin.forward(robot.joints_at(t)).position;
     if (out.error_mm < 0 && tool.z() <= cfg.rim_clearance_m + 1e-6) {
@@ -61,6 +73,7 @@ Outcome run(const Scenario& s) {
     }
   }
   out.deferred = commander.lunges_deferred();
+  out.lengthened = commander.plans_lengthened();
   return out;
 }
 
@@ -80,6 +93,31 @@ TEST(CommanderLogic, CatchesAtTheSeedsFastestSpeed) {
   const Outcome o = run(s);
   ASSERT_GE(o.error_mm, 0);
   EXPECT_LT(o.error_mm, 5.0);
+}
+
+// Paul's transitions in the Alter stream: case 2 at every replan (each Δq) and case 3 into
+// every goal at rest, so from the start through the following, the lunge and the touchdown
+// no two consecutive Alters differ by more than the blend's 0.75 |Δstep| Δc / t_acc (Δstep at
+// most 2d, a reversal), the bowl never dips below its rim height, and the catch is as good as
+// with the seed's constant steps, which jump by up to d.
+TEST(CommanderLogic, EveryReplanAndEveryGoalIsSmooth) {
+  for (const double speed : {0.0, 0.09, 0.195}) {
+    SCOPED_TRACE("belt at " + std::to_string(speed) + " m/s");
+    Scenario s;
+    s.speed_m_s = speed;
+    const Outcome blended = run(s);
+    s.blend_t_acc_s = 0;
+    const Outcome seed = run(s);
+    const double d = 0.002, dc = 0.004, t_acc = CommanderConfig{}.blend_t_acc_s;
+    ASSERT_GE(blended.error_mm, 0) << "the bowl never reached the table";
+    EXPECT_LE(blended.largest_change_m, 0.75 * 2 * d * dc / t_acc + 1e-12);
+    EXPECT_GT(seed.largest_change_m, 0.75 * d) << "the constant steps should jump";
+    EXPECT_GE(blended.lowest_goal_z_m, CommanderConfig{}.rim_clearance_m - 1e-9);
+    EXPECT_LT(blended.error_mm, seed.error_mm + 0.5);
+    std::cout << "belt " << speed << " m/s: largest Alter change " << 1e3 * blended.largest_change_m << " mm blended ("
+              << blended.lengthened << " Alters added to plans), " << 1e3 * seed.largest_change_m
+              << " mm constant; touchdown error " << blended.error_mm << " / " << seed.error_mm << " mm\n";
+  }
 }
 
 // The seed's two strategies (section 3.3): "measured" holds over the last measured position

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "manyeyes/alter_controller.hpp"
 #include "manyeyes/trajectory.hpp"
 
 using namespace manyeyes;
@@ -154,4 +155,168 @@ TEST(AlterOrientation, TrajectoryAltersSumToTheMotion) {
   const Pose goal = kin.forward(kGoal);
   EXPECT_LT((p.position - goal.position).norm(), 1e-9);
   EXPECT_LT((p.rotation - goal.rotation).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+// Case 3 at every goal: the straight segment hands over to a stop t_acc before it would reach
+// the goal (A = the point there, B = C = the goal), with position, velocity and acceleration
+// continuous at the switch, and the arm arrives at rest. After an interruption too.
+TEST(PaulPolynomials, EveryGoalIsReachedAtRest) {
+  const double t_acc = 0.15;
+  JointTrajectory tr(Rx130Kinematics{}, kInitial, t_acc, 0.6);
+  const Rx130Kinematics kin;
+  ASSERT_FALSE(tr.go_to(kin.forward(kGoal), 0.0));
+  double end = 0;
+  while (!tr.done(end)) end += 1e-3;
+  // the straight part's speed, then the stop: find the switch where the acceleration leaves 0
+  double last_straight = -1;
+  for (double t = 2 * t_acc + 1e-3; t < end; t += 1e-3) {
+    const auto s = tr.at(t);
+    bool straight = true, moving = false;
+    for (int i = 0; i < 6; ++i) {
+      straight = straight && std::abs(s.qdd[i]) < 1e-12;
+      moving = moving || std::abs(s.qd[i]) > 1e-6;
+    }
+    straight = straight && moving;
+    if (straight) last_straight = t;
+  }
+  ASSERT_GT(last_straight, 0) << "no straight part";
+  const double e = 1e-7;
+  for (double t = last_straight; t < last_straight + 2e-3; t += 1e-4) {
+    const auto a = tr.at(t - e), b = tr.at(t + e);
+    for (int i = 0; i < 6; ++i) {
+      EXPECT_NEAR(a.q[i], b.q[i], 1e-6) << t;
+      EXPECT_NEAR(a.qd[i], b.qd[i], 1e-5) << t;
+      EXPECT_NEAR(a.qdd[i], b.qdd[i], 1e-3) << t;
+    }
+  }
+  EXPECT_NEAR(end - last_straight, 2 * t_acc, 2e-3) << "the stop is the blend 2 t_acc";
+  const auto there = tr.at(end);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_NEAR(there.q[i], kGoal[i], 1e-9) << i;
+    EXPECT_NEAR(there.qd[i], 0, 1e-9) << i;
+    EXPECT_NEAR(there.qdd[i], 0, 1e-9) << i;
+  }
+  // interrupted inside that stop: case 2 leaves it with its velocity, and the new goal is
+  // reached at rest as well
+  const double t_int = end - t_acc;
+  const auto before = tr.at(t_int);
+  ASSERT_FALSE(tr.go_to(kin.forward(kNewGoal), t_int));
+  const auto after = tr.at(t_int);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_NEAR(after.q[i], before.q[i], 1e-9) << i;
+    EXPECT_NEAR(after.qd[i], before.qd[i], 1e-9) << i;
+  }
+  double end2 = t_int;
+  while (!tr.done(end2)) end2 += 1e-3;
+  for (double t = t_int; t < end2; t += 1e-3) {
+    const auto a = tr.at(t), b = tr.at(t + 1e-6);
+    for (int i = 0; i < 6; ++i) EXPECT_NEAR(a.qd[i], b.qd[i], 1e-3) << t;  // no velocity step anywhere
+  }
+  const auto rest = tr.at(end2);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_NEAR(rest.q[i], kNewGoal[i], 1e-9) << i;
+    EXPECT_NEAR(rest.qd[i], 0, 1e-9) << i;
+  }
+}
+
+namespace {
+
+// The largest change between consecutive Alters on any axis (the discrete velocity step)
+double largest_change(const std::vector<Vec3>& steps, const Vec3& before) {
+  double worst = 0;
+  Vec3 prev = before;
+  for (const Vec3& s : steps) {
+    worst = std::max(worst, (s - prev).cwiseAbs().maxCoeff());
+    prev = s;
+  }
+  return std::max(worst, prev.cwiseAbs().maxCoeff());  // and the step to rest after the last
+}
+
+}  // namespace
+
+// The commander's plans (blended_steps): case 2 from the goal's velocity, case 3 into a goal at
+// rest, or on past a moving one; the smoothstep blend changes the velocity by at most
+// 1.5 |Δv| / (2 t_acc), so consecutive Alters differ by at most 0.75 |Δstep| Δc / t_acc.
+TEST(PaulPolynomials, CommanderPlansBlendEveryReplanAndEveryGoal) {
+  const double dc = 0.004, t_acc = 0.02;
+  const Vec3 v0(0.3, -0.1, 0.0);  // m/s: the goal as the replan finds it
+  const Vec3 gap(0.02, 0.01, -0.06);
+  const int n = 40;
+  // x and y move on with the object, z comes to rest at its goal (the table)
+  const auto steps = blended_steps(v0, gap, n, dc, t_acc, {false, false, true});
+  ASSERT_GT(steps.size(), static_cast<std::size_t>(n)) << "the moving axes stop after the goal";
+  Vec3 at_goal = Vec3::Zero();
+  for (int k = 0; k < n; ++k) at_goal += steps[k];
+  EXPECT_LT((at_goal - gap).norm(), 1e-12) << "the goal at the same Alter as the constant steps";
+  for (std::size_t k = n; k < steps.size(); ++k) EXPECT_EQ(steps[k].z(), 0) << "z rests at its goal";
+  // each blend changes the step by at most the largest step plus the one it starts from
+  double largest = 0;
+  for (const Vec3& s : steps) largest = std::max(largest, s.cwiseAbs().maxCoeff());
+  const double bound = 0.75 * dc / t_acc * (largest + (v0 * dc).cwiseAbs().maxCoeff());
+  EXPECT_LE(largest_change(steps, v0 * dc), bound + 1e-12);
+  // the constant steps of t_acc = 0 jump at the switch and stop dead at the goal
+  const auto seed = blended_steps(v0, gap, n, dc, 0, {false, false, true});
+  ASSERT_EQ(seed.size(), static_cast<std::size_t>(n));
+  EXPECT_GT(largest_change(seed, v0 * dc), 3 * largest_change(steps, v0 * dc));
+  // a rest axis coming in fast (B = t v0 past its goal) never passes it
+  const auto in = blended_steps(Vec3(0, 0, -0.5), Vec3(0, 0, -0.004), 30, dc, t_acc, {true, true, true});
+  double z = 0, lowest = 0;
+  for (const Vec3& s : in) {
+    z += s.z();
+    lowest = std::min(lowest, z);
+  }
+  EXPECT_NEAR(z, -0.004, 1e-12);
+  EXPECT_GE(lowest, -0.004 - 1e-12) << "passed the goal";
+  // a rest axis whose earlier plan already stops at the same goal goes on as planned
+  const auto earlier = blended_steps(Vec3(0, 0, -0.3), Vec3(0, 0, -0.05), 40, dc, t_acc, {true, true, true});
+  const std::vector<Vec3> left(earlier.begin() + 10, earlier.end());
+  Vec3 left_gap = Vec3::Zero();
+  for (const Vec3& s : left) left_gap += s;
+  const auto again = blended_steps(earlier[9] / dc, left_gap, 35, dc, t_acc, {true, true, true}, left);
+  for (std::size_t k = 0; k < left.size(); ++k) EXPECT_EQ(again[k].z(), left[k].z()) << k;
+}
+
+// Rotation Alters against the controller model. Calibrate and collage plan in joint space as
+// the seed's section 2.2.1 does (inverse kinematics of both poses, joint interpolation, forward
+// kinematics of every point), so a move whose end poses differ in orientation turns the tool
+// on the way; each Alter carries the rotation increment R_i R_(i-1)^T decomposed in the
+// controller's Rx Ry Rz order (2.2.2). Streamed into the AlterController every Δc, its goal
+// follows the planned poses, rotation included, and ends on the goal pose; the yaw-pitch-roll
+// differences sent as the Alter angles end elsewhere.
+TEST(AlterOrientation, RotationAltersTakeTheControllerToThePlannedPoses) {
+  const Rx130Kinematics kin;
+  const double dc = 0.004;
+  JointTrajectory tr(kin, kInitial, 0.15, 0.2);
+  ASSERT_FALSE(tr.go_to(kin.forward(kGoal), 0.0));
+  double end = 0;
+  while (!tr.done(end)) end += dc;
+  const auto alters = alters_for(tr, 0.0, end, dc);
+  AlterController ours(kin, kInitial, 0.002, 16 * kNsPerMs, 130 * kNsPerMs, 0);
+  AlterController naive(kin, kInitial, 0.002, 16 * kNsPerMs, 130 * kNsPerMs, 0);
+  double turned = 0;
+  std::uint64_t seq = 0;
+  Pose prev = kin.forward(kInitial);
+  for (std::size_t k = 0; k < alters.size(); ++k) {
+    const AlterDelta& a = alters[k];
+    turned = std::max({turned, std::abs(a.rx), std::abs(a.ry), std::abs(a.rz)});
+    const TimeNs t = static_cast<TimeNs>((k + 1) * dc * kNsPerSec);
+    const auto out = ours.apply({++seq, a.translation, a.rx, a.ry, a.rz}, t);
+    ASSERT_EQ(out.status, AlterStatus::kApplied) << k << ": " << out.detail;
+    const Pose planned = kin.forward(tr.at((k + 1) * dc).q);
+    ASSERT_LT((ours.goal().rotation - planned.rotation).cwiseAbs().maxCoeff(), 1e-9) << k;
+    ASSERT_LT((ours.goal().position - planned.position).norm(), 1e-9) << k;
+    double y, p, r, py, pp, pr;
+    ypr_angles(planned.rotation, y, p, r);
+    ypr_angles(prev.rotation, py, pp, pr);
+    naive.apply({seq, planned.position - prev.position, r - pr, p - pp, y - py}, t);
+    prev = planned;
+  }
+  EXPECT_GT(turned, 1e-3) << "the move should turn the tool";
+  const Pose goal = kin.forward(kGoal);
+  EXPECT_LT((ours.goal().rotation - goal.rotation).cwiseAbs().maxCoeff(), 1e-9);
+  // the controller's arm, Δf after the last Alter, stands at the goal joints
+  const Joints q = ours.joints_at(static_cast<TimeNs>((end + 0.3) * kNsPerSec));
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(q[i], kGoal[i], 1e-6) << i;
+  EXPECT_GT(Eigen::AngleAxisd(naive.goal().rotation * goal.rotation.transpose()).angle(), 1e-3)
+      << "yaw-pitch-roll differences as Alter angles should miss the goal orientation";
 }

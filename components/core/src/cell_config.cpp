@@ -353,7 +353,10 @@ void read_pipeline(const Reader& r, const YAML::Node& root, CellConfig& c) {
   }
   if (const auto n = root["commander"]) {
     r.keys(n, "commander",
-           {"hover_height_m", "follow_s", "rim_clearance_m", "strategy", "lunge_steps", "max_impact_sigma_m"});
+           {"hover_height_m", "follow_s", "rim_clearance_m", "strategy", "lunge_steps", "max_impact_sigma_m",
+            "blend_t_acc_ms"});
+    if (n["blend_t_acc_ms"])
+      c.commander.blend_t_acc_s = r.num(n["blend_t_acc_ms"], "commander.blend_t_acc_ms", 0, 200) / 1e3;
     if (n["max_impact_sigma_m"])
       c.commander.max_impact_sigma_m = r.num(n["max_impact_sigma_m"], "commander.max_impact_sigma_m", 0, 1, true);
     auto& m = c.commander;

@@ -44,17 +44,21 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
   // "predicted" holds over the same prediction, "measured" over the last measured position
   // x(t−Δl−Δk), the estimate at its stamp: it only moves where the object has been, and its
   // lunge is the longer for it (the seed's two strategies, section 3.3).
+  Vec3 aim = Vec3::Zero();  // the plan's x_t: its goal is (3.2) from it (or it, measured)
+  bool predicts = true;
   auto plan_to = [&](double z, bool lunge) {
     const Vec3 offset = lunge ? Vec3::Zero() : config_.approach_offset;
     if (config_.strategy == "measured" && !lunge) {
-      Vec3 measured = track.state.head<3>() + offset;
-      measured.z() = z;
-      return plan_to_measured(measured, commanded_, timing_);
+      aim = track.state.head<3>() + offset;
+      aim.z() = z;
+      predicts = false;
+      return plan_to_measured(aim, commanded_, timing_);
     }
-    Vec3 goal = x_t + offset;
-    goal.z() = z;
-    return config_.lunge_steps == "smallest" ? plan_intercept_smallest(goal, v, commanded_, timing_)
-                                             : plan_intercept(goal, v, commanded_, timing_);
+    aim = x_t + offset;
+    aim.z() = z;
+    predicts = true;
+    return config_.lunge_steps == "smallest" ? plan_intercept_smallest(aim, v, commanded_, timing_)
+                                             : plan_intercept(aim, v, commanded_, timing_);
   };
   if (phase_ == CommandPhase::kFollowing && ns_to_s(now - follow_start_) >= config_.follow_s) {
     // lunge only on an estimate whose uncertainty at the impact fits the bowl
@@ -70,6 +74,7 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
   const bool lunging = phase_ == CommandPhase::kLunging;
   plan_ = plan_to(lunging ? table_z_ + config_.rim_clearance_m : top + config_.hover_height_m, lunging);
   impact_sigma_m_ = impact_sigma(track, ns_to_s(now - track.stamp) + plan_.impact_in_s);
+  const std::vector<Vec3> previous(queue_.begin(), queue_.end());  // the earlier plan's Alters not yet sent
   queue_.clear();
   if (!plan_.feasible) {
     ev.constraint_violated = true;
@@ -84,7 +89,40 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
     ev.plan_steps = plan_.steps;
     return ev;  // hold: the queue stays empty
   }
-  for (int i = 0; i < plan_.steps; ++i) queue_.push_back(plan_.step);
+  // Paul's transitions (blend_t_acc_s): the goal leaves its present velocity by case 2 and
+  // reaches the plan's goal at the same Alter as (3.7)'s constant steps; on an axis the object
+  // does not move on (the height) it comes to rest there by case 3, on the others it moves on
+  // and stops past it only if no replan comes first. The blends can make the straight part
+  // faster; where that would pass d on an axis, or the plan is shorter than the two blends at
+  // their full 2 t_acc, it takes one more Alter, and its goal by (3.2) the object's place one
+  // Δc later, until every Alter fits. (3.6) holds, so each Alter more gains d - Δc|v| on every
+  // axis.
+  const Vec3 v0 = last_step_ / timing_.dc_s;
+  const int min_steps = static_cast<int>(std::ceil(4 * config_.blend_t_acc_s / timing_.dc_s - 1e-9));
+  const std::array<bool, 3> rest_at_goal = {v.x() == 0, v.y() == 0, v.z() == 0};
+  for (;;) {
+    std::vector<Vec3> steps = blended_steps(v0, plan_.impact - commanded_, plan_.steps, timing_.dc_s,
+                                            config_.blend_t_acc_s, rest_at_goal, previous);
+    double longest = 0;
+    for (const Vec3& a : steps) longest = std::max(longest, a.cwiseAbs().maxCoeff());
+    // and long enough for both blends at their full t_acc (a shorter plan would stop harder)
+    if (longest <= timing_.d_max_m * (1 + 1e-9) && plan_.steps >= min_steps) {
+      queue_.assign(steps.begin(), steps.end());
+      break;
+    }
+    if (plan_.steps >= kMaxPlanSteps) {
+      ++plans_refused_;
+      ev.plan_too_long = true;
+      ev.plan_steps = plan_.steps;
+      return ev;  // hold: the queue stays empty
+    }
+    ++plan_.steps;
+    plan_.impact_in_s = timing_.dc_s * (plan_.steps - 1) + timing_.df_s;
+    if (predicts) plan_.impact = impact_point(aim, v, plan_.steps, timing_);
+    plan_.step = (plan_.impact - commanded_) / plan_.steps;
+    ++plans_lengthened_;
+  }
+  impact_sigma_m_ = impact_sigma(track, ns_to_s(now - track.stamp) + plan_.impact_in_s);
   return ev;
 }
 

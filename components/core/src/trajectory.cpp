@@ -42,9 +42,29 @@ JointTrajectory::JointTrajectory(Rx130Kinematics kinematics, const Joints& start
   seg_ = {start, start, start, t_acc_, 2 * t_acc_};
 }
 
-JointSample JointTrajectory::at(double t) const { return seg_.at(t - t0_ - t_acc_); }
+namespace {
 
-bool JointTrajectory::done(double t) const { return t - t0_ - t_acc_ >= seg_.t1; }
+// Case 3 into a segment's goal C: A = where its straight part is t_acc before C, B = C. Its
+// t = -t_acc is the segment's t1 - t_acc, where A's velocity (C - A) / t_acc is the straight
+// part's, so the switch is smooth; it ends at C at rest at the segment's t1 + t_acc.
+PaulSegment arrival_at(const PaulSegment& seg) {
+  PaulSegment a;
+  a.t_acc = seg.t_acc;
+  a.a = seg.at(seg.t1 - seg.t_acc).q;
+  a.b = a.c = seg.c;
+  a.t1 = 2 * seg.t_acc;
+  return a;
+}
+
+}  // namespace
+
+JointSample JointTrajectory::at(double t) const {
+  const double local = t - t0_ - t_acc_;  // seg_'s time
+  if (arrival_ && local >= seg_.t1 - t_acc_) return arrival_->at(local - seg_.t1);
+  return seg_.at(local);
+}
+
+bool JointTrajectory::done(double t) const { return t - t0_ - t_acc_ >= seg_.t1 + (arrival_ ? t_acc_ : 0.0); }
 
 std::optional<std::string> JointTrajectory::go_to(const Pose& goal, double now) {
   const JointSample here = at(now);
@@ -63,8 +83,11 @@ std::optional<std::string> JointTrajectory::go_to(const Pose& goal, double now) 
     // blend then leaves the old path with its velocity, (B - A) / t_acc
     for (int i = 0; i < 6; ++i) next.b[i] = here.q[i] + t_acc_ * here.qd[i];
   }
+  // t1 >= 2 t_acc (segment_time): the start blend (to t_acc) ends before the arrival's begins
+  // (at t1 - t_acc)
   next.t1 = segment_time(next.b, next.c, speed_, t_acc_);
   seg_ = next;
+  arrival_ = arrival_at(seg_);
   t0_ = now;
   return std::nullopt;
 }
@@ -79,6 +102,7 @@ void JointTrajectory::stop(double now) {
   next.c = next.b;
   next.t1 = 2 * t_acc_;
   seg_ = next;
+  arrival_.reset();
   t0_ = now;
 }
 
@@ -114,6 +138,93 @@ std::vector<Vec3> stopping_alters(const Vec3& step, double dc_s, double t_acc_s)
   for (int k = 1; k <= n; ++k) {
     const JointSample s = stop.at(std::min(-t_acc_s + k * dc_s, t_acc_s));
     const Vec3 q(s.q[0], s.q[1], s.q[2]);
+    out.push_back(q - prev);
+    prev = q;
+  }
+  return out;
+}
+
+std::vector<Vec3> blended_steps(const Vec3& v0, const Vec3& displacement, int steps, double dc_s, double t_acc_s,
+                                const std::array<bool, 3>& rest_at_goal, const std::vector<Vec3>& previous) {
+  if (!(dc_s > 0) || !(t_acc_s >= 0)) throw std::invalid_argument("blended_steps: Δc must be > 0 and t_acc >= 0");
+  std::vector<Vec3> out;
+  if (steps <= 0) return out;
+  const double total = steps * dc_s;
+  const double t = std::min(t_acc_s, total / 4);
+  if (t <= 0) {
+    out.assign(steps, displacement / steps);  // the seed's constant Δd (3.7)
+    return out;
+  }
+  // Per axis, relative to the goal now, in tau from now: case 2 (A = 0, B = t v0, C = the
+  // displacement) from -t of its own time, then case 3 into C or past it.
+  enum class Mode { kIntoGoal, kMovingOn, kStopNow, kKeep };
+  Vec3 previous_end = Vec3::Zero();
+  int previous_arrival[3] = {0, 0, 0};  // per axis, the Alters of `previous` up to its last move
+  for (std::size_t k = 0; k < previous.size(); ++k) {
+    previous_end += previous[k];
+    for (int i = 0; i < 3; ++i)
+      if (previous[k][i] != 0) previous_arrival[i] = static_cast<int>(k) + 1;
+  }
+  Mode mode[3];
+  PaulSegment go[3], stop[3];
+  double stop_from[3] = {0, 0, 0};  // tau at which stop[i]'s time is -t_acc
+  for (int i = 0; i < 3; ++i) {
+    const double gap = displacement[i], speed = std::abs(v0[i]);
+    go[i].t_acc = t;
+    go[i].b[0] = t * v0[i];
+    go[i].c[0] = gap;
+    const bool coming_in = rest_at_goal[i] && v0[i] * gap >= 0 && t * speed >= std::abs(gap);
+    if (rest_at_goal[i] && !previous.empty() && std::abs(previous_end[i] - gap) <= 1e-9 &&
+        previous_arrival[i] <= steps) {
+      // the earlier plan comes to rest at this same goal, no later than this one: it goes on as
+      // it was planned (replanning it over the shorter time left would only stop it harder)
+      mode[i] = Mode::kKeep;
+    } else if (coming_in) {
+      // coming in with no stop planned into this goal: case 3 itself, B = C, with the blend
+      // t_i = gap / v0 that keeps the velocity; it arrives before `total` and holds there
+      mode[i] = Mode::kStopNow;
+      const double ti = speed > 0 ? std::abs(gap) / speed : 0;
+      stop[i].t_acc = std::max(ti, 1e-12);
+      stop[i].t1 = 2 * stop[i].t_acc;
+      stop[i].b[0] = stop[i].c[0] = gap;
+      stop_from[i] = 0;
+    } else if (rest_at_goal[i]) {
+      mode[i] = Mode::kIntoGoal;
+      go[i].t1 = total - 2 * t;
+      stop[i] = arrival_at(go[i]);  // from go's t1 - t: it ends at C at tau = total
+      stop_from[i] = total - 2 * t;
+    } else {
+      mode[i] = Mode::kMovingOn;
+      go[i].t1 = total - t;
+      stop[i].t_acc = t;  // from C at tau = total
+      stop[i].t1 = 2 * t;
+      stop[i].a[0] = gap;
+      stop[i].b[0] = stop[i].c[0] = gap + t * (gap - go[i].b[0]) / go[i].t1;  // t v, v the straight part's
+      stop_from[i] = total;
+    }
+  }
+  auto at = [&](double tau) {  // the goal at tau after now
+    Vec3 q;
+    for (int i = 0; i < 3; ++i) {
+      const bool stopping = mode[i] == Mode::kStopNow || tau >= stop_from[i];
+      q[i] = (stopping ? stop[i].at(tau - stop_from[i] - stop[i].t_acc) : go[i].at(tau - t)).q[0];
+    }
+    return q;
+  };
+  bool moving_on = false;
+  for (int i = 0; i < 3; ++i) moving_on = moving_on || (mode[i] == Mode::kMovingOn && stop[i].b[0] != stop[i].a[0]);
+  // the moving axes' stop after C (a kept axis arrives by `steps`)
+  const int after = moving_on ? static_cast<int>(std::ceil(2 * t / dc_s - 1e-9)) : 0;
+  const int n = steps + after;
+  out.reserve(n);
+  Vec3 prev = Vec3::Zero();
+  for (int k = 1; k <= n; ++k) {
+    Vec3 q = at(k * dc_s);
+    for (int i = 0; i < 3; ++i)
+      if (mode[i] == Mode::kKeep)
+        q[i] = prev[i] + (k <= static_cast<int>(previous.size()) ? previous[k - 1][i] : 0.0);
+      else if (k == steps)
+        q[i] = displacement[i];  // C exactly
     out.push_back(q - prev);
     prev = q;
   }

@@ -143,6 +143,11 @@ struct CommanderConfig {
   // While following, the tool waits this far (horizontally) from the object: a task's approach
   // (the scoop comes in from the side; TaskConfig). The lunge goes to the object itself.
   Vec3 approach_offset = Vec3::Zero();
+  // Paul's transitions in the Alter stream (trajectory.hpp blended_steps): every replan leaves
+  // the goal's present velocity by case 2 and every plan ends at rest by case 3, each blend
+  // 2 t_acc long (at most half the plan). 0: the seed's constant steps Δd, a velocity step at
+  // every replan and at every goal.
+  double blend_t_acc_s = 0.02;
 };
 
 // A simulated intruder (world_model.hpp): an arm-sized body, upright, that comes in from

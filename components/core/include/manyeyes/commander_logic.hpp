@@ -2,7 +2,9 @@
 // The robot-command writer's logic: follow the tracked object from hover_height above its
 // top, then lunge down over it; one Alter every Δc. Each new track estimate (every Δq)
 // replans with the lunge equations from the last commanded position; between estimates the
-// planned steps are streamed, then zero Alters hold the goal.
+// planned steps are streamed, then zero Alters hold the goal. The steps follow Paul's
+// transitions (case 2 from the goal's velocity at each replan, case 3 into each plan's goal;
+// CommanderConfig::blend_t_acc_s), arriving at the Alter the lunge equations give.
 #include <deque>
 #include <optional>
 #include <string>
@@ -47,6 +49,8 @@ class CommanderLogic {
   // A plan of more steps than this is refused (kPlanTooLong): no track of the cell needs one.
   static constexpr int kMaxPlanSteps = 5000;  // 20 s at Δc = 4 ms
   long plans_refused() const { return plans_refused_; }
+  // Alters added to plans so that Paul's blends keep every step within d (on_track)
+  long plans_lengthened() const { return plans_lengthened_; }
   std::size_t queued() const { return queue_.size(); }  // planned Alters not yet sent
   const LungeTiming& timing() const { return timing_; }
 
@@ -69,7 +73,7 @@ class CommanderLogic {
   Vec3 commanded_ = Vec3::Zero();
   std::deque<Vec3> queue_;
   Vec3 last_step_ = Vec3::Zero();
-  long plans_refused_ = 0;
+  long plans_refused_ = 0, plans_lengthened_ = 0;
   LungePlan plan_;
   TimeNs follow_start_ = 0, lunge_start_ = 0;
   long deferred_ = 0;

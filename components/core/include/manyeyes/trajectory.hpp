@@ -4,6 +4,7 @@
 // inverse kinematics of the poses, joint interpolation, forward kinematics of every point,
 // and the Cartesian difference of consecutive points as the Alter input (translation, and the
 // rotation increment R_i R_(i-1)^T decomposed in the controller's Rx Ry Rz order).
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,10 +41,12 @@ class JointTrajectory {
   JointTrajectory(Rx130Kinematics kinematics, const Joints& start, double t_acc_s, double speed_rad_s);
 
   // Plans to a goal pose from time `now` (smooth start when standing still, otherwise the
-  // interruption case). Returns the refusal (out of reach, joint limit) and leaves the plan
-  // unchanged when the goal cannot be reached.
+  // interruption case) and into a smooth stop at it (case 3, from t_acc before the straight
+  // segment would reach it: A = the point there, B = C = the goal, so the arm arrives at rest,
+  // t_acc later than the straight segment alone). Returns the refusal (out of reach, joint
+  // limit) and leaves the plan unchanged when the goal cannot be reached.
   std::optional<std::string> go_to(const Pose& goal, double now);
-  // Comes to a smooth stop at the current goal (case 3) from `now`.
+  // Comes to a smooth stop (case 3) from `now`, where the current motion takes the arm in t_acc.
   void stop(double now);
   JointSample at(double t) const;
   bool done(double t) const;
@@ -54,6 +57,8 @@ class JointTrajectory {
   double t_acc_, speed_;
   PaulSegment seg_;
   double t0_ = 0;  // wall time of the segment's t = -t_acc
+  // case 3 into seg_'s goal, from its t = t1 - t_acc on (none after stop(): seg_ is that case)
+  std::optional<PaulSegment> arrival_;
 };
 
 // One Alter: the Cartesian difference between consecutive trajectory points.
@@ -76,6 +81,30 @@ std::vector<AlterDelta> alters_for(const JointTrajectory& trajectory, double t_b
 // so no Alter is longer than `step` and consecutive ones differ by at most 0.75 |step| Δc / t_acc;
 // they add up to t_acc v, the stopping distance of the goal.
 std::vector<Vec3> stopping_alters(const Vec3& step, double dc_s, double t_acc_s);
+
+// One plan of the commander's Alter stream with Paul's transitions, per Cartesian axis of the
+// goal. Every axis leaves the goal's present velocity `from_velocity` (m/s, the last Alter over
+// Δc) by case 2 onto a straight segment that reaches `displacement` at the same Alter as
+// (3.7)'s constant steps, after `steps` Alters of dc_s (T = steps Δc, B = t v0, blend half time
+// t = min(t_acc_s, T/4)). Then, per axis:
+//   - rest_at_goal: the goal does not move on this axis (the table's height, a still object):
+//     case 3 into C, from t before the straight part reaches it, so it arrives at rest; the
+//     segment takes T1 = T - 2t and runs at (C - t v0) / (T - 2t);
+//   - otherwise the goal moves on with the object: the segment takes T1 = T - t, reaches C at
+//     (C - t v0) / (T - t) (no faster than the constant steps in steady state, where v0 is that
+//     speed), and only if no replan comes first stops past it by case 3 (A = C, B = C = C + t v),
+//     in ceil(2t / Δc) more Alters.
+// A rest axis whose goal has not moved is not replanned: when `previous` (the earlier plan's
+// Alters not yet sent) comes to rest at the same C on that axis no later than `steps`, it goes
+// on as planned. One coming in so fast that B = t v0 would pass C is case 3 itself, B = C, with
+// the blend half time |C| / |v0| that keeps its velocity. So no rest axis ever passes its goal
+// (the bowl never dips below the rim height).
+// No velocity steps at the switch, at C or in the stop. t_acc_s = 0 gives the seed's constant
+// steps displacement / steps and nothing after. The increments up to C add up to
+// `displacement` exactly (the last takes up the rounding).
+std::vector<Vec3> blended_steps(const Vec3& from_velocity, const Vec3& displacement, int steps, double dc_s,
+                                double t_acc_s, const std::array<bool, 3>& rest_at_goal,
+                                const std::vector<Vec3>& previous = {});
 
 // Planning's yaw-pitch-roll (R = Rz(yaw) Ry(pitch) Rx(roll)).
 Mat3 ypr_rotation(double yaw, double pitch, double roll);
