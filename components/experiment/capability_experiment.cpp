@@ -137,9 +137,13 @@ CatchTrialSpec trial_spec(const SetSpec& s, const TrialTiming& nominal, const Ce
 
 // The belt's speed variation (SpeedVariation: sinusoids of 0.7-3 s periods) taken as an
 // Ornstein-Uhlenbeck process of the same standard deviation and a correlation time of the
-// periods' mean over 2π; its RMS over the runs' uniform 1-4 mm/s.
+// periods' mean over 2π; its RMS over the set's runs, each drawn uniform in the set's range
+// (1-4 mm/s but for the seed-like belts): sqrt((lo² + lo hi + hi²) / 3).
 constexpr double kBeltTauS = 0.3;
-const double kBeltSigmaMS = std::sqrt((1.0 + 4.0 + 16.0) / 3.0) * 1e-3;
+double belt_sigma_m_s(const SetSpec& s) {
+  const double lo = s.stdev_lo_mm_s, hi = s.stdev_hi_mm_s;
+  return 1e-3 * std::sqrt((lo * lo + lo * hi + hi * hi) / 3.0);
+}
 
 // What the calibration sets measured, per task (and pooled for the cameras' error).
 struct Calibration {
@@ -179,6 +183,7 @@ struct Model {
 Model model_for(const SetSpec& s, const CellConfig& cell, const TrialTiming& nominal, const Calibration& cal,
                 bool with_residual) {
   CatchTrialSpec spec = trial_spec(s, nominal, cell, 1, 0);
+  spec.speed_m_s = s.speed_mm_s / 1e3;  // the set's mean belt, not one run's draw
   const CatchScenario sc = catch_scenario(cell, spec);
   const TrialTiming tm = spec.timing;
   NominalLungeSetup n;
@@ -201,7 +206,7 @@ Model model_for(const SetSpec& s, const CellConfig& cell, const TrialTiming& nom
   in.effector = sc.effector;
   in.along.velocity_m_s = s.speed_mm_s / 1e3;
   in.along.acceleration_m_s2 = s.motion == "accelerating" ? s.acceleration_m_s2 : 0;
-  in.along.random.push_back({kBeltSigmaMS, kBeltTauS});
+  in.along.random.push_back({belt_sigma_m_s(s), kBeltTauS});
   if (s.motion == "fan") {
     in.along.random.push_back({s.fan_sigma_mm_s / 1e3, s.fan_tau_s});
     in.across.random.push_back({s.fan_sigma_mm_s / 1e3, s.fan_tau_s});
@@ -219,8 +224,7 @@ Model model_for(const SetSpec& s, const CellConfig& cell, const TrialTiming& nom
   p.linear_ahead_s = in.nominal.impact_in_s;
   p.truth_ahead_s = p.filter_ahead_s + (in.nominal.touchdown_s - in.nominal.plan_s);
   if (s.plan_without_sensing_lag) p.filter_ahead_s = 0;  // the estimate taken as the present
-  in.df_spread_s =
-      cell.robot.motion_lag_spread_ms < 0 ? ns_to_s(tm.controller_cycle) : cell.robot.motion_lag_spread_ms / 1e3;
+  in.df_spread_s = ns_to_s(cell.robot.motion_lag_spread(tm.controller_cycle));
   in.dc_s = ns_to_s(tm.control_period);
   in.d_max_m = cell.robot.alter_max_step_m;
   in.max_impact_sigma_m = sc.commander.max_impact_sigma_m;

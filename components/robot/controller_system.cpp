@@ -89,7 +89,7 @@ ControllerTiming controller_timing(const dds::ContractSet& contracts, const Cell
                      "must be at least 1.5 controller cycles (the joint_state period, " +
                          std::to_string(ns_to_ms(t.cycle)) + " ms)");
   }
-  t.spread = cell.robot.motion_lag_spread_ms < 0 ? t.cycle : ms_to_ns(cell.robot.motion_lag_spread_ms);
+  t.spread = cell.robot.motion_lag_spread(t.cycle);
   if (t.spread < t.cycle || t.spread > 2 * t.cycle)
     throw InputError(cell.source_file, "robot.motion_lag_spread_ms", std::to_string(ns_to_ms(t.spread)) + " ms",
                      "must be within one and two controller cycles (the joint_state period: " +

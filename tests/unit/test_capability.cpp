@@ -227,6 +227,8 @@ TEST(Capability, TheNominalLungeComesDownAndTheInterceptConstraintRefuses) {
 TEST(Capability, SuccessFallsWithTheFanAndRisesWithAFlexibleRim) {
   const CellConfig cell = shipped();
   CapabilityInputs in;
+  in.dc_s = 0.004;
+  in.d_max_m = cell.robot.alter_max_step_m;
   in.task = cell.task("catch");
   in.nominal.touched_down = true;
   in.nominal.object_speed_m_s = 0.135;

@@ -267,13 +267,6 @@ TEST(PaulPolynomials, CommanderPlansBlendEveryReplanAndEveryGoal) {
   }
   EXPECT_NEAR(z, -0.004, 1e-12);
   EXPECT_GE(lowest, -0.004 - 1e-12) << "passed the goal";
-  // a rest axis whose earlier plan already stops at the same goal goes on as planned
-  const auto earlier = blended_steps(Vec3(0, 0, -0.3), Vec3(0, 0, -0.05), 40, dc, t_acc, {true, true, true});
-  const std::vector<Vec3> left(earlier.begin() + 10, earlier.end());
-  Vec3 left_gap = Vec3::Zero();
-  for (const Vec3& s : left) left_gap += s;
-  const auto again = blended_steps(earlier[9] / dc, left_gap, 35, dc, t_acc, {true, true, true}, left);
-  for (std::size_t k = 0; k < left.size(); ++k) EXPECT_EQ(again[k].z(), left[k].z()) << k;
 }
 
 // Rotation Alters against the controller model. Calibrate and collage plan in joint space as

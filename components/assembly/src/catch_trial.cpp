@@ -112,20 +112,17 @@ CatchScenario catch_scenario(const CellConfig& cell, const CatchTrialSpec& spec)
   sc.object.acceleration_m_s2 = spec.acceleration_m_s2;
   sc.object.fan_sigma_m_s = spec.fan_sigma_m_s;
   sc.object.fan_tau_s = spec.fan_tau_s;
-  const double widen = sc.effector.kind == "flexible" ? sc.effector.max_deflection_m : 0.0;
-  if (sc.task.shape == "box") {
-    sc.half_x_m = 0.5 * sc.task.width_m - sc.object.radius_m + widen;
-    sc.half_y_m = 0.5 * sc.task.length_m - sc.object.radius_m + widen;
-    sc.tolerance_mm = 1e3 * std::min(sc.half_x_m, sc.half_y_m);
-  } else {
-    sc.tolerance_mm = 1e3 * (sc.task.radius_m - sc.object.radius_m + widen);
+  const TaskRegion region = task_region(sc.task, sc.object.radius_m, sc.effector);
+  if (region.box) {
+    sc.half_x_m = region.half_x_m;
+    sc.half_y_m = region.half_y_m;
   }
+  sc.tolerance_mm = 1e3 * std::min(region.half_x_m, region.half_y_m);
   return sc;
 }
 
 bool task_succeeds(const CatchScenario& sc, const Vec3& e) {
-  if (sc.task.shape == "box") return std::abs(e.x()) <= sc.half_x_m && std::abs(e.y()) <= sc.half_y_m;
-  return 1e3 * std::hypot(e.x(), e.y()) <= sc.tolerance_mm;
+  return task_region(sc.task, sc.object.radius_m, sc.effector).contains(e.x(), e.y());
 }
 
 CatchCell::CatchCell(const CellConfig& cell, const std::string& calibration_dir, const std::string& collage_dir)
@@ -168,7 +165,7 @@ ControllerTiming trial_controller(const CellConfig& cell, const TrialTiming& tm)
   ControllerTiming t;
   t.cycle = tm.controller_cycle;
   t.motion_lag = tm.motion_lag;
-  t.spread = cell.robot.motion_lag_spread_ms < 0 ? tm.controller_cycle : ms_to_ns(cell.robot.motion_lag_spread_ms);
+  t.spread = cell.robot.motion_lag_spread(tm.controller_cycle);
   return t;
 }
 
@@ -182,9 +179,7 @@ SupervisorTiming trial_supervisor(const CellConfig& cell, const TrialTiming& tm)
   s.track_deadline = static_cast<TimeNs>(static_cast<double>(s.track_deadline) * r);
   s.track_lease = static_cast<TimeNs>(static_cast<double>(s.track_lease) * r);
   s.resume_after = std::max({s.alter_deadline, s.joint_deadline, s.track_lease});
-  const TimeNs spread =
-      cell.robot.motion_lag_spread_ms < 0 ? tm.controller_cycle : ms_to_ns(cell.robot.motion_lag_spread_ms);
-  s.motion_lag_max = tm.motion_lag + spread / 2;
+  s.motion_lag_max = tm.motion_lag + cell.robot.motion_lag_spread(tm.controller_cycle) / 2;
   return s;
 }
 
@@ -356,7 +351,8 @@ class TrialCell {
     if (done_) return;
     Vec3 tool(js.tool_position_m()[0], js.tool_position_m()[1], js.tool_position_m()[2]);
     if (flexible_) tool = flexible_->tip(tool, ns_to_s(t));
-    if (tool.z() > cell_.table_height_m + scenario_.commander.rim_clearance_m + 0.002) return;
+    if (tool.z() > cell_.table_height_m + scenario_.commander.rim_clearance_m + CommanderLogic::kTouchdownMarginM)
+      return;
     const Vec3 p = truth_at(t).position;
     const Vec3 e(tool.x() - p.x(), tool.y() - p.y(), 0);
     out_->error_mm = 1e3 * e.norm();

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <initializer_list>
 #include <memory>
+#include <stdexcept>
 
 #include <Eigen/Dense>
 
@@ -237,7 +238,7 @@ NominalLunge replay_nominal_lunge(const NominalLungeSetup& s) {
     if (t % s.controller_cycle == 0) {
       const Vec3 flange = kin.forward(robot.joints_at(now)).position;
       const Vec3 tool = flexible ? flexible->tip(flange, ts) : flange;
-      if (tool.z() <= s.table_z_m + s.commander.rim_clearance_m + 0.002) {
+      if (tool.z() <= s.table_z_m + s.commander.rim_clearance_m + CommanderLogic::kTouchdownMarginM) {
         out.touched_down = true;
         out.touchdown_s = ts;
         out.touchdown_object = position(ts);
@@ -259,18 +260,16 @@ NominalLunge replay_nominal_lunge(const NominalLungeSetup& s) {
 }
 
 CapabilityPrediction predict_capability(const CapabilityInputs& in) {
+  if (!(in.dc_s > 0) || !(in.d_max_m > 0))
+    throw std::invalid_argument("predict_capability: Δc and d must be > 0 (from the contracts and the cell)");
   CapabilityPrediction out;
   out.speed_limit_m_s = in.d_max_m / in.dc_s;  // (3.6)
   const double random_var = random_variance(in.across) + random_variance(in.along);
   const double v_td = in.nominal.touched_down ? in.nominal.object_speed_m_s : in.along.velocity_m_s;
   out.peak_speed_m_s = v_td + 3 * std::sqrt(random_var);
-  const double widen = in.effector.kind == "flexible" ? in.effector.max_deflection_m : 0.0;
-  const bool box = in.task.shape == "box";
-  if (box)
-    out.region_m = {0.5 * in.task.width_m - in.object_radius_m + widen,
-                    0.5 * in.task.length_m - in.object_radius_m + widen};
-  else
-    out.region_m = {in.task.radius_m - in.object_radius_m + widen, in.task.radius_m - in.object_radius_m + widen};
+  const TaskRegion region = task_region(in.task, in.object_radius_m, in.effector);
+  const bool box = region.box;
+  out.region_m = {region.half_x_m, region.half_y_m};
   out.horizon_s = in.prediction.truth_ahead_s;
   if (!in.nominal.touched_down) {
     out.dominant = in.nominal.failure;

@@ -519,4 +519,21 @@ CellConfig load_cell_config(const std::string& path) {
   return c;
 }
 
+TaskRegion task_region(const TaskConfig& task, double object_radius_m, const EffectorConfig& effector) {
+  const double widen = effector.kind == "flexible" ? effector.max_deflection_m : 0.0;
+  TaskRegion r;
+  r.box = task.shape == "box";
+  if (r.box) {
+    r.half_x_m = 0.5 * task.width_m - object_radius_m + widen;
+    r.half_y_m = 0.5 * task.length_m - object_radius_m + widen;
+  } else {
+    r.half_x_m = r.half_y_m = task.radius_m - object_radius_m + widen;
+  }
+  return r;
+}
+
+bool TaskRegion::contains(double ex, double ey) const {
+  return box ? std::abs(ex) <= half_x_m && std::abs(ey) <= half_y_m : std::hypot(ex, ey) <= half_x_m;
+}
+
 }  // namespace manyeyes

@@ -74,7 +74,6 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
   const bool lunging = phase_ == CommandPhase::kLunging;
   plan_ = plan_to(lunging ? table_z_ + config_.rim_clearance_m : top + config_.hover_height_m, lunging);
   impact_sigma_m_ = impact_sigma(track, ns_to_s(now - track.stamp) + plan_.impact_in_s);
-  const std::vector<Vec3> previous(queue_.begin(), queue_.end());  // the earlier plan's Alters not yet sent
   queue_.clear();
   if (!plan_.feasible) {
     ev.constraint_violated = true;
@@ -101,8 +100,8 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
   const int min_steps = static_cast<int>(std::ceil(4 * config_.blend_t_acc_s / timing_.dc_s - 1e-9));
   const std::array<bool, 3> rest_at_goal = {v.x() == 0, v.y() == 0, v.z() == 0};
   for (;;) {
-    std::vector<Vec3> steps = blended_steps(v0, plan_.impact - commanded_, plan_.steps, timing_.dc_s,
-                                            config_.blend_t_acc_s, rest_at_goal, previous);
+    std::vector<Vec3> steps =
+        blended_steps(v0, plan_.impact - commanded_, plan_.steps, timing_.dc_s, config_.blend_t_acc_s, rest_at_goal);
     double longest = 0;
     for (const Vec3& a : steps) longest = std::max(longest, a.cwiseAbs().maxCoeff());
     // and long enough for both blends at their full t_acc (a shorter plan would stop harder)

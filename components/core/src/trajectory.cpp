@@ -145,7 +145,7 @@ std::vector<Vec3> stopping_alters(const Vec3& step, double dc_s, double t_acc_s)
 }
 
 std::vector<Vec3> blended_steps(const Vec3& v0, const Vec3& displacement, int steps, double dc_s, double t_acc_s,
-                                const std::array<bool, 3>& rest_at_goal, const std::vector<Vec3>& previous) {
+                                const std::array<bool, 3>& rest_at_goal) {
   if (!(dc_s > 0) || !(t_acc_s >= 0)) throw std::invalid_argument("blended_steps: Δc must be > 0 and t_acc >= 0");
   std::vector<Vec3> out;
   if (steps <= 0) return out;
@@ -157,14 +157,7 @@ std::vector<Vec3> blended_steps(const Vec3& v0, const Vec3& displacement, int st
   }
   // Per axis, relative to the goal now, in tau from now: case 2 (A = 0, B = t v0, C = the
   // displacement) from -t of its own time, then case 3 into C or past it.
-  enum class Mode { kIntoGoal, kMovingOn, kStopNow, kKeep };
-  Vec3 previous_end = Vec3::Zero();
-  int previous_arrival[3] = {0, 0, 0};  // per axis, the Alters of `previous` up to its last move
-  for (std::size_t k = 0; k < previous.size(); ++k) {
-    previous_end += previous[k];
-    for (int i = 0; i < 3; ++i)
-      if (previous[k][i] != 0) previous_arrival[i] = static_cast<int>(k) + 1;
-  }
+  enum class Mode { kIntoGoal, kMovingOn, kStopNow };
   Mode mode[3];
   PaulSegment go[3], stop[3];
   double stop_from[3] = {0, 0, 0};  // tau at which stop[i]'s time is -t_acc
@@ -174,12 +167,7 @@ std::vector<Vec3> blended_steps(const Vec3& v0, const Vec3& displacement, int st
     go[i].b[0] = t * v0[i];
     go[i].c[0] = gap;
     const bool coming_in = rest_at_goal[i] && v0[i] * gap >= 0 && t * speed >= std::abs(gap);
-    if (rest_at_goal[i] && !previous.empty() && std::abs(previous_end[i] - gap) <= 1e-9 &&
-        previous_arrival[i] <= steps) {
-      // the earlier plan comes to rest at this same goal, no later than this one: it goes on as
-      // it was planned (replanning it over the shorter time left would only stop it harder)
-      mode[i] = Mode::kKeep;
-    } else if (coming_in) {
+    if (coming_in) {
       // coming in with no stop planned into this goal: case 3 itself, B = C, with the blend
       // t_i = gap / v0 that keeps the velocity; it arrives before `total` and holds there
       mode[i] = Mode::kStopNow;
@@ -213,18 +201,14 @@ std::vector<Vec3> blended_steps(const Vec3& v0, const Vec3& displacement, int st
   };
   bool moving_on = false;
   for (int i = 0; i < 3; ++i) moving_on = moving_on || (mode[i] == Mode::kMovingOn && stop[i].b[0] != stop[i].a[0]);
-  // the moving axes' stop after C (a kept axis arrives by `steps`)
+  // the moving axes' stop after C
   const int after = moving_on ? static_cast<int>(std::ceil(2 * t / dc_s - 1e-9)) : 0;
   const int n = steps + after;
   out.reserve(n);
   Vec3 prev = Vec3::Zero();
   for (int k = 1; k <= n; ++k) {
     Vec3 q = at(k * dc_s);
-    for (int i = 0; i < 3; ++i)
-      if (mode[i] == Mode::kKeep)
-        q[i] = prev[i] + (k <= static_cast<int>(previous.size()) ? previous[k - 1][i] : 0.0);
-      else if (k == steps)
-        q[i] = displacement[i];  // C exactly
+    if (k == steps) q = displacement;  // C exactly, on every axis
     out.push_back(q - prev);
     prev = q;
   }

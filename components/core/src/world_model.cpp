@@ -115,6 +115,7 @@ WorldModel::WorldModel(std::vector<ObjectSpec> objects, TimeNs start, IntruderSp
     variation_.emplace_back(o.speed_stdev_m_s, o.speed_seed);
     fan_.push_back(o.motion == "fan" ? std::optional<FanDrift>(FanDrift(o.fan_sigma_m_s, o.fan_tau_s, o.speed_seed))
                                      : std::nullopt);
+    acceleration_.push_back(o.motion == "accelerating" ? o.acceleration_m_s2 : 0.0);
   }
   if (intruder.set) intruder_ = IntruderPath{intruder};
 }
@@ -131,9 +132,9 @@ std::vector<ObjectState> WorldModel::at(TimeNs t) const {
     const Vec3 along = mean_speed > 0 ? Vec3(o.velocity / mean_speed) : Vec3::Zero();
     Vec3 position = o.start + o.velocity * dt + along * variation_[i].distance(dt);
     Vec3 velocity = o.velocity + along * variation_[i].speed(dt);
-    if (o.motion == "accelerating") {
-      position += along * (0.5 * o.acceleration_m_s2 * dt * dt);
-      velocity += along * (o.acceleration_m_s2 * dt);
+    if (acceleration_[i] != 0) {
+      position += along * (0.5 * acceleration_[i] * dt * dt);
+      velocity += along * (acceleration_[i] * dt);
     } else if (fan_[i]) {
       position += fan_[i]->offset(dt);
       velocity += fan_[i]->velocity(dt);

@@ -28,8 +28,7 @@ TimeNs motion_lag(const ContractSet& contracts, const RobotConfig& robot) {
 
 TimeNs motion_lag_max(const ContractSet& contracts, const RobotConfig& robot) {
   const TimeNs cycle = contracts.role(ports::kJointState.role).period();
-  const TimeNs spread = robot.motion_lag_spread_ms < 0 ? cycle : ms_to_ns(robot.motion_lag_spread_ms);
-  return motion_lag(contracts, robot) + spread / 2;
+  return motion_lag(contracts, robot) + robot.motion_lag_spread(cycle) / 2;
 }
 
 SupervisorTiming supervisor_timing(const ContractSet& contracts, const RobotConfig& robot, const std::string& cell_file,

@@ -117,8 +117,8 @@ struct CapabilityInputs {
   double df_spread_s = 0;      // S: the controller's Δf range
   NominalLunge nominal;
   std::array<double, 2> residual_mean_m{{0, 0}}, residual_sigma_m{{0, 0}};
-  double dc_s = 0.004, d_max_m = 0.002;  // (3.6)
-  double max_impact_sigma_m = 0.05;      // the commander's (CommanderConfig)
+  double dc_s = 0, d_max_m = 0;  // (3.6): Δc from the contracts, d from the cell; required
+  double max_impact_sigma_m = CommanderConfig{}.max_impact_sigma_m;  // the commander's
 };
 
 struct CapabilityTerm {

@@ -7,6 +7,7 @@
 
 #include "manyeyes/camera_model.hpp"
 #include "manyeyes/rx130.hpp"
+#include "manyeyes/time.hpp"
 
 namespace manyeyes {
 
@@ -77,6 +78,11 @@ struct RobotConfig {
   double motion_lag_ms = -1;  // simulated Δf; < 0: the contract's promised value
   // the width of Δf's range (one to two trajectory cycles; < 0: one cycle, see alter_controller.hpp)
   double motion_lag_spread_ms = -1;
+  // S, the width of Δf's range, for a controller of trajectory cycle `cycle`: the configured
+  // one, else one cycle
+  TimeNs motion_lag_spread(TimeNs cycle) const {
+    return motion_lag_spread_ms < 0 ? cycle : ms_to_ns(motion_lag_spread_ms);
+  }
   // The controller model's tool speed: d may be at most this far per Alter period (d <= v Δc).
   double max_tool_speed_m_s = 1.0;
   // The supervisor (supervisor.hpp): half of its stopping blend (Paul's case 3; at least Δc),
@@ -205,6 +211,17 @@ struct EffectorConfig {
   double damping_ratio = 0.2;
   double max_deflection_m = 0.008;
 };
+
+// Where the tool's centre may be about the object's at the touchdown for the task to succeed:
+// a disc of the tool's radius less the object's, or a box of the mouth's half-widths less it,
+// widened by a flexible rim's deflection. The simulator's success test and the capability
+// model both use it.
+struct TaskRegion {
+  bool box = false;
+  double half_x_m = 0, half_y_m = 0;  // a disc: its radius, twice
+  bool contains(double ex, double ey) const;
+};
+TaskRegion task_region(const TaskConfig& task, double object_radius_m, const EffectorConfig& effector);
 
 struct CellConfig {
   std::string source_file;

@@ -48,6 +48,9 @@ class CommanderLogic {
   void resync(const Vec3& robot_goal);
   // A plan of more steps than this is refused (kPlanTooLong): no track of the cell needs one.
   static constexpr int kMaxPlanSteps = 5000;  // 20 s at Δc = 4 ms
+  // The tool counts as down once its rim is within this of the lunge's rim clearance (the
+  // touchdown of the catch trials and of the capability model's nominal lunge)
+  static constexpr double kTouchdownMarginM = 0.002;
   long plans_refused() const { return plans_refused_; }
   // Alters added to plans so that Paul's blends keep every step within d (on_track)
   long plans_lengthened() const { return plans_lengthened_; }

@@ -94,17 +94,15 @@ std::vector<Vec3> stopping_alters(const Vec3& step, double dc_s, double t_acc_s)
 //     (C - t v0) / (T - t) (no faster than the constant steps in steady state, where v0 is that
 //     speed), and only if no replan comes first stops past it by case 3 (A = C, B = C = C + t v),
 //     in ceil(2t / Δc) more Alters.
-// A rest axis whose goal has not moved is not replanned: when `previous` (the earlier plan's
-// Alters not yet sent) comes to rest at the same C on that axis no later than `steps`, it goes
-// on as planned. One coming in so fast that B = t v0 would pass C is case 3 itself, B = C, with
-// the blend half time |C| / |v0| that keeps its velocity. So no rest axis ever passes its goal
-// (the bowl never dips below the rim height).
+// A rest axis coming in so fast that B = t v0 would pass C (an earlier plan's case 3,
+// interrupted) is case 3 itself, B = C, with the blend half time |C| / |v0| that keeps its
+// velocity, so no rest axis ever passes its goal (the bowl never dips below the rim height).
+// Every other axis reaches C at the same Alter, as in the seed's lunge.
 // No velocity steps at the switch, at C or in the stop. t_acc_s = 0 gives the seed's constant
 // steps displacement / steps and nothing after. The increments up to C add up to
 // `displacement` exactly (the last takes up the rounding).
 std::vector<Vec3> blended_steps(const Vec3& from_velocity, const Vec3& displacement, int steps, double dc_s,
-                                double t_acc_s, const std::array<bool, 3>& rest_at_goal,
-                                const std::vector<Vec3>& previous = {});
+                                double t_acc_s, const std::array<bool, 3>& rest_at_goal);
 
 // Planning's yaw-pitch-roll (R = Rz(yaw) Ry(pitch) Rx(roll)).
 Mat3 ypr_rotation(double yaw, double pitch, double roll);

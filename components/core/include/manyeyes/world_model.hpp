@@ -90,6 +90,7 @@ class WorldModel {
   std::optional<IntruderPath> intruder_;
   std::vector<SpeedVariation> variation_;
   std::vector<std::optional<FanDrift>> fan_;
+  std::vector<double> acceleration_;  // m/s^2 along the belt, per object (0 but for `accelerating`)
   TimeNs start_;
 };
 
