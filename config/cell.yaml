@@ -77,7 +77,7 @@ commander:
   lunge_steps: eq_3_5        # N of the lunge from (3.5), or smallest (docs/experiments.md)
   max_impact_sigma_m: 0.05   # no lunge on a track coasting blind: its covariance carried to the
                              # impact (about 10-13 mm converged, 17-26 mm after five updates)
-  blend_t_acc_ms: 20         # Paul's case 2 at every replan, case 3 at every plan's goal (0: the seed's constant steps)
+  blend_t_acc_ms: 8          # Paul's case 2 at every replan, case 3 at every plan's goal (0: the seed's constant steps)
 
 # The dynamic tasks (docs/capability.md): the success region of the tool's centre about the
 # object's at the touchdown, and the approach. The catch's disc is the bowl's radius

@@ -112,6 +112,7 @@ TEST(CommanderLogic, EveryReplanAndEveryGoalIsSmooth) {
     ASSERT_GE(blended.error_mm, 0) << "the bowl never reached the table";
     EXPECT_LE(blended.largest_change_m, 0.75 * 2 * d * dc / t_acc + 1e-12);
     EXPECT_GT(seed.largest_change_m, 0.75 * d) << "the constant steps should jump";
+    EXPECT_LT(blended.largest_change_m, 0.5 * seed.largest_change_m);
     EXPECT_GE(blended.lowest_goal_z_m, CommanderConfig{}.rim_clearance_m - 1e-9);
     EXPECT_LT(blended.error_mm, seed.error_mm + 0.5);
     std::cout << "belt " << speed << " m/s: largest Alter change " << 1e3 * blended.largest_change_m << " mm blended ("

@@ -153,7 +153,7 @@ struct CommanderConfig {
   // the goal's present velocity by case 2 and every plan ends at rest by case 3, each blend
   // 2 t_acc long (at most half the plan). 0: the seed's constant steps Δd, a velocity step at
   // every replan and at every goal.
-  double blend_t_acc_s = 0.02;
+  double blend_t_acc_s = 0.008;
 };
 
 // A simulated intruder (world_model.hpp): an arm-sized body, upright, that comes in from
