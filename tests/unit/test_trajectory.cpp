@@ -35,6 +35,21 @@ void expect_continuous(const PaulSegment& s, double t, double tol_q, double tol_
   }
 }
 
+// Case 2: a new goal at t leaves the trajectory where it was, with its velocity (and, with
+// `acceleration`, its acceleration).
+void expect_interruption_keeps_state(JointTrajectory& tr, const Joints& new_goal, double t, bool acceleration) {
+  const auto before = tr.at(t);
+  ASSERT_FALSE(tr.go_to(Rx130Kinematics{}.forward(new_goal), t));
+  const auto after = tr.at(t);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_NEAR(after.q[i], before.q[i], 1e-9) << i;
+    EXPECT_NEAR(after.qd[i], before.qd[i], 1e-9) << i;
+    if (acceleration) {
+      EXPECT_NEAR(after.qdd[i], before.qdd[i], 1e-9) << i;
+    }
+  }
+}
+
 }  // namespace
 
 TEST(PaulPolynomials, SmoothStartIsContinuousAndStartsAtRest) {
@@ -70,14 +85,7 @@ TEST(PaulPolynomials, InterruptionAndStopKeepPositionVelocityAndAcceleration) {
   ASSERT_FALSE(tr.go_to(kin.forward(kGoal), 0.0));
   // interrupted on the straight part of the first motion
   const double t_int = 0.6;
-  const auto before = tr.at(t_int);
-  ASSERT_FALSE(tr.go_to(kin.forward(kNewGoal), t_int));
-  const auto after = tr.at(t_int);
-  for (int i = 0; i < 6; ++i) {
-    EXPECT_NEAR(after.q[i], before.q[i], 1e-9) << i;
-    EXPECT_NEAR(after.qd[i], before.qd[i], 1e-9) << i;
-    EXPECT_NEAR(after.qdd[i], before.qdd[i], 1e-9) << i;
-  }
+  expect_interruption_keeps_state(tr, kNewGoal, t_int, true);
   // the blend onto the new goal is smooth, and the arm arrives there
   for (double t = t_int + 0.01; t < t_int + 0.3; t += 0.01) {
     const auto a = tr.at(t), b = tr.at(t + 1e-6);
@@ -199,13 +207,7 @@ TEST(PaulPolynomials, EveryGoalIsReachedAtRest) {
   // interrupted inside that stop: case 2 leaves it with its velocity, and the new goal is
   // reached at rest as well
   const double t_int = end - t_acc;
-  const auto before = tr.at(t_int);
-  ASSERT_FALSE(tr.go_to(kin.forward(kNewGoal), t_int));
-  const auto after = tr.at(t_int);
-  for (int i = 0; i < 6; ++i) {
-    EXPECT_NEAR(after.q[i], before.q[i], 1e-9) << i;
-    EXPECT_NEAR(after.qd[i], before.qd[i], 1e-9) << i;
-  }
+  expect_interruption_keeps_state(tr, kNewGoal, t_int, false);
   double end2 = t_int;
   while (!tr.done(end2)) end2 += 1e-3;
   for (double t = t_int; t < end2; t += 1e-3) {
