@@ -168,8 +168,9 @@ std::vector<Vec3> blended_steps(const Vec3& v0, const Vec3& displacement, int st
     go[i].c[0] = gap;
     const bool coming_in = rest_at_goal[i] && v0[i] * gap >= 0 && t * speed >= std::abs(gap);
     if (coming_in) {
-      // coming in with no stop planned into this goal: case 3 itself, B = C, with the blend
-      // t_i = gap / v0 that keeps the velocity; it arrives before `total` and holds there
+      // already coming in (an earlier plan's stop, interrupted): case 3 itself, B = C, with the
+      // blend t_i = gap / v0 that keeps the velocity; it arrives before `total` and holds there.
+      // (At the goal and still moving, gap = 0, no path can keep the velocity: it stops there.)
       mode[i] = Mode::kStopNow;
       const double ti = speed > 0 ? std::abs(gap) / speed : 0;
       stop[i].t_acc = std::max(ti, 1e-12);
