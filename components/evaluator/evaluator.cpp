@@ -374,9 +374,8 @@ Evaluator::Warmup Evaluator::warmup() const {
 
 // The catch, the lags against their models and every topic's rate (report_at, mutex_ held).
 void Evaluator::report_catch(nlohmann::json& j) const {
-  const double bowl_r = run_.cell.robot.geometry.tool_radius_m;
   const double obj_r = run_.cell.objects.empty() ? 0.0 : run_.cell.objects[0].radius_m;
-  const double tolerance_mm = 1e3 * (bowl_r - obj_r);
+  const double tolerance_mm = 1e3 * task_region(run_.cell.task("catch"), obj_r, EffectorConfig{}).half_x_m;
   j["caught"] = lunge_error_mm_ && *lunge_error_mm_ <= tolerance_mm;
   j["lunge_error_mm"] = lunge_error_mm_ ? nlohmann::json(*lunge_error_mm_) : nlohmann::json(nullptr);
   j["catch_tolerance_mm"] = tolerance_mm;

@@ -6,10 +6,10 @@
 #include <iomanip>
 #include <thread>
 
-#include "manyeyes/json_out.hpp"
-#include "manyeyes/assembly/cell.hpp"
 #include "evaluator.hpp"
+#include "manyeyes/assembly/cell.hpp"
 #include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/json_out.hpp"
 
 namespace manyeyes {
 
@@ -62,7 +62,8 @@ CatchTrialResult run_live_catch_trial(const LiveCatchCell& live, const CatchTria
   SteadyClock clock;
   dds::RunContext run{run_cell(live, spec), dir, {}, 0, "", live.calibration_dir, live.collage_dir};
   CatchTrialResult out;
-  out.tolerance_mm = 1e3 * (run.cell.robot.geometry.tool_radius_m - run.cell.objects.front().radius_m);
+  out.tolerance_mm =
+      1e3 * task_region(run.cell.task("catch"), run.cell.objects.front().radius_m, EffectorConfig{}).half_x_m;
   InProcessCell cell;
   cell.build(contracts, live.domain, clock, run);  // the belt starts once the components are built
   dds::Node eval_node("evaluator", contracts, live.domain, clock);

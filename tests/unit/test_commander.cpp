@@ -1,9 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <iostream>
 
 #include "manyeyes/alter_controller.hpp"
 #include "manyeyes/commander_logic.hpp"
+#include "manyeyes/trajectory.hpp"
 
 using namespace manyeyes;
 
@@ -28,16 +30,19 @@ struct Outcome {
   long lengthened = 0;
 };
 
+// The cell these tests run: Δc = 4 ms, Δf = 130 ms, d = 2 mm (the checked-in contracts' figures)
+const LungeTiming kLunge{0.004, 0.130, 0.002};
+
 // The commander against the simulated controller, in exact simulated time: a perfect
 // tracker reports the object's true state every Δq = 40 ms; Alters go out every Δc = 4 ms.
 Outcome run(const Scenario& s) {
   const Joints home = {0, 20 * M_PI / 180, 85 * M_PI / 180, 0, 75 * M_PI / 180, 0};
-  const TimeNs dc = 4 * kNsPerMs, dq = 40 * kNsPerMs;
-  AlterController robot(Rx130Kinematics(), home, 0.002, 16 * kNsPerMs, 130 * kNsPerMs, 0);
+  const TimeNs dc = s_to_ns(kLunge.dc_s), dq = 40 * kNsPerMs;
+  AlterController robot(Rx130Kinematics(), home, kLunge.d_max_m, 16 * kNsPerMs, s_to_ns(kLunge.df_s), 0);
   CommanderConfig cfg;
   cfg.strategy = s.strategy;
   cfg.blend_t_acc_s = s.blend_t_acc_s;
-  CommanderLogic commander(cfg, LungeTiming{0.004, 0.130, 0.002}, 0.0);
+  CommanderLogic commander(cfg, kLunge, 0.0);
   commander.set_start(robot.goal().position);
   const Vec3 start(0.85, -0.30, 0.0), v(0.0, s.speed_m_s, 0.0);
   Rx130Kinematics kin;
@@ -108,7 +113,7 @@ TEST(CommanderLogic, EveryReplanAndEveryGoalIsSmooth) {
     const Outcome blended = run(s);
     s.blend_t_acc_s = 0;
     const Outcome seed = run(s);
-    const double d = 0.002, dc = 0.004, t_acc = CommanderConfig{}.blend_t_acc_s;
+    const double d = kLunge.d_max_m, dc = kLunge.dc_s, t_acc = CommanderConfig{}.blend_t_acc_s;
     ASSERT_GE(blended.error_mm, 0) << "the bowl never reached the table";
     EXPECT_LE(blended.largest_change_m, 0.75 * 2 * d * dc / t_acc + 1e-12);
     EXPECT_GT(seed.largest_change_m, 0.75 * d) << "the constant steps should jump";
@@ -173,4 +178,44 @@ TEST(CommanderLogic, TheLungeWaitsForAnEstimateThatFitsTheBowl) {
   e.covariance(0, 3) = e.covariance(3, 0) = 1e-6;
   e.covariance(1, 1) = 1e-6;
   EXPECT_NEAR(CommanderLogic::impact_sigma(e, 0.5), std::sqrt(4e-6 + 2 * 0.5 * 1e-6 + 0.25 * 1e-4), 1e-15);
+}
+
+// A plan the blends would push past d takes the fewest extra Alters that fit: near (3.6)'s
+// limit that is many, found by a doubling search and bisection. Every queued Alter is within
+// d, and with one Alter fewer the plan's own blends would pass d (or be shorter than them).
+TEST(CommanderLogic, ALengthenedPlanTakesTheFewestAltersThatFit) {
+  CommanderConfig cfg;
+  const double top = 0.06, dc = kLunge.dc_s;
+  const int min_steps = static_cast<int>(std::ceil(4 * cfg.blend_t_acc_s / dc - 1e-9));
+  for (const double speed : {0.2, 0.45, 0.49}) {
+    SCOPED_TRACE("object at " + std::to_string(speed) + " m/s");
+    CommanderLogic commander(cfg, kLunge, 0.0);
+    const Vec3 start(0.8, -0.3, 0.4);
+    commander.set_start(start);
+    TrackEstimate e;
+    e.stamp = 0;
+    e.state.head<3>() = Vec3(0.85, -0.2, top / 2);
+    e.state.tail<3>() = Vec3(0, speed, 0);
+    e.extent = Vec3(0.07, 0.07, top);
+    e.covariance = Mat6::Identity() * 1e-8;
+    e.valid = true;
+    ASSERT_FALSE(commander.on_track(e, 0).constraint_violated);
+    const int n = commander.last_plan().steps;
+    ASSERT_GT(commander.queued(), 0u);
+    double longest = 0;
+    for (std::size_t k = commander.queued(); k > 0; --k)
+      longest = std::max(longest, commander.next_step().cwiseAbs().maxCoeff());
+    EXPECT_LE(longest, kLunge.d_max_m * (1 + 1e-9));
+    if (n - 1 < min_steps) continue;
+    Vec3 aim = e.state.head<3>();
+    aim.z() = top + cfg.hover_height_m;
+    const Vec3 v(0, speed, 0);
+    const auto fewer = blended_steps(Vec3::Zero(), impact_point(aim, v, n - 1, kLunge) - start, n - 1, dc,
+                                     cfg.blend_t_acc_s, {true, false, true});
+    double fewer_longest = 0;
+    for (const Vec3& a : fewer) fewer_longest = std::max(fewer_longest, a.cwiseAbs().maxCoeff());
+    EXPECT_GT(fewer_longest, kLunge.d_max_m * (1 + 1e-9)) << n << " Alters, one fewer would fit";
+    std::cout << "object at " << speed << " m/s: " << n << " Alters (" << commander.plans_lengthened()
+              << " added to the plan)\n";
+  }
 }

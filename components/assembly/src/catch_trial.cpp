@@ -112,18 +112,12 @@ CatchScenario catch_scenario(const CellConfig& cell, const CatchTrialSpec& spec)
   sc.object.acceleration_m_s2 = spec.acceleration_m_s2;
   sc.object.fan_sigma_m_s = spec.fan_sigma_m_s;
   sc.object.fan_tau_s = spec.fan_tau_s;
-  const TaskRegion region = task_region(sc.task, sc.object.radius_m, sc.effector);
-  if (region.box) {
-    sc.half_x_m = region.half_x_m;
-    sc.half_y_m = region.half_y_m;
-  }
-  sc.tolerance_mm = 1e3 * std::min(region.half_x_m, region.half_y_m);
+  sc.region = task_region(sc.task, sc.object.radius_m, sc.effector);
+  sc.tolerance_mm = 1e3 * std::min(sc.region.half_x_m, sc.region.half_y_m);
   return sc;
 }
 
-bool task_succeeds(const CatchScenario& sc, const Vec3& e) {
-  return task_region(sc.task, sc.object.radius_m, sc.effector).contains(e.x(), e.y());
-}
+bool task_succeeds(const CatchScenario& sc, const Vec3& e) { return sc.region.contains(e.x(), e.y()); }
 
 CatchCell::CatchCell(const CellConfig& cell, const std::string& calibration_dir, const std::string& collage_dir)
     : cell_(cell), collage_dir_(collage_dir) {

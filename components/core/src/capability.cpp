@@ -264,9 +264,9 @@ CapabilityPrediction predict_capability(const CapabilityInputs& in) {
     throw std::invalid_argument("predict_capability: Δc and d must be > 0 (from the contracts and the cell)");
   CapabilityPrediction out;
   out.speed_limit_m_s = in.d_max_m / in.dc_s;  // (3.6)
-  const double random_var = random_variance(in.across) + random_variance(in.along);
+  const double across_var = random_variance(in.across), along_var = random_variance(in.along);
   const double v_td = in.nominal.touched_down ? in.nominal.object_speed_m_s : in.along.velocity_m_s;
-  out.peak_speed_m_s = v_td + 3 * std::sqrt(random_var);
+  out.peak_speed_m_s = v_td + 3 * std::sqrt(across_var + along_var);
   const TaskRegion region = task_region(in.task, in.object_radius_m, in.effector);
   const bool box = region.box;
   out.region_m = {region.half_x_m, region.half_y_m};
@@ -303,9 +303,7 @@ CapabilityPrediction predict_capability(const CapabilityInputs& in) {
   // Δf uniform over S: the object moves v δ while the tool is early or late
   const double s12 = in.df_spread_s / std::sqrt(12.0);
   out.terms.push_back(
-      {"motion lag spread",
-       {0, 0},
-       {std::sqrt(random_variance(in.across)) * s12, std::sqrt(v_td * v_td + random_variance(in.along)) * s12}});
+      {"motion lag spread", {0, 0}, {std::sqrt(across_var) * s12, std::sqrt(v_td * v_td + along_var) * s12}});
   if (in.effector.kind == "flexible")
     out.terms.push_back({"flexible tip", {in.nominal.deflection.x(), in.nominal.deflection.y()}, {0, 0}});
   out.terms.push_back({"residual", in.residual_mean_m, in.residual_sigma_m});

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "manyeyes/trajectory.hpp"
 
@@ -82,46 +83,71 @@ CommanderEvent CommanderLogic::on_track(const TrackEstimate& track, TimeNs now) 
     ev.limit_m_s = timing_.d_max_m / timing_.dc_s;
     return ev;  // hold where we are rather than chase what cannot be caught
   }
-  if (plan_.steps > kMaxPlanSteps) {
+  auto refuse_too_long = [&] {
     ++plans_refused_;
     ev.plan_too_long = true;
     ev.plan_steps = plan_.steps;
     return ev;  // hold: the queue stays empty
-  }
+  };
+  if (plan_.steps > kMaxPlanSteps) return refuse_too_long();
   // Paul's transitions (blend_t_acc_s): the goal leaves its present velocity by case 2 and
   // reaches the plan's goal at the same Alter as (3.7)'s constant steps; on an axis the object
   // does not move on (the height) it comes to rest there by case 3, on the others it moves on
   // and stops past it only if no replan comes first. The blends can make the straight part
   // faster; where that would pass d on an axis, or the plan is shorter than the two blends at
-  // their full 2 t_acc, it takes one more Alter, and its goal by (3.2) the object's place one
-  // Δc later, until every Alter fits. (3.6) holds, so each Alter more gains d - Δc|v| on every
-  // axis.
+  // their full 2 t_acc, the plan takes more Alters, and its goal by (3.2) the object's place
+  // that much later: the fewest with which every Alter fits.
   const Vec3 v0 = last_step_ / timing_.dc_s;
   const int min_steps = static_cast<int>(std::ceil(4 * config_.blend_t_acc_s / timing_.dc_s - 1e-9));
   const std::array<bool, 3> rest_at_goal = {v.x() == 0, v.y() == 0, v.z() == 0};
-  for (;;) {
+  const int planned = plan_.steps;
+  // the plan with n Alters and its Alters, if every one is within d
+  auto stream = [&](int n) -> std::optional<std::vector<Vec3>> {
+    if (n != plan_.steps) {
+      plan_.steps = n;
+      plan_.impact_in_s = timing_.dc_s * (n - 1) + timing_.df_s;
+      if (predicts) plan_.impact = impact_point(aim, v, n, timing_);
+      plan_.step = (plan_.impact - commanded_) / n;
+    }
     std::vector<Vec3> steps =
-        blended_steps(v0, plan_.impact - commanded_, plan_.steps, timing_.dc_s, config_.blend_t_acc_s, rest_at_goal);
+        blended_steps(v0, plan_.impact - commanded_, n, timing_.dc_s, config_.blend_t_acc_s, rest_at_goal);
     double longest = 0;
     for (const Vec3& a : steps) longest = std::max(longest, a.cwiseAbs().maxCoeff());
-    // and long enough for both blends at their full t_acc (a shorter plan would stop harder)
-    if (longest <= timing_.d_max_m * (1 + 1e-9) && plan_.steps >= min_steps) {
-      queue_.assign(steps.begin(), steps.end());
-      break;
+    if (longest > timing_.d_max_m * (1 + 1e-9)) return std::nullopt;
+    return steps;
+  };
+  // Fitting is monotone in N: (3.6) holds, so each Alter more gains d - Δc|v| on every axis,
+  // and the blends' own steps lie between the goal's velocity and the straight part's. So a
+  // doubling search and then bisection find the same fewest Alters as one at a time would, in
+  // O(log N) plans (a plan near (3.6)'s limit may need thousands more, each of them O(N)).
+  int bad = std::max(planned, min_steps) - 1;  // shorter than the blends: never taken
+  std::optional<std::vector<Vec3>> fit = stream(bad + 1);
+  if (!fit) {
+    ++bad;
+    int good = -1;
+    for (int grow = 1; good < 0;) {
+      const int n = std::min(bad + grow, kMaxPlanSteps);
+      if (n > bad && stream(n)) {
+        good = n;
+      } else {
+        if (n <= bad || n == kMaxPlanSteps) {  // none fits within kMaxPlanSteps
+          stream(kMaxPlanSteps);
+          plans_lengthened_ += kMaxPlanSteps - planned;
+          return refuse_too_long();
+        }
+        bad = n;
+        grow *= 2;
+      }
     }
-    if (plan_.steps >= kMaxPlanSteps) {
-      ++plans_refused_;
-      ev.plan_too_long = true;
-      ev.plan_steps = plan_.steps;
-      return ev;  // hold: the queue stays empty
+    while (good - bad > 1) {
+      const int mid = bad + (good - bad) / 2;
+      (stream(mid) ? good : bad) = mid;
     }
-    ++plan_.steps;
-    plan_.impact_in_s = timing_.dc_s * (plan_.steps - 1) + timing_.df_s;
-    if (predicts) plan_.impact = impact_point(aim, v, plan_.steps, timing_);
-    plan_.step = (plan_.impact - commanded_) / plan_.steps;
-    ++plans_lengthened_;
+    fit = stream(good);
   }
-  impact_sigma_m_ = impact_sigma(track, ns_to_s(now - track.stamp) + plan_.impact_in_s);
+  queue_.assign(fit->begin(), fit->end());
+  plans_lengthened_ += plan_.steps - planned;
+  if (plan_.steps != planned) impact_sigma_m_ = impact_sigma(track, ns_to_s(now - track.stamp) + plan_.impact_in_s);
   return ev;
 }
 

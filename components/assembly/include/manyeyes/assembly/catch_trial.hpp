@@ -110,11 +110,10 @@ struct CatchScenario {
   CommanderConfig commander;
   TrackerConfig tracker;
   TaskConfig task;
-  EffectorConfig effector;            // kind rigid unless the spec asks for the flexible one
-  double tolerance_mm = 0;            // disc: the tool's radius minus the object's (plus a flexible rim's
-                                      // deflection); box: the smaller half-side
-  double half_x_m = 0, half_y_m = 0;  // box: the tool centre's room across and along the belt
-  double lunge_y_m = 0.1;             // where the touchdown should come
+  EffectorConfig effector;  // kind rigid unless the spec asks for the flexible one
+  TaskRegion region;        // where the tool's centre may land about the object's
+  double tolerance_mm = 0;  // the region's smaller half-width (a disc: its radius), reported
+  double lunge_y_m = 0.1;   // where the touchdown should come
 };
 // What a trial's commander plans its lunge with: Δc, the planned Δf, d, the stop blend.
 LungeTiming trial_lunge(const CellConfig& cell, const TrialTiming& timing);
