@@ -171,6 +171,16 @@ manyeyes_component(recorder manyeyes_dds_tool components/recorder/recorder.cpp)
 manyeyes_component(player manyeyes_dds_tool components/player/player.cpp)
 manyeyes_component(capture manyeyes_dds_tool components/capture/capture_component.cpp)
 target_link_libraries(manyeyes_capture PUBLIC opencv_videoio)
+# The viewers' schemas (pure conversion) and the Foxglove WebSocket bridge (websocketpp on
+# standalone asio, header-only Debian packages)
+manyeyes_component(viewer manyeyes::framework components/viewer/foxglove_messages.cpp)
+target_include_directories(manyeyes_viewer PUBLIC ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(manyeyes_viewer PUBLIC ${OCTOMAP_LIBRARIES} opencv_imgcodecs opencv_imgproc)
+find_path(WEBSOCKETPP_INCLUDE_DIR websocketpp/server.hpp REQUIRED)
+find_path(ASIO_INCLUDE_DIR asio.hpp REQUIRED)
+manyeyes_component(bridge manyeyes_dds_tool components/bridge/foxglove_server.cpp components/bridge/bridge.cpp)
+target_include_directories(manyeyes_bridge PRIVATE ${WEBSOCKETPP_INCLUDE_DIR} ${ASIO_INCLUDE_DIR})
+target_link_libraries(manyeyes_bridge PUBLIC manyeyes::viewer)
 
 # ---- the assembly: the cell described once, run live (DDS executor) or stepped ------------
 add_library(manyeyes_assembly STATIC
@@ -184,16 +194,24 @@ target_link_libraries(manyeyes_assembly
   PRIVATE manyeyes_warnings)
 add_library(manyeyes::assembly ALIAS manyeyes_assembly)
 
+# ---- the report pages and their charts (HTML and SVG text, no DDS) ----------------------
+add_library(manyeyes_report STATIC
+  components/report/plot.cpp
+  components/report/report_page.cpp)
+target_include_directories(manyeyes_report PUBLIC components/report)
+target_link_libraries(manyeyes_report PUBLIC nlohmann_json::nlohmann_json PRIVATE manyeyes_warnings)
+add_library(manyeyes::report ALIAS manyeyes_report)
+
 # ---- procedures that drive a cell: calibration, collage, experiments ----------------------
 add_library(manyeyes_procedures STATIC
   components/calibration/cell_session.cpp
   components/calibration/procedures.cpp
   components/experiment/catch_experiment.cpp
   components/experiment/capability_experiment.cpp
-  components/experiment/live_trial.cpp
-  components/experiment/plot.cpp)
+  components/experiment/live_trial.cpp)
 target_include_directories(manyeyes_procedures PUBLIC components/calibration components/experiment)
-target_link_libraries(manyeyes_procedures PUBLIC manyeyes::assembly manyeyes::evaluator PRIVATE manyeyes_warnings)
+target_link_libraries(manyeyes_procedures PUBLIC manyeyes::assembly manyeyes::evaluator manyeyes::report
+  PRIVATE manyeyes_warnings)
 add_library(manyeyes::procedures ALIAS manyeyes_procedures)
 
 # ---- the command line: one file per subcommand, on top of everything -----------------------
@@ -214,10 +232,11 @@ add_library(manyeyes_cli STATIC
   components/cli/verb_watch.cpp
   components/cli/verb_timing.cpp
   components/cli/verb_bench.cpp
-  components/cli/verb_recording.cpp)
+  components/cli/verb_recording.cpp
+  components/cli/verb_viewer.cpp)
 target_include_directories(manyeyes_cli PUBLIC components/cli)
 target_link_libraries(manyeyes_cli
-  PUBLIC manyeyes::procedures manyeyes::recorder manyeyes::player CLI11::CLI11
+  PUBLIC manyeyes::procedures manyeyes::recorder manyeyes::player manyeyes::bridge CLI11::CLI11
   PRIVATE manyeyes_warnings)
 add_executable(manyeyes components/cli/main.cpp)
 target_link_libraries(manyeyes PRIVATE manyeyes_cli manyeyes_warnings)

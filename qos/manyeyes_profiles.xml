@@ -389,6 +389,7 @@
           <property><name>manyeyes.reaction.alter_lost</name><value>hold</value></property>
           <property><name>manyeyes.reaction.intercept_constraint</name><value>log</value></property>
           <property><name>manyeyes.reaction.record_dropped</name><value>log</value></property>
+          <property><name>manyeyes.reaction.viewer_dropped</name><value>log</value></property>
           <property><name>manyeyes.reaction.record_priority</name><value>log</value></property>
           <property><name>manyeyes.reaction.replay_undecodable</name><value>log</value></property>
           <property><name>manyeyes.reaction.handler_failed</name><value>protective_stop</value></property>

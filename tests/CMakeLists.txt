@@ -34,6 +34,17 @@ target_link_libraries(manyeyes_unit_tests PRIVATE manyeyes::core manyeyes::stora
 target_compile_definitions(manyeyes_unit_tests PRIVATE ${MANYEYES_TEST_DEFS})
 gtest_discover_tests(manyeyes_unit_tests PROPERTIES LABELS unit)
 
+# What viewers are given: the Foxglove conversions, the WebSocket server on loopback, the
+# report pages (no DDS).
+add_executable(manyeyes_viewer_tests
+  unit/test_viewer.cpp
+  unit/test_foxglove_server.cpp
+  unit/test_report_page.cpp)
+target_link_libraries(manyeyes_viewer_tests PRIVATE manyeyes::bridge manyeyes::report GTest::gtest_main manyeyes_warnings)
+target_include_directories(manyeyes_viewer_tests PRIVATE ${WEBSOCKETPP_INCLUDE_DIR} ${ASIO_INCLUDE_DIR})
+target_compile_definitions(manyeyes_viewer_tests PRIVATE ${MANYEYES_TEST_DEFS})
+gtest_discover_tests(manyeyes_viewer_tests PROPERTIES LABELS unit)
+
 # Contracts and alarm bookkeeping (Fast DDS XML, no network).
 add_executable(manyeyes_contract_tests
   unit/test_contracts.cpp
@@ -82,6 +93,14 @@ target_include_directories(manyeyes_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR
 add_dependencies(manyeyes_cli_tests manyeyes)
 # whole runs measure timing: keep them off the cores the other tests use
 gtest_discover_tests(manyeyes_cli_tests PROPERTIES LABELS cli TIMEOUT 300 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
+
+# Seeing the cell: the live bridge, the pages in chromium, an export for Foxglove.
+add_executable(manyeyes_viewer_cli_tests cli/test_viewer_cli.cpp)
+target_link_libraries(manyeyes_viewer_cli_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json manyeyes_warnings)
+target_compile_definitions(manyeyes_viewer_cli_tests PRIVATE ${MANYEYES_TEST_DEFS})
+target_include_directories(manyeyes_viewer_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_dependencies(manyeyes_viewer_cli_tests manyeyes)
+gtest_discover_tests(manyeyes_viewer_cli_tests PROPERTIES LABELS cli TIMEOUT 300 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
 
 # The capability experiment, whole (about 4.5 minutes here: a timeout of its own).
 add_executable(manyeyes_capability_tests cli/test_capability_experiment.cpp)

@@ -26,6 +26,7 @@ struct Common {
   std::string pipeline_config;      // demo: the config the pipeline components get ("" = --config)
   std::string transport = "local";  // local (shared memory where it can) or udp (a host of several)
   std::string secure;               // --secure DIR: DDS Security from `manyeyes security init DIR` ("" = off)
+  int bridge_port = -1;             // demo --bridge PORT: a Foxglove bridge beside the cell (-1: none)
 };
 
 // --secure DIR, on the commands that join a locked-down cell (run, demo, record, alarms).
@@ -56,6 +57,8 @@ Verb add_record(CLI::App& app, Common& c);
 Verb add_info(CLI::App& app, Common& c);
 Verb add_replay(CLI::App& app, Common& c);
 Verb add_security(CLI::App& app, Common& c);
+Verb add_bridge(CLI::App& app, Common& c);
+Verb add_export(CLI::App& app, Common& c);
 // `bench security`: the cell of processes unsecured, then secured, `seconds` each; hop
 // latencies and component CPU side by side (docs/performance.md).
 int bench_security_verb(const Common& c, double seconds);

@@ -24,7 +24,8 @@ int main(int argc, char** argv) {
                         add_collage(app, common),    add_alarms(app, common),   add_timing(app, common),
                         add_experiment(app, common), add_snapshot(app, common), add_contracts(app, common),
                         add_bench(app, common),      add_record(app, common),   add_info(app, common),
-                        add_replay(app, common),     add_security(app, common)};
+                        add_replay(app, common),     add_security(app, common), add_bridge(app, common),
+                        add_export(app, common)};
   CLI11_PARSE(app, argc, argv);
   try {
     // before the verb's first participant

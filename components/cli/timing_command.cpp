@@ -26,37 +26,6 @@ std::string f1(double v) {
 
 }  // namespace
 
-std::string lane_svg(const std::string& title, const std::vector<std::string>& lanes, const std::vector<LaneBar>& bars,
-                     double t_end) {
-  const double px_per_ms = 1100.0 / t_end, left = 170, lane = 34;
-  const char* colours[] = {"#8fb8de", "#f2c14e", "#7dcfb6", "#f79256", "#4d9de0", "#b084cc"};
-  const int n_lanes = static_cast<int>(lanes.size());
-  std::ostringstream s;
-  const double width = left + t_end * px_per_ms + 20, height = 60 + n_lanes * lane + 40;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
-    << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
-  s << "<text x=\"10\" y=\"20\" font-size=\"14\">" << title << "</text>\n";
-  for (int l = 0; l < n_lanes; ++l)
-    s << "<text x=\"10\" y=\"" << 60 + l * lane + 20 << "\">" << lanes[l] << "</text>\n";
-  for (const auto& b : bars) {
-    if (b.end - b.begin <= 1e-9) continue;
-    s << "<rect x=\"" << left + b.begin * px_per_ms << "\" y=\"" << 60 + b.lane * lane + 6 << "\" width=\""
-      << (b.end - b.begin) * px_per_ms << "\" height=\"" << lane - 12 << "\" fill=\"" << colours[b.lane % 6]
-      << "\" stroke=\"#333\" stroke-width=\"0.5\"><title>image " << b.image << ": " << f1(b.begin) << "-" << f1(b.end)
-      << " ms</title></rect>\n";
-    s << "<text x=\"" << left + b.begin * px_per_ms + 2 << "\" y=\"" << 60 + b.lane * lane + 22 << "\" font-size=\"9\">"
-      << b.image << "</text>\n";
-  }
-  const double axis_y = 60 + n_lanes * lane + 10;
-  s << "<line x1=\"" << left << "\" y1=\"" << axis_y << "\" x2=\"" << left + t_end * px_per_ms << "\" y2=\"" << axis_y
-    << "\" stroke=\"#333\"/>\n";
-  const double tick = t_end > 2000 ? 500 : t_end > 400 ? 100 : 20;
-  for (double t = 0; t <= t_end; t += tick)
-    s << "<text x=\"" << left + t * px_per_ms - 8 << "\" y=\"" << axis_y + 15 << "\">" << t << "</text>\n";
-  s << "<text x=\"" << left + t_end * px_per_ms - 20 << "\" y=\"" << axis_y + 28 << "\">ms</text>\n</svg>\n";
-  return s.str();
-}
-
 std::string timing_svg(const PipelineRun& run, const PipelineStages& st, Buffering buffering, int images) {
   const int n = std::min<int>(images, static_cast<int>(run.images.size()));
   std::vector<LaneBar> bars;
@@ -64,7 +33,7 @@ std::string timing_svg(const PipelineRun& run, const PipelineStages& st, Bufferi
     const auto& im = run.images[i];
     const double edges[] = {im.captured_ms,         im.grabbed_ms,        im.transfer_start_ms, im.transfer_end_ms,
                             im.processing_start_ms, im.processing_end_ms, im.display_end_ms};
-    for (int l = 0; l < 6; ++l) bars.push_back({l, edges[l], edges[l + 1], i});
+    for (int l = 0; l < 6; ++l) bars.push_back({l, edges[l], edges[l + 1], i, {}});
   }
   std::ostringstream title;
   title << "timing model, " << to_string(buffering) << " buffering: frame " << st.frame_ms << " ms, transfer "
@@ -241,9 +210,9 @@ nlohmann::json run_timing_recording(const TimingOptions& o, const dds::ContractS
       const double c = ns_to_ms(im.capture - t0), w = ns_to_ms(im.written - t0), r = ns_to_ms(im.received - t0),
                    k = ns_to_ms(im.tick - t0);
       const int id = static_cast<int>(i);
-      bars.push_back({0, c, w, id});
-      bars.push_back({1, w, r, id});
-      bars.push_back({2, r, k, id});
+      bars.push_back({0, c, w, id, {}});
+      bars.push_back({1, w, r, id, {}});
+      bars.push_back({2, r, k, id, {}});
       t_end = std::max({t_end, k, r});
     }
     std::ofstream f(o.svg);

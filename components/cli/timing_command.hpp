@@ -8,6 +8,7 @@
 
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/timing_model.hpp"
+#include "plot.hpp"
 
 namespace manyeyes {
 
@@ -26,15 +27,6 @@ nlohmann::json run_timing(const TimingOptions& options, const dds::ContractSet& 
 
 // The timing diagram of a run as SVG: one lane per stage, one bar per image.
 std::string timing_svg(const PipelineRun& run, const PipelineStages& stages, Buffering buffering, int images);
-
-// A timing diagram: lanes of bars (ms from the diagram's start), one bar per image and stage.
-struct LaneBar {
-  int lane = 0;
-  double begin = 0, end = 0;
-  int image = 0;
-};
-std::string lane_svg(const std::string& title, const std::vector<std::string>& lanes, const std::vector<LaneBar>& bars,
-                     double t_end_ms);
 
 // `manyeyes timing --recording FILE`: the measured terms of a recorded run, per processed
 // image, from the samples' own stamps: capture -> detections written (Δu) -> received by the

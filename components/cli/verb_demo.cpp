@@ -28,6 +28,7 @@
 
 #include "OccupancyMapPubSubTypes.h"
 #include "bench.hpp"
+#include "bridge.hpp"
 #include "catch_experiment.hpp"
 #include "common.hpp"
 #include "controller_system.hpp"
@@ -43,6 +44,7 @@
 #include "manyeyes/storage/mcap.hpp"
 #include "procedures.hpp"
 #include "recording_commands.hpp"
+#include "report_page.hpp"
 #include "timing_command.hpp"
 
 namespace fs = std::filesystem;
@@ -864,6 +866,18 @@ void report_hosts(nlohmann::json& report, const HostCell& hosts, const Evaluator
   }
 }
 
+// The measured cell state the run used, as its page shows it (report.json
+// calibration_summary and collage_summary: the setup reports' figures).
+void add_setup_summaries(nlohmann::json& report, const Common& c) {
+  for (const auto& [key, file] : {std::pair<std::string, std::string>{"calibration_summary", c.calibration + "/calibration_report.json"},
+                                  {"collage_summary", c.collage + "/collage_report.json"}}) {
+    std::ifstream in(file);
+    if (!in) continue;
+    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+    if (!j.is_discarded()) report[key] = report::scalar_view(j);
+  }
+}
+
 // One run of the cell (in one process or one per component); returns its report, written to
 // <run dir>/report.json. `intrusion`: the run has an intruder, and the report's
 // safety.intrusion measures the stop against S_p with these figures.
@@ -898,6 +912,18 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   else
     local.build(contracts, c.domain, clock, run, &pipeline_run);
   dds::Node eval_node("evaluator", contracts, c.domain, clock);
+  // a Foxglove bridge beside the cell, on its own participant like any other viewer
+  std::unique_ptr<dds::Node> bridge_node;
+  std::unique_ptr<Bridge> bridge;
+  if (c.bridge_port >= 0) {
+    BridgeOptions bo;
+    bo.server.port = c.bridge_port;
+    bridge_node = std::make_unique<dds::Node>("bridge", contracts, c.domain, clock);
+    bridge = std::make_unique<Bridge>(*bridge_node, run.cell, bo);
+    bridge_node->start();
+    bridge->start();
+    std::cout << "Foxglove bridge: ws://localhost:" << bridge->port() << " (docs/viewing.md)" << std::endl;
+  }
   if (hosts) hosts->partition_settle = 2 * eval_node.participant_lease() + s_to_ns(run.cell.robot.protective_clear_s);
   const HostStallMonitor host_stalls;  // pauses of the machine, told apart from the cell's misses
   Evaluator eval(eval_node, run, Evaluator::kDefaultWarmup, &host_stalls);
@@ -942,6 +968,11 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
     report["components"] = local.report();
     local.stop();
   }
+  if (bridge) {
+    bridge_node->stop();
+    bridge->stop();
+    report["bridge"] = bridge->report();
+  }
   const std::string map_path = run.run_dir + "/final_map.bt";
   report["map_file"] = eval.write_map(map_path) ? nlohmann::json(map_path) : nlohmann::json(nullptr);
   eval_node.stop();
@@ -953,7 +984,9 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   report["calibration_dir"] = c.calibration;
   report["collage_dir"] = c.collage;
   if (!c.pipeline_config.empty()) report["pipeline_config"] = c.pipeline_config;
+  add_setup_summaries(report, c);
   write_json(report_path, report);
+  report::write_run_page(report_path, report);
   return report;
 }
 
@@ -1108,6 +1141,7 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
         run_demo(c, contracts, run, pipeline_run, duration, processes, kill, ckill, std::nullopt, hosts.get(), &joins);
     if (!setup.empty()) report["setup"] = setup;
     write_json(report["report_file"].get<std::string>(), report);
+    report::write_run_page(report["report_file"].get<std::string>(), report);
     write_json(c.json, report);
     print_summary(report, std::cout);
     std::cout << "run report: " << report["report_file"].get<std::string>() << "\n";
@@ -1176,6 +1210,17 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   const std::string report_path = run.run_dir + "/report.json";
   report["report_file"] = report_path;
   write_json(report_path, report);
+  report::write_page(report::page_path_for(report_path),
+                     report::experiment_page("manyeyes intruder runs", report,
+                                             {{"Runs", "/safety/intrusion/runs",
+                                               {{"seed", "/seed"},
+                                                {"speed (m/s)", "/speed_m_s"},
+                                                {"min separation (m)", "/min_separation_m"},
+                                                {"required S_p (m)", "/required_separation_m/total_m"},
+                                                {"stop reaction (ms)", "/stop_reaction_ms"},
+                                                {"stopped in time", "/stopped_in_time"},
+                                                {"caught", "/caught"}}}},
+                                             {}));
   write_json(c.json, report);
   std::cout << "\n== manyeyes intruder demo ==\nstopped in time: " << in_time << " of " << runs
             << " runs (at rest within T_r + T_s of the intruder coming within S_p)\nrun report: " << report_path
@@ -1241,6 +1286,10 @@ Verb add_demo(CLI::App& app, Common& common) {
                    "when each joined")
       ->check(CLI::Range(0.1, 60.0));
   demo->add_option("--json", common.json, "also write the run report here");
+  demo->add_option("--bridge", common.bridge_port,
+                   "serve the cell to Foxglove on this WebSocket port while it runs (docs/viewing.md; 0: any free "
+                   "port)")
+      ->check(CLI::Range(0, 65535));
   add_secure(demo, common.secure);
   return {demo, [o](const Common& c) {
             const int runs = o->runs > 0 ? o->runs : (o->intruder ? 10 : 1);

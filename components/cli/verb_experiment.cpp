@@ -24,6 +24,7 @@
 #include "capability_experiment.hpp"
 #include "catch_experiment.hpp"
 #include "common.hpp"
+#include "report_page.hpp"
 #include "evaluator.hpp"
 #include "live_trial.hpp"
 #include "manyeyes/assembly/cell.hpp"
@@ -39,6 +40,19 @@
 namespace fs = std::filesystem;
 
 namespace manyeyes::cli {
+
+namespace {
+// <out>/report.html: the experiment's figures, tables and plots (name -> SVG file)
+void write_experiment_page(const std::string& out, const std::string& title, const nlohmann::json& j,
+                           const std::vector<report::Table>& tables, const nlohmann::json& plots) {
+  std::map<std::string, std::string> files;
+  for (const auto& [name, path] : plots.items())
+    if (path.is_string()) files[name] = path.get<std::string>();
+  const std::string page = out + "/report.html";
+  report::write_page(page, report::experiment_page(title, j, tables, files));
+  std::cout << "report page: " << page << "\n";
+}
+}  // namespace
 
 namespace {
 
@@ -88,6 +102,34 @@ int cmd_experiment_catch(const Common& c, CatchExperimentOptions o, const std::s
   print_catch_experiment(j, std::cout);
   write_json(c.json.empty() ? out + "/catch_experiment.json" : c.json, j);
   if (c.json.empty()) std::cout << "figures: " << out << "/catch_experiment.json\n";
+  std::vector<report::Table> tables{{"Table 3.2",
+                                     "/cells",
+                                     {{"speed (mm/s)", "/nominal_speed_mm_s"},
+                                      {"Δq (ms)", "/dq_ms"},
+                                      {"lags", "/lags"},
+                                      {"runs", "/runs"},
+                                      {"caught", "/caught"},
+                                      {"catch rate %", "/catch_rate_pct"},
+                                      {"seed's rate %", "/seed/catch_rate_pct"},
+                                      {"error median (mm)", "/error_mm/median"},
+                                      {"error p95 (mm)", "/error_mm/p95"}}}};
+  const nlohmann::json sweeps = j.value("sweeps", nlohmann::json::object());
+  for (const auto& [sweep, points] : sweeps.items())
+    tables.push_back({"Sweep: " + sweep,
+                      "/sweeps/" + sweep,
+                      {{"x", "/x"},
+                       {"lags", "/lags"},
+                       {"runs", "/runs"},
+                       {"catch rate %", "/catch_rate_pct"},
+                       {"error median (mm)", "/error_mm/median"}}});
+  tables.push_back({"Ablations beside the capability model",
+                    "/ablations/points",
+                    {{"point", "/name"},
+                     {"runs", "/runs"},
+                     {"predicted %", "/predicted_pct"},
+                     {"observed %", "/observed_pct"},
+                     {"dominant term", "/dominant"}}});
+  write_experiment_page(out, "manyeyes catch experiment", j, tables, j.value("plots", nlohmann::json::object()));
   return 0;
 }
 
@@ -110,6 +152,18 @@ int cmd_experiment_capability(const Common& c, CapabilityExperimentOptions o) {
   print_capability_experiment(j, std::cout);
   write_json(c.json.empty() ? out + "/capability_experiment.json" : c.json, j);
   if (c.json.empty()) std::cout << "figures: " << out << "/capability_experiment.json\n";
+  write_experiment_page(out, "manyeyes capability experiment", j,
+                        {{"Validation sets",
+                          "/sets",
+                          {{"set", "/name"},
+                           {"task", "/task"},
+                           {"motion", "/motion"},
+                           {"runs", "/runs"},
+                           {"predicted %", "/predicted_pct"},
+                           {"observed %", "/observed_pct"},
+                           {"agrees", "/agrees"},
+                           {"dominant term", "/dominant"}}}},
+                        j.value("maps", nlohmann::json::object()));
   return 0;
 }
 

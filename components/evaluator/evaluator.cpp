@@ -68,6 +68,8 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup,
             intruder_log_.push_back(
                 {static_cast<TimeNs>(s.stamp_ns()), {base, base + Vec3(0, 0, o.height_m()), o.radius_m()}});
           }
+        if (!s.objects().empty())
+          add_path(object_path_, static_cast<TimeNs>(s.stamp_ns()), to_vec3(s.objects()[0].position_m()));
         if (!closed_ && !s.objects().empty() && truth_history_.size() < kHistory) {
           const auto& obj = s.objects()[0];
           truth_history_.push_back(
@@ -85,6 +87,7 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup,
         processing_lag_ms_.push_back(o.processing_lag_ms());
         pickup_wait_ms_.push_back(o.pickup_wait_ms());
         awaiting_command_ = static_cast<TimeNs>(o.stamp_ns());
+        add_path(track_path_, static_cast<TimeNs>(o.stamp_ns()), to_vec3(o.position_m()));
         if (track_history_.size() < kHistory)
           track_history_.push_back(
               {static_cast<TimeNs>(o.stamp_ns()), to_vec3(o.position_m()), to_vec3(o.velocity_m_s())});
@@ -187,6 +190,7 @@ void Evaluator::on_joint_state(const JointState& js) {
     tool_log_.push_back({static_cast<TimeNs>(js.stamp_ns()), tool, goal, js.position_rad()});
   else
     ++tool_log_dropped_;
+  add_path(tool_path_, static_cast<TimeNs>(js.stamp_ns()), tool);
   // Δf measured: first sample at the goal after the goal last changed
   if (js.last_alter_sequence() != last_settled_alter_ && js.last_alter_ns() > 0 && (tool - goal).norm() < 0.3e-3) {
     motion_lag_ms_.push_back(ns_to_ms(static_cast<TimeNs>(js.stamp_ns()) - static_cast<TimeNs>(js.last_alter_ns())));
@@ -373,7 +377,23 @@ Evaluator::Warmup Evaluator::warmup() const {
 }
 
 // The catch, the lags against their models and every topic's rate (report_at, mutex_ held).
+void Evaluator::add_path(std::vector<PathPoint>& path, TimeNs t, const Vec3& p) {
+  if (closed_ || path.size() >= kMaxLog || (!path.empty() && t - path.back().t < kPathStep)) return;
+  path.push_back({t, p});
+}
+
 void Evaluator::report_catch(nlohmann::json& j) const {
+  auto path = [this](const std::vector<PathPoint>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    auto r = [](double x, double unit) { return std::round(x / unit) * unit; };
+    for (const auto& q : v)
+      a.push_back({r(ns_to_s(q.t - run_.run_start), 1e-3), r(q.p.x(), 1e-4), r(q.p.y(), 1e-4), r(q.p.z(), 1e-4)});
+    return a;
+  };
+  j["trajectory"] = {{"step_ms", ns_to_ms(kPathStep)},
+                     {"tool", path(tool_path_)},
+                     {"object", path(object_path_)},
+                     {"track", path(track_path_)}};
   const double obj_r = run_.cell.objects.empty() ? 0.0 : run_.cell.objects[0].radius_m;
   const double tolerance_mm = 1e3 * task_region(run_.cell.task("catch"), obj_r, EffectorConfig{}).half_x_m;
   j["caught"] = lunge_error_mm_ && *lunge_error_mm_ <= tolerance_mm;

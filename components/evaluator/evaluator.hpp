@@ -194,6 +194,15 @@ class Evaluator final : public dds::Component {
     Vec3 position, velocity;
   };
   std::vector<Sample> truth_history_, track_history_;
+  // the run's trajectory for its report page: tool, first object and fresh estimates, one
+  // point per kPathStep (report.json `trajectory`)
+  struct PathPoint {
+    TimeNs t;
+    Vec3 p;
+  };
+  static constexpr TimeNs kPathStep = 50'000'000;
+  void add_path(std::vector<PathPoint>& path, TimeNs t, const Vec3& p);
+  std::vector<PathPoint> tool_path_, object_path_, track_path_;
   std::vector<double> object_speed_mm_s_;
 };
 

@@ -1,5 +1,7 @@
 #include "live_trial.hpp"
 
+#include "report_page.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
@@ -153,6 +155,7 @@ CatchTrialResult run_live_catch_trial(const LiveCatchCell& live, const CatchTria
   report["collage_dir"] = live.collage_dir;
   out.report_file = dir + "/report.json";
   write_json(out.report_file, report);
+  report::write_run_page(out.report_file, report);
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
 }

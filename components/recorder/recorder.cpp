@@ -31,14 +31,11 @@ Recorder::Recorder(dds::Node& node, RecordOptions options)
       // The node's own alarm writer owns this topic with the typed Alarm, so alarms are read
       // typed and serialised again: CDR of the same sample is the same bytes.
       node.reader<AlarmPubSubType>(t.topic, t.role, [this, i](Alarm& a, const dds::SampleMeta& m) {
-        AlarmPubSubType type;
-        eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&a)());
         dds::RawSample s;
-        if (!type.serialize(&a, &payload)) {
+        if (!dds::encode_payload<AlarmPubSubType>(a, s.bytes)) {
           node_.raise(dds::alarm_kind::kRecordDropped, opt_.topics[i].topic, 0, 0, "an alarm sample could not be serialised");
           return;
         }
-        s.bytes.assign(payload.data, payload.data + payload.length);
         enqueue(i, s, m);
       });
       continue;

@@ -81,6 +81,7 @@ inline constexpr AlarmKind kAlterLost{"alter_lost"};                          //
 inline constexpr AlarmKind kInterceptConstraint{"intercept_constraint"};      // commander
 inline constexpr AlarmKind kRecordDropped{"record_dropped"};                  // recorder
 inline constexpr AlarmKind kRecordPriority{"record_priority"};                // recorder
+inline constexpr AlarmKind kViewerDropped{"viewer_dropped"};  // bridge: a client's bounded queue was full
 inline constexpr AlarmKind kReplayUndecodable{"replay_undecodable"};          // replay
 inline constexpr AlarmKind kHandlerFailed{"handler_failed"};                  // any system: a handler threw
 inline constexpr AlarmKind kInputDropped{"input_dropped"};                    // any system: a queued input was full
@@ -135,6 +136,7 @@ inline constexpr AlarmKind kAll[] = {kClockOffset,
                                      kInterceptConstraint,
                                      kRecordDropped,
                                      kRecordPriority,
+                                     kViewerDropped,
                                      kReplayUndecodable,
                                      kHandlerFailed,
                                      kInputDropped,

@@ -57,6 +57,18 @@ bool decode_payload(const std::vector<std::uint8_t>& bytes, typename PubSub::typ
   return type.deserialize(&p, &out);
 }
 
+// Serializes a sample of the generated type as it goes on the wire (encapsulation + CDR): for
+// topics a node reads typed but forwards raw (the alarms, whose topic the node's own typed
+// writer owns). False when the type cannot serialize it.
+template <class PubSub>
+bool encode_payload(typename PubSub::type& sample, std::vector<std::uint8_t>& out) {
+  PubSub type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&sample)());
+  if (!type.serialize(&sample, &payload)) return false;
+  out.assign(payload.data, payload.data + payload.length);
+  return true;
+}
+
 // Rewrites every time stamp inside a serialized sample of workcell type `type_name` through
 // `map` (recorded time -> replay time), so a replayed stream is consistent with the clock of
 // the components that consume it. Returns false when the bytes do not decode as that type.
