@@ -59,6 +59,7 @@ Verb add_replay(CLI::App& app, Common& c);
 Verb add_security(CLI::App& app, Common& c);
 Verb add_bridge(CLI::App& app, Common& c);
 Verb add_export(CLI::App& app, Common& c);
+Verb add_report(CLI::App& app, Common& c);
 // `bench security`: the cell of processes unsecured, then secured, `seconds` each; hop
 // latencies and component CPU side by side (docs/performance.md).
 int bench_security_verb(const Common& c, double seconds);

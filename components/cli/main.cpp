@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
                         add_experiment(app, common), add_snapshot(app, common), add_contracts(app, common),
                         add_bench(app, common),      add_record(app, common),   add_info(app, common),
                         add_replay(app, common),     add_security(app, common), add_bridge(app, common),
-                        add_export(app, common)};
+                        add_export(app, common),     add_report(app, common)};
   CLI11_PARSE(app, argc, argv);
   try {
     // before the verb's first participant

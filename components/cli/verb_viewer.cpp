@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <set>
@@ -14,6 +15,7 @@
 #include "manyeyes/errors.hpp"
 #include "manyeyes/json_out.hpp"
 #include "manyeyes/storage/mcap.hpp"
+#include "report_page.hpp"
 #include "viewer_options.hpp"
 
 namespace fs = std::filesystem;
@@ -201,6 +203,21 @@ int cmd_export(const std::string& in, const std::string& out, const std::string&
 }
 
 }  // namespace
+
+Verb add_report(CLI::App& app, Common&) {
+  auto file = std::make_shared<std::string>();
+  auto* cmd = app.add_subcommand("report", "write a run's report.html again from its report.json (docs/viewing.md)");
+  cmd->add_option("report_json", *file, "a run's report.json")->required()->check(CLI::ExistingFile);
+  return {cmd, [file](const Common&) {
+            std::ifstream in(*file);
+            const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+            if (j.is_discarded() || !j.is_object())
+              throw InputError(*file, "(json)", "(does not parse)", "a run report (report.json)");
+            report::write_run_page(*file, j);
+            std::cout << "report page: " << report::page_path_for(*file) << "\n";
+            return 0;
+          }};
+}
 
 Verb add_bridge(CLI::App& app, Common& common) {
   auto b = std::make_shared<BridgeCli>();

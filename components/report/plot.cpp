@@ -36,7 +36,8 @@ void save(const std::string& path, const std::string& text) {
 }
 
 void frame(std::ostringstream& s, const std::string& title, const std::string& y_label, double y_min, double y_max) {
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kWidth << "\" height=\"" << kHeight
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << kWidth << " " << kHeight << "\" width=\"" << kWidth
+    << "\" height=\"" << kHeight
     << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   s << "<text x=\"" << kLeft << "\" y=\"22\" font-size=\"14\">" << escape(title) << "</text>\n";
   const int h = kHeight - kTop - kBottom;
@@ -72,10 +73,18 @@ std::string line_plot_svg(const LinePlot& p) {
   if (x_min > x_max) x_min = 0, x_max = 1;
   if (x_max == x_min) x_max = x_min + 1;
   const int w = kWidth - kLeft - kRight, h = kHeight - kTop - kBottom;
+  double y_lo = p.y_min, y_hi = p.y_max;
+  if (p.equal_aspect) {
+    // one metre is as long across as up: widen the narrower range about its centre
+    const double scale = std::max((x_max - x_min) / w, (y_hi - y_lo) / h);
+    const double xc = 0.5 * (x_min + x_max), yc = 0.5 * (y_lo + y_hi);
+    x_min = xc - 0.5 * scale * w, x_max = xc + 0.5 * scale * w;
+    y_lo = yc - 0.5 * scale * h, y_hi = yc + 0.5 * scale * h;
+  }
   auto px = [&](double x) { return kLeft + w * (x - x_min) / (x_max - x_min); };
-  auto py = [&](double y) { return kTop + h - h * (std::clamp(y, p.y_min, p.y_max) - p.y_min) / (p.y_max - p.y_min); };
+  auto py = [&](double y) { return kTop + h - h * (std::clamp(y, y_lo, y_hi) - y_lo) / (y_hi - y_lo); };
   std::ostringstream s;
-  frame(s, p.title, p.y_label, p.y_min, p.y_max);
+  frame(s, p.title, p.y_label, y_lo, y_hi);
   for (int k = 0; k <= 5; ++k) {
     const double x = x_min + (x_max - x_min) * k / 5.0;
     s << "<text x=\"" << px(x) << "\" y=\"" << kTop + h + 18 << "\" text-anchor=\"middle\">"
@@ -143,7 +152,8 @@ void write_heat_map(const std::string& path, const HeatMap& m) {
 std::string heat_map_svg(const HeatMap& m) {
   if (m.xs.empty() || m.ys.empty()) throw std::runtime_error("heat map " + m.title + ": an empty grid");
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kWidth << "\" height=\"" << kHeight
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << kWidth << " " << kHeight << "\" width=\"" << kWidth
+    << "\" height=\"" << kHeight
     << "\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   s << "<text x=\"" << kLeft << "\" y=\"22\" font-size=\"14\">" << escape(m.title) << "</text>\n";
   const double w = kWidth - kLeft - kRight, h = kHeight - kTop - kBottom;
@@ -210,13 +220,17 @@ double nice_step(double span) {
 std::string lane_svg(const std::string& title, const std::vector<std::string>& lanes, const std::vector<LaneBar>& bars,
                      double t_end) {
   if (!(t_end > 0)) t_end = 1;
-  const double px_per_ms = 1100.0 / t_end, left = 170, lane = 34;
+  std::size_t longest = 0;
+  for (const auto& l : lanes) longest = std::max(longest, l.size());
+  // the labels' column: about 6.5 px per character at 11 px
+  const double left = std::max(170.0, 20 + 6.5 * static_cast<double>(longest)), lane = 34;
+  const double px_per_ms = (1270.0 - left) / t_end;
   const char* colours[] = {"#8fb8de", "#f2c14e", "#7dcfb6", "#f79256", "#4d9de0", "#b084cc"};
   const int n_lanes = static_cast<int>(lanes.size());
   std::ostringstream s;
   const double width = left + t_end * px_per_ms + 20, height = 60 + n_lanes * lane + 40;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
-    << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << width << " " << height << "\" width=\"" << width
+    << "\" height=\"" << height << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
   s << "<text x=\"10\" y=\"20\" font-size=\"14\">" << escape(title) << "</text>\n";
   for (int l = 0; l < n_lanes; ++l)
     s << "<text x=\"10\" y=\"" << 60 + l * lane + 20 << "\">" << escape(lanes[l]) << "</text>\n";
@@ -257,7 +271,8 @@ std::string range_plot_svg(const RangePlot& p) {
   auto px = [&](double v) { return left + plot_w * std::clamp(v, 0.0, hi) / hi; };
   const double height = top + row_h * static_cast<double>(p.rows.size()) + 50;
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << width << " " << height << "\" width=\"" << width
+    << "\" height=\"" << height
     << "\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   s << "<text x=\"10\" y=\"22\" font-size=\"14\">" << escape(p.title) << "</text>\n";
   for (double t = 0; t <= hi + 1e-9; t += step)

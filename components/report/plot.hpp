@@ -23,6 +23,7 @@ struct LinePlot {
   bool sort_x = true;               // false: a path drawn in the order given (a trajectory seen from above)
   bool dots = true;                 // a dot at every point
   double x_min = NAN, x_max = NAN;  // NAN: from the points
+  bool equal_aspect = false;        // the same scale on both axes (a map); the ranges widen to fit
 };
 
 std::string line_plot_svg(const LinePlot& plot);

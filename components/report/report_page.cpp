@@ -91,7 +91,8 @@ std::string plot(const std::string& id, const std::string& caption, const std::s
 
 // An SVG that says why a plot has nothing to draw (still a visible element).
 std::string empty_svg(const std::string& why) {
-  return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"720\" height=\"60\" font-family=\"sans-serif\" "
+  return "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 720 60\" width=\"720\" height=\"60\" "
+         "font-family=\"sans-serif\" "
          "font-size=\"13\"><rect class=\"mark\" width=\"100%\" height=\"100%\" fill=\"#f6f6f6\"/><text x=\"12\" "
          "y=\"35\" fill=\"#555\">" +
          esc(why) + "</text></svg>\n";
@@ -103,6 +104,8 @@ h1 { font-size: 22px; } h2 { font-size: 17px; margin-top: 28px; border-bottom: 1
 table { border-collapse: collapse; margin: 8px 0; } td, th { border: 1px solid #ddd; padding: 3px 8px; text-align: left; }
 th { background: #f4f4f4; } td.n { text-align: right; }
 figure.plot { margin: 12px 0; } figcaption { color: #555; font-size: 12px; }
+figure.plot svg { max-width: 100%; height: auto; } h3 { font-size: 15px; }
+div.wide { overflow-x: auto; max-width: 100%; }
 .ok { color: #1a7f37; } .bad { color: #b42318; } .note { color: #555; font-size: 13px; }
 )";
 
@@ -127,6 +130,7 @@ std::string trajectory_plots(const json& r) {
   top.y_label = "y (m)";
   top.sort_x = false;
   top.dots = false;
+  top.equal_aspect = true;
   double lo = 1e9, hi = -1e9;
   for (const char* name : {"tool", "object", "track"}) {
     PlotSeries s;
@@ -142,11 +146,11 @@ std::string trajectory_plots(const json& r) {
   top.y_max = std::max(top.y_min + 0.1, std::ceil(hi * 10) / 10);
 
   LinePlot time;
-  time.title = "The lunge: bowl height and its horizontal distance to the object";
+  time.title = "The lunge: the bowl's height and its horizontal distance to the object";
   time.x_label = "time since the belt started (s)";
   time.y_label = "m";
   time.dots = false;
-  PlotSeries height{"bowl height z", {}}, dist{"bowl to object (horizontal)", {}};
+  PlotSeries height{"bowl height z", {}}, dist{"bowl to object", {}};
   const auto& obj = (*tr)["object"];
   std::size_t k = 0;
   double top_y = 0;
@@ -279,7 +283,8 @@ std::string rates_svg(const std::vector<std::tuple<std::string, double, double>>
   for (const auto& [t, m, c] : rows) hi = std::max({hi, m, c});
   const double height = top + row_h * static_cast<double>(rows.size()) + 40;
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << width << " " << height << "\" width=\"" << width
+    << "\" height=\"" << height
     << "\" font-family=\"sans-serif\" font-size=\"11\"><rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
     << "<text x=\"10\" y=\"22\" font-size=\"14\">Topic rates against their contracts (Hz)</text>\n";
   for (std::size_t i = 0; i < rows.size(); ++i) {
@@ -345,9 +350,12 @@ std::string rows_table(const json& rows, const std::string& pointer) {
   std::set<std::string> seen;
   for (const auto& row : rows)
     for (const auto& [k, v] : row.items())
-      if ((v.is_number() || v.is_string() || v.is_boolean()) && seen.insert(k).second) cols.push_back(k);
+      // file paths are in the summary above (their directory): not a column each
+      if ((v.is_number() || (v.is_string() && v.get<std::string>().find('/') == std::string::npos) || v.is_boolean()) &&
+          seen.insert(k).second)
+        cols.push_back(k);
   std::ostringstream o;
-  o << "<table data-table=\"" << esc(pointer) << "\"><tr>";
+  o << "<div class=\"wide\"><table data-table=\"" << esc(pointer) << "\"><tr>";
   for (const auto& c : cols) o << "<th>" << esc(c) << "</th>";
   o << "</tr>\n";
   for (std::size_t i = 0; i < rows.size(); ++i) {

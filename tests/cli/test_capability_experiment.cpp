@@ -49,6 +49,9 @@ TEST(Cli, TheCapabilityExperimentHoldsTheModelToItsSets) {
   for (const char* task : {"catch", "scoop", "trap"})
     EXPECT_EQ(read(j["maps"][task].get<std::string>()).rfind("<svg", 0), 0u) << task;
   EXPECT_NE(r.out.find("sets agree with the model"), std::string::npos) << r.out;
+  // its page: the sets' table and the three maps, in the browser
+  const auto page = check_page(out + "/report.html", out + "/r.json", "catch,scoop,trap", "capability");
+  EXPECT_GE(page.value("fields_checked", 0), 17 * 8) << "the 17 sets of 8 figures";
 }
 
 // The ablations of the catch: planning with Δf = 0 or Δl = 0 loses every catch, a Δf 30 ms off
@@ -63,6 +66,9 @@ TEST(Cli, TheCatchAblationsStandBesideTheirPredictions) {
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("Ablations"), std::string::npos) << r.out;
   const auto j = load_json(out + "/c.json");
+  // the page has the ablations' table beside the Table 3.2 grid
+  const auto page = check_page(out + "/report.html", out + "/c.json", "table", "ablations");
+  EXPECT_GE(page.value("fields_checked", 0), 6 * 9 + 6 * 5);
   ASSERT_TRUE(j.contains("ablations")) << j.dump().substr(0, 500);
   std::map<std::string, nlohmann::json> points;
   for (const auto& p : j["ablations"]["points"]) points[p["name"].get<std::string>()] = p;

@@ -38,7 +38,9 @@ void expect_rate(const nlohmann::json& report, const std::string& topic, double 
 }  // namespace
 
 TEST(Cli, EveryCommandHasHelp) {
-  for (const std::string cmd : {"", "demo", "run", "alarms", "contracts", "calibrate", "collage"}) {
+  for (const std::string cmd : {"", "demo", "run", "alarms", "contracts", "calibrate", "collage", "timing", "experiment",
+                                "snapshot", "bench", "record", "info", "replay", "security", "bridge", "export",
+                                "report"}) {
     const auto r = run_cli(cmd + " --help", "help");
     EXPECT_EQ(r.code, 0) << cmd;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << cmd << ": " << r.out;

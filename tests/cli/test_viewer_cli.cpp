@@ -12,16 +12,6 @@ namespace {
 const std::string kViewerCheck = kSrc + "/tests/viewer-check";
 const std::string kMcapCheck = kSrc + "/tests/mcap-check/check.mjs";
 
-// The page checker in the browser: exit 0, and its summary.
-nlohmann::json check_page(const std::string& page, const std::string& report, const std::string& plots,
-                          const std::string& tag) {
-  const std::string out = tmp(tag + "_page.json"), log = tmp(tag + "_page.txt");
-  const int rc = std::system(("node " + kViewerCheck + "/page-check.mjs " + page + " " + report + " --expect-plots " +
-                              plots + " --json " + out + " > " + log + " 2>&1")
-                                 .c_str());
-  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << "the page check failed:\n" << read(log);
-  return fs::exists(out) ? load_json(out) : nlohmann::json::object();
-}
 }  // namespace
 
 // With `demo --bridge` running, Foxglove's client sees a compressed image per camera at 5 Hz

@@ -79,4 +79,18 @@ inline std::string without_cell_state(int domain) {
 
 inline std::string common(int domain) { return without_cell_state(domain) + cell_state(); }
 
+// A report page in Debian's chromium (tests/viewer-check/page-check.mjs, playwright-core):
+// it loads with no console error and nothing fetched, every plot renders with marks (the
+// `plots` named among them, comma-separated), every figure equals the JSON's. Its summary.
+inline nlohmann::json check_page(const std::string& page, const std::string& report, const std::string& plots,
+                                 const std::string& tag) {
+  const std::string out = tmp(tag + "_page.json"), log = tmp(tag + "_page.txt");
+  fs::remove(out);
+  const int rc = std::system(("node " + kSrc + "/tests/viewer-check/page-check.mjs " + page + " " + report +
+                              " --expect-plots " + plots + " --json " + out + " > " + log + " 2>&1")
+                                 .c_str());
+  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << "the page check of " << page << " failed:\n" << read(log);
+  return fs::exists(out) ? load_json(out) : nlohmann::json::object();
+}
+
 }  // namespace manyeyes_test

@@ -34,7 +34,7 @@ const std::vector<SecurityIdentity>& security_identities() {
        {"manyeyes/camera/*", topics::joint_state(), alarms}},
       {"tracker", {"tracker"}, {topics::tracked_object(), alarms}, {topics::object_detections(), alarms}},
       // who watches the cell: the demo's evaluator, `manyeyes alarms`, `manyeyes snapshot`
-      {"monitor", {"evaluator", "alarm-monitor", "snapshot"}, {alarms}, {"manyeyes/*"}},
+      {"monitor", {"evaluator", "alarm-monitor", "snapshot", "bridge"}, {alarms}, {"manyeyes/*"}},
       {"recorder", {"recorder"}, {}, {"manyeyes/*"}},
   };
   return ids;
