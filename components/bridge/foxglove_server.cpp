@@ -221,44 +221,9 @@ void FoxgloveServer::start() {
 
   // The periodic pump: queued messages go to sockets that drained since the last look.
   im.pump_timer = std::make_unique<asio::steady_timer>(im.io);
-  auto pump_all = std::make_shared<std::function<void(const asio::error_code&)>>();
-  *pump_all = [this, pump_all](const asio::error_code& e) {
-    if (e) return;
-    std::vector<std::shared_ptr<Client>> busy;
-    {
-      std::lock_guard<std::mutex> lock(impl_->mutex);
-      if (!impl_->running) return;
-      for (auto& [h, c] : impl_->clients)
-        if (!c->queue.empty()) busy.push_back(c);
-    }
-    {
-      for (auto& c : busy) {
-        websocketpp::lib::error_code ec2;
-        auto con = impl_->ws.get_con_from_hdl(c->hdl, ec2);
-        if (ec2 || con->get_state() != websocketpp::session::state::open) continue;
-        std::vector<std::shared_ptr<const std::string>> out;
-        std::size_t room =
-            con->get_buffered_amount() < kSocketHighWater ? kSocketHighWater - con->get_buffered_amount() : 0;
-        {
-          std::lock_guard<std::mutex> lock(impl_->mutex);
-          // at least one message into an empty socket, however large
-          while (!c->queue.empty() && (room > 0 || (out.empty() && con->get_buffered_amount() == 0))) {
-            auto f = c->queue.front();
-            c->queue.pop_front();
-            c->queued_bytes -= f->size();
-            room = room > f->size() ? room - f->size() : 0;
-            out.push_back(std::move(f));
-          }
-        }
-        for (auto& f : out) con->send(f->data(), f->size(), websocketpp::frame::opcode::binary);
-      }
-    }
-    impl_->pump_timer->expires_after(kPumpPeriod);
-    impl_->pump_timer->async_wait(*pump_all);
-  };
   im.running = true;
   im.pump_timer->expires_after(kPumpPeriod);
-  im.pump_timer->async_wait(*pump_all);
+  im.pump_timer->async_wait([this](const std::error_code& e) { pump(e); });
   im.thread = std::thread([this] {
     // no exception leaves the I/O thread: a handler that threw is counted and the loop goes on
     for (;;) {
@@ -272,6 +237,41 @@ void FoxgloveServer::start() {
       }
     }
   });
+}
+
+void FoxgloveServer::pump(const std::error_code& e) {
+  if (e) return;  // cancelled: the server stops
+  std::vector<std::shared_ptr<Client>> busy;
+  {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    if (!impl_->running) return;
+    for (auto& [h, c] : impl_->clients)
+      if (!c->queue.empty()) busy.push_back(c);
+  }
+  // re-armed first: a send that throws must not stop the pump
+  impl_->pump_timer->expires_after(kPumpPeriod);
+  impl_->pump_timer->async_wait([this](const std::error_code& ec) { pump(ec); });
+  for (auto& c : busy) {
+    websocketpp::lib::error_code ec;
+    auto con = impl_->ws.get_con_from_hdl(c->hdl, ec);
+    if (ec || con->get_state() != websocketpp::session::state::open) continue;
+    // the socket's unsent bytes are read and grown on this thread only
+    std::size_t room =
+        con->get_buffered_amount() < kSocketHighWater ? kSocketHighWater - con->get_buffered_amount() : 0;
+    std::vector<std::shared_ptr<const std::string>> out;
+    {
+      std::lock_guard<std::mutex> lock(impl_->mutex);
+      // at least one message into an empty socket, however large
+      while (!c->queue.empty() && (room > 0 || (out.empty() && con->get_buffered_amount() == 0))) {
+        auto f = c->queue.front();
+        c->queue.pop_front();
+        c->queued_bytes -= f->size();
+        room = room > f->size() ? room - f->size() : 0;
+        out.push_back(std::move(f));
+      }
+    }
+    for (auto& f : out) con->send(f->data(), f->size(), websocketpp::frame::opcode::binary);
+  }
 }
 
 void FoxgloveServer::enqueue(Client& c, std::uint32_t subscription, std::uint64_t log_time_ns,

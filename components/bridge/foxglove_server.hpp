@@ -15,6 +15,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -69,6 +70,7 @@ class FoxgloveServer {
  private:
   struct Client;
   struct Impl;
+  void pump(const std::error_code& e);  // the I/O thread, every kPumpPeriod
   void enqueue(Client& client, std::uint32_t subscription, std::uint64_t log_time_ns, const std::string& payload,
                const std::string& topic);
   std::unique_ptr<Impl> impl_;

@@ -23,11 +23,12 @@ std::vector<std::uint8_t> from_base64(const std::string& s) {
     return c == '+' ? 62 : c == '/' ? 63 : -1;
   };
   std::vector<std::uint8_t> out;
-  int bits = 0, acc = 0;
+  int bits = 0;
+  std::uint32_t acc = 0;
   for (char c : s) {
     const int v = val(c);
     if (v < 0) break;
-    acc = (acc << 6) | v;
+    acc = ((acc << 6) | static_cast<std::uint32_t>(v)) & 0xffffffu;  // the last 24 bits are all it needs
     bits += 6;
     if (bits >= 8) {
       bits -= 8;
