@@ -1129,6 +1129,10 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   const KillPlan kill = parse_kill(kill_camera, processes);
   const ComponentKill ckill = parse_component_kill(kill_component, processes);
   if (ho.hosts && intruder) throw InputError("--intruder", "value", "with --hosts", "runs on one host");
+  if (ho.hosts && c.bridge_port >= 0)
+    throw InputError("--bridge", "value", std::to_string(c.bridge_port),
+                     "not with --hosts: the demo watches from the monitor host's network namespace, which no viewer "
+                     "outside reaches; run `manyeyes bridge --transport udp` on a host of the cell (docs/viewing.md)");
   if (ho.hosts && (kill.id >= 0 || !ckill.name.empty()))
     throw InputError("--hosts", "value", std::to_string(ho.hosts), "without --kill and --kill-camera");
   // the hosts first: whoever may not build them is told before anything else is done
