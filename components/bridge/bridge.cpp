@@ -64,9 +64,8 @@ Bridge::Bridge(dds::Node& node, const CellConfig& cell, BridgeOptions options)
         camera = static_cast<std::uint32_t>(c.id);
     node.raw_reader(
         t.topic, t.role, type,
-        [this, topic = t.topic, name = type.name, raw, camera](dds::RawSample& s, const dds::SampleMeta& m) {
-          on_sample(topic, name, raw, camera, s.bytes, m);
-        });
+        [this, topic = t.topic, name = viewer::FoxgloveConverter::sample_kind(t.topic, type.name), raw, camera](
+            dds::RawSample& s, const dds::SampleMeta& m) { on_sample(topic, name, raw, camera, s.bytes, m); });
   }
 }
 

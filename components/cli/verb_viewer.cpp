@@ -161,7 +161,7 @@ int cmd_export(const std::string& in, const std::string& out, const std::string&
     const auto cam = camera_of_topic.find(ch.topic);
     const auto camera = cam == camera_of_topic.end() ? std::nullopt : std::optional<std::uint32_t>(cam->second);
     converter.convert(
-        s->name, m.data, static_cast<TimeNs>(m.publish_time), every,
+        viewer::FoxgloveConverter::sample_kind(ch.topic, s->name), m.data, static_cast<TimeNs>(m.publish_time), every,
         [&](viewer::FoxgloveConverter::Output&& o) {
           auto fc = foxglove_channel.find(o.channel->topic);
           if (fc == foxglove_channel.end()) {

@@ -11,6 +11,7 @@
 #include "SimTruthPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
 #include "manyeyes/dds/raw_type.hpp"
+#include "manyeyes/dds/topics.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -446,10 +447,15 @@ FoxgloveConverter::FoxgloveConverter(Options options, const Rx130Geometry& robot
   tf_ = add(channel::kTransforms, "foxglove.FrameTransforms", opt_.motion_hz);
   occupancy_ = add(channel::kOccupancy, "foxglove.SceneUpdate", opt_.scene_hz);
   detections_ = add(channel::kDetections, "foxglove.SceneUpdate", 0);
+  field_ = add(channel::kField, "foxglove.SceneUpdate", opt_.scene_hz);
   robot_ = add(channel::kRobot, "foxglove.SceneUpdate", opt_.motion_hz);
   track_ = add(channel::kTrack, "foxglove.SceneUpdate", opt_.motion_hz);
   truth_ = add(channel::kTruth, "foxglove.SceneUpdate", opt_.motion_hz);
   alarms_ = add(channel::kAlarms, "foxglove.Log", 0);
+}
+
+std::string FoxgloveConverter::sample_kind(const std::string& topic, const std::string& type) {
+  return topic == dds::topics::protective_field() ? "ProtectiveField" : type;
 }
 
 bool FoxgloveConverter::due(std::size_t c, TimeNs stamp, const std::function<bool(const ChannelInfo&)>& wanted) {
@@ -507,6 +513,8 @@ FoxgloveConverter::Admission FoxgloveConverter::admit(const std::string& type, T
     one(occupancy_);
   } else if (type == "ObjectDetections") {
     one(detections_);
+  } else if (type == "ProtectiveField") {
+    one(field_);
   } else if (type == "TrackedObject") {
     one(track_);
   } else if (type == "SimTruth") {
@@ -580,6 +588,13 @@ void FoxgloveConverter::convert(const std::string& type, const std::vector<std::
     if (!dds::decode_payload<ObjectDetectionsPubSubType>(bytes, d))
       return bad(detections_, "detections that do not decode");
     emit_to(detections_, stamp, detections_scene(d), emit);
+  } else if (type == "ProtectiveField") {
+    ObjectDetections d;
+    if (!dds::decode_payload<ObjectDetectionsPubSubType>(bytes, d)) return bad(field_, "a field that does not decode");
+    json sc = detections_scene(d);
+    sc["entities"][0]["id"] = "protective_field";
+    for (auto& c : sc["entities"][0]["cubes"]) c["color"] = color(1.0, 0.25, 0.2, 0.3);
+    emit_to(field_, stamp, std::move(sc), emit);
   } else if (type == "TrackedObject") {
     TrackedObject t;
     if (!dds::decode_payload<TrackedObjectPubSubType>(bytes, t)) return bad(track_, "a track that does not decode");

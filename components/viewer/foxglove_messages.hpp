@@ -51,6 +51,7 @@ std::string calibration(std::uint32_t camera_id);  // /camera_<id>/calibration
 inline constexpr const char* kTransforms = "/tf";
 inline constexpr const char* kOccupancy = "/scene/occupancy";
 inline constexpr const char* kDetections = "/scene/detections";
+inline constexpr const char* kField = "/scene/field";  // the protective field's regions
 inline constexpr const char* kRobot = "/scene/robot";
 inline constexpr const char* kTrack = "/scene/track";
 inline constexpr const char* kTruth = "/scene/truth";
@@ -125,6 +126,9 @@ class FoxgloveConverter {
   };
 
   FoxgloveConverter(Options options, const Rx130Geometry& robot, const std::vector<std::uint32_t>& cameras);
+  // What the converter takes a sample of `type` on `topic` for: its type, except the protective
+  // field, which shares ObjectDetections with the detections and is drawn on its own channel.
+  static std::string sample_kind(const std::string& topic, const std::string& type);
   const std::vector<ChannelInfo>& channels() const { return channels_; }
 
   // Which of a sample's channels are due now: wanted (the bridge: a client subscribes) and
@@ -175,7 +179,7 @@ class FoxgloveConverter {
   std::map<std::uint32_t, std::pair<std::size_t, std::size_t>> camera_;  // image, calibration channel
   std::map<std::uint32_t, nlohmann::json> camera_transforms_;
   std::optional<nlohmann::json> tool_transform_;
-  std::size_t tf_ = 0, occupancy_ = 0, detections_ = 0, robot_ = 0, track_ = 0, truth_ = 0, alarms_ = 0;
+  std::size_t tf_ = 0, occupancy_ = 0, detections_ = 0, field_ = 0, robot_ = 0, track_ = 0, truth_ = 0, alarms_ = 0;
   long occupancy_truncated_ = 0;
 };
 

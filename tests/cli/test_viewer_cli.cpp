@@ -70,6 +70,10 @@ TEST(Viewer, ALiveBridgeServesTheCellToFoxglovesClient) {
   EXPECT_GT(ch["/scene/occupancy"]["messages"].get<long>(), 0);
   EXPECT_GT(ch["/scene/occupancy"]["max_cubes"].get<long>(), 0) << "no occupied voxel was ever drawn";
   EXPECT_EQ(ch["/scene/robot"]["max_cylinders"], 6);
+  // one scene per detections sample (the protective field, of the same type, has its own)
+  EXPECT_NEAR(ch["/scene/detections"]["messages"].get<double>(),
+              ch["manyeyes/occupancy/detections"]["messages"].get<double>(), 3.0);
+  EXPECT_GT(ch["/scene/field"]["messages"].get<long>(), 0);
   EXPECT_GT(ch["/scene/track"]["messages"].get<long>(), 0);
   const auto frames = ch["/tf"]["frames"];
   for (const char* f : {"camera_0", "camera_5", "tool"})
