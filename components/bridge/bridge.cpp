@@ -43,8 +43,8 @@ Bridge::Bridge(dds::Node& node, const CellConfig& cell, BridgeOptions options)
     node_.raise(dds::alarm_kind::kMalformedSample, ch.topic, 0, 0, "the bridge cannot show a sample: " + why);
   };
   for (const auto& ch : converter_.channels())
-    converted_[ch.topic] =
-        server_.add_channel({ch.topic, "json", ch.schema_name, viewer::json_schema(ch.schema_name), "jsonschema"});
+    converted_.push_back(
+        server_.add_channel({ch.topic, "json", ch.schema_name, viewer::json_schema(ch.schema_name), "jsonschema"}));
 
   for (const auto& t : dds::topics::workcell(cell)) {
     const auto& type = dds::type_info(t.type_name);
@@ -92,7 +92,7 @@ void Bridge::on_sample(const std::string& topic, const std::string& type, Channe
   Job job;
   job.admitted = converter_.admit(
       type, m.source,
-      [this](const viewer::FoxgloveConverter::ChannelInfo& ch) { return server_.subscribed(converted_.at(ch.topic)); },
+      [this](const viewer::FoxgloveConverter::ChannelInfo& ch) { return server_.subscribed(server_channel(ch)); },
       camera);
   job.raw = server_.subscribed(raw) ? raw : 0;
   if (!job.raw && !job.admitted.any()) return;  // nobody watches it: nothing copied
@@ -146,7 +146,7 @@ void Bridge::work(Job& job) {
     ++raw_published_[job.type];
   }
   converter_.convert(job.type, job.bytes, job.stamp, job.admitted, [this](viewer::FoxgloveConverter::Output&& out) {
-    const ChannelId id = converted_.at(out.channel->topic);
+    const ChannelId id = server_channel(*out.channel);
     const std::string text = out.message.dump();
     if (out.latched)
       server_.publish_latched(id, static_cast<std::uint64_t>(out.stamp), text);

@@ -69,7 +69,11 @@ class Bridge {
   BridgeOptions opt_;
   foxglove::FoxgloveServer server_;
   viewer::FoxgloveConverter converter_;
-  std::map<std::string, ChannelId> converted_;  // Foxglove channel topic -> server channel
+  // the server's channel of each converter channel, by its index in converter_.channels()
+  std::vector<ChannelId> converted_;
+  ChannelId server_channel(const viewer::FoxgloveConverter::ChannelInfo& ch) const {
+    return converted_[static_cast<std::size_t>(&ch - converter_.channels().data())];
+  }
   // shared by the publishers' threads and the worker: priority inheritance (pi_mutex.hpp)
   mutable PiMutex mutex_;
   std::condition_variable_any cv_;

@@ -204,6 +204,7 @@ void FoxgloveServer::start() {
         enqueue(c, sub, t, payload, channels_[ch - 1].topic);
       }
     }
+    if ((op == "subscribe" || op == "unsubscribe") && on_subscriptions) on_subscriptions();
     if (!error.empty()) status(1, error);
   });
 

@@ -60,6 +60,9 @@ class FoxgloveServer {
   // Kept and sent to each new subscriber first (a camera's calibration, which comes rarely).
   void publish_latched(ChannelId channel, std::uint64_t log_time_ns, const std::string& payload);
 
+  // Told after a client's subscribe or unsubscribe has been applied (on the I/O thread), so a
+  // waiter on subscribed() is woken rather than polling.
+  std::function<void()> on_subscriptions;
   // Drops for a client: (client address, channel topic, that client's drops so far).
   std::function<void(const std::string&, const std::string&, long)> on_drop;
 

@@ -325,6 +325,14 @@ std::string topics_section(const json& r) {
          table.str();
 }
 
+// Figures made with pointers local to `obj` point into the report itself: prefix `pointer`.
+std::string rebased(std::string html, const std::string& pointer) {
+  const std::string from = "data-field=\"/", to = "data-field=\"" + esc(pointer) + "/";
+  for (std::size_t p = 0; (p = html.find(from, p)) != std::string::npos; p += to.size())
+    html.replace(p, from.size(), to);
+  return html;
+}
+
 std::string scalar_table(const json& obj, const std::string& pointer) {
   std::ostringstream o;
   o << "<table>";
@@ -335,12 +343,7 @@ std::string scalar_table(const json& obj, const std::string& pointer) {
     ++rows;
   }
   o << "</table>\n";
-  // the figures point into the report itself: rewrite the local pointers
-  std::string html = o.str();
-  const std::string from = "data-field=\"/", to = "data-field=\"" + esc(pointer) + "/";
-  for (std::size_t p = 0; (p = html.find(from, p)) != std::string::npos; p += to.size())
-    html.replace(p, from.size(), to);
-  return rows ? html : "";
+  return rows ? rebased(o.str(), pointer) : "";
 }
 
 // an array of objects as a table of their scalar fields (the calibration's cameras, ...)
@@ -367,11 +370,7 @@ std::string rows_table(const json& rows, const std::string& pointer) {
     o << "</tr>\n";
   }
   o << "</table>\n";
-  std::string html = o.str();
-  const std::string from = "data-field=\"/", to = "data-field=\"" + esc(pointer) + "/";
-  for (std::size_t p = 0; (p = html.find(from, p)) != std::string::npos; p += to.size())
-    html.replace(p, from.size(), to);
-  return html;
+  return rebased(o.str(), pointer);
 }
 
 std::string setup_section(const json& r) {

@@ -109,15 +109,25 @@ class TestClient {
   std::thread thread_;
 };
 
-// Waits for a server-side condition (the server has no notification to wait on).
-bool eventually(const std::function<bool()>& what) {
-  const auto until = std::chrono::steady_clock::now() + kBound;
-  while (!what()) {
-    if (std::chrono::steady_clock::now() > until) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+// A server-side condition, woken by the server's on_subscriptions (no polling).
+class Subscriptions {
+ public:
+  explicit Subscriptions(FoxgloveServer& server) {
+    server.on_subscriptions = [this] {
+      { std::lock_guard<std::mutex> lock(mutex_); }
+      cv_.notify_all();
+    };
   }
-  return true;
-}
+  // false after kBound
+  bool wait(const std::function<bool()>& what) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return cv_.wait_for(lock, kBound, what);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+};
 
 ServerOptions any_port() {
   ServerOptions o;
@@ -133,6 +143,7 @@ TEST(FoxgloveServer, AdvertisesItsChannelsAndSendsASubscriberWhatItAskedFor) {
   const auto a = server.add_channel({"/a", "json", "foxglove.Log", "{}", "jsonschema"});
   const auto b =
       server.add_channel({"manyeyes/robot/joint_state", "cdr", "JointState", "struct JointState {};", "omgidl"});
+  Subscriptions subs(server);
   server.start();
   ASSERT_GT(server.port(), 0);
   TestClient c;
@@ -149,7 +160,7 @@ TEST(FoxgloveServer, AdvertisesItsChannelsAndSendsASubscriberWhatItAskedFor) {
   EXPECT_EQ(ch[1]["schema"], "struct JointState {};");
 
   c.send({{"op", "subscribe"}, {"subscriptions", {{{"id", 7}, {"channelId", b}}}}});
-  ASSERT_TRUE(eventually([&] { return server.subscribed(b); })) << "the subscription never reached the server";
+  ASSERT_TRUE(subs.wait([&] { return server.subscribed(b); })) << "the subscription never reached the server";
   EXPECT_FALSE(server.subscribed(a));
   for (int k = 0; k < 5; ++k) server.publish(b, 1000 + k, "payload " + std::to_string(k));
   server.publish(a, 1, "nobody asked for this");
@@ -167,7 +178,7 @@ TEST(FoxgloveServer, AdvertisesItsChannelsAndSendsASubscriberWhatItAskedFor) {
   EXPECT_EQ(r["clients"][0]["channels"]["manyeyes/robot/joint_state"]["dropped"], 0);
 
   c.send({{"op", "unsubscribe"}, {"subscriptionIds", {7}}});
-  ASSERT_TRUE(eventually([&] { return !server.subscribed(b); })) << "the unsubscription never reached the server";
+  ASSERT_TRUE(subs.wait([&] { return !server.subscribed(b); })) << "the unsubscription never reached the server";
   server.stop();
   EXPECT_TRUE(c.wait([&] { return c.closed_; })) << "the server's stop did not close the connection";
 }
@@ -226,12 +237,13 @@ TEST(FoxgloveServer, ASlowClientLosesMessagesCountedAndNeverHoldsThePublisher) {
     EXPECT_EQ(topic, "/camera_0/image");
     told = n;
   };
+  Subscriptions subs(server);
   server.start();
   TestClient c;
   c.connect(server.port());
   ASSERT_TRUE(c.wait([&] { return c.text_.size() >= 2; }));
   c.send({{"op", "subscribe"}, {"subscriptions", {{{"id", 1}, {"channelId", ch}}}}});
-  ASSERT_TRUE(eventually([&] { return server.subscribed(ch); }));
+  ASSERT_TRUE(subs.wait([&] { return server.subscribed(ch); })) << "the subscription never reached the server";
   c.hold();
   const std::string image(64 * 1024, 'x');
   long published = 0;
