@@ -108,7 +108,8 @@ target_link_libraries(manyeyes_capability_tests PRIVATE GTest::gtest_main nlohma
 target_compile_definitions(manyeyes_capability_tests PRIVATE ${MANYEYES_TEST_DEFS})
 target_include_directories(manyeyes_capability_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(manyeyes_capability_tests manyeyes)
-gtest_discover_tests(manyeyes_capability_tests PROPERTIES LABELS cli TIMEOUT 1800 RUN_SERIAL TRUE FIXTURES_REQUIRED cell_state)
+# (on the kept cell state, tests/data/cell_state: no fixture)
+gtest_discover_tests(manyeyes_capability_tests PROPERTIES LABELS cli TIMEOUT 1800 RUN_SERIAL TRUE)
 
 # Cameras that plug in to a running cell: processes, and a probe on the domain.
 add_executable(manyeyes_plug_in_tests cli/test_plug_in.cpp)

@@ -5,6 +5,7 @@
 #include <websocketpp/server.hpp>
 
 #include <algorithm>
+#include <limits>
 #include <stdexcept>
 
 namespace manyeyes::foxglove {
@@ -26,9 +27,15 @@ struct FoxgloveServer::Client {
   Hdl hdl;
   std::string address;
   std::map<std::uint32_t, ChannelId> subscriptions;  // subscription id -> channel
-  std::deque<std::shared_ptr<const std::string>> queue;
+  struct Pending {
+    ChannelId channel;
+    std::shared_ptr<const std::string> frame;
+  };
+  std::deque<Pending> queue;
   std::size_t queued_bytes = 0;
-  std::map<ChannelId, long> sent, dropped;
+  // sent: handed to the socket; dropped: did not fit the queue; unsent: still queued when the
+  // client went (it closed, or the server stopped with the socket already gone)
+  std::map<ChannelId, long> sent, dropped, unsent;
 };
 
 struct FoxgloveServer::Impl {
@@ -59,20 +66,46 @@ FoxgloveServer::ChannelId FoxgloveServer::add_channel(ChannelSpec spec) {
 }
 
 namespace {
-nlohmann::json client_report(const std::string& address, const std::map<std::uint32_t, long>& sent,
-                             const std::map<std::uint32_t, long>& dropped, const std::vector<ChannelSpec>& channels,
-                             bool connected) {
+template <typename Client>
+nlohmann::json client_report(const Client& c, const std::vector<ChannelSpec>& channels, bool connected) {
   nlohmann::json per = nlohmann::json::object();
   auto add = [&](const std::map<std::uint32_t, long>& m, const char* key) {
     for (const auto& [id, n] : m) per[channels[id - 1].topic][key] = n;
   };
-  add(sent, "sent");
-  add(dropped, "dropped");
-  for (auto& [topic, v] : per.items()) {
-    if (!v.contains("sent")) v["sent"] = 0;
-    if (!v.contains("dropped")) v["dropped"] = 0;
+  add(c.sent, "sent");
+  add(c.dropped, "dropped");
+  add(c.unsent, "unsent");
+  for (auto& [topic, v] : per.items())
+    for (const char* key : {"sent", "dropped", "unsent"})
+      if (!v.contains(key)) v[key] = 0;
+  return {{"address", c.address}, {"connected", connected}, {"queued", c.queue.size()}, {"channels", per}};
+}
+
+// What is still queued for a client that can no longer be sent to: counted, never lost silently.
+template <typename Client>
+void count_unsent(Client& c) {
+  for (const auto& p : c.queue) ++c.unsent[p.channel];
+  c.queue.clear();
+  c.queued_bytes = 0;
+}
+
+// Hands queued messages to the socket while it holds under `room` unsent bytes (at least one
+// into an empty socket, however large); each is counted sent as it is handed over.
+template <typename Client, typename Connection>
+void send_queued(std::mutex& mutex, Client& c, Connection& con, std::size_t room) {
+  std::vector<std::shared_ptr<const std::string>> out;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    while (!c.queue.empty() && (room > 0 || (out.empty() && con.get_buffered_amount() == 0))) {
+      typename Client::Pending p = std::move(c.queue.front());
+      c.queue.pop_front();
+      c.queued_bytes -= p.frame->size();
+      room = room > p.frame->size() ? room - p.frame->size() : 0;
+      ++c.sent[p.channel];
+      out.push_back(std::move(p.frame));
+    }
   }
-  return {{"address", address}, {"connected", connected}, {"channels", per}};
+  for (auto& f : out) con.send(f->data(), f->size(), websocketpp::frame::opcode::binary);
 }
 }  // namespace
 
@@ -134,9 +167,9 @@ void FoxgloveServer::start() {
     auto it = impl_->clients.find(hdl);
     if (it == impl_->clients.end()) return;
     for (const auto& [sub, ch] : it->second->subscriptions) --impl_->subscribers[ch - 1];
+    count_unsent(*it->second);
     if (impl_->closed_clients.size() < kMaxClientReports)
-      impl_->closed_clients.push_back(
-          client_report(it->second->address, it->second->sent, it->second->dropped, channels_, false));
+      impl_->closed_clients.push_back(client_report(*it->second, channels_, false));
     impl_->clients.erase(it);
   };
   im.ws.set_close_handler(gone);
@@ -259,21 +292,10 @@ void FoxgloveServer::pump(const std::error_code& e) {
     // the socket's unsent bytes are read and grown on this thread only
     std::size_t room =
         con->get_buffered_amount() < kSocketHighWater ? kSocketHighWater - con->get_buffered_amount() : 0;
-    std::vector<std::shared_ptr<const std::string>> out;
-    {
-      std::lock_guard<std::mutex> lock(impl_->mutex);
-      // at least one message into an empty socket, however large
-      while (!c->queue.empty() && (room > 0 || (out.empty() && con->get_buffered_amount() == 0))) {
-        auto f = c->queue.front();
-        c->queue.pop_front();
-        c->queued_bytes -= f->size();
-        room = room > f->size() ? room - f->size() : 0;
-        out.push_back(std::move(f));
-      }
-    }
-    for (auto& f : out) con->send(f->data(), f->size(), websocketpp::frame::opcode::binary);
+    send_queued(impl_->mutex, *c, *con, room);
   }
 }
+
 
 void FoxgloveServer::enqueue(Client& c, std::uint32_t subscription, std::uint64_t log_time_ns,
                              const std::string& payload, const std::string& topic) {
@@ -291,8 +313,7 @@ void FoxgloveServer::enqueue(Client& c, std::uint32_t subscription, std::uint64_
   put_le(*frame, log_time_ns, 8);
   frame->append(payload);
   c.queued_bytes += size;
-  c.queue.push_back(std::move(frame));
-  ++c.sent[ch];
+  c.queue.push_back({ch, std::move(frame)});
 }
 
 bool FoxgloveServer::subscribed(ChannelId channel) const {
@@ -333,8 +354,7 @@ nlohmann::json FoxgloveServer::report() const {
   j["handler_failures"] = impl_->handler_failures;
   if (!impl_->last_failure.empty()) j["last_handler_failure"] = impl_->last_failure;
   for (const auto& c : impl_->closed_clients) j["clients"].push_back(c);
-  for (const auto& [h, c] : impl_->clients)
-    j["clients"].push_back(client_report(c->address, c->sent, c->dropped, channels_, true));
+  for (const auto& [h, c] : impl_->clients) j["clients"].push_back(client_report(*c, channels_, true));
   return j;
 }
 
@@ -348,12 +368,23 @@ void FoxgloveServer::stop() {
     websocketpp::lib::error_code ec;
     impl_->ws.stop_listening(ec);
     impl_->pump_timer->cancel();
-    std::vector<Hdl> open;
+    std::vector<std::shared_ptr<Client>> open;
     {
       std::lock_guard<std::mutex> lock(impl_->mutex);
-      for (auto& [h, c] : impl_->clients) open.push_back(h);
+      for (auto& [h, c] : impl_->clients) open.push_back(c);
     }
-    for (auto& h : open) impl_->ws.close(h, websocketpp::close::status::going_away, "the cell stopped", ec);
+    for (auto& c : open) {
+      // What is queued goes out before the close frame (websocketpp keeps the order): the queue
+      // is bounded in bytes, so the last flush is too. A socket already gone counts it unsent.
+      auto con = impl_->ws.get_con_from_hdl(c->hdl, ec);
+      if (!ec && con->get_state() == websocketpp::session::state::open)
+        send_queued(impl_->mutex, *c, *con, std::numeric_limits<std::size_t>::max());
+      {
+        std::lock_guard<std::mutex> lock(impl_->mutex);
+        count_unsent(*c);
+      }
+      impl_->ws.close(c->hdl, websocketpp::close::status::going_away, "the cell stopped", ec);
+    }
   });
   // io.run() returns once the acceptor and every connection are closed (websocketpp ends a
   // close handshake that a client does not answer after its own timeout)

@@ -66,7 +66,8 @@ class FoxgloveServer {
   // Drops for a client: (client address, channel topic, that client's drops so far).
   std::function<void(const std::string&, const std::string&, long)> on_drop;
 
-  // clients (now and total), and per client and channel the messages sent and dropped
+  // clients (now and total), and per client and channel the messages sent (handed to its
+  // socket), dropped (its queue was full) and unsent (still queued when it went)
   nlohmann::json report() const;
   long clients_connected() const;
 

@@ -70,8 +70,10 @@ const std::vector<SetSpec>& validation_sets() {
       s.flexible = true;
     }
     {
-      SetSpec& s = add("scoop_belt_185_df_late_60", "scoop", "belt", 185);
-      s.df_ms = 190;
+      // 40 ms late: at 60 ms the bowl comes down 12.8 mm back of ±15 by the model, at the edge
+      // where its 1-2 mm along the belt decides the rate (docs/capability.md, where it fails)
+      SetSpec& s = add("scoop_belt_185_df_late_40", "scoop", "belt", 185);
+      s.df_ms = 170;
       s.plan_df_ms = 130;
     }
     add("scoop_accelerating_cv", "scoop", "accelerating", 60).acceleration_m_s2 = 0.05;

@@ -1,5 +1,9 @@
 // `manyeyes experiment capability`: the capability model (docs/capability.md) held to its
 // validation sets on the simulated clock, the whole experiment as its acceptance states it.
+// Both tests run on the kept cell state (tests/data/cell_state): the sets' figures depend on
+// the calibration and collage in use (a cell calibrated again moves a set by a run or two,
+// docs/capability.md), and over a fixed state the simulated clock gives them exactly, on any
+// machine.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -16,8 +20,8 @@ TEST(Cli, TheCapabilityExperimentHoldsTheModelToItsSets) {
   const auto out = tmp("experiment_capability");
   fs::remove_all(out);
   fs::create_directories(out);
-  const auto r = run_cli("experiment capability" + common(151) + " --out " + out + " --json " + out + "/r.json",
-                         "experiment_capability");
+  const auto r = run_cli("experiment capability" + recorded_cell_state(151) + " --out " + out + " --json " + out + "/r.json",
+                         "experiment_capability", 1500);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   const auto j = load_json(out + "/r.json");
   ASSERT_GE(j["sets"].size(), 15u);
@@ -60,9 +64,9 @@ TEST(Cli, TheCatchAblationsStandBesideTheirPredictions) {
   const auto out = tmp("experiment_ablations");
   fs::remove_all(out);
   fs::create_directories(out);
-  const auto r = run_cli("experiment catch --runs 1 --ablations --ablation-runs 20" + common(151) + " --out " + out +
+  const auto r = run_cli("experiment catch --runs 1 --ablations --ablation-runs 20" + recorded_cell_state(151) + " --out " + out +
                              " --json " + out + "/c.json",
-                         "experiment_ablations");
+                         "experiment_ablations", 900);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("Ablations"), std::string::npos) << r.out;
   const auto j = load_json(out + "/c.json");

@@ -53,6 +53,7 @@ TEST(Viewer, ALiveBridgeServesTheCellToFoxglovesClient) {
     ASSERT_TRUE(ch.contains(topic)) << topic;
     EXPECT_EQ(ch[topic]["messages"].get<long>(), s["sent"].get<long>()) << topic;
     EXPECT_EQ(s["dropped"].get<long>(), 0) << topic;
+    EXPECT_EQ(s["unsent"].get<long>(), 0) << topic << ": still queued when the client went";
   }
   const auto cell = load_json(out + "/run/report.json");
   long cameras = 0;

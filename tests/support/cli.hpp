@@ -37,11 +37,29 @@ struct Result {
   std::string out, err;
 };
 
-// Runs `manyeyes ARGS`, capturing stdout and stderr.
-inline Result run_cli(const std::string& args, const std::string& tag) {
-  const std::string out = tmp(tag + ".out"), err = tmp(tag + ".err");
-  const int status = std::system((kBin + " " + args + " > " + out + " 2> " + err).c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(out), read(err)};
+// Runs `manyeyes ARGS`, capturing stdout and stderr. With `within_s` > 0, a run still going
+// after that long is a hang: its threads' stacks are taken (gdb) and it is killed, and the
+// test fails naming what did not come, with the stacks and the end of its progress, instead of
+// ctest's timeout ending the test with nothing to go on.
+inline Result run_cli(const std::string& args, const std::string& tag, int within_s = 0) {
+  const std::string out = tmp(tag + ".out"), err = tmp(tag + ".err"), stacks = tmp(tag + ".stacks");
+  fs::remove(stacks);
+  std::string command = kBin + " " + args + " > " + out + " 2> " + err;
+  if (within_s > 0)
+    command = "bash -c '" + command + " & p=$!; ( for ((i = 0; i < " + std::to_string(within_s) +
+              "; i++)); do sleep 1; kill -0 $p 2>/dev/null || exit 0; done; gdb -p $p -batch -ex \"thread apply all "
+              "bt\" > " + stacks + " 2>&1; kill -9 $p ) & w=$!; wait $p; rc=$?; kill $w 2>/dev/null; wait $w; exit $rc'";
+  const int status = std::system(command.c_str());
+  Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(out), read(err)};
+  if (fs::exists(stacks)) {
+    const std::string progress = r.err.size() > 4000 ? r.err.substr(r.err.size() - 4000) : r.err;
+    ADD_FAILURE() << "`manyeyes " << args.substr(0, args.find(' ')) << "` had not ended within " << within_s
+                  << " s; it was killed. The end of its stderr:\n"
+                  << progress << "\nits threads (" << stacks << "):\n"
+                  << read(stacks).substr(0, 60000);
+    r.code = -1;
+  }
+  return r;
 }
 
 inline nlohmann::json load_json(const std::string& path) {
@@ -79,6 +97,14 @@ inline std::string without_cell_state(int domain) {
 
 inline std::string common(int domain) { return without_cell_state(domain) + cell_state(); }
 
+// A cell state measured once and kept (tests/data/cell_state, tests/data/README.md): a test on
+// the simulated clock over it gives the same figures on every machine and every run.
+inline const std::string kRecordedCellState = kSrc + "/tests/data/cell_state";
+inline std::string recorded_cell_state(int domain) {
+  return without_cell_state(domain) + " --calibration " + kRecordedCellState + "/calibration --collage " +
+         kRecordedCellState + "/collage";
+}
+
 // A report page in Debian's chromium (tests/viewer-check/page-check.mjs, playwright-core):
 // it loads with no console error and nothing fetched, every plot renders with marks (the
 // `plots` named among them, comma-separated), every figure equals the JSON's. Its summary.
@@ -86,7 +112,8 @@ inline nlohmann::json check_page(const std::string& page, const std::string& rep
                                  const std::string& tag) {
   const std::string out = tmp(tag + "_page.json"), log = tmp(tag + "_page.txt");
   fs::remove(out);
-  const int rc = std::system(("node " + kSrc + "/tests/viewer-check/page-check.mjs " + page + " " + report +
+  // bounded: a browser that never answers fails the check (exit 124) rather than the test's timeout
+  const int rc = std::system(("timeout -k 10 300 node " + kSrc + "/tests/viewer-check/page-check.mjs " + page + " " + report +
                               " --expect-plots " + plots + " --json " + out + " > " + log + " 2>&1")
                                  .c_str());
   EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << "the page check of " << page << " failed:\n" << read(log);

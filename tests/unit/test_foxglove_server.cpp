@@ -256,11 +256,37 @@ TEST(FoxgloveServer, ASlowClientLosesMessagesCountedAndNeverHoldsThePublisher) {
   while (published < 20000 && (published % 64 != 0 || dropped() == 0)) server.publish(ch, ++published, image);
   ASSERT_GT(dropped(), 0) << "the queue never filled in " << published << " messages of 64 KiB";
   c.release();
-  const auto r = server.report()["clients"][0]["channels"]["/camera_0/image"];
-  const long sent = r["sent"].get<long>(), lost = r["dropped"].get<long>();
-  EXPECT_EQ(sent + lost, published);
+  const long lost = dropped();
   EXPECT_EQ(told, lost);
-  ASSERT_TRUE(c.wait([&] { return static_cast<long>(c.binary_.size()) >= sent; }))
-      << "the client got " << c.binary_.size() << " of the " << sent << " messages the server sent it";
-  EXPECT_EQ(static_cast<long>(c.binary_.size()), sent);
+  // every message not dropped arrives once the client reads again, and is counted sent
+  ASSERT_TRUE(c.wait([&] { return static_cast<long>(c.binary_.size()) + lost >= published; }))
+      << "the client got " << c.binary_.size() << " of the " << published - lost << " messages not dropped";
+  const auto r = server.report()["clients"][0]["channels"]["/camera_0/image"];
+  EXPECT_EQ(r["sent"].get<long>(), static_cast<long>(c.binary_.size()));
+  EXPECT_EQ(r["sent"].get<long>() + r["dropped"].get<long>(), published);
+  EXPECT_EQ(r["unsent"], 0);
+}
+
+// The server stops with messages still queued for a client: they go out before the close, and
+// what the report says was sent is what came.
+TEST(FoxgloveServer, StoppingSendsWhatIsQueuedBeforeTheClose) {
+  FoxgloveServer server(any_port());
+  const auto ch = server.add_channel({"manyeyes/alarms", "cdr", "Alarm", "struct Alarm {};", "omgidl"});
+  Subscriptions subs(server);
+  server.start();
+  TestClient c;
+  c.connect(server.port());
+  ASSERT_TRUE(c.wait([&] { return c.text_.size() >= 2; }));
+  c.send({{"op", "subscribe"}, {"subscriptions", {{{"id", 3}, {"channelId", ch}}}}});
+  ASSERT_TRUE(subs.wait([&] { return server.subscribed(ch); })) << "the subscription never reached the server";
+  // published and stopped at once: within the pump's period, so they are still queued
+  constexpr long kMessages = 50;
+  for (long k = 0; k < kMessages; ++k) server.publish(ch, k, "alarm " + std::to_string(k));
+  server.stop();
+  ASSERT_TRUE(c.wait([&] { return c.closed_; })) << "the server's close never came";
+  EXPECT_EQ(static_cast<long>(c.binary_.size()), kMessages);
+  const auto r = server.report()["clients"][0]["channels"]["manyeyes/alarms"];
+  EXPECT_EQ(r["sent"].get<long>(), kMessages);
+  EXPECT_EQ(r["unsent"], 0);
+  EXPECT_EQ(r["dropped"], 0);
 }
