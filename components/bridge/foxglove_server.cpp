@@ -296,7 +296,6 @@ void FoxgloveServer::pump(const std::error_code& e) {
   }
 }
 
-
 void FoxgloveServer::enqueue(Client& c, std::uint32_t subscription, std::uint64_t log_time_ns,
                              const std::string& payload, const std::string& topic) {
   const ChannelId ch = c.subscriptions[subscription];

@@ -1,7 +1,8 @@
 // `manyeyes bench occupancy`: the occupancy builder's per-frame-set work (differencing, robot
 // mask, voxel sweep, regions) on generated frames, for 3 to 24 cameras and 4 to 1 cm voxels
-// over the whole cell, one and two threads, against the baseline that projects every voxel
-// through every camera on every frame set (docs/performance.md).
+// over the whole cell, one and two threads, against the same builder with the flat voxel
+// tables (every voxel swept) and the baseline that projects every voxel through every camera
+// on every frame set (docs/performance.md).
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -92,13 +93,27 @@ FrameSets generate(const CellConfig& cell, int cameras, int sets) {
   return fs;
 }
 
-// One configuration, measured in a child process so its peak memory is its own.
-nlohmann::json measure(const CellConfig& cell, const FrameSets& fs, double voxel_m, int threads, int baseline_sets) {
+// FNV-1a over a frame set's occupied voxels: the flat and the block carve compare by it.
+std::uint64_t voxels_hash(const std::vector<std::int32_t>& v) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const auto x : v) {
+    h ^= static_cast<std::uint32_t>(x);
+    h *= 1099511628211ull;
+  }
+  h ^= v.size();
+  return h * 1099511628211ull;
+}
+
+// One configuration, measured in a child process so its peak memory is its own: the block
+// carve, or with `flat` the flat table carve it is held against.
+nlohmann::json measure(const CellConfig& cell, const FrameSets& fs, double voxel_m, int threads, int baseline_sets,
+                       bool flat) {
   OccupancyConfig oc = cell.occupancy;
   oc.voxel_m = voxel_m;
   oc.bounds_min = kCellMin;
   oc.bounds_max = kCellMax;
   oc.threads = threads;
+  oc.flat_tables = flat;
   oc.min_cameras = std::min<int>(oc.min_cameras, static_cast<int>(fs.cameras.size()));
   OccupancyBuilder builder(oc);
   const auto t_tables = WallClock::now();
@@ -109,7 +124,10 @@ nlohmann::json measure(const CellConfig& cell, const FrameSets& fs, double voxel
   const double tables_ms = ms_since(t_tables);
   std::vector<double> ms;
   double cpu = 0, wall = 0, centroid_error = 0;
-  long ghosts = 0, robot_regions = 0;
+  long ghosts = 0, robot_regions = 0, swept = 0, swept_voxels = 0;
+  std::vector<double> carve_ms;
+  CarveResult carve_only;
+  nlohmann::json hashes = nlohmann::json::array();
   CarveResult r;
   for (std::size_t f = 0; f < fs.frames.size(); ++f) {
     std::vector<const cv::Mat*> ptrs;
@@ -118,6 +136,14 @@ nlohmann::json measure(const CellConfig& cell, const FrameSets& fs, double voxel
     const auto t0 = WallClock::now();
     builder.process(ptrs, &fs.robot, r);
     ms.push_back(ms_since(t0));
+    hashes.push_back(std::to_string(voxels_hash(r.occupied)));
+    swept += r.blocks_swept;
+    swept_voxels += r.voxels_swept;
+    // the carve alone, again on the masks the builder made (same threads, warm scratch)
+    const auto t1 = WallClock::now();
+    builder.grid().carve(builder.last_masks(), &fs.robot, carve_only, builder.pool());
+    carve_ms.push_back(ms_since(t1));
+    if (carve_only.occupied != r.occupied) throw std::logic_error("bench occupancy: a carve repeated differs");
     cpu += cpu_seconds() - c0;
     wall += ms.back() / 1e3;
     // against the truth: the object is the region nearest its centre; every other occupied
@@ -139,7 +165,7 @@ nlohmann::json measure(const CellConfig& cell, const FrameSets& fs, double voxel
   // the baseline, on the masks the builder used (fewer sets: it is slow)
   std::vector<double> base_ms;
   long mismatches = 0;
-  if (threads == 1) {
+  if (threads == 1 && baseline_sets > 0) {
     for (int f = 0; f < baseline_sets && f < static_cast<int>(fs.frames.size()); ++f) {
       // like for like: the baseline also differences and masks, then sweeps by projection
       const auto t0 = WallClock::now();
@@ -160,7 +186,33 @@ nlohmann::json measure(const CellConfig& cell, const FrameSets& fs, double voxel
     }
   }
   rusage u{};
-  getrusage(RUSAGE_SELF, &u);
+  getrusage(RUSAGE_SELF, &u);  // before the flat grid below: the row's memory is its own
+  // The carve alone against the flat table carve, set by set and in turn on the same masks,
+  // so both see the same machine at the same moment (this VM's speed wanders by tens of
+  // percent between processes): their ratio is the row's carve_speedup_vs_table.
+  std::vector<double> inter_blocks, inter_flat;
+  long inter_differ = 0;
+  if (!flat) {
+    OccupancyConfig foc = oc;
+    foc.flat_tables = true;
+    OccupancyGrid flat_grid(foc);
+    for (std::size_t i = 0; i < fs.cameras.size(); ++i) flat_grid.set_camera(i, fs.cameras[i]);
+    CarveResult a, b;
+    for (std::size_t f = 0; f < fs.frames.size(); ++f) {
+      std::vector<const cv::Mat*> ptrs;
+      for (const auto& m : fs.frames[f]) ptrs.push_back(&m);
+      builder.process(ptrs, &fs.robot, r);
+      for (int k = 0; k < 3; ++k) {
+        const auto t0 = WallClock::now();
+        builder.grid().carve(builder.last_masks(), &fs.robot, a, builder.pool());
+        inter_blocks.push_back(ms_since(t0));
+        const auto t1 = WallClock::now();
+        flat_grid.carve(builder.last_masks(), &fs.robot, b, builder.pool());
+        inter_flat.push_back(ms_since(t1));
+      }
+      inter_differ += a.occupied != b.occupied;
+    }
+  }
   nlohmann::json j{{"cameras", fs.cameras.size()},
                    {"voxel_cm", voxel_m * 100},
                    {"voxels", builder.grid().voxel_count()},
@@ -174,7 +226,19 @@ nlohmann::json measure(const CellConfig& cell, const FrameSets& fs, double voxel
                    {"tables_build_ms", tables_ms},
                    {"centroid_error_mm", centroid_error * 1e3},
                    {"ghost_voxels_per_set", static_cast<double>(ghosts) / fs.frames.size()},
-                   {"robot_regions", robot_regions}};
+                   {"robot_regions", robot_regions},
+                   {"carve_median_ms", percentile(carve_ms, 0.5)},
+                   {"carve_p99_ms", percentile(carve_ms, 0.99)},
+                   {"voxel_hashes", hashes}};
+  if (!flat) {
+    j["blocks"] = builder.grid().block_count();
+    j["blocks_swept_per_set"] = static_cast<double>(swept) / fs.frames.size();
+    j["voxels_swept_per_set"] = static_cast<double>(swept_voxels) / fs.frames.size();
+    j["carve_in_turn_median_ms"] = percentile(inter_blocks, 0.5);
+    j["table_carve_in_turn_median_ms"] = percentile(inter_flat, 0.5);
+    j["carve_speedup_vs_table"] = percentile(inter_flat, 0.5) / percentile(inter_blocks, 0.5);
+    j["carve_in_turn_sets_differing"] = inter_differ;
+  }
   if (!base_ms.empty()) {
     j["baseline_median_ms"] = percentile(base_ms, 0.5);
     j["baseline_sweep_mismatches"] = mismatches;
@@ -231,18 +295,36 @@ nlohmann::json bench_occupancy(const std::string& config_path, int frame_sets, c
     progress << "generating " << frame_sets << " frame sets of " << n << " cameras ...\n" << std::flush;
     const FrameSets fs = generate(cell, n, frame_sets);
     for (const double cm : voxels_cm) {
-      // the baseline once per configuration, with one thread
-      nlohmann::json one = in_child([&] { return measure(cell, fs, cm / 100, 1, 3); });
-      nlohmann::json two = in_child([&] { return measure(cell, fs, cm / 100, 2, 0); });
-      for (auto* row : {&one, &two}) {
-        (*row)["speedup_vs_baseline"] = one["baseline_median_ms"].get<double>() / (*row)["median_ms"].get<double>();
-        (*row)["baseline_median_ms"] = one["baseline_median_ms"];
+      // the projecting baseline once per configuration, with one thread; the flat table carve
+      // at each thread count, each in its own process
+      nlohmann::json one = in_child([&] { return measure(cell, fs, cm / 100, 1, 3, false); });
+      nlohmann::json two = in_child([&] { return measure(cell, fs, cm / 100, 2, 0, false); });
+      const nlohmann::json flat_one = in_child([&] { return measure(cell, fs, cm / 100, 1, 0, true); });
+      const nlohmann::json flat_two = in_child([&] { return measure(cell, fs, cm / 100, 2, 0, true); });
+      for (auto [row, flat] : {std::pair{&one, &flat_one}, std::pair{&two, &flat_two}}) {
+        nlohmann::json& r = *row;
+        r["speedup_vs_baseline"] = one["baseline_median_ms"].get<double>() / r["median_ms"].get<double>();
+        r["baseline_median_ms"] = one["baseline_median_ms"];
+        r["table_median_ms"] = (*flat)["median_ms"];
+        r["table_p99_ms"] = (*flat)["p99_ms"];
+        r["speedup_vs_table"] = (*flat)["median_ms"].get<double>() / r["median_ms"].get<double>();
+        r["table_carve_median_ms"] = (*flat)["carve_median_ms"];
+        r["table_tables_mb"] = (*flat)["tables_mb"];
+        r["tables_vs_table"] = r["tables_mb"].get<double>() / (*flat)["tables_mb"].get<double>();
+        r["table_peak_rss_mb"] = (*flat)["peak_rss_mb"];
+        r["voxels_identical"] =
+            r["voxel_hashes"] == (*flat)["voxel_hashes"] && r["carve_in_turn_sets_differing"].get<long>() == 0;
+        r.erase("voxel_hashes");
         std::ostringstream line;
-        line << "  " << std::setw(2) << n << " cameras, " << cm << " cm, " << (*row)["threads"]
-             << " thread(s): " << std::fixed << std::setprecision(2) << (*row)["median_ms"].get<double>()
-             << " ms median, " << (*row)["p99_ms"].get<double>() << " ms p99\n";
+        line << "  " << std::setw(2) << n << " cameras, " << cm << " cm, " << r["threads"]
+             << " thread(s): " << std::fixed << std::setprecision(2) << r["median_ms"].get<double>() << " ms median, "
+             << r["p99_ms"].get<double>() << " ms p99; flat table " << r["table_median_ms"].get<double>() << " ms ("
+             << r["speedup_vs_table"].get<double>() << "x); the carve alone, in turn with the flat one, "
+             << r["carve_in_turn_median_ms"].get<double>() << " ms against "
+             << r["table_carve_in_turn_median_ms"].get<double>() << " (" << r["carve_speedup_vs_table"].get<double>()
+             << "x), voxels " << (r["voxels_identical"].get<bool>() ? "identical" : "DIFFER") << "\n";
         progress << line.str() << std::flush;
-        rows.push_back(*row);
+        rows.push_back(r);
       }
     }
   }

@@ -54,21 +54,26 @@ void print_bench_occupancy(const nlohmann::json& j, std::ostream& o) {
   o << "\n== occupancy builder, whole cell, 640x480 cameras (ms per frame set) ==\n";
   o << std::right << std::setw(8) << "cameras" << std::setw(8) << "voxel" << std::setw(10) << "voxels" << std::setw(8)
     << "threads" << std::setw(9) << "median" << std::setw(9) << "p99" << std::setw(7) << "cores" << std::setw(9)
-    << "rss MB" << std::setw(11) << "tables ms" << std::setw(12) << "baseline" << std::setw(9) << "speedup"
-    << std::setw(11) << "centroid" << std::setw(8) << "ghosts"
+    << "rss MB" << std::setw(10) << "tables MB" << std::setw(11) << "tables ms" << std::setw(10) << "flat"
+    << std::setw(9) << "vs flat" << std::setw(11) << "identical" << std::setw(12) << "baseline" << std::setw(9)
+    << "speedup" << std::setw(11) << "centroid" << std::setw(8) << "ghosts"
     << "\n";
   for (const auto& r : j["rows"])
     o << std::setw(8) << r["cameras"].get<int>() << std::setw(6) << num(r["voxel_cm"], 0) << "cm" << std::setw(10)
       << r["voxels"].get<long>() << std::setw(8) << r["threads"].get<int>() << std::setw(9) << num(r["median_ms"], 2)
       << std::setw(9) << num(r["p99_ms"], 2) << std::setw(7) << num(r["cpu_cores"], 2) << std::setw(9)
-      << num(r["peak_rss_mb"], 0) << std::setw(11) << num(r["tables_build_ms"], 0) << std::setw(10)
-      << num(r["baseline_median_ms"], 1) << "ms" << std::setw(8) << num(r["speedup_vs_baseline"], 1) << "x"
-      << std::setw(9) << num(r["centroid_error_mm"], 1) << "mm" << std::setw(8) << num(r["ghost_voxels_per_set"], 1)
-      << "\n";
-  o << "(median, p99: OccupancyBuilder::process per frame set - differencing, robot mask, voxel sweep, regions;\n"
-       " baseline: the same differencing and masks, then every voxel projected through every camera, one thread;\n"
-       " centroid: worst distance of the object's region from the true centre; ghosts: occupied voxels outside\n"
-       " the object per frame set)\n";
+      << num(r["peak_rss_mb"], 0) << std::setw(10) << num(r["tables_mb"], 1) << std::setw(11)
+      << num(r["tables_build_ms"], 0) << std::setw(8) << num(r["table_median_ms"], 2) << "ms" << std::setw(8)
+      << num(r["speedup_vs_table"], 1) << "x" << std::setw(11) << (r["voxels_identical"].get<bool>() ? "yes" : "NO")
+      << std::setw(10) << num(r["baseline_median_ms"], 1) << "ms" << std::setw(8) << num(r["speedup_vs_baseline"], 1)
+      << "x" << std::setw(9) << num(r["centroid_error_mm"], 1) << "mm" << std::setw(8)
+      << num(r["ghost_voxels_per_set"], 1) << "\n";
+  o << "(median, p99: OccupancyBuilder::process per frame set - differencing, robot mask, the coarse-to-fine carve,\n"
+       " regions; flat: the same builder with the flat voxel tables, every voxel swept, same threads, its own\n"
+       " process; identical: every frame set's occupied voxels equal to the flat carve's; baseline: the same\n"
+       " differencing and masks, then every voxel projected through every camera, one thread; centroid: worst\n"
+       " distance of the object's region from the true centre; ghosts: occupied voxels outside the object per\n"
+       " frame set)\n";
 }
 
 int bench_record_verb(const Options& o, const Common& common) {
@@ -115,6 +120,13 @@ int bench_occupancy_verb(const Options& o, const Common& common) {
   const auto j = bench_occupancy(common.config, o.sets, o.cameras, o.voxels, std::cerr);
   print_bench_occupancy(j, std::cout);
   write_json(common.json, j);
+  // the block carve must be the flat one, voxel for voxel
+  for (const auto& r : j["rows"])
+    if (!r["voxels_identical"].get<bool>()) {
+      std::cerr << "bench occupancy: " << r["cameras"] << " cameras at " << r["voxel_cm"] << " cm, " << r["threads"]
+                << " thread(s): the block carve's voxels differ from the flat table carve's\n";
+      return 1;
+    }
   return 0;
 }
 

@@ -482,7 +482,7 @@ void Carver::carve(const AssembledFrameSet& set) {
   std::vector<const cv::Mat*> frames(set.frames.size(), nullptr);
   for (std::size_t s = 0; s < set.frames.size(); ++s)
     if (!set.frames[s].empty()) frames[s] = &set.frames[s];
-  CarveResult result;
+  CarveResult& result = result_;  // kept between sets with its scratch: nothing allocated once warm
   for (const auto s : builder_.process(frames, &robot, result))
     raise(dds::alarm_kind::kBackgroundMismatch, manyeyes::ports::kCameraFrame.topic(camera_ids_[s]), set.frames[s].cols,
           0,
@@ -509,7 +509,7 @@ void Carver::carve(const AssembledFrameSet& set) {
   }
   if (field_) {  // after the detections: the field never delays them
     const auto f0 = std::chrono::steady_clock::now();
-    CarveResult field;
+    CarveResult& field = field_result_;
     builder_.carve_field(&robot, field);
     std::size_t field_truncated = 0;
     ObjectDetections f = dds::to_object_detections(

@@ -223,6 +223,7 @@ class Carver final : public systems::System {
   std::string collage_dir_;
   Rx130Kinematics kinematics_;
   OccupancyBuilder builder_;
+  CarveResult result_, field_result_;  // the last set's, reused (their scratch too)
   std::vector<std::string> background_file_;
   std::vector<bool> background_alarmed_;
   double budget_ms_;  // object_detections' latency budget: capture to detections written

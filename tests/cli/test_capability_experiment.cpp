@@ -20,8 +20,9 @@ TEST(Cli, TheCapabilityExperimentHoldsTheModelToItsSets) {
   const auto out = tmp("experiment_capability");
   fs::remove_all(out);
   fs::create_directories(out);
-  const auto r = run_cli("experiment capability" + recorded_cell_state(151) + " --out " + out + " --json " + out + "/r.json",
-                         "experiment_capability", 1500);
+  const auto r =
+      run_cli("experiment capability" + recorded_cell_state(151) + " --out " + out + " --json " + out + "/r.json",
+              "experiment_capability", 1500);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   const auto j = load_json(out + "/r.json");
   ASSERT_GE(j["sets"].size(), 15u);
@@ -64,8 +65,8 @@ TEST(Cli, TheCatchAblationsStandBesideTheirPredictions) {
   const auto out = tmp("experiment_ablations");
   fs::remove_all(out);
   fs::create_directories(out);
-  const auto r = run_cli("experiment catch --runs 1 --ablations --ablation-runs 20" + recorded_cell_state(151) + " --out " + out +
-                             " --json " + out + "/c.json",
+  const auto r = run_cli("experiment catch --runs 1 --ablations --ablation-runs 20" + recorded_cell_state(151) +
+                             " --out " + out + " --json " + out + "/c.json",
                          "experiment_ablations", 900);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("Ablations"), std::string::npos) << r.out;

@@ -48,7 +48,8 @@ inline Result run_cli(const std::string& args, const std::string& tag, int withi
   if (within_s > 0)
     command = "bash -c '" + command + " & p=$!; ( for ((i = 0; i < " + std::to_string(within_s) +
               "; i++)); do sleep 1; kill -0 $p 2>/dev/null || exit 0; done; gdb -p $p -batch -ex \"thread apply all "
-              "bt\" > " + stacks + " 2>&1; kill -9 $p ) & w=$!; wait $p; rc=$?; kill $w 2>/dev/null; wait $w; exit $rc'";
+              "bt\" > " +
+              stacks + " 2>&1; kill -9 $p ) & w=$!; wait $p; rc=$?; kill $w 2>/dev/null; wait $w; exit $rc'";
   const int status = std::system(command.c_str());
   Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(out), read(err)};
   if (fs::exists(stacks)) {
@@ -113,8 +114,8 @@ inline nlohmann::json check_page(const std::string& page, const std::string& rep
   const std::string out = tmp(tag + "_page.json"), log = tmp(tag + "_page.txt");
   fs::remove(out);
   // bounded: a browser that never answers fails the check (exit 124) rather than the test's timeout
-  const int rc = std::system(("timeout -k 10 300 node " + kSrc + "/tests/viewer-check/page-check.mjs " + page + " " + report +
-                              " --expect-plots " + plots + " --json " + out + " > " + log + " 2>&1")
+  const int rc = std::system(("timeout -k 10 300 node " + kSrc + "/tests/viewer-check/page-check.mjs " + page + " " +
+                              report + " --expect-plots " + plots + " --json " + out + " > " + log + " 2>&1")
                                  .c_str());
   EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << "the page check of " << page << " failed:\n" << read(log);
   return fs::exists(out) ? load_json(out) : nlohmann::json::object();

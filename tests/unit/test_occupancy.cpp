@@ -1,10 +1,13 @@
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include "manyeyes/cell_config.hpp"
 #include "manyeyes/occupancy_builder.hpp"
 #include "manyeyes/occupancy_grid.hpp"
 #include "manyeyes/scene_renderer.hpp"
 #include "manyeyes/silhouette.hpp"
+#include "manyeyes/worker_pool.hpp"
 
 using namespace manyeyes;
 
@@ -143,6 +146,151 @@ TEST(OccupancyGrid, RejectsAMaskOfTheWrongSize) {
   cv::Mat small(100, 100, CV_8UC1, cv::Scalar(0));
   CarveResult r;
   EXPECT_THROW(grid.carve({&small}, nullptr, r), std::invalid_argument);
+}
+
+namespace {
+// A flat grid and a block grid of the same cell, with the same cameras.
+struct TwoGrids {
+  OccupancyGrid flat, blocks;
+  TwoGrids(const Cell& c, OccupancyConfig oc) : flat(with_flat(oc, true)), blocks(with_flat(oc, false)) {
+    for (std::size_t i = 0; i < c.models.size(); ++i) {
+      flat.set_camera(i, c.models[i]);
+      blocks.set_camera(i, c.models[i]);
+    }
+  }
+  static OccupancyConfig with_flat(OccupancyConfig oc, bool flat) {
+    oc.flat_tables = flat;
+    return oc;
+  }
+};
+
+// Masks of random rectangles of foreground and of the robot's abstention on background, and
+// specks of either: blocks whose footprints are all background, all foreground, and mixed.
+// With `ground` kMaskOccupied the rectangles are holes of background instead: most voxels are
+// then occupied, and most blocks mixed.
+std::vector<cv::Mat> random_masks(const Cell& c, unsigned seed, int rectangles, double specks,
+                                  std::uint8_t ground = kMaskEmpty) {
+  cv::RNG rng(seed);
+  std::vector<cv::Mat> out;
+  for (const auto& m : c.models) {
+    cv::Mat mask(m.intrinsics().height, m.intrinsics().width, CV_8UC1, cv::Scalar(ground));
+    for (int k = 0; k < rectangles; ++k) {
+      const int x = rng.uniform(0, mask.cols), y = rng.uniform(0, mask.rows);
+      const cv::Rect r(x, y, rng.uniform(1, 120), rng.uniform(1, 120));
+      const std::uint8_t fill = rng.uniform(0, 4) == 0 ? kMaskUnknown
+                                : ground == kMaskEmpty ? kMaskOccupied
+                                                       : kMaskEmpty;
+      mask(r & cv::Rect(0, 0, mask.cols, mask.rows)).setTo(fill);
+    }
+    for (int k = 0; k < specks * mask.total(); ++k)
+      mask.at<std::uint8_t>(rng.uniform(0, mask.rows), rng.uniform(0, mask.cols)) =
+          rng.uniform(0, 2) ? kMaskOccupied : kMaskUnknown;
+    out.push_back(mask);
+  }
+  return out;
+}
+}  // namespace
+
+// The coarse-to-fine carve keeps exactly the voxels the flat sweep keeps, on rendered scenes
+// (the arm over the object, away from it) and on masks made to defeat the blocks' summaries,
+// with one thread and with two, at the live cell's 1.5 cm (its grid does not divide into
+// blocks: the last ones are clipped) and at 2 cm.
+TEST(OccupancyGrid, TheBlockCarveKeepsExactlyTheFlatSweepsVoxels) {
+  const auto& c = cell();
+  Rx130Kinematics kin(c.config.robot.geometry);
+  WorkerPool pool(2);
+  // the work area, and the whole cell at 3 cm: there the cameras see only parts of some blocks
+  for (const double voxel : {0.015, 0.02, 0.03}) {
+    SCOPED_TRACE(voxel);
+    OccupancyConfig oc = c.config.occupancy;
+    oc.voxel_m = voxel;
+    if (voxel == 0.03) {
+      oc.bounds_min = Vec3(-0.7, -1.0, 0.0);
+      oc.bounds_max = Vec3(1.5, 1.0, 1.5);
+    }
+    const TwoGrids g(c, oc);
+    ASSERT_NE(g.blocks.size_x() % OccupancyGrid::kBlock, 0) << "the test wants clipped blocks";
+    const Joints q = lunging(c);
+    const auto robot = kin.links(q);
+    std::vector<std::vector<cv::Mat>> sets = {c.masks(q, Vec3(0.85, -0.3, 0.0)), c.masks(q, Vec3(0.75, 0.15, 0.0)),
+                                              c.masks(c.config.robot.home, Vec3(0.6, 0.4, 0.0), false)};
+    for (unsigned seed = 1; seed <= 3; ++seed) sets.push_back(random_masks(c, seed, 40, 0.0));
+    sets.push_back(random_masks(c, 9, 10, 0.02));                 // specks: few blocks are all background
+    sets.push_back(random_masks(c, 11, 30, 0.0, kMaskOccupied));  // holes of background in foreground
+    long occupied = 0;
+    for (std::size_t k = 0; k < sets.size(); ++k) {
+      SCOPED_TRACE(k);
+      const auto ptrs = pointers(sets[k]);
+      CarveResult flat, blocks, two;
+      g.flat.carve(ptrs, &robot, flat);
+      g.blocks.carve(ptrs, &robot, blocks);
+      g.blocks.carve(ptrs, &robot, two, &pool);
+      EXPECT_EQ(blocks.occupied, flat.occupied);
+      EXPECT_EQ(two.occupied, flat.occupied);
+      EXPECT_EQ(blocks.robot_voxels_excluded, flat.robot_voxels_excluded);
+      ASSERT_EQ(blocks.regions.size(), flat.regions.size());
+      for (std::size_t i = 0; i < flat.regions.size(); ++i) EXPECT_EQ(blocks.regions[i].voxels, flat.regions[i].voxels);
+      EXPECT_EQ(two.blocks_swept, blocks.blocks_swept);
+      occupied += static_cast<long>(flat.occupied.size());
+      // a rendered scene leaves most blocks to be carved away whole
+      if (k < 3 && voxel < 0.03) {
+        EXPECT_LT(blocks.blocks_swept, static_cast<long>(g.blocks.block_count()) / 5)
+            << blocks.blocks_swept << " of " << g.blocks.block_count() << " blocks swept";
+      }
+    }
+    EXPECT_GT(occupied, 1000) << "the sets must occupy voxels for the comparison to mean anything";
+    // a camera missing from the set abstains in both
+    auto ptrs = pointers(sets[0]);
+    ptrs[2] = nullptr;
+    CarveResult flat, blocks;
+    g.flat.carve(ptrs, &robot, flat);
+    g.blocks.carve(ptrs, &robot, blocks);
+    EXPECT_EQ(blocks.occupied, flat.occupied);
+  }
+}
+
+// The one-pass difference is OpenCV's absdiff, threshold and masked set done one after the
+// other, on any width (the vector loop's tail) and on a view into a larger image.
+TEST(OccupancyGrid, TheOnePassDifferenceIsTheThreeOpenCvSteps) {
+  cv::RNG rng(5);
+  for (const cv::Size size : {cv::Size(640, 480), cv::Size(641, 3), cv::Size(7, 5)}) {
+    cv::Mat frame(size, CV_8UC1), background(size, CV_8UC1), unrevealed(size, CV_8UC1);
+    rng.fill(frame, cv::RNG::UNIFORM, 0, 256);
+    rng.fill(background, cv::RNG::UNIFORM, 0, 256);
+    rng.fill(unrevealed, cv::RNG::UNIFORM, 0, 2);
+    unrevealed *= 255;
+    for (const int threshold : {0, 25, 254}) {
+      cv::Mat expected, got;
+      cv::absdiff(frame, background, expected);
+      cv::threshold(expected, expected, threshold, kMaskOccupied, cv::THRESH_BINARY);
+      difference_mask(frame, background, threshold, got);
+      EXPECT_EQ(cv::countNonZero(expected != got), 0) << size << " threshold " << threshold;
+      expected.setTo(kMaskUnknown, unrevealed);
+      difference_mask(frame, background, threshold, got, &unrevealed);
+      EXPECT_EQ(cv::countNonZero(expected != got), 0) << size << " threshold " << threshold << ", unrevealed";
+    }
+  }
+  cv::Mat big(100, 120, CV_8UC1, cv::Scalar(0)), back(100, 120, CV_8UC1, cv::Scalar(0)), got;
+  big(cv::Rect(10, 10, 50, 50)).setTo(200);
+  difference_mask(big(cv::Rect(5, 5, 70, 70)), back(cv::Rect(5, 5, 70, 70)), 25, got);
+  EXPECT_EQ(cv::countNonZero(got), 50 * 50);
+  cv::Mat colour(10, 10, CV_8UC3);
+  EXPECT_THROW(difference_mask(colour, colour, 25, got), std::invalid_argument);
+  EXPECT_THROW(difference_mask(big, back, 300, got), std::invalid_argument);
+}
+
+// One byte per voxel per camera and a header per block, against the flat table's four bytes.
+TEST(OccupancyGrid, TheBlockTablesCostUnderHalfTheFlatOnes) {
+  const auto& c = cell();
+  const TwoGrids g(c, c.config.occupancy);
+  EXPECT_LE(2 * g.blocks.table_bytes(), g.flat.table_bytes())
+      << g.blocks.table_bytes() << " bytes against " << g.flat.table_bytes();
+  // a table of the other kind is refused
+  OccupancyConfig oc = c.config.occupancy;
+  OccupancyGrid blocks(oc);
+  oc.flat_tables = true;
+  const OccupancyGrid flat(oc);
+  EXPECT_THROW(blocks.install(0, flat.build_table(c.models[0])), std::invalid_argument);
 }
 
 // The builder (what the occupancy component runs per frame set) gives the same regions as the

@@ -26,7 +26,7 @@ void OccupancyBuilder::install_camera(std::size_t slot, const CameraModel& model
   models_[slot] = model;
   grid_.install(slot, std::move(table));
   if (field_) {
-    if (field_table.pixel.empty()) field_table = field_->build_table(model);
+    if (field_table.empty()) field_table = field_->build_table(model);
     field_->install(slot, std::move(field_table));
   }
 }
@@ -52,9 +52,11 @@ void OccupancyBuilder::set_background(std::size_t slot, cv::Mat background, cv::
 std::vector<std::size_t> OccupancyBuilder::process(const std::vector<const cv::Mat*>& frames,
                                                    const LinkCylinders* robot, CarveResult& out) {
   std::vector<std::size_t> mismatched;
-  masks_.resize(frames.size());
-  std::vector<const cv::Mat*> masks(frames.size(), nullptr);
-  std::vector<std::size_t> todo;
+  // the set's buffers are the builder's: once warm a frame set allocates nothing
+  if (masks_.size() < frames.size()) masks_.resize(frames.size());
+  used_.assign(frames.size(), nullptr);
+  std::vector<std::size_t>& todo = todo_;
+  todo.clear();
   for (std::size_t s = 0; s < frames.size(); ++s) {
     if (!frames[s] || !has_camera(s) || !has_background(s)) continue;
     // a frame must match both its background and the calibration its voxel table was built for
@@ -68,9 +70,9 @@ std::vector<std::size_t> OccupancyBuilder::process(const std::vector<const cv::M
   // one difference per pixel, per camera (in parallel when the builder has threads)
   auto difference = [&](std::size_t k) {
     const std::size_t s = todo[k];
-    difference_mask(*frames[s], backgrounds_[s], config_.diff_threshold, masks_[s]);
-    // the collage never saw the background there: nothing to compare with
-    if (!unrevealed_[s].empty()) masks_[s].setTo(kMaskUnknown, unrevealed_[s]);
+    // where the collage never saw the background there is nothing to compare with: unknown
+    difference_mask(*frames[s], backgrounds_[s], config_.diff_threshold, masks_[s],
+                    unrevealed_[s].empty() ? nullptr : &unrevealed_[s]);
     // where the robot may be seen this camera abstains (see OccupancyGrid)
     if (robot) mark_robot(models_[s], *robot, config_.robot_mask_margin_m, kMaskUnknown, masks_[s]);
   };
@@ -78,9 +80,8 @@ std::vector<std::size_t> OccupancyBuilder::process(const std::vector<const cv::M
     pool_->run(todo.size(), difference);
   else
     for (std::size_t k = 0; k < todo.size(); ++k) difference(k);
-  for (const auto s : todo) masks[s] = &masks_[s];
-  grid_.carve(masks, robot, out, pool_.get());
-  used_ = std::move(masks);
+  for (const auto s : todo) used_[s] = &masks_[s];
+  grid_.carve(used_, robot, out, pool_.get());
   return mismatched;
 }
 

@@ -47,7 +47,8 @@ bool fill_cylinder(const CameraModel& camera, const Cylinder& cylinder, std::uin
       out.emplace_back(static_cast<int>(std::lround(px->x() * 16)), static_cast<int>(std::lround(px->y() * 16)));
     }
   };
-  std::vector<cv::Point> near, far, pts, hull;
+  // kept between calls: a frame set's silhouettes allocate nothing once warm
+  thread_local std::vector<cv::Point> near, far, pts, hull;
   project_ring(0, far);
   for (int k = 0; k < pieces; ++k) {
     near.swap(far);  // this piece's near ring: the last one's far ring

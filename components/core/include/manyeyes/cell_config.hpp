@@ -112,6 +112,9 @@ struct OccupancyConfig {
   double robot_mask_margin_m = 0.015;  // image pixels this close to a link's silhouette abstain
   int min_detection_voxels = 3;
   int threads = 1;  // threads for the per-frame-set work (differencing, voxel sweep)
+  // The flat voxel -> pixel tables, every voxel swept: the benchmark's baseline and the tests'
+  // reference for the block carve (occupancy_grid.hpp). Not in the file.
+  bool flat_tables = false;
 };
 
 struct TrackerConfig {

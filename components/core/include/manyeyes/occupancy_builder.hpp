@@ -49,8 +49,11 @@ class OccupancyBuilder {
   void carve_field(const LinkCylinders* robot, CarveResult& out);
 
   const OccupancyGrid& grid() const { return grid_; }
+  // the last process()'s masks, by slot (nullptr: the camera abstained)
+  const std::vector<const cv::Mat*>& last_masks() const { return used_; }
   const OccupancyGrid* field() const { return field_ ? &*field_ : nullptr; }
   int threads() const;
+  WorkerPool* pool() const { return pool_.get(); }  // none with one thread
 
  private:
   OccupancyConfig config_;
@@ -61,6 +64,7 @@ class OccupancyBuilder {
   std::vector<cv::Mat> unrevealed_;   // 255 where the collage never saw the background
   std::vector<cv::Mat> masks_;        // reused between frame sets
   std::vector<const cv::Mat*> used_;  // the last set's masks (nullptr: abstained)
+  std::vector<std::size_t> todo_;     // the slots a set differences
   std::unique_ptr<WorkerPool> pool_;  // occupancy.threads > 1
 };
 
