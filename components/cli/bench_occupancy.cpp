@@ -122,6 +122,23 @@ nlohmann::json measure(const CellConfig& cell, const FrameSets& fs, double voxel
     builder.set_background(i, fs.backgrounds[i]);
   }
   const double tables_ms = ms_since(t_tables);
+  // The frames were made before this process was forked: its first read of each page would
+  // fault it into this process (about 6 us a page on this VM), which a live builder, reading
+  // frames from buffers it keeps, never pays. Read every frame once before timing.
+  std::uint64_t touched = 0;
+  for (const auto& set : fs.frames)
+    for (const auto& m : set)
+      for (int y = 0; y < m.rows; ++y)
+        for (int x = 0; x < m.cols; x += 4096) touched += m.ptr<std::uint8_t>(y)[x];
+  volatile std::uint64_t keep = touched;
+  (void)keep;
+  // and one frame set untimed: the builder's masks and the carve's scratch are made on the first
+  {
+    std::vector<const cv::Mat*> ptrs;
+    for (const auto& m : fs.frames[0]) ptrs.push_back(&m);
+    CarveResult warm;
+    builder.process(ptrs, &fs.robot, warm);
+  }
   std::vector<double> ms;
   double cpu = 0, wall = 0, centroid_error = 0;
   long ghosts = 0, robot_regions = 0, swept = 0, swept_voxels = 0;
@@ -161,6 +178,26 @@ nlohmann::json measure(const CellConfig& cell, const FrameSets& fs, double voxel
     }
     for (const auto& reg : r.regions)
       if ((reg.centroid - truth).norm() > 0.1) ++robot_regions;
+  }
+  // The differencing of a set alone: as the builder meets the frames (each set's first touch
+  // after the others, from memory), and again at once (from the caches). Their floor is the
+  // bytes: a frame and a background read and a mask written per camera.
+  // Then the robot's silhouettes into those masks, alone.
+  std::vector<double> diff_cold, diff_warm, robot_mask;
+  {
+    std::vector<cv::Mat> masks(fs.cameras.size());
+    for (std::size_t f = 0; f < fs.frames.size(); ++f) {
+      for (int pass = 0; pass < 2; ++pass) {
+        const auto t0 = WallClock::now();
+        for (std::size_t i = 0; i < fs.cameras.size(); ++i)
+          difference_mask(fs.frames[f][i], fs.backgrounds[i], oc.diff_threshold, masks[i]);
+        (pass == 0 ? diff_cold : diff_warm).push_back(ms_since(t0));
+      }
+      const auto t0 = WallClock::now();
+      for (std::size_t i = 0; i < fs.cameras.size(); ++i)
+        mark_robot(fs.cameras[i], fs.robot, oc.robot_mask_margin_m, kMaskUnknown, masks[i]);
+      robot_mask.push_back(ms_since(t0));
+    }
   }
   // the baseline, on the masks the builder used (fewer sets: it is slow)
   std::vector<double> base_ms;
@@ -227,6 +264,9 @@ nlohmann::json measure(const CellConfig& cell, const FrameSets& fs, double voxel
                    {"centroid_error_mm", centroid_error * 1e3},
                    {"ghost_voxels_per_set", static_cast<double>(ghosts) / fs.frames.size()},
                    {"robot_regions", robot_regions},
+                   {"difference_median_ms", percentile(diff_cold, 0.5)},
+                   {"difference_warm_median_ms", percentile(diff_warm, 0.5)},
+                   {"robot_mask_median_ms", percentile(robot_mask, 0.5)},
                    {"carve_median_ms", percentile(carve_ms, 0.5)},
                    {"carve_p99_ms", percentile(carve_ms, 0.99)},
                    {"voxel_hashes", hashes}};
@@ -236,7 +276,7 @@ nlohmann::json measure(const CellConfig& cell, const FrameSets& fs, double voxel
     j["voxels_swept_per_set"] = static_cast<double>(swept_voxels) / fs.frames.size();
     j["carve_in_turn_median_ms"] = percentile(inter_blocks, 0.5);
     j["table_carve_in_turn_median_ms"] = percentile(inter_flat, 0.5);
-    j["carve_speedup_vs_table"] = percentile(inter_flat, 0.5) / percentile(inter_blocks, 0.5);
+    j["carve_in_turn_speedup_vs_table"] = percentile(inter_flat, 0.5) / percentile(inter_blocks, 0.5);
     j["carve_in_turn_sets_differing"] = inter_differ;
   }
   if (!base_ms.empty()) {
@@ -309,6 +349,7 @@ nlohmann::json bench_occupancy(const std::string& config_path, int frame_sets, c
         r["table_p99_ms"] = (*flat)["p99_ms"];
         r["speedup_vs_table"] = (*flat)["median_ms"].get<double>() / r["median_ms"].get<double>();
         r["table_carve_median_ms"] = (*flat)["carve_median_ms"];
+        r["carve_speedup_vs_table"] = (*flat)["carve_median_ms"].get<double>() / r["carve_median_ms"].get<double>();
         r["table_tables_mb"] = (*flat)["tables_mb"];
         r["tables_vs_table"] = r["tables_mb"].get<double>() / (*flat)["tables_mb"].get<double>();
         r["table_peak_rss_mb"] = (*flat)["peak_rss_mb"];
@@ -319,10 +360,11 @@ nlohmann::json bench_occupancy(const std::string& config_path, int frame_sets, c
         line << "  " << std::setw(2) << n << " cameras, " << cm << " cm, " << r["threads"]
              << " thread(s): " << std::fixed << std::setprecision(2) << r["median_ms"].get<double>() << " ms median, "
              << r["p99_ms"].get<double>() << " ms p99; flat table " << r["table_median_ms"].get<double>() << " ms ("
-             << r["speedup_vs_table"].get<double>() << "x); the carve alone, in turn with the flat one, "
-             << r["carve_in_turn_median_ms"].get<double>() << " ms against "
-             << r["table_carve_in_turn_median_ms"].get<double>() << " (" << r["carve_speedup_vs_table"].get<double>()
-             << "x), voxels " << (r["voxels_identical"].get<bool>() ? "identical" : "DIFFER") << "\n";
+             << r["speedup_vs_table"].get<double>() << "x); the carve alone " << r["carve_median_ms"].get<double>()
+             << " ms against " << r["table_carve_median_ms"].get<double>() << " ("
+             << r["carve_speedup_vs_table"].get<double>() << "x; in turn in one process "
+             << r["carve_in_turn_speedup_vs_table"].get<double>() << "x), voxels "
+             << (r["voxels_identical"].get<bool>() ? "identical" : "DIFFER") << "\n";
         progress << line.str() << std::flush;
         rows.push_back(r);
       }

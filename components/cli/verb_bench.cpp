@@ -55,6 +55,7 @@ void print_bench_occupancy(const nlohmann::json& j, std::ostream& o) {
   o << std::right << std::setw(8) << "cameras" << std::setw(8) << "voxel" << std::setw(10) << "voxels" << std::setw(8)
     << "threads" << std::setw(9) << "median" << std::setw(9) << "p99" << std::setw(7) << "cores" << std::setw(9)
     << "rss MB" << std::setw(10) << "tables MB" << std::setw(11) << "tables ms" << std::setw(10) << "flat"
+    << std::setw(9) << "vs flat" << std::setw(8) << "diff" << std::setw(8) << "robot" << std::setw(8) << "carve"
     << std::setw(9) << "vs flat" << std::setw(11) << "identical" << std::setw(12) << "baseline" << std::setw(9)
     << "speedup" << std::setw(11) << "centroid" << std::setw(8) << "ghosts"
     << "\n";
@@ -64,13 +65,17 @@ void print_bench_occupancy(const nlohmann::json& j, std::ostream& o) {
       << std::setw(9) << num(r["p99_ms"], 2) << std::setw(7) << num(r["cpu_cores"], 2) << std::setw(9)
       << num(r["peak_rss_mb"], 0) << std::setw(10) << num(r["tables_mb"], 1) << std::setw(11)
       << num(r["tables_build_ms"], 0) << std::setw(8) << num(r["table_median_ms"], 2) << "ms" << std::setw(8)
-      << num(r["speedup_vs_table"], 1) << "x" << std::setw(11) << (r["voxels_identical"].get<bool>() ? "yes" : "NO")
-      << std::setw(10) << num(r["baseline_median_ms"], 1) << "ms" << std::setw(8) << num(r["speedup_vs_baseline"], 1)
-      << "x" << std::setw(9) << num(r["centroid_error_mm"], 1) << "mm" << std::setw(8)
-      << num(r["ghost_voxels_per_set"], 1) << "\n";
+      << num(r["speedup_vs_table"], 1) << "x" << std::setw(8) << num(r["difference_median_ms"], 2) << std::setw(8)
+      << num(r["robot_mask_median_ms"], 2) << std::setw(8) << num(r["carve_median_ms"], 2) << std::setw(8)
+      << num(r["carve_speedup_vs_table"], 1) << "x" << std::setw(11)
+      << (r["voxels_identical"].get<bool>() ? "yes" : "NO") << std::setw(10) << num(r["baseline_median_ms"], 1) << "ms"
+      << std::setw(8) << num(r["speedup_vs_baseline"], 1) << "x" << std::setw(9) << num(r["centroid_error_mm"], 1)
+      << "mm" << std::setw(8) << num(r["ghost_voxels_per_set"], 1) << "\n";
   o << "(median, p99: OccupancyBuilder::process per frame set - differencing, robot mask, the coarse-to-fine carve,\n"
        " regions; flat: the same builder with the flat voxel tables, every voxel swept, same threads, its own\n"
-       " process; identical: every frame set's occupied voxels equal to the flat carve's; baseline: the same\n"
+       " process; diff, robot, carve: the differencing of the set's frames, the robot's silhouettes, the carve\n"
+       " alone (ms), and the carve against the flat one's;\n"
+       " identical: every frame set's occupied voxels equal to the flat carve's; baseline: the same\n"
        " differencing and masks, then every voxel projected through every camera, one thread; centroid: worst\n"
        " distance of the object's region from the true centre; ghosts: occupied voxels outside the object per\n"
        " frame set)\n";

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include <Eigen/Cholesky>
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -163,14 +164,9 @@ CameraTable OccupancyGrid::build_table(const CameraModel& camera) const {
     px.clear();
     FootprintBuilder whole;
     std::array<FootprintBuilder, 8> eighth;
-    int ex = 1, ey = 1, ez = 1;
-    std::int32_t first_voxel = -1;
+
     for_block_voxels(static_cast<int>(b), bx_, by_, nx_, ny_, nz_, kBlock,
                      [&](std::size_t, std::int32_t voxel, int x, int y, int z) {
-                       if (first_voxel < 0) first_voxel = voxel;
-                       ex = std::max(ex, x + 1);
-                       ey = std::max(ey, y + 1);
-                       ez = std::max(ez, z + 1);
                        const std::int32_t p = pixel_of(camera, voxel, w, h);
                        px.push_back(p);
                        whole.add(p, w);
@@ -180,22 +176,33 @@ CameraTable OccupancyGrid::build_table(const CameraModel& camera) const {
     blk.whole = whole.done(kTile);
     for (int e = 0; e < 8; ++e) blk.eighth[e] = eighth[e].done(kTile);
     if (whole.seen == 0) continue;  // kNone
-    // the affine from the projections of the block's first voxel and its far ends on each axis
-    const Vec3 c0 = centre_of(first_voxel);
-    const auto p0 = camera.project(c0), pxe = camera.project(c0 + Vec3(voxel_ * (ex - 1), 0, 0)),
-               pye = camera.project(c0 + Vec3(0, voxel_ * (ey - 1), 0)),
-               pze = camera.project(c0 + Vec3(0, 0, voxel_ * (ez - 1)));
-    bool fits = p0 && pxe && pye && pze;
+    // The affine: least squares over the pixels of the voxels the camera sees (the fit only
+    // keeps the differences small; they are what makes each pixel exact).
+    Eigen::Matrix4d normal = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d rhs_u = Eigen::Vector4d::Zero(), rhs_v = Eigen::Vector4d::Zero();
+    for_block_voxels(static_cast<int>(b), bx_, by_, nx_, ny_, nz_, kBlock,
+                     [&](std::size_t i, std::int32_t, int x, int y, int z) {
+                       if (px[i] < 0) return;
+                       const Eigen::Vector4d a(1.0, x, y, z);
+                       normal += a * a.transpose();
+                       rhs_u += a * static_cast<double>(px[i] % w);
+                       rhs_v += a * static_cast<double>(px[i] / w);
+                     });
+    // a block the camera sees along fewer than three axes leaves the others free: held at 0
+    normal.diagonal().array() += 1e-9;
+    const auto solver = normal.ldlt();
+    const Eigen::Vector4d fu = solver.solve(rhs_u), fv = solver.solve(rhs_v);
+    bool fits = fu.allFinite() && fv.allFinite() && std::abs(fu[0]) < 30000 && std::abs(fv[0]) < 30000 &&
+                fu.tail<3>().cwiseAbs().maxCoeff() < 30000 && fv.tail<3>().cwiseAbs().maxCoeff() < 30000;
     if (fits) {
-      auto step = [](double far, double near, int n) { return n > 1 ? (far - near) / (n - 1) : 0.0; };
-      blk.u0 = fixed(p0->x() + 0.5);
-      blk.v0 = fixed(p0->y() + 0.5);
-      blk.ux = fixed(step(pxe->x(), p0->x(), ex));
-      blk.vx = fixed(step(pxe->y(), p0->y(), ex));
-      blk.uy = fixed(step(pye->x(), p0->x(), ey));
-      blk.vy = fixed(step(pye->y(), p0->y(), ey));
-      blk.uz = fixed(step(pze->x(), p0->x(), ez));
-      blk.vz = fixed(step(pze->y(), p0->y(), ez));
+      blk.u0 = fixed(fu[0] + 0.5);  // + 0.5: the floor in affine_u rounds to the nearest
+      blk.v0 = fixed(fv[0] + 0.5);
+      blk.ux = fixed(fu[1]);
+      blk.uy = fixed(fu[2]);
+      blk.uz = fixed(fu[3]);
+      blk.vx = fixed(fv[1]);
+      blk.vy = fixed(fv[2]);
+      blk.vz = fixed(fv[3]);
       const std::size_t first = block_first_[b];
       for_block_voxels(static_cast<int>(b), bx_, by_, nx_, ny_, nz_, kBlock,
                        [&](std::size_t i, std::int32_t, int x, int y, int z) {
