@@ -45,11 +45,12 @@ inline Result run_cli(const std::string& args, const std::string& tag, int withi
   const std::string out = tmp(tag + ".out"), err = tmp(tag + ".err"), stacks = tmp(tag + ".stacks");
   fs::remove(stacks);
   std::string command = kBin + " " + args + " > " + out + " 2> " + err;
+  // The program's end is waited for, or the bound, whichever comes first (wait -n): no polling.
   if (within_s > 0)
-    command = "bash -c '" + command + " & p=$!; ( for ((i = 0; i < " + std::to_string(within_s) +
-              "; i++)); do sleep 1; kill -0 $p 2>/dev/null || exit 0; done; gdb -p $p -batch -ex \"thread apply all "
-              "bt\" > " +
-              stacks + " 2>&1; kill -9 $p ) & w=$!; wait $p; rc=$?; kill $w 2>/dev/null; wait $w; exit $rc'";
+    command =
+        "bash -c '" + command + " & p=$!; sleep " + std::to_string(within_s) +
+        " & s=$!; wait -n $p $s; if kill -0 $p 2>/dev/null; then gdb -p $p -batch -ex \"thread apply all bt\" > " +
+        stacks + " 2>&1; kill -9 $p; fi; kill $s 2>/dev/null; wait $p; rc=$?; exit $rc'";
   const int status = std::system(command.c_str());
   Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(out), read(err)};
   if (fs::exists(stacks)) {

@@ -136,6 +136,16 @@ ServerOptions any_port() {
   return o;
 }
 
+// Connects `c`, waits for the advertisement, subscribes `id` to `channel` and waits until the
+// server has applied it (use under ASSERT_NO_FATAL_FAILURE).
+void subscribe_one(TestClient& c, FoxgloveServer& server, Subscriptions& subs, std::uint32_t id,
+                   FoxgloveServer::ChannelId channel) {
+  c.connect(server.port());
+  ASSERT_TRUE(c.wait([&] { return c.text_.size() >= 2; })) << "no serverInfo and advertise came";
+  c.send({{"op", "subscribe"}, {"subscriptions", {{{"id", id}, {"channelId", channel}}}}});
+  ASSERT_TRUE(subs.wait([&] { return server.subscribed(channel); })) << "the subscription never reached the server";
+}
+
 }  // namespace
 
 TEST(FoxgloveServer, AdvertisesItsChannelsAndSendsASubscriberWhatItAskedFor) {
@@ -240,10 +250,7 @@ TEST(FoxgloveServer, ASlowClientLosesMessagesCountedAndNeverHoldsThePublisher) {
   Subscriptions subs(server);
   server.start();
   TestClient c;
-  c.connect(server.port());
-  ASSERT_TRUE(c.wait([&] { return c.text_.size() >= 2; }));
-  c.send({{"op", "subscribe"}, {"subscriptions", {{{"id", 1}, {"channelId", ch}}}}});
-  ASSERT_TRUE(subs.wait([&] { return server.subscribed(ch); })) << "the subscription never reached the server";
+  ASSERT_NO_FATAL_FAILURE(subscribe_one(c, server, subs, 1, ch));
   c.hold();
   const std::string image(64 * 1024, 'x');
   long published = 0;
@@ -275,10 +282,7 @@ TEST(FoxgloveServer, StoppingSendsWhatIsQueuedBeforeTheClose) {
   Subscriptions subs(server);
   server.start();
   TestClient c;
-  c.connect(server.port());
-  ASSERT_TRUE(c.wait([&] { return c.text_.size() >= 2; }));
-  c.send({{"op", "subscribe"}, {"subscriptions", {{{"id", 3}, {"channelId", ch}}}}});
-  ASSERT_TRUE(subs.wait([&] { return server.subscribed(ch); })) << "the subscription never reached the server";
+  ASSERT_NO_FATAL_FAILURE(subscribe_one(c, server, subs, 3, ch));
   // published and stopped at once: within the pump's period, so they are still queued
   constexpr long kMessages = 50;
   for (long k = 0; k < kMessages; ++k) server.publish(ch, k, "alarm " + std::to_string(k));
