@@ -226,6 +226,7 @@ add_library(manyeyes_cli STATIC
   components/cli/hosts.cpp
   components/cli/verb_security.cpp
   components/cli/bench_security.cpp
+  components/cli/bench_latency.cpp
   components/cli/verb_run.cpp
   components/cli/verb_setup.cpp
   components/cli/verb_experiment.cpp

@@ -63,6 +63,8 @@ Verb add_report(CLI::App& app, Common& c);
 // `bench security`: the cell of processes unsecured, then secured, `seconds` each; hop
 // latencies and component CPU side by side (docs/performance.md).
 int bench_security_verb(const Common& c, double seconds);
+// `bench latency`: the live cell's capture-to-command stages against their floors (bench_latency.cpp).
+int bench_latency_verb(const Common& c, double seconds);
 
 extern std::atomic<bool> g_stop;  // Ctrl-C or SIGTERM (install_signals)
 extern volatile bool g_stop_flag;

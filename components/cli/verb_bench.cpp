@@ -160,9 +160,11 @@ Verb add_bench(CLI::App& app, Common& common) {
                    "occupancy: the occupancy builder for 3-24 cameras at 4-1 cm against per-frame projection; "
                    "carve: the default cell's carve alone; record: the recorder on a live cell; "
                    "render: the camera array's incremental renderer against the full one; security: the cell of "
-                   "processes unsecured and under DDS Security, hop latencies and CPU side by side")
+                   "processes unsecured and under DDS Security, hop latencies and CPU side by side; latency: the "
+                   "live cell from capture to the first Alter, stage by stage, against each stage's floor measured "
+                   "alone, and the commander's 250 Hz task's period jitter")
       ->required()
-      ->check(CLI::IsMember({"occupancy", "carve", "record", "render", "security"}));
+      ->check(CLI::IsMember({"occupancy", "carve", "record", "render", "security", "latency"}));
   bench->add_option("--threads", o->threads, "render: threads of the camera array's pool")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
@@ -176,15 +178,20 @@ Verb add_bench(CLI::App& app, Common& common) {
       ->capture_default_str();
   bench->add_option("--qos", common.qos, "timing contracts (record)")->capture_default_str();
   bench->add_option("--domain", common.domain, "DDS domain id (record)")->check(CLI::Range(0, 232));
-  bench->add_option("--seconds", o->seconds, "how long to record (record), or to run each cell (security)")
-      ->check(CLI::Range(4.0, 600.0));
+  auto* seconds_opt =
+      bench
+          ->add_option("--seconds", o->seconds,
+                       "how long to record (record), or to run each cell (security, latency; latency defaults to 60)")
+          ->check(CLI::Range(4.0, 600.0));
   bench->add_option("--out", common.out, "where the bench recording goes (record; default runs/bench-record)");
   bench->add_option("--config", common.config, "cell configuration (YAML)")->capture_default_str();
   bench->add_option("--frame-sets", o->sets, "frame sets to time")->check(CLI::Range(1, 10000))->capture_default_str();
   bench->add_option("--json", common.json, "write the figures here");
   add_cell_state(bench, common);
-  return {bench, [o](const Common& c) {
+  return {bench, [o, seconds_opt](const Common& c) {
+            const bool seconds_given = seconds_opt->count() > 0;
             if (o->name == "security") return bench_security_verb(c, o->seconds);
+            if (o->name == "latency") return bench_latency_verb(c, seconds_given ? o->seconds : 60.0);
             if (o->name == "record") return bench_record_verb(*o, c);
             if (o->name == "render") return bench_render_verb(*o, c);
             if (o->name == "occupancy") return bench_occupancy_verb(*o, c);

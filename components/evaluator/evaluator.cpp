@@ -23,11 +23,8 @@ namespace manyeyes {
 nlohmann::json distribution_summary(std::vector<double> v) {
   if (v.empty()) return {{"samples", 0}};
   std::sort(v.begin(), v.end());
-  return {{"samples", v.size()},
-          {"median", v[v.size() / 2]},
-          {"p95", v[v.size() * 95 / 100]},
-          {"min", v.front()},
-          {"max", v.back()}};
+  return {{"samples", v.size()},           {"median", v[v.size() / 2]}, {"p95", v[v.size() * 95 / 100]},
+          {"p99", v[v.size() * 99 / 100]}, {"min", v.front()},          {"max", v.back()}};
 }
 
 namespace {
@@ -87,6 +84,9 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup,
         processing_lag_ms_.push_back(o.processing_lag_ms());
         pickup_wait_ms_.push_back(o.pickup_wait_ms());
         awaiting_command_ = static_cast<TimeNs>(o.stamp_ns());
+        // capture of the measurement it fused to the estimate: Δl + Δk
+        awaiting_from_capture_ms_ = o.processing_lag_ms() + o.pickup_wait_ms();
+        capture_to_track_ms_.push_back(awaiting_from_capture_ms_);
         add_path(track_path_, static_cast<TimeNs>(o.stamp_ns()), to_vec3(o.position_m()));
         if (track_history_.size() < kHistory)
           track_history_.push_back(
@@ -128,6 +128,7 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup,
                                     std::max({std::abs(a.dx_m()), std::abs(a.dy_m()), std::abs(a.dz_m())}));
         if (!awaiting_command_ || static_cast<TimeNs>(a.stamp_ns()) < *awaiting_command_) return;
         command_lag_ms_.push_back(ns_to_ms(static_cast<TimeNs>(a.stamp_ns()) - *awaiting_command_));
+        capture_to_first_alter_ms_.push_back(awaiting_from_capture_ms_ + command_lag_ms_.back());
         awaiting_command_.reset();
       }));
   readers_.push_back(&node.reader<SupervisorStatusPubSubType>(
@@ -426,6 +427,9 @@ void Evaluator::report_catch(nlohmann::json& j) const {
                             {"model", contracts.number("alter_command", "manyeyes.motion_lag_ms")},
                             {"model_source", "alter_command contract manyeyes.motion_lag_ms (Δf)"},
                             {"distribution", summary(motion_lag_ms_)}};
+  // the chain from a frame set's capture stamp, per fresh estimate (bench latency)
+  j["stages_ms"]["capture_to_track"] = summary(capture_to_track_ms_);
+  j["stages_ms"]["capture_to_first_alter"] = summary(capture_to_first_alter_ms_);
   j["tracking_error_mm"] = summary(track_error_mm_);
   if (!object_speed_mm_s_.empty()) {
     const MeanStdev speed = mean_stdev(object_speed_mm_s_);

@@ -150,6 +150,8 @@ class Evaluator final : public dds::Component {
   std::vector<double> motion_lag_ms_, processing_lag_ms_, pickup_wait_ms_, track_error_mm_, detection_lag_ms_;
   std::vector<double> command_lag_ms_;      // fresh estimate -> the first Alter after it
   std::optional<TimeNs> awaiting_command_;  // the newest fresh estimate's stamp, not yet commanded
+  double awaiting_from_capture_ms_ = 0;     // its measurement's capture to it
+  std::vector<double> capture_to_track_ms_, capture_to_first_alter_ms_;
   std::map<std::string, long> alarms_;
   std::map<std::string, std::map<std::string, long>> alarms_by_topic_;  // topic -> kind
   // every alarm sample received: steady state and host-stall attribution are decided at report

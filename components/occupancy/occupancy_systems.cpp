@@ -10,6 +10,7 @@
 
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/errors.hpp"
+#include "manyeyes/json_out.hpp"
 
 namespace manyeyes {
 
@@ -38,7 +39,9 @@ nlohmann::json AssemblerReport::to_json() const {
           {"cameras_joined", cameras_joined},
           {"cameras_dropped", cameras_dropped},
           {"cameras_refused", cameras_refused},
-          {"robot_pose_unknown", robot_pose_unknown}};
+          {"robot_pose_unknown", robot_pose_unknown},
+          {"capture_to_reception", duration_summary(capture_to_reception)},
+          {"capture_to_set_released", duration_summary(capture_to_set_released)}};
 }
 
 // ---- the frame-set assembler ---------------------------------------------------------------
@@ -168,6 +171,7 @@ void FrameSetAssembler::on_frame(int camera_id, const CameraFrame& f, const syst
   if (!set.frames[slot].empty()) return;  // duplicate
   set.frames[slot] = cv::Mat(h, w, CV_8UC1, const_cast<unsigned char*>(f.pixels().data())).clone();
   ++set.count;
+  report_.capture_to_reception.add(r.reception - static_cast<TimeNs>(f.capture_ns()));
   release_ready(f.frame_index());
 }
 
@@ -235,6 +239,7 @@ void FrameSetAssembler::release(std::uint64_t index, Pending& set, bool complete
   out.complete = complete;
   out.joints = best->position_rad();
   out.joints_stamp = static_cast<TimeNs>(best->stamp_ns());
+  report_.capture_to_set_released.add(now() - set.capture);
   out_.publish(out, set.capture);
 }
 
@@ -389,6 +394,9 @@ nlohmann::json CarverReport::to_json() const {
           {"map_nodes_updated", map_nodes_updated},
           {"carve_ms_mean", carve_ms_mean},
           {"carve_ms_max", carve_ms_max},
+          {"capture_to_carve_start", duration_summary(capture_to_carve_start)},
+          {"capture_to_carve_done", duration_summary(capture_to_carve_done)},
+          {"capture_to_detections_written", duration_summary(capture_to_detections_written)},
           {"protective_field",
            field_voxel_m > 0
                ? nlohmann::json{{"grid", field_grid}, {"voxel_m", field_voxel_m}, {"carve_ms_max", field_ms_max}}
@@ -477,6 +485,7 @@ void Carver::load_backgrounds(const AssembledFrameSet& set) {
 
 void Carver::carve(const AssembledFrameSet& set) {
   const auto t0 = std::chrono::steady_clock::now();
+  report_.capture_to_carve_start.add(now() - set.capture);
   load_backgrounds(set);
   const LinkCylinders robot = kinematics_.links(set.joints);
   std::vector<const cv::Mat*> frames(set.frames.size(), nullptr);
@@ -489,6 +498,7 @@ void Carver::carve(const AssembledFrameSet& set) {
           "frame " + std::to_string(set.frames[s].cols) + "x" + std::to_string(set.frames[s].rows) +
               " differs from the camera's background or its calibration's image size: the camera abstains");
   const TimeNs done = now();
+  report_.capture_to_carve_done.add(done - set.capture);
   std::size_t truncated = 0;
   ObjectDetections out = dds::to_object_detections(
       {set.index, set.capture, done, static_cast<std::size_t>(result.cameras_used), result.occupied.size()},
@@ -501,6 +511,7 @@ void Carver::carve(const AssembledFrameSet& set) {
     report_.regions_truncated += static_cast<long>(truncated);
   }
   detections_.publish(out, set.capture);  // capture-stamped: the budget runs from capture
+  report_.capture_to_detections_written.add(now() - set.capture);
   // the builder's own side of the contract: capture to detections written, every frame set
   if (ns_to_ms(done - set.capture) > budget_ms_) {
     raise(dds::alarm_kind::kProcessingOverBudget, detections_.topic(), ns_to_ms(done - set.capture), budget_ms_,

@@ -48,6 +48,7 @@
 #include "manyeyes/rx130.hpp"
 #include "manyeyes/systems/ports.hpp"
 #include "manyeyes/systems/system.hpp"
+#include "manyeyes/tick_timing.hpp"
 
 namespace manyeyes {
 
@@ -101,6 +102,8 @@ struct AssemblerReport {
   long frame_sets_released = 0, frame_sets_incomplete = 0, frame_sets_dropped = 0, frames_malformed = 0;
   long cameras_joined = 0, cameras_dropped = 0, robot_pose_unknown = 0, cameras_refused = 0;
   int max_cameras = 0;
+  DurationHistogram capture_to_reception;     // each frame fused: its reception here - its capture stamp
+  DurationHistogram capture_to_set_released;  // each frame set handed to the carver - its capture stamp
   nlohmann::json to_json() const;
 };
 
@@ -195,6 +198,8 @@ struct CarverReport {
   int threads = 1;
   long maps_published = 0, map_nodes_updated = 0;
   double carve_ms_mean = 0, carve_ms_max = 0;
+  // each frame set, from its capture stamp: the carve done (Δu's end) and the detections written
+  DurationHistogram capture_to_carve_start, capture_to_carve_done, capture_to_detections_written;
   nlohmann::json to_json() const;
 };
 

@@ -1233,3 +1233,49 @@ TEST(Cli, TheOccupancyBuilderFindsTheObjectOnceTheRobotReports) {
   for (const auto& d : detections) seen += !d.detections().empty() && d.cameras_used() >= 3;
   EXPECT_GT(seen, detections.size() * 9 / 10) << seen << " of " << detections.size() << " sets found the object";
 }
+
+// bench latency's documented fields on a short live cell: every stage from the capture stamp
+// with its median, p99 and floor, the floors measured alone, and the commander's Δc task. Its
+// ratios are figures for docs/performance.md, not asserted here; what must hold on any machine
+// is that the chain was measured end to end and each number is what it says.
+TEST(Cli, TheLatencyBenchmarkWritesEveryStageBesideItsFloor) {
+  const auto out = tmp("bench_latency");
+  fs::remove_all(out);
+  const auto r =
+      run_cli("bench latency --seconds 8" + recorded_cell_state(215) + " --out " + out + " --json " + out + "/l.json",
+              "bench_latency", 280);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("== capture to command"), std::string::npos) << r.out;
+  const auto j = load_json(out + "/l.json");
+  const auto& f = j["floors"];
+  for (const char* k : {"render", "transport", "carve"}) {
+    EXPECT_GT(f[k]["median_ms"].get<double>(), 0) << k;
+    EXPECT_GT(f[k]["samples"].get<long>(), 0) << k;
+  }
+  EXPECT_DOUBLE_EQ(f["tracker_period_ms"].get<double>(), 40);   // Δq, from the contract
+  EXPECT_DOUBLE_EQ(f["commander_period_ms"].get<double>(), 4);  // Δc
+  double previous_floor = 0;
+  for (const char* s : {"capture_to_reception", "capture_to_carve_done", "capture_to_detections", "capture_to_track",
+                        "capture_to_first_alter"}) {
+    ASSERT_TRUE(j["stages"].contains(s)) << s;
+    const auto& st = j["stages"][s];
+    EXPECT_GT(st["samples"].get<long>(), 0) << s;
+    EXPECT_GT(st["median_ms"].get<double>(), 0) << s;
+    EXPECT_LE(st["median_ms"].get<double>(), st["p99_ms"].get<double>()) << s;
+    EXPECT_GE(st["floor_ms"].get<double>(), previous_floor) << s << ": a later stage contains the earlier ones";
+    previous_floor = st["floor_ms"].get<double>();
+    EXPECT_NEAR(st["p99_over_floor"].get<double>(), st["p99_ms"].get<double>() / st["floor_ms"].get<double>(), 1e-9)
+        << s;
+  }
+  // the stages are cumulative from one capture stamp: each at least the one before it
+  EXPECT_LE(j["stages"]["capture_to_reception"]["median_ms"].get<double>(),
+            j["stages"]["capture_to_carve_done"]["median_ms"].get<double>());
+  EXPECT_LE(j["stages"]["capture_to_carve_done"]["median_ms"].get<double>(),
+            j["stages"]["capture_to_detections"]["median_ms"].get<double>());
+  const auto& c = j["commander"];
+  EXPECT_DOUBLE_EQ(c["period_ms"].get<double>(), 4);
+  // 250 Hz over most of the run (the cell starts its tasks after discovery)
+  EXPECT_GT(c["ticks"].get<long>(), 250L * 4);
+  EXPECT_GE(c["period_jitter_max_ms"].get<double>(), c["period_jitter_p99_ms"].get<double>());
+  EXPECT_TRUE(j["caught"].get<bool>()) << r.out;
+}

@@ -2,6 +2,7 @@
 
 #include <thread>
 
+#include "manyeyes/tick_timing.hpp"
 #include "manyeyes/time.hpp"
 
 using namespace manyeyes;
@@ -55,4 +56,37 @@ TEST(SteadyClock, StaysOnTheSystemClockAndSleepsUntilTheTime) {
   const TimeNs sys =
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
   EXPECT_LT(std::llabs(sys - clock.now()), 2 * kNsPerMs);
+}
+
+// ---- a periodic task's punctuality ----------------------------------------------------------
+
+TEST(TickTiming, MeasuresLatenessAndJitterOnTheReleaseGrid) {
+  const TimeNs p = 4 * kNsPerMs;  // Δc
+  TickTiming t(p);
+  // 99 ticks on time, one 2 ms late: one late wake-up, and two periods off by 2 ms
+  for (int k = 1; k <= 100; ++k) t.tick(k * p, k * p + (k == 50 ? 2 * kNsPerMs : 0));
+  EXPECT_EQ(t.release_late().count(), 100);
+  EXPECT_EQ(t.release_late().max(), 2 * kNsPerMs);
+  EXPECT_EQ(t.release_late().quantile(0.98), 0);
+  EXPECT_EQ(t.release_late().quantile(1.0), 2 * kNsPerMs);
+  EXPECT_EQ(t.period_jitter().count(), 99);
+  EXPECT_EQ(t.period_jitter().quantile(0.97), 0);
+  EXPECT_EQ(t.period_jitter().quantile(0.99), 2 * kNsPerMs);
+}
+
+TEST(TickTiming, ATickSkippedAfterAnOverrunIsNotJitter) {
+  const TimeNs p = 4 * kNsPerMs;
+  TickTiming t(p);
+  t.tick(p, p);
+  t.tick(3 * p, 3 * p + 10'000);  // the release at 2p was skipped: 10 us off its own release
+  EXPECT_EQ(t.period_jitter().max(), 10'000);
+}
+
+TEST(DurationHistogram, AQuantilePastItsRangeIsTheMaximumNeverLess) {
+  DurationHistogram h;
+  h.add(5 * kNsPerMs);
+  h.add(80 * kNsPerMs);  // beyond the 50 ms of bins
+  EXPECT_EQ(h.quantile(0.5), 5 * kNsPerMs);
+  EXPECT_EQ(h.quantile(0.99), 80 * kNsPerMs);
+  EXPECT_EQ(h.max(), 80 * kNsPerMs);
 }

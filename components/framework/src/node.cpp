@@ -191,7 +191,12 @@ nlohmann::json TaskStats::report() const {
           {"ticks", ticks},
           {"overruns", overruns},
           {"mean_exec_ms", ticks ? sum_exec_ms / ticks : 0.0},
-          {"max_exec_ms", max_exec_ms}};
+          {"max_exec_ms", max_exec_ms},
+          // release to start (the wake-up's lateness) and |start-to-start - release-to-release|
+          {"release_late_p99_ms", ns_to_ms(timing.release_late().quantile(0.99))},
+          {"release_late_max_ms", ns_to_ms(timing.release_late().max())},
+          {"period_jitter_p99_ms", ns_to_ms(timing.period_jitter().quantile(0.99))},
+          {"period_jitter_max_ms", ns_to_ms(timing.period_jitter().max())}};
 }
 
 // ---- writer side -------------------------------------------------------------------------
@@ -503,6 +508,7 @@ void Node::every(const std::string& task, TimeNs period, std::function<void(Time
   auto t = std::make_unique<Task>();
   t->stats.name = task;
   t->stats.period = period;
+  t->stats.timing = TickTiming(period);
   t->priority = priority;
   t->fn = std::move(fn);
   tasks_.push_back(std::move(t));
@@ -572,6 +578,7 @@ void Node::start() {
         {
           std::lock_guard<std::mutex> lock(report_mutex_);
           ++t->stats.ticks;
+          t->stats.timing.tick(release, begin);
           t->stats.sum_exec_ms += exec;
           t->stats.max_exec_ms = std::max(t->stats.max_exec_ms, exec);
           next += p;

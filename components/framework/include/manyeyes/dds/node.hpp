@@ -32,6 +32,7 @@
 #include "manyeyes/dds/contracts.hpp"
 #include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/dds/safe_type.hpp"
+#include "manyeyes/tick_timing.hpp"
 #include "manyeyes/time.hpp"
 
 namespace manyeyes::dds {
@@ -193,6 +194,7 @@ struct TaskStats {
   bool realtime = false;
   long ticks = 0, overruns = 0;
   double max_exec_ms = 0, sum_exec_ms = 0;
+  TickTiming timing{0};  // release lateness and period jitter, per tick
   nlohmann::json report() const;
 };
 
