@@ -42,15 +42,19 @@ set(IDL_OUT ${CMAKE_BINARY_DIR}/idl_gen)
 file(MAKE_DIRECTORY ${IDL_OUT})
 set(IDL_SOURCES)
 foreach(t IN LISTS MANYEYES_IDL)
-  set(outs ${IDL_OUT}/${t}.cxx ${IDL_OUT}/${t}.h ${IDL_OUT}/${t}PubSubTypes.cxx ${IDL_OUT}/${t}PubSubTypes.h
-      ${IDL_OUT}/${t}TypeObject.cxx ${IDL_OUT}/${t}TypeObject.h)
+  # No -typeobject: discovery carries no TypeObject (dds/node.hpp), and with it every
+  # constructor of a generated type registered its type objects under TypeObjectFactory's one
+  # process-wide mutex, so a control tick making an AlterCommand waited for whichever thread
+  # was making any other sample (perf: the commander's and the robot's SCHED_FIFO ticks
+  # blocked 6-12 ms there and on the handler lock at start-up).
+  set(outs ${IDL_OUT}/${t}.cxx ${IDL_OUT}/${t}.h ${IDL_OUT}/${t}PubSubTypes.cxx ${IDL_OUT}/${t}PubSubTypes.h)
   add_custom_command(
     OUTPUT ${outs}
-    COMMAND ${FASTDDSGEN} -typeobject -replace -cs -d ${IDL_OUT} ${CMAKE_SOURCE_DIR}/idl/${t}.idl
+    COMMAND ${FASTDDSGEN} -replace -cs -d ${IDL_OUT} ${CMAKE_SOURCE_DIR}/idl/${t}.idl
     DEPENDS ${CMAKE_SOURCE_DIR}/idl/${t}.idl
     COMMENT "fastddsgen ${t}.idl"
     VERBATIM)
-  list(APPEND IDL_SOURCES ${IDL_OUT}/${t}.cxx ${IDL_OUT}/${t}PubSubTypes.cxx ${IDL_OUT}/${t}TypeObject.cxx)
+  list(APPEND IDL_SOURCES ${IDL_OUT}/${t}.cxx ${IDL_OUT}/${t}PubSubTypes.cxx)
 endforeach()
 # The IDL text of every type, compiled in: recordings embed it as their MCAP schemas.
 set(IDL_TEXT_CPP ${IDL_OUT}/idl_texts.cpp)

@@ -64,8 +64,14 @@ CameraArraySystem::CameraArraySystem(const CellConfig& cell, TimeNs frame_period
   }
   if (cameras_.empty()) throw std::runtime_error("camera array: none of the requested cameras is in the cell config");
   pool_ = std::make_unique<WorkerPool>(options.shared_renderers.empty() ? cell.render.threads : 1);
-  declare_input(ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) { joints_ = js; });
-  declare_input(ports::kSimTruth, 0, [this](const SimTruth& t, const systems::Receipt&) { truth_ = t; });
+  // the newest joint state and truth at each capture: latest, so the robot's SCHED_FIFO
+  // joint-state tick, which delivers to this reader in its own thread, never waits for a capture
+  declare_input(
+      ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) { joints_ = js; },
+      systems::Delivery::latest());
+  declare_input(
+      ports::kSimTruth, 0, [this](const SimTruth& t, const systems::Receipt&) { truth_ = t; },
+      systems::Delivery::latest());
   declare_input(ports::kLamp, 0, [this](const LampCommand& cmd, const systems::Receipt&) {
     try {
       lamp_ = to_lamp_schedule(cmd);

@@ -102,6 +102,10 @@ SystemNode::SystemNode(systems::System& system, const dds::ContractSet& contract
   system_.attach(*context_);
   for (const auto& in : system_.inputs()) {
     if (in.delivery.mode == systems::Delivery::kQueued) has_queue_ = true;
+    if (in.delivery.mode == systems::Delivery::kLatest) {
+      latest_.push_back(std::make_unique<LatestSlot>());
+      latest_.back()->input = &in;
+    }
     if (in.internal) continue;  // connect() links it
     contracts.role(in.role);    // throws, naming the role, when the contract has none
     bind_reader(in);
@@ -110,6 +114,9 @@ SystemNode::SystemNode(systems::System& system, const dds::ContractSet& contract
   for (std::size_t f = 0; f < families.size(); ++f) {
     contracts.role(families[f].role);
     if (families[f].delivery.mode == systems::Delivery::kQueued) has_queue_ = true;
+    if (families[f].delivery.mode == systems::Delivery::kLatest)
+      throw std::logic_error("system " + system_.name() + ": input family " + families[f].pattern +
+                             ": latest delivery is for inputs known at construction");
     for (const int id : families[f].known) join(f, id);
   }
   for (auto& out : system_.outputs()) {
@@ -131,6 +138,8 @@ void SystemNode::bind_reader(const systems::InputPort& in) {
     const systems::Receipt r{m.source, m.reception, m.writer};
     if (port->delivery.mode == systems::Delivery::kQueued)
       enqueue(*port, port->copy(msg), r);
+    else if (port->delivery.mode == systems::Delivery::kLatest)
+      offer_latest(*port, port->copy(msg), r);
     else
       run(port->topic, [&] { port->deliver(msg, r); });
   });
@@ -186,41 +195,121 @@ SystemNode::~SystemNode() {
   system_.detach();
 }
 
-void SystemNode::run(const std::string& what, const std::function<void()>& fn) {
-  std::vector<std::function<void()>> box;
-  const bool outermost = t_outbox == nullptr;
-  if (outermost) t_outbox = &box;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    // nothing thrown by a handler leaves the executor: it is alarmed, and the system goes to
-    // its safe state
-    std::string failure;
-    try {
-      fn();
-    } catch (const std::exception& e) {
-      failure = e.what();
-    } catch (...) {
-      failure = "an exception that is not a std::exception";
-    }
-    if (!failure.empty()) {
-      ++handler_failures_;
-      const std::string detail = system_.name() + " (" + what + "): " + failure;
-      try {
-        node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, detail);
-      } catch (...) {
-      }
-      system_.enter_safe_state(detail, node_->clock().now());
-    }
+void SystemNode::handle(const std::string& what, const std::function<void()>& fn) {
+  // nothing thrown by a handler leaves the executor: it is alarmed, and the system goes to
+  // its safe state
+  std::string failure;
+  try {
+    fn();
+  } catch (const std::exception& e) {
+    failure = e.what();
+  } catch (...) {
+    failure = "an exception that is not a std::exception";
   }
-  if (!outermost) return;
-  t_outbox = nullptr;
-  for (auto& write : box) {  // in the order the handler made them, with no lock held
-    try {
-      write();
-    } catch (const std::exception& e) {
-      ++handler_failures_;
-      node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, system_.name() + " (" + what + "): write: " + e.what());
+  if (failure.empty()) return;
+  ++handler_failures_;
+  const std::string detail = system_.name() + " (" + what + "): " + failure;
+  try {
+    node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, detail);
+  } catch (...) {
+  }
+  system_.enter_safe_state(detail, node_->clock().now());
+}
+
+namespace {
+// The writes a handler makes, sent in its order once the outermost handler's lock is released.
+class Outbox {
+ public:
+  Outbox() : outermost_(t_outbox == nullptr) {
+    if (outermost_) t_outbox = &box_;
+  }
+  ~Outbox() {
+    if (outermost_) t_outbox = nullptr;
+  }
+  Outbox(const Outbox&) = delete;
+  Outbox& operator=(const Outbox&) = delete;
+  template <class Failed>
+  void flush(Failed&& failed) {
+    if (!outermost_) return;
+    t_outbox = nullptr;
+    for (auto& write : box_) {  // with no lock held
+      try {
+        write();
+      } catch (const std::exception& e) {
+        failed(e.what());
+      }
     }
+    box_.clear();
+  }
+
+ private:
+  bool outermost_;
+  std::vector<std::function<void()>> box_;
+};
+}  // namespace
+
+void SystemNode::run(const std::string& what, const std::function<void()>& fn) {
+  Outbox box;
+  {
+    std::lock_guard<PiMutex> lock(mutex_);
+    handle(what, fn);
+    handle_latest();  // what came for the latest inputs while this held the lock
+  }
+  box.flush([&](const char* e) {
+    ++handler_failures_;
+    node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, system_.name() + " (" + what + "): write: " + e);
+  });
+  drain_latest();  // offered between the handling above and the release
+}
+
+SystemNode::LatestSlot& SystemNode::latest_slot(const systems::InputPort& input) {
+  for (auto& s : latest_)
+    if (s->input == &input) return *s;
+  throw std::logic_error("system " + system_.name() + ": input " + input.topic + " has no latest slot");
+}
+
+void SystemNode::offer_latest(const systems::InputPort& input, std::shared_ptr<const void> msg,
+                              const systems::Receipt& r) {
+  LatestSlot& slot = latest_slot(input);
+  {
+    std::lock_guard<std::mutex> lock(slot.mutex);
+    if (slot.msg) ++slot.superseded;
+    slot.msg = std::move(msg);
+    slot.receipt = r;
+  }
+  latest_pending_.store(true);
+  drain_latest();
+}
+
+void SystemNode::handle_latest() {
+  if (!latest_pending_.exchange(false)) return;
+  for (auto& s : latest_) {
+    std::shared_ptr<const void> msg;
+    systems::Receipt r;
+    {
+      std::lock_guard<std::mutex> lock(s->mutex);
+      msg = std::move(s->msg);
+      s->msg.reset();
+      r = s->receipt;
+    }
+    if (msg) handle(s->input->topic, [&] { s->input->deliver(msg.get(), r); });
+  }
+}
+
+void SystemNode::drain_latest() {
+  // whoever holds the lock handles them before it lets go, or after (run's last step): a
+  // message is never left behind, and no listener waits for the lock
+  while (latest_pending_.load()) {
+    Outbox box;
+    {
+      std::unique_lock<PiMutex> lock(mutex_, std::try_to_lock);
+      if (!lock.owns_lock()) return;
+      handle_latest();
+    }
+    box.flush([&](const char* e) {
+      ++handler_failures_;
+      node_->raise(dds::alarm_kind::kHandlerFailed, "latest", 1, 0, system_.name() + ": write: " + e);
+    });
   }
 }
 
@@ -271,6 +360,8 @@ void SystemNode::deliver_internal(const systems::InputPort& input, void* msg, Ti
   const systems::Receipt r{source ? source : now, now};
   if (input.delivery.mode == systems::Delivery::kQueued)
     enqueue(input, input.copy(msg), r);
+  else if (input.delivery.mode == systems::Delivery::kLatest)
+    offer_latest(input, input.copy(msg), r);
   else
     run(input.topic, [&] { input.deliver(msg, r); });
 }
@@ -302,10 +393,16 @@ nlohmann::json SystemNode::report() const {
   nlohmann::json j = node_->report();
   j["systems"] = {system_.name()};
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<PiMutex> lock(mutex_);
     j["component"] = system_.report();
     j["handler_failures"] = handler_failures_;
   }
+  nlohmann::json superseded = nlohmann::json::object();
+  for (const auto& sl : latest_) {
+    std::lock_guard<std::mutex> lock(sl->mutex);
+    superseded[sl->input->topic] = sl->superseded;
+  }
+  j["inputs_superseded"] = superseded;
   std::lock_guard<std::mutex> lock(queue_mutex_);
   j["inputs_dropped"] = dropped_;
   return j;
@@ -336,10 +433,10 @@ void connect(const std::vector<SystemNode*>& unit) {
                              " reads it and nothing in its unit writes it");
     // a two-way immediate link: A's handler (under A's lock) calls B's under B's lock and back
     for (const auto& [reader, in] : rs) {
-      if (in->delivery.mode == systems::Delivery::kQueued) continue;
+      if (in->delivery.mode != systems::Delivery::kImmediate) continue;  // queued and latest never wait
       for (auto* writer : writers.at(topic)) {
         for (const auto& back : writer->system().inputs())
-          if (back.internal && back.delivery.mode != systems::Delivery::kQueued && writers.count(back.topic))
+          if (back.internal && back.delivery.mode == systems::Delivery::kImmediate && writers.count(back.topic))
             for (auto* w2 : writers.at(back.topic))
               if (w2 == reader && writer != reader)
                 throw std::logic_error("internal links " + topic + " and " + back.topic + " join " +

@@ -16,6 +16,7 @@
 // immediate internal input runs in the publisher's thread under the reader's lock, a queued
 // one goes through the reader's queue. Two systems linked both ways with immediate inputs
 // would lock each other; connect() refuses that.
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <memory>
@@ -28,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "manyeyes/dds/node.hpp"
+#include "manyeyes/pi_mutex.hpp"
 #include "manyeyes/systems/system.hpp"
 
 namespace manyeyes::runtime {
@@ -65,11 +67,27 @@ class SystemNode {
   void watch_families();
   void enqueue(const systems::InputPort& input, std::shared_ptr<const void> msg, const systems::Receipt& r);
   void drain();
+  // Delivery::latest: the newest message per input, handled under the lock when it is free
+  struct LatestSlot {
+    const systems::InputPort* input = nullptr;
+    std::mutex mutex;
+    std::shared_ptr<const void> msg;
+    systems::Receipt receipt;
+    long superseded = 0;
+  };
+  LatestSlot& latest_slot(const systems::InputPort& input);
+  void offer_latest(const systems::InputPort& input, std::shared_ptr<const void> msg, const systems::Receipt& r);
+  void handle_latest();  // under mutex_: every slot's message, once
+  void drain_latest();   // takes mutex_ if it is free and handles them; the holder does otherwise
+  void handle(const std::string& what, const std::function<void()>& fn);  // under mutex_, exceptions alarmed
 
   systems::System& system_;
   std::unique_ptr<dds::Node> node_;
   std::unique_ptr<Context> context_;
-  mutable std::mutex mutex_;  // one handler at a time
+  // One handler at a time. Priority inheritance: a SCHED_FIFO tick waiting for a reader's
+  // handler (a normal-priority listener thread) lifts that thread until it lets go, so the
+  // rest of the machine cannot keep the tick waiting behind it.
+  mutable PiMutex mutex_;
   mutable std::mutex queue_mutex_;
   std::condition_variable queue_cv_;
   std::deque<Queued> queue_;
@@ -83,6 +101,8 @@ class SystemNode {
   std::set<std::pair<std::size_t, int>> asked_;  // (family, instance) the system was asked to admit
   long handler_failures_ = 0;                      // under mutex_
   std::map<std::string, long> dropped_;            // topic -> queued messages dropped
+  std::vector<std::unique_ptr<LatestSlot>> latest_;  // made before start, by input
+  std::atomic<bool> latest_pending_{false};
 };
 
 // Links the internal outputs of `unit` to the internal inputs on the same link. Throws

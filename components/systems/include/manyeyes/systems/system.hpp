@@ -51,11 +51,18 @@ class SystemContext {
 // own for this system, so slow work (a carve, a voxel table) never blocks a listener; when the
 // queue is full the oldest message is dropped, counted and alarmed with `drop_alarm`.
 struct Delivery {
-  enum Mode { kImmediate, kQueued } mode = kImmediate;
+  enum Mode { kImmediate, kQueued, kLatest } mode = kImmediate;
   std::size_t depth = 0;
   const char* drop_alarm = nullptr;  // an alarm kind's name (dds::alarm_kind)
   static Delivery immediate() { return {}; }
   static Delivery queued(std::size_t depth, dds::AlarmKind drop) { return {kQueued, depth, drop.name}; }
+  // kLatest, for a state the system only needs the newest of (a joint state, the truth): the
+  // message is kept in a slot of its own and handled as soon as the system's lock is free, by
+  // the thread that frees it if it is held. A listener never waits for a long handler, so a
+  // SCHED_FIFO writer whose intraprocess delivery runs this system's reader is not held up by
+  // the system's own tick (the camera array rendering). A message replaced before it was
+  // handled is counted (`inputs_superseded`), not alarmed: a newer state supersedes it.
+  static Delivery latest() { return {kLatest, 1, nullptr}; }
 };
 
 struct InputPort {
