@@ -176,14 +176,16 @@ Verb add_bench(CLI::App& app, Common& common) {
       ->delimiter(',')
       ->check(CLI::Range(0.5, 20.0))
       ->capture_default_str();
-  bench->add_option("--qos", common.qos, "timing contracts (record)")->capture_default_str();
-  bench->add_option("--domain", common.domain, "DDS domain id (record)")->check(CLI::Range(0, 232));
+  bench->add_option("--qos", common.qos, "timing contracts (record, security, latency)")->capture_default_str();
+  bench->add_option("--domain", common.domain, "DDS domain id (record, security, latency)")->check(CLI::Range(0, 232));
   auto* seconds_opt =
       bench
           ->add_option("--seconds", o->seconds,
                        "how long to record (record), or to run each cell (security, latency; latency defaults to 60)")
           ->check(CLI::Range(4.0, 600.0));
-  bench->add_option("--out", common.out, "where the bench recording goes (record; default runs/bench-record)");
+  bench->add_option("--out", common.out,
+                    "where the runs go (record: runs/bench-record, security: runs/bench-security, latency: "
+                    "runs/bench-latency)");
   bench->add_option("--config", common.config, "cell configuration (YAML)")->capture_default_str();
   bench->add_option("--frame-sets", o->sets, "frame sets to time")->check(CLI::Range(1, 10000))->capture_default_str();
   bench->add_option("--json", common.json, "write the figures here");
