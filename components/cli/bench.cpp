@@ -59,9 +59,7 @@ std::size_t carve_by_projection(const OccupancyGrid& grid, const std::vector<Cam
 nlohmann::json bench_carve(const std::string& config_path, int frame_sets, bool progress) {
   const CellConfig cell = load_cell_config(config_path);
   const auto models = cell.camera_models();
-  Rx130Kinematics kin(cell.robot.geometry);
-  const IkResult ik = kin.inverse({Vec3(0.8, -0.1, 0.25), tool_down_rotation()}, cell.robot.home);
-  const auto robot = kin.links(ik.status == IkStatus::kOk ? ik.q : cell.robot.home);
+  const auto robot = bench_util::arm_over(cell, Vec3(0.8, -0.1, 0.25));
   // one rendered scene per frame set: the object moving along the belt, the arm lunging
   std::vector<std::vector<cv::Mat>> sets(static_cast<std::size_t>(frame_sets));
   std::vector<std::unique_ptr<SceneRenderer>> renderers;
@@ -69,8 +67,7 @@ nlohmann::json bench_carve(const std::string& config_path, int frame_sets, bool 
     renderers.push_back(std::make_unique<SceneRenderer>(models[i], cell.render.noise_sigma, cell.render.gain_flicker,
                                                         7 + i, cell.table_height_m));
   for (int f = 0; f < frame_sets; ++f) {
-    const Vec3 obj(0.85, -0.3 + 0.003 * f, cell.table_height_m);
-    const Scene scene = workcell_scene(&robot, false, {{0, obj, Vec3::Zero(), 0.035, 0.06, 30}});
+    const Scene scene = bench_util::catch_scene(robot, f, cell.table_height_m);
     for (std::size_t i = 0; i < models.size(); ++i) {
       cv::Mat img, mask;
       renderers[i]->render(scene, static_cast<std::uint64_t>(f), img);

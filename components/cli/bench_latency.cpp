@@ -5,7 +5,6 @@
 #include <sys/wait.h>
 
 #include <algorithm>
-#include <atomic>
 #include <condition_variable>
 #include <filesystem>
 #include <fstream>
@@ -23,7 +22,6 @@
 #include "manyeyes/dds/topics.hpp"
 #include "manyeyes/json_out.hpp"
 #include "manyeyes/occupancy_builder.hpp"
-#include "manyeyes/rx130.hpp"
 #include "manyeyes/scene_renderer.hpp"
 #include "manyeyes/worker_pool.hpp"
 
@@ -72,17 +70,8 @@ class Pace {
   TimeNs period_, next_;
 };
 
-// A frame set of the catch: the object on the belt, the arm over it.
-Scene catch_scene(const CellConfig& cell, const LinkCylinders& robot, int f) {
-  const Vec3 obj(0.85, -0.3 + 0.003 * f, cell.table_height_m);
-  return workcell_scene(&robot, false, {{0, obj, Vec3::Zero(), 0.035, 0.06, 30}});
-}
-
-LinkCylinders lunge_pose(const CellConfig& cell) {
-  Rx130Kinematics kin(cell.robot.geometry);
-  const IkResult ik = kin.inverse({Vec3(0.85, -0.2, 0.3), tool_down_rotation()}, cell.robot.home);
-  return kin.links(ik.status == IkStatus::kOk ? ik.q : cell.robot.home);
-}
+// The arm lunging over the belt.
+LinkCylinders lunge_pose(const CellConfig& cell) { return bench_util::arm_over(cell, Vec3(0.85, -0.2, 0.3)); }
 
 // The camera array's work for one frame set alone: every camera rendered by the array's pool,
 // as CameraArraySystem::capture does (capture stamp to the last frame handed to its writer).
@@ -98,7 +87,7 @@ Spread render_floor(const CellConfig& cell, int sets, TimeNs period, std::vector
   std::vector<double> ms;
   Pace pace(period);
   for (int f = -1; f < sets; ++f) {  // one set untimed: the canvases are made on the first
-    const Scene scene = catch_scene(cell, robot, std::max(f, 0));
+    const Scene scene = bench_util::catch_scene(robot, std::max(f, 0), cell.table_height_m);
     pace.wait();
     const auto t0 = WallClock::now();
     pool.run(renderers.size(),
@@ -167,13 +156,17 @@ Spread transport_floor(const Common& c, const CellConfig& cell, int frames, long
   frame.height(static_cast<uint32_t>(placement.height));
   frame.step(static_cast<uint32_t>(placement.width));
   frame.pixels().assign(static_cast<std::size_t>(placement.width) * placement.height, 40);
-  // matched on both sides: the writer may see the match before the reader does
-  const TimeNs match_by = clock.now() + 10 * kNsPerSec;
+  // matched on both sides (the writer may see the match before the reader does), within the
+  // participant lease: a participant that is there is discovered within it
+  const TimeNs lease = tx.participant_lease();
+  const TimeNs match_by = clock.now() + lease;
   auto matched = [&] { return w.matched() > 0 && reader.stats().matched.load() > 0; };
   while (!matched() && clock.now() < match_by) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   if (!matched())
-    throw std::runtime_error("bench latency: the transport floor's reader did not match its writer in 10 s (domain " +
-                             std::to_string(c.domain) + ")");
+    throw std::runtime_error(
+        "bench latency: the transport floor's reader did not match its writer within the "
+        "participant lease (" +
+        std::to_string(ns_to_ms(lease)) + " ms, domain " + std::to_string(c.domain) + ")");
   const TimeNs period = contracts.role("camera_frame").period();
   TimeNs next = (clock.now() / period + 1) * period;
   for (int k = 0; k <= frames; ++k) {  // the first untimed: buffers are made on it
@@ -276,53 +269,55 @@ int bench_latency_verb(const Common& c, double seconds) {
                  {"carve_back_to_back", spread_json(carve_b2b)},
                  {"tracker_period_ms", dq},
                  {"commander_period_ms", dc}};
-  // each stage from the capture stamp; its floor the sum of what it must contain, each measured alone
+  // each stage from the capture stamp; its floor the sum of what it must contain, each measured
+  // alone: one set per Δs (the floor), and back to back (warm caches: a lower bound the cell,
+  // with 33 ms of other work between its sets, does not meet)
+  struct Floor {
+    double paced, back_to_back;
+  };
+  const Floor reception{render.median + transport.median, render_b2b.median + transport.median};
+  const Floor carved{reception.paced + carve.median, reception.back_to_back + carve_b2b.median};
+  const auto plus = [](Floor f, double wait) { return Floor{f.paced + wait, f.back_to_back + wait}; };
   struct Stage {
     const char* name;
     Spread measured;
-    double floor;
+    Floor floor;
     const char* floor_terms;
   };
-  const double reception_floor = render.median + transport.median;
-  const double carve_floor_ms = reception_floor + carve.median;
   const Stage stages[] = {
       {"capture_to_reception", from_histogram(occ, "capture_to_reception", "frames at the occupancy builder"),
-       reception_floor, "render + transport"},
-      {"capture_to_set_released", from_histogram(occ, "capture_to_set_released", "frame sets released"),
-       reception_floor, "render + transport"},
+       reception, "render + transport"},
+      {"capture_to_set_released", from_histogram(occ, "capture_to_set_released", "frame sets released"), reception,
+       "render + transport"},
       {"capture_to_carve_start", from_histogram(occ, "capture_to_carve_start", "frame sets taken by the carver"),
-       reception_floor, "render + transport"},
-      {"capture_to_carve_done", from_histogram(occ, "capture_to_carve_done", "frame sets carved"), carve_floor_ms,
+       reception, "render + transport"},
+      {"capture_to_carve_done", from_histogram(occ, "capture_to_carve_done", "frame sets carved"), carved,
        "render + transport + carve"},
-      {"capture_to_detections", from_histogram(occ, "capture_to_detections_written", "detections written"),
-       carve_floor_ms, "render + transport + carve"},
+      {"capture_to_detections", from_histogram(occ, "capture_to_detections_written", "detections written"), carved,
+       "render + transport + carve"},
       {"capture_to_track", from_distribution(r["stages_ms"]["capture_to_track"], "fresh tracked estimates"),
-       carve_floor_ms + dq, "render + transport + carve + Δq (the tracker's tick)"},
+       plus(carved, dq), "render + transport + carve + Δq (the tracker's tick)"},
       {"capture_to_first_alter",
        from_distribution(r["stages_ms"]["capture_to_first_alter"], "first Alters after a fresh estimate"),
-       carve_floor_ms + dq + dc, "render + transport + carve + Δq + Δc (the commander's tick)"},
+       plus(carved, dq + dc), "render + transport + carve + Δq + Δc (the commander's tick)"},
   };
   std::cout << "\n== capture to command, the live cell (" << seconds << " s) against each stage's floor ==\n"
             << std::left << std::setw(26) << "stage" << std::right << std::setw(10) << "median" << std::setw(10)
             << "p99" << std::setw(10) << "floor" << std::setw(11) << "p99/floor" << std::setw(9) << "samples"
             << "   floor terms\n";
-  // the same floors from the sets run back to back (warm caches: a lower bound the cell, with
-  // 33 ms of other work between its sets, does not meet)
-  const double warm_gain = (render_b2b.median + carve_b2b.median) - (render.median + carve.median);
   for (const auto& s : stages) {
-    const double ratio = s.floor > 0 ? s.measured.p99 / s.floor : 0.0;
-    const bool has_carve = s.floor >= carve_floor_ms;
-    const double warm = s.floor + (has_carve ? warm_gain : render_b2b.median - render.median);
-    j["stages"][s.name] = {{"median_ms", s.measured.median},
-                           {"p99_ms", s.measured.p99},
-                           {"samples", s.measured.samples},
-                           {"floor_ms", s.floor},
-                           {"p99_over_floor", ratio},
-                           {"floor_back_to_back_ms", warm},
-                           {"p99_over_floor_back_to_back", warm > 0 ? s.measured.p99 / warm : 0.0},
-                           {"floor_terms", s.floor_terms}};
+    const double ratio = s.floor.paced > 0 ? s.measured.p99 / s.floor.paced : 0.0;
+    j["stages"][s.name] = {
+        {"median_ms", s.measured.median},
+        {"p99_ms", s.measured.p99},
+        {"samples", s.measured.samples},
+        {"floor_ms", s.floor.paced},
+        {"p99_over_floor", ratio},
+        {"floor_back_to_back_ms", s.floor.back_to_back},
+        {"p99_over_floor_back_to_back", s.floor.back_to_back > 0 ? s.measured.p99 / s.floor.back_to_back : 0.0},
+        {"floor_terms", s.floor_terms}};
     std::cout << std::left << std::setw(26) << s.name << std::right << std::fixed << std::setprecision(2)
-              << std::setw(10) << s.measured.median << std::setw(10) << s.measured.p99 << std::setw(10) << s.floor
+              << std::setw(10) << s.measured.median << std::setw(10) << s.measured.p99 << std::setw(10) << s.floor.paced
               << std::setw(10) << ratio << "x" << std::setw(9) << s.measured.samples << "   " << s.floor_terms << "\n";
   }
   std::cout << "floors (median, alone): render " << render.median << " ms, transport " << transport.median

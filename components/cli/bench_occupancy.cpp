@@ -71,18 +71,15 @@ struct FrameSets {
 FrameSets generate(const CellConfig& cell, int cameras, int sets) {
   FrameSets fs;
   fs.cameras = frame_cameras(cameras);
-  Rx130Kinematics kin(cell.robot.geometry);
-  const IkResult ik = kin.inverse({Vec3(0.8, -0.1, 0.35), tool_down_rotation()}, cell.robot.home);
-  fs.robot = kin.links(ik.status == IkStatus::kOk ? ik.q : cell.robot.home);
+  fs.robot = bench_util::arm_over(cell, Vec3(0.8, -0.1, 0.35));
   std::vector<SceneRenderer> renderers;
   for (int i = 0; i < cameras; ++i) {
     renderers.emplace_back(fs.cameras[i], cell.render.noise_sigma, cell.render.gain_flicker, 17 + i, 0.0);
     fs.backgrounds.push_back(renderers.back().background());
   }
   for (int f = 0; f < sets; ++f) {
-    const Vec3 base(0.85, -0.3 + 0.003 * f, 0.0);
-    fs.object.push_back(base + Vec3(0, 0, 0.03));
-    const Scene scene = workcell_scene(&fs.robot, false, {{0, base, Vec3::Zero(), 0.035, 0.06, 30}});
+    fs.object.push_back(bench_util::belt_object(f, 0.0) + Vec3(0, 0, 0.03));
+    const Scene scene = bench_util::catch_scene(fs.robot, f, 0.0);
     fs.frames.emplace_back();
     for (int i = 0; i < cameras; ++i) {
       cv::Mat img;

@@ -1252,8 +1252,12 @@ TEST(Cli, TheLatencyBenchmarkWritesEveryStageBesideItsFloor) {
     EXPECT_GT(f[k]["median_ms"].get<double>(), 0) << k;
     EXPECT_GT(f[k]["samples"].get<long>(), 0) << k;
   }
-  EXPECT_DOUBLE_EQ(f["tracker_period_ms"].get<double>(), 40);   // Δq, from the contract
-  EXPECT_DOUBLE_EQ(f["commander_period_ms"].get<double>(), 4);  // Δc
+  // Δq and Δc as the contracts give them
+  const auto contracts = manyeyes::dds::ContractSet::load(kQos);
+  const double dq = manyeyes::ns_to_ms(contracts.role("tracked_object").period());
+  const double dc = manyeyes::ns_to_ms(contracts.role("alter_command").period());
+  EXPECT_DOUBLE_EQ(f["tracker_period_ms"].get<double>(), dq);
+  EXPECT_DOUBLE_EQ(f["commander_period_ms"].get<double>(), dc);
   double previous_floor = 0;
   for (const char* s : {"capture_to_reception", "capture_to_carve_done", "capture_to_detections", "capture_to_track",
                         "capture_to_first_alter"}) {
@@ -1273,9 +1277,9 @@ TEST(Cli, TheLatencyBenchmarkWritesEveryStageBesideItsFloor) {
   EXPECT_LE(j["stages"]["capture_to_carve_done"]["median_ms"].get<double>(),
             j["stages"]["capture_to_detections"]["median_ms"].get<double>());
   const auto& c = j["commander"];
-  EXPECT_DOUBLE_EQ(c["period_ms"].get<double>(), 4);
-  // 250 Hz over most of the run (the cell starts its tasks after discovery)
-  EXPECT_GT(c["ticks"].get<long>(), 250L * 4);
+  EXPECT_DOUBLE_EQ(c["period_ms"].get<double>(), dc);
+  // ticking at Δc for at least half of the 8 s run (the cell starts its tasks after discovery)
+  EXPECT_GT(c["ticks"].get<long>(), static_cast<long>(4000 / dc));
   EXPECT_GE(c["period_jitter_max_ms"].get<double>(), c["period_jitter_p99_ms"].get<double>());
   EXPECT_TRUE(j["caught"].get<bool>()) << r.out;
 }

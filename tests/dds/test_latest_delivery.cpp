@@ -56,6 +56,15 @@ bool within(std::unique_lock<std::mutex>& lock, std::condition_variable& cv, Tim
   return cv.wait_for(lock, std::chrono::nanoseconds(bound), f);
 }
 
+// For a condition nothing signals (a match, an endpoint's count): looked at every 5 ms until
+// it holds or `bound` has passed; the bound is the caller's, from the contracts.
+template <class F>
+bool polled_within(Clock& clock, TimeNs bound, F f) {
+  const TimeNs until = clock.now() + bound;
+  while (!f() && clock.now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  return f();
+}
+
 }  // namespace
 
 TEST(LatestDelivery, AWriterIsNotHeldByTheReadersLockAndTheNewestIsHandled) {
@@ -72,9 +81,8 @@ TEST(LatestDelivery, AWriterIsNotHeldByTheReadersLockAndTheNewestIsHandled) {
     std::unique_lock<std::mutex> lock(sys.m);
     ASSERT_TRUE(within(lock, sys.cv, lease, [&] { return sys.ticked; })) << "the reader's first tick did not come";
   }
-  const TimeNs match_by = clock.now() + lease;
-  while (w.matched() == 0 && clock.now() < match_by) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  ASSERT_GT(w.matched(), 0) << "the joint-state writer did not match the reader within the participant lease";
+  ASSERT_TRUE(polled_within(clock, lease, [&] { return w.matched() > 0; }))
+      << "the joint-state writer did not match the reader within the participant lease";
   // three joint states while the reader's tick holds its lock: each write returns (a writer
   // that waited for the lock would wait until `released`, which comes only after the writes)
   std::mutex done_m;
@@ -97,24 +105,25 @@ TEST(LatestDelivery, AWriterIsNotHeldByTheReadersLockAndTheNewestIsHandled) {
   }
   // the reader received them all before its tick let go (its endpoint's own count, from the
   // node: the system's report would wait for the held lock)
-  const TimeNs received_by = clock.now() + lease;
   auto received = [&] {
     const auto report = reader.node().report();
     for (const auto& e : report["endpoints"])
       if (e["topic"] == ports::kJointState.topic(0)) return e["samples"].get<long>();
     return 0L;
   };
-  while (all_written && received() < 3 && clock.now() < received_by)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const bool all_received = all_written && polled_within(clock, lease, [&] { return received() >= 3; });
+  bool handled_while_held = false;
   {
     std::lock_guard<std::mutex> lock(sys.m);
+    handled_while_held = !sys.handled.empty();  // the tick held the system's lock all along
     sys.released = true;
-    sys.handled.clear();  // nothing may have been handled under the held lock anyway
   }
   sys.cv.notify_all();
   writer.join();
   ASSERT_TRUE(all_written) << "a joint-state write waited for the reading system's lock";
-  ASSERT_EQ(received(), 3) << "the reader did not receive the three joint states";
+  ASSERT_TRUE(all_received) << "the reader did not receive the three joint states within the participant lease";
+  ASSERT_EQ(received(), 3);
+  EXPECT_FALSE(handled_while_held) << "a joint state was handled while the system's tick held its lock";
   {
     std::unique_lock<std::mutex> lock(sys.m);
     ASSERT_TRUE(within(lock, sys.cv, lease, [&] { return !sys.handled.empty(); }))

@@ -134,15 +134,17 @@ SystemNode::SystemNode(systems::System& system, const dds::ContractSet& contract
 
 void SystemNode::bind_reader(const systems::InputPort& in) {
   const systems::InputPort* port = &in;
-  binding_of(in.type, in.topic).reader(*node_, in.topic, in.role, [this, port](void* msg, const dds::SampleMeta& m) {
-    const systems::Receipt r{m.source, m.reception, m.writer};
-    if (port->delivery.mode == systems::Delivery::kQueued)
-      enqueue(*port, port->copy(msg), r);
-    else if (port->delivery.mode == systems::Delivery::kLatest)
-      offer_latest(*port, port->copy(msg), r);
-    else
-      run(port->topic, [&] { port->deliver(msg, r); });
-  });
+  LatestSlot* slot = in.delivery.mode == systems::Delivery::kLatest ? &latest_slot(in) : nullptr;
+  binding_of(in.type, in.topic)
+      .reader(*node_, in.topic, in.role, [this, port, slot](void* msg, const dds::SampleMeta& m) {
+        const systems::Receipt r{m.source, m.reception, m.writer};
+        if (port->delivery.mode == systems::Delivery::kQueued)
+          enqueue(*port, port->copy(msg), r);
+        else if (slot)
+          offer_latest(*slot, port->copy(msg), r);
+        else
+          run(port->topic, [&] { port->deliver(msg, r); });
+      });
 }
 
 void SystemNode::join(std::size_t family, int instance) {
@@ -255,11 +257,13 @@ void SystemNode::run(const std::string& what, const std::function<void()>& fn) {
     handle(what, fn);
     handle_latest();  // what came for the latest inputs while this held the lock
   }
-  box.flush([&](const char* e) {
-    ++handler_failures_;
-    node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, system_.name() + " (" + what + "): write: " + e);
-  });
+  box.flush([&](const char* e) { write_failed(what, e); });
   drain_latest();  // offered between the handling above and the release
+}
+
+void SystemNode::write_failed(const std::string& what, const char* error) {
+  ++handler_failures_;
+  node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, system_.name() + " (" + what + "): write: " + error);
 }
 
 SystemNode::LatestSlot& SystemNode::latest_slot(const systems::InputPort& input) {
@@ -268,9 +272,7 @@ SystemNode::LatestSlot& SystemNode::latest_slot(const systems::InputPort& input)
   throw std::logic_error("system " + system_.name() + ": input " + input.topic + " has no latest slot");
 }
 
-void SystemNode::offer_latest(const systems::InputPort& input, std::shared_ptr<const void> msg,
-                              const systems::Receipt& r) {
-  LatestSlot& slot = latest_slot(input);
+void SystemNode::offer_latest(LatestSlot& slot, std::shared_ptr<const void> msg, const systems::Receipt& r) {
   {
     std::lock_guard<std::mutex> lock(slot.mutex);
     if (slot.msg) ++slot.superseded;
@@ -306,10 +308,7 @@ void SystemNode::drain_latest() {
       if (!lock.owns_lock()) return;
       handle_latest();
     }
-    box.flush([&](const char* e) {
-      ++handler_failures_;
-      node_->raise(dds::alarm_kind::kHandlerFailed, "latest", 1, 0, system_.name() + ": write: " + e);
-    });
+    box.flush([&](const char* e) { write_failed("latest", e); });
   }
 }
 
@@ -361,7 +360,7 @@ void SystemNode::deliver_internal(const systems::InputPort& input, void* msg, Ti
   if (input.delivery.mode == systems::Delivery::kQueued)
     enqueue(input, input.copy(msg), r);
   else if (input.delivery.mode == systems::Delivery::kLatest)
-    offer_latest(input, input.copy(msg), r);
+    offer_latest(latest_slot(input), input.copy(msg), r);
   else
     run(input.topic, [&] { input.deliver(msg, r); });
 }

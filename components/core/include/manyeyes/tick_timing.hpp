@@ -2,8 +2,8 @@
 // How punctually a periodic task runs: per tick its release lateness (wake-up minus release)
 // and its period jitter (the time since the previous tick's start against the periods
 // between their releases). Kept as 10 us histograms, so an hour at 250 Hz costs what a second
-// does and the p99 is exact to one bin; values past the histogram are counted and their
-// maximum kept, and a quantile that lands there is reported as that maximum (never less).
+// does and the p99 is exact to one bin; for values past the histogram only the maximum is
+// kept, and a quantile that lands there is reported as that maximum (never less).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -24,10 +24,7 @@ class DurationHistogram {
     ++count_;
     max_ = std::max(max_, d);
     const auto bin = static_cast<std::size_t>((d + kBin - 1) / kBin);  // bin b holds ((b-1) kBin, b kBin]
-    if (bin < kBins)
-      ++bins_[bin];
-    else
-      ++beyond_;
+    if (bin < kBins) ++bins_[bin];
   }
   long count() const { return count_; }
   TimeNs max() const { return max_; }
@@ -46,7 +43,7 @@ class DurationHistogram {
 
  private:
   std::array<std::uint32_t, kBins> bins_{};
-  long count_ = 0, beyond_ = 0;
+  long count_ = 0;
   TimeNs max_ = 0;
 };
 
@@ -65,7 +62,6 @@ class TickTiming {
     last_release_ = release;
     last_begin_ = begin;
   }
-  TimeNs period() const { return period_; }
   const DurationHistogram& release_late() const { return late_; }
   const DurationHistogram& period_jitter() const { return jitter_; }
 

@@ -76,10 +76,11 @@ class SystemNode {
     long superseded = 0;
   };
   LatestSlot& latest_slot(const systems::InputPort& input);
-  void offer_latest(const systems::InputPort& input, std::shared_ptr<const void> msg, const systems::Receipt& r);
+  void offer_latest(LatestSlot& slot, std::shared_ptr<const void> msg, const systems::Receipt& r);
   void handle_latest();  // under mutex_: every slot's message, once
   void drain_latest();   // takes mutex_ if it is free and handles them; the holder does otherwise
   void handle(const std::string& what, const std::function<void()>& fn);  // under mutex_, exceptions alarmed
+  void write_failed(const std::string& what, const char* error);          // a write from a handler threw: alarmed
 
   systems::System& system_;
   std::unique_ptr<dds::Node> node_;
@@ -98,9 +99,9 @@ class SystemNode {
   std::deque<std::string> joins_;  // topics of writers discovered, to join
   bool joins_stopping_ = false;
   std::thread joiner_;
-  std::set<std::pair<std::size_t, int>> asked_;  // (family, instance) the system was asked to admit
-  long handler_failures_ = 0;                      // under mutex_
-  std::map<std::string, long> dropped_;            // topic -> queued messages dropped
+  std::set<std::pair<std::size_t, int>> asked_;      // (family, instance) the system was asked to admit
+  long handler_failures_ = 0;                        // under mutex_
+  std::map<std::string, long> dropped_;              // topic -> queued messages dropped
   std::vector<std::unique_ptr<LatestSlot>> latest_;  // made before start, by input
   std::atomic<bool> latest_pending_{false};
 };
