@@ -126,6 +126,7 @@ add_library(manyeyes_framework STATIC
   components/framework/src/alarm_book.cpp
   components/framework/src/node.cpp
   components/framework/src/conversions.cpp
+  components/framework/src/plain_camera_frame.cpp
   components/framework/src/raw_type.cpp
   components/framework/src/robot_limits.cpp
   components/framework/src/security.cpp)

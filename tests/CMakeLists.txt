@@ -56,7 +56,7 @@ target_compile_definitions(manyeyes_contract_tests PRIVATE ${MANYEYES_TEST_DEFS}
 gtest_discover_tests(manyeyes_contract_tests PROPERTIES LABELS contracts)
 
 # The pipeline's systems on the discrete-event executor (no DDS, no threads).
-add_executable(manyeyes_system_tests unit/test_systems.cpp)
+add_executable(manyeyes_system_tests unit/test_systems.cpp unit/test_plain_frame.cpp)
 target_link_libraries(manyeyes_system_tests PRIVATE manyeyes::occupancy manyeyes::tracker manyeyes::commander
                       manyeyes::robot GTest::gtest_main manyeyes_warnings)
 target_compile_definitions(manyeyes_system_tests PRIVATE ${MANYEYES_TEST_DEFS})

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <sstream>
 #include <iostream>
+#include <sstream>
 #include <stdexcept>
 
 #include "manyeyes/alter_controller.hpp"
@@ -40,15 +40,15 @@ CellSession::CellSession(const CellConfig& cell, const dds::ContractSet& contrac
   });
   for (const auto& cam : cell.cameras) {
     const int id = cam.id;
-    declare_input(ports::kCameraFrame, id, [this, id](const CameraFrame& f, const systems::Receipt&) {
+    declare_input(ports::kCameraFrame, id, [this, id](const PlainCameraFrame& f, const systems::Receipt&) {
       const auto w = static_cast<int>(f.width()), h = static_cast<int>(f.height());
-      if (w <= 0 || h <= 0 || f.step() != f.width() || f.pixels().size() != static_cast<std::size_t>(w) * h) {
-        raise(dds::alarm_kind::kMalformedSample, ports::kCameraFrame.topic(id), static_cast<double>(f.pixels().size()),
+      if (!f.well_formed()) {
+        raise(dds::alarm_kind::kMalformedSample, ports::kCameraFrame.topic(id), static_cast<double>(f.pixel_count()),
               static_cast<double>(w) * h, "frame size does not match width x height (8-bit, unpadded)");
         return;
       }
       StampedFrame sf{static_cast<TimeNs>(f.capture_ns()),
-                      cv::Mat(h, w, CV_8UC1, const_cast<unsigned char*>(f.pixels().data())).clone()};
+                      cv::Mat(h, w, CV_8UC1, const_cast<unsigned char*>(f.pixels())).clone()};
       std::lock_guard<std::mutex> lock(mutex_);
       auto& q = frames_[id];
       q.push_back(std::move(sf));

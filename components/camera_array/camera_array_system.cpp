@@ -53,12 +53,12 @@ CameraArraySystem::CameraArraySystem(const CellConfig& cell, TimeNs frame_period
       c.renderer = options.shared_renderers[k];
     }
     c.frames.emplace(declare_output(ports::kCameraFrame, id));
-    c.frame.camera_id(static_cast<uint32_t>(id));
-    const cv::Size size = c.renderer->background().size();
-    c.frame.width(static_cast<uint32_t>(size.width));
-    c.frame.height(static_cast<uint32_t>(size.height));
-    c.frame.step(static_cast<uint32_t>(size.width));
-    c.frame.pixels().resize(static_cast<std::size_t>(size.area()));
+    c.size = c.renderer->background().size();
+    if (static_cast<std::size_t>(c.size.area()) > PlainCameraFrame::kMaxPixels)
+      throw std::invalid_argument("camera " + std::to_string(id) + ": " + std::to_string(c.size.width) + "x" +
+                                  std::to_string(c.size.height) + " pixels, more than the CameraFrame type's " +
+                                  std::to_string(PlainCameraFrame::kMaxPixels));
+    c.frame.reset(new PlainCameraFrame);  // not value-initialised: 1.3 MB
     cameras_.push_back(std::move(c));
     if (!options.calibration_dir.empty()) attach_calibration(cameras_.size() - 1, options.calibration_dir, placement);
   }
@@ -141,16 +141,23 @@ void CameraArraySystem::capture(TimeNs t) {
   const auto index = static_cast<std::uint64_t>(t / period_);
   pool_->run(cameras_.size(), [&](std::size_t k) {
     Camera& c = cameras_[k];
-    cv::Mat image(static_cast<int>(c.frame.height()), static_cast<int>(c.frame.width()), CV_8UC1,
-                  c.frame.pixels().data());
+    // rendered straight into the writer's loan when it lends one (every reader on this host,
+    // by data-sharing): no copy of the pixels between the renderer and the occupancy builder
+    auto frame = c.frames->lend(*c.frame);
+    frame->camera_id(static_cast<std::uint32_t>(c.id));
+    frame->width(static_cast<std::uint32_t>(c.size.width));
+    frame->height(static_cast<std::uint32_t>(c.size.height));
+    frame->step(static_cast<std::uint32_t>(c.size.width));
+    frame->pixel_count(static_cast<std::size_t>(c.size.area()));
+    cv::Mat image(c.size, CV_8UC1, frame->pixels());
     const std::uint64_t noise = noise_seed_ + index * 64 + static_cast<std::uint64_t>(c.id);
     if (c.own)
       c.own->render(scene, noise, image);
     else
       c.renderer->render_full(scene, noise, image);
-    c.frame.frame_index(index);
-    c.frame.capture_ns(static_cast<unsigned long long>(t));
-    c.frames->publish(c.frame, t);  // source timestamp = capture stamp
+    frame->frame_index(index);
+    frame->capture_ns(static_cast<std::uint64_t>(t));
+    c.frames->publish(frame, t);  // source timestamp = capture stamp
   });
   ++frames_;
   lamp_lit_frames_ += lit;

@@ -45,11 +45,14 @@ class CameraArraySystem final : public systems::System {
     int id = 0;
     std::unique_ptr<SceneRenderer> own;
     const SceneRenderer* renderer = nullptr;
-    std::optional<systems::Output<CameraFrame>> frames;
+    std::optional<systems::Output<PlainCameraFrame>> frames;
     std::optional<systems::Output<CameraInfo>> info;
     std::unique_ptr<dds::CalibrationPublisher> calibration;
     std::optional<CameraInfo> initial;  // found at construction, published at the first capture
-    CameraFrame frame;                  // rendered into in place: no copy between the renderer and the writer
+    // rendered into when the writer lends no loan (a reader in this process or across the
+    // network): the writer serializes it, its one copy
+    std::unique_ptr<PlainCameraFrame> frame;
+    cv::Size size;
   };
   void capture(TimeNs t);
   void attach_calibration(std::size_t k, const std::string& dir, const CameraPlacement& placement);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <condition_variable>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -13,7 +14,6 @@
 #include <mutex>
 #include <thread>
 
-#include "CameraFramePubSubTypes.h"
 #include "bench_util.hpp"
 #include "common.hpp"
 #include "manyeyes/cell_config.hpp"
@@ -140,22 +140,24 @@ Spread transport_floor(const Common& c, const CellConfig& cell, int frames, long
   std::condition_variable cv;
   std::vector<double> ms;
   long received = 0;
-  auto& reader = rx.reader<CameraFramePubSubType>(dds::topics::camera_frame(camera), "camera_frame",
-                                                  [&](CameraFrame&, const dds::SampleMeta& meta) {
-                                                    std::lock_guard<std::mutex> lock(m);
-                                                    ms.push_back(meta.latency_ms());
-                                                    ++received;
-                                                    cv.notify_all();
-                                                  });
-  auto& w = tx.writer<CameraFramePubSubType>(dds::topics::camera_frame(camera), "camera_frame");
+  auto& reader = rx.reader<PlainCameraFramePubSubType>(dds::topics::camera_frame(camera), "camera_frame",
+                                                       [&](PlainCameraFrame&, const dds::SampleMeta& meta) {
+                                                         std::lock_guard<std::mutex> lock(m);
+                                                         ms.push_back(meta.latency_ms());
+                                                         ++received;
+                                                         cv.notify_all();
+                                                       });
+  auto& w = tx.writer<PlainCameraFramePubSubType>(dds::topics::camera_frame(camera), "camera_frame");
   tx.start();
   rx.start();
-  CameraFrame frame;
+  std::unique_ptr<PlainCameraFrame> owned(new PlainCameraFrame);
+  PlainCameraFrame& frame = *owned;
   frame.camera_id(static_cast<uint32_t>(camera));
   frame.width(static_cast<uint32_t>(placement.width));
   frame.height(static_cast<uint32_t>(placement.height));
   frame.step(static_cast<uint32_t>(placement.width));
-  frame.pixels().assign(static_cast<std::size_t>(placement.width) * placement.height, 40);
+  frame.pixel_count(static_cast<std::size_t>(placement.width) * placement.height);
+  std::memset(frame.pixels(), 40, frame.pixel_count());
   // matched on both sides (the writer may see the match before the reader does), within the
   // participant lease: a participant that is there is discovered within it
   const TimeNs lease = tx.participant_lease();
@@ -193,6 +195,45 @@ Spread transport_floor(const Common& c, const CellConfig& cell, int frames, long
   tx.stop();
   rx.stop();
   return spread(ms);
+}
+
+// The copies of a frame's pixels from the camera's renderer to the carver, from the cell's own
+// counts (docs/performance.md, "copies per frame"): the writer's (none on a loan, one when it
+// serializes), the path's (sample_path.hpp: 0 by data-sharing, 1 intraprocess, 2 across a
+// transport), the reader's (none: taken on loan) and the assembler's (its one copy into a set).
+nlohmann::json frame_copies(const nlohmann::json& components) {
+  long written = 0, loaned = 0, taken = 0, fused = 0;
+  double path_copies = 0;
+  nlohmann::json paths = nlohmann::json::object();
+  for (const auto& [name, comp] : components.items())
+    for (const auto& e : comp.value("endpoints", nlohmann::json::array())) {
+      if (e.value("role", "") != "camera_frame") continue;
+      if (e.value("direction", "") == "out" && e.contains("loaned")) {
+        written += e["samples"].get<long>();
+        loaned += e["loaned"].get<long>();
+      }
+      if (name == "occupancy" && e.value("direction", "") == "in" && e.contains("paths")) {
+        for (const auto& [path, n] : e["paths"].items()) {
+          paths[path] = paths.value(path, 0L) + n.get<long>();
+          taken += n.get<long>();
+        }
+        path_copies += e["path_copies_per_sample"].get<double>() * e["samples"].get<long>();
+      }
+    }
+  if (!written || !taken)
+    throw std::runtime_error("bench latency: the cell's report has no camera frames written or taken by the builder");
+  fused = components["occupancy"]["component"].value("frames_copied", 0L);
+  const double writer = static_cast<double>(written - loaned) / written, transport = path_copies / taken,
+               assembler = static_cast<double>(fused) / taken;
+  return {{"writer", writer},
+          {"transport", transport},
+          {"reader", 0.0},
+          {"assembler", assembler},
+          {"total", writer + transport + assembler},
+          {"frames_written", written},
+          {"frames_on_loan", loaned},
+          {"frames_taken", taken},
+          {"paths", paths}};
 }
 
 nlohmann::json read_report(const std::string& path) {
@@ -322,6 +363,13 @@ int bench_latency_verb(const Common& c, double seconds) {
   }
   std::cout << "floors (median, alone): render " << render.median << " ms, transport " << transport.median
             << " ms, carve " << carve.median << " ms; Δq " << dq << " ms, Δc " << dc << " ms\n";
+
+  j["copies_per_frame"] = frame_copies(r["components"]);
+  const auto& cp = j["copies_per_frame"];
+  std::cout << "copies of a frame's pixels, camera to carve: " << cp["total"].get<double>() << " (writer "
+            << cp["writer"].get<double>() << ", transport " << cp["transport"].get<double>() << ", reader "
+            << cp["reader"].get<double>() << ", assembler " << cp["assembler"].get<double>() << "); "
+            << cp["frames_on_loan"].get<long>() << " of " << cp["frames_written"].get<long>() << " frames on loan\n";
 
   // the commander's Δc task
   nlohmann::json task;

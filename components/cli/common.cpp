@@ -136,6 +136,13 @@ void print_components(const nlohmann::json& report, std::ostream& o) {
         << std::setw(7) << e["samples"].get<long>() << " samples";
       if (e.contains("latency_ms"))
         o << "  latency median " << fixed1(e["latency_ms"]["median"].get<double>()) << " ms";
+      if (e.contains("loaned"))  // a camera frame's writer: on loan (no copy) or serialized (one)
+        o << "  " << e["loaned"].get<long>() << " on loan, " << e["serialized"].get<long>() << " serialized";
+      if (e.contains("paths")) {  // a camera frame's reader: how they came, and the copies that cost
+        for (const auto& [path, n] : e["paths"].items())
+          if (n.get<long>() > 0) o << "  " << n.get<long>() << " by " << path;
+        o << " (" << fixed1(e["path_copies_per_sample"].get<double>()) << " copies each)";
+      }
       o << "\n";
     }
     for (const auto& t : c.value("tasks", nlohmann::json::array()))

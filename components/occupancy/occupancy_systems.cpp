@@ -36,6 +36,7 @@ nlohmann::json AssemblerReport::to_json() const {
           {"frame_sets_incomplete", frame_sets_incomplete},
           {"frame_sets_dropped", frame_sets_dropped},
           {"frames_malformed", frames_malformed},
+          {"frames_copied", frames_copied},
           {"cameras_joined", cameras_joined},
           {"cameras_dropped", cameras_dropped},
           {"cameras_refused", cameras_refused},
@@ -71,7 +72,7 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
   }
   declare_input_family(
       manyeyes::ports::kCameraFrame, known, [this](int id) { return admit(id); },
-      [this](int id, const CameraFrame& f, const systems::Receipt& r) { on_frame(id, f, r); });
+      [this](int id, const PlainCameraFrame& f, const systems::Receipt& r) { on_frame(id, f, r); });
   declare_input(manyeyes::ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) {
     joints_.push_back(js);
     while (joints_.size() > 32) joints_.pop_front();
@@ -118,7 +119,7 @@ bool FrameSetAssembler::admit(int camera_id) {
   return true;
 }
 
-void FrameSetAssembler::on_frame(int camera_id, const CameraFrame& f, const systems::Receipt& r) {
+void FrameSetAssembler::on_frame(int camera_id, const PlainCameraFrame& f, const systems::Receipt& r) {
   const auto w = static_cast<int>(f.width()), h = static_cast<int>(f.height());
   const std::string topic = manyeyes::ports::kCameraFrame.topic(camera_id);
   Camera& c = camera(camera_id);
@@ -130,8 +131,8 @@ void FrameSetAssembler::on_frame(int camera_id, const CameraFrame& f, const syst
     ++report_.frames_malformed;
     return;
   }
-  if (w <= 0 || h <= 0 || f.step() != f.width() || f.pixels().size() != static_cast<std::size_t>(w) * h) {
-    raise(dds::alarm_kind::kMalformedSample, topic, static_cast<double>(f.pixels().size()), static_cast<double>(w) * h,
+  if (!f.well_formed()) {
+    raise(dds::alarm_kind::kMalformedSample, topic, static_cast<double>(f.pixel_count()), static_cast<double>(w) * h,
           "frame size does not match width x height (8-bit, unpadded)");
     ++report_.frames_malformed;
     return;
@@ -169,7 +170,10 @@ void FrameSetAssembler::on_frame(int camera_id, const CameraFrame& f, const syst
   if (set.frames.empty()) set.capture = static_cast<TimeNs>(f.capture_ns());
   if (set.frames.size() < slot_camera_.size()) set.frames.resize(slot_camera_.size());
   if (!set.frames[slot].empty()) return;  // duplicate
-  set.frames[slot] = cv::Mat(h, w, CV_8UC1, const_cast<unsigned char*>(f.pixels().data())).clone();
+  // the one copy the builder makes: the frame may be a loan in its writer's segment, which the
+  // writer reuses two frames on (keep last 2), and a set waits for its slowest camera
+  set.frames[slot] = cv::Mat(h, w, CV_8UC1, const_cast<unsigned char*>(f.pixels())).clone();
+  ++report_.frames_copied;
   ++set.count;
   report_.capture_to_reception.add(r.reception - static_cast<TimeNs>(f.capture_ns()));
   release_ready(f.frame_index());

@@ -100,6 +100,7 @@ struct AssemblerReport {
   };
   std::vector<Camera> cameras;  // the config's, then the others in the order they came
   long frame_sets_released = 0, frame_sets_incomplete = 0, frame_sets_dropped = 0, frames_malformed = 0;
+  long frames_copied = 0;  // into a set: the assembler's one copy of each frame it fuses
   long cameras_joined = 0, cameras_dropped = 0, robot_pose_unknown = 0, cameras_refused = 0;
   int max_cameras = 0;
   DurationHistogram capture_to_reception;     // each frame fused: its reception here - its capture stamp
@@ -139,7 +140,7 @@ class FrameSetAssembler final : public systems::System {
   };
   bool admit(int camera_id);
   Camera& camera(int camera_id, bool configured = false);  // its state, made on first use
-  void on_frame(int camera_id, const CameraFrame& f, const systems::Receipt& r);
+  void on_frame(int camera_id, const PlainCameraFrame& f, const systems::Receipt& r);
   void release_ready(std::uint64_t newest);
   void release(std::uint64_t index, Pending& set, bool complete);
   std::map<int, Camera> cameras_;  // by camera id: admitted

@@ -7,11 +7,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <sstream>
+#include <thread>
 
 #include "CameraFramePubSubTypes.h"
 #include "JointStatePubSubTypes.h"
@@ -38,9 +40,9 @@ void expect_rate(const nlohmann::json& report, const std::string& topic, double 
 }  // namespace
 
 TEST(Cli, EveryCommandHasHelp) {
-  for (const std::string cmd : {"", "demo", "run", "alarms", "contracts", "calibrate", "collage", "timing", "experiment",
-                                "snapshot", "bench", "record", "info", "replay", "security", "bridge", "export",
-                                "report"}) {
+  for (const std::string cmd :
+       {"", "demo", "run", "alarms", "contracts", "calibrate", "collage", "timing", "experiment", "snapshot", "bench",
+        "record", "info", "replay", "security", "bridge", "export", "report"}) {
     const auto r = run_cli(cmd + " --help", "help");
     EXPECT_EQ(r.code, 0) << cmd;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << cmd << ": " << r.out;
@@ -1234,6 +1236,83 @@ TEST(Cli, TheOccupancyBuilderFindsTheObjectOnceTheRobotReports) {
   EXPECT_GT(seen, detections.size() * 9 / 10) << seen << " of " << detections.size() << " sets found the object";
 }
 
+// The camera frames' copies (docs/performance.md, "copies per frame"). Cameras in a process of
+// their own on this host: every frame is rendered into a loan in its writer's shared segment and
+// the builder reads it there by data-sharing, so the assembler's copy into its set is the only
+// one. In one process, intraprocess delivery copies a frame into the reader's pool and a loan's
+// payload is the type's full 1.3 MB, so the writer serializes instead: each counted as it was.
+namespace {
+// the camera_frame endpoints of a component's report, by direction
+std::vector<nlohmann::json> frame_endpoints(const nlohmann::json& component, const std::string& direction) {
+  std::vector<nlohmann::json> out;
+  for (const auto& e : component["endpoints"])
+    if (e["role"] == "camera_frame" && e["direction"] == direction) out.push_back(e);
+  return out;
+}
+}  // namespace
+
+TEST(Cli, CameraFramesGoToAnotherProcessOnLoansAndAreCopiedOnlyIntoTheSet) {
+  const auto out = tmp("frames_on_loan");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const std::string cell = recorded_cell_state(158) + " --duration 6";
+  Result cameras;
+  std::thread camera_process([&] {
+    cameras = run_cli("run cameras" + cell + " --out " + out + " --json " + out + "/cameras.json", "loan_cameras", 120);
+  });
+  const auto builder = run_cli(
+      "run world robot occupancy" + cell + " --out " + out + " --json " + out + "/builder.json", "loan_builder", 120);
+  camera_process.join();
+  ASSERT_EQ(cameras.code, 0) << cameras.out << cameras.err;
+  ASSERT_EQ(builder.code, 0) << builder.out << builder.err;
+  const auto written = frame_endpoints(load_json(out + "/cameras.json")["cameras"], "out");
+  const auto b = load_json(out + "/builder.json")["occupancy"];
+  const auto taken = frame_endpoints(b, "in");
+  ASSERT_EQ(written.size(), 6u);
+  ASSERT_EQ(taken.size(), 6u);
+  std::map<std::string, long> sent;
+  for (const auto& w : written) {
+    EXPECT_GT(w["samples"].get<long>(), 0) << w.dump();
+    EXPECT_EQ(w["loaned"], w["samples"]) << "a frame was serialized with only a data-sharing reader: " << w.dump();
+    EXPECT_EQ(w["serialized"].get<long>(), 0) << w.dump();
+    EXPECT_EQ(w["loans_refused"].get<long>(), 0) << w.dump();
+    sent[w["topic"]] = w["samples"].get<long>();
+  }
+  long delivered = 0;
+  for (const auto& r : taken) {
+    const auto& paths = r["paths"];
+    EXPECT_GT(paths["data_sharing"].get<long>(), 0) << "no frame by data-sharing: " << r.dump();
+    EXPECT_EQ(paths["data_sharing"], r["samples"]) << r.dump();
+    EXPECT_EQ(paths["intraprocess"].get<long>() + paths["network"].get<long>(), 0) << r.dump();
+    EXPECT_DOUBLE_EQ(r["path_copies_per_sample"].get<double>(), 0.0) << r.dump();
+    // taken and overwritten, at most what the camera says it sent
+    EXPECT_LE(r["samples"].get<long>() + r["overwritten"].get<long>(), sent[r["topic"]]) << r.dump();
+    delivered += r["samples"].get<long>();
+  }
+  // the assembler copies each frame it fuses once, and the sets it carved came of those copies
+  const auto& occ = b["component"];
+  EXPECT_GT(occ["frames_copied"].get<long>(), 0) << occ.dump();
+  EXPECT_LE(occ["frames_copied"].get<long>(), delivered);
+  EXPECT_GT(occ["frame_sets_processed"].get<long>(), 0) << occ.dump();
+  EXPECT_NE(builder.out.find("by data_sharing (0.0 copies each)"), std::string::npos) << builder.out;
+
+  // the same cell in one process: serialized once, copied once more into the reader's pool
+  const auto one = run_cli("run world robot cameras occupancy" + recorded_cell_state(159) + " --duration 4 --out " +
+                               out + "/one --json " + out + "/one.json",
+                           "loan_one_process", 120);
+  ASSERT_EQ(one.code, 0) << one.out << one.err;
+  const auto j = load_json(out + "/one.json");
+  for (const auto& w : frame_endpoints(j["cameras"], "out")) {
+    EXPECT_GT(w["samples"].get<long>(), 0) << w.dump();
+    EXPECT_EQ(w["serialized"], w["samples"]) << "a loan with a reader in the writer's process: " << w.dump();
+  }
+  for (const auto& r : frame_endpoints(j["occupancy"], "in")) {
+    EXPECT_EQ(r["paths"]["intraprocess"], r["samples"]) << r.dump();
+    EXPECT_GT(r["samples"].get<long>(), 0) << r.dump();
+    EXPECT_DOUBLE_EQ(r["path_copies_per_sample"].get<double>(), 1.0) << r.dump();
+  }
+}
+
 // bench latency's documented fields on a short live cell: every stage from the capture stamp
 // with its median, p99 and floor, the floors measured alone, and the commander's Δc task. Its
 // ratios are figures for docs/performance.md, not asserted here; what must hold on any machine
@@ -1281,5 +1360,18 @@ TEST(Cli, TheLatencyBenchmarkWritesEveryStageBesideItsFloor) {
   // ticking at Δc for at least half of the 8 s run (the cell starts its tasks after discovery)
   EXPECT_GT(c["ticks"].get<long>(), static_cast<long>(4000 / dc));
   EXPECT_GE(c["period_jitter_max_ms"].get<double>(), c["period_jitter_p99_ms"].get<double>());
+  // the frames' copies, as the cell counted them: the demo is one process, so each frame is
+  // serialized (writer 1) and copied into the builder's reader pool (intraprocess, 1)
+  const auto& cp = j["copies_per_frame"];
+  EXPECT_EQ(cp["frames_on_loan"].get<long>(), 0) << cp.dump();
+  EXPECT_DOUBLE_EQ(cp["writer"].get<double>(), 1.0) << cp.dump();
+  EXPECT_DOUBLE_EQ(cp["transport"].get<double>(), 1.0) << cp.dump();
+  EXPECT_EQ(cp["paths"]["intraprocess"], cp["frames_taken"]) << cp.dump();
+  EXPECT_GT(cp["assembler"].get<double>(), 0.5) << cp.dump();
+  EXPECT_LE(cp["assembler"].get<double>(), 1.0) << cp.dump();
+  EXPECT_NEAR(cp["total"].get<double>(),
+              cp["writer"].get<double>() + cp["transport"].get<double>() + cp["reader"].get<double>() +
+                  cp["assembler"].get<double>(),
+              1e-12);
   EXPECT_TRUE(j["caught"].get<bool>()) << r.out;
 }

@@ -11,6 +11,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <random>
 #include <sstream>
 
@@ -30,6 +31,7 @@
 #include "commander_system.hpp"
 #include "controller_system.hpp"
 #include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/dds/robot_limits.hpp"
 #include "manyeyes/dds/safe_type.hpp"
 #include "manyeyes/systems/discrete_event_executor.hpp"
@@ -73,8 +75,8 @@ ByteCounts random_bytes(std::mt19937_64& rng) {
       payload.data[2] = payload.data[3] = 0;
     }
     payload.length = len;
-    T data;
-    (type.deserialize(&payload, &data) ? n.decoded : n.refused)++;
+    std::unique_ptr<T> data(new T);  // on the heap: a plain camera frame is 1.3 MB
+    (type.deserialize(&payload, data.get()) ? n.decoded : n.refused)++;
   }
   EXPECT_EQ(type.refused().load(), n.refused);
   return n;
@@ -153,6 +155,7 @@ TEST(Fuzz, RandomBytesThroughEveryDeserializerAreDecodedOrRefusedNeverThrown) {
   counts["Alarm"] = random_bytes<AlarmPubSubType, Alarm>(rng);
   counts["AlterCommand"] = random_bytes<AlterCommandPubSubType, AlterCommand>(rng);
   counts["CameraFrame"] = random_bytes<CameraFramePubSubType, CameraFrame>(rng);
+  counts["CameraFrame (plain)"] = random_bytes<PlainCameraFramePubSubType, PlainCameraFrame>(rng);
   counts["CameraInfo"] = random_bytes<CameraInfoPubSubType, CameraInfo>(rng);
   counts["JointState"] = random_bytes<JointStatePubSubType, JointState>(rng);
   counts["LampCommand"] = random_bytes<LampCommandPubSubType, LampCommand>(rng);
@@ -198,6 +201,7 @@ TEST(Fuzz, HostileSamplesThroughValidationAndTheLogicCrashNothingAndAreCounted) 
   TimeNs now = kStart;
   std::uint64_t seq = 0;
   const int camera = cell.cameras.front().id;
+  std::unique_ptr<PlainCameraFrame> plain(new PlainCameraFrame);
   for (int i = 0; i < kSamples; ++i) {
     now += 100'000;  // 10 kHz: every Δc tick of the robot and the commander sees some
     {
@@ -289,7 +293,7 @@ TEST(Fuzz, HostileSamplesThroughValidationAndTheLogicCrashNothingAndAreCounted) 
       ++tally.sent["Alarm"];
     }
     {  // small frames, every shape of wrong
-      CameraFrame a, b;
+      CameraFrame a;
       a.camera_id(h.chance(0.8) ? camera : static_cast<std::uint32_t>(h.rng() % 100));
       a.frame_index(h.rng() % 1000);
       a.capture_ns(h.stamp(now));
@@ -299,7 +303,11 @@ TEST(Fuzz, HostileSamplesThroughValidationAndTheLogicCrashNothingAndAreCounted) 
       a.height(hh);
       a.step(h.chance(0.9) ? w : w + 1);
       a.pixels().assign(static_cast<std::size_t>(h.chance(0.9) ? w * hh : h.rng() % 4096), 0);
-      if (roundtrip<CameraFramePubSubType>(a, b)) ex.inject(ports::kCameraFrame, camera, b, now, now);
+      // written as the IDL type, read as the plain one (the wire between them)
+      std::vector<std::uint8_t> bytes;
+      if (dds::encode_payload<CameraFramePubSubType>(a, bytes) &&
+          dds::decode_payload<dds::SafePubSubType<PlainCameraFramePubSubType>>(bytes, *plain))
+        ex.inject(ports::kCameraFrame, camera, *plain, now, now);
       ++tally.sent["CameraFrame"];
     }
     {

@@ -4,9 +4,11 @@
 
 #include <cmath>
 
+#include "CameraFramePubSubTypes.h"
 #include "commander_system.hpp"
 #include "controller_system.hpp"
 #include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/systems/discrete_event_executor.hpp"
 #include "occupancy_systems.hpp"
 #include "tracker_system.hpp"
@@ -115,7 +117,18 @@ TEST(DiscreteEventExecutor, ATransportModelDelaysOrLosesMessagesAndCountsTheLost
 
 namespace {
 
-CameraFrame frame(int camera, std::uint64_t index, TimeNs capture, int w = 8, int h = 6) {
+// A frame built with the generated type and decoded as the plain one, as a reader on the bus
+// would take it from a writer of the IDL type.
+PlainCameraFrame& plain(const CameraFrame& f) {
+  static thread_local std::unique_ptr<PlainCameraFrame> out(new PlainCameraFrame);
+  CameraFrame copy = f;
+  std::vector<std::uint8_t> bytes;
+  EXPECT_TRUE(dds::encode_payload<CameraFramePubSubType>(copy, bytes));
+  EXPECT_TRUE(dds::decode_payload<PlainCameraFramePubSubType>(bytes, *out));
+  return *out;
+}
+
+CameraFrame idl_frame(int camera, std::uint64_t index, TimeNs capture, int w = 8, int h = 6) {
   CameraFrame f;
   f.camera_id(camera);
   f.frame_index(index);
@@ -125,6 +138,10 @@ CameraFrame frame(int camera, std::uint64_t index, TimeNs capture, int w = 8, in
   f.step(w);
   f.pixels().assign(static_cast<std::size_t>(w) * h, static_cast<unsigned char>(index));
   return f;
+}
+
+const PlainCameraFrame& frame(int camera, std::uint64_t index, TimeNs capture, int w = 8, int h = 6) {
+  return plain(idl_frame(camera, index, capture, w, h));
 }
 
 struct AssemblerRig {
@@ -259,9 +276,9 @@ TEST(FrameSetAssembler, WithoutAJointStateNearTheCaptureTheSetIsDropped) {
   EXPECT_EQ(r.alarms(dds::alarm_kind::kRobotPoseUnknown), 3);
   EXPECT_EQ(r.baseline.robot_pose_unknown, 3);
   // a malformed frame is counted and alarmed, never assembled
-  CameraFrame bad = frame(0, 3, r.capture(3));
+  CameraFrame bad = idl_frame(0, 3, r.capture(3));
   bad.pixels().pop_back();
-  r.ex.inject(ports::kCameraFrame, 0, bad, r.capture(3), r.capture(3));
+  r.ex.inject(ports::kCameraFrame, 0, plain(bad), r.capture(3), r.capture(3));
   r.ex.run_until(r.capture(4));
   EXPECT_EQ(r.alarms(dds::alarm_kind::kMalformedSample), 1);
   EXPECT_EQ(r.assembler.typed_report().frames_malformed, 1);

@@ -310,7 +310,7 @@ class TrialCell {
   // The cell's own links take no time (under 1 ms in the seed).
   std::optional<TimeNs> transport(const std::string& topic, const void* msg, TimeNs at) const {
     if (!frame_topics_.count(topic)) return at;
-    const auto& f = *static_cast<const CameraFrame*>(msg);
+    const auto& f = *static_cast<const PlainCameraFrame*>(msg);
     if (spec_.timing.lags == LagModel::kOurs) return at + spec_.timing.our_processing_lag;
     const long frame =
         static_cast<long>((static_cast<TimeNs>(f.capture_ns()) - first_capture_) / spec_.timing.frame_period);
@@ -321,7 +321,7 @@ class TrialCell {
 
   void watch() {
     ex_.tap(*frame_topics_.begin(), [this](const void* msg, TimeNs) {
-      const auto capture = static_cast<TimeNs>(static_cast<const CameraFrame*>(msg)->capture_ns());
+      const auto capture = static_cast<TimeNs>(static_cast<const PlainCameraFrame*>(msg)->capture_ns());
       speeds_.push_back(truth_at(capture).velocity.norm());
     });
     ex_.tap(ports::kJointState.topic(),

@@ -6,7 +6,6 @@
 #include <map>
 #include <memory>
 
-#include "CameraFramePubSubTypes.h"
 #include "CameraInfoPubSubTypes.h"
 #include "JointStatePubSubTypes.h"
 #include "ObjectDetectionsPubSubTypes.h"
@@ -193,7 +192,9 @@ SteppedResult replay_stepped(const std::string& mcap, const CellConfig& cell, co
       held.emplace(
           t, [&, ci, source, t] { ex->inject(ports::kCameraInfo, static_cast<int>(ci.camera_id()), ci, source, t); });
     } else if (type == "CameraFrame") {
-      auto f = std::make_shared<CameraFrame>(decode<CameraFramePubSubType>(mcap, m, ch));
+      std::shared_ptr<PlainCameraFrame> f(new PlainCameraFrame);  // not on the stack: 1.3 MB
+      if (!dds::decode_payload<PlainCameraFramePubSubType>(m.data, *f))
+        throw storage::McapError(mcap, 0, ch.topic + ": a sample does not decode as CameraFrame");
       held.emplace(
           t, [&, f, source, t] { ex->inject(ports::kCameraFrame, static_cast<int>(f->camera_id()), *f, source, t); });
     } else if (type == "JointState") {

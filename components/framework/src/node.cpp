@@ -16,11 +16,14 @@
 #include <mutex>
 #include <sstream>
 
+#include <fastdds/rtps/builtin/data/ReaderProxyData.h>
 #include <fastdds/rtps/builtin/data/WriterProxyData.h>
 #include <fastdds/rtps/common/Locator.h>
 #include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
+#include <fastdds/rtps/reader/ReaderDiscoveryInfo.h>
 #include <fastdds/rtps/writer/WriterDiscoveryInfo.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 #include "AlarmPubSubTypes.h"
@@ -174,6 +177,26 @@ nlohmann::json EndpointStats::report() const {
   const TimeNs span = last.load() - first.load();
   j["rate_hz"] = (n > 1 && span > 0) ? (n - 1) / ns_to_s(span) : 0.0;
   if (early_deadline_fires.load()) j["deadline_timer_early"] = early_deadline_fires.load();
+  if (loanable && direction == "out") {
+    // the writer's own copy of a sample: none on a loan, one when serialized
+    j["loaned"] = loaned.load();
+    j["serialized"] = n - loaned.load();
+    j["loans_refused"] = loans_refused.load();
+  }
+  if (loanable && direction == "in") {
+    nlohmann::json paths;
+    long taken = 0, copies = 0;
+    for (const auto p : kSamplePaths) {
+      const long k = by_path[static_cast<std::size_t>(p)].load();
+      paths[path_name(p)] = k;
+      taken += k;
+      copies += k * path_copies(p);
+    }
+    j["paths"] = paths;
+    // taken on loan: the reader adds no copy; the path's copies, per sample
+    j["path_copies_per_sample"] = taken ? static_cast<double>(copies) / taken : 0.0;
+    j["overwritten"] = overwritten.load();
+  }
   auto& self = const_cast<EndpointStats&>(*this);
   std::lock_guard<std::mutex> lock(self.latency_mutex);
   if (!latencies_ms.empty()) {
@@ -201,14 +224,46 @@ nlohmann::json TaskStats::report() const {
 
 // ---- writer side -------------------------------------------------------------------------
 
+void* WriterBase::lend() {
+  if (!stats_.loanable || !shares_) return nullptr;
+  {
+    std::lock_guard<std::mutex> lock(loan_mutex_);
+    for (const auto& r : matched_readers_)
+      if (node_.path_with(r, shares_) != SamplePath::kDataSharing) return nullptr;
+  }
+  void* sample = nullptr;
+  if (writer_->loan_sample(sample) != ReturnCode_t::RETCODE_OK || !sample) {
+    ++stats_.loans_refused;  // the pool's payloads are all in use: this sample is serialized
+    return nullptr;
+  }
+  std::lock_guard<std::mutex> lock(loan_mutex_);
+  loans_.insert(sample);
+  return sample;
+}
+
+void WriterBase::unlend(void* sample) {
+  {
+    std::lock_guard<std::mutex> lock(loan_mutex_);
+    if (!loans_.erase(sample)) return;
+  }
+  writer_->discard_loan(sample);
+}
+
 bool WriterBase::write_raw(void* sample, TimeNs stamp) {
   if (stamp == 0) stamp = node_.clock().now();
   const eprosima::fastrtps::Time_t t(static_cast<int32_t>(stamp / kNsPerSec), static_cast<uint32_t>(stamp % kNsPerSec));
+  bool loaned = false;
+  if (stats_.loanable) {
+    std::lock_guard<std::mutex> lock(loan_mutex_);
+    loaned = loans_.erase(sample) > 0;
+  }
   const auto rc = writer_->write_w_timestamp(sample, HANDLE_NIL, t);
   if (rc != ReturnCode_t::RETCODE_OK) {
+    if (loaned) writer_->discard_loan(sample);  // a failed write keeps the loan: handed back
     node_.raise(alarm_kind::kWriteFailed, topic_, static_cast<double>(rc()), 0, "DataWriter::write returned an error");
     return false;
   }
+  if (loaned) ++stats_.loaned;
   const TimeNs now = node_.clock().now();
   if (const auto gap = stats_.deadline_missed_at_sample(stats_.count(now), now, deadline_ms_))
     node_.alarms().raise(alarm_kind::kDeadlineOffered, topic_, *gap, deadline_ms_, now,
@@ -218,6 +273,16 @@ bool WriterBase::write_raw(void* sample, TimeNs stamp) {
 
 void WriterBase::on_publication_matched(DataWriter*, const PublicationMatchedStatus& s) {
   stats_.matched = s.current_count;
+  try {
+    eprosima::fastrtps::rtps::GUID_t reader;
+    eprosima::fastrtps::rtps::iHandle2GUID(reader, s.last_subscription_handle);
+    std::lock_guard<std::mutex> lock(loan_mutex_);
+    if (s.current_count_change > 0)
+      matched_readers_.insert(reader);
+    else if (s.current_count_change < 0)
+      matched_readers_.erase(reader);
+  } catch (...) {  // nothing leaves a Fast DDS listener
+  }
 }
 
 void WriterBase::on_offered_deadline_missed(DataWriter*, const OfferedDeadlineMissedStatus& s) {
@@ -267,6 +332,23 @@ SampleMeta ReaderBase::accept(const SampleInfo& info) {
     node_.raise(alarm_kind::kLatencyBudget, topic_, lat, budget_ms_,
                 node_.contract(role_).capture_stamped ? "capture to reception" : "write to reception");
   return m;
+}
+
+void ReaderBase::count_path(const SampleInfo& info) {
+  stats_.path(node_.path_with(info.sample_identity.writer_guid(), shares_));
+}
+
+void ReaderBase::overwritten() {
+  ++stats_.overwritten;
+  node_.alarms().raise(alarm_kind::kSampleLost, topic_, static_cast<double>(stats_.overwritten.load()), 0,
+                       node_.clock().now(),
+                       "a sample overwritten in its writer's shared segment before it was read to the end (the "
+                       "reader fell a whole history behind)");
+}
+
+void ReaderBase::malformed() {
+  node_.raise(alarm_kind::kMalformedSample, topic_, 0, 0,
+              "a loaned sample whose sequence is longer than its type's bound: refused");
 }
 
 bool ReaderBase::writer_matched(std::uint64_t writer) const {
@@ -410,10 +492,19 @@ void Node::PeerBook::on_publisher_discovery(DomainParticipant*, eprosima::fastrt
       const eprosima::fastrtps::rtps::GUID_t& guid = info.info.guid();
       writers[writer_id(eprosima::fastrtps::rtps::InstanceHandle_t(guid))] =
           guid;  // kept after it goes: a late alarm still names it
+      shares[guid] = info.info.m_qos.data_sharing.kind() != OFF;
       if (info.status != Status::DISCOVERED_WRITER || !writer_topics.insert(topic).second) return;
       fn = watcher;
     }
     if (fn) fn(topic);
+  } catch (...) {  // nothing leaves a Fast DDS listener
+  }
+}
+
+void Node::PeerBook::on_subscriber_discovery(DomainParticipant*, eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) {
+  try {
+    std::lock_guard<std::mutex> lock(mutex);
+    shares[info.info.guid()] = info.info.m_qos.data_sharing.kind() != OFF;
   } catch (...) {  // nothing leaves a Fast DDS listener
   }
 }
@@ -474,6 +565,7 @@ void Node::attach_writer(WriterBase& w, Topic* topic, const std::string& role) {
                                " has manyeyes.ownership = first_writer but not EXCLUSIVE ownership");
     qos.ownership_strength().value = first_writer_strength(clock_.now());
   }
+  w.shares_ = qos.data_sharing().kind() != OFF;
   w.writer_ = publisher_->create_datawriter(topic, qos, &w, StatusMask::all());
   if (!w.writer_)
     throw std::runtime_error("component " + name_ + ": cannot create writer on " + w.topic_ + " with profile " +
@@ -490,6 +582,7 @@ void Node::attach_reader(ReaderBase& r, Topic* topic, const std::string& role) {
   if (subscriber_->get_datareader_qos_from_profile(c.reader.profile, qos) != ReturnCode_t::RETCODE_OK)
     throw std::runtime_error(contracts_.file() + ": reader profile " + c.reader.profile + " is not loaded");
   if (transport() == Transport::kUdp || !security_dir().empty()) qos.data_sharing().off();
+  r.shares_ = qos.data_sharing().kind() != OFF;
   r.reader_ = subscriber_->create_datareader(topic, qos, &r, StatusMask::all());
   if (!r.reader_)
     throw std::runtime_error("component " + name_ + ": cannot create reader on " + r.topic_ + " with profile " +
@@ -651,6 +744,23 @@ void Node::watch_writers(std::function<void(const std::string& topic)> fn) {
     known = peers_.writer_topics;
   }
   for (const auto& t : known) fn(t);
+}
+
+SamplePath Node::path_with(const eprosima::fastrtps::rtps::GUID_t& remote, bool local_shares) const {
+  PathFacts f;
+  const auto self = participant_->guid();
+  f.same_process = self.is_on_same_process_as(remote);
+  f.same_host = self.is_on_same_host_as(remote);
+  f.intraprocess_delivery =
+      eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings().intraprocess_delivery !=
+      eprosima::fastrtps::INTRAPROCESS_OFF;
+  f.reader_shares = local_shares;  // one end is ours; which end does not change the path
+  {
+    std::lock_guard<std::mutex> lock(peers_.mutex);
+    const auto it = peers_.shares.find(remote);
+    f.writer_shares = it != peers_.shares.end() && it->second;
+  }
+  return sample_path(f);
 }
 
 std::string Node::describe_writer(std::uint64_t writer) const {

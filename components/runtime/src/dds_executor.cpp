@@ -7,7 +7,6 @@
 
 #include "AlarmPubSubTypes.h"
 #include "AlterCommandPubSubTypes.h"
-#include "CameraFramePubSubTypes.h"
 #include "CameraInfoPubSubTypes.h"
 #include "JointStatePubSubTypes.h"
 #include "LampCommandPubSubTypes.h"
@@ -22,7 +21,6 @@ namespace manyeyes::runtime {
 namespace {
 
 using Deliver = std::function<void(void*, const dds::SampleMeta&)>;
-using Sink = std::function<void(void*, TimeNs)>;
 
 // Writes a handler makes on a reliable writer wait here until the handler's lock is released:
 // a reliable write can block on its readers' acknowledgements, and a reader's listener may be
@@ -34,7 +32,8 @@ thread_local std::vector<std::function<void()>>* t_outbox = nullptr;
 // Per IDL type: how to make its reader and writer on a node.
 struct TypeBinding {
   std::function<void(dds::Node&, const std::string& topic, const std::string& role, Deliver)> reader;
-  std::function<Sink(dds::Node&, const std::string& topic, const std::string& role)> writer;
+  // binds the output's sink (and, for a loanable type, its lending) to a new writer
+  std::function<void(dds::Node&, systems::OutputPort&)> writer;
 };
 
 template <class PubSub>
@@ -44,10 +43,17 @@ TypeBinding binding() {
   b.reader = [](dds::Node& node, const std::string& topic, const std::string& role, Deliver d) {
     node.reader<PubSub>(topic, role, [d = std::move(d)](T& sample, const dds::SampleMeta& m) { d(&sample, m); });
   };
-  b.writer = [](dds::Node& node, const std::string& topic, const std::string& role) -> Sink {
-    auto& w = node.writer<PubSub>(topic, role);
-    const bool reliable = node.contract(role).writer.reliable;
-    return [&w, reliable](void* msg, TimeNs source) {
+  b.writer = [](dds::Node& node, systems::OutputPort& out) {
+    auto& w = node.writer<PubSub>(out.topic, out.role);
+    const bool reliable = node.contract(out.role).writer.reliable;
+    if constexpr (is_loanable<PubSub>::value) {
+      // a loan is written from the thread that filled it: a reliable write's outbox would copy it
+      if (reliable)
+        throw std::logic_error("topic " + out.topic + ": a loanable type on a reliable contract (" + out.role + ")");
+      out.lend = [&w] { return w.lend(); };
+      out.unlend = [&w](void* msg) { w.unlend(msg); };
+    }
+    out.sink = [&w, reliable](void* msg, TimeNs source) {
       if (reliable && t_outbox) {
         auto copy = std::make_shared<T>(*static_cast<T*>(msg));
         t_outbox->push_back([&w, copy, source] { w.write(*copy, source); });
@@ -60,7 +66,7 @@ TypeBinding binding() {
 }
 
 const TypeBinding& binding_of(const std::string& type, const std::string& topic) {
-  static const std::map<std::string, TypeBinding> table = {{"CameraFrame", binding<CameraFramePubSubType>()},
+  static const std::map<std::string, TypeBinding> table = {{"CameraFrame", binding<PlainCameraFramePubSubType>()},
                                                            {"CameraInfo", binding<CameraInfoPubSubType>()},
                                                            {"JointState", binding<JointStatePubSubType>()},
                                                            {"AlterCommand", binding<AlterCommandPubSubType>()},
@@ -122,7 +128,7 @@ SystemNode::SystemNode(systems::System& system, const dds::ContractSet& contract
   for (auto& out : system_.outputs()) {
     if (out->internal) continue;
     contracts.role(out->role);
-    out->sink = binding_of(out->type, out->topic).writer(*node_, out->topic, out->role);
+    binding_of(out->type, out->topic).writer(*node_, *out);
   }
   for (const auto& e : system_.periodic_events()) {
     const systems::PeriodicEvent* ev = &e;

@@ -3,6 +3,7 @@
 // contract profiles, a listener on every endpoint turning QoS events into alarms, a
 // latency-budget check on every received sample, periodic tasks driven by the node's Clock.
 // Components own their logic; the node owns threads and DDS entities.
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -15,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include <fastdds/dds/core/LoanableSequence.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -30,8 +32,10 @@
 
 #include "manyeyes/dds/alarm_book.hpp"
 #include "manyeyes/dds/contracts.hpp"
+#include "manyeyes/dds/plain_camera_frame.hpp"
 #include "manyeyes/dds/raw_type.hpp"
 #include "manyeyes/dds/safe_type.hpp"
+#include "manyeyes/dds/sample_path.hpp"
 #include "manyeyes/tick_timing.hpp"
 #include "manyeyes/time.hpp"
 
@@ -58,6 +62,14 @@ struct EndpointStats {
   // decides. A sample that ends a gap longer than the deadline no timer reported is a miss too.
   std::atomic<bool> miss_reported{false};     // a miss was reported since the last sample
   std::atomic<long> early_deadline_fires{0};  // timer fires within the deadline: not misses
+  // A loanable type's endpoint (a camera frame's) also reports how its samples travel and
+  // the payload copies they cost (sample_path.hpp): a writer, the samples written on a loan (no
+  // serialization) and the loans Fast DDS refused; a reader, the samples by path, and those
+  // the writer had overwritten in its shared segment before or while they were read.
+  bool loanable = false;
+  std::atomic<long> loaned{0}, loans_refused{0}, overwritten{0};
+  std::array<std::atomic<long>, 3> by_path{};
+  void path(SamplePath p) { ++by_path[static_cast<std::size_t>(p)]; }
   // At a deadline timer fire at `now`: the gap (ms) if the deadline was missed.
   std::optional<double> deadline_missed_at_timer(TimeNs now, double deadline_ms);
   // At a sample at `now` after one at `previous` (0: the first): the gap (ms) if it missed
@@ -100,12 +112,24 @@ class WriterBase : public eprosima::fastdds::dds::DataWriterListener {
   void on_liveliness_lost(eprosima::fastdds::dds::DataWriter*,
                           const eprosima::fastdds::dds::LivelinessLostStatus& s) override;
 
+  // A loanable type's writer: a sample to fill in place, in the writer's payload pool, when
+  // every matched reader takes it by data-sharing (a loan's payload is always the type's full
+  // size, 1.3 MB for a frame, which intraprocess delivery would copy and a network would carry);
+  // otherwise nullptr, and the caller fills its own and write() serializes it. A loan is handed
+  // back by write() or unlend().
+  void* lend();
+  void unlend(void* sample);
+
  protected:
   bool write_raw(void* sample, TimeNs source_stamp);
   friend class Node;
   Node& node_;
   std::string topic_, role_;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  bool shares_ = false;  // this writer's data-sharing is not OFF
+  std::mutex loan_mutex_;
+  std::set<void*> loans_;                                       // lent, not yet written
+  std::set<eprosima::fastrtps::rtps::GUID_t> matched_readers_;  // guarded by loan_mutex_
   double deadline_ms_ = 0;  // the contract's offered deadline, read once at attach (checked every write)
   EndpointStats stats_;
 };
@@ -142,7 +166,22 @@ class ReaderBase : public eprosima::fastdds::dds::DataReaderListener {
   // Counts the sample, checks the latency budget; returns its meta.
   SampleMeta accept(const eprosima::fastdds::dds::SampleInfo& info);
   bool writer_matched(std::uint64_t writer) const;
+  // Counts the sample's path (a loanable type's reader).
+  void count_path(const eprosima::fastdds::dds::SampleInfo& info);
+  void overwritten();  // counted, and alarmed as sample_lost
+  template <class F>
+  void guarded(F&& f) {
+    // nothing thrown by a callback leaves Fast DDS's listener thread
+    try {
+      f();
+    } catch (const std::exception& e) {
+      failed(e.what());
+    } catch (...) {
+      failed("an exception that is not a std::exception");
+    }
+  }
   friend class Node;
+  bool shares_ = false;  // this reader's data-sharing is not OFF
   mutable std::mutex matched_mutex_;
   std::set<std::uint64_t> matched_writers_;
   Node& node_;
@@ -150,6 +189,7 @@ class ReaderBase : public eprosima::fastdds::dds::DataReaderListener {
   double budget_ms_;
   double deadline_ms_ = 0;  // the contract's requested deadline, read once at attach (checked every sample)
   void failed(const std::string& what);  // a callback threw: handler_failed on this topic
+  void malformed();                      // a loaned sample that does not fit its type
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   EndpointStats stats_;
 };
@@ -163,24 +203,50 @@ class Reader final : public ReaderBase {
       : ReaderBase(node, std::move(topic), std::move(role), budget_ms), callback_(std::move(cb)) {}
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
-    eprosima::fastdds::dds::SampleInfo info;
-    while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      const SampleMeta meta = accept(info);
-      // nothing thrown by a callback leaves Fast DDS's listener thread
-      try {
-        callback_(sample_, meta);
-      } catch (const std::exception& e) {
-        failed(e.what());
-      } catch (...) {
-        failed("an exception that is not a std::exception");
+    if constexpr (is_loanable<PubSub>::value) {
+      take_on_loan(reader);
+    } else {
+      eprosima::fastdds::dds::SampleInfo info;
+      while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        const SampleMeta meta = accept(info);
+        guarded([&] { callback_(sample_, meta); });
       }
     }
   }
 
  private:
+  // A plain type is taken on loan: the sample is the payload itself (the writer's shared segment
+  // with data-sharing), never deserialized. So it is checked here: its sequence must fit the
+  // type, and a data-sharing sample must not have been overwritten by its writer, before the
+  // callback (then it is not delivered) or during it (then what the callback read may be torn).
+  // Both are counted and alarmed.
+  void take_on_loan(eprosima::fastdds::dds::DataReader* reader) {
+    eprosima::fastdds::dds::LoanableSequence<T> data;
+    eprosima::fastdds::dds::SampleInfoSeq infos;
+    while (reader->take(data, infos, 1) == ReturnCode_t::RETCODE_OK) {
+      for (eprosima::fastdds::dds::LoanableCollection::size_type i = 0; i < infos.length(); ++i) {
+        const eprosima::fastdds::dds::SampleInfo& info = infos[i];
+        if (!info.valid_data) continue;
+        T& sample = data[i];
+        if (!sample.consistent()) {
+          malformed();
+          continue;
+        }
+        if (!reader->is_sample_valid(&sample, &info)) {
+          overwritten();
+          continue;
+        }
+        count_path(info);
+        const SampleMeta meta = accept(info);
+        guarded([&] { callback_(sample, meta); });
+        if (!reader->is_sample_valid(&sample, &info)) overwritten();
+      }
+      reader->return_loan(data, infos);
+    }
+  }
   Callback callback_;
-  T sample_;  // reused: frames are large
+  std::conditional_t<is_loanable<PubSub>::value, char, T> sample_;  // reused (a loanable type is not copied)
 };
 
 // Control-rate tasks ask for SCHED_FIFO so a busy 2-core machine cannot delay an Alter by a
@@ -221,6 +287,7 @@ class Node {
   Writer<typename PubSub::type>& writer(const std::string& topic, const std::string& role) {
     auto w = std::make_unique<Writer<typename PubSub::type>>(*this, topic, role);
     auto& ref = *w;
+    ref.stats_.loanable = is_loanable<PubSub>::value;
     attach_writer(ref, topic_for<PubSub>(topic), role);
     writers_.push_back(std::move(w));
     return ref;
@@ -231,6 +298,7 @@ class Node {
     auto r =
         std::make_unique<Reader<PubSub>>(*this, topic, role, contract(role).reader.latency_budget_ms, std::move(cb));
     auto& ref = *r;
+    ref.stats_.loanable = is_loanable<PubSub>::value;
     attach_reader(ref, topic_for<PubSub>(topic), role);
     std::lock_guard<std::mutex> lock(readers_mutex_);
     readers_.push_back(std::move(r));
@@ -281,6 +349,9 @@ class Node {
   std::string describe_writer(std::uint64_t writer) const;
   // Whether that writer is still matched with this node's reader of `topic`.
   bool writer_matched(const std::string& topic, std::uint64_t writer) const;
+  // How a sample travels between one of this node's endpoints (its data-sharing on or off) and a
+  // discovered endpoint (sample_path.hpp); one not yet discovered counts as not sharing.
+  SamplePath path_with(const eprosima::fastrtps::rtps::GUID_t& remote, bool local_shares) const;
 
  private:
   template <class PubSub>
@@ -289,6 +360,13 @@ class Node {
     auto* type = new SafePubSubType<PubSub>();          // never throws from a listener thread
     eprosima::fastdds::dds::TypeSupport support(type);  // owns it from here
     const std::string type_name = support.get_type_name();
+    if constexpr (is_loanable<PubSub>::value) {
+      // a loaned sample is the payload's bytes: the registered type must be this plain one
+      const auto registered = participant_->find_type(type_name);
+      if (!registered.empty() && !dynamic_cast<SafePubSubType<PubSub>*>(registered.get()))
+        throw std::logic_error("component " + name_ + ": topic " + name + ": type " + type_name +
+                               " is registered on this node with another type support than the plain one");
+    }
     if (participant_->find_type(type_name).empty()) {
       // No TypeObject in discovery: Fast DDS 2.9.1 segfaults building a dynamic type from a
       // remote endpoint's TypeObject (PDP::check_and_notify_type_discovery) when components
@@ -338,12 +416,15 @@ class Node {
                                      eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override;
     void on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant*,
                                 eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
+    void on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                 eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override;
     std::string describe(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const;
     Node* node = nullptr;
     mutable std::mutex mutex;
     std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> peers;
     std::map<std::uint64_t, eprosima::fastrtps::rtps::GUID_t> writers;  // writer_id -> GUID
     std::set<std::string> writer_topics;
+    std::map<eprosima::fastrtps::rtps::GUID_t, bool> shares;  // a discovered endpoint's data-sharing is not OFF
     std::function<void(const std::string&)> watcher;
   };
   PeerBook peers_;

@@ -5,10 +5,19 @@
 // checked against the contract set when a system is attached to an executor (a wrong role
 // fails at load, naming it). Internal ports link systems of one component in-process; they
 // have no contract and never reach the bus.
+#include <memory>
 #include <string>
 #include <string_view>
 
 namespace manyeyes::systems {
+
+// A heap copy of a message (a queued delivery's, the discrete-event executor's). A type whose
+// copy should be less than its size (a plain camera frame: its used bytes, not 1.3 MB) gives an
+// overload of its own, found by argument-dependent lookup.
+template <class T>
+std::shared_ptr<const T> copy_message(const T& m) {
+  return std::make_shared<const T>(m);
+}
 
 template <class T>
 struct Port {

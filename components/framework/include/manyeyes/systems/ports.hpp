@@ -2,7 +2,6 @@
 // The workcell's ports: every topic of the bus with its role and IDL type (docs/qos-contracts.md).
 #include "Alarm.h"
 #include "AlterCommand.h"
-#include "CameraFrame.h"
 #include "CameraInfo.h"
 #include "JointState.h"
 #include "LampCommand.h"
@@ -11,11 +10,14 @@
 #include "SimTruth.h"
 #include "SupervisorStatus.h"
 #include "TrackedObject.h"
+#include "manyeyes/dds/plain_camera_frame.hpp"
 #include "manyeyes/systems/port.hpp"
 
 namespace manyeyes::ports {
 
-inline constexpr systems::Port<::CameraFrame> kCameraFrame{"camera_frame", "CameraFrame", "manyeyes/camera/{}/frame"};
+// CameraFrame as its plain layout: a camera renders into a loan and a reader on this host reads it in place
+inline constexpr systems::Port<PlainCameraFrame> kCameraFrame{"camera_frame", "CameraFrame",
+                                                              "manyeyes/camera/{}/frame"};
 inline constexpr systems::Port<::CameraInfo> kCameraInfo{"camera_info", "CameraInfo", "manyeyes/camera/{}/info"};
 inline constexpr systems::Port<::JointState> kJointState{"joint_state", "JointState", "manyeyes/robot/joint_state"};
 inline constexpr systems::Port<::AlterCommand> kAlterCommand{"alter_command", "AlterCommand", "manyeyes/robot/alter"};

@@ -43,7 +43,7 @@ class DiscreteEventExecutor {
   // `writer` names who wrote it (Receipt::writer; 0: the executor's "outside").
   template <class T>
   void inject(const Port<T>& port, int instance, const T& msg, TimeNs source, TimeNs at, std::uint64_t writer = 0) {
-    inject_copy(port.topic(instance), port.type, std::make_shared<const T>(msg), source, at, writer);
+    inject_copy(port.topic(instance), port.type, copy_message(msg), source, at, writer);
   }
   // From now on that writer is no longer matched (a process that ended, its lease run out).
   void writer_gone(std::uint64_t writer) { gone_.insert(writer); }

@@ -98,6 +98,42 @@ struct OutputPort {
   std::function<void(void*, TimeNs source)> sink;
   // a heap copy of a message of the port's type (the discrete-event executor keeps these)
   std::function<std::shared_ptr<const void>(const void*)> copy;
+  // set by an executor that can lend a message to fill in place (a DDS loan): one, or nullptr
+  // when it will not; and the hand-back of one that was not published
+  std::function<void*()> lend;
+  std::function<void(void*)> unlend;
+};
+
+template <class T>
+class Output;
+
+// A message to fill in place and publish (Output::lend): the executor's when it lends one (a
+// Fast DDS loan in the writer's shared segment), else the system's own `fallback`. Handed back
+// to the executor if it goes out of scope unpublished (an exception while it was filled).
+template <class T>
+class Lent {
+ public:
+  Lent(const Lent&) = delete;
+  Lent& operator=(const Lent&) = delete;
+  Lent(Lent&& o) noexcept : port_(o.port_), msg_(o.msg_), loaned_(o.loaned_) { o.loaned_ = false; }
+  ~Lent() {
+    if (loaned_) port_->unlend(msg_);
+  }
+  T& operator*() const { return *msg_; }
+  T* operator->() const { return msg_; }
+  bool loaned() const { return loaned_; }
+
+ private:
+  friend class Output<T>;
+  Lent(OutputPort& port, T& fallback) : port_(&port), msg_(&fallback) {
+    if (void* p = port.lend ? port.lend() : nullptr) {
+      msg_ = static_cast<T*>(p);
+      loaned_ = true;
+    }
+  }
+  OutputPort* port_;
+  T* msg_;
+  bool loaned_ = false;
 };
 
 enum class EventPriority { kNormal, kRealtime };
@@ -119,6 +155,12 @@ class Output {
     if (!port_->sink) throw std::logic_error("output " + port_->topic + " published before an executor attached it");
     ++port_->published;
     port_->sink(&msg, source);
+  }
+  // A message to fill in place, then publish(lent): see Lent.
+  Lent<T> lend(T& fallback) { return Lent<T>(*port_, fallback); }
+  void publish(Lent<T>& msg, TimeNs source = 0) {
+    msg.loaned_ = false;  // the sink hands a loan on (or back, if the write fails)
+    publish(*msg, source);
   }
   const std::string& topic() const { return port_->topic; }
 
@@ -166,9 +208,7 @@ class System {
     in.internal = port.internal();
     in.delivery = delivery;
     in.deliver = [h = std::move(handler)](const void* m, const Receipt& r) { h(*static_cast<const T*>(m), r); };
-    in.copy = [](const void* m) -> std::shared_ptr<const void> {
-      return std::make_shared<const T>(*static_cast<const T*>(m));
-    };
+    in.copy = [](const void* m) -> std::shared_ptr<const void> { return copy_message(*static_cast<const T*>(m)); };
     inputs_.push_back(std::move(in));
   }
   // A family of inputs on a per-instance port (handler(instance, msg, receipt)): the known
@@ -188,9 +228,7 @@ class System {
     f.deliver = [h = std::move(handler)](int instance, const void* m, const Receipt& r) {
       h(instance, *static_cast<const T*>(m), r);
     };
-    f.copy = [](const void* m) -> std::shared_ptr<const void> {
-      return std::make_shared<const T>(*static_cast<const T*>(m));
-    };
+    f.copy = [](const void* m) -> std::shared_ptr<const void> { return copy_message(*static_cast<const T*>(m)); };
     families_.push_back(std::move(f));
   }
   template <class T>
@@ -200,9 +238,7 @@ class System {
     out->type = port.type;
     out->topic = port.topic(instance);
     out->internal = port.internal();
-    out->copy = [](const void* m) -> std::shared_ptr<const void> {
-      return std::make_shared<const T>(*static_cast<const T*>(m));
-    };
+    out->copy = [](const void* m) -> std::shared_ptr<const void> { return copy_message(*static_cast<const T*>(m)); };
     outputs_.push_back(std::move(out));
     return Output<T>(*outputs_.back());
   }
