@@ -238,14 +238,14 @@ nlohmann::json frame_copies(const nlohmann::json& components) {
 
 nlohmann::json read_report(const std::string& path) {
   std::ifstream f(path);
-  if (!f) throw std::runtime_error("bench latency: " + path + " was not written (see the demo's log beside it)");
+  if (!f) throw std::runtime_error("bench latency: " + path + " was not written (see the log beside it)");
   return nlohmann::json::parse(f);
 }
 
 // A component histogram of the report (duration_summary) as median/p99.
 Spread from_histogram(const nlohmann::json& component, const std::string& key, const std::string& what) {
   if (!component.contains(key) || component[key].value("samples", 0L) == 0)
-    throw std::runtime_error("bench latency: the cell's report has no " + key + " samples (" + what + ")");
+    throw std::runtime_error("bench: the cell's report has no " + key + " samples (" + what + ")");
   const auto& h = component[key];
   return {h["median_ms"].get<double>(), h["p99_ms"].get<double>(), h["samples"].get<long>()};
 }
@@ -419,6 +419,109 @@ int bench_latency_verb(const Common& c, double seconds) {
   write_json(c.json, j);
   // a cell that did not catch did not run the chain to the end: its figures are not the cell's
   return j["caught"].get<bool>() ? 0 : 1;
+}
+
+// `bench frames`: the camera frames' way to the occupancy builder, the cameras in the builder's
+// process (intraprocess delivery, the writer serializes) and in a process of their own on this
+// host (data-sharing, the camera renders into its writer's loan), one cell after the other for
+// `seconds` each. Copies per frame and the builder's stages from the capture stamp, with the
+// two-process run's over the one-process run's (docs/performance.md).
+int bench_frames_verb(const Common& c, double seconds) {
+  const std::string out = c.out.empty() ? "runs/bench-frames" : c.out;
+  fs::create_directories(out);
+  std::ostream& progress = std::cerr;
+  const std::string common_args = " --config '" + c.config + "' --qos '" + c.qos + "' --domain " +
+                                  std::to_string(c.domain) + " --calibration '" + c.calibration + "' --collage '" +
+                                  c.collage + "' --duration " + std::to_string(seconds);
+  struct Layout {
+    const char* name;
+    std::vector<std::string> processes;  // the components of each process, run at once
+  };
+  const Layout layouts[] = {{"one_process", {"world robot cameras occupancy"}},
+                            {"two_processes", {"cameras", "world robot occupancy"}}};
+  nlohmann::json j;
+  j["benchmark"] = "frames";
+  j["config"] = c.config;
+  j["seconds"] = seconds;
+  bool all_ran = true;
+  for (const auto& layout : layouts) {
+    progress << "bench frames: " << layout.name << " (" << seconds << " s; logs in " << out << ")\n";
+    std::vector<std::thread> runs;
+    std::vector<int> status(layout.processes.size(), -1);
+    std::vector<std::string> reports;
+    for (std::size_t p = 0; p < layout.processes.size(); ++p) {
+      const std::string base = out + "/" + layout.name + "_" + std::to_string(p);
+      reports.push_back(base + ".json");
+      fs::remove(reports.back());
+      const std::string cmd = "'" + self_path() + "' run " + layout.processes[p] + common_args + " --out '" + base +
+                              "' --json '" + base + ".json' > '" + base + ".log' 2>&1";
+      runs.emplace_back([cmd, &status, p] { status[p] = std::system(cmd.c_str()); });
+    }
+    for (auto& t : runs) t.join();
+    nlohmann::json components = nlohmann::json::object();
+    for (std::size_t p = 0; p < reports.size(); ++p) {
+      if (!(WIFEXITED(status[p]) && WEXITSTATUS(status[p]) == 0)) {
+        all_ran = false;
+        progress << "bench frames: `run " << layout.processes[p] << "` failed (its log: " << out << "/" << layout.name
+                 << "_" << p << ".log)\n";
+      }
+      const nlohmann::json report = read_report(reports[p]);
+      for (const auto& [name, comp] : report.items()) components[name] = comp;
+    }
+    if (!components.contains("occupancy"))
+      throw std::runtime_error("bench frames: " + std::string(layout.name) + ": no occupancy report");
+    const auto& occ = components["occupancy"]["component"];
+    nlohmann::json r;
+    r["processes"] = layout.processes;
+    r["copies_per_frame"] = frame_copies(components);
+    for (const auto& [key, what] : {std::pair<const char*, const char*>{"capture_to_reception", "frames received"},
+                                    {"capture_to_set_released", "frame sets released"},
+                                    {"capture_to_detections_written", "detections written"}})
+      r["stages"][key] = spread_json(from_histogram(occ, key, what));
+    long overwritten = 0;
+    for (const auto& e : components["occupancy"].value("endpoints", nlohmann::json::array()))
+      if (e.value("role", "") == "camera_frame" && e.value("direction", "") == "in")
+        overwritten += e.value("overwritten", 0L);
+    r["frames_overwritten"] = overwritten;
+    j["layouts"][layout.name] = r;
+  }
+  const auto& one = j["layouts"]["one_process"];
+  const auto& two = j["layouts"]["two_processes"];
+  std::cout << "\n== camera frames to the occupancy builder (" << seconds << " s each) ==\n"
+            << std::left << std::setw(16) << "layout" << std::right << std::setw(8) << "copies" << std::setw(9)
+            << "on loan" << std::setw(16) << "reception med" << std::setw(8) << "p99" << std::setw(18)
+            << "set released p99" << std::setw(16) << "detections p99" << std::setw(13) << "overwritten"
+            << "\n";
+  for (const char* name : {"one_process", "two_processes"}) {
+    const auto& r = j["layouts"][name];
+    const auto& cp = r["copies_per_frame"];
+    std::cout << std::left << std::setw(16) << name << std::right << std::fixed << std::setprecision(2) << std::setw(8)
+              << cp["total"].get<double>() << std::setw(9)
+              << (std::to_string(cp["frames_on_loan"].get<long>() * 100 /
+                                 std::max(1L, cp["frames_written"].get<long>())) +
+                  "%")
+              << std::setw(13) << r["stages"]["capture_to_reception"]["median_ms"].get<double>() << " ms"
+              << std::setw(8) << r["stages"]["capture_to_reception"]["p99_ms"].get<double>() << std::setw(15)
+              << r["stages"]["capture_to_set_released"]["p99_ms"].get<double>() << " ms" << std::setw(13)
+              << r["stages"]["capture_to_detections_written"]["p99_ms"].get<double>() << " ms" << std::setw(13)
+              << r["frames_overwritten"].get<long>() << "\n";
+  }
+  const auto ratio = [&](const char* stage, const char* q) {
+    const double base = one["stages"][stage][q].get<double>();
+    return base > 0 ? two["stages"][stage][q].get<double>() / base : 0.0;
+  };
+  j["two_over_one"] = {{"capture_to_reception_median", ratio("capture_to_reception", "median_ms")},
+                       {"capture_to_reception_p99", ratio("capture_to_reception", "p99_ms")},
+                       {"capture_to_detections_p99", ratio("capture_to_detections_written", "p99_ms")},
+                       {"copies", two["copies_per_frame"]["total"].get<double>() /
+                                      std::max(1e-9, one["copies_per_frame"]["total"].get<double>())}};
+  std::cout << "two processes over one: reception median "
+            << j["two_over_one"]["capture_to_reception_median"].get<double>() << "x, p99 "
+            << j["two_over_one"]["capture_to_reception_p99"].get<double>() << "x; detections p99 "
+            << j["two_over_one"]["capture_to_detections_p99"].get<double>() << "x; copies "
+            << j["two_over_one"]["copies"].get<double>() << "x\n";
+  write_json(c.json, j);
+  return all_ran ? 0 : 1;
 }
 
 }  // namespace manyeyes::cli

@@ -65,6 +65,8 @@ Verb add_report(CLI::App& app, Common& c);
 int bench_security_verb(const Common& c, double seconds);
 // `bench latency`: the live cell's capture-to-command stages against their floors (bench_latency.cpp).
 int bench_latency_verb(const Common& c, double seconds);
+// `manyeyes bench frames`: the camera frames' copies and way to the builder, in one process and in two
+int bench_frames_verb(const Common& c, double seconds);
 
 extern std::atomic<bool> g_stop;  // Ctrl-C or SIGTERM (install_signals)
 extern volatile bool g_stop_flag;

@@ -162,9 +162,10 @@ Verb add_bench(CLI::App& app, Common& common) {
                    "render: the camera array's incremental renderer against the full one; security: the cell of "
                    "processes unsecured and under DDS Security, hop latencies and CPU side by side; latency: the "
                    "live cell from capture to the first Alter, stage by stage, against each stage's floor measured "
-                   "alone, and the commander's 250 Hz task's period jitter")
+                   "alone, and the commander's 250 Hz task's period jitter; frames: the camera frames' copies and "
+                   "capture-to-reception with the cameras in the builder's process and in their own")
       ->required()
-      ->check(CLI::IsMember({"occupancy", "carve", "record", "render", "security", "latency"}));
+      ->check(CLI::IsMember({"occupancy", "carve", "record", "render", "security", "latency", "frames"}));
   bench->add_option("--threads", o->threads, "render: threads of the camera array's pool")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
@@ -176,16 +177,18 @@ Verb add_bench(CLI::App& app, Common& common) {
       ->delimiter(',')
       ->check(CLI::Range(0.5, 20.0))
       ->capture_default_str();
-  bench->add_option("--qos", common.qos, "timing contracts (record, security, latency)")->capture_default_str();
-  bench->add_option("--domain", common.domain, "DDS domain id (record, security, latency)")->check(CLI::Range(0, 232));
+  bench->add_option("--qos", common.qos, "timing contracts (record, security, latency, frames)")->capture_default_str();
+  bench->add_option("--domain", common.domain, "DDS domain id (record, security, latency, frames)")
+      ->check(CLI::Range(0, 232));
   auto* seconds_opt =
       bench
           ->add_option("--seconds", o->seconds,
-                       "how long to record (record), or to run each cell (security, latency; latency defaults to 60)")
+                       "how long to record (record), or to run each cell (security, latency, frames; latency defaults "
+                       "to 60, frames to 20)")
           ->check(CLI::Range(4.0, 600.0));
   bench->add_option("--out", common.out,
                     "where the runs go (record: runs/bench-record, security: runs/bench-security, latency: "
-                    "runs/bench-latency)");
+                    "runs/bench-latency, frames: runs/bench-frames)");
   bench->add_option("--config", common.config, "cell configuration (YAML)")->capture_default_str();
   bench->add_option("--frame-sets", o->sets, "frame sets to time")->check(CLI::Range(1, 10000))->capture_default_str();
   bench->add_option("--json", common.json, "write the figures here");
@@ -194,6 +197,7 @@ Verb add_bench(CLI::App& app, Common& common) {
             const bool seconds_given = seconds_opt->count() > 0;
             if (o->name == "security") return bench_security_verb(c, o->seconds);
             if (o->name == "latency") return bench_latency_verb(c, seconds_given ? o->seconds : 60.0);
+            if (o->name == "frames") return bench_frames_verb(c, seconds_given ? o->seconds : 20.0);
             if (o->name == "record") return bench_record_verb(*o, c);
             if (o->name == "render") return bench_render_verb(*o, c);
             if (o->name == "occupancy") return bench_occupancy_verb(*o, c);

@@ -869,8 +869,9 @@ void report_hosts(nlohmann::json& report, const HostCell& hosts, const Evaluator
 // The measured cell state the run used, as its page shows it (report.json
 // calibration_summary and collage_summary: the setup reports' figures).
 void add_setup_summaries(nlohmann::json& report, const Common& c) {
-  for (const auto& [key, file] : {std::pair<std::string, std::string>{"calibration_summary", c.calibration + "/calibration_report.json"},
-                                  {"collage_summary", c.collage + "/collage_report.json"}}) {
+  for (const auto& [key, file] :
+       {std::pair<std::string, std::string>{"calibration_summary", c.calibration + "/calibration_report.json"},
+        {"collage_summary", c.collage + "/collage_report.json"}}) {
     std::ifstream in(file);
     if (!in) continue;
     const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
@@ -1216,7 +1217,8 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
   write_json(report_path, report);
   report::write_page(report::page_path_for(report_path),
                      report::experiment_page("manyeyes intruder runs", report,
-                                             {{"Runs", "/safety/intrusion/runs",
+                                             {{"Runs",
+                                               "/safety/intrusion/runs",
                                                {{"seed", "/seed"},
                                                 {"speed (m/s)", "/speed_m_s"},
                                                 {"min separation (m)", "/min_separation_m"},

@@ -24,7 +24,6 @@
 #include "capability_experiment.hpp"
 #include "catch_experiment.hpp"
 #include "common.hpp"
-#include "report_page.hpp"
 #include "evaluator.hpp"
 #include "live_trial.hpp"
 #include "manyeyes/assembly/cell.hpp"
@@ -35,6 +34,7 @@
 #include "manyeyes/storage/mcap.hpp"
 #include "procedures.hpp"
 #include "recording_commands.hpp"
+#include "report_page.hpp"
 #include "timing_command.hpp"
 
 namespace fs = std::filesystem;

@@ -1313,6 +1313,39 @@ TEST(Cli, CameraFramesGoToAnotherProcessOnLoansAndAreCopiedOnlyIntoTheSet) {
   }
 }
 
+// bench frames' documented fields: both layouts, their copies as the cells counted them, and
+// each ratio the quotient of what it says.
+TEST(Cli, TheFramesBenchmarkComparesOneProcessWithTwo) {
+  const auto out = tmp("bench_frames");
+  fs::remove_all(out);
+  const auto r =
+      run_cli("bench frames --seconds 5" + recorded_cell_state(160) + " --out " + out + " --json " + out + "/f.json",
+              "bench_frames", 200);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("== camera frames to the occupancy builder"), std::string::npos) << r.out;
+  const auto j = load_json(out + "/f.json");
+  const auto& one = j["layouts"]["one_process"];
+  const auto& two = j["layouts"]["two_processes"];
+  EXPECT_EQ(one["copies_per_frame"]["frames_on_loan"].get<long>(), 0) << one.dump();
+  EXPECT_EQ(two["copies_per_frame"]["frames_on_loan"], two["copies_per_frame"]["frames_written"]) << two.dump();
+  EXPECT_DOUBLE_EQ(one["copies_per_frame"]["writer"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(one["copies_per_frame"]["transport"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(two["copies_per_frame"]["writer"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(two["copies_per_frame"]["transport"].get<double>(), 0.0);
+  for (const auto* layout : {&one, &two})
+    for (const char* s : {"capture_to_reception", "capture_to_set_released", "capture_to_detections_written"}) {
+      const auto& st = (*layout)["stages"][s];
+      EXPECT_GT(st["samples"].get<long>(), 0) << s;
+      EXPECT_LE(st["median_ms"].get<double>(), st["p99_ms"].get<double>()) << s;
+    }
+  EXPECT_NEAR(j["two_over_one"]["capture_to_reception_p99"].get<double>(),
+              two["stages"]["capture_to_reception"]["p99_ms"].get<double>() /
+                  one["stages"]["capture_to_reception"]["p99_ms"].get<double>(),
+              1e-9);
+  EXPECT_NEAR(j["two_over_one"]["copies"].get<double>(),
+              two["copies_per_frame"]["total"].get<double>() / one["copies_per_frame"]["total"].get<double>(), 1e-9);
+}
+
 // bench latency's documented fields on a short live cell: every stage from the capture stamp
 // with its median, p99 and floor, the floors measured alone, and the commander's Δc task. Its
 // ratios are figures for docs/performance.md, not asserted here; what must hold on any machine

@@ -105,6 +105,33 @@ TEST(PlainCameraFrame, RefusesWhatDoesNotFitAndSerializesOnlyTheUsedBytes) {
   EXPECT_EQ(std::memcmp(c->body(), g->body(), g->body_bytes()), 0);
 }
 
+// A frame written on a loan arrives as the type's whole payload; the recorder's raw reader keeps
+// the bytes it uses, which are those a serialized frame carries.
+TEST(PlainCameraFrame, ARawReaderKeepsALoanedFramesUsedBytes) {
+  auto f = plain_frame(8, 6);
+  PlainCameraFramePubSubType type;
+  SerializedPayload_t loaned(type.m_typeSize);  // as loan_sample leaves it: the type's full size
+  std::memset(loaned.data, 0xAB, loaned.max_size);
+  loaned.data[0] = 0;
+  loaned.data[1] = 1;
+  loaned.data[2] = loaned.data[3] = 0;
+  std::memcpy(loaned.data + 4, f->body(), f->body_bytes());
+  loaned.length = type.m_typeSize;
+  EXPECT_EQ(PlainCameraFramePubSubType::used_length(loaned), 4u + f->body_bytes());
+  dds::RawPubSubType raw("CameraFrame", type.m_typeSize, true);
+  dds::RawSample sample;
+  ASSERT_TRUE(raw.deserialize(&loaned, &sample));
+  EXPECT_EQ(sample.bytes, bytes_of(*f));
+  // a frame whose count does not fit what came is kept whole, for the decoder to refuse
+  const std::uint32_t too_many = PlainCameraFrame::kMaxPixels + 1;
+  std::memcpy(loaned.data + 4 + PlainCameraFrame::kPixelCount, &too_many, sizeof too_many);
+  EXPECT_EQ(PlainCameraFramePubSubType::used_length(loaned), loaned.length);
+  // another type's raw reader keeps everything
+  dds::RawPubSubType other("JointState", type.m_typeSize, true);
+  ASSERT_TRUE(other.deserialize(&loaned, &sample));
+  EXPECT_EQ(sample.bytes.size(), loaned.length);
+}
+
 TEST(SamplePath, IntraprocessFirstThenDataSharingOnOneHostThenTheNetwork) {
   using dds::PathFacts;
   using dds::SamplePath;

@@ -582,6 +582,15 @@ void Node::attach_reader(ReaderBase& r, Topic* topic, const std::string& role) {
   if (subscriber_->get_datareader_qos_from_profile(c.reader.profile, qos) != ReturnCode_t::RETCODE_OK)
     throw std::runtime_error(contracts_.file() + ": reader profile " + c.reader.profile + " is not loaded");
   if (transport() == Transport::kUdp || !security_dir().empty()) qos.data_sharing().off();
+  // A sample read on loan is never deserialized: its buffer must hold the type's largest sample
+  // whatever its writer sent, so a frame that claims more pixels than it carries is read within it
+  const auto policy = qos.endpoint().history_memory_policy;
+  if (r.stats_.loanable && policy != eprosima::fastrtps::rtps::PREALLOCATED_MEMORY_MODE &&
+      policy != eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE)
+    throw std::runtime_error(contracts_.file() + ": reader profile " + c.reader.profile +
+                             ": historyMemoryPolicy must be PREALLOCATED or PREALLOCATED_WITH_REALLOC for a type "
+                             "read on loan (" +
+                             topic->get_type_name() + ")");
   r.shares_ = qos.data_sharing().kind() != OFF;
   r.reader_ = subscriber_->create_datareader(topic, qos, &r, StatusMask::all());
   if (!r.reader_)

@@ -1,7 +1,9 @@
 #include "manyeyes/dds/plain_camera_frame.hpp"
 
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <fastdds/rtps/common/SerializedPayload.h>
 
@@ -21,10 +23,50 @@ void PlainCameraFrame::pixel_count(std::size_t n) {
   put(kPixelCount, static_cast<std::uint32_t>(n));
 }
 
+namespace {
+// Frames handed back by the copies that held them, for the next copy: a fresh 1.3 MB block comes
+// from the system each time (above malloc's mmap threshold, or trimmed off the heap's top) and
+// faults in every page the copy touches. Bounded; never destroyed, as a copy may outlive statics.
+class FrameBuffers {
+ public:
+  PlainCameraFrame* take() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!free_.empty()) {
+        PlainCameraFrame* f = free_.back();
+        free_.pop_back();
+        return f;
+      }
+    }
+    return new PlainCameraFrame;
+  }
+  void give(PlainCameraFrame* f) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (free_.size() < kKept) {
+        free_.push_back(f);
+        return;
+      }
+    }
+    delete f;
+  }
+
+ private:
+  static constexpr std::size_t kKept = 64;  // a few sets of a dozen cameras in flight
+  std::mutex mutex_;
+  std::vector<PlainCameraFrame*> free_;
+};
+FrameBuffers& frame_buffers() {
+  static auto* buffers = new FrameBuffers;
+  return *buffers;
+}
+}  // namespace
+
 std::shared_ptr<const PlainCameraFrame> copy_message(const PlainCameraFrame& f) {
-  auto* c = new PlainCameraFrame;
+  PlainCameraFrame* c = frame_buffers().take();
   std::memcpy(c->body(), f.body(), f.consistent() ? f.body_bytes() : PlainCameraFrame::kHeaderBytes);
-  return std::shared_ptr<const PlainCameraFrame>(c);
+  return std::shared_ptr<const PlainCameraFrame>(
+      c, [](const PlainCameraFrame* p) { frame_buffers().give(const_cast<PlainCameraFrame*>(p)); });
 }
 
 PlainCameraFramePubSubType::PlainCameraFramePubSubType() {
@@ -59,6 +101,16 @@ bool PlainCameraFramePubSubType::deserialize(SerializedPayload_t* payload, void*
   std::memcpy(f.body(), payload->data + kEncapsulation, PlainCameraFrame::kHeaderBytes + count);
   payload->encapsulation = CDR_LE;
   return true;
+}
+
+std::uint32_t PlainCameraFramePubSubType::used_length(const SerializedPayload_t& payload) {
+  if (payload.length < kEncapsulation + PlainCameraFrame::kHeaderBytes || payload.data[1] != kCdrLittleEndian)
+    return payload.length;
+  std::uint32_t count = 0;
+  std::memcpy(&count, payload.data + kEncapsulation + PlainCameraFrame::kPixelCount, sizeof count);
+  const std::uint64_t used = std::uint64_t{kEncapsulation} + PlainCameraFrame::kHeaderBytes + count;
+  return count <= PlainCameraFrame::kMaxPixels && used <= payload.length ? static_cast<std::uint32_t>(used)
+                                                                         : payload.length;
 }
 
 std::function<uint32_t()> PlainCameraFramePubSubType::getSerializedSizeProvider(void* data) {

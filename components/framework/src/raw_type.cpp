@@ -16,6 +16,7 @@
 #include "SimTruthPubSubTypes.h"
 #include "SupervisorStatusPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
+#include "manyeyes/dds/plain_camera_frame.hpp"
 
 namespace manyeyes::idl {
 const std::map<std::string, std::string>& texts();  // idl_texts.cpp, generated from idl/
@@ -24,7 +25,7 @@ const std::map<std::string, std::string>& texts();  // idl_texts.cpp, generated 
 namespace manyeyes::dds {
 
 RawPubSubType::RawPubSubType(const std::string& type_name, std::uint32_t max_serialized_size, bool bounded)
-    : bounded_(bounded) {
+    : bounded_(bounded), camera_frame_(type_name == "CameraFrame") {
   setName(type_name.c_str());
   m_typeSize = max_serialized_size;
   m_isGetKeyDefined = false;
@@ -43,7 +44,9 @@ bool RawPubSubType::serialize(void* data, eprosima::fastrtps::rtps::SerializedPa
 
 bool RawPubSubType::deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) {
   auto& b = static_cast<RawSample*>(data)->bytes;
-  b.assign(payload->data, payload->data + payload->length);
+  // a camera frame written on a loan arrives as the type's whole 1.3 MB: its used bytes are kept
+  const std::uint32_t n = camera_frame_ ? PlainCameraFramePubSubType::used_length(*payload) : payload->length;
+  b.assign(payload->data, payload->data + n);
   return true;
 }
 

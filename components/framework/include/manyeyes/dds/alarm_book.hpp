@@ -81,10 +81,10 @@ inline constexpr AlarmKind kAlterLost{"alter_lost"};                          //
 inline constexpr AlarmKind kInterceptConstraint{"intercept_constraint"};      // commander
 inline constexpr AlarmKind kRecordDropped{"record_dropped"};                  // recorder
 inline constexpr AlarmKind kRecordPriority{"record_priority"};                // recorder
-inline constexpr AlarmKind kViewerDropped{"viewer_dropped"};  // bridge: a client's bounded queue was full
-inline constexpr AlarmKind kReplayUndecodable{"replay_undecodable"};          // replay
-inline constexpr AlarmKind kHandlerFailed{"handler_failed"};                  // any system: a handler threw
-inline constexpr AlarmKind kInputDropped{"input_dropped"};                    // any system: a queued input was full
+inline constexpr AlarmKind kViewerDropped{"viewer_dropped"};          // bridge: a client's bounded queue was full
+inline constexpr AlarmKind kReplayUndecodable{"replay_undecodable"};  // replay
+inline constexpr AlarmKind kHandlerFailed{"handler_failed"};          // any system: a handler threw
+inline constexpr AlarmKind kInputDropped{"input_dropped"};            // any system: a queued input was full
 inline constexpr AlarmKind kInputStale{"input_stale"};  // robot: a watched input went stale, the supervisor holds
 inline constexpr AlarmKind kProtectiveStop{
     "protective_stop"};                                 // robot: the supervisor stopped the arm (intrusion, alarm)

@@ -16,6 +16,7 @@
 #include <memory>
 #include <type_traits>
 
+#include <fastdds/rtps/common/SerializedPayload.h>
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
 namespace manyeyes {
@@ -98,6 +99,9 @@ class PlainCameraFramePubSubType : public eprosima::fastdds::dds::TopicDataType 
   bool is_bounded() const override { return true; }
   bool is_plain() const override { return true; }
   bool construct_sample(void*) const override { return false; }  // loans are taken uninitialised
+  // The bytes of a serialized frame that its content uses: a loaned sample's payload is always
+  // the type's full size. The payload's length when it is not a consistent little-endian frame.
+  static std::uint32_t used_length(const eprosima::fastrtps::rtps::SerializedPayload_t& payload);
 };
 
 // Whether a type support's samples may be loaned (a plain type of ours).

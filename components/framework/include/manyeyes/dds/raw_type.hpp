@@ -34,6 +34,7 @@ class RawPubSubType final : public eprosima::fastdds::dds::TopicDataType {
 
  private:
   bool bounded_;
+  bool camera_frame_;  // CameraFrame: a loaned sample's payload is trimmed to its used bytes
 };
 
 // What the workcell's types are: name, largest serialized size, IDL text.
