@@ -14,6 +14,7 @@
 #include <opencv2/videoio.hpp>
 #include <sstream>
 #include <thread>
+#include <utility>
 
 #include "CameraFramePubSubTypes.h"
 #include "JointStatePubSubTypes.h"
@@ -1242,6 +1243,20 @@ TEST(Cli, TheOccupancyBuilderFindsTheObjectOnceTheRobotReports) {
 // one. In one process, intraprocess delivery copies a frame into the reader's pool and a loan's
 // payload is the type's full 1.3 MB, so the writer serializes instead: each counted as it was.
 namespace {
+// `manyeyes bench NAME --seconds S` on the kept cell state in runs of its own (bounded by
+// `within_s`): its result, its heading checked, and its JSON (null when it failed).
+std::pair<Result, nlohmann::json> run_bench(const std::string& name, int seconds, int domain,
+                                            const std::string& heading, int within_s) {
+  const auto out = tmp("bench_" + name);
+  fs::remove_all(out);
+  const auto r = run_cli("bench " + name + " --seconds " + std::to_string(seconds) + recorded_cell_state(domain) +
+                             " --out " + out + " --json " + out + "/r.json",
+                         "bench_" + name, within_s);
+  if (r.code != 0) return {r, nullptr};
+  EXPECT_NE(r.out.find(heading), std::string::npos) << r.out;
+  return {r, load_json(out + "/r.json")};
+}
+
 // the camera_frame endpoints of a component's report, by direction
 std::vector<nlohmann::json> frame_endpoints(const nlohmann::json& component, const std::string& direction) {
   std::vector<nlohmann::json> out;
@@ -1316,14 +1331,8 @@ TEST(Cli, CameraFramesGoToAnotherProcessOnLoansAndAreCopiedOnlyIntoTheSet) {
 // bench frames' documented fields: both layouts, their copies as the cells counted them, and
 // each ratio the quotient of what it says.
 TEST(Cli, TheFramesBenchmarkComparesOneProcessWithTwo) {
-  const auto out = tmp("bench_frames");
-  fs::remove_all(out);
-  const auto r =
-      run_cli("bench frames --seconds 5" + recorded_cell_state(160) + " --out " + out + " --json " + out + "/f.json",
-              "bench_frames", 200);
+  const auto [r, j] = run_bench("frames", 5, 160, "== camera frames to the occupancy builder", 200);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
-  EXPECT_NE(r.out.find("== camera frames to the occupancy builder"), std::string::npos) << r.out;
-  const auto j = load_json(out + "/f.json");
   const auto& one = j["layouts"]["one_process"];
   const auto& two = j["layouts"]["two_processes"];
   EXPECT_EQ(one["copies_per_frame"]["frames_on_loan"].get<long>(), 0) << one.dump();
@@ -1351,14 +1360,8 @@ TEST(Cli, TheFramesBenchmarkComparesOneProcessWithTwo) {
 // ratios are figures for docs/performance.md, not asserted here; what must hold on any machine
 // is that the chain was measured end to end and each number is what it says.
 TEST(Cli, TheLatencyBenchmarkWritesEveryStageBesideItsFloor) {
-  const auto out = tmp("bench_latency");
-  fs::remove_all(out);
-  const auto r =
-      run_cli("bench latency --seconds 8" + recorded_cell_state(215) + " --out " + out + " --json " + out + "/l.json",
-              "bench_latency", 280);
+  const auto [r, j] = run_bench("latency", 8, 215, "== capture to command", 280);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
-  EXPECT_NE(r.out.find("== capture to command"), std::string::npos) << r.out;
-  const auto j = load_json(out + "/l.json");
   const auto& f = j["floors"];
   for (const char* k : {"render", "transport", "carve"}) {
     EXPECT_GT(f[k]["median_ms"].get<double>(), 0) << k;
