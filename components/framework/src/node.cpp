@@ -225,12 +225,7 @@ nlohmann::json TaskStats::report() const {
 // ---- writer side -------------------------------------------------------------------------
 
 void* WriterBase::lend() {
-  if (!stats_.loanable || !shares_) return nullptr;
-  {
-    std::lock_guard<std::mutex> lock(loan_mutex_);
-    for (const auto& r : matched_readers_)
-      if (node_.path_with(r, shares_) != SamplePath::kDataSharing) return nullptr;
-  }
+  if (!stats_.loanable || !shares_ || !readers_share_) return nullptr;
   void* sample = nullptr;
   if (writer_->loan_sample(sample) != ReturnCode_t::RETCODE_OK || !sample) {
     ++stats_.loans_refused;  // the pool's payloads are all in use: this sample is serialized
@@ -281,6 +276,11 @@ void WriterBase::on_publication_matched(DataWriter*, const PublicationMatchedSta
       matched_readers_.insert(reader);
     else if (s.current_count_change < 0)
       matched_readers_.erase(reader);
+    // a reader's data-sharing QoS is in the peer book before it is matched (PDP::addReaderProxyData
+    // tells the participant's listener, then pairs it)
+    bool share = true;
+    for (const auto& r : matched_readers_) share = share && node_.path_with(r, shares_) == SamplePath::kDataSharing;
+    readers_share_ = share;
   } catch (...) {  // nothing leaves a Fast DDS listener
   }
 }

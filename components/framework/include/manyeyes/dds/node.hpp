@@ -130,6 +130,8 @@ class WriterBase : public eprosima::fastdds::dds::DataWriterListener {
   std::mutex loan_mutex_;
   std::set<void*> loans_;                                       // lent, not yet written
   std::set<eprosima::fastrtps::rtps::GUID_t> matched_readers_;  // guarded by loan_mutex_
+  // every matched reader takes samples by data-sharing: worked out at each match, not per sample
+  std::atomic<bool> readers_share_{true};
   double deadline_ms_ = 0;  // the contract's offered deadline, read once at attach (checked every write)
   EndpointStats stats_;
 };

@@ -121,7 +121,6 @@ class Lent {
   }
   T& operator*() const { return *msg_; }
   T* operator->() const { return msg_; }
-  bool loaned() const { return loaned_; }
 
  private:
   friend class Output<T>;
