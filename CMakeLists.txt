@@ -37,7 +37,7 @@ target_compile_options(manyeyes_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 
 # ---- IDL types, generated at build time by fastddsgen ------------------------------------
 set(MANYEYES_IDL CameraFrame CameraInfo JointState AlterCommand ObjectDetections TrackedObject
-    OccupancyMap Alarm SimTruth LampCommand SupervisorStatus)
+    OccupancyMap Alarm SimTruth LampCommand SupervisorStatus ProtectiveField)
 set(IDL_OUT ${CMAKE_BINARY_DIR}/idl_gen)
 file(MAKE_DIRECTORY ${IDL_OUT})
 set(IDL_SOURCES)

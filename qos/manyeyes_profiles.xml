@@ -209,6 +209,10 @@
         <properties>
           <property><name>manyeyes.period_ms</name><value>33.333</value></property>
           <property><name>manyeyes.stamp</name><value>capture</value></property>
+          <!-- which cameras must have carved a field before it renews the robot's lease on it:
+               all (every camera of the cell config) or a number of cameras; whatever it is,
+               space only a camera that did not carve could have cleared counts as occupied -->
+          <property><name>manyeyes.field_coverage</name><value>all</value></property>
         </properties>
       </propertiesPolicy>
     </data_writer>
@@ -396,6 +400,8 @@
           <property><name>manyeyes.reaction.input_dropped</name><value>log</value></property>
           <property><name>manyeyes.reaction.input_stale</name><value>hold</value></property>
           <property><name>manyeyes.reaction.protective_stop</name><value>protective_stop</value></property>
+          <!-- the robot's own: it takes an uncovered field as no field (a hold at the field's lease) -->
+          <property><name>manyeyes.reaction.field_coverage</name><value>hold</value></property>
           <property><name>manyeyes.reaction.robot_fault</name><value>protective_stop</value></property>
           <property><name>manyeyes.reaction.supervisor_resumed</name><value>log</value></property>
           <property><name>manyeyes.reaction.intrusion</name><value>protective_stop</value></property>

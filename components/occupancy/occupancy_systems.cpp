@@ -525,16 +525,24 @@ void Carver::carve(const AssembledFrameSet& set) {
   if (field_) {  // after the detections: the field never delays them
     const auto f0 = std::chrono::steady_clock::now();
     CarveResult& field = field_result_;
-    builder_.carve_field(&robot, field);
-    std::size_t field_truncated = 0;
-    ObjectDetections f = dds::to_object_detections(
+    const auto& unseen = builder_.carve_field(&robot, field);
+    field_carved_.clear();
+    field_unseen_.clear();
+    const auto& masks = builder_.last_masks();  // a mask: the camera carved this set
+    for (std::size_t s = 0; s < camera_ids_.size() && s < masks.size(); ++s)
+      if (camera_ids_[s] >= 0 && masks[s]) field_carved_.push_back(camera_ids_[s]);
+    for (const auto s : unseen) field_unseen_.push_back(camera_ids_[s]);
+    ProtectiveField f = dds::to_protective_field(
         {set.index, set.capture, now(), static_cast<std::size_t>(field.cameras_used), field.occupied.size()},
-        field.regions, field_truncated);
-    if (field_truncated)  // the largest are kept: the smallest regions are the furthest from a body
+        field.regions, field_carved_, field_unseen_);
+    // the largest are kept and the field says how many it found: the robot takes a truncated
+    // field as an intrusion
+    if (field.regions.size() > dds::kDetectionsBound)
       raise(dds::alarm_kind::kDetectionsTruncated, field_->topic(), static_cast<double>(field.regions.size()),
             static_cast<double>(dds::kDetectionsBound),
-            "protective field, frame set " + std::to_string(set.index) + ": " + std::to_string(field_truncated) +
-                " of its smallest regions left out");
+            "protective field, frame set " + std::to_string(set.index) + ": " +
+                std::to_string(field.regions.size() - dds::kDetectionsBound) +
+                " of its smallest regions left out (the robot stops on a truncated field)");
     field_->publish(f, set.capture);
     report_.field_ms_max = std::max(report_.field_ms_max, ms_since(f0));
   }

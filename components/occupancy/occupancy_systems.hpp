@@ -234,7 +234,8 @@ class Carver final : public systems::System {
   std::vector<bool> background_alarmed_;
   double budget_ms_;  // object_detections' latency budget: capture to detections written
   systems::Output<ObjectDetections> detections_;
-  std::optional<systems::Output<ObjectDetections>> field_;  // the protective field, when on
+  std::optional<systems::Output<ProtectiveField>> field_;  // the protective field, when on
+  std::vector<int> field_carved_, field_unseen_;             // camera ids, kept between sets
   systems::Output<OccupancyMap> map_;
   systems::Output<CameraReady> ready_;
   std::vector<std::int32_t> last_occupied_;  // voxel indices, ascending

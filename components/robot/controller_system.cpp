@@ -1,5 +1,6 @@
 #include "controller_system.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <limits>
 #include <sstream>
@@ -39,6 +40,8 @@ nlohmann::json ControllerReport::to_json() const {
            field_watched ? nlohmann::json{{"fields_seen", fields_seen},
                                           {"fields_invalid", fields_invalid},
                                           {"fields_intruded", fields_intruded},
+                                          {"fields_uncovered", fields_uncovered},
+                                          {"fields_truncated", fields_truncated},
                                           {"min_separation_m", min_separation_m < 0 ? nlohmann::json(nullptr)
                                                                                     : nlohmann::json(min_separation_m)},
                                           {"required_separation_m", required_separation_m}}
@@ -52,6 +55,7 @@ FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell
   w.parts = PartGate::of(cell);
   w.bounds_min = cell.field.bounds_min;
   w.bounds_max = cell.field.bounds_max;
+  w.coverage = dds::field_coverage(contracts, cell);
   return w;
 }
 
@@ -128,7 +132,7 @@ ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTimin
       status_(declare_output(ports::kSupervisorStatus)) {
   controller_.set_envelope(motion_envelope(cell, supervision.dc));
   declare_input(ports::kAlterCommand, 0,
-                [this](const AlterCommand& cmd, const systems::Receipt& r) { on_alter(cmd, r.reception); });
+                [this](const AlterCommand& cmd, const systems::Receipt& r) { on_alter(cmd, r); });
   if (watch_track) {
     const Vec3 lo = cell.robot.fence_min - Vec3::Constant(0.5), hi = cell.robot.fence_max + Vec3::Constant(0.5);
     declare_input(ports::kTrackedObject, 0, [this, lo, hi](const TrackedObject& t, const systems::Receipt& r) {
@@ -151,7 +155,7 @@ ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTimin
   }
   if (field_)
     declare_input(ports::kProtectiveField, 0,
-                  [this](const ObjectDetections& f, const systems::Receipt& r) { on_field(f, r.reception); });
+                  [this](const ProtectiveField& f, const systems::Receipt& r) { on_field(f, r.reception); });
   if (!reactions_.empty())
     declare_input(ports::kAlarm, 0, [this](const Alarm& a, const systems::Receipt& r) { on_alarm(a, r.reception); });
   declare_periodic(
@@ -161,24 +165,44 @@ ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTimin
   declare_periodic("supervisor_status", status_period, [this](TimeNs t) { publish_status(t); });
   for (const auto k : {dds::alarm_kind::kAlterLost, dds::alarm_kind::kAlterRejected, dds::alarm_kind::kMalformedSample,
                        dds::alarm_kind::kInputStale, dds::alarm_kind::kProtectiveStop, dds::alarm_kind::kRobotFault,
-                       dds::alarm_kind::kResumed, dds::alarm_kind::kIntrusion})
+                       dds::alarm_kind::kResumed, dds::alarm_kind::kIntrusion, dds::alarm_kind::kFieldCoverage})
     declare_alarm(k);
 }
 
-void ControllerSystem::on_field(const ObjectDetections& f, TimeNs reception) {
+std::string ControllerSystem::coverage_shortfall(const ProtectiveField& f) const {
+  const dds::FieldCoverage& need = field_->coverage;
+  const auto& carved = f.cameras_carved();
+  std::string missing;
+  for (const int id : need.required)
+    if (std::find(carved.begin(), carved.end(), static_cast<std::uint32_t>(id)) == carved.end())
+      missing += (missing.empty() ? "" : ", ") + std::to_string(id);
+  if (missing.empty() && carved.size() >= need.min_cameras) return {};
+  std::string s = "carved by " + std::to_string(carved.size()) + " camera(s)";
+  if (!missing.empty()) s += ", not by camera(s) " + missing;
+  return s + "; the contract requires " +
+         (need.declared == "all" ? "all " + std::to_string(need.required.size()) + " of the cell's"
+                                 : "at least " + need.declared) +
+         " (manyeyes.field_coverage)";
+}
+
+void ControllerSystem::on_field(const ProtectiveField& f, TimeNs reception) {
   const FieldWatch& field = *field_;
-  SampleCheck c("ObjectDetections (protective field)");
+  SampleCheck c("ProtectiveField");
   const TimeNs capture = static_cast<TimeNs>(f.capture_ns());
   c.stamp("capture_ns", capture, reception, timing_.dc, timing_.field_deadline);
   c.that(capture > last_field_capture_, "capture_ns", [&] {
     return "capture_ns = " + std::to_string(capture) + " repeats or goes back (the last was " +
            std::to_string(last_field_capture_) + ")";
   });
+  c.that(f.regions_found() >= f.regions().size(), "regions_found", [&] {
+    return "regions_found = " + std::to_string(f.regions_found()) + " is fewer than the " +
+           std::to_string(f.regions().size()) + " regions it holds";
+  });
   const Vec3 lo = field.bounds_min - Vec3::Constant(field.geometry.voxel_m),
              hi = field.bounds_max + Vec3::Constant(field.geometry.voxel_m);
-  for (std::size_t i = 0; i < f.detections().size() && c.ok(); ++i) {
-    const auto& d = f.detections()[i];
-    const std::string at = "detections[" + std::to_string(i) + "].";
+  for (std::size_t i = 0; i < f.regions().size() && c.ok(); ++i) {
+    const auto& d = f.regions()[i];
+    const std::string at = "regions[" + std::to_string(i) + "].";
     c.finite(at + "bbox_min_m", d.bbox_min_m().data(), 3).finite(at + "bbox_max_m", d.bbox_max_m().data(), 3);
     for (int k = 0; k < 3 && c.ok(); ++k) {
       c.range(at + "bbox_min_m[" + std::to_string(k) + "]", d.bbox_min_m()[k], lo[k], hi[k], " m");
@@ -193,19 +217,45 @@ void ControllerSystem::on_field(const ObjectDetections& f, TimeNs reception) {
   const TimeNs gap = last_field_capture_ ? capture - last_field_capture_ : 0;
   last_field_capture_ = capture;
   ++fields_seen_;
-  supervisor_.on_field(reception);
-  // v_r: the goal's speed (the arm follows it Δf later) or the arm's own, whichever is higher
+  // Coverage: only a field carved by the cameras the contract requires renews the lease (a
+  // hold at its end otherwise). Its regions are checked all the same: the builder counted the
+  // space only the missing cameras see as occupied, so what of it lies within S_p stops the arm.
+  const std::string shortfall = coverage_shortfall(f);
+  if (shortfall.empty()) {
+    supervisor_.on_field(reception);
+  } else {
+    ++fields_uncovered_;
+    supervisor_.on_uncovered_field(reception);
+    raise(dds::alarm_kind::kFieldCoverage, ports::kProtectiveField.topic(), static_cast<double>(f.cameras_carved().size()),
+          static_cast<double>(field.coverage.min_cameras),
+          "frame set " + std::to_string(f.frame_index()) + ": " + shortfall +
+              ": it renews no lease (the robot holds at the field's), and what only the missing cameras see counts "
+              "as occupied");
+  }
+  // v_r: the goal's speed (the arm follows it Δf later) or the arm's own over the cycles the
+  // goals already sent fix (now to Δf_max on), whichever is higher: in a stop the goal slows
+  // while the arm, Δf behind it, still runs at the speed it had
   const auto& kin = controller_.kinematics();
-  const TimeNs cycle = field.timing.joint_period;
+  const double v_arm = controller_.tool_speed_max(reception, reception + field.timing.motion_lag_max);
   const Joints q = controller_.joints_at(reception);
-  const Vec3 tool_now = kin.forward(q).position;
-  const Vec3 tool_before = kin.forward(controller_.joints_at(reception - cycle)).position;
-  const double v_r = std::max(supervisor_.goal_speed(), (tool_now - tool_before).norm() / ns_to_s(cycle));
+  const double v_r = std::max(supervisor_.goal_speed(), v_arm);
   const ProtectiveSeparation sp = protective_separation(field.timing, field.geometry, v_r, reception - capture, gap);
+  last_separation_ = sp;
+  required_ = sp.total_m;
+  if (f.regions_found() > f.regions().size()) {
+    // what was left out may be anywhere, the nearest body too: a truncated field is an intrusion
+    ++fields_truncated_;
+    ++fields_intruded_;
+    const std::string s = "intrusion: a truncated field (frame set " + std::to_string(f.frame_index()) + ": " +
+                          std::to_string(f.regions_found()) + " regions found, " + std::to_string(f.regions().size()) +
+                          " sent): what was left out is not known to be clear of the arm";
+    supervisor_.protective_stop(s, reception);
+    raise(dds::alarm_kind::kIntrusion, ports::kProtectiveField.topic(), 0, sp.total_m, s);
+  }
   const LinkCylinders arm = kin.links(q);
   ArmSeparation nearest{std::numeric_limits<double>::infinity(), 0};
-  const Detection* region = nullptr;
-  for (const auto& d : f.detections()) {
+  const FieldBox* region = nullptr;
+  for (const auto& d : f.regions()) {
     const Vec3 bmin = dds::to_vec3(d.bbox_min_m()), bmax = dds::to_vec3(d.bbox_max_m());
     if (classify_field_region(bmin, bmax, field.parts) == FieldRegion::kPart) continue;
     const ArmSeparation a = arm_separation(arm, bmin, bmax);
@@ -214,7 +264,6 @@ void ControllerSystem::on_field(const ObjectDetections& f, TimeNs reception) {
       region = &d;
     }
   }
-  required_ = sp.total_m;
   separation_ = region ? nearest.distance_m : -1;
   if (region && (min_separation_ < 0 || nearest.distance_m < min_separation_)) {
     min_separation_ = nearest.distance_m;
@@ -225,22 +274,33 @@ void ControllerSystem::on_field(const ObjectDetections& f, TimeNs reception) {
   std::ostringstream s;
   s.setf(std::ios::fixed);
   s.precision(3);
-  const Vec3 centre = dds::to_vec3(region->centroid_m());
+  const Vec3 centre = 0.5 * (dds::to_vec3(region->bbox_min_m()) + dds::to_vec3(region->bbox_max_m()));
   s << "intrusion: a region of " << region->voxels() << " voxels at (" << centre.x() << ", " << centre.y() << ", "
     << centre.z() << ") m, " << nearest.distance_m << " m from link " << nearest.link + 1
     << " of the arm, within S_p = " << sp.total_m << " m (v_r " << v_r << " m/s, T_r " << sp.reaction_ms << " ms)";
+  if (!f.cameras_unseen().empty()) {
+    s << "; cameras";
+    for (const auto id : f.cameras_unseen()) s << ' ' << id;
+    s << " did not carve this field: their view counts as occupied";
+  }
   supervisor_.protective_stop(s.str(), reception);
   raise(dds::alarm_kind::kIntrusion, ports::kProtectiveField.topic(), nearest.distance_m, sp.total_m, s.str());
 }
 
-void ControllerSystem::on_alter(const AlterCommand& cmd, TimeNs reception) {
+void ControllerSystem::on_alter(const AlterCommand& cmd, const systems::Receipt& r) {
+  const TimeNs reception = r.reception;
   SampleCheck c("AlterCommand");
   const double d[3] = {cmd.dx_m(), cmd.dy_m(), cmd.dz_m()};
   const double rot[3] = {cmd.rx_rad(), cmd.ry_rad(), cmd.rz_rad()};
   c.finite("d", d, 3).finite("r", rot, 3);
-  c.that(cmd.sequence_number() > last_valid_sequence_, "sequence_number", [&] {
-    return "sequence_number = " + std::to_string(cmd.sequence_number()) + " repeats or goes back (the last was " +
-           std::to_string(last_valid_sequence_) + ")";
+  // sequence numbers count per writer (its GUID, Receipt::writer): a commander that takes over
+  // starts its own count and is taken at once; a writer's own count never repeats or goes back
+  // (a replay of an old writer's Alters is refused)
+  const auto known = last_sequence_.find(r.writer);
+  const std::uint64_t last = known == last_sequence_.end() ? 0 : known->second;
+  c.that(cmd.sequence_number() > last, "sequence_number", [&] {
+    return "sequence_number = " + std::to_string(cmd.sequence_number()) + " repeats or goes back (the last of " +
+           describe_writer(r.writer) + " was " + std::to_string(last) + ")";
   });
   c.stamp("stamp_ns", static_cast<TimeNs>(cmd.stamp_ns()), reception, timing_.alter_deadline, timing_.alter_max_age);
   c.that(cmd.basis_ns() <= cmd.stamp_ns(), "basis_ns", [&] {
@@ -255,9 +315,13 @@ void ControllerSystem::on_alter(const AlterCommand& cmd, TimeNs reception) {
     raise(dds::alarm_kind::kMalformedSample, ports::kAlterCommand.topic(), 0, 0, "refused: " + c.message());
     return;
   }
-  last_valid_sequence_ = cmd.sequence_number();
+  if (known == last_sequence_.end())
+    last_sequence_.emplace(r.writer, cmd.sequence_number());  // a new writer: once per commander
+  else
+    known->second = cmd.sequence_number();
   AlterStep step;
   step.sequence = cmd.sequence_number();
+  step.writer = r.writer;
   step.translation = Vec3(d[0], d[1], d[2]);
   step.rx = rot[0];
   step.ry = rot[1];
@@ -270,7 +334,7 @@ void ControllerSystem::on_alter(const AlterCommand& cmd, TimeNs reception) {
     out = controller_.apply(step, reception);
     if (out.status == AlterStatus::kApplied) ++applied_;
   } else {
-    out.lost_before = controller_.account(step.sequence);
+    out.lost_before = controller_.account(step.sequence, step.writer);
   }
   if (out.lost_before)
     raise(dds::alarm_kind::kAlterLost, ports::kAlterCommand.topic(), static_cast<double>(out.lost_before), 0,
@@ -406,6 +470,8 @@ ControllerReport ControllerSystem::typed_report() const {
   r.fields_seen = fields_seen_;
   r.fields_invalid = fields_invalid_;
   r.fields_intruded = fields_intruded_;
+  r.fields_uncovered = fields_uncovered_;
+  r.fields_truncated = fields_truncated_;
   r.min_separation_m = min_separation_;
   r.required_separation_m = min_required_;
   return r;

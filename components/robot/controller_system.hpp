@@ -27,6 +27,8 @@ struct ControllerReport {
   // the protective field (when watched)
   bool field_watched = false;
   long fields_seen = 0, fields_invalid = 0, fields_intruded = 0;
+  long fields_uncovered = 0;  // valid, but carved by fewer cameras than the contract requires: no lease renewed
+  long fields_truncated = 0;  // more regions than the field holds: an intrusion
   double min_separation_m = -1;      // the nearest intruder region to the arm over the run (-1: none)
   double required_separation_m = 0;  // S_p at that moment
   nlohmann::json to_json() const;
@@ -46,6 +48,7 @@ struct FieldWatch {
   SeparationGeometry geometry;
   PartGate parts;               // what in the field is a part, not an intruder
   Vec3 bounds_min, bounds_max;  // the field's (a region outside them by a voxel is malformed)
+  dds::FieldCoverage coverage;  // which cameras must have carved a field for it to renew the lease
 };
 // From the contracts and the config, with the calibration's ray error `ray_error_m`.
 FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell, double ray_error_m);
@@ -76,11 +79,15 @@ class ControllerSystem final : public systems::System {
   const AlterController& controller() const { return controller_; }
   const Supervisor& supervisor() const { return supervisor_; }
   void enter_safe_state(const std::string& why, TimeNs now) noexcept override;
+  // S_p and its terms as the last valid field was checked against them
+  const ProtectiveSeparation& last_separation() const { return last_separation_; }
 
  private:
-  void on_alter(const AlterCommand& cmd, TimeNs reception);
+  void on_alter(const AlterCommand& cmd, const systems::Receipt& r);
   void on_alarm(const Alarm& a, TimeNs reception);
-  void on_field(const ObjectDetections& f, TimeNs reception);
+  void on_field(const ProtectiveField& f, TimeNs reception);
+  // why `f` does not meet the field's coverage (empty when it does)
+  std::string coverage_shortfall(const ProtectiveField& f) const;
   void cycle(TimeNs now);
   void supervise(TimeNs now);  // Δc
   void publish_status(TimeNs now);
@@ -89,7 +96,8 @@ class ControllerSystem final : public systems::System {
   std::optional<FieldWatch> field_;
   TimeNs last_field_capture_ = 0;
   double separation_ = -1, required_ = 0;  // the last field's
-  long fields_seen_ = 0, fields_invalid_ = 0, fields_intruded_ = 0;
+  ProtectiveSeparation last_separation_;
+  long fields_seen_ = 0, fields_invalid_ = 0, fields_intruded_ = 0, fields_uncovered_ = 0, fields_truncated_ = 0;
   double min_separation_ = -1, min_required_ = 0;
   SupervisorTiming timing_;
   double d_m_;
@@ -97,7 +105,7 @@ class ControllerSystem final : public systems::System {
   systems::Output<JointState> state_;
   systems::Output<SupervisorStatus> status_;
   long applied_ = 0, invalid_ = 0, tracks_invalid_ = 0, stop_steps_ = 0, protective_stops_ = 0;
-  std::uint64_t last_valid_sequence_ = 0;
+  std::map<std::uint64_t, std::uint64_t> last_sequence_;  // writer -> its last valid sequence_number
   std::map<std::string, long> reactions_taken_;
   std::vector<SupervisorTransition> transitions_;  // the first kMaxTransitions, for the report
   static constexpr std::size_t kMaxTransitions = 256;

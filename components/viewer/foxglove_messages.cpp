@@ -7,6 +7,7 @@
 #include "CameraInfoPubSubTypes.h"
 #include "JointStatePubSubTypes.h"
 #include "ObjectDetectionsPubSubTypes.h"
+#include "ProtectiveFieldPubSubTypes.h"
 #include "OccupancyMapPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
@@ -324,6 +325,31 @@ std::optional<OccupancyScene> occupancy_scene(const OccupancyMap& m, std::size_t
   return out;
 }
 
+json field_scene(const ProtectiveField& f) {
+  json e = entity(static_cast<TimeNs>(f.capture_ns()), "protective_field");
+  for (const auto& r : f.regions()) {
+    const Vec3 lo(r.bbox_min_m()[0], r.bbox_min_m()[1], r.bbox_min_m()[2]);
+    const Vec3 hi(r.bbox_max_m()[0], r.bbox_max_m()[1], r.bbox_max_m()[2]);
+    e["cubes"].push_back(
+        {{"pose", pose(0.5 * (lo + hi))}, {"size", vec3(hi - lo)}, {"color", color(1.0, 0.25, 0.2, 0.3)}});
+    e["texts"].push_back({{"pose", pose(Vec3(hi.x(), hi.y(), hi.z() + 0.02))},
+                          {"billboard", true},
+                          {"font_size", 12.0},
+                          {"scale_invariant", true},
+                          {"color", color(1, 1, 1, 1)},
+                          {"text", std::to_string(r.voxels()) + " voxels"}});
+  }
+  auto ids = [](const std::vector<uint32_t>& v) {
+    std::string s;
+    for (const auto id : v) s += (s.empty() ? "" : " ") + std::to_string(id);
+    return s;
+  };
+  e["metadata"] = {kv("cameras_carved", ids(f.cameras_carved())), kv("cameras_unseen", ids(f.cameras_unseen())),
+                   kv("regions_found", std::to_string(f.regions_found())),
+                   kv("frame_index", std::to_string(f.frame_index()))};
+  return scene({e});
+}
+
 json detections_scene(const ObjectDetections& d) {
   json e = entity(static_cast<TimeNs>(d.capture_ns()), "detections");
   for (std::size_t i = 0; i < d.detections().size(); ++i) {
@@ -589,12 +615,9 @@ void FoxgloveConverter::convert(const std::string& type, const std::vector<std::
       return bad(detections_, "detections that do not decode");
     emit_to(detections_, stamp, detections_scene(d), emit);
   } else if (type == "ProtectiveField") {
-    ObjectDetections d;
-    if (!dds::decode_payload<ObjectDetectionsPubSubType>(bytes, d)) return bad(field_, "a field that does not decode");
-    json sc = detections_scene(d);
-    sc["entities"][0]["id"] = "protective_field";
-    for (auto& c : sc["entities"][0]["cubes"]) c["color"] = color(1.0, 0.25, 0.2, 0.3);
-    emit_to(field_, stamp, std::move(sc), emit);
+    ProtectiveField f;
+    if (!dds::decode_payload<ProtectiveFieldPubSubType>(bytes, f)) return bad(field_, "a field that does not decode");
+    emit_to(field_, stamp, field_scene(f), emit);
   } else if (type == "TrackedObject") {
     TrackedObject t;
     if (!dds::decode_payload<TrackedObjectPubSubType>(bytes, t)) return bad(track_, "a track that does not decode");

@@ -24,6 +24,7 @@
 #include "JointStatePubSubTypes.h"
 #include "LampCommandPubSubTypes.h"
 #include "ObjectDetectionsPubSubTypes.h"
+#include "ProtectiveFieldPubSubTypes.h"
 #include "OccupancyMapPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
 #include "SupervisorStatusPubSubTypes.h"
@@ -161,6 +162,7 @@ TEST(Fuzz, RandomBytesThroughEveryDeserializerAreDecodedOrRefusedNeverThrown) {
   counts["LampCommand"] = random_bytes<LampCommandPubSubType, LampCommand>(rng);
   counts["ObjectDetections"] = random_bytes<ObjectDetectionsPubSubType, ObjectDetections>(rng);
   counts["OccupancyMap"] = random_bytes<OccupancyMapPubSubType, OccupancyMap>(rng);
+  counts["ProtectiveField"] = random_bytes<ProtectiveFieldPubSubType, ProtectiveField>(rng);
   counts["SimTruth"] = random_bytes<SimTruthPubSubType, SimTruth>(rng);
   counts["SupervisorStatus"] = random_bytes<SupervisorStatusPubSubType, SupervisorStatus>(rng);
   counts["TrackedObject"] = random_bytes<TrackedObjectPubSubType, TrackedObject>(rng);
@@ -253,11 +255,28 @@ TEST(Fuzz, HostileSamplesThroughValidationAndTheLogicCrashNothingAndAreCounted) 
         d.voxels(static_cast<std::uint32_t>(h.rng() % 1000));
         a.detections().push_back(d);
       }
-      if (roundtrip<ObjectDetectionsPubSubType>(a, b)) {
-        ex.inject(ports::kObjectDetections, 0, b, now, now);
-        ex.inject(ports::kProtectiveField, 0, b, now, now);
-      }
+      if (roundtrip<ObjectDetectionsPubSubType>(a, b)) ex.inject(ports::kObjectDetections, 0, b, now, now);
       ++tally.sent["ObjectDetections"];
+    }
+    {
+      ProtectiveField a, b;
+      a.frame_index(h.rng());
+      a.capture_ns(h.stamp(now));
+      a.processed_ns(h.stamp(now));
+      for (int k = static_cast<int>(h.rng() % 8); k > 0; --k) a.cameras_carved().push_back(static_cast<std::uint32_t>(h.rng() % 8));
+      for (int k = static_cast<int>(h.rng() % 3); k > 0; --k) a.cameras_unseen().push_back(static_cast<std::uint32_t>(h.rng() % 8));
+      a.occupied_voxels(static_cast<std::uint32_t>(h.rng()));
+      const int n = static_cast<int>(h.rng() % 4);
+      a.regions_found(static_cast<std::uint32_t>(n + h.rng() % 2));
+      for (int k = 0; k < n; ++k) {
+        FieldBox d;
+        d.bbox_min_m({h.num(-0.8, 2.0), h.num(-1.4, 1.4), h.num(0, 1.0)});
+        d.bbox_max_m({d.bbox_min_m()[0] + h.num(-0.1, 0.5), d.bbox_min_m()[1] + h.num(0, 0.5), h.num(0, 1.0)});
+        d.voxels(static_cast<std::uint32_t>(h.rng() % 1000));
+        a.regions().push_back(d);
+      }
+      if (roundtrip<ProtectiveFieldPubSubType>(a, b)) ex.inject(ports::kProtectiveField, 0, b, now, now);
+      ++tally.sent["ProtectiveField"];
     }
     {
       JointState a, b;

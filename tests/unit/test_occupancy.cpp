@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <opencv2/imgproc.hpp>
 
 #include "manyeyes/cell_config.hpp"
@@ -384,4 +386,39 @@ TEST(OccupancyBuilder, AccuracyAgainstTruthAtTwoCentimetres) {
             << object_voxels << " object voxels over " << cases.size() << " frame sets\n";
   // a six-camera hull of a 70 mm cylinder overestimates it a little; never by a second object
   EXPECT_LT(ghosts, object_voxels);
+}
+
+// Unseen is occupied in the protective field: with the frames of four of the six cameras
+// absent, fewer than min_cameras cameras are left to agree on the part, so a carve in which
+// the absent cameras abstain loses it and the robot would take its space for free. The field
+// counts each absent camera's whole view as foreground: every voxel of the full field stays
+// occupied, and the absent cameras are named.
+TEST(OccupancyBuilder, TheFieldCountsWhatOnlyAnAbsentCameraSeesAsOccupied) {
+  const auto& c = cell();
+  Rx130Kinematics kin(c.config.robot.geometry);
+  const Joints q = lunging(c);
+  const auto robot = kin.links(q);
+  const Scene scene = workcell_scene(&robot, false, {{0, Vec3(0.85, -0.2, 0.0), Vec3::Zero(), 0.035, 0.06, 30}});
+  OccupancyBuilder builder(c.config.occupancy, c.config.field_grid());
+  std::vector<cv::Mat> frames(c.models.size());
+  std::vector<const cv::Mat*> ptrs;
+  for (std::size_t i = 0; i < c.models.size(); ++i) {
+    builder.set_camera(i, c.models[i]);
+    builder.set_background(i, c.renderers[i]->background().clone());
+    c.renderers[i]->render(scene, 7, frames[i]);
+    ptrs.push_back(&frames[i]);
+  }
+  CarveResult result, all, partial;
+  builder.process(ptrs, &robot, result);
+  EXPECT_TRUE(builder.carve_field(&robot, all).empty()) << "every camera carved";
+  ASSERT_FALSE(all.occupied.empty()) << "the part is not in the full field";
+  ASSERT_GT(c.config.field.min_cameras, 2);
+  for (std::size_t i = 2; i < ptrs.size(); ++i) ptrs[i] = nullptr;  // only cameras 0 and 1 carve
+  builder.process(ptrs, &robot, result);
+  const std::vector<std::size_t> unseen = builder.carve_field(&robot, partial);
+  EXPECT_EQ(unseen, (std::vector<std::size_t>{2, 3, 4, 5}));
+  EXPECT_TRUE(std::includes(partial.occupied.begin(), partial.occupied.end(), all.occupied.begin(), all.occupied.end()))
+      << all.occupied.size() << " voxels in the full field, " << partial.occupied.size()
+      << " with four cameras absent: some of the full field's are free";
+  EXPECT_FALSE(partial.regions.empty());
 }

@@ -52,6 +52,15 @@ JointState joint_state(TimeNs stamp, const Joints& q = {}) {
   return js;
 }
 
+// A field with no region, carved by every camera of the cell.
+ProtectiveField covered_field(const CellConfig& c, std::uint64_t index, TimeNs capture) {
+  ProtectiveField f;
+  f.frame_index(index);
+  f.capture_ns(static_cast<unsigned long long>(capture));
+  for (const auto& cam : c.cameras) f.cameras_carved().push_back(static_cast<std::uint32_t>(cam.id));
+  return f;
+}
+
 }  // namespace
 
 TEST(DiscreteEventExecutor, TicksOnTheEpochGridAndDeliversBeforeTheTickAtTheSameInstant) {
@@ -872,17 +881,15 @@ TEST(ControllerSystem, AnIntruderWithinTheSeparationDistanceIsAProtectiveStopAnd
       a.stamp_ns(static_cast<unsigned long long>(t));
       ex.inject(ports::kAlterCommand, 0, a, t, t);
       if (t >= next_field && next_field > 0) {
-        ObjectDetections f;
-        f.frame_index(++frame_index);
-        f.capture_ns(static_cast<unsigned long long>(t - 5 * kNsPerMs));
+        ProtectiveField f = covered_field(c, ++frame_index, t - 5 * kNsPerMs);
         for (const auto& [lo, hi] : regions) {
-          Detection d;
+          FieldBox d;
           d.bbox_min_m(dds::to_array(lo));
           d.bbox_max_m(dds::to_array(hi));
-          d.centroid_m(dds::to_array(Vec3(0.5 * (lo + hi))));
           d.voxels(8);
-          f.detections().push_back(d);
+          f.regions().push_back(d);
         }
+        f.regions_found(static_cast<std::uint32_t>(f.regions().size()));
         ex.inject(ports::kProtectiveField, 0, f, t - 5 * kNsPerMs, t);
         next_field += frame;
       }
@@ -928,4 +935,209 @@ TEST(ControllerSystem, AnIntruderWithinTheSeparationDistanceIsAProtectiveStopAnd
   run_for(ms_to_ns(contracts().role("protective_field").reader.lease_ms) + 100 * kNsPerMs);
   EXPECT_EQ(robot.supervisor().state(), SupervisorState::kHolding);
   EXPECT_NE(robot.supervisor().cause().find("protective_field"), std::string::npos) << robot.supervisor().cause();
+}
+
+// S_p's v_r is the arm's own speed, taken from the cycles the controller runs, while the arm
+// moves and while it stops: in a stop the goal slows at once, but the arm, Δf behind it, runs
+// on at the speed it had. Every field's v_r must be at least the fastest tool speed the
+// published joint states show over the cycles from its reception to Δf_max on.
+TEST(ControllerSystem, TheSeparationDistanceUsesTheArmsRealSpeedWhileItMovesAndStops) {
+  const CellConfig c = cell();
+  const FieldWatch fw = field_watch(contracts(), c, 0.0);
+  ControllerSystem robot(c, controller_timing(contracts(), c),
+                         dds::supervisor_timing(contracts(), c.robot, c.source_file, false, true), false, kStart, 1, {},
+                         contracts().role(ports::kSupervisorStatus.role).period(), fw);
+  DiscreteEventExecutor ex(kStart);
+  ex.add(robot);
+  std::vector<std::pair<TimeNs, Vec3>> tool;  // the controller's own cycle states
+  ex.tap(ports::kJointState.topic(), [&](const void* m, TimeNs) {
+    const auto& js = *static_cast<const JointState*>(m);
+    tool.emplace_back(static_cast<TimeNs>(js.stamp_ns()), dds::to_vec3(js.tool_position_m()));
+  });
+  const TimeNs dc = contracts().role("alter_command").period();
+  const TimeNs frame = contracts().role("camera_frame").period();
+  const TimeNs cycle = fw.timing.joint_period;
+  struct Seen {
+    TimeNs at;
+    double v_r, goal_speed;
+  };
+  std::vector<Seen> seen;
+  std::uint64_t seq = 0, frame_index = 0;
+  TimeNs t = kStart + dc, next_field = kStart + frame;
+  auto run_for = [&](TimeNs span, const Vec3& step, bool alters) {
+    for (const TimeNs end = t + span; t < end; t += dc) {
+      if (alters) {
+        AlterCommand a;
+        a.sequence_number(++seq);
+        a.stamp_ns(static_cast<unsigned long long>(t));
+        a.dx_m(step.x());
+        a.dy_m(step.y());
+        a.dz_m(step.z());
+        ex.inject(ports::kAlterCommand, 0, a, t, t);
+      }
+      const bool field_due = t >= next_field;
+      if (field_due) {  // an empty field: nothing near, S_p is still worked out
+        const ProtectiveField f = covered_field(c, ++frame_index, t - 5 * kNsPerMs);
+        ex.inject(ports::kProtectiveField, 0, f, t - 5 * kNsPerMs, t);
+        next_field += frame;
+      }
+      ex.run_until(t);
+      if (field_due) seen.push_back({t, robot.last_separation().robot_speed_m_s, robot.supervisor().goal_speed()});
+    }
+  };
+  run_for(500 * kNsPerMs, Vec3::Zero(), true);
+  ASSERT_EQ(robot.supervisor().state(), SupervisorState::kRunning) << robot.supervisor().cause();
+  const std::size_t moving_from = seen.size();
+  run_for(400 * kNsPerMs, Vec3(0, 0.5 * c.robot.alter_max_step_m, 0), true);  // the arm moves
+  ASSERT_EQ(robot.supervisor().state(), SupervisorState::kRunning) << robot.supervisor().cause();
+  run_for(800 * kNsPerMs, Vec3::Zero(), false);  // the Alters stop: the supervisor stops the arm
+  ASSERT_NE(robot.supervisor().state(), SupervisorState::kRunning);
+  // the arm's speed over the cycles that start in (at - cycle, at + Δf_max], from its states
+  auto arm_speed = [&](TimeNs at) {
+    double v = 0;
+    for (std::size_t k = 0; k + 1 < tool.size(); ++k)
+      if (tool[k].first > at - cycle && tool[k].first <= at + fw.timing.motion_lag_max)
+        v = std::max(v, (tool[k + 1].second - tool[k].second).norm() / ns_to_s(tool[k + 1].first - tool[k].first));
+    return v;
+  };
+  int moving = 0, stopping = 0;
+  for (std::size_t i = moving_from; i < seen.size(); ++i) {
+    if (seen[i].at + fw.timing.motion_lag_max + cycle > tool.back().first) break;  // its cycles not all published
+    const double v = arm_speed(seen[i].at);
+    EXPECT_GE(seen[i].v_r, v * (1 - 1e-9)) << "field at +" << ns_to_ms(seen[i].at - kStart) << " ms";
+    if (v > 0.1) ++moving;
+    if (v > 0.1 && seen[i].goal_speed < 0.5 * v) ++stopping;  // the goal has slowed, the arm not yet
+  }
+  EXPECT_GT(moving, 5) << "the arm never moved";
+  EXPECT_GT(stopping, 2) << "no field came while the goal had slowed and the arm had not";
+}
+
+// Alter sequence numbers count per writer: a commander that takes over (restarted, or a
+// standby) starts its own count at 1 and is taken at once, while a replay of the old writer's
+// Alters is refused. With one count for all writers the new commander's Alters were refused
+// until its count passed the old one.
+TEST(ControllerSystem, ACommanderThatTakesOverIsAcceptedAtOnceAndAnOldWritersReplayIsNot) {
+  const CellConfig c = cell();
+  ControllerSystem robot(c, controller_timing(contracts(), c),
+                         dds::supervisor_timing(contracts(), c.robot, c.source_file, false, false), false, kStart, 1, {},
+                         contracts().role(ports::kSupervisorStatus.role).period());
+  DiscreteEventExecutor ex(kStart);
+  ex.add(robot);
+  const TimeNs dc = contracts().role("alter_command").period();
+  constexpr std::uint64_t kFirst = 11, kSecond = 12;  // the two commanders' writers
+  TimeNs t = kStart + dc;
+  auto send = [&](std::uint64_t writer, std::uint64_t seq) {
+    AlterCommand a;
+    a.sequence_number(seq);
+    a.stamp_ns(static_cast<unsigned long long>(t));
+    a.dy_m(0.1e-3);
+    ex.inject(ports::kAlterCommand, 0, a, t, t, writer);
+    ex.run_until(t);
+    t += dc;
+  };
+  for (std::uint64_t i = 1; i <= 300; ++i) send(kFirst, i);
+  ASSERT_EQ(robot.supervisor().state(), SupervisorState::kRunning) << robot.supervisor().cause();
+  const long applied = robot.typed_report().alters_applied;
+  ASSERT_GT(applied, 200);
+  ex.writer_gone(kFirst);
+  for (std::uint64_t i = 1; i <= 50; ++i) send(kSecond, i);  // the new commander counts from 1
+  EXPECT_EQ(robot.typed_report().alters_invalid, 0) << "the new commander's Alters were refused";
+  EXPECT_EQ(robot.typed_report().alters_applied, applied + 50);
+  EXPECT_EQ(robot.supervisor().state(), SupervisorState::kRunning) << robot.supervisor().cause();
+  EXPECT_EQ(robot.typed_report().alters_lost, 0u) << "a new writer's count is no gap in the old one's";
+  send(kFirst, 250);  // the old writer's sequence, replayed
+  EXPECT_EQ(robot.typed_report().alters_invalid, 1);
+  EXPECT_EQ(robot.typed_report().alters_applied, applied + 50);
+  send(kSecond, 50);  // and the new writer's own count does not go back either
+  EXPECT_EQ(robot.typed_report().alters_invalid, 2);
+  bool alarmed = false;
+  for (const auto& a : ex.alarm_log())
+    if (a.kind == dds::alarm_kind::kMalformedSample.name && a.detail.find("sequence_number = 250") != std::string::npos)
+      alarmed = true;
+  EXPECT_TRUE(alarmed) << "the replay was not alarmed";
+}
+
+// A field renews the robot's lease only when the cameras its contract requires carved it
+// (manyeyes.field_coverage: all of the cell's): a field without camera 0 holds the robot at
+// the field's lease, with the cause saying so; the space only the missing camera sees comes as
+// a region (unseen is occupied), and one within S_p is a protective stop; a truncated field is
+// an intrusion. Before, a field that no camera carved renewed the lease.
+TEST(ControllerSystem, AFieldTooFewCamerasCarvedHoldsAndItsUnseenSpaceOrATruncationStops) {
+  const CellConfig c = cell();
+  const FieldWatch fw = field_watch(contracts(), c, 0.0);
+  ASSERT_EQ(fw.coverage.declared, "all");
+  ASSERT_EQ(fw.coverage.required.size(), c.cameras.size());
+  ControllerSystem robot(c, controller_timing(contracts(), c),
+                         dds::supervisor_timing(contracts(), c.robot, c.source_file, false, true), false, kStart, 1, {},
+                         contracts().role(ports::kSupervisorStatus.role).period(), fw);
+  DiscreteEventExecutor ex(kStart);
+  ex.add(robot);
+  const TimeNs dc = contracts().role("alter_command").period();
+  const TimeNs frame = contracts().role("camera_frame").period();
+  const Vec3 tool = robot.controller().kinematics().forward(c.robot.home).position;
+  std::uint64_t seq = 0, frame_index = 0;
+  // what the next fields are: carved by which cameras, with which regions, how many found
+  std::vector<int> carved, unseen;
+  for (const auto& cam : c.cameras) carved.push_back(cam.id);
+  std::vector<std::pair<Vec3, Vec3>> regions;
+  std::uint32_t extra_found = 0;
+  TimeNs t = kStart + dc, next_field = kStart + frame;
+  auto run_for = [&](TimeNs span) {
+    for (const TimeNs end = t + span; t < end; t += dc) {
+      AlterCommand a;
+      a.sequence_number(++seq);
+      a.stamp_ns(static_cast<unsigned long long>(t));
+      ex.inject(ports::kAlterCommand, 0, a, t, t);
+      if (t >= next_field) {
+        std::vector<DetectedRegion> rs;
+        for (const auto& [lo, hi] : regions) {
+          DetectedRegion r;
+          r.bbox_min = lo;
+          r.bbox_max = hi;
+          r.voxels = 8;
+          rs.push_back(r);
+        }
+        ProtectiveField f = dds::to_protective_field({++frame_index, t - 5 * kNsPerMs, t, carved.size(), 0}, rs, carved, unseen);
+        f.regions_found(f.regions_found() + extra_found);
+        ex.inject(ports::kProtectiveField, 0, f, t - 5 * kNsPerMs, t);
+        next_field += frame;
+      }
+    }
+    ex.run_until(t);
+  };
+  const TimeNs lease = robot.supervisor().timing().field_deadline;  // the supervisor's lease on the field
+  run_for(500 * kNsPerMs);
+  ASSERT_EQ(robot.supervisor().state(), SupervisorState::kRunning) << robot.supervisor().cause();
+  // camera 0 stops carving: the fields still come, every frame period, but renew no lease
+  carved.erase(carved.begin());
+  unseen = {c.cameras.front().id};
+  run_for(lease + 2 * dc);
+  ASSERT_EQ(robot.supervisor().state(), SupervisorState::kHolding) << robot.supervisor().cause();
+  EXPECT_NE(robot.supervisor().cause().find("no field carved by the cameras its contract requires"), std::string::npos)
+      << robot.supervisor().cause();
+  EXPECT_GT(robot.typed_report().fields_uncovered, 0);
+  EXPECT_GT(ex.alarm_counts(robot).count(dds::alarm_kind::kFieldCoverage.name), 0u);
+  // it carves again: the robot resumes once every input has been fresh for resume_after
+  carved.insert(carved.begin(), c.cameras.front().id);
+  unseen.clear();
+  run_for(robot.supervisor().timing().resume_after + 300 * kNsPerMs);
+  ASSERT_EQ(robot.supervisor().state(), SupervisorState::kRunning) << robot.supervisor().cause();
+  // camera 0 drops again and what only it sees, beside the tool, comes as a region: a stop at once
+  carved.erase(carved.begin());
+  unseen = {c.cameras.front().id};
+  regions = {{Vec3(tool.x() - 0.05, tool.y() - 0.40, 0.2), Vec3(tool.x() + 0.05, tool.y() - 0.30, 0.7)}};
+  run_for(2 * frame);
+  ASSERT_EQ(robot.supervisor().state(), SupervisorState::kProtectiveStop) << robot.supervisor().cause();
+  EXPECT_NE(robot.supervisor().cause().find("did not carve this field"), std::string::npos) << robot.supervisor().cause();
+  // all cameras again, no region, but the field was cut short: an intrusion, the stop stays
+  carved.insert(carved.begin(), c.cameras.front().id);
+  unseen.clear();
+  regions.clear();
+  extra_found = 1;
+  run_for(s_to_ns(c.robot.protective_clear_s) + 300 * kNsPerMs);
+  EXPECT_EQ(robot.supervisor().state(), SupervisorState::kProtectiveStop) << robot.supervisor().cause();
+  EXPECT_GT(robot.typed_report().fields_truncated, 0);
+  extra_found = 0;
+  run_for(s_to_ns(c.robot.protective_clear_s) + robot.supervisor().timing().resume_after + 300 * kNsPerMs);
+  EXPECT_EQ(robot.supervisor().state(), SupervisorState::kRunning) << robot.supervisor().cause();
 }

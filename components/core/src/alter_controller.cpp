@@ -1,5 +1,6 @@
 #include "manyeyes/alter_controller.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -58,7 +59,11 @@ const char* to_string(AlterStatus s) {
   return "?";
 }
 
-std::uint64_t AlterController::account(std::uint64_t sequence) {
+std::uint64_t AlterController::account(std::uint64_t sequence, std::uint64_t writer) {
+  if (writer != last_writer_) {
+    last_writer_ = writer;
+    last_seq_ = 0;
+  }
   std::uint64_t lost = 0;
   if (last_seq_ != 0 && sequence > last_seq_ + 1) {
     lost = sequence - last_seq_ - 1;
@@ -69,7 +74,7 @@ std::uint64_t AlterController::account(std::uint64_t sequence) {
 }
 
 AlterOutcome AlterController::apply(const AlterStep& step, TimeNs arrival) {
-  const std::uint64_t lost = account(step.sequence);
+  const std::uint64_t lost = account(step.sequence, step.writer);
   AlterOutcome out = move_goal(step, arrival, true);
   out.lost_before = lost;
   return out;
@@ -175,6 +180,24 @@ Joints AlterController::joints_at(TimeNs t) {
   Joints q;
   for (int i = 0; i < 6; ++i) q[i] = from[i] + s * (to[i] - from[i]);
   return q;
+}
+
+double AlterController::tool_speed_max(TimeNs from, TimeNs to) const {
+  const TimeNs first = std::max<TimeNs>(0, (from - start_) / cycle_), last = std::max<TimeNs>(0, (to - start_) / cycle_);
+  double fastest = 0;
+  for (TimeNs k = first; k <= last; ++k) {
+    const Joints a = goal_at(goal_time(k - 1)), b = goal_at(goal_time(k));
+    Vec3 prev = kin_.forward(a).position;
+    for (int i = 1; i <= kSpeedChords; ++i) {
+      const double s = static_cast<double>(i) / kSpeedChords;
+      Joints q;
+      for (int j = 0; j < 6; ++j) q[j] = a[j] + s * (b[j] - a[j]);
+      const Vec3 p = kin_.forward(q).position;
+      fastest = std::max(fastest, (p - prev).norm() * kSpeedChords / ns_to_s(cycle_));
+      prev = p;
+    }
+  }
+  return fastest;
 }
 
 }  // namespace manyeyes

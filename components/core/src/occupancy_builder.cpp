@@ -2,6 +2,7 @@
 
 #include "manyeyes/silhouette.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace manyeyes {
@@ -85,9 +86,22 @@ std::vector<std::size_t> OccupancyBuilder::process(const std::vector<const cv::M
   return mismatched;
 }
 
-void OccupancyBuilder::carve_field(const LinkCylinders* robot, CarveResult& out) {
+const std::vector<std::size_t>& OccupancyBuilder::carve_field(const LinkCylinders* robot, CarveResult& out) {
   if (!field_) throw std::logic_error("OccupancyBuilder::carve_field: the builder has no protective field");
-  field_->carve(used_, robot, out, pool_.get());
+  field_masks_ = used_;  // kept between sets: nothing allocated once warm
+  field_masks_.resize(std::max(field_masks_.size(), models_.size()), nullptr);
+  if (unseen_.size() < models_.size()) unseen_.resize(models_.size());  // before any pointer into it
+  field_unseen_.clear();
+  for (std::size_t s = 0; s < models_.size(); ++s) {
+    if (!field_->has_camera(s) || (s < used_.size() && used_[s])) continue;
+    const auto& k = models_[s].intrinsics();
+    if (unseen_[s].cols != k.width || unseen_[s].rows != k.height)
+      unseen_[s] = cv::Mat(k.height, k.width, CV_8UC1, cv::Scalar(kMaskOccupied));
+    field_masks_[s] = &unseen_[s];
+    field_unseen_.push_back(s);
+  }
+  field_->carve(field_masks_, robot, out, pool_.get());
+  return field_unseen_;
 }
 
 }  // namespace manyeyes

@@ -132,8 +132,11 @@ std::optional<Supervisor::Stale> Supervisor::stale_input(TimeNs now) const {
     return Stale{WatchedInput::kJointState, age(last_joint_), timing_.joint_deadline};
   if (!last_alter_ || age(last_alter_) > timing_.alter_deadline)
     return Stale{WatchedInput::kAlterStream, age(last_alter_), timing_.alter_deadline};
-  if (watch_field_ && (!last_field_ || age(last_field_) > timing_.field_deadline))
-    return Stale{WatchedInput::kField, age(last_field_), timing_.field_deadline};
+  if (watch_field_ && (!last_field_ || age(last_field_) > timing_.field_deadline)) {
+    Stale s{WatchedInput::kField, age(last_field_), timing_.field_deadline};
+    s.uncovered = last_uncovered_field_ && age(last_uncovered_field_) <= timing_.field_deadline;
+    return s;
+  }
   // a committed lunge may run its last stretch, at most max_blind, without the track: the bowl
   // hides the object (the commitment must end within max_blind of the last fresh measurement)
   const bool blind_ok =
@@ -183,8 +186,11 @@ std::optional<Vec3> Supervisor::tick(TimeNs now) {
       if (stale) {
         std::ostringstream s;
         s << to_string(stale->input)
-          << " stale: " << (stale->fresh_check ? "no fresh measurement for " : "no sample for ") << ns_to_ms(stale->age)
-          << " ms (lease " << ns_to_ms(stale->limit) << " ms)";
+          << " stale: "
+          << (stale->uncovered     ? "no field carved by the cameras its contract requires for "
+              : stale->fresh_check ? "no fresh measurement for "
+                                   : "no sample for ")
+          << ns_to_ms(stale->age) << " ms (lease " << ns_to_ms(stale->limit) << " ms)";
         enter(SupervisorState::kHolding, s.str(), now);
       } else if (hold_until_ > now) {
         enter(SupervisorState::kHolding, hold_cause_, now);

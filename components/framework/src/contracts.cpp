@@ -312,13 +312,14 @@ ContractSet ContractSet::read(const std::string& path) {
     }
     for (const auto& [k, v] : c.properties) {
       if (name == "alarm" && (k.rfind(kReactionPrefix, 0) == 0 || k == "manyeyes.clock_tolerance_ms")) continue;
+      if (name == "protective_field" && k == "manyeyes.field_coverage") continue;  // robot_limits.hpp
       if (k != "manyeyes.period_ms" && k != "manyeyes.stamp" && k != "manyeyes.chain" &&
           k != "manyeyes.motion_lag_ms" && k != "manyeyes.ownership")
         throw InputError(
             path, c.writer.profile + " property " + k, v,
             "known properties: manyeyes.period_ms, manyeyes.stamp, manyeyes.chain, "
             "manyeyes.motion_lag_ms, manyeyes.ownership, and on alarm.writer manyeyes.reaction.<alarm kind> and "
-            "manyeyes.clock_tolerance_ms");
+            "manyeyes.clock_tolerance_ms, on protective_field.writer manyeyes.field_coverage");
     }
   }
   set.read_reactions();

@@ -32,6 +32,29 @@ ObjectDetections to_object_detections(const FrameSetResult& set, const std::vect
   return out;
 }
 
+ProtectiveField to_protective_field(const FrameSetResult& set, const std::vector<DetectedRegion>& regions,
+                                    const std::vector<int>& cameras_carved, const std::vector<int>& cameras_unseen) {
+  ProtectiveField out;
+  out.frame_index(set.frame_index);
+  out.capture_ns(static_cast<unsigned long long>(set.capture));
+  out.processed_ns(static_cast<unsigned long long>(set.processed));
+  // camera ids are >= 0 (a topic's instance), and at most kMaxCarveCameras (64) carve
+  for (const int id : cameras_carved) out.cameras_carved().push_back(static_cast<std::uint32_t>(id));
+  for (const int id : cameras_unseen) out.cameras_unseen().push_back(static_cast<std::uint32_t>(id));
+  out.occupied_voxels(static_cast<uint32_t>(set.occupied_voxels));
+  out.regions_found(static_cast<uint32_t>(regions.size()));
+  const std::size_t n = std::min(regions.size(), kDetectionsBound);
+  out.regions().reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    FieldBox b;
+    b.bbox_min_m(to_array(regions[i].bbox_min));
+    b.bbox_max_m(to_array(regions[i].bbox_max));
+    b.voxels(static_cast<uint32_t>(regions[i].voxels));
+    out.regions().push_back(b);
+  }
+  return out;
+}
+
 DetectionSet to_detection_set(const ObjectDetections& d, TimeNs received) {
   DetectionSet set;
   set.capture = static_cast<TimeNs>(d.capture_ns());

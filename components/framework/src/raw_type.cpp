@@ -12,6 +12,7 @@
 #include "JointStatePubSubTypes.h"
 #include "LampCommandPubSubTypes.h"
 #include "ObjectDetectionsPubSubTypes.h"
+#include "ProtectiveFieldPubSubTypes.h"
 #include "OccupancyMapPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
 #include "SupervisorStatusPubSubTypes.h"
@@ -67,7 +68,7 @@ const std::vector<TypeInfo>& all_types() {
       info<AlarmPubSubType>(),        info<AlterCommandPubSubType>(),    info<CameraFramePubSubType>(),
       info<CameraInfoPubSubType>(),   info<JointStatePubSubType>(),      info<ObjectDetectionsPubSubType>(),
       info<OccupancyMapPubSubType>(), info<SimTruthPubSubType>(),        info<TrackedObjectPubSubType>(),
-      info<LampCommandPubSubType>(),  info<SupervisorStatusPubSubType>()};
+      info<LampCommandPubSubType>(),  info<SupervisorStatusPubSubType>(), info<ProtectiveFieldPubSubType>()};
   return types;
 }
 
@@ -107,6 +108,11 @@ bool retime(const std::string& type_name, std::vector<std::uint8_t>& bytes,
     });
   if (type_name == "ObjectDetections")
     return retime_as<ObjectDetectionsPubSubType>(bytes, [&](ObjectDetections& x) {
+      x.capture_ns(m(x.capture_ns()));
+      x.processed_ns(m(x.processed_ns()));
+    });
+  if (type_name == "ProtectiveField")
+    return retime_as<ProtectiveFieldPubSubType>(bytes, [&](ProtectiveField& x) {
       x.capture_ns(m(x.capture_ns()));
       x.processed_ns(m(x.processed_ns()));
     });

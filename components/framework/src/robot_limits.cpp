@@ -1,5 +1,7 @@
 #include "manyeyes/dds/robot_limits.hpp"
 
+#include <cstdlib>
+
 #include <algorithm>
 #include <sstream>
 
@@ -83,6 +85,31 @@ SeparationTiming separation_timing(const ContractSet& contracts, const RobotConf
   t.stop_t_acc = sup.stop_t_acc;
   t.joint_period = contracts.role(ports::kJointState.role).period();
   return t;
+}
+
+FieldCoverage field_coverage(const ContractSet& contracts, const CellConfig& cell) {
+  constexpr const char* kProperty = "manyeyes.field_coverage";
+  const TopicContract& field = contracts.role(ports::kProtectiveField.role);
+  const auto it = field.properties.find(kProperty);
+  const std::size_t configured = cell.cameras.size();
+  const std::string range = "`all`, or a number of cameras from protective_field.min_cameras (" +
+                            std::to_string(cell.field.min_cameras) + ") to the cell's " + std::to_string(configured) +
+                            " (" + cell.source_file + ")";
+  const std::string where = field.writer.profile + " property " + kProperty;
+  if (it == field.properties.end()) throw InputError(contracts.file(), where, "missing", range);
+  FieldCoverage c;
+  c.declared = it->second;
+  if (c.declared == "all") {
+    for (const auto& cam : cell.cameras) c.required.push_back(cam.id);
+    c.min_cameras = configured;
+    return c;
+  }
+  char* end = nullptr;
+  const long n = std::strtol(c.declared.c_str(), &end, 10);
+  if (c.declared.empty() || *end != '\0' || n < cell.field.min_cameras || n > static_cast<long>(configured))
+    throw InputError(contracts.file(), where, c.declared, range);
+  c.min_cameras = static_cast<std::size_t>(n);
+  return c;
 }
 
 nlohmann::json separation_json(const ProtectiveSeparation& p) {

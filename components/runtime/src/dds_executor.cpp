@@ -12,6 +12,7 @@
 #include "LampCommandPubSubTypes.h"
 #include "ObjectDetectionsPubSubTypes.h"
 #include "OccupancyMapPubSubTypes.h"
+#include "ProtectiveFieldPubSubTypes.h"
 #include "SimTruthPubSubTypes.h"
 #include "SupervisorStatusPubSubTypes.h"
 #include "TrackedObjectPubSubTypes.h"
@@ -72,6 +73,7 @@ const TypeBinding& binding_of(const std::string& type, const std::string& topic)
                                                            {"AlterCommand", binding<AlterCommandPubSubType>()},
                                                            {"ObjectDetections", binding<ObjectDetectionsPubSubType>()},
                                                            {"OccupancyMap", binding<OccupancyMapPubSubType>()},
+                                                           {"ProtectiveField", binding<ProtectiveFieldPubSubType>()},
                                                            {"TrackedObject", binding<TrackedObjectPubSubType>()},
                                                            {"Alarm", binding<AlarmPubSubType>()},
                                                            {"SimTruth", binding<SimTruthPubSubType>()},

@@ -33,6 +33,7 @@ struct AlterStep {
   std::uint64_t sequence = 0;
   Vec3 translation = Vec3::Zero();
   double rx = 0, ry = 0, rz = 0;
+  std::uint64_t writer = 0;  // whose count `sequence` is (a gap is counted within one writer's)
 };
 
 enum class AlterStatus { kApplied, kStepTooLarge, kUnreachable, kOutsideEnvelope, kJointSpeed, kTooFast };
@@ -71,12 +72,21 @@ class AlterController {
 
   AlterOutcome apply(const AlterStep& step, TimeNs arrival);
   // Counts the sequence number of an Alter that is not applied (refused before the controller):
-  // returns how many were skipped before it.
-  std::uint64_t account(std::uint64_t sequence);
+  // returns how many were skipped before it. Counts run per writer: the first Alter of a
+  // writer other than the last one's starts a new count (a commander that took over).
+  std::uint64_t account(std::uint64_t sequence, std::uint64_t writer = 0);
   // One step of the supervisor's own stop: moves the goal like an Alter, with no sequence number.
   AlterOutcome apply_stop(const Vec3& translation, TimeNs arrival);
   // Measured joints at t; t must not decrease between calls.
   Joints joints_at(TimeNs t);
+  // The tool's highest speed (m/s) over every trajectory cycle that runs at some time in
+  // [from, to], from the cycles' own states: cycle k moves the joints linearly from the goal
+  // as it stood at goal_time(k - 1) to the goal at goal_time(k), so the arm's speed over the
+  // next Δf is already fixed by the goals sent. Each cycle is taken as kSpeedChords chords of
+  // its tool path. Const, and folds nothing: `from` may be as early as the cycle of the last
+  // joints_at() call.
+  double tool_speed_max(TimeNs from, TimeNs to) const;
+  static constexpr int kSpeedChords = 4;
 
   const Pose& goal() const { return goal_; }
   const Joints& goal_joints() const { return goal_q_; }
@@ -104,6 +114,7 @@ class AlterController {
   Joints goal_q_;
   std::deque<std::pair<TimeNs, Joints>> history_;  // goal changes, oldest first
   Joints initial_;
+  std::uint64_t last_writer_ = 0;
   std::uint64_t last_seq_ = 0, last_goal_seq_ = 0, rejected_ = 0, lost_ = 0;
   TimeNs last_alter_ns_ = 0;
   MotionEnvelope envelope_;

@@ -46,7 +46,13 @@ class OccupancyBuilder {
                                    CarveResult& out);
   // The field's carve of the last process()'s masks (after the detections are out: the field
   // never delays them). Throws std::logic_error without a field.
-  void carve_field(const LinkCylinders* robot, CarveResult& out);
+  //
+  // Unseen is occupied: a camera with a field table whose frame did not carve this set (absent,
+  // no background, the wrong size) votes foreground over its whole image, so a voxel is free
+  // only where a camera that did carve saw background through it, and space that only the
+  // missing cameras could have cleared stays in the field as a region. Returns those cameras'
+  // slots (empty when every camera with a table carved).
+  const std::vector<std::size_t>& carve_field(const LinkCylinders* robot, CarveResult& out);
 
   const OccupancyGrid& grid() const { return grid_; }
   // the last process()'s masks, by slot (nullptr: the camera abstained)
@@ -65,6 +71,9 @@ class OccupancyBuilder {
   std::vector<cv::Mat> masks_;        // reused between frame sets
   std::vector<const cv::Mat*> used_;  // the last set's masks (nullptr: abstained)
   std::vector<std::size_t> todo_;     // the slots a set differences
+  std::vector<cv::Mat> unseen_;       // per slot: all foreground, for a camera that did not carve
+  std::vector<const cv::Mat*> field_masks_;
+  std::vector<std::size_t> field_unseen_;
   std::unique_ptr<WorkerPool> pool_;  // occupancy.threads > 1
 };
 

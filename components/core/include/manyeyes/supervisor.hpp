@@ -98,8 +98,12 @@ class Supervisor {
   void on_joint_state(TimeNs now);
   // A validated track sample: valid (the tracker holds a track), fresh (a measurement was fused).
   void on_track(bool valid, bool fresh, TimeNs now);
-  // A validated protective field sample (its separation is checked by the robot component).
+  // A validated protective field sample whose coverage meets the contract's requirement (its
+  // separation is checked by the robot component): it renews the field's lease.
   void on_field(TimeNs now) { last_field_ = now; }
+  // A validated field that too few cameras carved: it renews nothing, so the robot holds at the
+  // field's lease; the hold's cause says that fields came but were not covered.
+  void on_uncovered_field(TimeNs now) { last_uncovered_field_ = now; }
   // An intrusion, or an alarm whose reaction is a protective stop; seen again while it lasts.
   void protective_stop(const std::string& cause, TimeNs now);
   // An alarm whose reaction is hold: holds until `until` (the episode's lease).
@@ -122,6 +126,7 @@ class Supervisor {
     WatchedInput input;
     TimeNs age = 0, limit = 0;  // limit: the input's lease in the contracts
     bool fresh_check = false;   // the track: a sample came, but no fresh measurement
+    bool uncovered = false;     // the field: fields came, but too few cameras carved them
   };
   std::optional<Stale> stale_input(TimeNs now) const;
   long alters_refused() const { return refused_; }
@@ -140,7 +145,7 @@ class Supervisor {
   bool watch_field_;
   SupervisorState state_ = SupervisorState::kHolding;
   std::string cause_ = "starting: no input seen yet";
-  std::optional<TimeNs> last_alter_, last_joint_, last_track_, last_fresh_track_, last_field_;
+  std::optional<TimeNs> last_alter_, last_joint_, last_track_, last_fresh_track_, last_field_, last_uncovered_field_;
   bool track_valid_ = false;
   std::optional<TimeNs> fresh_since_;  // every input fresh since
   TimeNs protective_last_ = 0, hold_until_ = 0;

@@ -91,6 +91,7 @@ inline constexpr AlarmKind kProtectiveStop{
 inline constexpr AlarmKind kRobotFault{"robot_fault"};  // robot: the robot component failed; stopped until restarted
 inline constexpr AlarmKind kResumed{"supervisor_resumed"};  // robot: back to running after an interruption
 inline constexpr AlarmKind kIntrusion{"intrusion"};         // robot: a foreign body within the separation distance S_p
+inline constexpr AlarmKind kFieldCoverage{"field_coverage"};  // robot: a protective field too few cameras carved
 inline constexpr AlarmKind kTrackLost{"track_lost"};        // tracker: no measurement for the track's lease
 inline constexpr AlarmKind kRegionRejected{"region_rejected"};  // tracker: a region fails the target's size gate
 inline constexpr AlarmKind kPlanRefused{"plan_refused"};        // commander: a plan longer than its bound
@@ -145,6 +146,7 @@ inline constexpr AlarmKind kAll[] = {kClockOffset,
                                      kRobotFault,
                                      kResumed,
                                      kIntrusion,
+                                     kFieldCoverage,
                                      kTrackLost,
                                      kRegionRejected,
                                      kPlanRefused,

@@ -12,6 +12,7 @@
 #include "CameraInfo.h"
 #include "JointState.h"
 #include "ObjectDetections.h"
+#include "ProtectiveField.h"
 #include "TrackedObject.h"
 #include "manyeyes/camera_model.hpp"
 #include "manyeyes/occupancy_grid.hpp"
@@ -35,6 +36,11 @@ struct FrameSetResult {
 };
 ObjectDetections to_object_detections(const FrameSetResult& set, const std::vector<DetectedRegion>& regions,
                                       std::size_t& truncated);
+// ProtectiveField: the field's regions of one frame set (the same bound; the largest are kept,
+// `regions_found` says how many there were), the ids of the cameras that carved it and of
+// those counted unseen (OccupancyBuilder::carve_field).
+ProtectiveField to_protective_field(const FrameSetResult& set, const std::vector<DetectedRegion>& regions,
+                                    const std::vector<int>& cameras_carved, const std::vector<int>& cameras_unseen);
 // The tracker's input: the regions and stamps of a received ObjectDetections.
 DetectionSet to_detection_set(const ObjectDetections& d, TimeNs received);
 

@@ -29,6 +29,19 @@ SupervisorTiming supervisor_timing(const ContractSet& contracts, const RobotConf
 // Δf_max, t_acc and the joint_state period, from the contracts and the robot's config.
 SeparationTiming separation_timing(const ContractSet& contracts, const RobotConfig& robot,
                                    const std::string& cell_file);
+// What a protective field must have been carved from before it renews the robot's lease on it:
+// the protective_field writer's manyeyes.field_coverage, `all` (every camera of the cell
+// config, by id) or a number of cameras from protective_field.min_cameras to the config's
+// count. Throws InputError naming the contract file, the property, its value and that range.
+// Whatever the requirement, space that only a camera which did not carve could have cleared
+// counts as occupied (ProtectiveField.cameras_unseen).
+struct FieldCoverage {
+  std::string declared;         // the property's value
+  std::vector<int> required;    // `all`: these ids must all have carved
+  std::size_t min_cameras = 0;  // at least this many must have carved
+};
+FieldCoverage field_coverage(const ContractSet& contracts, const CellConfig& cell);
+
 // S_p and its terms as the reports write them (docs/run-report.md, safety.intrusion): total_m,
 // s_h_m .. z_r_m, human_speed_m_s, robot_speed_m_s, reaction_ms, stop_ms.
 nlohmann::json separation_json(const ProtectiveSeparation& p);

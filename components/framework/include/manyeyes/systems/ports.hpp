@@ -7,6 +7,7 @@
 #include "LampCommand.h"
 #include "ObjectDetections.h"
 #include "OccupancyMap.h"
+#include "ProtectiveField.h"
 #include "SimTruth.h"
 #include "SupervisorStatus.h"
 #include "TrackedObject.h"
@@ -23,8 +24,8 @@ inline constexpr systems::Port<::JointState> kJointState{"joint_state", "JointSt
 inline constexpr systems::Port<::AlterCommand> kAlterCommand{"alter_command", "AlterCommand", "manyeyes/robot/alter"};
 inline constexpr systems::Port<::ObjectDetections> kObjectDetections{"object_detections", "ObjectDetections",
                                                                      "manyeyes/occupancy/detections"};
-inline constexpr systems::Port<::ObjectDetections> kProtectiveField{"protective_field", "ObjectDetections",
-                                                                    "manyeyes/occupancy/field"};
+inline constexpr systems::Port<::ProtectiveField> kProtectiveField{"protective_field", "ProtectiveField",
+                                                                   "manyeyes/occupancy/field"};
 inline constexpr systems::Port<::OccupancyMap> kOccupancyMap{"occupancy_map", "OccupancyMap", "manyeyes/occupancy/map"};
 inline constexpr systems::Port<::TrackedObject> kTrackedObject{"tracked_object", "TrackedObject",
                                                                "manyeyes/tracker/object"};
