@@ -6,6 +6,7 @@
 #include "manyeyes/dds/conversions.hpp"
 #include "manyeyes/dds/robot_limits.hpp"
 #include "manyeyes/sample_check.hpp"
+#include "manyeyes/supervisor.hpp"
 
 namespace manyeyes {
 
@@ -31,6 +32,15 @@ TrackAcceptance track_acceptance(const dds::ContractSet& contracts, const CellCo
   a.robot_lease = ms_to_ns(contracts.role(ports::kJointState.role).reader.deadline_ms);
   a.alter_budget = ms_to_ns(contracts.role(ports::kAlterCommand.role).reader.latency_budget_ms);
   a.max_blind = s_to_ns(cell.robot.max_blind_s);
+  a.fence_min = cell.robot.fence_min;
+  a.fence_max = cell.robot.fence_max;
+  a.status_lease = ms_to_ns(contracts.role(ports::kSupervisorStatus.role).reader.deadline_ms);
+  a.clock_tolerance = ms_to_ns(contracts.clock_tolerance_ms());
+  if (!(contracts.role(ports::kSupervisorStatus.role).reader.deadline_ms < dds::kInfinite) ||
+      !(contracts.role(ports::kJointState.role).reader.deadline_ms < dds::kInfinite))
+    throw InputError(contracts.file(), contracts.role(ports::kSupervisorStatus.role).reader.profile,
+                     "joint_state or supervisor_status deadline infinite",
+                     "the commander moves the robot only while both are heard within their deadlines: both must be finite");
   if (!(track.reader.lease_ms < dds::kInfinite) || !(track.reader.deadline_ms < dds::kInfinite))
     throw InputError(contracts.file(), track.reader.profile, "lease or deadline infinite",
                      "the commander follows a track only within its lease: both must be finite");
@@ -49,6 +59,8 @@ nlohmann::json CommanderReport::to_json() const {
           {"hold_start_ns", hold_start},
           {"lunges_deferred", lunges_deferred},
           {"tracks_refused", tracks_refused},
+          {"joint_states_refused", joint_states_refused},
+          {"statuses_refused", statuses_refused},
           {"tracks_lost", tracks_lost},
           {"resyncs", resyncs},
           {"plans_refused", plans_refused},
@@ -65,11 +77,10 @@ CommanderSystem::CommanderSystem(const CommanderConfig& config, const LungeTimin
       out_(declare_output(ports::kAlterCommand)) {
   declare_input(ports::kTrackedObject, 0,
                 [this](const TrackedObject& t, const systems::Receipt& r) { on_track(t, r.reception); });
-  declare_input(ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) { on_joint_state(js); });
-  declare_input(ports::kSupervisorStatus, 0, [this](const SupervisorStatus& st, const systems::Receipt& r) {
-    robot_state_ = st.state();
-    robot_state_at_ = r.reception;
-  });
+  declare_input(ports::kJointState, 0,
+                [this](const JointState& js, const systems::Receipt& r) { on_joint_state(js, r.reception); });
+  declare_input(ports::kSupervisorStatus, 0,
+                [this](const SupervisorStatus& st, const systems::Receipt& r) { on_status(st, r.reception); });
   declare_periodic(
       "alter", s_to_ns(timing.dc_s), [this](TimeNs t) { tick(t); },
       systems::EventPriority::kRealtime);  // Δc
@@ -117,8 +128,27 @@ void CommanderSystem::on_track(const TrackedObject& t, TimeNs reception) {
   while (arrived_.size() > 64) arrived_.pop_front();  // a tick takes the newest; never more than a few wait
 }
 
-void CommanderSystem::on_joint_state(const JointState& js) {
-  if (!start_goal_) start_goal_ = dds::to_vec3(js.goal_position_m());
+void CommanderSystem::on_joint_state(const JointState& js, TimeNs reception) {
+  SampleCheck c("JointState");
+  c.stamp("stamp_ns", static_cast<TimeNs>(js.stamp_ns()), reception, accept_.clock_tolerance, accept_.robot_lease)
+      .finite("position_rad", js.position_rad().data(), 6)
+      .finite("tool_position_m", js.tool_position_m().data(), 3)
+      .finite("goal_position_m", js.goal_position_m().data(), 3);
+  for (int i = 0; i < 3; ++i)  // the robot refuses goals outside its fence: one outside is no robot's
+    c.range("goal_position_m[" + std::to_string(i) + "]", js.goal_position_m()[i], accept_.fence_min[i] - 1e-6,
+            accept_.fence_max[i] + 1e-6, " m");
+  c.that(!last_js_ || js.stamp_ns() > last_js_->stamp_ns(), "stamp_ns", [&] {
+    return "stamp_ns = " + std::to_string(js.stamp_ns()) + " repeats or goes back (the last was " +
+           std::to_string(last_js_->stamp_ns()) + ")";
+  });
+  if (!c.ok()) {  // not the robot's goal: the commander neither starts nor replans from it
+    ++joint_states_refused_;
+    raise(dds::alarm_kind::kMalformedSample, ports::kJointState.topic(), 0, 0, "refused: " + c.message());
+    return;
+  }
+  last_js_at_ = reception;
+  // until the plan starts, it starts from the newest goal heard (not the first for good)
+  if (!logic_.started()) start_goal_ = dds::to_vec3(js.goal_position_m());
   if (js.alters_rejected() > robot_rejected_) {
     robot_rejected_ = js.alters_rejected();
     if (logic_.started()) {
@@ -130,6 +160,32 @@ void CommanderSystem::on_joint_state(const JointState& js) {
     }
   }
   last_js_ = js;
+}
+
+void CommanderSystem::on_status(const SupervisorStatus& st, TimeNs reception) {
+  SampleCheck c("SupervisorStatus");
+  c.stamp("stamp_ns", static_cast<TimeNs>(st.stamp_ns()), reception, accept_.clock_tolerance, accept_.status_lease);
+  c.that(st.state() == to_string(SupervisorState::kRunning) || st.state() == to_string(SupervisorState::kHolding) ||
+             st.state() == to_string(SupervisorState::kProtectiveStop) ||
+             st.state() == to_string(SupervisorState::kFault),
+         "state", [&] { return "state = '" + st.state() + "' is none of running, holding, protective_stop, fault"; });
+  if (!c.ok()) {  // an unknown state is not `running`: the lease runs on without it
+    ++statuses_refused_;
+    raise(dds::alarm_kind::kMalformedSample, ports::kSupervisorStatus.topic(), 0, 0, "refused: " + c.message());
+    return;
+  }
+  robot_state_ = st.state();
+  robot_state_at_ = reception;
+}
+
+std::string CommanderSystem::robot_not_ready(TimeNs now) const {
+  if (!last_js_at_ || now - last_js_at_ > accept_.robot_lease)
+    return last_js_at_ ? "no joint state for " + std::to_string(ns_to_ms(now - last_js_at_)) + " ms" : "no joint state yet";
+  if (!robot_state_at_ || now - robot_state_at_ > accept_.status_lease)
+    return robot_state_at_ ? "no supervisor status for " + std::to_string(ns_to_ms(now - robot_state_at_)) + " ms"
+                           : "no supervisor status yet";
+  if (robot_state_ != to_string(SupervisorState::kRunning)) return "the robot's supervisor is " + robot_state_;
+  return {};
 }
 
 bool CommanderSystem::blind_ok(TimeNs now) const {
@@ -153,12 +209,13 @@ void CommanderSystem::lose_track(TimeNs now, const std::string& why) {
 
 void CommanderSystem::tick(TimeNs now) {
   if (!logic_.started()) {
-    if (!start_goal_) return;  // Alters are relative: nothing to send before the robot's goal is known
+    // Alters are relative: nothing to send before the robot's goal is known, and known now
+    if (!start_goal_ || !last_js_at_ || now - last_js_at_ > accept_.robot_lease) return;
     logic_.set_start(*start_goal_);
   }
-  // the robot's supervisor, when one is heard: while it is not running nothing moving is sent,
-  // and the plan starts again from the robot's goal once it runs
-  const bool robot_running = robot_state_.empty() || robot_state_ == "running";
+  // the robot, heard within its leases, and its supervisor running: otherwise nothing moving
+  // is sent, and the plan starts again from the robot's goal once it runs
+  const bool robot_running = robot_not_ready(now).empty();
   if (!robot_running && (following_track_ || !resync_pending_)) {
     if (following_track_) ++robot_holds_;
     logic_.resync(last_js_ ? dds::to_vec3(last_js_->goal_position_m()) : logic_.commanded());
@@ -257,6 +314,8 @@ CommanderReport CommanderSystem::typed_report() const {
   r.impact_sigma_mm = 1e3 * logic_.impact_sigma_m();
   r.commanded = logic_.commanded();
   r.tracks_refused = tracks_refused_;
+  r.joint_states_refused = joint_states_refused_;
+  r.statuses_refused = statuses_refused_;
   r.tracks_lost = tracks_lost_;
   r.resyncs = resyncs_;
   r.plans_refused = logic_.plans_refused();

@@ -18,6 +18,7 @@ struct CommanderReport {
   CommandPhase phase = CommandPhase::kWaiting;
   std::vector<std::pair<TimeNs, CommandPhase>> phase_changes;  // at the Δc tick that changed it (the first 256)
   long tracks_refused = 0, tracks_lost = 0, resyncs = 0, plans_refused = 0, robot_holds = 0;
+  long joint_states_refused = 0, statuses_refused = 0;  // validation's
   TimeNs lunge_start = 0, hold_start = 0;
   double impact_sigma_mm = 0;
   Vec3 commanded = Vec3::Zero();  // where the Alters sent so far put the bowl
@@ -38,13 +39,18 @@ struct TrackAcceptance {
   TimeNs robot_lease = 0;     // joint_state deadline: the robot's goal is known if heard this recently
   TimeNs alter_budget = 0;    // alter_command latency budget: Alters in flight reach the robot within it
   TimeNs max_blind = 0;       // robot.max_blind_s: a lunge whose impact is this close to its last measurement ends blind
+  Vec3 fence_min = Vec3::Zero(), fence_max = Vec3::Zero();  // robot.envelope: a goal outside is no robot's
+  TimeNs status_lease = 0;    // supervisor_status deadline: the robot's supervisor is known if heard this recently
+  TimeNs clock_tolerance = 0; // how far ahead of this clock a robot sample's stamp may be
 };
 TrackAcceptance track_acceptance(const dds::ContractSet& contracts, const CellConfig& cell);
 
 // The robot-command writer: follows, then lunges (eqs. 3.1-3.7), one Alter every Δc.
 //   in:  tracked_object (validated; lost after its lease without a measurement),
-//        joint_state (the robot's goal: to start from, and to replan from after a refusal),
-//        supervisor_status (while the robot's supervisor is not running nothing moving is sent)
+//        joint_state (validated; the robot's goal: to start from, and to replan from after a
+//        refusal; older than robot_lease, nothing moving is sent and the plan restarts from the
+//        goal once it is heard again), supervisor_status (validated; nothing moving is sent
+//        unless the robot's supervisor said `running` within status_lease)
 //   out: alter_command every Δc
 class CommanderSystem final : public systems::System {
  public:
@@ -63,7 +69,10 @@ class CommanderSystem final : public systems::System {
   std::optional<TrackEstimate> pending_track_;
   std::optional<Vec3> start_goal_;
   void on_track(const TrackedObject& t, TimeNs reception);
-  void on_joint_state(const JointState& js);
+  void on_joint_state(const JointState& js, TimeNs reception);
+  void on_status(const SupervisorStatus& st, TimeNs reception);
+  // why nothing moving may be sent at `now` (empty: the robot runs and its goal is known)
+  std::string robot_not_ready(TimeNs now) const;
   void lose_track(TimeNs now, const std::string& why);
   // the committed lunge's last stretch, within max_blind of the last measurement: it ends blind
   bool blind_ok(TimeNs now) const;
@@ -76,8 +85,10 @@ class CommanderSystem final : public systems::System {
   bool resync_pending_ = false;     // replan from the robot's goal once it is known again
   TimeNs halted_at_ = 0;            // the tick that stopped sending moving Alters
   std::string robot_state_;         // the robot's supervisor, as last heard
-  TimeNs robot_state_at_ = 0;
+  TimeNs robot_state_at_ = 0;       // its reception (0: never heard)
   std::optional<JointState> last_js_;
+  TimeNs last_js_at_ = 0;           // its reception
+  long joint_states_refused_ = 0, statuses_refused_ = 0;
   long tracks_refused_ = 0, tracks_lost_ = 0, resyncs_ = 0, robot_holds_ = 0;
   systems::Output<AlterCommand> out_;
   std::uint64_t sequence_ = 0;

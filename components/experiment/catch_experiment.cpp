@@ -334,6 +334,7 @@ TrialTiming nominal_timing(const dds::ContractSet& contracts, const CellConfig& 
   t.supervisor = dds::supervisor_timing(contracts, robot, cell.source_file, true);
   t.supervisor_tracking_period = t.tracking_period;
   t.supervisor_status_period = contracts.role("supervisor_status").period();
+  t.supervisor_status_deadline = ms_to_ns(contracts.role("supervisor_status").reader.deadline_ms);
   t.joint_state_deadline = ms_to_ns(contracts.role("joint_state").writer.deadline_ms);
   t.lags = lags;
   // ours: capture to detections within the occupancy builder's budget (an upper bound: the

@@ -36,6 +36,7 @@ nlohmann::json AssemblerReport::to_json() const {
           {"frame_sets_incomplete", frame_sets_incomplete},
           {"frame_sets_dropped", frame_sets_dropped},
           {"frames_malformed", frames_malformed},
+          {"joint_states_malformed", joint_states_malformed},
           {"frames_copied", frames_copied},
           {"cameras_joined", cameras_joined},
           {"cameras_dropped", cameras_dropped},
@@ -49,7 +50,8 @@ nlohmann::json AssemblerReport::to_json() const {
 
 AssemblerTiming AssemblerTiming::from(const dds::ContractSet& contracts) {
   return {contracts.role(manyeyes::ports::kCameraFrame.role).period(),
-          contracts.role(manyeyes::ports::kJointState.role).writer.deadline_ms};
+          contracts.role(manyeyes::ports::kJointState.role).writer.deadline_ms,
+          ms_to_ns(contracts.clock_tolerance_ms())};
 }
 
 CarverTiming CarverTiming::from(const dds::ContractSet& contracts) {
@@ -62,6 +64,7 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
       max_cameras_(cell.occupancy.max_cameras),
       min_cameras_(cell.occupancy.min_cameras),
       frame_period_(timing.frame_period),
+      clock_tolerance_(timing.clock_tolerance),
       joint_state_deadline_ms_(timing.joint_state_deadline_ms),
       out_(declare_output(ports::kFrameSet)) {
   report_.max_cameras = max_cameras_;
@@ -73,10 +76,8 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
   declare_input_family(
       manyeyes::ports::kCameraFrame, known, [this](int id) { return admit(id); },
       [this](int id, const PlainCameraFrame& f, const systems::Receipt& r) { on_frame(id, f, r); });
-  declare_input(manyeyes::ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) {
-    joints_.push_back(js);
-    while (joints_.size() > 32) joints_.pop_front();
-  });
+  declare_input(manyeyes::ports::kJointState, 0,
+                [this](const JointState& js, const systems::Receipt& r) { on_joint_state(js, r.reception); });
   declare_input(ports::kCameraReady, 0, [this](const CameraReady& r, const systems::Receipt&) {
     Camera& c = camera(r.camera_id);
     if (c.slot && *c.slot != r.slot) slot_camera_[*c.slot] = -1;
@@ -90,6 +91,26 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
                  dds::alarm_kind::kCameraDropped, dds::alarm_kind::kFrameSetDropped, dds::alarm_kind::kRobotPoseUnknown,
                  dds::alarm_kind::kCameraRefused, dds::alarm_kind::kDuplicateCamera})
     declare_alarm(k);
+}
+
+void FrameSetAssembler::on_joint_state(const JointState& js, TimeNs reception) {
+  // the arm is masked out of the map and the field at the joints of the state nearest each
+  // capture: one not finite, ahead of the clock or out of order would mask the wrong place
+  SampleCheck c("JointState");
+  c.stamp("stamp_ns", static_cast<TimeNs>(js.stamp_ns()), reception, clock_tolerance_,
+          kLivePeriods * frame_period_ + ms_to_ns(joint_state_deadline_ms_))
+      .finite("position_rad", js.position_rad().data(), 6);
+  c.that(joints_.empty() || js.stamp_ns() > joints_.back().stamp_ns(), "stamp_ns", [&] {
+    return "stamp_ns = " + std::to_string(js.stamp_ns()) + " repeats or goes back (the last was " +
+           std::to_string(joints_.back().stamp_ns()) + ")";
+  });
+  if (!c.ok()) {
+    ++report_.joint_states_malformed;
+    raise(dds::alarm_kind::kMalformedSample, manyeyes::ports::kJointState.topic(), 0, 0, "refused: " + c.message());
+    return;
+  }
+  joints_.push_back(js);
+  while (joints_.size() > 32) joints_.pop_front();
 }
 
 FrameSetAssembler::Camera& FrameSetAssembler::camera(int camera_id, bool configured) {
@@ -137,11 +158,40 @@ void FrameSetAssembler::on_frame(int camera_id, const PlainCameraFrame& f, const
     ++report_.frames_malformed;
     return;
   }
+  // the stamps a set is made by: a capture ahead of the clock would keep the camera live for
+  // ever, one older than the live window belongs to no set still open, and a camera's frames
+  // come in order, each with the capture of the set its index names
+  {
+    const TimeNs capture = static_cast<TimeNs>(f.capture_ns());
+    SampleCheck sc("CameraFrame");
+    sc.stamp("capture_ns", capture, r.reception, clock_tolerance_, kLivePeriods * frame_period_);
+    if (c.owner == 0 || r.writer == c.owner) {  // a second writer's order is its own: refused below
+      sc.that(c.last_frame == 0 || f.frame_index() > c.last_index, "frame_index", [&] {
+        return "frame_index = " + std::to_string(f.frame_index()) + " repeats or goes back (the last was " +
+               std::to_string(c.last_index) + ")";
+      });
+      sc.that(capture > c.last_frame, "capture_ns", [&] {
+        return "capture_ns = " + std::to_string(capture) + " repeats or goes back (the last was " +
+               std::to_string(c.last_frame) + ")";
+      });
+    }
+    const auto open = pending_.find(f.frame_index());
+    if (open != pending_.end() && open->second.count > 0)
+      sc.that(std::abs(open->second.capture - capture) <= frame_period_ / 2, "capture_ns", [&] {
+        return "capture_ns = " + std::to_string(capture) + " is " + std::to_string(ns_to_ms(capture - open->second.capture)) +
+               " ms from the capture of frame set " + std::to_string(f.frame_index()) + " (at most half a frame period)";
+      });
+    if (!sc.ok()) {
+      raise(dds::alarm_kind::kMalformedSample, topic, 0, 0, "refused: " + sc.message());
+      ++report_.frames_malformed;
+      return;
+    }
+  }
   // one owner per camera id: a second writer while the owner still delivers is another camera
   // publishing under this id (refused, both named); after three silent periods it took over
   if (c.owner == 0) c.owner = r.writer;
   if (r.writer != c.owner) {
-    if (r.reception - c.owner_last <= 3 * frame_period_) {
+    if (r.reception - c.owner_last <= kLivePeriods * frame_period_) {
       ++rc.frames_refused_duplicate;
       if (c.duplicates_alarmed.insert(r.writer).second)
         raise(dds::alarm_kind::kDuplicateCamera, topic, static_cast<double>(c.duplicates_alarmed.size()) + 1, 1,
@@ -156,7 +206,8 @@ void FrameSetAssembler::on_frame(int camera_id, const PlainCameraFrame& f, const
   if (rc.first_frame == 0) rc.first_frame = r.reception;
   // delivering, calibrated or not: a camera is live from the moment its table is ready if it
   // has been delivering all along, and a set then waits for its frame
-  c.last_frame = std::max(c.last_frame, static_cast<TimeNs>(f.capture_ns()));
+  c.last_frame = static_cast<TimeNs>(f.capture_ns());
+  c.last_index = f.frame_index();
   if (!c.calibrated) {
     if (rc.frames_uncalibrated++ == 0)
       raise(dds::alarm_kind::kCameraUncalibrated, topic, 0, 0,
@@ -184,12 +235,12 @@ void FrameSetAssembler::release_ready(std::uint64_t newest) {
   int live = 0;
   const TimeNs now_capture = pending_.rbegin()->second.capture;
   for (auto& [id, c] : cameras_) {
-    const bool now_live = c.calibrated && c.last_frame >= now_capture - 3 * frame_period_;
+    const bool now_live = c.calibrated && c.last_frame >= now_capture - kLivePeriods * frame_period_;
     if (now_live && !c.live) ++report_.cameras_joined;
     if (!now_live && c.live) {
       ++report_.cameras_dropped;
       raise(dds::alarm_kind::kCameraDropped, manyeyes::ports::kCameraFrame.topic(id),
-            ns_to_ms(now_capture - c.last_frame), ns_to_ms(3 * frame_period_),
+            ns_to_ms(now_capture - c.last_frame), ns_to_ms(kLivePeriods * frame_period_),
             "camera " + std::to_string(id) + " delivered nothing for three frame periods: fusion goes on without it");
     }
     c.live = now_live;

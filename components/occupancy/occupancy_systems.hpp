@@ -99,7 +99,9 @@ struct AssemblerReport {
     double join_ms() const { return first_fused ? ns_to_ms(first_fused - first_frame) : -1.0; }
   };
   std::vector<Camera> cameras;  // the config's, then the others in the order they came
-  long frame_sets_released = 0, frame_sets_incomplete = 0, frame_sets_dropped = 0, frames_malformed = 0;
+  long frame_sets_released = 0, frame_sets_incomplete = 0, frame_sets_dropped = 0;
+  long frames_malformed = 0;  // a wrong id or size; stamps stale, ahead of the clock, going back or off their set
+  long joint_states_malformed = 0;
   long frames_copied = 0;  // into a set: the assembler's one copy of each frame it fuses
   long cameras_joined = 0, cameras_dropped = 0, robot_pose_unknown = 0, cameras_refused = 0;
   int max_cameras = 0;
@@ -112,6 +114,7 @@ struct AssemblerReport {
 struct AssemblerTiming {
   TimeNs frame_period = 0;
   double joint_state_deadline_ms = 0;
+  TimeNs clock_tolerance = 0;  // how far ahead of this clock a frame's or joint state's stamp may be
   static AssemblerTiming from(const dds::ContractSet& contracts);
 };
 
@@ -126,7 +129,8 @@ class FrameSetAssembler final : public systems::System {
     int id = 0;
     std::optional<std::size_t> slot;  // from the carver's camera_ready
     bool calibrated = false;          // the carver has its table
-    TimeNs last_frame = 0;
+    TimeNs last_frame = 0;            // the latest valid frame's capture
+    std::uint64_t last_index = 0;     // and its frame_index (with last_frame 0: none yet)
     bool live = false;
     std::uint64_t owner = 0;  // the writer whose frames are taken
     TimeNs owner_last = 0;    // its latest frame's reception
@@ -141,6 +145,10 @@ class FrameSetAssembler final : public systems::System {
   bool admit(int camera_id);
   Camera& camera(int camera_id, bool configured = false);  // its state, made on first use
   void on_frame(int camera_id, const PlainCameraFrame& f, const systems::Receipt& r);
+  void on_joint_state(const JointState& js, TimeNs reception);
+  // A frame a set is made of lives this many frame periods: a camera that delivered nothing
+  // valid for them is dropped, and an older capture is stale.
+  static constexpr int kLivePeriods = 3;
   void release_ready(std::uint64_t newest);
   void release(std::uint64_t index, Pending& set, bool complete);
   std::map<int, Camera> cameras_;  // by camera id: admitted
@@ -150,6 +158,7 @@ class FrameSetAssembler final : public systems::System {
   std::deque<JointState> joints_;  // the latest, for the arm at each capture
   int min_cameras_;
   TimeNs frame_period_;
+  TimeNs clock_tolerance_;
   double joint_state_deadline_ms_;  // a joint state further from a capture cannot mask the arm
   systems::Output<AssembledFrameSet> out_;
   AssemblerReport report_;

@@ -293,6 +293,52 @@ TEST(FrameSetAssembler, WithoutAJointStateNearTheCaptureTheSetIsDropped) {
   EXPECT_EQ(r.assembler.typed_report().frames_malformed, 1);
 }
 
+// A frame's stamps are validated before they count: a capture far ahead of the clock (which
+// kept its camera "live" for ever), one older than the live window, a frame_index that repeats
+// or goes back, and a capture that is not its set's are refused and alarmed, and the camera
+// that sends only such frames leaves the fusion after the live window like a silent one. A
+// joint state that is not finite or goes back is refused: the arm is masked by it.
+TEST(FrameSetAssembler, FramesWithStaleFutureOrInconsistentStampsAndBadJointStatesAreRefused) {
+  AssemblerRig r;
+  for (std::size_t s = 0; s < 6; ++s) r.ready(s, kStart);
+  for (int k = 0; k < 60; ++k)
+    r.ex.inject(ports::kJointState, 0, joint_state(kStart + k * 16 * kNsPerMs), 0, kStart + k * 16 * kNsPerMs);
+  r.warm_up();
+  const long malformed = r.assembler.typed_report().frames_malformed;
+  // camera 5: a frame stamped an hour ahead, then one of another set's capture, then a repeat
+  auto send5 = [&](std::uint64_t index, TimeNs capture, TimeNs at) {
+    r.ex.inject(ports::kCameraFrame, 5, frame(5, index, capture), capture, at);
+  };
+  r.frames(3, {0, 1, 2, 3, 4});
+  send5(3, r.capture(3) + 3600 * kNsPerSec, r.capture(3) + kNsPerMs);
+  r.frames(4, {0, 1, 2, 3, 4});
+  send5(4, r.capture(4) + 6 * r.period / 10, r.capture(4) + r.period);  // not set 4's capture
+  r.frames(5, {0, 1, 2, 3, 4});
+  send5(2, r.capture(2), r.capture(5) + kNsPerMs);  // an old frame: stale, and its index goes back
+  for (std::uint64_t i = 6; i < 12; ++i) r.frames(i, {0, 1, 2, 3, 4});
+  r.ex.run_until(r.capture(12));
+  const auto rep = r.assembler.typed_report();
+  EXPECT_EQ(rep.frames_malformed - malformed, 3);
+  EXPECT_EQ(rep.cameras_dropped, 1) << "camera 5 sent only refused frames: it must leave the fusion";
+  ASSERT_FALSE(r.released.empty());
+  EXPECT_EQ(r.released.back().index, 11u);
+  EXPECT_TRUE(r.released.back().complete) << "the sets still waited for camera 5";
+  std::vector<std::string> why;
+  for (const auto& a : r.ex.alarm_log())
+    if (a.kind == dds::alarm_kind::kMalformedSample.name) why.push_back(a.detail);
+  ASSERT_EQ(why.size(), 3u);
+  EXPECT_NE(why[0].find("in the future"), std::string::npos) << why[0];
+  EXPECT_NE(why[1].find("from the capture of frame set 4"), std::string::npos) << why[1];
+  EXPECT_NE(why[2].find("old"), std::string::npos) << why[2];
+  // joint states: not finite, and one that goes back
+  JointState nan = joint_state(r.capture(12) + kNsPerMs, Joints{std::nan("")});
+  r.ex.inject(ports::kJointState, 0, nan, r.capture(12) + kNsPerMs, r.capture(12) + kNsPerMs);
+  JointState back = joint_state(kStart + 16 * kNsPerMs);
+  r.ex.inject(ports::kJointState, 0, back, r.capture(12) + 2 * kNsPerMs, r.capture(12) + 2 * kNsPerMs);
+  r.ex.run_until(r.capture(13));
+  EXPECT_EQ(r.assembler.typed_report().joint_states_malformed, 2);
+}
+
 // A camera no config lists joins the fusion once the carver has its table, up to
 // occupancy.max_cameras; one beyond it is refused and alarmed, and its frames are never fused.
 TEST(FrameSetAssembler, ACameraNoConfigListsJoinsOnceReadyAndOneBeyondTheMaximumIsRefused) {
@@ -490,6 +536,24 @@ TEST(TrackerSystem, EstimatesEveryDeltaQAsItsLogicDrivenByHand) {
 
 // ---- the commander -----------------------------------------------------------------------------
 
+// The robot as the commander hears it: a joint state with `goal` every joint_state period and
+// its supervisor's status (`state`) every supervisor_status period, over [from, to).
+void feed_robot(DiscreteEventExecutor& ex, TimeNs from, TimeNs to, const Vec3& goal,
+                const std::string& state = "running") {
+  const TimeNs joint = contracts().role("joint_state").period(), status = contracts().role("supervisor_status").period();
+  for (TimeNs t = from; t < to; t += joint) {
+    JointState js = joint_state(t);
+    js.goal_position_m(dds::to_array(goal));
+    ex.inject(ports::kJointState, 0, js, t, t + 1);
+  }
+  for (TimeNs t = from; t < to; t += status) {
+    SupervisorStatus st;
+    st.stamp_ns(static_cast<unsigned long long>(t));
+    st.state(state);
+    ex.inject(ports::kSupervisorStatus, 0, st, t, t + 1);
+  }
+}
+
 TEST(CommanderSystem, SendsNothingBeforeTheGoalThenOneAlterEveryDeltaCInSequence) {
   const CellConfig c = cell();
   CommanderSystem commander(c.commander, lunge_timing(contracts(), c), c.table_height_m,
@@ -502,9 +566,7 @@ TEST(CommanderSystem, SendsNothingBeforeTheGoalThenOneAlterEveryDeltaCInSequence
   const TimeNs dc = contracts().role("alter_command").period();  // Δc
   ex.run_until(kStart + 10 * dc);
   EXPECT_TRUE(alters.empty()) << "Alters are relative: none before the robot's goal is known";
-  JointState js = joint_state(kStart + 10 * dc);
-  js.goal_position_m({0.8, -0.2, 0.5});
-  ex.inject(ports::kJointState, 0, js, kStart + 10 * dc, kStart + 10 * dc + 1);
+  feed_robot(ex, kStart + 10 * dc, kStart + 1012 * dc, Vec3(0.8, -0.2, 0.5));
   // a resting object: the commander moves over it, at most d per axis and Alter
   TrackEstimate e;
   e.valid = true;
@@ -542,9 +604,7 @@ TEST(CommanderSystem, AnObjectFasterThanDOverDeltaCIsAlarmedNotChased) {
   DiscreteEventExecutor ex(kStart);
   ex.add(commander);
   const TimeNs dc = contracts().role("alter_command").period();
-  JointState js = joint_state(kStart);
-  js.goal_position_m({0.8, -0.2, 0.5});
-  ex.inject(ports::kJointState, 0, js, kStart, kStart + 1);
+  feed_robot(ex, kStart, kStart + 6 * dc, Vec3(0.8, -0.2, 0.5));
   TrackEstimate e;
   e.valid = true;
   e.fresh = true;
@@ -557,6 +617,130 @@ TEST(CommanderSystem, AnObjectFasterThanDOverDeltaCIsAlarmedNotChased) {
   ex.run_until(kStart + 5 * dc);
   EXPECT_EQ(ex.alarm_counts(commander).at(dds::alarm_kind::kInterceptConstraint.name), 1);
   EXPECT_EQ(commander.typed_report().constraint_violations, 1);
+}
+
+// Every robot input the commander acts on has a lease and a validation: a joint state that is
+// not finite, is outside the fence or is stale does not start the plan; the plan starts from
+// the newest valid goal, not the first heard; nothing moving is sent while the robot's
+// supervisor is unheard (before, an unheard supervisor counted as running), not running, or
+// its status or the joint state is older than its lease, and the commander replans from the
+// goal once the robot is heard again.
+TEST(CommanderSystem, MovesOnlyWhileTheRobotsJointStateAndRunningSupervisorAreFreshAndValid) {
+  const CellConfig c = cell();
+  const TrackAcceptance acc = track_acceptance(contracts(), c);
+  CommanderSystem commander(c.commander, lunge_timing(contracts(), c), c.table_height_m, acc);
+  DiscreteEventExecutor ex(kStart);
+  ex.add(commander);
+  std::vector<AlterCommand> alters;
+  ex.tap(ports::kAlterCommand.topic(),
+         [&](const void* m, TimeNs) { alters.push_back(*static_cast<const AlterCommand*>(m)); });
+  const TimeNs dc = contracts().role("alter_command").period();
+  // a resting object away from the tool: the commander moves towards it whenever it may
+  TimeNs next_track = kStart + dc;
+  auto tracks_until = [&](TimeNs to) {
+    TrackEstimate e;
+    e.valid = e.fresh = true;
+    e.state << 0.85, -0.25, 0.04, 0, 0, 0;
+    e.extent = Vec3(0.07, 0.07, 0.08);
+    e.covariance = Mat6::Identity() * 1e-8;
+    for (; next_track < to; next_track += 10 * dc) {
+      e.stamp = e.capture = e.received = next_track;
+      ex.inject(ports::kTrackedObject, 0, dds::to_tracked_object(1, next_track, e), next_track, next_track + 1);
+    }
+  };
+  auto moving_since = [&](std::size_t from) {
+    long n = 0;
+    for (std::size_t i = from; i < alters.size(); ++i)
+      n += Vec3(alters[i].dx_m(), alters[i].dy_m(), alters[i].dz_m()).norm() > 0;
+    return n;
+  };
+  TimeNs t = kStart;
+  // hostile and stale joint states: refused, and nothing is sent
+  JointState bad = joint_state(kStart + 2);
+  bad.goal_position_m({std::nan(""), 0, 0.5});
+  ex.inject(ports::kJointState, 0, bad, kStart + 2, kStart + 3);
+  JointState outside = joint_state(kStart + 4);
+  outside.goal_position_m({c.robot.fence_max.x() + 0.5, 0, 0.5});
+  ex.inject(ports::kJointState, 0, outside, kStart + 4, kStart + 5);
+  JointState old = joint_state(kStart + 6 - acc.robot_lease - kNsPerMs);
+  old.goal_position_m({0.8, -0.2, 0.5});
+  ex.inject(ports::kJointState, 0, old, static_cast<TimeNs>(old.stamp_ns()), kStart + 7);
+  t += 20 * dc;
+  tracks_until(t);
+  ex.run_until(t);
+  EXPECT_TRUE(alters.empty()) << "the commander started from a joint state it refused";
+  EXPECT_EQ(commander.typed_report().joint_states_refused, 3);
+  // valid joint states, but no supervisor heard: zero Alters only (they keep the robot's lease
+  // on the stream fresh); the plan starts from the newest valid goal
+  const TimeNs joint = contracts().role("joint_state").period();
+  const Vec3 first(0.8, -0.2, 0.5), goal(0.8, -0.1, 0.5);
+  auto joint_states = [&](TimeNs from, TimeNs to, const Vec3& g) {
+    for (TimeNs j = from; j < to; j += joint) {
+      JointState js = joint_state(j);
+      js.goal_position_m(dds::to_array(j == from ? first : g));
+      ex.inject(ports::kJointState, 0, js, j, j + 1);
+    }
+  };
+  joint_states(t, t + 300 * kNsPerMs, goal);
+  t += 300 * kNsPerMs;
+  tracks_until(t);
+  ex.run_until(t);
+  ASSERT_FALSE(alters.empty()) << "no Alters with the robot's goal known";
+  std::size_t mark = 0;
+  EXPECT_EQ(moving_since(mark), 0) << "it moved with the robot's supervisor never heard";
+  // the supervisor runs: the commander follows, from the newest goal
+  mark = alters.size();
+  feed_robot(ex, t, t + 300 * kNsPerMs, goal, "running");
+  t += 300 * kNsPerMs;
+  tracks_until(t);
+  ex.run_until(t);
+  EXPECT_GT(moving_since(mark), 0) << "running and fresh: it follows";
+  Vec3 sum = Vec3::Zero();
+  for (const auto& a : alters) sum += Vec3(a.dx_m(), a.dy_m(), a.dz_m());
+  EXPECT_LT((goal + sum - commander.typed_report().commanded).norm(), 1e-9) << "the plan did not start from the newest goal";
+  // the supervisor stops being heard: after its lease nothing moving
+  for (TimeNs j = t; j < t + 600 * kNsPerMs; j += contracts().role("joint_state").period()) {
+    JointState js = joint_state(j);
+    js.goal_position_m(dds::to_array(commander.typed_report().commanded));
+    ex.inject(ports::kJointState, 0, js, j, j + 1);
+  }
+  t += acc.status_lease + 2 * dc;
+  tracks_until(t);
+  ex.run_until(t);
+  mark = alters.size();
+  t += 300 * kNsPerMs;
+  tracks_until(t);
+  ex.run_until(t);
+  EXPECT_EQ(moving_since(mark), 0) << "it moved with the supervisor unheard for its lease";
+  // heard again, but holding: still nothing moving
+  const Vec3 at = commander.typed_report().commanded;
+  feed_robot(ex, t, t + 300 * kNsPerMs, at, "holding");
+  t += 300 * kNsPerMs;
+  tracks_until(t);
+  ex.run_until(t);
+  EXPECT_EQ(moving_since(mark), 0) << "it moved while the supervisor held";
+  // running again, but the joint state stops: moving until the joint state's lease, then not
+  for (TimeNs j = t; j < t + 800 * kNsPerMs; j += contracts().role("supervisor_status").period()) {
+    SupervisorStatus st;
+    st.stamp_ns(static_cast<unsigned long long>(j));
+    st.state("running");
+    ex.inject(ports::kSupervisorStatus, 0, st, j, j + 1);
+  }
+  t += acc.robot_lease + 2 * dc;
+  tracks_until(t);
+  ex.run_until(t);
+  mark = alters.size();
+  t += 300 * kNsPerMs;
+  tracks_until(t);
+  ex.run_until(t);
+  EXPECT_EQ(moving_since(mark), 0) << "it moved with the robot's joint state older than its lease";
+  // a status of no state the supervisor has is refused
+  SupervisorStatus odd;
+  odd.stamp_ns(static_cast<unsigned long long>(t));
+  odd.state("runing");
+  ex.inject(ports::kSupervisorStatus, 0, odd, t, t + 1);
+  ex.run_until(t + dc);
+  EXPECT_EQ(commander.typed_report().statuses_refused, 1);
 }
 
 // ---- the controller ----------------------------------------------------------------------------
@@ -637,9 +821,7 @@ struct CommanderRig {
     ex.add(*commander);
     ex.tap(ports::kAlterCommand.topic(),
            [&](const void* m, TimeNs) { alters.push_back(*static_cast<const AlterCommand*>(m)); });
-    JointState js = joint_state(kStart);
-    js.goal_position_m({0.85, -0.25, 0.40});
-    ex.inject(ports::kJointState, 0, js, kStart, kStart + 1);
+    feed_robot(ex, kStart, kStart + 20 * kNsPerSec, Vec3(0.85, -0.25, 0.40));  // longer than any test here
   }
   // an estimate at t of the object on the belt at 90 mm/s along +y
   TrackedObject track(TimeNs t, bool fresh) const {

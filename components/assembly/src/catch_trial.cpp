@@ -217,6 +217,10 @@ TrackAcceptance trial_acceptance(const CellConfig& cell, const TrialTiming& tm) 
   a.robot_lease = tm.joint_state_deadline;
   a.alter_budget = tm.control_period;
   a.max_blind = s_to_ns(cell.robot.max_blind_s);
+  a.fence_min = cell.robot.fence_min;
+  a.fence_max = cell.robot.fence_max;
+  a.status_lease = tm.supervisor_status_deadline;
+  a.clock_tolerance = tm.control_period;              // one clock: any stamp is at or before now
   return a;
 }
 
@@ -247,7 +251,7 @@ class TrialCell {
         cameras_(cell_, spec.timing.frame_period, trial_cameras(catch_cell, n_cameras_, spec.seed)),
         robot_(cell_, trial_controller(cell_, spec.timing), trial_supervisor(cell_, spec.timing), true, kStart,
                spec.seed, {}, spec.timing.supervisor_status_period),
-        assembler_(cell_, {spec.timing.frame_period, ns_to_ms(spec.timing.joint_state_deadline)}),
+        assembler_(cell_, {spec.timing.frame_period, ns_to_ms(spec.timing.joint_state_deadline), 0}),  // one clock
         carver_(cell_, {dds::kInfinite, s_to_ns(3600)}, catch_cell.collage_dir()),  // no budget, no map
         tracker_(scenario.tracker, cell_.table_height_m, trial_tracker(spec.timing)),
         commander_(scenario.commander, trial_lunge(cell_, spec.timing), cell_.table_height_m,

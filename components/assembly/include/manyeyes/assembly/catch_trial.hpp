@@ -54,6 +54,7 @@ struct TrialTiming {
   SupervisorTiming supervisor;
   TimeNs supervisor_tracking_period = 0;  // the Δq `supervisor` was read at
   TimeNs supervisor_status_period = 0;    // supervisor_status period
+  TimeNs supervisor_status_deadline = 0;  // supervisor_status deadline (the commander's lease on it)
 };
 
 // What every run of an experiment shares: the simulator's cameras (truth, for rendering) and
