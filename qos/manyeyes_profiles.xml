@@ -402,6 +402,8 @@
           <property><name>manyeyes.reaction.protective_stop</name><value>protective_stop</value></property>
           <!-- the robot's own: it takes an uncovered field as no field (a hold at the field's lease) -->
           <property><name>manyeyes.reaction.field_coverage</name><value>hold</value></property>
+          <!-- a step of the synchronised clock: stamps of before and after it do not compare -->
+          <property><name>manyeyes.reaction.clock_step</name><value>hold</value></property>
           <property><name>manyeyes.reaction.robot_fault</name><value>protective_stop</value></property>
           <property><name>manyeyes.reaction.supervisor_resumed</name><value>log</value></property>
           <property><name>manyeyes.reaction.intrusion</name><value>protective_stop</value></property>

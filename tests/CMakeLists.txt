@@ -71,7 +71,8 @@ target_link_libraries(manyeyes_fuzz_tests PRIVATE manyeyes::occupancy manyeyes::
 target_compile_definitions(manyeyes_fuzz_tests PRIVATE ${MANYEYES_TEST_DEFS})
 gtest_discover_tests(manyeyes_fuzz_tests PROPERTIES LABELS fuzz DISCOVERY_TIMEOUT 60)
 
-add_executable(manyeyes_dds_tests dds/test_node_alarms.cpp dds/test_security.cpp dds/test_latest_delivery.cpp)
+add_executable(manyeyes_dds_tests dds/test_node_alarms.cpp dds/test_security.cpp dds/test_latest_delivery.cpp
+               dds/test_clock_step.cpp)
 target_link_libraries(manyeyes_dds_tests PRIVATE manyeyes::components GTest::gtest_main manyeyes_warnings)
 target_compile_definitions(manyeyes_dds_tests PRIVATE ${MANYEYES_TEST_DEFS})
 add_dependencies(manyeyes_dds_tests manyeyes)  # `manyeyes security init` makes the test CA

@@ -178,6 +178,26 @@ void CommanderSystem::on_status(const SupervisorStatus& st, TimeNs reception) {
   robot_state_at_ = reception;
 }
 
+void CommanderSystem::on_clock_step(TimeNs step, TimeNs) {
+  auto shift = [step](TimeNs& t) {
+    if (t) t += step;
+  };
+  auto shift_estimate = [&](TrackEstimate& e) {
+    shift(e.stamp);
+    shift(e.capture);
+    shift(e.received);
+  };
+  for (TimeNs* t : {&last_fresh_, &basis_, &committed_until_, &halted_at_, &robot_state_at_, &last_js_at_, &hold_start_})
+    shift(*t);
+  for (auto& [at, e] : arrived_) {
+    shift(at);
+    shift_estimate(e);
+  }
+  if (pending_track_) shift_estimate(*pending_track_);
+  if (last_js_) last_js_->stamp_ns(static_cast<unsigned long long>(static_cast<TimeNs>(last_js_->stamp_ns()) + step));
+  logic_.shift_time(step);
+}
+
 std::string CommanderSystem::robot_not_ready(TimeNs now) const {
   if (!last_js_at_ || now - last_js_at_ > accept_.robot_lease)
     return last_js_at_ ? "no joint state for " + std::to_string(ns_to_ms(now - last_js_at_)) + " ms" : "no joint state yet";

@@ -61,6 +61,8 @@ class CommanderSystem final : public systems::System {
   CommanderReport typed_report() const;
   nlohmann::json report() const override { return typed_report().to_json(); }
   const CommanderLogic& logic() const { return logic_; }
+  // Its times (the track's, the robot's, the plan's) move with the step.
+  void on_clock_step(TimeNs step, TimeNs now) override;
 
  private:
   void tick(TimeNs now);  // Δc

@@ -93,6 +93,15 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
     declare_alarm(k);
 }
 
+void FrameSetAssembler::on_clock_step(TimeNs step, TimeNs) {
+  for (auto& [id, c] : cameras_) {
+    if (c.last_frame) c.last_frame += step;
+    if (c.owner_last) c.owner_last += step;
+  }
+  for (auto& [index, set] : pending_) set.capture += step;
+  for (auto& js : joints_) js.stamp_ns(static_cast<unsigned long long>(static_cast<TimeNs>(js.stamp_ns()) + step));
+}
+
 void FrameSetAssembler::on_joint_state(const JointState& js, TimeNs reception) {
   // the arm is masked out of the map and the field at the joints of the state nearest each
   // capture: one not finite, ahead of the clock or out of order would mask the wrong place

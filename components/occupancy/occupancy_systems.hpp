@@ -123,6 +123,8 @@ class FrameSetAssembler final : public systems::System {
   FrameSetAssembler(const CellConfig& cell, const AssemblerTiming& timing);
   AssemblerReport typed_report() const { return report_; }
   nlohmann::json report() const override { return report_.to_json(); }
+  // The cameras' last captures, the open sets' and the joint states' stamps move with the step.
+  void on_clock_step(TimeNs step, TimeNs now) override;
 
  private:
   struct Camera {

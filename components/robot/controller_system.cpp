@@ -373,6 +373,21 @@ void ControllerSystem::enter_safe_state(const std::string& why, TimeNs now) noex
   }
 }
 
+void ControllerSystem::on_clock_step(TimeNs step, TimeNs now) {
+  controller_.shift_time(step);
+  supervisor_.shift_time(step);
+  if (last_field_capture_) last_field_capture_ += step;
+  if (stop_started_) stop_started_ += step;
+  const auto it = reactions_.find(dds::alarm_kind::kClockStep.name);
+  const dds::Reaction r = it == reactions_.end() ? dds::Reaction::kHold : it->second;
+  const std::string cause = "clock_step of " + std::to_string(ns_to_ms(step)) + " ms here";
+  ++reactions_taken_[std::string(to_string(r)) + " " + dds::alarm_kind::kClockStep.name];
+  if (r == dds::Reaction::kProtectiveStop)
+    supervisor_.protective_stop(cause, now);
+  else if (r == dds::Reaction::kHold)
+    supervisor_.hold_for(cause, now + timing_.resume_after);
+}
+
 void ControllerSystem::supervise(TimeNs now) {
   if (const auto step = supervisor_.tick(now)) {
     ++stop_steps_;

@@ -79,6 +79,9 @@ class ControllerSystem final : public systems::System {
   const AlterController& controller() const { return controller_; }
   const Supervisor& supervisor() const { return supervisor_; }
   void enter_safe_state(const std::string& why, TimeNs now) noexcept override;
+  // Its times move with the step; the step's declared reaction (clock_step: hold) holds it for
+  // resume_after, as stamps from either side of a step do not compare.
+  void on_clock_step(TimeNs step, TimeNs now) override;
   // S_p and its terms as the last valid field was checked against them
   const ProtectiveSeparation& last_separation() const { return last_separation_; }
 

@@ -379,7 +379,7 @@ TEST(Fuzz, HostileSamplesThroughValidationAndTheLogicCrashNothingAndAreCounted) 
   for (systems::System* s : std::initializer_list<systems::System*>{&robot, &commander, &tracker, &assembler})
     for (const auto& [k, n] : ex.alarm_counts(*s)) tally.by_kind[k + " (" + s->name() + ")"] += n;
   tally.print(std::cout);
-  EXPECT_EQ(tally.sent.size(), 11u) << "every IDL type";
+  EXPECT_EQ(tally.sent.size(), 12u) << "every IDL type";
   for (const auto& [t, n] : tally.sent) EXPECT_GE(n, kSamples) << t;
   // the counts, for the suite's output (tools/manyeyes test prints this file)
   std::ofstream(std::string(MANYEYES_BINARY_DIR) + "/fuzz_counts.txt") << [&] {

@@ -34,7 +34,7 @@ TEST(SimulatedClock, StopReleasesSleepers) {
   EXPECT_FALSE(result);
 }
 
-TEST(SteadyClock, IsMonotonicAndNearTheSystemClock) {
+TEST(SteadyClock, IsNearTheSystemClock) {
   SteadyClock clock;
   const TimeNs a = clock.now(), b = clock.now();
   EXPECT_LE(a, b);
@@ -56,6 +56,47 @@ TEST(SteadyClock, StaysOnTheSystemClockAndSleepsUntilTheTime) {
   const TimeNs sys =
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
   EXPECT_LT(std::llabs(sys - clock.now()), 2 * kNsPerMs);
+}
+
+// A step is a change of (synchronised - monotonic) of the threshold or more between two
+// readings; the rate difference of the two clocks is followed, not counted; a reading older
+// than the last observed says nothing; a step is counted once.
+TEST(ClockStepDetector, CountsAStepOnceAndFollowsTheRateDifference) {
+  ClockStepDetector d(0, 0);
+  TimeNs mono = 0, offset = 0;
+  for (int i = 0; i < 1000; ++i) {  // 0.5 % apart, read every 4 ms: 20 us a reading
+    mono += 4 * kNsPerMs;
+    offset += 20'000;
+    d.observe(offset, mono, mono + offset);
+  }
+  EXPECT_EQ(d.steps().count, 0u) << "the rate difference (20 ms over 4 s) was taken for a step";
+  offset -= kNsPerSec;  // NTP steps the clock back by a second
+  mono += 4 * kNsPerMs;
+  d.observe(offset, mono, mono + offset);
+  d.observe(offset, mono + 1, mono + 1 + offset);
+  d.observe(offset + kNsPerSec, mono - 1, mono - 1 + offset + kNsPerSec);  // read before the step, seen late
+  const ClockSteps s = d.steps();
+  EXPECT_EQ(s.count, 1u);
+  EXPECT_EQ(s.last, -kNsPerSec);
+  EXPECT_EQ(s.last_at, mono + offset);
+  d.observe(offset + ClockStepDetector::kThreshold, mono + 2, 0);  // forward, at the threshold
+  EXPECT_EQ(d.steps().count, 2u);
+}
+
+// SteadyClock reads the system clock as it is (an injected step moves now(), not monotonic())
+// and finds the step; a sleep on the monotonic clock is not moved by it.
+TEST(SteadyClock, AStepMovesNowNotTheMonotonicClockAndIsFound) {
+  SteadyClock clock;
+  const TimeNs now0 = clock.now(), mono0 = clock.monotonic();
+  clock.inject_step(-kNsPerSec);
+  const TimeNs now1 = clock.now(), mono1 = clock.monotonic();
+  EXPECT_LT(now1, now0 - kNsPerSec / 2);
+  EXPECT_GE(mono1, mono0);
+  ASSERT_EQ(clock.steps().count, 1u);
+  EXPECT_NEAR(static_cast<double>(clock.steps().last), -1e9, 1e6);
+  const TimeNs wake = clock.monotonic() + 20 * kNsPerMs;
+  ASSERT_TRUE(clock.sleep_until_monotonic(wake));
+  EXPECT_GE(clock.monotonic(), wake);
 }
 
 // ---- a periodic task's punctuality ----------------------------------------------------------

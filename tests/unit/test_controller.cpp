@@ -128,3 +128,26 @@ TEST(AlterController, AcceptsAltersAtUpTo500Hz) {
   ASSERT_GT(t_bunched, 0);
   EXPECT_EQ(t_bunched - t_one, kCycle);
 }
+
+// After a step of the synchronised clock the controller's timeline moves with it: the arm's
+// joints at the same moment read the same on the new clock, and it goes on moving to the goals
+// already sent as it would have.
+TEST(AlterController, AClockStepMovesItsTimelineAndTheArmRunsOn) {
+  AlterController a = controller(), b = controller();
+  for (int i = 1; i <= 50; ++i) {
+    const AlterStep s{static_cast<std::uint64_t>(i), Vec3(0.001, 0, 0)};
+    a.apply(s, i * 4 * kNsPerMs);
+    b.apply(s, i * 4 * kNsPerMs);
+  }
+  constexpr TimeNs kStep = -1000 * kNsPerMs;
+  const TimeNs at = 210 * kNsPerMs;
+  a.joints_at(at);
+  b.joints_at(at);
+  b.shift_time(kStep);
+  EXPECT_GT(a.tool_speed_max(at, at + kLag), 0.1);
+  EXPECT_NEAR(a.tool_speed_max(at, at + kLag), b.tool_speed_max(at + kStep, at + kStep + kLag), 1e-9);
+  for (TimeNs t = at; t < at + 300 * kNsPerMs; t += 4 * kNsPerMs) {
+    const Joints qa = a.joints_at(t), qb = b.joints_at(t + kStep);
+    for (int j = 0; j < 6; ++j) EXPECT_NEAR(qa[j], qb[j], 1e-12) << "joint " << j << " at " << ns_to_ms(t) << " ms";
+  }
+}

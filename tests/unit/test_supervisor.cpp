@@ -200,3 +200,25 @@ TEST(StoppingAlters, FallFromTheStepToRestAndAddUpToTAccV) {
   EXPECT_LT(s.back().norm(), 0.001 * step.norm()) << "the last is almost at rest";
   EXPECT_TRUE(stopping_alters(Vec3::Zero(), 0.004, 0.1).empty());
 }
+
+// The synchronised clock steps back a second: with its times moved by the step every lease
+// reads the same age as before, so a commander that dies at the step is stopped within its
+// lease on the new clock, not a second later; inputs that go on keep it running.
+TEST(Supervisor, AfterAClockStepItsLeasesReadTheSameAges) {
+  for (const bool commander_dies : {false, true}) {
+    Cell c;
+    c.step = Vec3(0.001, 0, 0);
+    c.run_for(400 * kMs);
+    ASSERT_EQ(c.sup.state(), SupervisorState::kRunning);
+    c.now -= 1000 * kMs;
+    c.sup.shift_time(-1000 * kMs);
+    c.alters = !commander_dies;
+    c.run_for(timing().alter_deadline + 3 * timing().dc);
+    if (commander_dies) {
+      EXPECT_EQ(c.sup.state(), SupervisorState::kHolding) << "the dead commander was not noticed within its lease";
+      EXPECT_NE(c.sup.cause().find("alter_command"), std::string::npos) << c.sup.cause();
+    } else {
+      EXPECT_EQ(c.sup.state(), SupervisorState::kRunning) << c.sup.cause();
+    }
+  }
+}

@@ -155,6 +155,13 @@ AlterOutcome AlterController::move_goal(const AlterStep& step, TimeNs arrival, b
   return out;
 }
 
+void AlterController::shift_time(TimeNs step) {
+  start_ += step;
+  if (last_effective_) last_effective_ += step;
+  if (last_alter_ns_) last_alter_ns_ += step;
+  for (auto& h : history_) h.first += step;
+}
+
 Joints AlterController::goal_at(TimeNs t) const {
   Joints q = initial_;
   for (const auto& [when, joints] : history_) {

@@ -122,6 +122,15 @@ void Supervisor::hold_for(const std::string& cause, TimeNs until) {
   }
 }
 
+void Supervisor::shift_time(TimeNs step) {
+  for (auto* t : {&last_alter_, &last_joint_, &last_track_, &last_fresh_track_, &last_field_, &last_uncovered_field_,
+                  &fresh_since_})
+    if (*t) **t += step;
+  for (auto* t : {&protective_last_, &hold_until_, &committed_until_, &last_step_at_, &since_})
+    if (*t) *t += step;
+  for (auto& tr : pending_) tr.at += step;
+}
+
 void Supervisor::fault(const std::string& cause, TimeNs now) {
   if (state_ != SupervisorState::kFault) enter(SupervisorState::kFault, cause, now);
 }

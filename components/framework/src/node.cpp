@@ -660,8 +660,26 @@ void Node::start() {
       if (t->priority == TaskPriority::kRealtime) t->stats.realtime = make_realtime(name_ + "/" + t->stats.name);
       const TimeNs p = t->stats.period;
       TimeNs next = (clock_.now() / p + 1) * p;
+      std::uint64_t steps_seen = clock_.steps().count;
       while (running_) {
-        if (!clock_.sleep_until(next) || !running_) break;
+        // the wait runs on the monotonic clock, to the tick's time as the synchronised clock
+        // reads now: a step during it moves neither the wake-up nor, stalling, the task
+        bool stopped = false;
+        for (;;) {
+          const TimeNs left = next - clock_.now();       // reading the clock finds its steps:
+          if (left <= 0 || clock_.steps().count != steps_seen) break;  // a step is handled below
+          if (!clock_.sleep_until_monotonic(clock_.monotonic() + left)) {
+            stopped = true;
+            break;
+          }
+        }
+        if (stopped || !running_) break;
+        if (const ClockSteps steps = clock_.steps(); steps.count != steps_seen) {
+          steps_seen = steps.count;
+          handle_clock_steps(steps);
+          // the grid as the stepped clock reads it: this tick is its latest point
+          next = (clock_.now() / p) * p;
+        }
         const TimeNs release = next, begin = clock_.now();
         t->busy_since = begin;
         // nothing thrown by a task leaves its thread: alarmed, and the task ticks on
@@ -700,6 +718,24 @@ void Node::start() {
       }
     });
   }
+}
+
+void Node::handle_clock_steps(const ClockSteps& steps) {
+  // once per step, by the first task that sees it; nothing thrown leaves the task
+  std::uint64_t handled = clock_steps_handled_.load();
+  while (handled < steps.count)
+    if (clock_steps_handled_.compare_exchange_weak(handled, steps.count)) {
+      try {
+        raise(alarm_kind::kClockStep, "clock", ns_to_ms(steps.last), ClockStepDetector::kThreshold / 1e6,
+              "the synchronised clock stepped " + std::to_string(ns_to_ms(steps.last)) + " ms (" +
+                  std::to_string(steps.count - handled) +
+                  " step(s) since the last seen): periods go on, on the monotonic clock, on the stepped clock's grid");
+        if (clock_step_) clock_step_(steps.last, clock_.now());
+      } catch (const std::exception& e) {
+        raise(alarm_kind::kHandlerFailed, "clock", 1, 0, name_ + " (clock step): " + e.what());
+      }
+      return;
+    }
 }
 
 void Node::watch_for_stalls(const std::string& dir) {

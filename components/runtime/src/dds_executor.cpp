@@ -132,6 +132,7 @@ SystemNode::SystemNode(systems::System& system, const dds::ContractSet& contract
     contracts.role(out->role);
     binding_of(out->type, out->topic).writer(*node_, *out);
   }
+  node_->on_clock_step([this](TimeNs step, TimeNs now) { run("clock_step", [&] { system_.on_clock_step(step, now); }); });
   for (const auto& e : system_.periodic_events()) {
     const systems::PeriodicEvent* ev = &e;
     node_->every(

@@ -77,8 +77,11 @@ class AlterController {
   std::uint64_t account(std::uint64_t sequence, std::uint64_t writer = 0);
   // One step of the supervisor's own stop: moves the goal like an Alter, with no sequence number.
   AlterOutcome apply_stop(const Vec3& translation, TimeNs arrival);
-  // Measured joints at t; t must not decrease between calls.
+  // Measured joints at t; t must not decrease between calls (but see shift_time).
   Joints joints_at(TimeNs t);
+  // The synchronised clock stepped by `step`: the controller's own timeline (its cycles, the
+  // goals' times) moves with it, so the arm runs on as it was and later times are the new clock's.
+  void shift_time(TimeNs step);
   // The tool's highest speed (m/s) over every trajectory cycle that runs at some time in
   // [from, to], from the cycles' own states: cycle k moves the joints linearly from the goal
   // as it stood at goal_time(k - 1) to the goal at goal_time(k), so the arm's speed over the

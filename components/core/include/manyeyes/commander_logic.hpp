@@ -43,6 +43,11 @@ class CommanderLogic {
   // end. The tool comes to rest smoothly from its last step (Paul's case 3), and the next track
   // starts a new following from the waiting phase.
   void lose_track();
+  // The synchronised clock stepped by `step`: the times it keeps move with it.
+  void shift_time(TimeNs step) {
+    if (follow_start_) follow_start_ += step;
+    if (lunge_start_) lunge_start_ += step;
+  }
   // The robot did not do what was commanded (it refused Alters, or its supervisor stopped the
   // tool): drop the plan, and plan on from the robot's goal.
   void resync(const Vec3& robot_goal);

@@ -109,6 +109,9 @@ class Supervisor {
   // An alarm whose reaction is hold: holds until `until` (the episode's lease).
   void hold_for(const std::string& cause, TimeNs until);
   void fault(const std::string& cause, TimeNs now);
+  // The synchronised clock stepped by `step`: every time kept moves with it, so each input's
+  // age reads the same after the step as before (Δc's tick goes on, on the monotonic clock).
+  void shift_time(TimeNs step);
 
   // Every Δc: checks the leases, changes state, and returns the stop's Alter for this period
   // (std::nullopt when the supervisor is not stopping the tool).

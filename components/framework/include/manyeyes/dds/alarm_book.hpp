@@ -92,6 +92,7 @@ inline constexpr AlarmKind kRobotFault{"robot_fault"};  // robot: the robot comp
 inline constexpr AlarmKind kResumed{"supervisor_resumed"};  // robot: back to running after an interruption
 inline constexpr AlarmKind kIntrusion{"intrusion"};         // robot: a foreign body within the separation distance S_p
 inline constexpr AlarmKind kFieldCoverage{"field_coverage"};  // robot: a protective field too few cameras carved
+inline constexpr AlarmKind kClockStep{"clock_step"};  // any node: the synchronised clock stepped (its size)
 inline constexpr AlarmKind kTrackLost{"track_lost"};        // tracker: no measurement for the track's lease
 inline constexpr AlarmKind kRegionRejected{"region_rejected"};  // tracker: a region fails the target's size gate
 inline constexpr AlarmKind kPlanRefused{"plan_refused"};        // commander: a plan longer than its bound
@@ -147,6 +148,7 @@ inline constexpr AlarmKind kAll[] = {kClockOffset,
                                      kResumed,
                                      kIntrusion,
                                      kFieldCoverage,
+                                     kClockStep,
                                      kTrackLost,
                                      kRegionRejected,
                                      kPlanRefused,

@@ -329,10 +329,17 @@ class Node {
     return ref;
   }
 
-  // A periodic task; ticks fall on multiples of `period` since the epoch, so tasks with the
-  // same period in different processes tick together (the cameras' shared vertical sync).
+  // A periodic task; ticks fall on multiples of `period` since the epoch of the synchronised
+  // clock, so tasks with the same period in different processes tick together (the cameras'
+  // shared vertical sync). Each tick is waited for on the monotonic clock: a step of the
+  // synchronised clock never stalls a task, whose next tick falls on the grid as the stepped
+  // clock reads it.
   void every(const std::string& task, TimeNs period, std::function<void(TimeNs)> fn,
              TaskPriority priority = TaskPriority::kNormal);
+  // Called once per step of the synchronised clock (Clock::steps), with its size and the time
+  // after it, from the first task that wakes after it; the step is alarmed as clock_step.
+  // Set before start().
+  void on_clock_step(std::function<void(TimeNs step, TimeNs now)> fn) { clock_step_ = std::move(fn); }
   void start();
   // Joins the tasks, deletes the readers (no callback runs after it returns) and flushes the
   // alarms; writers stay until destruction so a component can finish what it was doing.
@@ -459,6 +466,9 @@ class Node {
   std::thread watchdog_;
   std::vector<std::unique_ptr<Task>> tasks_;
   std::atomic<bool> running_{false};
+  std::function<void(TimeNs, TimeNs)> clock_step_;
+  std::atomic<std::uint64_t> clock_steps_handled_{0};
+  void handle_clock_steps(const ClockSteps& steps);
   mutable std::mutex report_mutex_;
 };
 

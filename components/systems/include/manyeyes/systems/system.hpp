@@ -196,6 +196,11 @@ class System {
   // An executor caught an exception from one of this system's handlers (and alarmed it): the
   // system goes to its safe state (the robot stops and stays stopped). Must not throw.
   virtual void enter_safe_state(const std::string& /*why*/, TimeNs /*now*/) noexcept {}
+  // The synchronised clock stepped by `step` (negative: back), and reads `now` after it (the
+  // executor has alarmed it as clock_step). A system that keeps stamps to compare with later
+  // ones moves them by `step`, so an age or an order check reads the same after the step as
+  // before; samples stamped before it and still to come are what validation refuses.
+  virtual void on_clock_step(TimeNs /*step*/, TimeNs /*now*/) {}
 
  protected:
   template <class T, class Handler>
