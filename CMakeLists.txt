@@ -139,6 +139,7 @@ add_library(manyeyes::framework ALIAS manyeyes_framework)
 # ---- systems: components' logic as plain classes with typed ports (no DDS entity) --------
 add_library(manyeyes_systems STATIC
   components/systems/src/system.cpp
+  components/systems/src/mailbox.cpp
   components/systems/src/discrete_event_executor.cpp)
 target_include_directories(manyeyes_systems PUBLIC components/systems/include)
 target_link_libraries(manyeyes_systems PUBLIC manyeyes::framework PRIVATE manyeyes_warnings)

@@ -300,13 +300,13 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
-    <!-- alter_command: Alter at Δc = 4 ms. Reliable, keep all: Alter is relative and cumulative, a lost command shifts every later goal. Short lease: the robot must notice a dead commander. Budget 3 ms: a command must arrive before the next is issued. Δf, the controller's motion lag, is part of this contract: the robot completes a motion Δf after the last command. -->
+    <!-- alter_command: Alter at Δc = 4 ms. Reliable, keep last 13 (the reader's 50 ms lease of Alters): Alter is relative and cumulative, a lost command shifts every later goal (the robot alarms the gap, alter_lost, and holds); a stalled reader never blocks the commander's Δc tick: a write waits at most Δc (max_blocking_time), and one that cannot is write_failed. Short lease: the robot must notice a dead commander. Budget 3 ms: a command must arrive before the next is issued. Δf, the controller's motion lag, is part of this contract: the robot completes a motion Δf after the last command. -->
     <data_writer profile_name="alter_command.writer">
       <topic>
-        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>13</depth></historyQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>4000000</nanosec></max_blocking_time></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>8000000</nanosec></period></deadline>
         <latencyBudget><duration><sec>0</sec><nanosec>3000000</nanosec></duration></latencyBudget>
@@ -327,7 +327,7 @@
     </data_writer>
     <data_reader profile_name="alter_command.reader">
       <topic>
-        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>13</depth></historyQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>

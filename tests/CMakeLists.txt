@@ -62,6 +62,12 @@ target_link_libraries(manyeyes_system_tests PRIVATE manyeyes::occupancy manyeyes
 target_compile_definitions(manyeyes_system_tests PRIVATE ${MANYEYES_TEST_DEFS})
 gtest_discover_tests(manyeyes_system_tests PROPERTIES LABELS systems)
 
+# docs/safety.md's validation table against every system's declared inputs.
+add_executable(manyeyes_validation_table_tests unit/test_validation_table.cpp)
+target_link_libraries(manyeyes_validation_table_tests PRIVATE manyeyes::components GTest::gtest_main manyeyes_warnings)
+target_compile_definitions(manyeyes_validation_table_tests PRIVATE ${MANYEYES_TEST_DEFS})
+gtest_discover_tests(manyeyes_validation_table_tests PROPERTIES LABELS unit)
+
 # Real DDS in one process (each test its own domain id).
 # Hostile samples through every deserializer, the entry validation and the logic (label fuzz:
 # in the sanitizer pass too)
@@ -72,7 +78,7 @@ target_compile_definitions(manyeyes_fuzz_tests PRIVATE ${MANYEYES_TEST_DEFS})
 gtest_discover_tests(manyeyes_fuzz_tests PROPERTIES LABELS fuzz DISCOVERY_TIMEOUT 60)
 
 add_executable(manyeyes_dds_tests dds/test_node_alarms.cpp dds/test_security.cpp dds/test_latest_delivery.cpp
-               dds/test_clock_step.cpp)
+               dds/test_clock_step.cpp dds/test_failure_path.cpp)
 target_link_libraries(manyeyes_dds_tests PRIVATE manyeyes::components GTest::gtest_main manyeyes_warnings)
 target_compile_definitions(manyeyes_dds_tests PRIVATE ${MANYEYES_TEST_DEFS})
 add_dependencies(manyeyes_dds_tests manyeyes)  # `manyeyes security init` makes the test CA

@@ -9,6 +9,7 @@
 
 #include "manyeyes/alter_controller.hpp"
 #include "manyeyes/dds/conversions.hpp"
+#include "manyeyes/sample_check.hpp"
 
 namespace manyeyes {
 namespace {
@@ -25,15 +26,42 @@ CellSession::CellSession(const CellConfig& cell, const dds::ContractSet& contrac
     : System(name),
       cell_(cell),
       control_period_(contracts.role(ports::kAlterCommand.role).period()),
+      joint_lease_(ms_to_ns(contracts.role(ports::kJointState.role).reader.deadline_ms)),
+      status_lease_(ms_to_ns(contracts.role(ports::kSupervisorStatus.role).reader.deadline_ms)),
+      clock_tolerance_(ms_to_ns(contracts.clock_tolerance_ms())),
       alter_(declare_output(ports::kAlterCommand)),
       lamp_(declare_output(ports::kLamp)) {
-  declare_input(ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) {
+  // the procedure plans its moves from the joint state: one not finite, stale, out of order or
+  // with a goal outside the fence is refused, never planned from
+  declare_input(ports::kJointState, 0, [this](const JointState& js, const systems::Receipt& r) {
+    SampleCheck c("JointState");
+    c.stamp("stamp_ns", static_cast<TimeNs>(js.stamp_ns()), r.reception, clock_tolerance_, joint_lease_)
+        .finite("position_rad", js.position_rad().data(), 6)
+        .finite("goal_position_m", js.goal_position_m().data(), 3);
+    for (int i = 0; i < 3; ++i)
+      c.range("goal_position_m[" + std::to_string(i) + "]", js.goal_position_m()[i], cell_.robot.fence_min[i] - 1e-6,
+              cell_.robot.fence_max[i] + 1e-6, " m");
     std::lock_guard<std::mutex> lock(mutex_);
+    c.that(states_.empty() || js.stamp_ns() > states_.back().stamp_ns(), "stamp_ns",
+           [&] { return "stamp_ns = " + std::to_string(js.stamp_ns()) + " repeats or goes back"; });
+    if (!c.ok()) {
+      raise(dds::alarm_kind::kMalformedSample, ports::kJointState.topic(), 0, 0, "refused: " + c.message());
+      return;
+    }
     states_.push_back(js);
     while (states_.size() > kStatesKept) states_.pop_front();
     changed_.notify_all();
   });
-  declare_input(ports::kSupervisorStatus, 0, [this](const SupervisorStatus& st, const systems::Receipt&) {
+  declare_input(ports::kSupervisorStatus, 0, [this](const SupervisorStatus& st, const systems::Receipt& r) {
+    SampleCheck c("SupervisorStatus");
+    c.stamp("stamp_ns", static_cast<TimeNs>(st.stamp_ns()), r.reception, clock_tolerance_, status_lease_);
+    c.that(st.state() == "running" || st.state() == "holding" || st.state() == "protective_stop" ||
+               st.state() == "fault",
+           "state", [&] { return "state = '" + st.state() + "' is none of running, holding, protective_stop, fault"; });
+    if (!c.ok()) {
+      raise(dds::alarm_kind::kMalformedSample, ports::kSupervisorStatus.topic(), 0, 0, "refused: " + c.message());
+      return;
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     robot_state_ = st.state();
     changed_.notify_all();

@@ -63,6 +63,7 @@ class CellSession final : public systems::System {
   std::vector<AlterDelta> plan_move(const Joints& from, const Vec3& target, double speed_m_s) const;
   const CellConfig& cell_;
   TimeNs control_period_;  // Δc
+  TimeNs joint_lease_, status_lease_, clock_tolerance_;  // the joint_state and supervisor_status deadlines
   systems::Output<AlterCommand> alter_;
   systems::Output<LampCommand> lamp_;
   mutable std::mutex mutex_;

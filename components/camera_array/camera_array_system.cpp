@@ -1,5 +1,7 @@
 #include "camera_array_system.hpp"
 
+#include "manyeyes/sample_check.hpp"
+
 #include <algorithm>
 #include <iostream>
 #include <stdexcept>
@@ -66,11 +68,35 @@ CameraArraySystem::CameraArraySystem(const CellConfig& cell, TimeNs frame_period
   pool_ = std::make_unique<WorkerPool>(options.shared_renderers.empty() ? cell.render.threads : 1);
   // the newest joint state and truth at each capture: latest, so the robot's SCHED_FIFO
   // joint-state tick, which delivers to this reader in its own thread, never waits for a capture
+  // (the simulated scene: what is not finite is not drawn, the last good state stays)
   declare_input(
-      ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) { joints_ = js; },
+      ports::kJointState, 0,
+      [this](const JointState& js, const systems::Receipt&) {
+        SampleCheck c("JointState");
+        c.finite("position_rad", js.position_rad().data(), 6);
+        if (!c.ok()) {
+          raise(dds::alarm_kind::kMalformedSample, ports::kJointState.topic(), 0, 0, "not rendered: " + c.message());
+          return;
+        }
+        joints_ = js;
+      },
       systems::Delivery::latest());
   declare_input(
-      ports::kSimTruth, 0, [this](const SimTruth& t, const systems::Receipt&) { truth_ = t; },
+      ports::kSimTruth, 0,
+      [this](const SimTruth& t, const systems::Receipt&) {
+        SampleCheck c("SimTruth");
+        for (std::size_t i = 0; i < t.objects().size() && c.ok(); ++i) {
+          const auto& o = t.objects()[i];
+          const std::string at = "objects[" + std::to_string(i) + "].";
+          c.finite(at + "position_m", o.position_m().data(), 3).range(at + "radius_m", o.radius_m(), 0, 10, " m")
+              .range(at + "height_m", o.height_m(), 0, 10, " m");
+        }
+        if (!c.ok()) {
+          raise(dds::alarm_kind::kMalformedSample, ports::kSimTruth.topic(), 0, 0, "not rendered: " + c.message());
+          return;
+        }
+        truth_ = t;
+      },
       systems::Delivery::latest());
   declare_input(ports::kLamp, 0, [this](const LampCommand& cmd, const systems::Receipt&) {
     try {

@@ -61,6 +61,7 @@ nlohmann::json CommanderReport::to_json() const {
           {"tracks_refused", tracks_refused},
           {"joint_states_refused", joint_states_refused},
           {"statuses_refused", statuses_refused},
+          {"failed", failed.empty() ? nlohmann::json(nullptr) : nlohmann::json(failed)},
           {"tracks_lost", tracks_lost},
           {"resyncs", resyncs},
           {"plans_refused", plans_refused},
@@ -227,7 +228,16 @@ void CommanderSystem::lose_track(TimeNs now, const std::string& why) {
         ns_to_ms(accept_.lease), why + ": the following ends, the tool comes to rest");
 }
 
+void CommanderSystem::enter_safe_state(const std::string& why, TimeNs) noexcept {
+  try {
+    if (failed_.empty()) failed_ = why;
+  } catch (...) {
+    failed_ = "failed";
+  }
+}
+
 void CommanderSystem::tick(TimeNs now) {
+  if (!failed_.empty()) return;  // its safe state: silent until restarted
   if (!logic_.started()) {
     // Alters are relative: nothing to send before the robot's goal is known, and known now
     if (!start_goal_ || !last_js_at_ || now - last_js_at_ > accept_.robot_lease) return;
@@ -335,6 +345,7 @@ CommanderReport CommanderSystem::typed_report() const {
   r.commanded = logic_.commanded();
   r.tracks_refused = tracks_refused_;
   r.joint_states_refused = joint_states_refused_;
+  r.failed = failed_;
   r.statuses_refused = statuses_refused_;
   r.tracks_lost = tracks_lost_;
   r.resyncs = resyncs_;

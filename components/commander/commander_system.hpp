@@ -19,6 +19,7 @@ struct CommanderReport {
   std::vector<std::pair<TimeNs, CommandPhase>> phase_changes;  // at the Δc tick that changed it (the first 256)
   long tracks_refused = 0, tracks_lost = 0, resyncs = 0, plans_refused = 0, robot_holds = 0;
   long joint_states_refused = 0, statuses_refused = 0;  // validation's
+  std::string failed;  // why it stopped sending (a handler threw; empty: it has not)
   TimeNs lunge_start = 0, hold_start = 0;
   double impact_sigma_mm = 0;
   Vec3 commanded = Vec3::Zero();  // where the Alters sent so far put the bowl
@@ -63,6 +64,10 @@ class CommanderSystem final : public systems::System {
   const CommanderLogic& logic() const { return logic_; }
   // Its times (the track's, the robot's, the plan's) move with the step.
   void on_clock_step(TimeNs step, TimeNs now) override;
+  // A handler threw: the commander sends nothing more until it is restarted, so the robot's
+  // supervisor stops the tool smoothly at the Alter stream's lease (a commander that kept
+  // ticking on a state it could not finish updating could move the arm on anything).
+  void enter_safe_state(const std::string& why, TimeNs now) noexcept override;
 
  private:
   void tick(TimeNs now);  // Δc
@@ -91,6 +96,7 @@ class CommanderSystem final : public systems::System {
   std::optional<JointState> last_js_;
   TimeNs last_js_at_ = 0;           // its reception
   long joint_states_refused_ = 0, statuses_refused_ = 0;
+  std::string failed_;  // why it entered its safe state (empty: it has not)
   long tracks_refused_ = 0, tracks_lost_ = 0, resyncs_ = 0, robot_holds_ = 0;
   systems::Output<AlterCommand> out_;
   std::uint64_t sequence_ = 0;

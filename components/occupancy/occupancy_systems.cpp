@@ -51,7 +51,8 @@ nlohmann::json AssemblerReport::to_json() const {
 AssemblerTiming AssemblerTiming::from(const dds::ContractSet& contracts) {
   return {contracts.role(manyeyes::ports::kCameraFrame.role).period(),
           contracts.role(manyeyes::ports::kJointState.role).writer.deadline_ms,
-          ms_to_ns(contracts.clock_tolerance_ms())};
+          ms_to_ns(contracts.clock_tolerance_ms()),
+          ms_to_ns(contracts.role(manyeyes::ports::kTrackedObject.role).reader.lease_ms)};
 }
 
 CarverTiming CarverTiming::from(const dds::ContractSet& contracts) {
@@ -65,6 +66,7 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
       min_cameras_(cell.occupancy.min_cameras),
       frame_period_(timing.frame_period),
       clock_tolerance_(timing.clock_tolerance),
+      frame_max_age_(timing.frame_max_age),
       joint_state_deadline_ms_(timing.joint_state_deadline_ms),
       out_(declare_output(ports::kFrameSet)) {
   report_.max_cameras = max_cameras_;
@@ -107,7 +109,7 @@ void FrameSetAssembler::on_joint_state(const JointState& js, TimeNs reception) {
   // capture: one not finite, ahead of the clock or out of order would mask the wrong place
   SampleCheck c("JointState");
   c.stamp("stamp_ns", static_cast<TimeNs>(js.stamp_ns()), reception, clock_tolerance_,
-          kLivePeriods * frame_period_ + ms_to_ns(joint_state_deadline_ms_))
+          frame_max_age_ + ms_to_ns(joint_state_deadline_ms_))  // as old as a capture it may mask
       .finite("position_rad", js.position_rad().data(), 6);
   c.that(joints_.empty() || js.stamp_ns() > joints_.back().stamp_ns(), "stamp_ns", [&] {
     return "stamp_ns = " + std::to_string(js.stamp_ns()) + " repeats or goes back (the last was " +
@@ -168,12 +170,12 @@ void FrameSetAssembler::on_frame(int camera_id, const PlainCameraFrame& f, const
     return;
   }
   // the stamps a set is made by: a capture ahead of the clock would keep the camera live for
-  // ever, one older than the live window belongs to no set still open, and a camera's frames
-  // come in order, each with the capture of the set its index names
+  // ever, one older than the track's lease makes a set the tracker refuses, and a camera's
+  // frames come in order, each with the capture of the set its index names
   {
     const TimeNs capture = static_cast<TimeNs>(f.capture_ns());
     SampleCheck sc("CameraFrame");
-    sc.stamp("capture_ns", capture, r.reception, clock_tolerance_, kLivePeriods * frame_period_);
+    sc.stamp("capture_ns", capture, r.reception, clock_tolerance_, frame_max_age_);
     if (c.owner == 0 || r.writer == c.owner) {  // a second writer's order is its own: refused below
       sc.that(c.last_frame == 0 || f.frame_index() > c.last_index, "frame_index", [&] {
         return "frame_index = " + std::to_string(f.frame_index()) + " repeats or goes back (the last was " +

@@ -115,6 +115,7 @@ struct AssemblerTiming {
   TimeNs frame_period = 0;
   double joint_state_deadline_ms = 0;
   TimeNs clock_tolerance = 0;  // how far ahead of this clock a frame's or joint state's stamp may be
+  TimeNs frame_max_age = 0;    // the oldest capture worth a set: the track's lease (the tracker refuses older sets)
   static AssemblerTiming from(const dds::ContractSet& contracts);
 };
 
@@ -148,8 +149,7 @@ class FrameSetAssembler final : public systems::System {
   Camera& camera(int camera_id, bool configured = false);  // its state, made on first use
   void on_frame(int camera_id, const PlainCameraFrame& f, const systems::Receipt& r);
   void on_joint_state(const JointState& js, TimeNs reception);
-  // A frame a set is made of lives this many frame periods: a camera that delivered nothing
-  // valid for them is dropped, and an older capture is stale.
+  // A camera that delivered nothing valid for this many frame periods is dropped from the sets.
   static constexpr int kLivePeriods = 3;
   void release_ready(std::uint64_t newest);
   void release(std::uint64_t index, Pending& set, bool complete);
@@ -160,7 +160,7 @@ class FrameSetAssembler final : public systems::System {
   std::deque<JointState> joints_;  // the latest, for the arm at each capture
   int min_cameras_;
   TimeNs frame_period_;
-  TimeNs clock_tolerance_;
+  TimeNs clock_tolerance_, frame_max_age_;
   double joint_state_deadline_ms_;  // a joint state further from a capture cannot mask the arm
   systems::Output<AssembledFrameSet> out_;
   AssemblerReport report_;

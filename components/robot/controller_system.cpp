@@ -64,9 +64,11 @@ FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell
   // a camera without a calibration file is not in the field (the occupancy builder has no
   // voxel table for it), one whose file is unreadable is an error
   double ray_error = 0;
+  std::vector<int> calibrated;
   for (const auto& c : cell.cameras) {
     const std::string path = calibration_path(calibration_dir, c.id);
     if (!std::filesystem::exists(path)) continue;
+    calibrated.push_back(c.id);
     const CameraCalibration cal = read_calibration_file(path);
     double far = 0;
     for (int corner = 0; corner < 8; ++corner) {
@@ -77,7 +79,14 @@ FieldWatch field_watch(const dds::ContractSet& contracts, const CellConfig& cell
     }
     ray_error = std::max(ray_error, ray_error_m(cal.reprojection_rms_px, cal.model.intrinsics().fx, far));
   }
-  return field_watch(contracts, cell, ray_error);
+  FieldWatch w = field_watch(contracts, cell, ray_error);
+  // `all`: every camera of the config the builder can have a table for, the calibrated ones
+  // (one that is not is not in the field, and its space is not watched: said by the calibration)
+  if (w.coverage.declared == "all") {
+    w.coverage.required = calibrated;
+    w.coverage.min_cameras = calibrated.size();
+  }
+  return w;
 }
 
 // The model's pipeline delay D = Δf - 1.5 T - J/2 must stay >= 0 (alter_controller.hpp).

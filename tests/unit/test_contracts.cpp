@@ -61,7 +61,8 @@ TEST(Contracts, TheShippedContractsHold) {
   EXPECT_DOUBLE_EQ(*set.role("tracked_object").period_ms, 40);                   // Δq
   EXPECT_DOUBLE_EQ(*set.role("alter_command").period_ms, 4);                     // Δc
   EXPECT_DOUBLE_EQ(set.number("alter_command", "manyeyes.motion_lag_ms"), 130);  // Δf
-  EXPECT_TRUE(set.role("alter_command").writer.keep_all);
+  EXPECT_FALSE(set.role("alter_command").writer.keep_all);  // bounded: the Δc path never blocks
+  EXPECT_DOUBLE_EQ(set.role("alter_command").writer.max_blocking_ms, 4);
   EXPECT_TRUE(set.role("alter_command").writer.reliable);
   EXPECT_FALSE(set.role("camera_frame").writer.reliable);
   EXPECT_EQ(set.role("camera_frame").writer.liveliness, 2);
@@ -97,6 +98,19 @@ TEST(Contracts, RefusesAChainThatCannotFitTheTrackingPeriod) {
 TEST(Contracts, RefusesAReaderAskingForReliabilityTheWriterDoesNotOffer) {
   const auto p = variant("reliable", "camera_frame.reader", "<kind>BEST_EFFORT</kind>", "<kind>RELIABLE</kind>");
   expect_violation(p, {"camera_frame.reader", "reliability", "BEST_EFFORT"});
+}
+
+// The Δc path is bounded: an Alter history that can hold a stalled reader's writes (KEEP_ALL),
+// one too short for the reader's lease, or a write that may wait longer than Δc is refused.
+TEST(Contracts, RefusesAnAlterStreamThatCouldBlockTheCommandersTick) {
+  expect_violation(variant("alter_keep_all", "alter_command.writer", "<kind>KEEP_LAST</kind><depth>13</depth>",
+                           "<kind>KEEP_ALL</kind>"),
+                   {"alter_command.writer", "history", "KEEP_ALL"});
+  expect_violation(variant("alter_depth", "alter_command.reader", "<depth>13</depth>", "<depth>4</depth>"),
+                   {"alter_command.reader", "history depth", "at least 13"});
+  expect_violation(variant("alter_blocking", "alter_command.writer", "<nanosec>4000000</nanosec></max_blocking_time>",
+                           "<nanosec>100000000</nanosec></max_blocking_time>"),
+                   {"alter_command.writer", "max_blocking_time", "longer than the period"});
 }
 
 TEST(Contracts, RefusesUnknownOrMalformedProperties) {

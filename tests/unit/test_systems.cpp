@@ -94,6 +94,54 @@ TEST(DiscreteEventExecutor, RefusesAMessageInThePastAnUndeclaredAlarmAndATopicOf
   }
 }
 
+// A system with a queued (depth 2) and a latest joint-state input, for the delivery policy.
+class Mailboxes final : public systems::System {
+ public:
+  Mailboxes() : System("mailboxes") {
+    declare_input(
+        ports::kJointState, 0, [this](const JointState& js, const systems::Receipt&) { queued.push_back(js.stamp_ns()); },
+        systems::Delivery::queued(2, dds::alarm_kind::kInputDropped));
+    declare_input(
+        ports::kSupervisorStatus, 0,
+        [this](const SupervisorStatus& st, const systems::Receipt&) { latest.push_back(st.stamp_ns()); },
+        systems::Delivery::latest());
+    declare_periodic("tick", 10 * kNsPerMs, [this](TimeNs) { ticks_saw.push_back(queued.size()); });
+  }
+  std::vector<unsigned long long> queued, latest;
+  std::vector<std::size_t> ticks_saw;
+};
+
+// The discrete-event executor keeps the delivery policy the DDS executor keeps (mailbox.hpp):
+// at one instant a queued input takes at most its depth, the oldest dropped, counted and
+// alarmed; a latest input takes the newest, the others counted superseded; both are handled
+// before the instant's ticks. (It delivered every message to every input at once.)
+TEST(DiscreteEventExecutor, QueuedAndLatestInputsKeepTheDeliveryPolicyOfTheLiveExecutor) {
+  Mailboxes m;
+  DiscreteEventExecutor ex(kStart);
+  ex.add(m);
+  const TimeNs at = kStart + 10 * kNsPerMs;  // a tick's instant
+  for (unsigned long long k = 1; k <= 4; ++k) {
+    ex.inject(ports::kJointState, 0, joint_state(static_cast<TimeNs>(k)), 1, at);
+    SupervisorStatus st;
+    st.stamp_ns(k);
+    ex.inject(ports::kSupervisorStatus, 0, st, 1, at);
+  }
+  ex.run_until(at);
+  EXPECT_EQ(m.queued, (std::vector<unsigned long long>{3, 4})) << "the queue keeps its depth, the newest";
+  EXPECT_EQ(m.latest, (std::vector<unsigned long long>{4})) << "latest: the newest only";
+  EXPECT_EQ(ex.mailbox(m).dropped().at(ports::kJointState.topic()), 2);
+  EXPECT_EQ(ex.mailbox(m).superseded().at(ports::kSupervisorStatus.topic()), 3);
+  EXPECT_EQ(ex.alarm_counts(m).at(dds::alarm_kind::kInputDropped.name), 2);
+  ASSERT_EQ(m.ticks_saw.size(), 1u);
+  EXPECT_EQ(m.ticks_saw[0], 2u) << "the tick ran before the mailbox was handled";
+  // one at a time: nothing dropped or superseded
+  ex.inject(ports::kJointState, 0, joint_state(5), 1, at + kNsPerMs);
+  ex.inject(ports::kJointState, 0, joint_state(6), 1, at + 2 * kNsPerMs);
+  ex.run_until(at + 3 * kNsPerMs);
+  EXPECT_EQ(m.queued.size(), 4u);
+  EXPECT_EQ(ex.mailbox(m).dropped().at(ports::kJointState.topic()), 2);
+}
+
 // The simulated robot behind its supervisor, watching the track or not.
 ControllerSystem robot_of(const CellConfig& c, bool watch_track = false) {
   return ControllerSystem(c, controller_timing(contracts(), c),
@@ -314,7 +362,7 @@ TEST(FrameSetAssembler, FramesWithStaleFutureOrInconsistentStampsAndBadJointStat
   r.frames(4, {0, 1, 2, 3, 4});
   send5(4, r.capture(4) + 6 * r.period / 10, r.capture(4) + r.period);  // not set 4's capture
   r.frames(5, {0, 1, 2, 3, 4});
-  send5(2, r.capture(2), r.capture(5) + kNsPerMs);  // an old frame: stale, and its index goes back
+  send5(2, r.capture(2), r.capture(5) + kNsPerMs);  // an old frame: its index goes back
   for (std::uint64_t i = 6; i < 12; ++i) r.frames(i, {0, 1, 2, 3, 4});
   r.ex.run_until(r.capture(12));
   const auto rep = r.assembler.typed_report();
@@ -329,7 +377,7 @@ TEST(FrameSetAssembler, FramesWithStaleFutureOrInconsistentStampsAndBadJointStat
   ASSERT_EQ(why.size(), 3u);
   EXPECT_NE(why[0].find("in the future"), std::string::npos) << why[0];
   EXPECT_NE(why[1].find("from the capture of frame set 4"), std::string::npos) << why[1];
-  EXPECT_NE(why[2].find("old"), std::string::npos) << why[2];
+  EXPECT_NE(why[2].find("goes back"), std::string::npos) << why[2];
   // joint states: not finite, and one that goes back
   JointState nan = joint_state(r.capture(12) + kNsPerMs, Joints{std::nan("")});
   r.ex.inject(ports::kJointState, 0, nan, r.capture(12) + kNsPerMs, r.capture(12) + kNsPerMs);
@@ -1322,4 +1370,53 @@ TEST(ControllerSystem, AFieldTooFewCamerasCarvedHoldsAndItsUnseenSpaceOrATruncat
   extra_found = 0;
   run_for(s_to_ns(c.robot.protective_clear_s) + robot.supervisor().timing().resume_after + 300 * kNsPerMs);
   EXPECT_EQ(robot.supervisor().state(), SupervisorState::kRunning) << robot.supervisor().cause();
+}
+
+// One failure path for both executors (System::run_guarded): a handler that throws takes its
+// system to its safe state. On the simulated clock: the commander's tick throws (its Alter's
+// transport fails) and it goes silent, so the robot stops the tool smoothly at the Alter
+// stream's lease; the robot's own cycle throws and it goes to fault and stays there. (A
+// handler's exception left the discrete-event executor, and a commander that threw ticked on.)
+TEST(FailurePath, AThrowingHandlerTakesItsSystemToItsSafeStateAndTheRobotStops) {
+  const CellConfig c = cell();
+  for (const bool in_commander : {true, false}) {
+    CommanderSystem commander(c.commander, lunge_timing(contracts(), c), c.table_height_m,
+                              track_acceptance(contracts(), c));
+    ControllerSystem robot = robot_of(c);
+    DiscreteEventExecutor ex(kStart);
+    ex.add(robot);
+    ex.add(commander);
+    const std::string failing = in_commander ? ports::kAlterCommand.topic() : ports::kJointState.topic();
+    bool fail = false;
+    ex.set_transport([&](const std::string& topic, const void*, TimeNs at) -> std::optional<TimeNs> {
+      if (fail && topic == failing) throw std::runtime_error("the transport failed");
+      return at;
+    });
+    std::vector<AlterCommand> alters;
+    ex.tap(ports::kAlterCommand.topic(),
+           [&](const void* m, TimeNs) { alters.push_back(*static_cast<const AlterCommand*>(m)); });
+    ex.run_until(kStart + kNsPerSec);
+    ASSERT_EQ(robot.supervisor().state(), SupervisorState::kRunning) << robot.supervisor().cause();
+    fail = true;
+    const TimeNs failed_at = ex.now();
+    ex.run_until(failed_at + 20 * kNsPerMs);
+    fail = false;  // only the first throw counts: the failed system must stay in its safe state
+    const std::size_t sent = alters.size();
+    const auto& log = ex.alarm_log();
+    const bool alarmed = std::any_of(log.begin(), log.end(), [&](const auto& a) {
+      return a.kind == dds::alarm_kind::kHandlerFailed.name && a.system == (in_commander ? "commander" : "robot");
+    });
+    EXPECT_TRUE(alarmed) << "no handler_failed alarm";
+    const SupervisorTiming st = robot.supervisor().timing();
+    ex.run_until(failed_at + st.alter_deadline + 2 * st.stop_t_acc + st.motion_lag_max + 10 * st.dc);
+    if (in_commander) {
+      EXPECT_FALSE(commander.typed_report().failed.empty());
+      EXPECT_LE(alters.size(), sent) << "the commander sent Alters after its handler threw";
+      EXPECT_EQ(robot.supervisor().state(), SupervisorState::kHolding) << robot.supervisor().cause();
+      EXPECT_NE(robot.supervisor().cause().find("alter_command"), std::string::npos) << robot.supervisor().cause();
+    } else {
+      EXPECT_EQ(robot.supervisor().state(), SupervisorState::kFault) << robot.supervisor().cause();
+    }
+    EXPECT_FALSE(robot.supervisor().stopping()) << "the tool is not at rest";
+  }
 }

@@ -251,7 +251,8 @@ class TrialCell {
         cameras_(cell_, spec.timing.frame_period, trial_cameras(catch_cell, n_cameras_, spec.seed)),
         robot_(cell_, trial_controller(cell_, spec.timing), trial_supervisor(cell_, spec.timing), true, kStart,
                spec.seed, {}, spec.timing.supervisor_status_period),
-        assembler_(cell_, {spec.timing.frame_period, ns_to_ms(spec.timing.joint_state_deadline), 0}),  // one clock
+        assembler_(cell_, {spec.timing.frame_period, ns_to_ms(spec.timing.joint_state_deadline), 0,  // one clock
+                           trial_supervisor(cell_, spec.timing).track_lease}),
         carver_(cell_, {dds::kInfinite, s_to_ns(3600)}, catch_cell.collage_dir()),  // no budget, no map
         tracker_(scenario.tracker, cell_.table_height_m, trial_tracker(spec.timing)),
         commander_(scenario.commander, trial_lunge(cell_, spec.timing), cell_.table_height_m,

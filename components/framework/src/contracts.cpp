@@ -62,6 +62,7 @@ EndpointContract endpoint(const std::string& profile, const Qos& q, const Topic&
   e.lease_ms = to_ms(q.m_liveliness.lease_duration);
   e.keep_all = topic.historyQos.kind == KEEP_ALL_HISTORY_QOS;
   e.depth = topic.historyQos.depth;
+  if (e.reliable) e.max_blocking_ms = to_ms(q.m_reliability.max_blocking_time);
   return e;
 }
 
@@ -368,6 +369,26 @@ std::vector<std::string> ContractSet::violations() const {
           "the reader asks for kind " + std::to_string(r.liveliness) + " lease " + fmt(r.lease_ms) +
               ", more than its writer " + w.profile + " offers (kind " + std::to_string(w.liveliness) + ", lease " +
               fmt(w.lease_ms) + ")");
+    // The Δc path: the commander's tick writes the Alters. A stalled reader must never block
+    // it: KEEP_LAST (a reliable KEEP_ALL writer waits for acknowledgements once its history
+    // is full) with room for the stream over the reader's lease (an older Alter is refused
+    // anyway), and a write that may wait at most one period.
+    if (name == "alter_command" && c.period_ms) {
+      const double need = std::ceil(r.lease_ms / *c.period_ms);
+      for (const auto* e : {&w, &r}) {
+        if (e->keep_all)
+          bad(e->profile, "history", "KEEP_ALL: a stalled reader would block the commander's Δc tick (KEEP_LAST, depth >= " +
+                                         fmt(need) + ")");
+        else if (e->depth < need)
+          bad(e->profile, "history depth",
+              std::to_string(e->depth) + " holds less than the reader's lease " + fmt(r.lease_ms) + " of Alters at " +
+                  fmt(*c.period_ms) + " (at least " + fmt(need) + ")");
+      }
+      if (w.reliable && !(w.max_blocking_ms <= *c.period_ms))
+        bad(w.profile, "reliability max_blocking_time",
+            fmt(w.max_blocking_ms) + " is longer than the period " + fmt(*c.period_ms) +
+                ": a write may hold the Δc tick past its period");
+    }
     // a processing chain must fit within the period of the stage it ends in
     if (!c.chain.empty()) {
       if (!c.period_ms) bad(w.profile, "manyeyes.chain", "the chain's last role must have a period");

@@ -213,6 +213,7 @@ nlohmann::json TaskStats::report() const {
           {"period_ms", ns_to_ms(period)},
           {"ticks", ticks},
           {"overruns", overruns},
+          {"ticks_unrecorded", ticks_unrecorded},
           {"mean_exec_ms", ticks ? sum_exec_ms / ticks : 0.0},
           {"max_exec_ms", max_exec_ms},
           // release to start (the wake-up's lateness) and |start-to-start - release-to-release|
@@ -695,17 +696,25 @@ void Node::start() {
         t->busy_since = 0;
         const double exec = ns_to_ms(end - begin);
         bool overrun = false;
+        next += p;
+        if (end >= next) {  // the tick ran into the next one: skip to the next free slot
+          overrun = true;
+          next = (end / p + 1) * p;
+        }
         {
-          std::lock_guard<std::mutex> lock(report_mutex_);
-          ++t->stats.ticks;
-          t->stats.timing.tick(release, begin);
-          t->stats.sum_exec_ms += exec;
-          t->stats.max_exec_ms = std::max(t->stats.max_exec_ms, exec);
-          next += p;
-          if (end >= next) {  // the tick ran into the next one: skip to the next free slot
-            ++t->stats.overruns;
-            overrun = true;
-            next = (end / p + 1) * p;
+          // the stats are report()'s too: never waited for (Task::pending)
+          const Task::PendingTick tick{release, begin, exec, overrun};
+          std::unique_lock<std::mutex> lock(report_mutex_, std::try_to_lock);
+          if (lock.owns_lock()) {
+            for (std::size_t i = 0; i < t->pending_n; ++i) record_tick(*t, t->pending[i]);
+            t->pending_n = 0;
+            t->stats.ticks_unrecorded += t->pending_lost;
+            t->pending_lost = 0;
+            record_tick(*t, tick);
+          } else if (t->pending_n < Task::kPendingTicks) {
+            t->pending[t->pending_n++] = tick;
+          } else {
+            ++t->pending_lost;
           }
         }
         // measured: the tick's response time, release to end (a late wake-up counts, as it does
@@ -718,6 +727,14 @@ void Node::start() {
       }
     });
   }
+}
+
+void Node::record_tick(Task& t, const Task::PendingTick& tick) {
+  ++t.stats.ticks;
+  t.stats.timing.tick(tick.release, tick.begin);
+  t.stats.sum_exec_ms += tick.exec_ms;
+  t.stats.max_exec_ms = std::max(t.stats.max_exec_ms, tick.exec_ms);
+  if (tick.overrun) ++t.stats.overruns;
 }
 
 void Node::handle_clock_steps(const ClockSteps& steps) {
@@ -768,6 +785,15 @@ void Node::stop() {
   if (watchdog_.joinable()) watchdog_.join();
   for (auto& t : tasks_)
     if (t->thread.joinable()) t->thread.join();
+  {
+    std::lock_guard<std::mutex> lock(report_mutex_);  // what the tasks kept while report() ran
+    for (auto& t : tasks_) {
+      for (std::size_t i = 0; i < t->pending_n; ++i) record_tick(*t, t->pending[i]);
+      t->pending_n = 0;
+      t->stats.ticks_unrecorded += t->pending_lost;
+      t->pending_lost = 0;
+    }
+  }
   // Deleting a reader waits for its listener to return, so after this no callback can reach
   // a component that is about to be destroyed.
   std::unique_lock<std::mutex> readers_lock(readers_mutex_);
@@ -843,8 +869,14 @@ nlohmann::json Node::report() const {
     for (const auto& r : readers_) j["endpoints"].push_back(r->stats_.report());
   }
   {
-    std::lock_guard<std::mutex> lock(report_mutex_);
-    for (const auto& t : tasks_) j["tasks"].push_back(t->stats.report());
+    // copied under the lock, written out after it: the tasks do not wait for it anyway
+    std::vector<TaskStats> stats;
+    stats.reserve(tasks_.size());
+    {
+      std::lock_guard<std::mutex> lock(report_mutex_);
+      for (const auto& t : tasks_) stats.push_back(t->stats);
+    }
+    for (const auto& st : stats) j["tasks"].push_back(st.report());
   }
   j["alarms"] = alarms_.counts();
   return j;

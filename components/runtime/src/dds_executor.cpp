@@ -207,24 +207,13 @@ SystemNode::~SystemNode() {
 }
 
 void SystemNode::handle(const std::string& what, const std::function<void()>& fn) {
-  // nothing thrown by a handler leaves the executor: it is alarmed, and the system goes to
-  // its safe state
-  std::string failure;
-  try {
-    fn();
-  } catch (const std::exception& e) {
-    failure = e.what();
-  } catch (...) {
-    failure = "an exception that is not a std::exception";
-  }
-  if (failure.empty()) return;
-  ++handler_failures_;
-  const std::string detail = system_.name() + " (" + what + "): " + failure;
-  try {
-    node_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, detail);
-  } catch (...) {
-  }
-  system_.enter_safe_state(detail, node_->clock().now());
+  // the systems' one failure path (System::run_guarded): alarmed, and the system goes to its
+  // safe state; nothing thrown by a handler leaves the executor
+  if (!system_.run_guarded(what, fn).empty()) ++handler_failures_;
+}
+
+void SystemNode::inject_fault(const std::string& what) {
+  run(what, [&] { throw std::runtime_error("a fault injected into " + what); });
 }
 
 namespace {
@@ -322,42 +311,28 @@ void SystemNode::drain_latest() {
 }
 
 void SystemNode::enqueue(const systems::InputPort& input, std::shared_ptr<const void> msg, const systems::Receipt& r) {
-  std::size_t depth = 0;
+  systems::Mailbox::Offered o;
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
     if (stopping_) return;
-    std::size_t same = 0;
-    for (const auto& q : queue_) same += q.input == &input;
-    if (same >= input.delivery.depth) {
-      for (auto it = queue_.begin(); it != queue_.end(); ++it)
-        if (it->input == &input) {
-          queue_.erase(it);
-          break;
-        }
-      ++dropped_[input.topic];
-      depth = input.delivery.depth;
-    }
-    queue_.push_back({&input, std::move(msg), r});
+    o = queue_.offer(input, std::move(msg), r);  // the policy both executors share
   }
   queue_cv_.notify_one();
-  if (depth) {
-    const char* kind = input.delivery.drop_alarm ? input.delivery.drop_alarm : dds::alarm_kind::kInputDropped.name;
-    node_->alarms().raise(std::string(kind), input.topic, static_cast<double>(depth), static_cast<double>(depth),
-                          node_->clock().now(),
-                          system_.name() + " is behind: the oldest message on " + input.topic + " was dropped");
-  }
+  if (o.dropped)
+    node_->alarms().raise(std::string(systems::Mailbox::drop_kind(input)), input.topic,
+                          static_cast<double>(input.delivery.depth), static_cast<double>(input.delivery.depth),
+                          node_->clock().now(), systems::Mailbox::drop_detail(system_.name(), input));
 }
 
 void SystemNode::drain() {
   dds::name_thread(system_.name() + "/queue");
   for (;;) {
-    Queued q;
+    systems::Waiting q;
     {
       std::unique_lock<std::mutex> lock(queue_mutex_);
       queue_cv_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
       if (stopping_) return;
-      q = std::move(queue_.front());
-      queue_.pop_front();
+      q = std::move(*queue_.take());
     }
     run(q.input->topic, [&] { q.input->deliver(q.msg.get(), q.receipt); });
   }
@@ -412,7 +387,7 @@ nlohmann::json SystemNode::report() const {
   }
   j["inputs_superseded"] = superseded;
   std::lock_guard<std::mutex> lock(queue_mutex_);
-  j["inputs_dropped"] = dropped_;
+  j["inputs_dropped"] = queue_.dropped();
   return j;
 }
 

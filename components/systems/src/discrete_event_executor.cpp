@@ -1,5 +1,6 @@
 #include "manyeyes/systems/discrete_event_executor.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <stdexcept>
 
@@ -50,17 +51,11 @@ void DiscreteEventExecutor::add(System& system) {
   systems_.push_back(&system);
   contexts_.push_back(std::make_unique<Context>(*this, system));
   system.attach(*contexts_.back());
-  for (const auto& in : system.inputs()) {
-    check_type(in.topic, in.type, system.name());
-    readers_[in.topic].push_back(&in);
-  }
+  mailboxes_[&system];
+  for (const auto& in : system.inputs()) add_reader(system, in);
   for (std::size_t f = 0; f < system.input_families().size(); ++f)
     for (const int id : system.input_families()[f].known)
-      if (!system.joined(f, id) && system.input_families()[f].admit(id)) {
-        const InputPort& in = system.join_family(f, id);
-        check_type(in.topic, in.type, system.name());
-        readers_[in.topic].push_back(&in);
-      }
+      if (!system.joined(f, id) && system.input_families()[f].admit(id)) add_reader(system, system.join_family(f, id));
   for (auto& out : system.outputs()) {
     check_type(out->topic, out->type, system.name());
     const OutputPort* port = out.get();
@@ -72,11 +67,37 @@ void DiscreteEventExecutor::add(System& system) {
   }
 }
 
+void DiscreteEventExecutor::add_reader(System& s, const InputPort& in) {
+  check_type(in.topic, in.type, s.name());
+  readers_[in.topic].push_back(&in);
+  owner_[&in] = &s;
+}
+
 void DiscreteEventExecutor::schedule_periodic(System& s, const PeriodicEvent& e, std::size_t order, TimeNs t) {
-  queue_.push({t, 1, order, seq_++, [this, &s, &e, order, t] {
-                 e.handler(t);
+  queue_.push({t, 2, order, seq_++, [this, &s, &e, order, t] {
+                 s.run_guarded(e.name, [&] { e.handler(t); });
                  schedule_periodic(s, e, order, t + e.period);
                }});
+}
+
+void DiscreteEventExecutor::inject_fault(System& system, TimeNs at, const std::string& what) {
+  if (at < now_) throw std::invalid_argument("a fault injected for " + std::to_string(at) + " ns, in the past");
+  if (!mailboxes_.count(&system)) throw std::invalid_argument("system " + system.name() + " is not in this executor");
+  queue_.push({at, 0, 0, seq_++, [&system, what] {
+                 system.run_guarded(what, [&] { throw std::runtime_error("a fault injected into " + what); });
+               }});
+}
+
+const Mailbox& DiscreteEventExecutor::mailbox(const System& system) const {
+  const auto it = mailboxes_.find(&system);
+  if (it == mailboxes_.end()) throw std::invalid_argument("system " + system.name() + " is not in this executor");
+  return it->second;
+}
+
+void DiscreteEventExecutor::drain(System& s) {
+  drains_.erase({&s, now_});
+  Mailbox& box = mailboxes_.at(&s);
+  while (auto w = box.take()) s.run_guarded(w->input->topic, [&] { w->input->deliver(w->msg.get(), w->receipt); });
 }
 
 void DiscreteEventExecutor::publish(const OutputPort& port, void* msg, TimeNs source) {
@@ -103,9 +124,7 @@ const std::vector<const InputPort*>* DiscreteEventExecutor::readers_of(const std
     for (std::size_t f = 0; f < families.size(); ++f) {
       const auto id = families[f].instance_of(topic);
       if (!id || s->joined(f, *id) || !families[f].admit(*id)) continue;
-      const InputPort& in = s->join_family(f, *id);
-      check_type(in.topic, in.type, s->name());
-      readers_[in.topic].push_back(&in);
+      add_reader(*s, s->join_family(f, *id));
     }
   }
   const auto it = readers_.find(topic);
@@ -126,10 +145,25 @@ void DiscreteEventExecutor::deliver(const std::string& topic, std::shared_ptr<co
                                     std::uint64_t writer) {
   const auto* readers = readers_of(topic);
   if (!readers) return;
-  for (const InputPort* in : *readers)
-    queue_.push({at, 0, 0, seq_++, [in, msg, source, at, writer] {
-                   in->deliver(msg.get(), Receipt{source, at, writer});
+  for (const InputPort* in : *readers) {
+    System* owner = owner_.at(in);
+    queue_.push({at, 0, 0, seq_++, [this, owner, in, msg, source, at, writer] {
+                   const Receipt r{source, at, writer};
+                   if (in->delivery.mode == Delivery::kImmediate) {
+                     owner->run_guarded(in->topic, [&] { in->deliver(msg.get(), r); });
+                     return;
+                   }
+                   if (mailboxes_.at(owner).offer(*in, msg, r).dropped) {
+                     auto& ctx = *contexts_[static_cast<std::size_t>(
+                         std::find(systems_.begin(), systems_.end(), owner) - systems_.begin())];
+                     ctx.raise(dds::AlarmKind{Mailbox::drop_kind(*in)}, in->topic,
+                               static_cast<double>(in->delivery.depth), static_cast<double>(in->delivery.depth),
+                               Mailbox::drop_detail(owner->name(), *in));
+                   }
+                   if (drains_.insert({owner, now_}).second)
+                     queue_.push({now_, 1, 0, seq_++, [this, owner] { drain(*owner); }});
                  }});
+  }
 }
 
 void DiscreteEventExecutor::run_until(TimeNs t) {

@@ -65,6 +65,30 @@ bool System::writer_matched(const std::string& topic, std::uint64_t writer) cons
   return context_->writer_matched(topic, writer);
 }
 
+std::string System::run_guarded(const std::string& what, const std::function<void()>& fn) noexcept {
+  std::string failure;
+  try {
+    fn();
+    return {};
+  } catch (const std::exception& e) {
+    failure = e.what();
+  } catch (...) {
+    failure = "an exception that is not a std::exception";
+  }
+  std::string detail;
+  TimeNs at = 0;
+  try {
+    detail = name_ + " (" + what + "): " + failure;
+    if (context_) {
+      at = context_->now();
+      context_->raise(dds::alarm_kind::kHandlerFailed, what, 1, 0, detail);
+    }
+  } catch (...) {  // the alarm could not be raised: the safe state is entered all the same
+  }
+  enter_safe_state(detail.empty() ? failure : detail, at);
+  return detail.empty() ? failure : detail;
+}
+
 TimeNs System::now() const {
   if (!context_) throw std::logic_error(name_ + " asked for the time with no executor attached");
   return context_->now();

@@ -52,6 +52,7 @@ struct EndpointContract {
   double lease_ms = kInfinite;
   bool keep_all = false;
   int depth = 1;
+  double max_blocking_ms = kInfinite;  // reliability's max_blocking_time (reliable only)
 };
 
 struct TopicContract {

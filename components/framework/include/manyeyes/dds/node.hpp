@@ -261,6 +261,7 @@ struct TaskStats {
   TimeNs period = 0;
   bool realtime = false;
   long ticks = 0, overruns = 0;
+  long ticks_unrecorded = 0;  // ticks run while report() held the stats longer than kPendingTicks
   double max_exec_ms = 0, sum_exec_ms = 0;
   TickTiming timing{0};  // release lateness and period jitter, per tick
   nlohmann::json report() const;
@@ -461,7 +462,20 @@ class Node {
     std::function<void(TimeNs)> fn;
     std::thread thread;
     std::atomic<TimeNs> busy_since{0};  // the running tick's start (0: sleeping)
+    // Ticks the task recorded while report() held the stats: a task never waits for report(),
+    // it keeps them here (its own thread's) and adds them at its next tick that finds the lock
+    // free. Beyond kPendingTicks they are counted in `ticks_unrecorded`, never waited for.
+    struct PendingTick {
+      TimeNs release = 0, begin = 0;
+      double exec_ms = 0;
+      bool overrun = false;
+    };
+    static constexpr std::size_t kPendingTicks = 64;
+    std::array<PendingTick, kPendingTicks> pending{};
+    std::size_t pending_n = 0;
+    long pending_lost = 0;
   };
+  void record_tick(Task& t, const Task::PendingTick& tick);  // under report_mutex_
   void watch_for_stalls(const std::string& dir);
   std::thread watchdog_;
   std::vector<std::unique_ptr<Task>> tasks_;

@@ -31,8 +31,8 @@ SeparationTiming separation_timing(const ContractSet& contracts, const RobotConf
                                    const std::string& cell_file);
 // What a protective field must have been carved from before it renews the robot's lease on it:
 // the protective_field writer's manyeyes.field_coverage, `all` (every camera of the cell
-// config, by id) or a number of cameras from protective_field.min_cameras to the config's
-// count. Throws InputError naming the contract file, the property, its value and that range.
+// config, by id; the robot narrows it to the calibrated ones, field_watch) or a number of
+// cameras from protective_field.min_cameras to the config's count. Throws InputError naming the contract file, the property, its value and that range.
 // Whatever the requirement, space that only a camera which did not carve could have cleared
 // counts as occupied (ProtectiveField.cameras_unseen).
 struct FieldCoverage {

@@ -30,6 +30,7 @@
 
 #include "manyeyes/dds/node.hpp"
 #include "manyeyes/pi_mutex.hpp"
+#include "manyeyes/systems/mailbox.hpp"
 #include "manyeyes/systems/system.hpp"
 
 namespace manyeyes::runtime {
@@ -51,14 +52,12 @@ class SystemNode {
 
   // Hands an internal message to `input` of this system (immediate or queued).
   void deliver_internal(const systems::InputPort& input, void* msg, TimeNs source);
+  // A fault for the failure-path tests and scenarios: a handler named `what` that throws, run as
+  // every handler is (under the system's lock, through System::run_guarded).
+  void inject_fault(const std::string& what);
 
  private:
   class Context;
-  struct Queued {
-    const systems::InputPort* input;
-    std::shared_ptr<const void> msg;
-    systems::Receipt receipt;
-  };
   void run(const std::string& what, const std::function<void()>& fn);  // under the lock, exceptions alarmed
   void bind_reader(const systems::InputPort& input);
   // an input family's instance: admitted by the system, then its reader made (once)
@@ -91,7 +90,7 @@ class SystemNode {
   mutable PiMutex mutex_;
   mutable std::mutex queue_mutex_;
   std::condition_variable queue_cv_;
-  std::deque<Queued> queue_;
+  systems::Mailbox queue_;  // the queued inputs' (the latest ones have their slots)
   bool stopping_ = false, has_queue_ = false;
   std::thread worker_;
   std::mutex join_mutex_;
@@ -101,7 +100,6 @@ class SystemNode {
   std::thread joiner_;
   std::set<std::pair<std::size_t, int>> asked_;      // (family, instance) the system was asked to admit
   long handler_failures_ = 0;                        // under mutex_
-  std::map<std::string, long> dropped_;              // topic -> queued messages dropped
   std::vector<std::unique_ptr<LatestSlot>> latest_;  // made before start, by input
   std::atomic<bool> latest_pending_{false};
 };

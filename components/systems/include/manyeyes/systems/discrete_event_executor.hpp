@@ -3,9 +3,14 @@
 // each periodic event on its grid (multiples of its period since the epoch, as live), each
 // message delivered to every input on its topic after the delay the transport model gives it.
 // Events at one instant run in this order: message deliveries first (in publication order),
-// so a tick sees everything that has arrived by its time; then periodic events, in the order
-// the systems were added and their events declared. The same assembly, inputs and model give
-// the same run, event for event.
+// so a tick sees everything that has arrived by its time; then what waits in the systems'
+// mailboxes (queued and latest inputs, the policy the DDS executor shares: mailbox.hpp), each
+// system's in arrival order; then periodic events, in the order the systems were added and
+// their events declared. Handlers take no simulated time, so a queued input drops and a latest
+// one supersedes only what arrives at one instant beyond its depth. Every handler and tick runs
+// through System::run_guarded, as live: what one throws is alarmed (handler_failed) and takes
+// its system to its safe state. The same assembly, inputs and model give the same run, event
+// for event.
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -16,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "manyeyes/systems/mailbox.hpp"
 #include "manyeyes/systems/system.hpp"
 
 namespace manyeyes::systems {
@@ -47,6 +53,11 @@ class DiscreteEventExecutor {
   }
   // From now on that writer is no longer matched (a process that ended, its lease run out).
   void writer_gone(std::uint64_t writer) { gone_.insert(writer); }
+  // A fault for the failure-path tests and scenarios: at `at`, a handler of `system` named
+  // `what` that throws, run as every handler is (System::run_guarded).
+  void inject_fault(System& system, TimeNs at, const std::string& what);
+  // What waited for `system`'s queued and latest inputs and was dropped or superseded, by topic.
+  const Mailbox& mailbox(const System& system) const;
 
   // Runs every event due at or before t, then sets the clock to t.
   void run_until(TimeNs t);
@@ -68,7 +79,7 @@ class DiscreteEventExecutor {
  private:
   struct Event {
     TimeNs t;
-    int klass;          // 0 message delivery, 1 periodic event
+    int klass;          // 0 message delivery, 1 a mailbox's drain, 2 periodic event
     std::size_t order;  // periodic: the event's index in declaration order across systems
     std::uint64_t seq;  // ties: first scheduled, first run
     std::function<void()> fire;
@@ -102,6 +113,11 @@ class DiscreteEventExecutor {
   std::set<std::uint64_t> gone_;
   std::vector<RaisedAlarm> alarm_log_;
   Transport transport_;
+  std::map<const InputPort*, System*> owner_;
+  std::map<const System*, Mailbox> mailboxes_;
+  std::set<std::pair<const System*, TimeNs>> drains_;  // scheduled: one per system and instant
+  void add_reader(System& s, const InputPort& in);
+  void drain(System& s);
 };
 
 }  // namespace manyeyes::systems

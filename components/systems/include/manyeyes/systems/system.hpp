@@ -202,6 +202,12 @@ class System {
   // before; samples stamped before it and still to come are what validation refuses.
   virtual void on_clock_step(TimeNs /*step*/, TimeNs /*now*/) {}
 
+  // The one failure path of every executor: runs one of this system's handlers or ticks
+  // (`what` names it); whatever it throws, a std::exception or not, is alarmed as
+  // handler_failed through the executor and takes the system to its safe state. Nothing leaves
+  // it. Returns the failure's text (empty: the handler returned).
+  std::string run_guarded(const std::string& what, const std::function<void()>& fn) noexcept;
+
  protected:
   template <class T, class Handler>
   void declare_input(const Port<T>& port, int instance, Handler handler, Delivery delivery = Delivery::immediate()) {
