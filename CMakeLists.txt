@@ -75,6 +75,7 @@ add_library(manyeyes::idl ALIAS manyeyes_idl)
 # ---- pure computation: no DDS ------------------------------------------------------------
 add_library(manyeyes_core STATIC
   components/core/src/time.cpp
+  components/core/src/alloc_count.cpp
   components/core/src/geometry.cpp
   components/core/src/rx130.cpp
   components/core/src/camera_model.cpp

@@ -508,6 +508,7 @@ struct Watched {
   TimeNs cpu_from = 0, cpu_to = 0;
   std::map<std::string, std::pair<double, double>> cpu;
   std::string component_killed;
+  std::string kill_waiting, component_kill_waiting;  // why a fault due was not injected yet
   const char* extended_for = nullptr;
 };
 
@@ -549,6 +550,10 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
     // occupancy builder fused from every camera, so a lease exists that can expire.
     if (kill.id >= 0 && !w.killed_at && t >= kill.at_s) {
       const bool live = eval.frames_received(kill.id) > 0 && eval.last_set_from_every_camera().has_value();
+      w.kill_waiting = eval.frames_received(kill.id) == 0
+                           ? "camera " + std::to_string(kill.id) + "'s frames were never received"
+                           : "no frame set had come from every camera (the occupancy builder's lease on camera " +
+                                 std::to_string(kill.id) + " could not run out)";
       if (!live && !announced_wait) {
         std::cout << "  waiting for camera " << kill.id << "'s frames to reach the occupancy builder before the kill\n";
         announced_wait = true;
@@ -564,7 +569,13 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
     // a component is killed only once its output has been seen live and the robot follows (its
     // supervisor runs and the tool moves)
     if (!ckill.name.empty() && !w.component_killed_at && t >= ckill.at_s) {
-      const bool live = eval.samples_received(ckill.live_topic) > 0 && eval.robot_following(100 * kNsPerMs);
+      const bool seen = eval.samples_received(ckill.live_topic) > 0;
+      const std::string not_following = seen ? eval.why_not_following(100 * kNsPerMs) : std::string();
+      const bool live = seen && not_following.empty();
+      if (!seen)
+        w.component_kill_waiting = ckill.name + "'s output (" + ckill.live_topic + ") was never seen live";
+      else if (!not_following.empty())
+        w.component_kill_waiting = "the robot was not following at the time: " + not_following;
       for (auto& ch : children)
         if (live && ch.label == ckill.name) {
           ::kill(ch.pid, SIGKILL);
@@ -658,9 +669,11 @@ void report_fault(nlohmann::json& report, const Evaluator& eval, const dds::Cont
                   const dds::RunContext& run, const KillPlan& kill, const Watched& w) {
   if (kill.id >= 0 && !w.killed_at) {
     report["fault"]["killed_camera"] = kill.id;
-    report["fault"]["not_injected"] = "camera " + std::to_string(kill.id) +
-                                      "'s frames never reached the occupancy builder in the run (" +
-                                      std::to_string(eval.frames_received(kill.id)) + " received here)";
+    report["fault"]["not_injected"] =
+        w.kill_waiting.empty() ? "the run ended at " + std::to_string(ns_to_s(w.until - w.t0)) +
+                                     " s, before the kill's time " + std::to_string(kill.at_s) + " s"
+                               : w.kill_waiting + " from " + std::to_string(kill.at_s) + " s to the run's end (" +
+                                     std::to_string(eval.frames_received(kill.id)) + " of its frames received here)";
   }
   if (!w.killed_at) return;
   report["fault"]["killed_camera"] = kill.id;
@@ -681,7 +694,11 @@ void report_stale_stop(nlohmann::json& report, const Evaluator& eval, const dds:
   nlohmann::json s;
   s["killed"] = ckill.name;
   if (!w.component_killed_at) {
-    s["not_injected"] = ckill.name + "'s output (" + ckill.live_topic + ") was never seen live in the run";
+    s["not_injected"] = w.component_kill_waiting.empty()
+                            ? "the run ended at " + std::to_string(ns_to_s(w.until - w.t0)) + " s, before the kill's time " +
+                                  std::to_string(ckill.at_s) + " s"
+                            : w.component_kill_waiting + " (from " + std::to_string(ckill.at_s) +
+                                  " s, the kill's time, to the run's end)";
     report["safety"]["stale_stop"] = s;
     return;
   }

@@ -243,6 +243,17 @@ bool Evaluator::robot_following(TimeNs within) const {
   return false;
 }
 
+std::string Evaluator::why_not_following(TimeNs within) const {
+  if (robot_following(within)) return {};
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!supervisor_last_) return "the robot's supervisor was never heard";
+  if (supervisor_last_->state() != "running")
+    return "the robot's supervisor was " + supervisor_last_->state() + " (" + supervisor_last_->cause() + ")";
+  std::string s = "the robot's tool had not moved for " + std::to_string(ns_to_ms(within)) + " ms";
+  if (touchdown_) s += " (the lunge had touched down)";
+  return s;
+}
+
 long Evaluator::samples_received(const std::string& topic) const {
   for (auto* r : readers_)
     if (r->topic() == topic) return r->stats().samples.load();

@@ -58,6 +58,9 @@ class Evaluator final : public dds::Component {
   // The robot's supervisor was last heard running and the tool moved within `within` of the
   // newest joint state: the robot follows (a fault injected now meets a moving arm).
   bool robot_following(TimeNs within) const;
+  // Why the robot does not follow now, in words (empty: it does): its supervisor unheard or not
+  // running (with its cause), or the tool still for `within` (after the touchdown, if it came).
+  std::string why_not_following(TimeNs within) const;
   // Samples this evaluator has received on a topic (-1: a topic it does not read).
   long samples_received(const std::string& topic) const;
   // When the occupancy builder last published detections fused from every camera of the cell

@@ -78,8 +78,13 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
   declare_input_family(
       manyeyes::ports::kCameraFrame, known, [this](int id) { return admit(id); },
       [this](int id, const PlainCameraFrame& f, const systems::Receipt& r) { on_frame(id, f, r); });
-  declare_input(manyeyes::ports::kJointState, 0,
-                [this](const JointState& js, const systems::Receipt& r) { on_joint_state(js, r.reception); });
+  // latest: the robot's SCHED_FIFO joint-state write runs this reader on its own thread in one
+  // process, and must never wait for the assembler's lock while it copies a frame into a set; a
+  // joint state superseded meanwhile is counted (inputs_superseded), the next one kept
+  declare_input(
+      manyeyes::ports::kJointState, 0,
+      [this](const JointState& js, const systems::Receipt& r) { on_joint_state(js, r.reception); },
+      systems::Delivery::latest());
   declare_input(ports::kCameraReady, 0, [this](const CameraReady& r, const systems::Receipt&) {
     Camera& c = camera(r.camera_id);
     if (c.slot && *c.slot != r.slot) slot_camera_[*c.slot] = -1;

@@ -140,8 +140,9 @@ ControllerSystem::ControllerSystem(const CellConfig& cell, const ControllerTimin
       state_(declare_output(ports::kJointState)),
       status_(declare_output(ports::kSupervisorStatus)) {
   controller_.set_envelope(motion_envelope(cell, supervision.dc));
-  declare_input(ports::kAlterCommand, 0,
-                [this](const AlterCommand& cmd, const systems::Receipt& r) { on_alter(cmd, r); });
+  declare_input(
+      ports::kAlterCommand, 0, [this](const AlterCommand& cmd, const systems::Receipt& r) { on_alter(cmd, r); },
+      systems::Delivery::control());
   if (watch_track) {
     const Vec3 lo = cell.robot.fence_min - Vec3::Constant(0.5), hi = cell.robot.fence_max + Vec3::Constant(0.5);
     declare_input(ports::kTrackedObject, 0, [this, lo, hi](const TrackedObject& t, const systems::Receipt& r) {

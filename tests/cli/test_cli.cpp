@@ -532,7 +532,7 @@ TEST(Cli, ARecordingOfADemoRunOpensWithAnIndependentReader) {
   for (int cam = 1; cam < 6; ++cam)
     EXPECT_NEAR(c["topics"]["manyeyes/camera/" + std::to_string(cam) + "/frame"]["messages"].get<long>(), frames0, 2)
         << cam;
-  EXPECT_EQ(c["topics"]["manyeyes/robot/alter"]["metadata"]["history"], "keep_all");
+  EXPECT_EQ(c["topics"]["manyeyes/robot/alter"]["metadata"]["history"], "keep_last 13");
   EXPECT_EQ(c["topics"]["manyeyes/camera/0/frame"]["first"]["width"], 640);
   // and our own reader agrees, with every CRC and index checked
   const auto info = run_cli("info " + out + "/run.mcap --json " + out + "/info.json", "info");

@@ -112,3 +112,33 @@ TEST(TrackerLogic, TheConstantAccelerationModelIsAnOption) {
   const double s = ns_to_s(t);
   EXPECT_NEAR(e->state[4], 0.05 + 0.2 * s, 0.02);  // the speed now, not the mean speed
 }
+
+// The size gate compares whole-voxel sizes with half a voxel of tolerance, and says which limit
+// a region broke and by how much: 7 voxels of 15 mm against a 105 mm height is in (as a float
+// 7 x 0.015 is a hair over 0.105, and such a region was refused, in --processes demos and a
+// layout of 8 cameras), 8 voxels is out.
+TEST(TrackerLogic, TheSizeGateHasAStatedToleranceForWholeVoxelSizesAndSaysWhy) {
+  TrackerConfig cfg;
+  cfg.target_max_width_m = 0.115;
+  cfg.target_max_height_m = 0.105;
+  cfg.size_tolerance_m = 0.015 / 2;
+  auto box = [](int nx, int ny, int nz) {
+    DetectedRegion r;
+    r.bbox_min = Vec3(0.85, 0.0, 0.0);
+    r.bbox_max = r.bbox_min + Vec3(nx * 0.015, ny * 0.015, nz * 0.015);
+    r.centroid = 0.5 * (r.bbox_min + r.bbox_max);
+    return r;
+  };
+  EXPECT_FALSE(target_size_refusal(box(5, 4, 7), cfg).has_value());
+  DetectedRegion hair = box(5, 4, 7);  // a hair over, as voxel boundaries subtracted come out
+  hair.bbox_max.z() = hair.bbox_min.z() + 0.105 + 1e-12;
+  EXPECT_FALSE(target_size_refusal(hair, cfg).has_value());
+  const auto tall = target_size_refusal(box(5, 4, 8), cfg);
+  ASSERT_TRUE(tall.has_value());
+  EXPECT_NE(tall->find("tall, over 0.105 m"), std::string::npos) << *tall;
+  EXPECT_EQ(tall->find("wide, over"), std::string::npos) << *tall;
+  EXPECT_NE(tall->find("0.0075 m of tolerance"), std::string::npos) << *tall;
+  const auto wide = target_size_refusal(box(9, 4, 5), cfg);
+  ASSERT_TRUE(wide.has_value());
+  EXPECT_NE(wide->find("wide, over 0.115 m"), std::string::npos) << *wide;
+}

@@ -151,7 +151,7 @@ AlterOutcome AlterController::move_goal(const AlterStep& step, TimeNs arrival, b
   goal_q_ = ik.q;
   last_alter_ns_ = arrival;
   if (commanded) last_goal_seq_ = step.sequence;
-  history_.emplace_back(effective, ik.q);
+  history_.push_back({effective, ik.q});
   return out;
 }
 
@@ -159,12 +159,13 @@ void AlterController::shift_time(TimeNs step) {
   start_ += step;
   if (last_effective_) last_effective_ += step;
   if (last_alter_ns_) last_alter_ns_ += step;
-  for (auto& h : history_) h.first += step;
+  for (std::size_t i = 0; i < history_.size(); ++i) history_[i].first += step;
 }
 
 Joints AlterController::goal_at(TimeNs t) const {
   Joints q = initial_;
-  for (const auto& [when, joints] : history_) {
+  for (std::size_t i = 0; i < history_.size(); ++i) {
+    const auto& [when, joints] = history_[i];
     if (when > t) break;
     q = joints;
   }

@@ -351,6 +351,7 @@ void read_pipeline(const Reader& r, const YAML::Node& root, CellConfig& c) {
     if (n["min_updates"]) t.min_updates = r.integer(n["min_updates"], "tracker.min_updates", 1, 1000);
     if (n["gate_m"]) t.gate_m = r.num(n["gate_m"], "tracker.gate_m", 0, 10, true);
   }
+  c.tracker.size_tolerance_m = c.occupancy.voxel_m / 2;  // region sizes are whole voxels
   if (const auto n = root["commander"]) {
     r.keys(n, "commander",
            {"hover_height_m", "follow_s", "rim_clearance_m", "strategy", "lunge_steps", "max_impact_sigma_m",

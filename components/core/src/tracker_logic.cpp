@@ -7,12 +7,16 @@ namespace manyeyes {
 
 std::optional<std::string> target_size_refusal(const DetectedRegion& r, const TrackerConfig& config) {
   const Vec3 size = r.bbox_max - r.bbox_min;
-  const double width = std::max(size.x(), size.y());
-  if (width <= config.target_max_width_m && size.z() <= config.target_max_height_m) return std::nullopt;
+  const double width = std::max(size.x(), size.y()), tol = config.size_tolerance_m;
+  const bool too_wide = width > config.target_max_width_m + tol, too_tall = size.z() > config.target_max_height_m + tol;
+  if (!too_wide && !too_tall) return std::nullopt;
   std::ostringstream s;
   s << "a region of " << size.x() << " x " << size.y() << " x " << size.z() << " m at (" << r.centroid.x() << ", "
-    << r.centroid.y() << ", " << r.centroid.z() << ") is larger than the target (at most " << config.target_max_width_m
-    << " m wide, " << config.target_max_height_m << " m tall): not taken as the target";
+    << r.centroid.y() << ", " << r.centroid.z() << ") is larger than the target:";
+  if (too_wide) s << " " << width << " m wide, over " << config.target_max_width_m << " m";
+  if (too_wide && too_tall) s << " and";
+  if (too_tall) s << " " << size.z() << " m tall, over " << config.target_max_height_m << " m";
+  s << " (with " << tol << " m of tolerance: region sizes are whole voxels): not taken as the target";
   return s.str();
 }
 

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <functional>
 #include <map>
+#include <optional>
 #include <stdexcept>
+
+#include "manyeyes/alloc_count.hpp"
 
 #include "AlarmPubSubTypes.h"
 #include "AlterCommandPubSubTypes.h"
@@ -133,10 +136,12 @@ SystemNode::SystemNode(systems::System& system, const dds::ContractSet& contract
     binding_of(out->type, out->topic).writer(*node_, *out);
   }
   node_->on_clock_step([this](TimeNs step, TimeNs now) { run("clock_step", [&] { system_.on_clock_step(step, now); }); });
+  counting_allocations_ = alloc::counting();
   for (const auto& e : system_.periodic_events()) {
     const systems::PeriodicEvent* ev = &e;
+    ControlPath* control = e.priority == systems::EventPriority::kRealtime ? control_path(e.name) : nullptr;
     node_->every(
-        e.name, e.period, [this, ev](TimeNs t) { run(ev->name, [&] { ev->handler(t); }); },
+        e.name, e.period, [this, ev, control](TimeNs t) { run(ev->name, [&] { ev->handler(t); }, control); },
         e.priority == systems::EventPriority::kRealtime ? dds::TaskPriority::kRealtime : dds::TaskPriority::kNormal);
   }
 }
@@ -144,15 +149,16 @@ SystemNode::SystemNode(systems::System& system, const dds::ContractSet& contract
 void SystemNode::bind_reader(const systems::InputPort& in) {
   const systems::InputPort* port = &in;
   LatestSlot* slot = in.delivery.mode == systems::Delivery::kLatest ? &latest_slot(in) : nullptr;
+  ControlPath* control = in.delivery.control_path ? control_path(in.topic) : nullptr;
   binding_of(in.type, in.topic)
-      .reader(*node_, in.topic, in.role, [this, port, slot](void* msg, const dds::SampleMeta& m) {
+      .reader(*node_, in.topic, in.role, [this, port, slot, control](void* msg, const dds::SampleMeta& m) {
         const systems::Receipt r{m.source, m.reception, m.writer};
         if (port->delivery.mode == systems::Delivery::kQueued)
           enqueue(*port, port->copy(msg), r);
         else if (slot)
           offer_latest(*slot, port->copy(msg), r);
         else
-          run(port->topic, [&] { port->deliver(msg, r); });
+          run(port->topic, [&] { port->deliver(msg, r); }, control);
       });
 }
 
@@ -248,15 +254,34 @@ class Outbox {
 };
 }  // namespace
 
-void SystemNode::run(const std::string& what, const std::function<void()>& fn) {
-  Outbox box;
+void SystemNode::run(const std::string& what, const std::function<void()>& fn, ControlPath* control) {
+  std::optional<alloc::Scope> counted;  // a control-path handler: everything it allocates, writes too
+  if (control) counted.emplace();
   {
-    std::lock_guard<PiMutex> lock(mutex_);
-    handle(what, fn);
-    handle_latest();  // what came for the latest inputs while this held the lock
+    Outbox box;
+    {
+      std::lock_guard<PiMutex> lock(mutex_);
+      handle(what, fn);
+      handle_latest();  // what came for the latest inputs while this held the lock
+    }
+    box.flush([&](const char* e) { write_failed(what, e); });
   }
-  box.flush([&](const char* e) { write_failed(what, e); });
+  if (control) {
+    const TimeNs now = node_->clock().monotonic();
+    if (control->runs.fetch_add(1) == 0) control->first = now;
+    if (now - control->first >= kAllocationWarmUp) {
+      control->counted_runs.fetch_add(1);
+      control->allocations.fetch_add(counted->allocations());
+    }
+    counted.reset();
+  }
   drain_latest();  // offered between the handling above and the release
+}
+
+SystemNode::ControlPath* SystemNode::control_path(const std::string& handler) {
+  control_.push_back(std::make_unique<ControlPath>());
+  control_.back()->handler = handler;
+  return control_.back().get();
 }
 
 void SystemNode::write_failed(const std::string& what, const char* error) {
@@ -386,6 +411,16 @@ nlohmann::json SystemNode::report() const {
     superseded[sl->input->topic] = sl->superseded;
   }
   j["inputs_superseded"] = superseded;
+  // the control path once warm: what each handler allocated (null: this executable does not count)
+  nlohmann::json control = nlohmann::json::object();
+  std::uint64_t total = 0;
+  for (const auto& c : control_) {
+    control[c->handler] = {{"runs_counted", c->counted_runs.load()}, {"allocations", c->allocations.load()}};
+    total += c->allocations.load();
+  }
+  j["control_path"] = {{"warm_up_s", ns_to_s(kAllocationWarmUp)},
+                       {"handlers", control},
+                       {"allocations", counting_allocations_ ? nlohmann::json(total) : nlohmann::json(nullptr)}};
   std::lock_guard<std::mutex> lock(queue_mutex_);
   j["inputs_dropped"] = queue_.dropped();
   return j;

@@ -24,6 +24,7 @@
 #include <deque>
 #include <string>
 
+#include "manyeyes/ring.hpp"
 #include "manyeyes/rx130.hpp"
 #include "manyeyes/time.hpp"
 
@@ -115,7 +116,11 @@ class AlterController {
   std::uint64_t bunched_ = 0;
   Pose goal_;
   Joints goal_q_;
-  std::deque<std::pair<TimeNs, Joints>> history_;  // goal changes, oldest first
+  // goal changes, oldest first: at most one Alter per 2 ms and a stop step per Δc arrive over
+  // the span the cycles still need (Δf_max + a cycle + kMaxAlterLead, under 200 ms), so well
+  // under kHistoryBound; folded every cycle (joints_at)
+  static constexpr std::size_t kHistoryBound = 1024;
+  Ring<std::pair<TimeNs, Joints>> history_{kHistoryBound, "the controller's goal history"};
   Joints initial_;
   std::uint64_t last_writer_ = 0;
   std::uint64_t last_seq_ = 0, last_goal_seq_ = 0, rejected_ = 0, lost_ = 0;

@@ -131,6 +131,10 @@ struct TrackerConfig {
   // (here: the seed's 70 x 80 mm cylinder with 15 mm voxels).
   double target_max_width_m = 0.115;
   double target_max_height_m = 0.125;
+  // A region's box is whole voxels of the occupancy grid, so the gate compares with half a
+  // voxel of tolerance (set from occupancy.voxel_m at load): a region exactly at the limit,
+  // 7 voxels of 15 mm against 105 mm, is in, whatever the floating point makes of 7 x 0.015.
+  double size_tolerance_m = 0.0075;
   // eq. 3.1: carry the estimate from its newest capture to the present (Δl + Δk). Not in the
   // file: only the catch experiment's ablation turns it off (docs/experiments.md).
   bool predict_to_present = true;

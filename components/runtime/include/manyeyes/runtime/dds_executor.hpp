@@ -58,7 +58,20 @@ class SystemNode {
 
  private:
   class Context;
-  void run(const std::string& what, const std::function<void()>& fn);  // under the lock, exceptions alarmed
+  // under the lock, exceptions alarmed; `control`: a control-path handler's allocation count
+  struct ControlPath;
+  void run(const std::string& what, const std::function<void()>& fn, ControlPath* control = nullptr);
+  // The control path's handlers (realtime ticks, Delivery::control inputs): what each allocated,
+  // the whole handler with its writes, after it has run for kAllocationWarmUp.
+  struct ControlPath {
+    std::string handler;
+    TimeNs first = 0;  // its first run, on the monotonic clock
+    std::atomic<long> runs{0}, counted_runs{0};
+    std::atomic<std::uint64_t> allocations{0};
+  };
+  static constexpr TimeNs kAllocationWarmUp = 2'000'000'000;
+  std::vector<std::unique_ptr<ControlPath>> control_;
+  ControlPath* control_path(const std::string& handler);
   void bind_reader(const systems::InputPort& input);
   // an input family's instance: admitted by the system, then its reader made (once)
   void join(std::size_t family, int instance);
@@ -100,6 +113,7 @@ class SystemNode {
   std::thread joiner_;
   std::set<std::pair<std::size_t, int>> asked_;      // (family, instance) the system was asked to admit
   long handler_failures_ = 0;                        // under mutex_
+  bool counting_allocations_ = false;                 // this executable's operator new counts
   std::vector<std::unique_ptr<LatestSlot>> latest_;  // made before start, by input
   std::atomic<bool> latest_pending_{false};
 };

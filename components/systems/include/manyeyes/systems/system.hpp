@@ -54,7 +54,15 @@ struct Delivery {
   enum Mode { kImmediate, kQueued, kLatest } mode = kImmediate;
   std::size_t depth = 0;
   const char* drop_alarm = nullptr;  // an alarm kind's name (dds::alarm_kind)
+  // On the control path (the Alters and what the robot's supervisor runs on): delivered at
+  // once, and the executor counts what its handler allocates once warm (it must be nothing).
+  bool control_path = false;
   static Delivery immediate() { return {}; }
+  static Delivery control() {
+    Delivery d;
+    d.control_path = true;
+    return d;
+  }
   static Delivery queued(std::size_t depth, dds::AlarmKind drop) { return {kQueued, depth, drop.name}; }
   // kLatest, for a state the system only needs the newest of (a joint state, the truth): the
   // message is kept in a slot of its own and handled as soon as the system's lock is free, by
