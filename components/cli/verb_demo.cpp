@@ -58,6 +58,7 @@ struct Child {
   pid_t pid;
   std::string host;    // its host with --hosts ("" on this one)
   std::string report;  // the component report it writes at exit (`manyeyes run`'s JSON)
+  std::vector<std::string> args = {};  // how it was started (--restart starts it again so)
 };
 
 // --join-cameras: the cameras of --config that --pipeline-config does not list, started one by
@@ -253,6 +254,7 @@ struct ComponentKill {
   std::string live_topic;
   WatchedInput feeds = WatchedInput::kTrack;
   TimeNs settle = 2 * kNsPerSec;  // the run goes on this long after the kill
+  bool restart = false;           // --restart: started again at once, with the same arguments
 };
 
 // A fault option's TARGET@SECONDS (SECONDS >= 0, all of it a number); InputError naming the
@@ -271,10 +273,11 @@ std::pair<std::string, double> parse_target_at(const std::string& value, const s
   }
 }
 
-ComponentKill parse_component_kill(const std::string& kill, bool processes) {
+ComponentKill parse_component_kill(const std::string& kill, bool processes, const std::string& option = "--kill") {
   ComponentKill k;
   if (kill.empty()) return k;
-  std::tie(k.name, k.at_s) = parse_target_at(kill, "--kill", "COMPONENT@SECONDS, e.g. occupancy@2.0");
+  k.restart = option == "--restart";
+  std::tie(k.name, k.at_s) = parse_target_at(kill, option, "COMPONENT@SECONDS, e.g. occupancy@2.0");
   if (k.name == "occupancy") {
     k.live_topic = ports::kObjectDetections.topic();
   } else if (k.name == "tracker") {
@@ -283,9 +286,10 @@ ComponentKill parse_component_kill(const std::string& kill, bool processes) {
     k.live_topic = ports::kAlterCommand.topic();
     k.feeds = WatchedInput::kAlterStream;
   } else {
-    throw InputError("--kill", "component", k.name, "one of occupancy, tracker, commander");
+    throw InputError(option, "component", k.name, "one of occupancy, tracker, commander");
   }
-  if (!processes) throw InputError("--kill", "value", kill, "needs --processes (a component process to kill)");
+  if (!processes) throw InputError(option, "value", kill, "needs --processes (a component process to kill)");
+  if (k.restart) k.settle = 4 * kNsPerSec;  // time for the new process to start and the robot to follow it
   return k;
 }
 
@@ -348,7 +352,7 @@ std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run,
         if (h.name == hosts->offset_host) a.insert(a.end(), {"--clock-offset-ms", std::to_string(hosts->offset_ms)});
         if (deferred(p, a, "/run/netns/" + hosts->net->netns(h.name), h.name, env)) continue;
         children.push_back({label(p), spawn(self, a, "/run/netns/" + hosts->net->netns(h.name), env), h.name,
-                            component_report_file(run.run_dir, p)});
+                            component_report_file(run.run_dir, p), a});
       }
     std::cout << "spawned " << children.size() << " component processes on " << hosts->plan.size() << " hosts"
               << (joins && !joins->pending.empty() ? ", " + std::to_string(joins->pending.size()) + " cameras to join"
@@ -361,11 +365,11 @@ std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run,
       for (const auto& cam : run.cell.cameras) {
         const std::vector<std::string> p = {"run", "cameras", "--cameras", std::to_string(cam.id)};
         if (deferred(p, args(p), "", "", {})) continue;
-        children.push_back({label(p), spawn(self, args(p)), "", component_report_file(run.run_dir, p)});
+        children.push_back({label(p), spawn(self, args(p)), "", component_report_file(run.run_dir, p), args(p)});
       }
     } else {
       const std::vector<std::string> p = {"run", name};
-      children.push_back({name, spawn(self, args(p)), "", component_report_file(run.run_dir, p)});
+      children.push_back({name, spawn(self, args(p)), "", component_report_file(run.run_dir, p), args(p)});
     }
   }
   std::cout << "spawned " << children.size() << " component processes\n";
@@ -502,7 +506,7 @@ double process_cpu_s(pid_t pid) {
 // The run as it went: when it ended, whether (and when) the fault was injected, what it was
 // extended for.
 struct Watched {
-  TimeNs t0 = 0, until = 0, killed_at = 0, component_killed_at = 0;
+  TimeNs t0 = 0, until = 0, killed_at = 0, component_killed_at = 0, component_restarted_at = 0;
   TimeNs partition_at = 0, partition_end = 0;  // --partition: when control was cut from vision, and rejoined
   // each component process's CPU seconds at the belt's t = 0 and at the end (steady state)
   TimeNs cpu_from = 0, cpu_to = 0;
@@ -583,6 +587,14 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
           w.component_killed = ckill.name;
           std::cout << "  killed " << ckill.name << " (pid " << ch.pid << ") at " << t << " s, after "
                     << eval.samples_received(ckill.live_topic) << " samples on " << ckill.live_topic << "\n";
+          if (ckill.restart && !ch.args.empty()) {
+            ::waitpid(ch.pid, nullptr, 0);  // gone before its successor starts
+            ch.pid = spawn(self_path(), ch.args);
+            w.component_restarted_at = clock.now();
+            std::cout << "  started " << ckill.name << " again (pid " << ch.pid << ") at "
+                      << ns_to_s(clock.now() - w.t0) << " s\n";
+          }
+          break;
         }
     }
     // a partition is cut once the robot follows (its supervisor runs and the tool moves), and
@@ -720,6 +732,27 @@ void report_stale_stop(nlohmann::json& report, const Evaluator& eval, const dds:
   s["d_m"] = b.max_step_m;
   s["within_bound"] =
       s["at_rest_after_ms"].get<double>() <= b.time_ms && s["max_step_m"].get<double>() <= b.max_step_m * (1 + 1e-9);
+  if (ckill.restart) {
+    // --restart: the new process, and the robot taking it up. The robot's supervisor runs again
+    // once every input has been fresh for resume_after (its one lease for moving again), seen at
+    // its next Δc tick: the commander's Alter counts are per writer, so nothing else waits
+    nlohmann::json r;
+    r["restarted_at_s"] = w.component_restarted_at ? nlohmann::json(ns_to_s(w.component_restarted_at - run.run_start))
+                                                    : nlohmann::json(nullptr);
+    const SupervisorTiming st = dds::supervisor_timing(contracts, run.cell.robot, run.cell.source_file, true);
+    r["lease_ms"] = ns_to_ms(st.resume_after + st.dc);
+    const auto first = ckill.name == "commander" && w.component_restarted_at
+                           ? eval.first_alter_from_new_writer(w.component_restarted_at)
+                           : std::nullopt;
+    const auto running = first ? eval.supervisor_running_after(*first - st.dc) : std::nullopt;
+    const auto moving = first ? eval.tool_moving_again(w.component_killed_at, *first) : std::nullopt;
+    r["first_alter_s"] = first ? nlohmann::json(ns_to_s(*first - run.run_start)) : nlohmann::json(nullptr);
+    r["running_after_first_alter_ms"] =
+        running ? nlohmann::json(ns_to_ms(*running - *first)) : nlohmann::json(nullptr);
+    r["tool_moving_after_first_alter_ms"] = moving ? nlohmann::json(ns_to_ms(*moving - *first)) : nlohmann::json(nullptr);
+    r["resumed_within_lease"] = running && *running - *first <= st.resume_after + st.dc;
+    s["restart"] = r;
+  }
   report["safety"]["stale_stop"] = s;
 }
 
@@ -1108,8 +1141,8 @@ std::unique_ptr<HostCell> make_host_cell(const HostOptions& o, const Common& c, 
 }
 
 int cmd_demo(const Common& c, double duration, bool processes, const std::string& kill_camera,
-             const std::string& kill_component, bool intruder, int runs, unsigned seed, const HostOptions& ho,
-             double join_every_s) {
+             const std::string& kill_component, const std::string& restart_component, bool intruder, int runs,
+             unsigned seed, const HostOptions& ho, double join_every_s) {
   install_signals();
   const auto contracts = dds::ContractSet::load(c.qos);
   dds::RunContext run{
@@ -1145,14 +1178,18 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
                        "at least the " + std::to_string(run.cell.cameras.size()) + " cameras of " + c.config);
   }
   const KillPlan kill = parse_kill(kill_camera, processes);
-  const ComponentKill ckill = parse_component_kill(kill_component, processes);
+  if (!kill_component.empty() && !restart_component.empty())
+    throw InputError("--restart", "value", restart_component, "not with --kill: one component fault a run");
+  const ComponentKill ckill = restart_component.empty()
+                                  ? parse_component_kill(kill_component, processes)
+                                  : parse_component_kill(restart_component, processes, "--restart");
   if (ho.hosts && intruder) throw InputError("--intruder", "value", "with --hosts", "runs on one host");
   if (ho.hosts && c.bridge_port >= 0)
     throw InputError("--bridge", "value", std::to_string(c.bridge_port),
                      "not with --hosts: the demo watches from the monitor host's network namespace, which no viewer "
                      "outside reaches; run `manyeyes bridge --transport udp` on a host of the cell (docs/viewing.md)");
   if (ho.hosts && (kill.id >= 0 || !ckill.name.empty()))
-    throw InputError("--hosts", "value", std::to_string(ho.hosts), "without --kill and --kill-camera");
+    throw InputError("--hosts", "value", std::to_string(ho.hosts), "without --kill, --restart and --kill-camera");
   // the hosts first: whoever may not build them is told before anything else is done
   const std::unique_ptr<HostCell> hosts = make_host_cell(ho, c, run);
   fs::create_directories(run.run_dir);
@@ -1257,7 +1294,7 @@ Verb add_demo(CLI::App& app, Common& common) {
   struct Options {
     double duration = 0;
     bool processes = false;
-    std::string kill_camera, kill;
+    std::string kill_camera, kill, restart;
     bool intruder = false;
     int runs = 0;  // 0: 10 with --intruder, else 1
     unsigned seed = 1;
@@ -1279,6 +1316,10 @@ Verb add_demo(CLI::App& app, Common& common) {
   demo->add_option("--kill", o->kill,
                    "fault injection with --processes: COMPONENT@SECONDS kills occupancy, tracker or commander once "
                    "its output has been seen live; the report's safety.stale_stop says how the robot came to rest");
+  demo->add_option("--restart", o->restart,
+                   "fault injection with --processes: COMPONENT@SECONDS kills occupancy, tracker or commander as "
+                   "--kill does and starts it again at once; the report's safety.stale_stop.restart says when the "
+                   "robot took the new one up");
   demo->add_option("--hosts", o->hosts.hosts,
                    "run the cell on N hosts (2-5; root only): network namespaces on a bridge, UDP only, placed as "
                    "docs/deployment.md does; the report gives the per-hop latencies")
@@ -1316,8 +1357,8 @@ Verb add_demo(CLI::App& app, Common& common) {
   add_secure(demo, common.secure);
   return {demo, [o](const Common& c) {
             const int runs = o->runs > 0 ? o->runs : (o->intruder ? 10 : 1);
-            return cmd_demo(c, o->duration, o->processes, o->kill_camera, o->kill, o->intruder, runs, o->seed, o->hosts,
-                            o->join_cameras_s);
+            return cmd_demo(c, o->duration, o->processes, o->kill_camera, o->kill, o->restart, o->intruder, runs,
+                            o->seed, o->hosts, o->join_cameras_s);
           }};
 }
 

@@ -118,11 +118,12 @@ Evaluator::Evaluator(dds::Node& node, const dds::RunContext& run, TimeNs warmup,
                                                             map_ = m.octomap_binary();
                                                           }));
   readers_.push_back(&node.reader<AlterCommandPubSubType>(
-      t::alter_command(), "alter_command", [this](AlterCommand& a, const dds::SampleMeta&) {
+      t::alter_command(), "alter_command", [this](AlterCommand& a, const dds::SampleMeta& m) {
         std::lock_guard<std::mutex> lock(mutex_);
         // the commander re-plans on its next Δc tick after a new estimate: the first Alter
         // stamped at or after the estimate is the one that carries it
         if (closed_) return;
+        if (alter_writers_.size() < 64) alter_writers_.emplace(m.writer, m.reception);
         if (alter_steps_.size() < kMaxLog)
           alter_steps_.emplace_back(static_cast<TimeNs>(a.stamp_ns()),
                                     std::max({std::abs(a.dx_m()), std::abs(a.dy_m()), std::abs(a.dz_m())}));
@@ -252,6 +253,33 @@ std::string Evaluator::why_not_following(TimeNs within) const {
   std::string s = "the robot's tool had not moved for " + std::to_string(ns_to_ms(within)) + " ms";
   if (touchdown_) s += " (the lunge had touched down)";
   return s;
+}
+
+std::optional<TimeNs> Evaluator::first_alter_from_new_writer(TimeNs after) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::optional<TimeNs> first;
+  for (const auto& [writer, at] : alter_writers_)
+    if (at > after && (!first || at < *first)) first = at;
+  return first;
+}
+
+std::optional<TimeNs> Evaluator::tool_moving_again(TimeNs rest_from, TimeNs after) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  bool rested = false;
+  for (std::size_t i = 1; i < tool_log_.size(); ++i) {
+    if (tool_log_[i].stamp <= rest_from) continue;
+    const bool moved = (tool_log_[i].tool - tool_log_[i - 1].tool).norm() > 1e-5;
+    if (!moved) rested = true;
+    if (rested && moved && tool_log_[i].stamp > after) return tool_log_[i].stamp;
+  }
+  return std::nullopt;
+}
+
+std::optional<TimeNs> Evaluator::supervisor_running_after(TimeNs after) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& st : supervisor_changes_)
+    if (st.state() == "running" && static_cast<TimeNs>(st.since_ns()) > after) return static_cast<TimeNs>(st.since_ns());
+  return std::nullopt;
 }
 
 long Evaluator::samples_received(const std::string& topic) const {

@@ -1,5 +1,6 @@
 #pragma once
 #include <limits>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <tuple>
@@ -61,6 +62,13 @@ class Evaluator final : public dds::Component {
   // Why the robot does not follow now, in words (empty: it does): its supervisor unheard or not
   // running (with its cause), or the tool still for `within` (after the touchdown, if it came).
   std::string why_not_following(TimeNs within) const;
+  // A commander restarted: the reception of the first Alter from a writer first heard after
+  // `after`, and the first joint state after `after` at which the tool moved (more than 0.01 mm
+  // in a cycle) once it had come to rest after `rest_from` (at rest, only applied Alters move it).
+  std::optional<TimeNs> first_alter_from_new_writer(TimeNs after) const;
+  std::optional<TimeNs> tool_moving_again(TimeNs rest_from, TimeNs after) const;
+  // When the robot's supervisor went back to running after `after` (its status's since_ns).
+  std::optional<TimeNs> supervisor_running_after(TimeNs after) const;
   // Samples this evaluator has received on a topic (-1: a topic it does not read).
   long samples_received(const std::string& topic) const;
   // When the occupancy builder last published detections fused from every camera of the cell
@@ -141,6 +149,7 @@ class Evaluator final : public dds::Component {
   std::vector<ToolSample> tool_log_;                     // every joint state (bounded: kMaxLog)
   std::vector<std::pair<TimeNs, double>> alter_steps_;   // stamp, largest axis step (bounded: kMaxLog)
   std::vector<SupervisorStatus> supervisor_changes_;     // each change of state (bounded)
+  std::map<std::uint64_t, TimeNs> alter_writers_;        // each Alter writer's first sample's reception (a few)
   std::optional<SupervisorStatus> supervisor_last_;
   long tool_log_dropped_ = 0;
   static constexpr std::size_t kMaxLog = 200000;
