@@ -4,6 +4,8 @@
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
+
+#include <limits>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -657,7 +659,9 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
     // rest so that Δf is measured. Both are reported.
     if (!wait_for_catch) break;
     const bool down = eval.touched_down();
-    if (!down && t < 2 * duration && !w.component_killed_at) {
+    // a restarted component takes the catch up again: it gets another `duration` for it
+    if (!down && t < (w.component_restarted_at ? 3 : 2) * duration &&
+        (!w.component_killed_at || w.component_restarted_at)) {
       if (!w.extended_for) std::cout << "  waiting for the touchdown (up to " << duration << " s more)\n";
       w.extended_for = "touchdown";
       continue;
@@ -714,7 +718,12 @@ void report_stale_stop(nlohmann::json& report, const Evaluator& eval, const dds:
     report["safety"]["stale_stop"] = s;
     return;
   }
-  s.update(eval.stale_stop(w.component_killed_at));
+  // with --restart the stop is judged until the new component's first Alter (then it moves again)
+  const SupervisorTiming sup = dds::supervisor_timing(contracts, run.cell.robot, run.cell.source_file, true);
+  TimeNs first_new = 0;  // none
+  if (ckill.restart && ckill.name == "commander" && w.component_restarted_at)
+    if (const auto f = eval.first_alter_from_new_writer(w.component_restarted_at)) first_new = *f;
+  s.update(eval.stale_stop(w.component_killed_at, first_new ? first_new : std::numeric_limits<TimeNs>::max()));
   s["killed_at_s"] = ns_to_s(w.component_killed_at - run.run_start);
   // what may still be in flight when the process dies: the watched input's transport (its
   // latency budget), and for the occupancy builder a detection set the tracker fuses at its
@@ -739,18 +748,18 @@ void report_stale_stop(nlohmann::json& report, const Evaluator& eval, const dds:
     nlohmann::json r;
     r["restarted_at_s"] = w.component_restarted_at ? nlohmann::json(ns_to_s(w.component_restarted_at - run.run_start))
                                                     : nlohmann::json(nullptr);
-    const SupervisorTiming st = dds::supervisor_timing(contracts, run.cell.robot, run.cell.source_file, true);
-    r["lease_ms"] = ns_to_ms(st.resume_after + st.dc);
-    const auto first = ckill.name == "commander" && w.component_restarted_at
-                           ? eval.first_alter_from_new_writer(w.component_restarted_at)
-                           : std::nullopt;
-    const auto running = first ? eval.supervisor_running_after(*first - st.dc) : std::nullopt;
-    const auto moving = first ? eval.tool_moving_again(w.component_killed_at, *first) : std::nullopt;
-    r["first_alter_s"] = first ? nlohmann::json(ns_to_s(*first - run.run_start)) : nlohmann::json(nullptr);
-    r["running_after_first_alter_ms"] =
-        running ? nlohmann::json(ns_to_ms(*running - *first)) : nlohmann::json(nullptr);
-    r["tool_moving_after_first_alter_ms"] = moving ? nlohmann::json(ns_to_ms(*moving - *first)) : nlohmann::json(nullptr);
-    r["resumed_within_lease"] = running && *running - *first <= st.resume_after + st.dc;
+    r["lease_ms"] = ns_to_ms(sup.resume_after + sup.dc);
+    const TimeNs first = first_new;
+    const TimeNs running = first ? eval.supervisor_running_after(first - sup.dc).value_or(0) : 0;
+    const TimeNs moving = first ? eval.tool_moving_again(w.component_killed_at, first).value_or(0) : 0;
+    r["first_alter_s"] = first ? nlohmann::json(ns_to_s(first - run.run_start)) : nlohmann::json(nullptr);
+    r["running_after_first_alter_ms"] = running ? nlohmann::json(ns_to_ms(running - first)) : nlohmann::json(nullptr);
+    r["tool_moving_after_first_alter_ms"] = moving ? nlohmann::json(ns_to_ms(moving - first)) : nlohmann::json(nullptr);
+    r["resumed_within_lease"] = running != 0 && running - first <= sup.resume_after + sup.dc;
+    r["caught"] = eval.touched_down();
+    nlohmann::json writers = nlohmann::json::array();
+    for (const TimeNs t : eval.alter_writers_first()) writers.push_back(ns_to_s(t - run.run_start));
+    r["alter_writers_first_s"] = writers;
     s["restart"] = r;
   }
   report["safety"]["stale_stop"] = s;

@@ -263,6 +263,14 @@ std::optional<TimeNs> Evaluator::first_alter_from_new_writer(TimeNs after) const
   return first;
 }
 
+std::vector<TimeNs> Evaluator::alter_writers_first() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<TimeNs> out;
+  for (const auto& [writer, at] : alter_writers_) out.push_back(at);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 std::optional<TimeNs> Evaluator::tool_moving_again(TimeNs rest_from, TimeNs after) const {
   std::lock_guard<std::mutex> lock(mutex_);
   bool rested = false;

@@ -66,6 +66,7 @@ class Evaluator final : public dds::Component {
   // `after`, and the first joint state after `after` at which the tool moved (more than 0.01 mm
   // in a cycle) once it had come to rest after `rest_from` (at rest, only applied Alters move it).
   std::optional<TimeNs> first_alter_from_new_writer(TimeNs after) const;
+  std::vector<TimeNs> alter_writers_first() const;  // each Alter writer's first sample's reception
   std::optional<TimeNs> tool_moving_again(TimeNs rest_from, TimeNs after) const;
   // When the robot's supervisor went back to running after `after` (its status's since_ns).
   std::optional<TimeNs> supervisor_running_after(TimeNs after) const;
