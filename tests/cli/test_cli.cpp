@@ -366,6 +366,33 @@ TEST_P(KillComponent, TheSupervisorBringsTheToolToRestWithinTheBound) {
   EXPECT_TRUE(s["within_bound"].get<bool>()) << s.dump(1);
 }
 
+// A commander restarted while the robot follows: the robot stops the tool at the old one's
+// lease, takes the new one up once its Alters have been fresh for resume_after (Alter counts are
+// per writer: nothing waits for the new count to pass the old one's), and the catch goes on.
+// Before, the robot refused the new commander's Alters until its count passed the old one's.
+TEST(Cli, ARestartedCommanderIsTakenUpAndTheObjectIsStillCaught) {
+  const auto out = tmp("restart_commander");
+  fs::remove_all(out);
+  const auto r = run_cli("demo --processes --restart commander@1.5" + common(193) + " --out " + out + " --json " +
+                             out + "/r.json",
+                         "restart_commander");
+  clean_shm();
+  const auto j = load_json(out + "/r.json");
+  ASSERT_TRUE(j.contains("safety") && j["safety"].contains("stale_stop")) << r.out << r.err;
+  const auto& s = j["safety"]["stale_stop"];
+  ASSERT_FALSE(s.contains("not_injected")) << s["not_injected"] << "\n" << r.out;
+  ASSERT_TRUE(s["supervisor_stopped"].get<bool>()) << s.dump(1);
+  const auto& rs = s["restart"];
+  EXPECT_EQ(rs["alter_writers_first_s"].size(), 2u) << "the old and the new commander's writers: " << rs.dump(1);
+  ASSERT_FALSE(rs["first_alter_s"].is_null()) << "no Alter from the new commander\n" << r.out;
+  EXPECT_FALSE(rs["running_after_first_alter_ms"].is_null())
+      << "the robot's supervisor never ran again with the new commander\n"
+      << rs.dump(1);
+  EXPECT_FALSE(rs["tool_moving_after_first_alter_ms"].is_null()) << rs.dump(1);
+  EXPECT_TRUE(j["caught"].get<bool>()) << r.out;
+  EXPECT_LE(s["max_step_m"].get<double>(), s["d_m"].get<double>() * (1 + 1e-9)) << s.dump(1);
+}
+
 // A simulated intruder walks in at the ISO approach speed on seeded paths: the protective field
 // sees it, the robot's supervisor stops within what S_p was computed for (T_r + T_s from the
 // moment the truth came within S_p), and the cell resumes once it has gone.
