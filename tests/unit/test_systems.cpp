@@ -585,16 +585,17 @@ TEST(TrackerSystem, EstimatesEveryDeltaQAsItsLogicDrivenByHand) {
 // ---- the commander -----------------------------------------------------------------------------
 
 // The robot as the commander hears it: a joint state with `goal` every joint_state period and
-// its supervisor's status (`state`) every supervisor_status period, over [from, to).
+// its supervisor's status (`state`; empty: none) every supervisor_status period, over [from, to)
+// (`joints` false: no joint state).
 void feed_robot(DiscreteEventExecutor& ex, TimeNs from, TimeNs to, const Vec3& goal,
-                const std::string& state = "running") {
+                const std::string& state = "running", bool joints = true) {
   const TimeNs joint = contracts().role("joint_state").period(), status = contracts().role("supervisor_status").period();
-  for (TimeNs t = from; t < to; t += joint) {
+  for (TimeNs t = from; joints && t < to; t += joint) {
     JointState js = joint_state(t);
     js.goal_position_m(dds::to_array(goal));
     ex.inject(ports::kJointState, 0, js, t, t + 1);
   }
-  for (TimeNs t = from; t < to; t += status) {
+  for (TimeNs t = from; !state.empty() && t < to; t += status) {
     SupervisorStatus st;
     st.stamp_ns(static_cast<unsigned long long>(t));
     st.state(state);
@@ -696,13 +697,19 @@ TEST(CommanderSystem, MovesOnlyWhileTheRobotsJointStateAndRunningSupervisorAreFr
       ex.inject(ports::kTrackedObject, 0, dds::to_tracked_object(1, next_track, e), next_track, next_track + 1);
     }
   };
+  // the clock on by `span`, with the object's estimates meanwhile
+  TimeNs t = kStart;
+  auto advance = [&](TimeNs span) {
+    t += span;
+    tracks_until(t);
+    ex.run_until(t);
+  };
   auto moving_since = [&](std::size_t from) {
     long n = 0;
     for (std::size_t i = from; i < alters.size(); ++i)
       n += Vec3(alters[i].dx_m(), alters[i].dy_m(), alters[i].dz_m()).norm() > 0;
     return n;
   };
-  TimeNs t = kStart;
   // hostile and stale joint states: refused, and nothing is sent
   JointState bad = joint_state(kStart + 2);
   bad.goal_position_m({std::nan(""), 0, 0.5});
@@ -713,9 +720,7 @@ TEST(CommanderSystem, MovesOnlyWhileTheRobotsJointStateAndRunningSupervisorAreFr
   JointState old = joint_state(kStart + 6 - acc.robot_lease - kNsPerMs);
   old.goal_position_m({0.8, -0.2, 0.5});
   ex.inject(ports::kJointState, 0, old, static_cast<TimeNs>(old.stamp_ns()), kStart + 7);
-  t += 20 * dc;
-  tracks_until(t);
-  ex.run_until(t);
+  advance(20 * dc);
   EXPECT_TRUE(alters.empty()) << "the commander started from a joint state it refused";
   EXPECT_EQ(commander.typed_report().joint_states_refused, 3);
   // valid joint states, but no supervisor heard: zero Alters only (they keep the robot's lease
@@ -730,57 +735,34 @@ TEST(CommanderSystem, MovesOnlyWhileTheRobotsJointStateAndRunningSupervisorAreFr
     }
   };
   joint_states(t, t + 300 * kNsPerMs, goal);
-  t += 300 * kNsPerMs;
-  tracks_until(t);
-  ex.run_until(t);
+  advance(300 * kNsPerMs);
   ASSERT_FALSE(alters.empty()) << "no Alters with the robot's goal known";
   std::size_t mark = 0;
   EXPECT_EQ(moving_since(mark), 0) << "it moved with the robot's supervisor never heard";
   // the supervisor runs: the commander follows, from the newest goal
   mark = alters.size();
   feed_robot(ex, t, t + 300 * kNsPerMs, goal, "running");
-  t += 300 * kNsPerMs;
-  tracks_until(t);
-  ex.run_until(t);
+  advance(300 * kNsPerMs);
   EXPECT_GT(moving_since(mark), 0) << "running and fresh: it follows";
   Vec3 sum = Vec3::Zero();
   for (const auto& a : alters) sum += Vec3(a.dx_m(), a.dy_m(), a.dz_m());
   EXPECT_LT((goal + sum - commander.typed_report().commanded).norm(), 1e-9) << "the plan did not start from the newest goal";
   // the supervisor stops being heard: after its lease nothing moving
-  for (TimeNs j = t; j < t + 600 * kNsPerMs; j += contracts().role("joint_state").period()) {
-    JointState js = joint_state(j);
-    js.goal_position_m(dds::to_array(commander.typed_report().commanded));
-    ex.inject(ports::kJointState, 0, js, j, j + 1);
-  }
-  t += acc.status_lease + 2 * dc;
-  tracks_until(t);
-  ex.run_until(t);
+  feed_robot(ex, t, t + 600 * kNsPerMs, commander.typed_report().commanded, "");
+  advance(acc.status_lease + 2 * dc);
   mark = alters.size();
-  t += 300 * kNsPerMs;
-  tracks_until(t);
-  ex.run_until(t);
+  advance(300 * kNsPerMs);
   EXPECT_EQ(moving_since(mark), 0) << "it moved with the supervisor unheard for its lease";
   // heard again, but holding: still nothing moving
   const Vec3 at = commander.typed_report().commanded;
   feed_robot(ex, t, t + 300 * kNsPerMs, at, "holding");
-  t += 300 * kNsPerMs;
-  tracks_until(t);
-  ex.run_until(t);
+  advance(300 * kNsPerMs);
   EXPECT_EQ(moving_since(mark), 0) << "it moved while the supervisor held";
   // running again, but the joint state stops: moving until the joint state's lease, then not
-  for (TimeNs j = t; j < t + 800 * kNsPerMs; j += contracts().role("supervisor_status").period()) {
-    SupervisorStatus st;
-    st.stamp_ns(static_cast<unsigned long long>(j));
-    st.state("running");
-    ex.inject(ports::kSupervisorStatus, 0, st, j, j + 1);
-  }
-  t += acc.robot_lease + 2 * dc;
-  tracks_until(t);
-  ex.run_until(t);
+  feed_robot(ex, t, t + 800 * kNsPerMs, at, "running", false);
+  advance(acc.robot_lease + 2 * dc);
   mark = alters.size();
-  t += 300 * kNsPerMs;
-  tracks_until(t);
-  ex.run_until(t);
+  advance(300 * kNsPerMs);
   EXPECT_EQ(moving_since(mark), 0) << "it moved with the robot's joint state older than its lease";
   // a status of no state the supervisor has is refused
   SupervisorStatus odd;
