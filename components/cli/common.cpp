@@ -252,4 +252,19 @@ nlohmann::json ensure_cell_state(const Common& c, const manyeyes::dds::ContractS
   return setup;
 }
 
+std::pair<double, double> parse_clock_step(const std::string& v, const std::string& option) {
+  const auto colon = v.find(':');
+  try {
+    if (colon == std::string::npos) throw std::invalid_argument("no colon");
+    std::size_t a = 0, b = 0;
+    const double at = std::stod(v.substr(0, colon), &a), ms = std::stod(v.substr(colon + 1), &b);
+    if (a != colon || b != v.size() - colon - 1 || !(at >= 0) || !(std::abs(ms) >= 10 && std::abs(ms) <= 60000))
+      throw std::invalid_argument("range");
+    return {at, ms};
+  } catch (const std::exception&) {
+    throw InputError(option, "value", v,
+                     "SECONDS:MS, SECONDS >= 0 after the run's t = 0 and MS from 10 to 60000 either way (e.g. 3:-1000)");
+  }
+}
+
 }  // namespace manyeyes::cli

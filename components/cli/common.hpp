@@ -27,7 +27,12 @@ struct Common {
   std::string transport = "local";  // local (shared memory where it can) or udp (a host of several)
   std::string secure;               // --secure DIR: DDS Security from `manyeyes security init DIR` ("" = off)
   int bridge_port = -1;             // demo --bridge PORT: a Foxglove bridge beside the cell (-1: none)
+  std::string clock_step;           // demo --step-clock SECONDS:MS: every process's clock steps then ("" = none)
 };
+
+// A clock step's SECONDS:MS (SECONDS >= 0 after the run's t = 0, |MS| from 10 to 60000), or
+// InputError naming `option`, the value and that range.
+std::pair<double, double> parse_clock_step(const std::string& value, const std::string& option);
 
 // --secure DIR, on the commands that join a locked-down cell (run, demo, record, alarms).
 void add_secure(CLI::App* app, std::string& dir);

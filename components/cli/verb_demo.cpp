@@ -246,6 +246,9 @@ void print_summary(const nlohmann::json& r, std::ostream& o) {
 struct KillPlan {
   int id = -1;
   double at_s = 0;
+  // --step-clock SECONDS:MS: every process's synchronised clock (this one's too) steps by MS at
+  // SECONDS after the run's t = 0, as a host's NTP or PTP step would (step_at_s < 0: none)
+  double step_at_s = -1, step_ms = 0;
 };
 
 // --kill COMPONENT@SECONDS: a pipeline component's process to kill once it has been seen live.
@@ -333,6 +336,7 @@ std::vector<Child> spawn_components(const Common& c, const dds::RunContext& run,
     a.insert(a.end(), {"--config", pipeline && !c.pipeline_config.empty() ? c.pipeline_config : c.config});
     a.insert(a.end(), base.begin(), base.end());
     if (!c.secure.empty()) a.insert(a.end(), {"--secure", c.secure});
+    if (!c.clock_step.empty()) a.insert(a.end(), {"--clock-step", c.clock_step});
     return a;
   };
   auto label = [](const std::vector<std::string>& a) { return a[1] == "cameras" ? "camera " + a[3] : a[1]; };
@@ -509,6 +513,7 @@ double process_cpu_s(pid_t pid) {
 // extended for.
 struct Watched {
   TimeNs t0 = 0, until = 0, killed_at = 0, component_killed_at = 0, component_restarted_at = 0;
+  TimeNs clock_stepped_at = 0;  // --step-clock: this process's clock just after its step
   TimeNs partition_at = 0, partition_end = 0;  // --partition: when control was cut from vision, and rejoined
   // each component process's CPU seconds at the belt's t = 0 and at the end (steady state)
   TimeNs cpu_from = 0, cpu_to = 0;
@@ -552,6 +557,12 @@ Watched watch_demo(Evaluator& eval, Clock& clock, const dds::ContractSet& contra
         eval.samples_received(dds::topics::tracked_object()) > 0)
       cpu_snapshot(true);
     const double t = ns_to_s(clock.now() - w.t0);
+    // the host's clock step: this process's at the time the component processes take theirs
+    if (kill.step_at_s >= 0 && !w.clock_stepped_at && clock.now() >= eval_run_start + s_to_ns(kill.step_at_s)) {
+      if (auto* steady = dynamic_cast<SteadyClock*>(&clock)) steady->inject_step(ms_to_ns(kill.step_ms));
+      w.clock_stepped_at = clock.now();
+      std::cout << "  stepped the clock by " << kill.step_ms << " ms at " << t << " s (every process of the cell)\n";
+    }
     // A fault is injected only into a camera seen live: its frames here, and a frame set the
     // occupancy builder fused from every camera, so a lease exists that can expire.
     if (kill.id >= 0 && !w.killed_at && t >= kill.at_s) {
@@ -1004,6 +1015,25 @@ nlohmann::json run_demo(const Common& c, const dds::ContractSet& contracts, dds:
   report_fault(report, eval, contracts, run, kill, w);
   report["safety"]["supervisor"] = eval.supervisor_report();
   report_stale_stop(report, eval, contracts, run, ckill, w);
+  if (kill.step_at_s >= 0) {
+    // --step-clock: who alarmed the step, and what the robot's supervisor did after it (its
+    // declared reaction holds it for resume_after; periodic tasks never stall)
+    nlohmann::json cs;
+    cs["step_ms"] = kill.step_ms;
+    cs["at_s"] = kill.step_at_s;
+    cs["stepped"] = w.clock_stepped_at != 0;
+    if (w.clock_stepped_at) {
+      // stamps from either side of a step do not compare: any clock_step alarm of the run
+      cs["alarmed"] = eval.first_alarm(dds::alarm_kind::kClockStep.name, 0).has_value();
+      nlohmann::json after = nlohmann::json::array();
+      for (const auto& ch : report["safety"]["supervisor"].value("changes", nlohmann::json::array()))
+        if (!ch["at_s"].is_null() && ch["at_s"].get<double>() >= ns_to_s(w.clock_stepped_at - run.run_start) - 0.5)
+          after.push_back(ch);
+      cs["supervisor_after"] = after;
+      cs["caught"] = report.value("caught", false);
+    }
+    report["safety"]["clock_step"] = cs;
+  }
   if (intrusion) report["safety"]["intrusion"] = eval.intrusion_report(intrusion->timing, intrusion->geometry);
   if (processes) {
     report["component_process_failures"] = end_children(children, kill, w);
@@ -1186,7 +1216,8 @@ int cmd_demo(const Common& c, double duration, bool processes, const std::string
                        std::to_string(pipeline_run.cell.occupancy.max_cameras),
                        "at least the " + std::to_string(run.cell.cameras.size()) + " cameras of " + c.config);
   }
-  const KillPlan kill = parse_kill(kill_camera, processes);
+  KillPlan kill = parse_kill(kill_camera, processes);
+  if (!c.clock_step.empty()) std::tie(kill.step_at_s, kill.step_ms) = parse_clock_step(c.clock_step, "--step-clock");
   if (!kill_component.empty() && !restart_component.empty())
     throw InputError("--restart", "value", restart_component, "not with --kill: one component fault a run");
   const ComponentKill ckill = restart_component.empty()
@@ -1329,6 +1360,10 @@ Verb add_demo(CLI::App& app, Common& common) {
                    "fault injection with --processes: COMPONENT@SECONDS kills occupancy, tracker or commander as "
                    "--kill does and starts it again at once; the report's safety.stale_stop.restart says when the "
                    "robot took the new one up");
+  demo->add_option("--step-clock", common.clock_step,
+                   "fault injection: SECONDS:MS, the host's clock steps by MS (negative: back) at SECONDS after the "
+                   "belt's t = 0, in every process of the cell; the report's safety.clock_step says who alarmed it "
+                   "and what the robot did");
   demo->add_option("--hosts", o->hosts.hosts,
                    "run the cell on N hosts (2-5; root only): network namespaces on a bridge, UDP only, placed as "
                    "docs/deployment.md does; the report gives the per-hop latencies")

@@ -42,7 +42,10 @@ namespace manyeyes::cli {
 namespace {
 
 int cmd_run(const Common& c, const std::vector<std::string>& names, const std::string& cameras, double duration,
-            long long run_start, const std::string& capture_source, bool until_ended, double clock_offset_ms) {
+            long long run_start, const std::string& capture_source, bool until_ended, double clock_offset_ms,
+            const std::string& clock_step) {
+  double step_at_s = -1, step_ms = 0;  // none
+  if (!clock_step.empty()) std::tie(step_at_s, step_ms) = parse_clock_step(clock_step, "--clock-step");
   install_signals();
   SteadyClock clock(ms_to_ns(clock_offset_ms));
   const auto contracts = manyeyes::dds::ContractSet::load(c.qos);
@@ -59,8 +62,15 @@ int cmd_run(const Common& c, const std::vector<std::string>& names, const std::s
   std::cerr << "manyeyes run: " << names.size() << " component(s) on domain " << c.domain << ", run directory "
             << run.run_dir << (duration > 0 ? "" : "; Ctrl-C to stop") << "\n";
   const auto t0 = std::chrono::steady_clock::now();
+  bool stepped = false;
   while (!g_stop) {
     sleep_s(0.05);
+    // the fault, once: every reading of the synchronised clock from now on is off by it
+    if (step_at_s >= 0 && !stepped && clock.now() >= run.run_start + s_to_ns(step_at_s)) {
+      clock.inject_step(ms_to_ns(step_ms));
+      stepped = true;
+      std::cerr << "manyeyes run: stepped the clock by " << step_ms << " ms\n";
+    }
     if (duration > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= duration) break;
     if (until_ended && p.finished()) break;
   }
@@ -87,6 +97,7 @@ Verb add_run(CLI::App& app, Common& common) {
     long long run_start = 0;
     bool until_ended = false;
     double clock_offset_ms = 0;
+    std::string clock_step;
   };
   auto o = std::make_shared<Options>();
   auto* run = app.add_subcommand("run", "run components in this process until Ctrl-C (or --duration)");
@@ -105,6 +116,9 @@ Verb add_run(CLI::App& app, Common& common) {
                   "fault injection: stamp everything this far ahead (negative: behind) of the host's clock, as a host "
                   "whose clock is off would (the readers on other hosts raise clock_offset)")
       ->check(CLI::Range(-10000.0, 10000.0));
+  run->add_option("--clock-step", o->clock_step,
+                  "fault injection: SECONDS:MS, step this process's clock by MS (negative: back) at SECONDS after the "
+                  "run's t = 0, as NTP or PTP would; its nodes alarm clock_step and every periodic task goes on");
   add_cell_state(run, common);
   add_secure(run, common.secure);
   return {run, [o](const Common& c) {
@@ -117,7 +131,7 @@ Verb add_run(CLI::App& app, Common& common) {
                 return 2;
               }
             return cmd_run(c, o->names, o->cameras, o->duration, o->run_start, o->capture_source, o->until_ended,
-                           o->clock_offset_ms);
+                           o->clock_offset_ms, o->clock_step);
           }};
 }
 

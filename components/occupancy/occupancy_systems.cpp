@@ -101,11 +101,23 @@ FrameSetAssembler::FrameSetAssembler(const CellConfig& cell, const AssemblerTimi
 }
 
 void FrameSetAssembler::on_clock_step(TimeNs step, TimeNs) {
+  // the captures move with the step; a frame_index may be the capture's place on the frame
+  // grid (the simulated cameras'), so a camera's next index is not compared with its last
   for (auto& [id, c] : cameras_) {
     if (c.last_frame) c.last_frame += step;
     if (c.owner_last) c.owner_last += step;
+    c.index_known = false;
   }
-  for (auto& [index, set] : pending_) set.capture += step;
+  // the sets still open were begun on the other side of the step: their indices are not the
+  // new frames' (dropped, counted and alarmed)
+  if (!pending_.empty()) {
+    report_.frame_sets_dropped += static_cast<long>(pending_.size());
+    raise(dds::alarm_kind::kFrameSetDropped, manyeyes::ports::kObjectDetections.topic(),
+          static_cast<double>(pending_.size()), 0,
+          std::to_string(pending_.size()) + " frame set(s) still open when the clock stepped " +
+              std::to_string(ns_to_ms(step)) + " ms: dropped");
+    pending_.clear();
+  }
   for (auto& js : joints_) js.stamp_ns(static_cast<unsigned long long>(static_cast<TimeNs>(js.stamp_ns()) + step));
 }
 
@@ -182,7 +194,7 @@ void FrameSetAssembler::on_frame(int camera_id, const PlainCameraFrame& f, const
     SampleCheck sc("CameraFrame");
     sc.stamp("capture_ns", capture, r.reception, clock_tolerance_, frame_max_age_);
     if (c.owner == 0 || r.writer == c.owner) {  // a second writer's order is its own: refused below
-      sc.that(c.last_frame == 0 || f.frame_index() > c.last_index, "frame_index", [&] {
+      sc.that(!c.index_known || f.frame_index() > c.last_index, "frame_index", [&] {
         return "frame_index = " + std::to_string(f.frame_index()) + " repeats or goes back (the last was " +
                std::to_string(c.last_index) + ")";
       });
@@ -224,6 +236,7 @@ void FrameSetAssembler::on_frame(int camera_id, const PlainCameraFrame& f, const
   // has been delivering all along, and a set then waits for its frame
   c.last_frame = static_cast<TimeNs>(f.capture_ns());
   c.last_index = f.frame_index();
+  c.index_known = true;
   if (!c.calibrated) {
     if (rc.frames_uncalibrated++ == 0)
       raise(dds::alarm_kind::kCameraUncalibrated, topic, 0, 0,

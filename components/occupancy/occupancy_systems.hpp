@@ -133,7 +133,8 @@ class FrameSetAssembler final : public systems::System {
     std::optional<std::size_t> slot;  // from the carver's camera_ready
     bool calibrated = false;          // the carver has its table
     TimeNs last_frame = 0;            // the latest valid frame's capture
-    std::uint64_t last_index = 0;     // and its frame_index (with last_frame 0: none yet)
+    std::uint64_t last_index = 0;     // and its frame_index
+    bool index_known = false;         // last_index is of this clock (not before a step, nor none yet)
     bool live = false;
     std::uint64_t owner = 0;  // the writer whose frames are taken
     TimeNs owner_last = 0;    // its latest frame's reception

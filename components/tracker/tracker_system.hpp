@@ -42,6 +42,15 @@ class TrackerSystem final : public systems::System {
   TrackerSystem(const TrackerConfig& config, double table_height_m, const TrackerTiming& timing);
   TrackerReport typed_report() const;
   nlohmann::json report() const override { return typed_report().to_json(); }
+  // The track's times and the sets waiting for a tick move with the step.
+  void on_clock_step(TimeNs step, TimeNs) override {
+    logic_.shift_time(step);
+    for (auto& set : arrived_) {
+      set.capture += step;
+      set.received += step;
+    }
+    if (newest_capture_) newest_capture_ += step;
+  }
 
  private:
   void track(TimeNs now);  // Δq

@@ -312,7 +312,7 @@ std::uint64_t writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle
 SampleMeta ReaderBase::accept(const SampleInfo& info) {
   SampleMeta m;
   m.source = info.source_timestamp.to_ns();
-  m.reception = info.reception_timestamp.to_ns();
+  m.reception = info.reception_timestamp.to_ns() + node_.clock().system_correction();
   m.writer = writer_id(info.publication_handle);
   const TimeNs previous = stats_.count(m.reception);
   if (const auto gap = stats_.deadline_missed_at_sample(previous, m.reception, deadline_ms_))
@@ -646,7 +646,12 @@ void Node::publish_alarms(TimeNs now, bool flush) {
     s.episode_events(a.episode_events);
     s.episode_worst(a.episode_worst);
     s.episode_ended(a.episode_closed);
-    if (alarm_writer_) alarm_writer_->raw()->write(&s);
+    // stamped on this node's clock like every other sample (Fast DDS's own stamp would be the
+    // system clock's, off by any step injected here)
+    if (alarm_writer_)
+      alarm_writer_->raw()->write_w_timestamp(
+          &s, HANDLE_NIL,
+          eprosima::fastrtps::Time_t(static_cast<int32_t>(now / kNsPerSec), static_cast<uint32_t>(now % kNsPerSec)));
   }
 }
 

@@ -64,6 +64,10 @@ class Clock {
   // Blocks until monotonic() >= t (or the clock is stopped). Returns false when stopped.
   virtual bool sleep_until_monotonic(TimeNs t) { return sleep_until(t); }
   virtual ClockSteps steps() const { return {}; }
+  // What to add to a time the system clock stamped (Fast DDS's reception stamps) to read it
+  // on this clock: the steps injected into it (SteadyClock::inject_step), so that a fault
+  // injected here moves receptions as a real step of the host's clock would. 0 otherwise.
+  virtual TimeNs system_correction() const { return 0; }
 };
 
 // The system clock (ns since the epoch): the clock Fast DDS stamps receptions with, and the
@@ -85,12 +89,17 @@ class SteadyClock final : public Clock {
   ClockSteps steps() const override { return detector_.steps(); }
   // A fault injected for the clock-step tests and scenarios: from now on every reading of the
   // synchronised clock is `by` further on (negative: back), as after NTP stepped the host's.
-  void inject_step(TimeNs by) { offset_.fetch_add(by); }
+  void inject_step(TimeNs by) {
+    injected_.fetch_add(by);
+    offset_.fetch_add(by);
+  }
+  TimeNs system_correction() const override { return injected_.load(); }
 
  private:
   static constexpr TimeNs kShortSleep = 20'000'000;  // the lock-free last stretch of a sleep
   static constexpr TimeNs kPairWindow = 200'000;     // a pair of readings further apart says nothing of steps
   std::atomic<TimeNs> offset_;
+  std::atomic<TimeNs> injected_{0};
   mutable ClockStepDetector detector_;
   mutable std::mutex mutex_;
   std::condition_variable cv_;

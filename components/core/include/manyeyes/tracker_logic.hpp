@@ -58,6 +58,16 @@ class TrackerLogic {
   // One step of the tracking line at `now`; nothing until the first measurement.
   std::optional<TrackEstimate> tick(TimeNs now);
   const TrackerCounters& counters() const { return counters_; }
+  // The synchronised clock stepped by `step`: the times the filter and the waiting sets keep
+  // move with it, so the track goes on as it was.
+  void shift_time(TimeNs step) {
+    for (TimeNs* t : {&filter_time_, &last_capture_, &last_received_})
+      if (*t) *t += step;
+    for (auto& set : pending_) {
+      set.capture += step;
+      set.received += step;
+    }
+  }
   // The last region refused by the size gate, and why (for the alarm), since the last call.
   std::optional<std::string> take_shape_refusal();
 
